@@ -1,0 +1,38 @@
+"""The design-and-simulate engine: pure numerics (numpy, scipy, python-control), no web, no database.
+
+Public API (the service, the CLI and scripted users rely on these names):
+    run(spec) -> RunResult          design and simulate a run
+    design_axes(spec)               the per-axis problems and designs
+    analyse(spec)                   eigenvalues, slowest modes, ||H||_inf, lifted trial map
+    RunSpec, Scheme, LIMITS         the validated spec and its limits
+    VARIANTS                        the seven variants of the paper with their default weights
+"""
+
+from .analysis import analyse
+from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
+from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
+from .result import AxisResult, RunResult
+from .run import design_axes, parse_spec, run
+from .spec import LIMITS, RunSpec, Scheme
+
+__all__ = [
+    "run",
+    "design_axes",
+    "parse_spec",
+    "analyse",
+    "RunSpec",
+    "Scheme",
+    "LIMITS",
+    "VARIANTS",
+    "Variant",
+    "variant_of",
+    "default_weights",
+    "default_observer",
+    "RunResult",
+    "AxisResult",
+    "EngineError",
+    "SpecError",
+    "DesignError",
+    "SimulationError",
+    "Cancelled",
+]

@@ -1,0 +1,2 @@
+def analyse(spec):
+    raise NotImplementedError

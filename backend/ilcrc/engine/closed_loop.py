@@ -1,0 +1,74 @@
+"""The closed loop of a plant and a designed controller, as one LTI system over z = [x; c].
+
+Per sample, with exogenous w = [r; d] (reference, input disturbance) and measurement noise n:
+  u = (I + Dc D)^-1 (Cc c + Dc (r - C x - D d - n)),   y = C x + D (u + d),   e = r - y - n,
+  x+ = A x + B (u + d),   c+ = Ac c + Bc e.
+Outputs are stacked as [y; u; e].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Controller
+from .plants import Plant
+
+__all__ = ["ClosedLoop", "close_loop"]
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """z+ = a z + bw w + bn n, out = c z + dw w + dn n; `reset` marks the states ILC zeroes each trial."""
+
+    a: np.ndarray
+    bw: np.ndarray
+    bn: np.ndarray
+    c: np.ndarray
+    dw: np.ndarray
+    dn: np.ndarray
+    reset: np.ndarray
+    m: int
+    p: int
+
+    @property
+    def order(self) -> int:
+        return self.a.shape[0]
+
+    def split(self, out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y, u, e) from outputs stacked along the last axis."""
+        m, p = self.m, self.p
+        return out[..., :m], out[..., m : m + p], out[..., m + p :]
+
+
+def close_loop(plant: Plant, controller: Controller) -> ClosedLoop:
+    """Connect `plant` (the simulated, possibly perturbed, plant) and `controller`."""
+    a, b, c, d = plant.a, plant.b, plant.c, plant.d
+    n, m, p = plant.n, plant.m, plant.p
+    nc = controller.a.shape[0]
+    s = np.linalg.inv(np.eye(p) + controller.d @ d)
+    sd = s @ controller.d
+    # u = ku_z z + ku_w w + ku_n n
+    ku_z = np.hstack([-sd @ c, s @ controller.c])
+    ku_w = np.hstack([sd, -sd @ d])
+    ku_n = -sd
+    # y = cy z + dy_w w + dy_n n
+    cy = np.hstack([c, np.zeros((m, nc))]) + d @ ku_z
+    dy_w = d @ ku_w + np.hstack([np.zeros((m, m)), d])
+    dy_n = d @ ku_n
+    # e = r - y - n
+    ce, de_w, de_n = -cy, np.hstack([np.eye(m), np.zeros((m, p))]) - dy_w, -np.eye(m) - dy_n
+    upper = np.hstack([a, np.zeros((n, nc))]) + b @ ku_z
+    lower = np.hstack([np.zeros((nc, n)), controller.a]) + controller.b @ ce
+    return ClosedLoop(
+        a=np.vstack([upper, lower]),
+        bw=np.vstack([b @ ku_w + np.hstack([np.zeros((n, m)), b]), controller.b @ de_w]),
+        bn=np.vstack([b @ ku_n, controller.b @ de_n]),
+        c=np.vstack([cy, ku_z, ce]),
+        dw=np.vstack([dy_w, ku_w, de_w]),
+        dn=np.vstack([dy_n, ku_n, de_n]),
+        reset=np.r_[np.ones(n, bool), controller.reset],
+        m=m,
+        p=p,
+    )

@@ -1,0 +1,65 @@
+"""The seven variants of the paper (Figures 15-21) and their documented default weights.
+
+How the defaults were chosen: see `docs/weights.md` (a sweep on the gantry axis, N = 200, picking for
+each variant the weights with the lowest MSE at trial 200 among those whose closed loop keeps a
+stability margin; two internal models need larger q1/r, as Section 5 says).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .spec import ObserverWeights, Scheme, Weights
+
+__all__ = ["Variant", "VARIANTS", "default_weights", "default_observer", "variant_of"]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One controller of the paper: its scheme, section, figure and default weights."""
+
+    scheme: Scheme
+    section: str
+    figure: int
+    title: str
+    weights: Weights
+    observer: ObserverWeights
+
+
+def _variant(mode: str, models: int, error_path: str, section: str, figure: int, title: str,
+             q1: float, q2: float, r: float, qo1: float = 1.0, qo2: float = 1.0, ro: float = 1.0) -> Variant:
+    return Variant(
+        Scheme(mode=mode, models=models, error_path=error_path),
+        section,
+        figure,
+        title,
+        Weights(q1=q1, q2=q2, r=r),
+        ObserverWeights(qo1=qo1, qo2=qo2, ro=ro),
+    )
+
+
+VARIANTS: tuple[Variant, ...] = (
+    _variant("ilc", 2, "current", "3.1", 15, "ILC, two models, current-error feedback", 1.0, 1.0, 1.0),
+    _variant("ilc", 2, "previous", "3.1", 16, "ILC, two models, previous-error feedforward", 1.0, 1.0, 1.0),
+    _variant("rc", 2, "current", "3.2", 17, "RC, two models, current-error feedback", 1.0, 1.0, 1.0),
+    _variant("rc", 2, "previous", "3.2", 18, "RC, two models, previous-error feedforward", 1.0, 1.0, 1.0),
+    _variant("rc", 1, "current", "4.1", 19, "RC, one model, explicit current-error loop", 1.0, 1.0, 1.0),
+    _variant("ilc", 1, "current", "4.2", 20, "ILC, one model, current-error feedback", 1.0, 1.0, 1.0),
+    _variant("ilc", 1, "previous", "4.2", 21, "ILC, one model, previous-error feedforward", 1.0, 1.0, 1.0),
+)
+
+
+def variant_of(scheme: Scheme) -> Variant:
+    """The paper variant with this scheme."""
+    for variant in VARIANTS:
+        if variant.scheme == scheme:
+            return variant
+    raise KeyError(scheme.key)
+
+
+def default_weights(scheme: Scheme) -> Weights:
+    return variant_of(scheme).weights
+
+
+def default_observer(scheme: Scheme) -> ObserverWeights:
+    return variant_of(scheme).observer

@@ -1,0 +1,210 @@
+"""LQR design of the four structures (Sections 3.1, 3.2, 4.1, 4.2), as DESIGN.md pins them.
+
+Every design ends in one object: a linear controller from the error e to the plant input u,
+  c(i+1) = Ac c(i) + Bc e(i),   u(i) = Cc c(i) + Dc e(i),
+with a mask of the controller states that ILC resets between trials. The simulation and the
+analysis need nothing else of the scheme.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from .errors import DesignError
+from .internal_model import InternalModel
+from .plants import Plant
+from .riccati import LqrSolution, RiccatiError, dlqr
+from .spec import ObserverWeights, Scheme, Weights
+
+__all__ = ["Controller", "Design", "design"]
+
+
+@dataclass(frozen=True)
+class Controller:
+    """c+ = a c + b e, u = c c + d e; `reset` marks the states zeroed between ILC trials."""
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    reset: np.ndarray
+
+
+@dataclass(frozen=True)
+class Design:
+    """A designed scheme: its controller, the gains by the paper's names, and the separated spectra.
+
+    `feedback_eigs` are those of the state-feedback (or output-injection) equivalent system
+    (31)/(37)/(41)/(49); `estimator_eigs` those of the estimator; together they are the spectrum of
+    the closed loop (separation). `internal_model` is the real Phi (not the estimator's copy).
+    """
+
+    scheme: Scheme
+    plant: Plant
+    n_samples: int
+    controller: Controller
+    internal_model: InternalModel
+    gains: dict[str, np.ndarray]
+    feedback_eigs: np.ndarray
+    estimator_eigs: np.ndarray
+    lqr: dict[str, LqrSolution] = field(repr=False)
+
+
+def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> Design:
+    """Design `scheme` for `plant` with N = n_samples; raises DesignError when it cannot be done."""
+    if plant.p < plant.m:
+        raise DesignError("plant", f"needs p >= m inputs (eq. (9)), got p = {plant.p}, m = {plant.m}")
+    builder = {
+        ("ilc", 2): _ilc_two_models,
+        ("rc", 2): _rc_two_models,
+        ("rc", 1): _rc_one_model,
+        ("ilc", 1): _ilc_one_model,
+    }[(scheme.mode, scheme.models)]
+    return builder(scheme, plant, n_samples, weights, observer)
+
+
+def _diag(value: float | list[float], size: int, name: str) -> np.ndarray:
+    """q I for a scalar, diag(q) for a list of `size` entries."""
+    if isinstance(value, list):
+        if len(value) != size:
+            raise DesignError(name, f"has {len(value)} entries; this design needs 1 or {size}")
+        return np.diag(np.asarray(value, dtype=float))
+    return value * np.eye(size)
+
+
+def _lqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, what: str) -> LqrSolution:
+    try:
+        return dlqr(a, b, q, r)
+    except RiccatiError as exc:
+        raise DesignError(
+            "scheme", f"{what} cannot be designed ({exc}); is the pair stabilisable/detectable? "
+            "A plant zero or pole on z^N = 1 blocks the internal model."
+        ) from None
+
+
+def _ilc_augmented(plant: Plant, im: InternalModel) -> tuple[np.ndarray, ...]:
+    """(25): Aa = [[A_l, 0], [B C_l, A]], Ba = [B_l; B D_l], Ca = [D C_l, C], Da = D D_l."""
+    al, bl, cl, dl = im.matrices()
+    a, b, c, d = plant.a, plant.b, plant.c, plant.d
+    aa = np.block([[al, np.zeros((im.order, plant.n))], [b @ cl, a]])
+    ba = np.vstack([bl, b @ dl])
+    ca = np.hstack([d @ cl, c])
+    return aa, ba, ca, d @ dl, al, bl, cl, dl
+
+
+def _rc_augmented(plant: Plant, im: InternalModel) -> tuple[np.ndarray, ...]:
+    """(34): Aa = [[A_r, -B_r C], [0, A]], Ba = [-B_r D; B], Cv = [C_r, -D_r C]."""
+    ar, br, cr, dr = im.matrices()
+    a, b, c, d = plant.a, plant.b, plant.c, plant.d
+    aa = np.block([[ar, -br @ c], [np.zeros((plant.n, im.order)), a]])
+    ba = np.vstack([-br @ d, b])
+    cv = np.hstack([cr, -dr @ c])
+    return aa, ba, cv, ar, br, cr, dr
+
+
+def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+    """Section 3.1: state feedback K on (25), estimator Lo by the dual LQR; Phi in the input space."""
+    im = InternalModel(n_samples, plant.p, scheme.error_path)
+    aa, ba, ca, da, al, bl, cl, dl = _ilc_augmented(plant, im)
+    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
+    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 3.1")
+    qo = block_diag(_diag(o.qo1, im.order, "observer.qo1"), _diag(o.qo2, plant.n, "observer.qo2"))
+    est = _lqr(aa.T, ca.T, qo, _diag(o.ro, plant.m, "observer.ro"), "the estimator of Section 3.1")
+    k, lo = fb.k, est.k.T
+    f = aa - ba @ k - lo @ (ca - da @ k)
+    nx = im.order + plant.n
+    controller = Controller(
+        a=np.block([[al, -bl @ k], [np.zeros((nx, im.order)), f]]),
+        b=np.vstack([np.zeros((im.order, plant.m)), -lo]),
+        c=np.hstack([cl, -dl @ k]),
+        d=np.zeros((plant.p, plant.m)),
+        reset=np.r_[np.zeros(im.order + im.order, bool), np.ones(plant.n, bool)],
+    )
+    return Design(
+        scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
+        np.linalg.eigvals(aa - ba @ k), np.linalg.eigvals(aa - lo @ ca), {"K": fb, "Lo": est},
+    )
+
+
+def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+    """Section 3.2: state feedback K on (34), estimator Lo of (36) by the dual LQR; Phi in the output space."""
+    im = InternalModel(n_samples, plant.m, scheme.error_path)
+    aa, ba, cv, ar, br, cr, dr = _rc_augmented(plant, im)
+    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
+    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 3.2")
+    qo = block_diag(_diag(o.qo1, im.order, "observer.qo1"), _diag(o.qo2, plant.n, "observer.qo2"))
+    est = _lqr(aa.T, cv.T, qo, _diag(o.ro, plant.m, "observer.ro"), "the estimator of Section 3.2")
+    k, lo = fb.k, est.k.T
+    f = aa - ba @ k - lo @ (cv + dr @ plant.d @ k)
+    nx = im.order + plant.n
+    controller = Controller(
+        a=np.block([[ar, np.zeros((im.order, nx))], [lo @ cr, f]]),
+        b=np.vstack([br, lo @ dr]),
+        c=np.hstack([np.zeros((plant.p, im.order)), -k]),
+        d=np.zeros((plant.p, plant.m)),
+        reset=np.zeros(im.order + nx, bool),
+    )
+    return Design(
+        scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
+        np.linalg.eigvals(aa - ba @ k), np.linalg.eigvals(aa - lo @ cv), {"K": fb, "Lo": est},
+    )
+
+
+def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+    """Section 4.1: [K_r K] = -Ks on (41), plant observer Lp; u = K_r x_r + K x_hat, eqs. (39)-(40)."""
+    im = InternalModel(n_samples, plant.m, "current")
+    aa, ba, _, ar, br, _, _ = _rc_augmented(plant, im)
+    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
+    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 4.1")
+    est = _lqr(
+        plant.a.T, plant.c.T, _diag(o.qo2, plant.n, "observer.qo2"), _diag(o.ro, plant.m, "observer.ro"),
+        "the plant observer of Section 4.1",
+    )
+    kr, kp = -fb.k[:, : im.order], -fb.k[:, im.order :]
+    lp = est.k.T
+    a, b, c, d = plant.a, plant.b, plant.c, plant.d
+    bu = b - lp @ d
+    controller = Controller(
+        a=np.block([[ar, np.zeros((im.order, plant.n))], [bu @ kr, a - lp @ c + bu @ kp]]),
+        b=np.vstack([br, -lp]),
+        c=np.hstack([kr, kp]),
+        d=np.zeros((plant.p, plant.m)),
+        reset=np.zeros(im.order + plant.n, bool),
+    )
+    return Design(
+        scheme, plant, n_samples, controller, im, {"Kr": kr, "K": kp, "Lp": lp},
+        np.linalg.eigvals(aa - ba @ fb.k), np.linalg.eigvals(a - lp @ c), {"Ks": fb, "Lp": est},
+    )
+
+
+def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+    """Section 4.2: output injection [L_l; L'_l] on (49) by the dual LQR (54); innovation (I - D D_l)^-1 (e + C x_hat)."""
+    im = InternalModel(n_samples, plant.p, scheme.error_path)
+    aa, _, ca, _, al, _, cl, dl = _ilc_augmented(plant, im)
+    if im.d_w and plant.p != plant.m:
+        raise DesignError(
+            "scheme", "current-error feedback of Section 4.2 feeds the m-dimensional innovation "
+            f"through D_l (p x p): needs p = m, got p = {plant.p}, m = {plant.m}"
+        )
+    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
+    inj = _lqr(aa.T, ca.T, q, _diag(w.r, plant.m, "weights.r"), "the output injection of Section 4.2")
+    g = inj.k.T
+    ll, llp = g[: im.order], g[im.order :]
+    a, b, c, d = plant.a, plant.b, plant.c, plant.d
+    dl_u = dl if im.d_w else np.zeros((plant.p, plant.m))  # D_l acting on the innovation
+    mi = np.linalg.inv(np.eye(plant.m) - d @ dl_u)
+    bx = b @ dl_u - llp
+    controller = Controller(
+        a=np.block([[al, ll @ mi @ c], [np.zeros((plant.n, im.order)), a + bx @ mi @ c]]),
+        b=np.vstack([ll @ mi, bx @ mi]),
+        c=np.hstack([cl, dl_u @ mi @ c]),
+        d=dl_u @ mi,
+        reset=np.r_[np.zeros(im.order, bool), np.ones(plant.n, bool)],
+    )
+    return Design(
+        scheme, plant, n_samples, controller, im, {"L_l": ll, "L'_l": llp, "G": g},
+        np.linalg.eigvals(aa - g @ ca), np.linalg.eigvals(a), {"G": inj},
+    )

@@ -1,0 +1,107 @@
+"""Plants {A, B, C, D} with sample time dt (eq. (1)): the gantry axis of Section 5 and user models."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+__all__ = ["Plant", "gantry_axis", "GANTRY_DT", "GANTRY_CYCLE_S"]
+
+GANTRY_DT = 0.01
+"""Sample time of the rig (100 Hz)."""
+GANTRY_CYCLE_S = 2.0
+"""Duration of one pick-and-place cycle (one trial / period)."""
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Discrete LTI plant x(i+1) = A x(i) + B u(i), y(i) = C x(i) + D u(i) (eq. (2)).
+
+    a : (n, n), b : (n, p), c : (m, n), d : (m, p) arrays; dt in seconds.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    dt: float
+
+    def __post_init__(self) -> None:
+        n = self.a.shape[0]
+        _check_shape("A", self.a, (n, n))
+        _check_shape("B", self.b, (n, None))
+        _check_shape("C", self.c, (None, n))
+        _check_shape("D", self.d, (self.c.shape[0], self.b.shape[1]))
+        for name, mat in (("A", self.a), ("B", self.b), ("C", self.c), ("D", self.d)):
+            if not np.all(np.isfinite(mat)):
+                raise ValueError(f"state-space matrix {name} has non-finite entries")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"sample time dt must be positive and finite, got {self.dt}")
+
+    @property
+    def n(self) -> int:
+        return self.a.shape[0]
+
+    @property
+    def p(self) -> int:
+        return self.b.shape[1]
+
+    @property
+    def m(self) -> int:
+        return self.c.shape[0]
+
+    @classmethod
+    def from_tf(cls, num: list[float], den: list[float], dt: float) -> Plant:
+        """SISO P(z) = num(z)/den(z), realised by `scipy.signal.tf2ss` (controller canonical form)."""
+        if len(num) > len(den):
+            raise ValueError(
+                f"transfer function is improper: num has degree {len(num) - 1}, den {len(den) - 1}"
+            )
+        if den[0] == 0:
+            raise ValueError("leading coefficient of den must be non-zero")
+        a, b, c, d = signal.tf2ss(num, den)
+        return cls(*(np.atleast_2d(np.asarray(x, dtype=float)) for x in (a, b, c, d)), dt=dt)
+
+    @classmethod
+    def from_zpk_continuous(
+        cls, zeros: list[complex], poles: list[complex], gain: float, dt: float
+    ) -> Plant:
+        """Continuous P(s) = k prod(s - z)/prod(s - p), discretised by zero-order hold."""
+        if len(zeros) > len(poles):
+            raise ValueError(f"continuous plant is improper: {len(zeros)} zeros, {len(poles)} poles")
+        num, den = signal.zpk2tf(zeros, poles, gain)
+        a, b, c, d = signal.tf2ss(np.real_if_close(num), np.real_if_close(den))
+        ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="zoh")
+        return cls(*(np.atleast_2d(np.asarray(x, dtype=float)) for x in (ad, bd, cd, dd)), dt=dt)
+
+    def perturbed(self, *, gain: float = 1.0, pole_scale: float = 0.0) -> Plant:
+        """A 'true plant' for robustness studies: C, D scaled by `gain`, every pole scaled by (1 + pole_scale)."""
+        return Plant((1.0 + pole_scale) * self.a, self.b, gain * self.c, gain * self.d, self.dt)
+
+    def freqresp(self, z: np.ndarray) -> np.ndarray:
+        """P(z) = C (zI - A)^-1 B + D at the points z, shape (len(z), m, p)."""
+        eye = np.eye(self.n)
+        return np.stack([self.c @ np.linalg.solve(zk * eye - self.a, self.b) + self.d for zk in z])
+
+
+def gantry_axis() -> Plant:
+    """The seed's model of one gantry axis at 100 Hz (Section 5), realised by tf2ss."""
+    k = 0.00029625
+    num = k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731])
+    den = np.polymul(
+        np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075])
+    )
+    return Plant.from_tf(list(num), list(den), GANTRY_DT)
+
+
+def _check_shape(name: str, mat: np.ndarray, shape: tuple[int | None, int | None]) -> None:
+    if mat.ndim != 2:
+        raise ValueError(f"state-space matrix {name} must be 2-D, got {mat.ndim}-D")
+    for axis, (got, want) in enumerate(zip(mat.shape, shape)):
+        if want is not None and got != want:
+            what = "rows" if axis == 0 else "columns"
+            raise ValueError(
+                f"state-space matrix {name} has the wrong number of {what}; expected {want} instead of {got}"
+            )

@@ -1,0 +1,143 @@
+"""Resolution of a RunSpec into numeric per-axis problems (plant, reference, weights, signals)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .defaults import default_observer, default_weights
+from .errors import SpecError
+from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
+from .references import AXES, pick_and_place
+from .spec import LIMITS, AXIS_FIELDS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
+
+__all__ = ["AxisProblem", "resolve"]
+
+
+@dataclass(frozen=True)
+class AxisProblem:
+    """Everything one axis needs: design plant, simulated (true) plant, r (N, m), d (N, p), weights."""
+
+    name: str
+    scheme: Scheme
+    plant: Plant
+    true_plant: Plant
+    reference: np.ndarray
+    disturbance: np.ndarray
+    weights: Weights
+    observer: ObserverWeights
+    noise_std: float
+    noise_seed: int
+
+    @property
+    def n_samples(self) -> int:
+        return self.reference.shape[0]
+
+
+def resolve(spec: RunSpec) -> list[AxisProblem]:
+    """Per-axis problems of a validated spec; raises SpecError naming the field on inconsistency."""
+    if spec.axes is None:
+        single = spec.plant is not None or spec.reference is not None
+        names = ["x"] if single else list(AXES)
+        axes = {name: AxisSpec() for name in names}
+        where = {name: "" for name in names}
+    else:
+        axes = dict(spec.axes)
+        where = {name: f"axes.{name}." for name in axes}
+    problems = [
+        _resolve_axis(spec, name, _merged(spec, axis), where[name]) for name, axis in axes.items()
+    ]
+    lengths = {p.n_samples for p in problems}
+    if len(lengths) > 1:
+        raise SpecError("reference", f"all axes must have the same number of samples N, got {sorted(lengths)}")
+    return problems
+
+
+def _merged(spec: RunSpec, axis: AxisSpec) -> AxisSpec:
+    """The axis's own fields, falling back to the run's."""
+    values = {f: getattr(axis, f) if getattr(axis, f) is not None else getattr(spec, f) for f in AXIS_FIELDS}
+    return AxisSpec.model_construct(**values)
+
+
+def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisProblem:
+    plant = _plant(axis.plant, where + "plant")
+    reference = _reference(axis.reference, name, plant, spec.samples, where + "reference")
+    n_samples = reference.shape[0]
+    true_plant = plant if axis.true_plant is None else plant.perturbed(
+        gain=axis.true_plant.gain, pole_scale=axis.true_plant.pole_scale
+    )
+    noise = axis.noise
+    return AxisProblem(
+        name=name,
+        scheme=spec.scheme,
+        plant=plant,
+        true_plant=true_plant,
+        reference=reference,
+        disturbance=_disturbance(axis, plant.p, n_samples, where + "disturbance"),
+        weights=axis.weights or default_weights(spec.scheme),
+        observer=axis.observer or default_observer(spec.scheme),
+        noise_std=noise.std if noise else 0.0,
+        noise_seed=(noise.seed if noise else 0),
+    )
+
+
+def _plant(spec: PlantSpec | None, field: str) -> Plant:
+    if spec is None:
+        return gantry_axis()
+    try:
+        if spec.form == "tf":
+            plant = Plant.from_tf(spec.num, spec.den, spec.dt)
+        elif spec.form == "zpk":
+            plant = Plant.from_zpk_continuous(
+                [_complex(z) for z in spec.zeros], [_complex(p) for p in spec.poles], spec.gain, spec.dt
+            )
+        else:
+            plant = Plant(*(np.array(getattr(spec, k), dtype=float, ndmin=2) for k in "abcd"), dt=spec.dt)
+    except ValueError as exc:
+        raise SpecError(field, str(exc)) from None
+    if plant.n > LIMITS["plant_order"]:
+        raise SpecError(field, f"plant order {plant.n} exceeds the limit {LIMITS['plant_order']}")
+    if max(plant.m, plant.p) > LIMITS["channels"]:
+        raise SpecError(field, f"plant has {plant.m} outputs, {plant.p} inputs; limit {LIMITS['channels']}")
+    if plant.p < plant.m:
+        raise SpecError(field, f"needs at least as many inputs as outputs (p >= m), got p = {plant.p}, m = {plant.m}")
+    return plant
+
+
+def _complex(value: float | tuple[float, float]) -> complex:
+    return complex(*value) if isinstance(value, tuple) else complex(value)
+
+
+def _reference(ref: list | None, name: str, plant: Plant, samples: int | None, field: str) -> np.ndarray:
+    if ref is None:
+        n_samples = samples or int(round(GANTRY_CYCLE_S / plant.dt))
+        if not 10 <= n_samples <= LIMITS["samples"]:
+            raise SpecError(field, f"the 2 s cycle at dt = {plant.dt} gives N = {n_samples}, outside 10..{LIMITS['samples']}")
+        axes = [AXES[(AXES.index(name) + j) % 3] for j in range(plant.m)]
+        return np.column_stack([pick_and_place(a, n_samples) for a in axes])
+    try:
+        arr = np.array(ref, dtype=float)
+    except ValueError:
+        raise SpecError(field, "rows of a multi-channel reference must all have m entries") from None
+    arr = arr.reshape(-1, 1) if arr.ndim == 1 else arr
+    if arr.shape[1] != plant.m:
+        raise SpecError(field, f"has {arr.shape[1]} channels per sample but the plant has m = {plant.m} outputs")
+    if samples is not None and arr.shape[0] != samples:
+        raise SpecError(field, f"is {arr.shape[0]} samples long but samples = {samples} (N)")
+    if not 10 <= arr.shape[0] <= LIMITS["samples"]:
+        raise SpecError(field, f"length N = {arr.shape[0]} outside 10..{LIMITS['samples']}")
+    return arr
+
+
+def _disturbance(axis: AxisSpec, p: int, n_samples: int, field: str) -> np.ndarray:
+    spec = axis.disturbance
+    if spec is None:
+        return np.zeros((n_samples, p))
+    i = np.arange(n_samples)
+    d = spec.amplitude * np.sin(2.0 * np.pi * spec.harmonic * i / n_samples + spec.phase)
+    if spec.samples is not None:
+        if len(spec.samples) != n_samples:
+            raise SpecError(field + ".samples", f"is {len(spec.samples)} samples long, expected N = {n_samples}")
+        d = d + np.asarray(spec.samples)
+    return np.repeat(d[:, None], p, axis=1)

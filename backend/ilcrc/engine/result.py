@@ -1,0 +1,112 @@
+"""The result of a run: per-trial metrics and the signals of every trial, one layout documented once.
+
+Signal layout: r (N, m); y, e (trials, N, m); u (trials, N, p). y is the plant output, e the error
+the controller saw (r - y - noise). MSE of trial k is the mean over its N samples of e^2 (per output
+channel, and the mean over channels); effort is the mean of u^2; peak is max |e|.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["AxisResult", "RunResult"]
+
+
+@dataclass(frozen=True)
+class AxisResult:
+    """One axis: metrics per trial (mse per channel (trials, m), effort and peak (trials,)) and signals."""
+
+    name: str
+    dt: float
+    r: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    e: np.ndarray
+    design: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def mse_channels(self) -> np.ndarray:
+        return np.mean(self.e**2, axis=1)
+
+    @property
+    def mse(self) -> np.ndarray:
+        return self.mse_channels.mean(axis=1)
+
+    @property
+    def effort(self) -> np.ndarray:
+        return np.mean(self.u**2, axis=(1, 2))
+
+    @property
+    def peak(self) -> np.ndarray:
+        return np.max(np.abs(self.e), axis=(1, 2))
+
+    def trial(self, k: int) -> dict[str, np.ndarray]:
+        """Signals of trial k (0-based): r, y, u, e, each (N, channels)."""
+        return {"r": self.r, "y": self.y[k], "u": self.u[k], "e": self.e[k]}
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A run: `mse`, `effort`, `peak` per trial over all axes and channels, plus `axes` by name."""
+
+    spec: dict[str, Any]
+    axes: dict[str, AxisResult]
+    timings: dict[str, float]
+    engine_version: str
+
+    @property
+    def trials(self) -> int:
+        return next(iter(self.axes.values())).e.shape[0]
+
+    @property
+    def mse(self) -> np.ndarray:
+        """Mean over every output channel of every axis, per trial."""
+        return np.concatenate([a.mse_channels for a in self.axes.values()], axis=1).mean(axis=1)
+
+    @property
+    def effort(self) -> np.ndarray:
+        """Mean of u^2 over every input channel of every axis, per trial."""
+        return np.concatenate([np.mean(a.u**2, axis=1) for a in self.axes.values()], axis=1).mean(axis=1)
+
+    @property
+    def peak(self) -> np.ndarray:
+        return np.max([a.peak for a in self.axes.values()], axis=0)
+
+    def summary(self) -> dict[str, float]:
+        mse = self.mse
+        return {
+            "final_mse": float(mse[-1]),
+            "min_mse": float(mse.min()),
+            "first_mse": float(mse[0]),
+            "mean_effort": float(self.effort.mean()),
+        }
+
+    def to_json(self, *, signals: bool = False) -> dict[str, Any]:
+        """JSON-ready dict: "mse" per trial plus per-axis detail; trial signals only if asked."""
+        axes = {}
+        for name, axis in self.axes.items():
+            entry: dict[str, Any] = {
+                "dt": axis.dt,
+                "mse": axis.mse.tolist(),
+                "mse_channels": axis.mse_channels.tolist(),
+                "effort": axis.effort.tolist(),
+                "peak": axis.peak.tolist(),
+                "design": axis.design,
+            }
+            if signals:
+                entry |= {"r": axis.r.tolist(), "y": axis.y.tolist(), "u": axis.u.tolist(), "e": axis.e.tolist()}
+            axes[name] = entry
+        return {
+            "engine_version": self.engine_version,
+            "spec": self.spec,
+            "trials": self.trials,
+            "mse": self.mse.tolist(),
+            "effort": self.effort.tolist(),
+            "peak": self.peak.tolist(),
+            "summary": self.summary(),
+            "timings": self.timings,
+            "axes": axes,
+        }

@@ -1,0 +1,99 @@
+"""Discrete algebraic Riccati equations and LQR gains, with the answer checked.
+
+X = A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q, K = (R + B^T X B)^-1 B^T X A, A - B K Schur.
+
+Solved by the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin, 2005), which converges
+quadratically at a rate set by the closed loop's slowest mode; `scipy.linalg.solve_discrete_are`
+is the fallback. The relative residual is always checked and a bad answer raises.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+
+__all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL"]
+
+RESIDUAL_TOL = 1e-10
+"""Largest accepted relative DARE residual ||res||_F / max(1, ||X||_F)."""
+
+_SDA_MAX_ITER = 80
+
+
+class RiccatiError(ValueError):
+    """No stabilising DARE solution could be found (pair not stabilisable or not detectable)."""
+
+
+@dataclass(frozen=True)
+class LqrSolution:
+    """Gain k (p x n), DARE solution x (n x n), its relative residual, the solver used."""
+
+    k: np.ndarray
+    x: np.ndarray
+    residual: float
+    solver: str
+
+
+def dare_residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
+    """Relative residual of the DARE at x."""
+    bx = b.T @ x
+    gain = np.linalg.solve(r + bx @ b, bx @ a)
+    res = a.T @ x @ a - (bx @ a).T @ gain + q - x
+    return float(np.linalg.norm(res) / max(1.0, np.linalg.norm(x)))
+
+
+def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
+    """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X.
+
+    a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD.
+    Raises RiccatiError when neither solver returns a stabilising solution within RESIDUAL_TOL.
+    """
+    x = _sda(a, b, q, r)
+    solver = "sda"
+    if x is None or dare_residual(a, b, q, r, x) > RESIDUAL_TOL:
+        solver = "scipy"
+        try:
+            x = linalg.solve_discrete_are(a, b, q, r)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise RiccatiError(f"no stabilising Riccati solution: {exc}") from None
+    x = 0.5 * (x + x.T)
+    residual = dare_residual(a, b, q, r, x)
+    if not np.isfinite(residual) or residual > RESIDUAL_TOL:
+        raise RiccatiError(f"Riccati residual {residual:.2e} exceeds {RESIDUAL_TOL:.0e}")
+    bx = b.T @ x
+    k = np.linalg.solve(r + bx @ b, bx @ a)
+    radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
+    if not radius < 1.0:
+        raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
+    return LqrSolution(k=k, x=x, residual=residual, solver=solver)
+
+
+def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray | None:
+    """SDA iteration A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A, W = I + G H."""
+    n = a.shape[0]
+    ak = a.copy()
+    gk = b @ np.linalg.solve(r, b.T)
+    gk = 0.5 * (gk + gk.T)
+    hk = q.copy()
+    eye = np.eye(n)
+    for _ in range(_SDA_MAX_ITER):
+        w = eye + gk @ hk
+        try:
+            sol = np.linalg.solve(w, np.hstack([ak, gk]))
+        except np.linalg.LinAlgError:
+            return None
+        w_a, w_g = sol[:, :n], sol[:, n:]
+        h_next = hk + ak.T @ hk @ w_a
+        gk = gk + ak @ w_g @ ak.T
+        gk = 0.5 * (gk + gk.T)
+        ak = ak @ w_a
+        h_next = 0.5 * (h_next + h_next.T)
+        if not np.all(np.isfinite(h_next)):
+            return None
+        change = np.linalg.norm(h_next - hk) / max(1.0, np.linalg.norm(h_next))
+        hk = h_next
+        if change < 1e-15 or np.linalg.norm(ak) < 1e-300:
+            return hk
+    return hk

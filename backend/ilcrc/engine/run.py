@@ -1,0 +1,118 @@
+"""`run(spec)`: design every axis, then simulate its trials; the engine's one entry point."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .closed_loop import close_loop
+from .design import Design, design
+from .errors import Cancelled, SimulationError
+from .problem import AxisProblem, resolve
+from .result import AxisResult, RunResult
+from .simulate import trial_map
+from .spec import RunSpec
+
+__all__ = ["run", "design_axes", "parse_spec"]
+
+Progress = Callable[[int, int], None]
+
+
+def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
+    """A validated RunSpec (pydantic ValidationError on bad input)."""
+    return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+
+
+def design_axes(spec: RunSpec | dict[str, Any]) -> list[tuple[AxisProblem, Design]]:
+    """Each axis's problem with its design; axes with identical design inputs share one design."""
+    problems = resolve(parse_spec(spec))
+    cache: dict[bytes, Design] = {}
+    out = []
+    for problem in problems:
+        key = _design_key(problem)
+        if key not in cache:
+            cache[key] = design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+        out.append((problem, cache[key]))
+    return out
+
+
+def run(
+    spec: RunSpec | dict[str, Any],
+    *,
+    progress: Progress | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> RunResult:
+    """Design and simulate `spec`: ILC resets the plant between trials, RC runs one continuous signal.
+
+    progress(k, trials) is called after each trial; should_stop() is polled before each trial and
+    raises Cancelled when true.
+    """
+    spec = parse_spec(spec)
+    t0 = time.perf_counter()
+    designed = design_axes(spec)
+    t1 = time.perf_counter()
+    ilc = spec.scheme.mode == "ilc"
+    maps, noises, states, outs = [], [], [], []
+    for problem, des in designed:
+        loop = close_loop(problem.true_plant, des.controller)
+        exogenous = np.hstack([problem.reference, problem.disturbance])
+        noisy = problem.noise_std > 0
+        maps.append(trial_map(loop, exogenous, ilc=ilc, noise=noisy))
+        noises.append(_noise(problem, spec.trials) if noisy else None)
+        states.append(np.zeros(maps[-1].carried.size))
+        outs.append(np.empty((spec.trials, problem.n_samples, maps[-1].q)))
+    for k in range(spec.trials):
+        if should_stop is not None and should_stop():
+            raise Cancelled(f"stopped before trial {k + 1}")
+        for j, tmap in enumerate(maps):
+            try:
+                outs[j][k], states[j] = tmap.advance(states[j], None if noises[j] is None else noises[j][k])
+            except SimulationError as exc:
+                raise SimulationError(f"axes.{designed[j][0].name}", f"trial {k + 1}: {exc.message}") from None
+        if progress is not None:
+            progress(k + 1, spec.trials)
+    t2 = time.perf_counter()
+    axes = {}
+    for (problem, des), out in zip(designed, outs):
+        m, p = problem.plant.m, problem.plant.p
+        axes[problem.name] = AxisResult(
+            name=problem.name,
+            dt=problem.plant.dt,
+            r=problem.reference,
+            y=out[..., :m],
+            u=out[..., m : m + p],
+            e=out[..., m + p :],
+            design=_design_info(des),
+        )
+    return RunResult(
+        spec=spec.model_dump(mode="json", exclude_none=True),
+        axes=axes,
+        timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
+        engine_version=__version__,
+    )
+
+
+def _noise(problem: AxisProblem, trials: int) -> np.ndarray:
+    """Measurement noise (trials, N, m), reproducible from the seed and the axis name."""
+    axis_index = "xyz".index(problem.name)
+    rng = np.random.default_rng([problem.noise_seed, axis_index])
+    return problem.noise_std * rng.standard_normal((trials, problem.n_samples, problem.plant.m))
+
+
+def _design_key(problem: AxisProblem) -> bytes:
+    plant = problem.plant
+    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt, problem.n_samples])]
+    text = problem.scheme.key + problem.weights.model_dump_json() + problem.observer.model_dump_json()
+    return text.encode() + b"".join(np.ascontiguousarray(x).tobytes() for x in parts)
+
+
+def _design_info(des: Design) -> dict[str, Any]:
+    return {
+        "solvers": {name: sol.solver for name, sol in des.lqr.items()},
+        "residuals": {name: sol.residual for name, sol in des.lqr.items()},
+        "spectral_radius": float(np.max(np.abs(np.r_[des.feedback_eigs, des.estimator_eigs]))),
+    }

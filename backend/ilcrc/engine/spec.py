@@ -1,0 +1,172 @@
+"""The run specification (the wire format of `ilcrc run`, the REST API and the dashboard).
+
+Validated with pydantic: unknown fields, wrong types, non-finite numbers, non-positive weights,
+the impossible scheme (rc, models 1, previous) and sizes beyond LIMITS are rejected with a
+message that names the field.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = [
+    "LIMITS",
+    "Scheme",
+    "Weights",
+    "ObserverWeights",
+    "PlantSpec",
+    "NoiseSpec",
+    "DisturbanceSpec",
+    "TruePlantSpec",
+    "AxisSpec",
+    "RunSpec",
+    "AXIS_FIELDS",
+]
+
+LIMITS = {
+    "trials": 1000,
+    "samples": 2000,
+    "axes": 3,
+    "plant_order": 20,
+    "channels": 4,
+}
+"""Largest accepted sizes: trials per run, samples N per trial, axes, plant states, plant inputs/outputs."""
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+PositiveWeight = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Weight = PositiveWeight | Annotated[list[PositiveWeight], Field(min_length=1)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class Scheme(_Model):
+    """The three choices of the paper's comparison (DESIGN.md table)."""
+
+    mode: Literal["ilc", "rc"]
+    models: Literal[1, 2]
+    error_path: Literal["current", "previous"]
+
+    @model_validator(mode="after")
+    def _possible(self) -> Scheme:
+        if self.mode == "rc" and self.models == 1 and self.error_path == "previous":
+            raise ValueError(
+                "rc with models = 1 is the explicit current-error loop of Section 4.1: "
+                "error_path must be 'current'"
+            )
+        return self
+
+    @property
+    def key(self) -> str:
+        return f"{self.mode}-{self.models}-{self.error_path}"
+
+
+class Weights(_Model):
+    """LQR weights of cost (32): Q1 = q1 I (internal model), Q2 = q2 I (plant), R = r I; lists give diagonals."""
+
+    q1: Weight
+    q2: Weight
+    r: Weight
+
+
+class ObserverWeights(_Model):
+    """Weights of the dual (observer) LQR designs: Qo1, Qo2 on states, Ro on the outputs."""
+
+    qo1: Weight = 1.0
+    qo2: Weight = 1.0
+    ro: Weight = 1.0
+
+
+class PlantSpec(_Model):
+    """One of: discrete `num`/`den`; continuous `zeros`/`poles`/`gain` (ZOH); state-space `a`,`b`,`c`,`d`."""
+
+    dt: PositiveWeight
+    num: list[Finite] | None = None
+    den: list[Finite] | None = None
+    zeros: list[Finite | tuple[Finite, Finite]] | None = None
+    poles: list[Finite | tuple[Finite, Finite]] | None = None
+    gain: Finite | None = None
+    a: list[list[Finite]] | None = None
+    b: list[list[Finite]] | None = None
+    c: list[list[Finite]] | None = None
+    d: list[list[Finite]] | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> PlantSpec:
+        forms = {
+            "tf": ("num", "den"),
+            "zpk": ("zeros", "poles", "gain"),
+            "ss": ("a", "b", "c", "d"),
+        }
+        given = [name for name, keys in forms.items() if any(getattr(self, k) is not None for k in keys)]
+        if len(given) != 1:
+            raise ValueError("give exactly one of num/den, zeros/poles/gain, or a/b/c/d")
+        missing = [k for k in forms[given[0]] if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"missing {', '.join(missing)}")
+        return self
+
+    @property
+    def form(self) -> str:
+        if self.num is not None:
+            return "tf"
+        return "zpk" if self.poles is not None else "ss"
+
+
+class NoiseSpec(_Model):
+    """Gaussian measurement noise on y: standard deviation and seed (runs are reproducible)."""
+
+    std: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class DisturbanceSpec(_Model):
+    """Repeating input disturbance d(i) = amplitude sin(2 pi harmonic i / N + phase) + samples(i)."""
+
+    amplitude: Finite = 0.0
+    harmonic: Annotated[int, Field(ge=0)] = 1
+    phase: Finite = 0.0
+    samples: list[Finite] | None = None
+
+
+class TruePlantSpec(_Model):
+    """The plant that is simulated when it differs from the design model: C, D scaled by gain, poles by 1 + pole_scale."""
+
+    gain: PositiveWeight = 1.0
+    pole_scale: Annotated[float, Field(gt=-1, allow_inf_nan=False)] = 0.0
+
+
+Reference = list[Finite] | list[list[Finite]]
+
+
+class AxisSpec(_Model):
+    """What one axis may set; every field falls back to the run's, then to the gantry default."""
+
+    plant: PlantSpec | None = None
+    reference: Reference | None = None
+    weights: Weights | None = None
+    observer: ObserverWeights | None = None
+    noise: NoiseSpec | None = None
+    disturbance: DisturbanceSpec | None = None
+    true_plant: TruePlantSpec | None = None
+
+
+AXIS_FIELDS = tuple(AxisSpec.model_fields)
+
+
+class RunSpec(AxisSpec):
+    """A run: a scheme, `trials` trials, and either one axis (short form) or `axes` x, y, z."""
+
+    scheme: Scheme
+    trials: Annotated[int, Field(ge=1, le=LIMITS["trials"])] = 200
+    samples: Annotated[int, Field(ge=10, le=LIMITS["samples"])] | None = None
+    axes: dict[Literal["x", "y", "z"], AxisSpec] | None = None
+
+    @model_validator(mode="after")
+    def _axes_given(self) -> RunSpec:
+        if self.axes is not None and not self.axes:
+            raise ValueError("axes: give at least one of x, y, z (or leave axes out for the gantry)")
+        return self
