@@ -9,6 +9,7 @@ Public API (the service, the CLI and scripted users rely on these names):
 """
 
 from .analysis import analyse
+from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
 from .result import AxisResult, RunResult
@@ -20,6 +21,7 @@ __all__ = [
     "design_axes",
     "parse_spec",
     "analyse",
+    "catalog",
     "RunSpec",
     "Scheme",
     "LIMITS",
