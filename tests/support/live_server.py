@@ -1,0 +1,131 @@
+"""Start a real `ilcrc serve` subprocess on free loopback ports with its own SQLite file.
+
+Usage (Playwright or API tests):
+
+    from tests.support.live_server import live_service
+
+    def test_something(tmp_path):
+        with live_service(tmp_path, workers=2) as svc:
+            httpx.get(f"{svc.url}/api/health")      # svc.url == "http://127.0.0.1:<port>"
+            ...                                     # svc.viewer_port, svc.db_path, svc.proc
+
+`live_service` waits until `/api/health` answers (or raises `RuntimeError` with the server's log),
+and stops the server on exit. `svc.stop()` (SIGTERM, then SIGKILL) and `svc.kill()` (SIGKILL at once)
+may also be called inside the block; starting a second service on the same `db_path` is how a
+restart is tested. The server's output goes to `svc.log_path`.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import httpx
+
+__all__ = ["LiveService", "free_port", "live_service", "start_service"]
+
+_READY_TIMEOUT_S = 60.0
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that was free a moment ago."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@dataclass
+class LiveService:
+    """A running `ilcrc serve` process: its base URL, ports, database file and log."""
+
+    url: str
+    port: int
+    viewer_port: int
+    db_path: Path
+    log_path: Path
+    proc: subprocess.Popen[bytes]
+
+    def log(self) -> str:
+        """Everything the server printed so far."""
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, timeout: float = 15.0) -> int:
+        """SIGTERM and wait (SIGKILL after `timeout` seconds); the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        return self.proc.wait()
+
+    def kill(self) -> int:
+        """SIGKILL at once (a crash of the service process), then wait; the exit code."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        return self.proc.wait()
+
+
+def start_service(
+    tmp_path: Path,
+    *,
+    workers: int = 2,
+    db_path: Path | None = None,
+    extra_args: tuple[str, ...] = (),
+) -> LiveService:
+    """Start `python -m ilcrc.cli serve` on free ports and wait for `/api/health` (see module docstring)."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    db_path = db_path or tmp_path / "ilcrc.db"
+    port, viewer_port = free_port(), free_port()
+    log_path = tmp_path / f"serve-{port}.log"
+    env = {k: v for k, v in os.environ.items() if k != "ILCRC_DATABASE_URL"}
+    cmd = [
+        sys.executable, "-m", "ilcrc.cli", "serve",
+        "--host", "127.0.0.1", "--port", str(port),
+        "--viewer-port", str(viewer_port), "--db", str(db_path),
+        "--workers", str(workers), *extra_args,
+    ]  # fmt: skip
+    with log_path.open("wb") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+    svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, db_path, log_path, proc)
+    _wait_ready(svc)
+    return svc
+
+
+@contextmanager
+def live_service(
+    tmp_path: Path,
+    *,
+    workers: int = 2,
+    db_path: Path | None = None,
+    extra_args: tuple[str, ...] = (),
+) -> Iterator[LiveService]:
+    """`start_service(...)` as a context manager that stops the server on exit."""
+    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args)
+    try:
+        yield svc
+    finally:
+        svc.stop()
+
+
+def _wait_ready(svc: LiveService) -> None:
+    deadline = time.monotonic() + _READY_TIMEOUT_S
+    while time.monotonic() < deadline:
+        if svc.proc.poll() is not None:
+            raise RuntimeError(f"ilcrc serve exited with {svc.proc.returncode}:\n{svc.log()}")
+        try:
+            if httpx.get(f"{svc.url}/api/health", timeout=1.0).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.1)
+    svc.kill()
+    raise RuntimeError(f"ilcrc serve did not answer /api/health within {_READY_TIMEOUT_S} s:\n{svc.log()}")
