@@ -1,0 +1,57 @@
+// The REST client (docs/api.md): JSON in and out, errors as ApiError with the service's detail.
+
+export class ApiError extends Error {
+  constructor(status, detail) {
+    super(typeof detail === "string" ? detail : `request failed (${status})`);
+    this.status = status;
+    this.detail = detail;
+  }
+}
+
+async function request(method, path, body) {
+  const init = { method, headers: {} };
+  if (body !== undefined) {
+    init.headers["Content-Type"] = "application/json";
+    init.body = JSON.stringify(body);
+  }
+  const res = await fetch(`/api${path}`, init);
+  if (res.status === 204) return null;
+  const text = await res.text();
+  let data = null;
+  try { data = text ? JSON.parse(text) : null; } catch { data = text; }
+  if (!res.ok) throw new ApiError(res.status, data && data.detail !== undefined ? data.detail : data);
+  return data;
+}
+
+const query = (params) => {
+  const q = new URLSearchParams();
+  for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== null && v !== "") q.set(k, v);
+  const s = q.toString();
+  return s ? `?${s}` : "";
+};
+
+export const api = {
+  health: () => request("GET", "/health"),
+  schemes: () => request("GET", "/schemes"),
+  runs: (params = {}) => request("GET", `/runs${query(params)}`),
+  run: (id) => request("GET", `/runs/${id}`),
+  metrics: (id) => request("GET", `/runs/${id}/metrics`),
+  trial: (id, k) => request("GET", `/runs/${id}/trials/${k}`),
+  launch: (body) => request("POST", "/runs", body),
+  patch: (id, body) => request("PATCH", `/runs/${id}`, body),
+  cancel: (id) => request("POST", `/runs/${id}/cancel`),
+  remove: (id) => request("DELETE", `/runs/${id}`),
+  design: (spec) => request("POST", "/designs", { spec }),
+  exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
+  eventsUrl: (id) => `/api/runs/${id}/events`,
+};
+
+/** A 422 detail as [{field: "weights.q1", msg}] with the "body"/"spec" prefix removed. */
+export function fieldErrors(detail) {
+  if (!Array.isArray(detail)) return [{ field: "", msg: String(detail ?? "request failed") }];
+  return detail.map((d) => {
+    const loc = (d.loc || []).map(String);
+    while (loc.length && (loc[0] === "body" || loc[0] === "spec")) loc.shift();
+    return { field: loc.join("."), msg: d.msg || String(d) };
+  });
+}

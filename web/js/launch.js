@@ -1,0 +1,344 @@
+// The launch panel, built from GET /api/schemes; the service's 422 messages land beside their fields.
+
+import { api, ApiError, fieldErrors } from "./api.js";
+import { el, fmt, schemeKey, toast } from "./ui.js";
+import { upsert, watch, setState } from "./store.js";
+
+const LOG_MIN = -6, LOG_MAX = 6;
+const CHOICE_TEXT = {
+  mode: { ilc: "ILC", rc: "RC" },
+  models: { 1: "1", 2: "2" },
+  error_path: { current: "current", previous: "previous" },
+};
+const CHOICE_HELP = {
+  mode: { ilc: "plant reset to its initial state between trials", rc: "no reset: periods follow each other" },
+  models: { 2: "Φ plus a second model in the estimator (§3)", 1: "one internal model (§4)" },
+  error_path: { current: "current-error feedback, D_w = 1", previous: "previous-error feedforward, D_w = 0" },
+};
+const CHOICE_LABEL = { mode: "Mode", models: "Internal models", error_path: "Error path" };
+
+let form, catalog;
+const fields = new Map(); // wire path ("weights.q1") -> {input, error}
+let cloneBase = null; // spec of a cloned run: fields the form does not show are kept
+
+export function buildLaunch(cat) {
+  catalog = cat;
+  form = document.getElementById("launch-form");
+  form.replaceChildren(
+    schemeFieldset(),
+    weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
+    weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
+    simulationFieldset(),
+    labelFieldset(),
+    el("p.clone-note", { id: "clone-note", hidden: true }),
+    el("p.form-error", { id: "form-error", role: "alert" }),
+    el("div.buttons",
+      {},
+      el("button.primary", { type: "submit", id: "launch-btn" }, "Launch run"),
+      el("button", { type: "button", id: "paper-btn", onclick: launchPaperSet,
+        title: "Launch the seven variants of Figures 15–21 with their default weights, then compare them" },
+      "Run the paper set (7)")),
+  );
+  form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
+  form.addEventListener("change", (ev) => { if (ev.target.name in CHOICE_TEXT) onSchemeChange(true); });
+  onSchemeChange(true);
+}
+
+// ---- building ----
+
+function register(path, input, container) {
+  const error = el("p.field-error", { id: `err-${path.replace(/\./g, "-")}`, role: "alert" });
+  container.append(error);
+  if (input) input.setAttribute("aria-describedby", error.id);
+  fields.set(path, { input, error });
+}
+
+function schemeFieldset() {
+  const fs = el("fieldset.scheme", {}, el("legend", {}, "Scheme"));
+  for (const [name, options] of Object.entries(catalog.choices)) {
+    const group = el("div.choice", { role: "radiogroup", "aria-label": CHOICE_LABEL[name] },
+      el("span.choice-label", {}, CHOICE_LABEL[name]));
+    options.forEach((value, i) => {
+      const id = `f-${name}-${value}`;
+      group.append(el("label.seg", { for: id, title: CHOICE_HELP[name][value] },
+        el("input", { type: "radio", name, id, value: String(value), checked: i === 0 }),
+        el("span", {}, CHOICE_TEXT[name][value])));
+    });
+    fs.append(group);
+  }
+  fs.append(el("p.variant", { id: "variant-line", "aria-live": "polite" }));
+  register("scheme", fs.querySelector("input"), fs);
+  return fs;
+}
+
+function logInput(group, name) {
+  const meta = catalog.parameters[name] || {};
+  const id = `f-${group}-${name}`;
+  const text = el("input.num", { id, name: `${group}.${name}`, type: "text", inputmode: "decimal",
+    autocomplete: "off", spellcheck: "false" });
+  const slider = el("input.slider", { type: "range", min: LOG_MIN, max: LOG_MAX, step: 0.1,
+    "aria-label": `${name}, log10 scale`, tabindex: "-1" });
+  slider.addEventListener("input", () => { text.value = fmt(10 ** Number(slider.value), 3); });
+  text.addEventListener("input", () => syncSlider(text, slider));
+  text.slider = slider;
+  const row = el("div.row.log", { dataset: { field: `${group}.${name}` } },
+    el("label", { for: id, title: meta.description }, name),
+    slider, text,
+    el("span.help", {}, meta.description || ""));
+  register(`${group}.${name}`, text, row);
+  return row;
+}
+
+function syncSlider(text, slider) {
+  const v = Number(text.value);
+  if (v > 0) slider.value = String(Math.log10(v));
+}
+
+function setLog(path, value) {
+  const { input } = fields.get(path);
+  input.value = String(value);
+  syncSlider(input, input.slider);
+}
+
+function weightsFieldset(group, title, names) {
+  const fs = el("fieldset", { id: `fs-${group}` },
+    el("legend", {}, title, " ", el("span.help", {}, "log scale, > 0")));
+  for (const n of names) fs.append(logInput(group, n));
+  if (group === "weights") {
+    fs.append(el("button.link", { type: "button", onclick: () => applyDefaults() }, "reset to the variant's defaults"));
+  }
+  return fs;
+}
+
+function plainInput(path, label, attrs, help = "") {
+  const id = `f-${path.replace(/\./g, "-")}`;
+  const input = el("input.num", { id, name: path, type: "text", inputmode: "decimal", autocomplete: "off", ...attrs });
+  const row = el("div.row", { dataset: { field: path } }, el("label", { for: id }, label), input,
+    help ? el("span.help", {}, help) : null);
+  register(path, input, row);
+  return row;
+}
+
+function simulationFieldset() {
+  const d = catalog.defaults;
+  const axes = el("div.row", { dataset: { field: "axes" }, role: "group", "aria-label": "Axes" },
+    el("span.label", {}, "Axes"),
+    ...["x", "y", "z"].map((a) => el("label.check", {},
+      el("input", { type: "checkbox", name: "axis", value: a, checked: d.axes.includes(a) }), a.toUpperCase())));
+  register("axes", axes.querySelector("input"), axes);
+  return el("fieldset", {}, el("legend", {}, "Simulation"),
+    plainInput("trials", "Trials", { value: String(d.trials), inputmode: "numeric" }, `1 … ${catalog.limits.trials}`),
+    axes,
+    plainInput("noise.std", "Noise σ", { value: String(d.noise.std) }, "measurement noise on y (m)"),
+    plainInput("noise.seed", "Noise seed", { value: String(d.noise.seed), inputmode: "numeric" }),
+    plainInput("true_plant.gain", "Plant gain", { value: String(d.true_plant.gain) }, "true C, D = gain × model"),
+    plainInput("true_plant.pole_scale", "Pole shift", { value: String(d.true_plant.pole_scale) }, "true poles × (1 + shift)"));
+}
+
+function labelFieldset() {
+  return el("fieldset", {}, el("legend", {}, "Label"),
+    plainInput("name", "Name", { inputmode: "text", placeholder: "defaults to the scheme" }),
+    plainInput("tags", "Tags", { inputmode: "text", placeholder: "comma-separated" }));
+}
+
+// ---- scheme and defaults ----
+
+function currentScheme() {
+  const v = (name) => form.querySelector(`input[name="${name}"]:checked`)?.value;
+  return { mode: v("mode"), models: Number(v("models")), error_path: v("error_path") };
+}
+
+const variantOf = (scheme) => catalog.variants.find((x) => x.key === schemeKey(scheme));
+
+function isImpossible(s) {
+  return catalog.impossible.some((x) => x.mode === s.mode && x.models === s.models && x.error_path === s.error_path);
+}
+
+function onSchemeChange(resetWeights) {
+  const s = currentScheme();
+  // the impossible combination is not offered: disable it and move to the possible one
+  for (const ep of catalog.choices.error_path) {
+    const radio = form.querySelector(`#f-error_path-${ep}`);
+    const impossible = isImpossible({ ...s, error_path: ep });
+    radio.disabled = impossible;
+    radio.closest("label").title = impossible
+      ? "RC with one model is the explicit current-error loop of §4.1: previous-error is not possible"
+      : CHOICE_HELP.error_path[ep];
+    if (impossible && radio.checked) form.querySelector(`#f-error_path-current`).checked = true;
+  }
+  const v = variantOf(currentScheme());
+  document.getElementById("variant-line").textContent = v ? `§${v.section} · Fig. ${v.figure}: ${v.title}` : "";
+  for (const name of ["qo1", "qo2", "ro"]) {
+    const used = v && v.uses_observer.includes(name);
+    const { input } = fields.get(`observer.${name}`);
+    input.disabled = !used;
+    input.slider.disabled = !used;
+    input.closest(".row").classList.toggle("unused", !used);
+    input.title = used ? "" : "not used by this scheme's design";
+  }
+  if (resetWeights) applyDefaults();
+}
+
+function applyDefaults() {
+  const v = variantOf(currentScheme());
+  if (!v) return;
+  for (const [k, val] of Object.entries(v.weights)) setLog(`weights.${k}`, val);
+  for (const [k, val] of Object.entries(v.observer)) setLog(`observer.${k}`, val);
+}
+
+// ---- reading the form ----
+
+/** A number where the text is one; otherwise the raw text, so the service names the problem. */
+const num = (text) => (text.trim() !== "" && Number.isFinite(Number(text)) ? Number(text) : text.trim());
+const value = (path) => num(fields.get(path).input.value);
+
+function readSpec() {
+  const scheme = currentScheme();
+  const v = variantOf(scheme);
+  const spec = structuredClone(cloneBase || {});
+  spec.scheme = scheme;
+  spec.weights = Object.fromEntries(["q1", "q2", "r"].map((k) => [k, value(`weights.${k}`)]));
+  spec.observer = Object.fromEntries(["qo1", "qo2", "ro"].map((k) =>
+    [k, v && v.uses_observer.includes(k) ? value(`observer.${k}`) : v ? v.observer[k] : 1]));
+  spec.trials = value("trials");
+  spec.noise = { std: value("noise.std"), seed: value("noise.seed") };
+  spec.true_plant = { gain: value("true_plant.gain"), pole_scale: value("true_plant.pole_scale") };
+  const axes = [...form.querySelectorAll('input[name="axis"]:checked')].map((x) => x.value);
+  if (axes.length === 3 && !(cloneBase && cloneBase.axes)) delete spec.axes;
+  else spec.axes = Object.fromEntries(axes.map((a) => [a, (cloneBase?.axes || {})[a] || {}]));
+  return spec;
+}
+
+function readLabel() {
+  const name = fields.get("name").input.value.trim();
+  const tags = fields.get("tags").input.value.split(",").map((t) => t.trim()).filter(Boolean);
+  return { ...(name ? { name } : {}), tags };
+}
+
+// ---- errors ----
+
+function clearErrors() {
+  for (const { input, error } of fields.values()) {
+    error.textContent = "";
+    input?.removeAttribute("aria-invalid");
+  }
+  document.getElementById("form-error").textContent = "";
+}
+
+/** The registered field whose path is the longest prefix of `path` (per-axis paths fall back to the run's). */
+function fieldFor(path) {
+  const parts = path.split(".").filter(Boolean);
+  const candidates = [parts];
+  if (parts[0] === "axes" && parts.length > 2) candidates.push(parts.slice(2));
+  for (const p of candidates) {
+    for (let n = p.length; n > 0; n--) {
+      const key = p.slice(0, n).join(".");
+      if (fields.has(key)) return { key, rest: p.slice(n).join(".") };
+    }
+  }
+  return null;
+}
+
+function showErrors(err) {
+  if (!(err instanceof ApiError) || err.status !== 422) {
+    document.getElementById("form-error").textContent = err.message || String(err);
+    return;
+  }
+  let first = null;
+  for (const { field, msg } of fieldErrors(err.detail)) {
+    const hit = fieldFor(field);
+    if (!hit) {
+      document.getElementById("form-error").append(`${field || "request"}: ${msg}. `);
+      continue;
+    }
+    const f = fields.get(hit.key);
+    // a union (number or list) reports one message per branch: keep the first per field
+    if (!f.error.textContent) f.error.textContent = msg;
+    f.input?.setAttribute("aria-invalid", "true");
+    first = first || f.input;
+  }
+  first?.focus();
+}
+
+// ---- launching ----
+
+async function launchOne() {
+  clearErrors();
+  const btn = document.getElementById("launch-btn");
+  btn.disabled = true;
+  try {
+    const run = await api.launch({ spec: readSpec(), ...readLabel() });
+    upsert(run);
+    watch(run.id, true);
+    toast(`Launched run #${run.id} ${run.name}`);
+  } catch (err) {
+    showErrors(err);
+  } finally {
+    btn.disabled = false;
+  }
+}
+
+async function launchPaperSet() {
+  clearErrors();
+  const btn = document.getElementById("paper-btn");
+  btn.disabled = true;
+  const d = catalog.defaults;
+  try {
+    const ids = [];
+    for (const v of catalog.variants) {
+      const run = await api.launch({
+        spec: { scheme: v.scheme, weights: v.weights, observer: v.observer, trials: d.trials },
+        name: `fig${v.figure} ${v.key}`, tags: ["paper"], notes: `§${v.section}, Fig. ${v.figure}: ${v.title}`,
+      });
+      upsert(run);
+      watch(run.id);
+      ids.push(run.id);
+    }
+    toast(`Launched the paper set: runs #${ids[0]}–#${ids.at(-1)}`);
+    setState({ view: "compare", selected: ids, preset: "ilc-rc" });
+  } catch (err) {
+    showErrors(err);
+  } finally {
+    btn.disabled = false;
+  }
+}
+
+// ---- cloning ----
+
+/** Fill the panel from a run; fields the panel does not show (plant, reference…) are kept as they were. */
+export function cloneIntoForm(run) {
+  clearErrors();
+  const spec = run.spec || {};
+  cloneBase = structuredClone(spec);
+  const s = spec.scheme || run.scheme;
+  for (const name of Object.keys(CHOICE_TEXT)) {
+    const radio = form.querySelector(`#f-${name}-${s[name]}`);
+    if (radio) radio.checked = true;
+  }
+  onSchemeChange(true);
+  for (const [k, val] of Object.entries(spec.weights || {})) if (typeof val === "number") setLog(`weights.${k}`, val);
+  for (const [k, val] of Object.entries(spec.observer || {})) if (typeof val === "number") setLog(`observer.${k}`, val);
+  const set = (path, val) => { if (val !== undefined && val !== null) fields.get(path).input.value = String(val); };
+  set("trials", spec.trials);
+  set("noise.std", spec.noise?.std);
+  set("noise.seed", spec.noise?.seed);
+  set("true_plant.gain", spec.true_plant?.gain);
+  set("true_plant.pole_scale", spec.true_plant?.pole_scale);
+  set("name", `${run.name} (clone)`);
+  set("tags", (run.tags || []).join(", "));
+  const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
+  for (const box of form.querySelectorAll('input[name="axis"]')) box.checked = axes.includes(box.value);
+  const note = document.getElementById("clone-note");
+  note.hidden = false;
+  note.replaceChildren(`Cloned from run #${run.id}; its other settings are kept. `,
+    el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
+  fields.get("weights.q1").input.focus();
+  toast(`Run #${run.id} copied into the launch panel: edit and launch`);
+}
+
+function clearClone() {
+  cloneBase = null;
+  document.getElementById("clone-note").hidden = true;
+  fields.get("name").input.value = "";
+  fields.get("tags").input.value = "";
+}

@@ -1,0 +1,145 @@
+// Shared state: the runs the service knows, the selection, the view state mirrored in the URL,
+// and live progress from the SSE streams.
+
+import { api } from "./api.js";
+
+const FINAL = new Set(["done", "failed", "cancelled"]);
+const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
+const LIST_LIMIT = 200;
+
+export const store = {
+  catalog: null,
+  health: null,
+  runs: new Map(),
+  count: 0,
+  // view state (in the URL)
+  view: "runs",
+  selected: [],
+  axis: "all",
+  scale: "log",
+  preset: "",
+  runId: null,
+  trial: null,
+  /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
+  events: {},
+};
+
+const listeners = new Map();
+export function on(topic, fn) {
+  if (!listeners.has(topic)) listeners.set(topic, new Set());
+  listeners.get(topic).add(fn);
+}
+export function emit(topic, payload) {
+  for (const fn of listeners.get(topic) || []) fn(payload);
+}
+
+export const isActive = (run) => run && !FINAL.has(run.status);
+
+// ---- URL ----
+
+export function readUrl() {
+  const q = new URLSearchParams(location.search);
+  store.view = ["runs", "compare", "run"].includes(q.get("view")) ? q.get("view") : "runs";
+  store.selected = (q.get("runs") || "").split(",").map(Number).filter((n) => n > 0);
+  store.axis = ["all", "x", "y", "z"].includes(q.get("axis")) ? q.get("axis") : "all";
+  store.scale = q.get("scale") === "linear" ? "linear" : "log";
+  store.preset = q.get("preset") || "";
+  store.runId = Number(q.get("run")) || null;
+  store.trial = Number(q.get("trial")) || null;
+}
+
+export function writeUrl() {
+  const q = new URLSearchParams();
+  q.set("view", store.view);
+  if (store.selected.length) q.set("runs", store.selected.join(","));
+  if (store.axis !== "all") q.set("axis", store.axis);
+  if (store.scale !== "log") q.set("scale", store.scale);
+  if (store.preset) q.set("preset", store.preset);
+  if (store.runId) q.set("run", store.runId);
+  if (store.trial) q.set("trial", store.trial);
+  const url = `${location.pathname}?${q}`;
+  if (url !== location.pathname + location.search) history.replaceState(null, "", url);
+}
+
+export function setState(patch) {
+  Object.assign(store, patch);
+  writeUrl();
+  emit("state", patch);
+}
+
+// ---- runs list ----
+
+export async function refreshRuns() {
+  const page = await api.runs({ sort: "-created_at", limit: LIST_LIMIT });
+  const seen = new Set();
+  for (const run of page.data) {
+    seen.add(run.id);
+    const old = store.runs.get(run.id);
+    // SSE may be ahead of the list: keep the larger progress
+    if (old && isActive(run) && old.progress && old.progress.trial > run.progress.trial) run.progress = old.progress;
+    store.runs.set(run.id, run);
+    if (isActive(run) && run.status === "running") watch(run.id);
+  }
+  for (const id of [...store.runs.keys()]) if (!seen.has(id)) store.runs.delete(id);
+  store.count = page.count;
+  emit("runs");
+  schedulePoll();
+}
+
+export function upsert(run) {
+  store.runs.set(run.id, run);
+  emit("runs");
+  emit("run", run.id);
+  schedulePoll();
+}
+
+export function forget(id) {
+  store.runs.delete(id);
+  store.selected = store.selected.filter((x) => x !== id);
+  unwatch(id);
+  writeUrl();
+  emit("runs");
+}
+
+let pollTimer = null;
+function schedulePoll() {
+  if (pollTimer) return;
+  const active = [...store.runs.values()].some(isActive);
+  if (!active) return;
+  pollTimer = setTimeout(async () => {
+    pollTimer = null;
+    try { await refreshRuns(); } catch { schedulePoll(); }
+  }, 1500);
+}
+
+// ---- SSE ----
+
+const streams = new Map();
+
+/** Follow a run's event stream; `force` opens it even when MAX_STREAMS are open (a run just launched). */
+export function watch(id, force = false) {
+  if (streams.has(id) || (!force && streams.size >= MAX_STREAMS)) return;
+  const source = new EventSource(api.eventsUrl(id));
+  streams.set(id, source);
+  source.addEventListener("progress", (ev) => {
+    const data = JSON.parse(ev.data);
+    store.events[id] = (store.events[id] || 0) + 1;
+    const run = store.runs.get(id);
+    if (run) {
+      run.progress = { trial: data.trial, trials: data.trials };
+      if (run.status === "queued") run.status = "running";
+    }
+    emit("progress", { id, ...data });
+  });
+  const finish = async () => {
+    unwatch(id);
+    try { upsert(await api.run(id)); } catch { /* deleted meanwhile */ }
+  };
+  for (const name of ["done", "failed", "cancelled"]) source.addEventListener(name, finish);
+  source.onerror = () => { if (source.readyState === EventSource.CLOSED) unwatch(id); };
+}
+
+function unwatch(id) {
+  const s = streams.get(id);
+  if (s) { s.close(); streams.delete(id); }
+}

@@ -1,0 +1,81 @@
+// Small DOM and formatting helpers shared by the views.
+
+/** el("td.num", {title: "x"}, child, ...): a tag with optional classes, attributes and children. */
+export function el(spec, attrs = {}, ...children) {
+  const [tag, ...classes] = spec.split(".");
+  const node = document.createElement(tag || "div");
+  if (classes.length) node.className = classes.join(" ");
+  for (const [k, v] of Object.entries(attrs || {})) {
+    if (v === undefined || v === null || v === false) continue;
+    if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
+    else if (k === "dataset") Object.assign(node.dataset, v);
+    else if (k in node && typeof v !== "string") node[k] = v;
+    else node.setAttribute(k, v === true ? "" : v);
+  }
+  for (const c of children.flat()) if (c !== null && c !== undefined && c !== false) node.append(c);
+  return node;
+}
+
+export const fmt = (v, digits = 3) => {
+  if (v === null || v === undefined || Number.isNaN(v)) return "–";
+  if (v === 0) return "0";
+  const a = Math.abs(v);
+  return a >= 1e4 || a < 1e-3 ? v.toExponential(digits - 1) : Number(v.toPrecision(digits)).toString();
+};
+
+export const schemeKey = (s) => `${s.mode}-${s.models}-${s.error_path}`;
+
+export const schemeShort = (s) =>
+  `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`;
+
+export function weightsText(spec) {
+  const w = spec.weights || {};
+  const o = spec.observer || {};
+  const parts = ["q1", "q2", "r"].filter((k) => k in w).map((k) => `${k}=${fmt(w[k], 2)}`);
+  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => `${k}=${fmt(o[k], 2)}`);
+  return [...parts, ...obs].join(" ") || "defaults";
+}
+
+export function timeText(iso) {
+  if (!iso) return "–";
+  const d = new Date(iso);
+  const today = new Date().toDateString() === d.toDateString();
+  return today ? d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", second: "2-digit" })
+    : d.toLocaleString([], { dateStyle: "short", timeStyle: "short" });
+}
+
+let toastTimer;
+export function toast(text, kind = "info") {
+  const t = document.getElementById("toast");
+  t.textContent = text;
+  t.className = `toast show ${kind}`;
+  clearTimeout(toastTimer);
+  toastTimer = setTimeout(() => { t.className = "toast"; }, 4000);
+}
+
+/** Calls fn at most once per `ms`, always with the latest arguments, trailing call included. */
+export function throttle(fn, ms) {
+  let last = 0, timer = null, args = null;
+  return (...a) => {
+    args = a;
+    const wait = last + ms - Date.now();
+    if (wait <= 0 && !timer) { last = Date.now(); fn(...args); return; }
+    if (!timer) timer = setTimeout(() => { timer = null; last = Date.now(); fn(...args); }, Math.max(wait, 0));
+  };
+}
+
+export const PLOT_CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+
+export function plotLayout(extra = {}) {
+  return {
+    margin: { l: 58, r: 12, t: 28, b: 38 },
+    font: { family: "system-ui, sans-serif", size: 11, color: "#1d2733" },
+    paper_bgcolor: "#fff",
+    plot_bgcolor: "#fff",
+    legend: { orientation: "h", y: -0.22, font: { size: 10 } },
+    hovermode: "closest",
+    ...extra,
+  };
+}
+
+export const AXIS_COLORS = { x: "#1f77b4", y: "#2ca02c", z: "#d62728" };
