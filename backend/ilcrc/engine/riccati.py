@@ -78,6 +78,12 @@ def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarr
     gk = 0.5 * (gk + gk.T)
     hk = q.copy()
     eye = np.eye(n)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _sda_iterate(ak, gk, hk, eye)
+
+
+def _sda_iterate(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, eye: np.ndarray) -> np.ndarray | None:
+    n = ak.shape[0]
     for _ in range(_SDA_MAX_ITER):
         w = eye + gk @ hk
         try:
@@ -90,7 +96,7 @@ def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarr
         gk = 0.5 * (gk + gk.T)
         ak = ak @ w_a
         h_next = 0.5 * (h_next + h_next.T)
-        if not np.all(np.isfinite(h_next)):
+        if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
             return None
         change = np.linalg.norm(h_next - hk) / max(1.0, np.linalg.norm(h_next))
         hk = h_next

@@ -1,0 +1,47 @@
+"""The Riccati solver: residuals, agreement with scipy, and clear failures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+from ilcrc.engine import design_axes
+from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr
+
+
+def test_gain_matches_scipy_on_random_systems(rng: np.random.Generator) -> None:
+    for _ in range(10):
+        n, p = rng.integers(2, 7), rng.integers(1, 3)
+        a = rng.normal(size=(n, n)) * 0.6
+        b = rng.normal(size=(n, p))
+        q = np.diag(rng.uniform(0.1, 10, n))
+        r = np.diag(rng.uniform(0.1, 10, p))
+        sol = dlqr(a, b, q, r)
+        x = linalg.solve_discrete_are(a, b, q, r)
+        k = np.linalg.solve(r + b.T @ x @ b, b.T @ x @ a)
+        assert sol.residual <= RESIDUAL_TOL
+        np.testing.assert_allclose(sol.k, k, rtol=1e-8, atol=1e-10)
+        assert np.max(np.abs(np.linalg.eigvals(a - b @ sol.k))) < 1
+
+
+@pytest.mark.parametrize("mode,models", [("ilc", 2), ("rc", 2), ("rc", 1), ("ilc", 1)])
+def test_gantry_designs_have_small_dare_residuals(mode: str, models: int) -> None:
+    (_, des), = design_axes({"scheme": {"mode": mode, "models": models, "error_path": "current"}, "axes": {"x": {}}})
+    for name, sol in des.lqr.items():
+        assert sol.residual <= RESIDUAL_TOL, name
+        assert np.all(np.isfinite(sol.k))
+
+
+def test_residual_is_recomputed_not_trusted() -> None:
+    a, b, q, r = np.array([[1.1]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]])
+    sol = dlqr(a, b, q, r)
+    assert dare_residual(a, b, q, r, sol.x) == pytest.approx(sol.residual)
+    assert dare_residual(a, b, q, r, sol.x + 0.1) > 1e-3
+
+
+def test_unstabilisable_pair_raises() -> None:
+    a = np.diag([1.2, 0.5])
+    b = np.array([[0.0], [1.0]])  # the unstable mode is not reachable
+    with pytest.raises(RiccatiError):
+        dlqr(a, b, np.eye(2), np.eye(1))
