@@ -1,0 +1,87 @@
+"""The viewer's server: one viser server, one session per browser tab, one playback ticker."""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import concurrent.futures
+import logging
+import threading
+import time
+
+import viser
+
+from .link import requested_view
+from .scene import build_static_scene
+from .session import Session
+from .source import RunSource, TrialCache
+
+FPS = 30.0
+CAMERA_POSITION = (1.45, -1.35, 1.10)
+CAMERA_LOOK_AT = (0.0, -0.05, 0.40)
+
+
+class ViewerHandle:
+    """A running viewer: its port, its sessions, its achieved frame rate, and `stop()`."""
+
+    def __init__(self, source: RunSource, *, host: str, port: int) -> None:
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.port: int = self.server.get_port()
+        self._cache = TrialCache(source)
+        self._sessions: dict[int, Session] = {}
+        self._lock = threading.Lock()
+        self._ticks: collections.deque[float] = collections.deque(maxlen=int(2 * FPS))
+        self.server.initial_camera.position = CAMERA_POSITION
+        self.server.initial_camera.look_at = CAMERA_LOOK_AT
+        self.server.gui.configure_theme(control_layout="collapsible", show_share_button=False)
+        build_static_scene(self.server.scene)
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        self._ticker: concurrent.futures.Future[None] = asyncio.run_coroutine_threadsafe(
+            self._tick_forever(), self.server.get_event_loop()
+        )
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        session = Session(client, self._cache, requested_view(self.server, client))
+        with self._lock:
+            self._sessions[client.client_id] = session
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._sessions.pop(client.client_id, None)
+
+    async def _tick_forever(self) -> None:
+        """Advance every session's playback FPS times a second, on viser's event loop."""
+        last = time.perf_counter()
+        while True:
+            await asyncio.sleep(max(0.0, last + 1.0 / FPS - time.perf_counter()))
+            now = time.perf_counter()
+            with self._lock:
+                sessions = tuple(self._sessions.values())
+            for session in sessions:
+                try:
+                    session.tick(now - last)
+                except Exception:  # one broken tab must not stop the others' playback
+                    logging.getLogger(__name__).exception("viewer tick failed")
+            self._ticks.append(now)
+            last = now
+
+    def sessions(self) -> dict[int, Session]:
+        """The connected tabs' sessions by viser client id."""
+        with self._lock:
+            return dict(self._sessions)
+
+    def frame_rate(self) -> float:
+        """Ticks per second achieved over the last two seconds (0 before two ticks)."""
+        ticks = tuple(self._ticks)
+        return (len(ticks) - 1) / (ticks[-1] - ticks[0]) if len(ticks) > 1 and ticks[-1] > ticks[0] else 0.0
+
+    def stop(self) -> None:
+        """Stop the ticker and the viser server."""
+        self._ticker.cancel()
+        self.server.stop()
+
+
+def start_viewer(source: RunSource, *, host: str = "127.0.0.1", port: int = 8080) -> ViewerHandle:
+    """Start the 3D view on host:port (0: any free port) in viser's own threads and return its handle."""
+    return ViewerHandle(source, host=host, port=port)

@@ -1,0 +1,148 @@
+"""One browser tab: its GUI controls, its moving parts, and the trial it plays."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import viser
+
+from .link import ViewRequest
+from .playback import Clock, Frames
+from .rig import MovingParts
+from .source import TrialCache
+
+NO_RUNS = "(no finished runs)"
+
+
+class Session:
+    """Per-client state. GUI callbacks run on viser's thread pool; `tick` on its event loop."""
+
+    def __init__(self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest) -> None:
+        self.client = client
+        self._cache = cache
+        self._lock = threading.Lock()
+        self._runs: dict[str, dict[str, Any]] = {}
+        self.frames: Frames | None = None
+        self.clock = Clock(samples=1, dt=1.0)
+        self._shown: int | None = None
+        self._loaded_run: int | None = None
+        self.frames_sent = 0
+        with client.atomic():
+            self.parts = MovingParts(client.scene)
+            self._build_gui()
+        self.refresh_runs(prefer=request.run)
+        if self.run_id is not None:
+            self.show(self.run_id, request.trial or 1)
+        self._wire()
+
+    # --- GUI -------------------------------------------------------------------------------
+
+    def _build_gui(self) -> None:
+        gui = self.client.gui
+        gui.add_markdown("**ilcrc** · gantry pick-and-place")
+        self.run_menu = gui.add_dropdown("Run", (NO_RUNS,))
+        self.trial_slider = gui.add_slider("Trial", min=1, max=2, step=1, initial_value=1)
+        self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
+        self.speed_slider = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
+        self.loop_box = gui.add_checkbox("Loop", initial_value=True)
+        self.ghost_box = gui.add_checkbox("Compare with trial 1", initial_value=False)
+        self.status = gui.add_markdown("")
+        self.refresh_button = gui.add_button("Refresh runs", icon=viser.Icon.REFRESH)
+
+    def _wire(self) -> None:
+        """Connect the controls, once the first trial is shown."""
+        self.run_menu.on_update(lambda _: self._on_run())
+        self.trial_slider.on_update(lambda _: self._on_trial())
+        self.play_button.on_click(lambda _: self.set_playing(not self.clock.playing))
+        self.speed_slider.on_update(lambda _: setattr(self.clock, "speed", float(self.speed_slider.value)))
+        self.loop_box.on_update(lambda _: setattr(self.clock, "loop", bool(self.loop_box.value)))
+        self.ghost_box.on_update(lambda _: self._on_ghost())
+        self.refresh_button.on_click(lambda _: self.refresh_runs(prefer=self.run_id))
+
+    def refresh_runs(self, *, prefer: int | None) -> None:
+        """Re-read the finished runs into the run selector, keeping `prefer` selected if present."""
+        runs = self._cache.list_runs()
+        self._runs = {f"#{run['id']} {run['name']}": run for run in sorted(runs, key=lambda r: -int(r["id"]))}
+        options = tuple(self._runs) or (NO_RUNS,)
+        chosen = next((label for label, run in self._runs.items() if run["id"] == prefer), options[0])
+        self.run_menu.options = options
+        self.run_menu.value = chosen
+        self.run_menu.disabled = not self._runs
+
+    @property
+    def run_id(self) -> int | None:
+        """Id of the run chosen in the selector."""
+        run = self._runs.get(self.run_menu.value)
+        return int(run["id"]) if run else None
+
+    def _on_run(self) -> None:
+        if self.run_id is not None and (self.frames is None or self._loaded_run != self.run_id):
+            self.show(self.run_id, 1)
+
+    def _on_trial(self) -> None:
+        if self.run_id is not None and self.frames is not None and self.frames.signals.trial != self.trial_slider.value:
+            self.show(self.run_id, int(self.trial_slider.value))
+
+    def _on_ghost(self) -> None:
+        self.parts.ghost.visible = bool(self.ghost_box.value)
+        self._shown = None
+
+    def set_playing(self, playing: bool) -> None:
+        """Play or pause, and relabel the button."""
+        self.clock.playing = playing
+        self.play_button.label = "Pause" if playing else "Play"
+        self.play_button.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY
+
+    # --- loading and playing -------------------------------------------------------------
+
+    def show(self, run_id: int, trial: int) -> None:
+        """Load trial `trial` (1-based) of run `run_id` and play it from its start."""
+        try:
+            signals = self._cache.get(run_id, trial)
+            frames = Frames.of(signals, self._cache.get(run_id, 1))
+        except (LookupError, ValueError) as exc:
+            self.client.add_notification("Cannot show this trial", str(exc), color="red", auto_close_seconds=5.0)
+            return
+        with self._lock:
+            self.frames, self._loaded_run = frames, run_id
+            self.clock = Clock(samples=signals.samples, dt=signals.dt)
+            self.clock.speed = float(self.speed_slider.value)
+            self.clock.loop = bool(self.loop_box.value)
+            self._shown = None
+        self.set_playing(True)
+        self._sync_controls(run_id, signals.trial, signals.trials)
+        self.status.content = f"Trial {signals.trial} of {signals.trials} · MSE {signals.mse:.3g} m²"
+        self.parts.paths.draw(frames.reference, frames.tip)
+        self.draw(0)
+
+    def _sync_controls(self, run_id: int, trial: int, trials: int) -> None:
+        label = next((label for label, run in self._runs.items() if int(run["id"]) == run_id), None)
+        if label is not None and self.run_menu.value != label:
+            self.run_menu.value = label
+        self.trial_slider.max = max(trials, 2)
+        self.trial_slider.value = trial
+
+    def tick(self, wall: float) -> None:
+        """Advance the clock by `wall` seconds and redraw if the sample changed."""
+        with self._lock:
+            sample = self.clock.advance(wall)
+            if self.frames is None or sample == self._shown:
+                return
+            self._shown = sample
+        self.draw(sample)
+
+    def draw(self, sample: int) -> None:
+        """Pose every moving part for `sample`, as one atomic update."""
+        frames = self.frames
+        if frames is None:
+            return
+        parts = self.parts
+        with self.client.atomic():
+            parts.gantry.move(frames.tip[sample])
+            if parts.ghost.visible:
+                parts.ghost.move(frames.ghost[sample])
+            parts.payload.position = tuple(frames.payload[sample])
+            parts.conveyor.shift(frames.belt[sample])
+            parts.error.text = f"e = {frames.error_mm[sample]:.2f} mm"
+        self.frames_sent += 1
