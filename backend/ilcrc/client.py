@@ -1,0 +1,106 @@
+"""A small client of the ilcrc REST API (docs/api.md), used by `ilcrc submit | runs | show`.
+
+    from ilcrc.client import Client
+    with Client("http://127.0.0.1:8000") as api:
+        run = api.submit({"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}})
+        run = api.wait(run["id"])
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from types import TracebackType
+from typing import Any
+
+import httpx
+
+__all__ = ["Client", "ApiError", "FINISHED"]
+
+FINISHED = frozenset({"done", "failed", "cancelled"})
+
+
+class ApiError(Exception):
+    """A non-2xx answer: `status` and the server's `detail`."""
+
+    def __init__(self, status: int, detail: Any) -> None:
+        super().__init__(f"HTTP {status}: {detail}")
+        self.status = status
+        self.detail = detail
+
+
+class Client:
+    """Calls on one ilcrc service; every method returns the decoded JSON body."""
+
+    def __init__(self, base_url: str, *, timeout: float = 30.0) -> None:
+        self._http = httpx.Client(base_url=base_url.rstrip("/"), timeout=timeout)
+
+    def __enter__(self) -> Client:
+        return self
+
+    def __exit__(self, *exc: type[BaseException] | BaseException | TracebackType | None) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._http.close()
+
+    def _call(self, method: str, path: str, **kwargs: Any) -> Any:
+        response = self._http.request(method, f"/api{path}", **kwargs)
+        if response.is_error:
+            try:
+                detail = response.json().get("detail")
+            except ValueError:
+                detail = response.text
+            raise ApiError(response.status_code, detail)
+        return None if response.status_code == 204 else response.json()
+
+    def health(self) -> dict[str, Any]:
+        return self._call("GET", "/health")
+
+    def submit(self, spec: dict[str, Any], *, name: str | None = None, tags: list[str] | None = None) -> dict[str, Any]:
+        """Queue a run (202); the Run."""
+        body: dict[str, Any] = {"spec": spec, "tags": tags or []}
+        if name is not None:
+            body["name"] = name
+        return self._call("POST", "/runs", json=body)
+
+    def runs(self, **filters: Any) -> dict[str, Any]:
+        """`{"data": [Run], "count": n}`; filters: status, mode, models, error_path, tag, sort, limit, offset."""
+        return self._call("GET", "/runs", params={k: v for k, v in filters.items() if v is not None})
+
+    def run(self, run_id: int) -> dict[str, Any]:
+        return self._call("GET", f"/runs/{run_id}")
+
+    def metrics(self, run_id: int) -> dict[str, Any]:
+        return self._call("GET", f"/runs/{run_id}/metrics")
+
+    def trial(self, run_id: int, k: int) -> dict[str, Any]:
+        """Signals of trial k (1-based)."""
+        return self._call("GET", f"/runs/{run_id}/trials/{k}")
+
+    def cancel(self, run_id: int) -> dict[str, Any]:
+        return self._call("POST", f"/runs/{run_id}/cancel")
+
+    def delete(self, run_id: int) -> None:
+        self._call("DELETE", f"/runs/{run_id}")
+
+    def events(self, run_id: int) -> Iterator[tuple[str, dict[str, Any]]]:
+        """(event, data) pairs of the run's SSE stream, until its closing event."""
+        with self._http.stream("GET", f"/api/runs/{run_id}/events", timeout=None) as response:
+            if response.is_error:
+                response.read()
+                raise ApiError(response.status_code, response.json().get("detail"))
+            kind = "message"
+            for line in response.iter_lines():
+                if line.startswith("event:"):
+                    kind = line.removeprefix("event:").strip()
+                elif line.startswith("data:"):
+                    yield kind, json.loads(line.removeprefix("data:"))
+                    if kind != "progress":
+                        return
+
+    def wait(self, run_id: int) -> dict[str, Any]:
+        """Follow the run's events to its end; the finished Run."""
+        for _kind, _data in self.events(run_id):
+            pass
+        return self.run(run_id)

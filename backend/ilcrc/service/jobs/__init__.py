@@ -1,0 +1,6 @@
+"""Running specs outside the event loop: the executor interface, the local process pool, the worker."""
+
+from .executor import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+from .pool import ProcessPool
+
+__all__ = ["Executor", "JobEvent", "JobStarted", "JobProgress", "JobDone", "JobFailed", "JobCancelled", "ProcessPool"]

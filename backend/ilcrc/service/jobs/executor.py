@@ -1,0 +1,60 @@
+"""The interface a job runner implements (the local process pool today, a distributed engine later)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from ..outcome import Outcome
+
+__all__ = ["Executor", "JobEvent", "JobStarted", "JobProgress", "JobDone", "JobFailed", "JobCancelled"]
+
+
+@dataclass(frozen=True)
+class JobStarted:
+    run_id: int
+
+
+@dataclass(frozen=True)
+class JobProgress:
+    run_id: int
+    trial: int
+    trials: int
+
+
+@dataclass(frozen=True)
+class JobDone:
+    run_id: int
+    outcome: Outcome
+
+
+@dataclass(frozen=True)
+class JobFailed:
+    run_id: int
+    error: str
+
+
+@dataclass(frozen=True)
+class JobCancelled:
+    run_id: int
+
+
+JobEvent = JobStarted | JobProgress | JobDone | JobFailed | JobCancelled
+"""What an executor reports; every submitted job ends with exactly one JobDone, JobFailed or JobCancelled."""
+
+
+class Executor(Protocol):
+    """Runs specs in order of submission, at most a fixed number at a time, and reports `JobEvent`s."""
+
+    def start(self, on_event: Callable[[JobEvent], None]) -> None:
+        """Begin running jobs; `on_event` is called from one background thread, in order per job."""
+
+    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+        """Queue `spec` as job `run_id`."""
+
+    def cancel(self, run_id: int) -> None:
+        """Stop job `run_id` (queued: dropped; running: asked to stop, then terminated); no-op if unknown."""
+
+    def shutdown(self) -> None:
+        """Stop every job and the background thread."""

@@ -1,0 +1,171 @@
+"""The local executor: at most `workers` jobs at a time, each in its own process forked from a forkserver
+that has the engine imported already (a start costs milliseconds, a crash or a hard cancel costs one job).
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import threading
+import time
+from multiprocessing import forkserver
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from .executor import JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+
+__all__ = ["ProcessPool"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class _Active:
+    run_id: int
+    proc: Any
+    conn: Connection
+    stop: Any
+    cancel_deadline: float | None = None
+    ended: bool = False
+
+
+@dataclass
+class _State:
+    pending: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
+    active: dict[int, _Active] = field(default_factory=dict)
+
+
+class ProcessPool:
+    """`Executor` over local processes; see the module docstring."""
+
+    def __init__(self, workers: int, *, cancel_grace_s: float = 2.0) -> None:
+        self.workers = workers
+        self.cancel_grace_s = cancel_grace_s
+        self._ctx = mp.get_context("forkserver")
+        self._ctx.set_forkserver_preload(["ilcrc.service.jobs.worker"])
+        self._state = _State()
+        self._lock = threading.Lock()
+        self._wake_r, self._wake_w = self._ctx.Pipe(duplex=False)
+        self._closing = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._on_event: Callable[[JobEvent], None] = lambda _event: None
+
+    def start(self, on_event: Callable[[JobEvent], None]) -> None:
+        self._on_event = on_event
+        self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
+        self._thread.start()
+
+    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+        with self._lock:
+            self._state.pending.append((run_id, spec))
+        self._wake()
+
+    def cancel(self, run_id: int) -> None:
+        with self._lock:
+            queued = [job for job in self._state.pending if job[0] == run_id]
+            for job in queued:
+                self._state.pending.remove(job)
+            active = self._state.active.get(run_id)
+            if active is not None and active.cancel_deadline is None:
+                active.stop.set()
+                active.cancel_deadline = time.monotonic() + self.cancel_grace_s
+        if queued:
+            self._emit(JobCancelled(run_id))
+        self._wake()
+
+    def shutdown(self) -> None:
+        self._closing.set()
+        self._wake()
+        if self._thread is not None:
+            self._thread.join(timeout=10)
+        for job in list(self._state.active.values()):
+            job.proc.terminate()
+            job.proc.join(timeout=5)
+            job.conn.close()
+        self._state.active.clear()
+
+    def _wake(self) -> None:
+        self._wake_w.send_bytes(b"")
+
+    def _emit(self, event: JobEvent) -> None:
+        try:
+            self._on_event(event)
+        except Exception:  # a failing handler must not stop the other jobs
+            log.exception("job event handler failed for %s", event)
+
+    def _loop(self) -> None:
+        forkserver.ensure_running()  # import the engine once, now, rather than at the first run
+        while not self._closing.is_set():
+            self._start_pending()
+            waitables: list[Any] = [self._wake_r]
+            for job in self._state.active.values():
+                waitables += [job.conn, job.proc.sentinel]
+            wait(waitables, timeout=0.5)
+            while self._wake_r.poll():
+                self._wake_r.recv_bytes()
+            for job in list(self._state.active.values()):
+                self._service(job)
+
+    def _start_pending(self) -> None:
+        while True:
+            with self._lock:
+                if not self._state.pending or len(self._state.active) >= self.workers:
+                    return
+                run_id, spec = self._state.pending.popleft()
+                reader, writer = self._ctx.Pipe(duplex=False)
+                stop = self._ctx.Event()
+                proc = self._ctx.Process(
+                    target=_target, args=(writer, spec, stop), name=f"ilcrc-run-{run_id}", daemon=True
+                )
+                proc.start()
+                writer.close()
+                self._state.active[run_id] = _Active(run_id, proc, reader, stop)
+            self._emit(JobStarted(run_id))
+
+    def _service(self, job: _Active) -> None:
+        """Forward the job's messages; notice its end, a crash, or an overdue cancel."""
+        exited = job.proc.exitcode is not None
+        self._drain(job)
+        if exited or job.ended:
+            job.proc.join(timeout=5)
+            self._drain(job)
+            if not job.ended:
+                cancelled = job.cancel_deadline is not None
+                event = JobCancelled(job.run_id) if cancelled else JobFailed(
+                    job.run_id, f"the worker process ended unexpectedly (exit code {job.proc.exitcode})"
+                )
+                self._emit(event)
+            job.conn.close()
+            with self._lock:
+                del self._state.active[job.run_id]
+        elif job.cancel_deadline is not None and time.monotonic() > job.cancel_deadline:
+            job.proc.terminate()
+
+    def _drain(self, job: _Active) -> None:
+        while not job.ended and job.conn.poll():
+            try:
+                message = job.conn.recv()
+            except EOFError:
+                return
+            self._emit(_event_of(job.run_id, message))
+            job.ended = message[0] != "progress"
+
+
+def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
+    kind = message[0]
+    if kind == "progress":
+        return JobProgress(run_id, message[1], message[2])
+    if kind == "done":
+        return JobDone(run_id, message[1])
+    if kind == "failed":
+        return JobFailed(run_id, message[1])
+    return JobCancelled(run_id)
+
+
+def _target(conn: Connection, spec: dict[str, Any], stop: Any) -> None:
+    from .worker import run_job
+
+    run_job(conn, spec, stop)

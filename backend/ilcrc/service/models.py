@@ -1,0 +1,139 @@
+"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals."""
+
+from __future__ import annotations
+
+import enum
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, MetaData, String, Text, TypeDecorator
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+__all__ = ["Base", "RunStatus", "Run", "RunTag", "RunAxis", "Trial", "TrialAxis", "FINISHED"]
+
+_NAMING = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+
+class Base(DeclarativeBase):
+    """One metadata for the models and for Alembic (constraint names fixed, as batch mode needs)."""
+
+    metadata = MetaData(naming_convention=_NAMING)
+
+
+class RunStatus(enum.StrEnum):
+    """A run's life: queued -> running -> done | failed | cancelled."""
+
+    queued = "queued"
+    running = "running"
+    done = "done"
+    failed = "failed"
+    cancelled = "cancelled"
+
+
+FINISHED = frozenset({RunStatus.done, RunStatus.failed, RunStatus.cancelled})
+
+
+class UTCDateTime(TypeDecorator[datetime]):
+    """Stored as naive UTC (SQLite has no time zones), read back as aware UTC."""
+
+    impl = DateTime
+    cache_ok = True
+
+    def process_bind_param(self, value: datetime | None, dialect: Any) -> datetime | None:
+        return None if value is None else value.astimezone(UTC).replace(tzinfo=None)
+
+    def process_result_value(self, value: datetime | None, dialect: Any) -> datetime | None:
+        return None if value is None else value.replace(tzinfo=UTC)
+
+
+class Run(Base):
+    """A submitted run: the spec as validated, its status, times and summary."""
+
+    __tablename__ = "runs"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200), default="")
+    notes: Mapped[str] = mapped_column(Text, default="")
+    status: Mapped[str] = mapped_column(String(16), index=True, default=RunStatus.queued)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
+    started_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    mode: Mapped[str] = mapped_column(String(8), index=True)
+    models: Mapped[int] = mapped_column(Integer, index=True)
+    error_path: Mapped[str] = mapped_column(String(16), index=True)
+    spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    trials: Mapped[int] = mapped_column(Integer)
+    trials_done: Mapped[int] = mapped_column(Integer, default=0)
+    engine_version: Mapped[str] = mapped_column(String(32))
+    error: Mapped[str | None] = mapped_column(Text)
+    first_mse: Mapped[float | None] = mapped_column(Float)
+    final_mse: Mapped[float | None] = mapped_column(Float, index=True)
+    min_mse: Mapped[float | None] = mapped_column(Float)
+    mean_effort: Mapped[float | None] = mapped_column(Float)
+
+    tag_rows: Mapped[list[RunTag]] = relationship(
+        cascade="all, delete-orphan", passive_deletes=True, lazy="selectin", order_by="RunTag.position"
+    )
+
+    @property
+    def tags(self) -> list[str]:
+        return [t.tag for t in self.tag_rows]
+
+
+class RunTag(Base):
+    """One tag of a run (a table, so that runs can be filtered by tag in SQL)."""
+
+    __tablename__ = "run_tags"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    tag: Mapped[str] = mapped_column(String(100), primary_key=True, index=True)
+    position: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class RunAxis(Base):
+    """One axis of a finished run: its sample time, sizes and reference r (N, m)."""
+
+    __tablename__ = "run_axes"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    axis: Mapped[str] = mapped_column(String(8), primary_key=True)
+    dt: Mapped[float] = mapped_column(Float)
+    samples: Mapped[int] = mapped_column(Integer)
+    outputs: Mapped[int] = mapped_column(Integer)
+    inputs: Mapped[int] = mapped_column(Integer)
+    r: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class Trial(Base):
+    """Metrics of trial k (1-based) over all axes: MSE, effort, peak |e|."""
+
+    __tablename__ = "trials"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    trial: Mapped[int] = mapped_column(Integer, primary_key=True)
+    mse: Mapped[float] = mapped_column(Float)
+    effort: Mapped[float] = mapped_column(Float)
+    peak: Mapped[float] = mapped_column(Float)
+
+
+class TrialAxis(Base):
+    """Trial k on one axis: metrics (MSE per channel too) and the signals y, u, e (see `codec`)."""
+
+    __tablename__ = "trial_axes"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    trial: Mapped[int] = mapped_column(Integer, primary_key=True)
+    axis: Mapped[str] = mapped_column(String(8), primary_key=True)
+    mse: Mapped[float] = mapped_column(Float)
+    mse_channels: Mapped[list[float]] = mapped_column(JSON)
+    effort: Mapped[float] = mapped_column(Float)
+    peak: Mapped[float] = mapped_column(Float)
+    y: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    u: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    e: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)

@@ -1,0 +1,222 @@
+"""Data access for runs (keyword-only arguments); the only module that issues SQL."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import func, insert, select, update
+from sqlalchemy.orm import Session, undefer
+
+from .codec import unpack
+from .errors import NotFound
+from .models import Run, RunAxis, RunStatus, RunTag, Trial, TrialAxis
+from .outcome import Outcome
+
+__all__ = [
+    "SORT_KEYS",
+    "create_run",
+    "get_run",
+    "list_runs",
+    "update_run",
+    "delete_run",
+    "count_active",
+    "mark_started",
+    "store_outcome",
+    "mark_failed",
+    "mark_cancelled",
+    "recover_interrupted",
+    "read_metrics",
+    "read_trial",
+    "finished_runs",
+]
+
+SORT_KEYS = {"created_at": Run.created_at, "name": Run.name, "final_mse": Run.final_mse, "status": Run.status}
+_ACTIVE = (RunStatus.queued, RunStatus.running)
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+def create_run(
+    session: Session, *, spec: dict[str, Any], scheme: dict[str, Any], trials: int,
+    engine_version: str, name: str, tags: Sequence[str], notes: str,
+) -> Run:  # fmt: skip
+    """A new queued run (committed)."""
+    run = Run(
+        name=name, notes=notes, status=RunStatus.queued, created_at=_now(), spec=spec, trials=trials,
+        trials_done=0, engine_version=engine_version, mode=scheme["mode"], models=scheme["models"],
+        error_path=scheme["error_path"], tag_rows=_tag_rows(tags),
+    )  # fmt: skip
+    session.add(run)
+    session.commit()
+    return run
+
+
+def _tag_rows(tags: Sequence[str]) -> list[RunTag]:
+    unique = list(dict.fromkeys(tags))
+    return [RunTag(tag=tag, position=i) for i, tag in enumerate(unique)]
+
+
+def get_run(session: Session, *, run_id: int) -> Run:
+    """The run, or NotFound."""
+    run = session.get(Run, run_id, populate_existing=True)
+    if run is None:
+        raise NotFound(f"run {run_id} not found")
+    return run
+
+
+def list_runs(
+    session: Session, *, status: str | None = None, mode: str | None = None, models: int | None = None,
+    error_path: str | None = None, tag: str | None = None, sort: str = "-created_at", limit: int = 50,
+    offset: int = 0,
+) -> tuple[list[Run], int]:  # fmt: skip
+    """A page of runs matching every given filter, and how many match in all."""
+    query = select(Run)
+    for column, value in ((Run.status, status), (Run.mode, mode), (Run.models, models), (Run.error_path, error_path)):
+        if value is not None:
+            query = query.where(column == value)
+    if tag is not None:
+        query = query.where(Run.id.in_(select(RunTag.run_id).where(RunTag.tag == tag)))
+    count = session.scalar(select(func.count()).select_from(query.subquery())) or 0
+    column = SORT_KEYS[sort.removeprefix("-")]
+    order = column.desc() if sort.startswith("-") else column.asc()
+    rows = session.scalars(query.order_by(order, Run.id.desc()).limit(limit).offset(offset)).all()
+    return list(rows), count
+
+
+def update_run(
+    session: Session, *, run: Run, name: str | None = None, tags: Sequence[str] | None = None,
+    notes: str | None = None,
+) -> Run:  # fmt: skip
+    """Change the run's name, tags or notes (the given ones)."""
+    if name is not None:
+        run.name = name
+    if notes is not None:
+        run.notes = notes
+    if tags is not None:
+        run.tag_rows = _tag_rows(tags)
+    session.commit()
+    return run
+
+
+def delete_run(session: Session, *, run: Run) -> None:
+    """Delete the run with its metrics and signals."""
+    session.delete(run)
+    session.commit()
+
+
+def count_active(session: Session) -> int:
+    """Runs queued or running."""
+    return session.scalar(select(func.count()).where(Run.status.in_(_ACTIVE))) or 0
+
+
+def _transition(session: Session, run_id: int, allowed: Sequence[str], **values: Any) -> bool:
+    """Set `values` if the run's status is one of `allowed`; whether it was."""
+    result = session.execute(update(Run).where(Run.id == run_id, Run.status.in_(allowed)).values(**values))
+    session.commit()
+    return result.rowcount == 1
+
+
+def mark_started(session: Session, *, run_id: int) -> bool:
+    """queued -> running."""
+    return _transition(session, run_id, [RunStatus.queued], status=RunStatus.running, started_at=_now())
+
+
+def mark_failed(session: Session, *, run_id: int, error: str) -> bool:
+    """queued | running -> failed with `error`."""
+    return _transition(session, run_id, _ACTIVE, status=RunStatus.failed, error=error, finished_at=_now())
+
+
+def mark_cancelled(session: Session, *, run_id: int) -> bool:
+    """queued | running -> cancelled."""
+    return _transition(session, run_id, _ACTIVE, status=RunStatus.cancelled, finished_at=_now())
+
+
+def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
+    """running -> done, with every trial's metrics and signals (one transaction)."""
+    run = session.get(Run, run_id, populate_existing=True)
+    if run is None or run.status != RunStatus.running:
+        session.rollback()
+        return False
+    session.execute(insert(RunAxis), [{"run_id": run_id, **row} for row in outcome.axes])
+    session.execute(insert(Trial), [{"run_id": run_id, **row} for row in outcome.trials])
+    session.execute(insert(TrialAxis), [{"run_id": run_id, **row} for row in outcome.trial_axes])
+    run.status = RunStatus.done
+    run.finished_at = _now()
+    run.trials_done = len(outcome.trials)
+    run.engine_version = outcome.engine_version
+    for key, value in outcome.summary.items():
+        setattr(run, key, value)
+    session.commit()
+    return True
+
+
+def recover_interrupted(session: Session) -> list[Run]:
+    """After a restart: runs left running are failed with the reason; the queued ones are returned to re-queue."""
+    session.execute(
+        update(Run)
+        .where(Run.status == RunStatus.running)
+        .values(status=RunStatus.failed, finished_at=_now(), error="interrupted: the service stopped during this run")
+    )
+    session.commit()
+    return list(session.scalars(select(Run).where(Run.status == RunStatus.queued).order_by(Run.id)).all())
+
+
+def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
+    """Per-trial series of a run (empty until it is done): overall and per axis."""
+    trials = session.execute(
+        select(Trial.mse, Trial.effort, Trial.peak).where(Trial.run_id == run.id).order_by(Trial.trial)
+    ).all()
+    rows = session.scalars(
+        select(TrialAxis).where(TrialAxis.run_id == run.id).order_by(TrialAxis.axis, TrialAxis.trial)
+    ).all()
+    axes: dict[str, dict[str, list[Any]]] = {}
+    for row in rows:
+        axis = axes.setdefault(row.axis, {"mse": [], "mse_channels": [], "effort": [], "peak": []})
+        axis["mse"].append(row.mse)
+        axis["mse_channels"].append(row.mse_channels)
+        axis["effort"].append(row.effort)
+        axis["peak"].append(row.peak)
+    for axis in axes.values():
+        axis["mse_channels"] = [list(ch) for ch in zip(*axis["mse_channels"])]
+    return {
+        "trials_done": len(trials),
+        "trials": run.trials,
+        "mse": [t.mse for t in trials],
+        "effort": [t.effort for t in trials],
+        "peak": [t.peak for t in trials],
+        "axes": axes,
+    }
+
+
+def read_trial(session: Session, *, run_id: int, k: int) -> dict[str, Any]:
+    """Signals r, y, u, e of trial k (1-based) per axis, channel-major; NotFound if not stored."""
+    run = get_run(session, run_id=run_id)
+    axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
+    rows = session.scalars(
+        select(TrialAxis).options(undefer(TrialAxis.y), undefer(TrialAxis.u), undefer(TrialAxis.e))
+        .where(TrialAxis.run_id == run_id, TrialAxis.trial == k).order_by(TrialAxis.axis)
+    ).all()  # fmt: skip
+    if not rows:
+        raise NotFound(f"trial {k} of run {run_id} not found (the run has {run.trials_done} stored trials)")
+    out: dict[str, Any] = {}
+    for row in rows:
+        meta = axes[row.axis]
+        out_shape, in_shape = (meta.samples, meta.outputs), (meta.samples, meta.inputs)
+        out[row.axis] = {
+            "r": unpack(meta.r, out_shape).T.tolist(),
+            "y": unpack(row.y, out_shape).T.tolist(),
+            "u": unpack(row.u, in_shape).T.tolist(),
+            "e": unpack(row.e, out_shape).T.tolist(),
+        }
+    dt = next(iter(axes.values())).dt
+    return {"trial": k, "trials": run.trials, "dt": dt, "axes": out}
+
+
+def finished_runs(session: Session) -> list[dict[str, Any]]:
+    """Done runs, newest first, as the viewer lists them."""
+    rows = session.scalars(select(Run).where(Run.status == RunStatus.done).order_by(Run.id.desc())).all()
+    return [{"id": r.id, "name": r.name, "status": r.status, "trials": r.trials} for r in rows]

@@ -1,0 +1,28 @@
+"""/api/schemes (what a UI builds its forms from) and /api/health."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Request
+
+from ilcrc.engine import catalog
+
+from ... import __version__
+from ..deps import SettingsDep
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["meta"])
+
+
+@router.get("/schemes")
+def schemes(settings: SettingsDep) -> dict[str, Any]:
+    """The engine's catalog (variants, parameters, defaults, limits) plus the service's own limits."""
+    return catalog() | {"server_limits": settings.server_limits()}
+
+
+@router.get("/health")
+def health(request: Request) -> dict[str, Any]:
+    """Liveness, the engine version and the 3D view's port (null when it is off)."""
+    return {"status": "ok", "engine_version": __version__, "viewer": {"port": request.app.state.viewer_port}}

@@ -1,0 +1,62 @@
+"""/api/runs/{id}/events: server-sent events, progress per trial, then done | failed | cancelled."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+
+from fastapi import APIRouter, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import StreamingResponse
+from sqlalchemy.orm import Session, sessionmaker
+
+from .. import repository as repo
+from ..deps import JobsDep
+from ..events import RunEvent
+from ..models import FINISHED, Run
+from ..runner import JobManager
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/runs", tags=["runs"])
+
+KEEPALIVE_S = 15.0
+
+
+def final_event(run: Run) -> RunEvent:
+    """The closing event of a finished run."""
+    data = {"status": run.status} | ({"error": run.error} if run.status == "failed" else {})
+    return RunEvent(run.status, data)
+
+
+def _load(sessions: sessionmaker[Session], run_id: int) -> Run:
+    with sessions() as session:
+        return repo.get_run(session, run_id=run_id)
+
+
+async def _stream(run_id: int, jobs: JobManager, request: Request) -> AsyncIterator[str]:
+    with jobs.hub.subscribe(run_id) as queue:
+        run = await run_in_threadpool(_load, jobs.sessions, run_id)
+        if run.status in FINISHED:
+            yield final_event(run).encode()
+            return
+        live = jobs.hub.progress(run_id)
+        if live is not None:
+            yield RunEvent("progress", {"trial": live[0], "trials": live[1], "mse": None}).encode()
+        while not await request.is_disconnected():
+            try:
+                event = await asyncio.wait_for(queue.get(), timeout=KEEPALIVE_S)
+            except TimeoutError:
+                yield ": keep-alive\n\n"
+                continue
+            yield event.encode()
+            if event.final:
+                return
+
+
+@router.get("/{run_id}/events", response_class=StreamingResponse)
+async def run_events(run_id: int, request: Request, jobs: JobsDep) -> StreamingResponse:
+    """Progress of every trial as it finishes; for a finished run only the closing event."""
+    await run_in_threadpool(_load, jobs.sessions, run_id)  # 404 before the stream starts
+    headers = {"Cache-Control": "no-cache", "X-Accel-Buffering": "no"}
+    return StreamingResponse(_stream(run_id, jobs, request), media_type="text/event-stream", headers=headers)

@@ -1,0 +1,47 @@
+"""Specs at the API's edge: engine validation as FastAPI 422 errors, and merging clone overrides."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+from fastapi.exceptions import RequestValidationError
+from pydantic import ValidationError
+
+from ilcrc.engine import EngineError, RunSpec, parse_spec
+
+__all__ = ["SPEC_LOC", "validated_spec", "engine_error", "merged"]
+
+SPEC_LOC = ("body", "spec")
+
+
+def validated_spec(spec: dict[str, Any]) -> RunSpec:
+    """The engine's RunSpec for `spec`; RequestValidationError (422) naming each bad field otherwise."""
+    try:
+        return parse_spec(spec)
+    except ValidationError as exc:
+        errors = [
+            {"loc": [*SPEC_LOC, *err["loc"]], "msg": err["msg"], "type": err["type"]}
+            for err in exc.errors(include_url=False)
+        ]
+        raise RequestValidationError(errors) from None
+
+
+def engine_error(exc: EngineError) -> RequestValidationError:
+    """An engine SpecError/DesignError in the same 422 form, `loc` from its dotted field."""
+    field = [part for part in exc.field.split(".") if part]
+    kind = type(exc).__name__
+    return RequestValidationError([{"loc": [*SPEC_LOC, *field], "msg": exc.message, "type": kind}])
+
+
+def merged(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """`base` with `overrides` merged in, dicts recursively (a value of None removes the key)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out

@@ -1,0 +1,28 @@
+"""What the 3D view reads: finished runs and trial signals, straight from the store (read only)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy.orm import Session, sessionmaker
+
+from . import repository as repo
+
+__all__ = ["StoreSource"]
+
+
+class StoreSource:
+    """`list_runs()` and `trial(run_id, k)` as docs/api.md's viewer interface asks (k 1-based)."""
+
+    def __init__(self, sessions: sessionmaker[Session]) -> None:
+        self._sessions = sessions
+
+    def list_runs(self) -> list[dict[str, Any]]:
+        """Finished (done) runs: id, name, status, trials."""
+        with self._sessions() as session:
+            return repo.finished_runs(session)
+
+    def trial(self, run_id: int, k: int) -> dict[str, Any]:
+        """The body of `GET /api/runs/{run_id}/trials/{k}`; NotFound (a LookupError) if not stored."""
+        with self._sessions() as session:
+            return repo.read_trial(session, run_id=run_id, k=k)
