@@ -27,10 +27,10 @@ GAIN: Vec = np.array([8.0, 3.0, 6.0])
 HOME: Vec = np.array([-0.15, -0.22, 0.32])
 """Scene position of the gripper's tool point with every axis at 0."""
 
-POST_HEIGHT = 0.80
-RAIL_Y = 0.45
-RAIL_LENGTH = 1.00
-BRIDGE_Z = 0.845
+POST_HEIGHT = 0.72
+RAIL_Y = 0.36
+RAIL_LENGTH = 0.84
+BRIDGE_Z = 0.765
 """Height of the bridge's centre line, resting on the X rails."""
 
 PAYLOAD_SIZE = 0.05

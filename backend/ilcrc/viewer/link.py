@@ -1,11 +1,12 @@
-"""How a page chooses what its viewer tab shows: run and trial in the websocket URL's query.
+"""How a page chooses what its viewer tab shows: run and trial in the websocket URL's path.
 
 viser's client connects to the URL given by its `?websocket=` page parameter, so an embedding
 page opens
 
-    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/?run=ID&trial=K>
+    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K>
 
-and the server reads `run` and `trial` from that client's websocket handshake. viser 1.1.1 has
+and the server reads run ID and trial K from that client's websocket handshake. (A path, not a
+query: viser rewrites its page URL with the websocket URL unencoded, and an `&` would split it.) viser 1.1.1 has
 no public accessor for the handshake, so `requested_view` reads it from the server's connection
 table; if that is ever missing, the tab simply starts on the defaults and its GUI still works.
 """
@@ -27,11 +28,12 @@ class ViewRequest:
 
     @classmethod
     def parse(cls, path: str) -> ViewRequest:
-        """Read `run` and `trial` from a request path such as `/?run=3&trial=7`; ignore bad values."""
-        query = urllib.parse.parse_qs(urllib.parse.urlsplit(path).query)
+        """Read run and trial from a request path such as `/run/3/trial/7`; ignore bad values."""
+        parts = urllib.parse.urlsplit(path).path.strip("/").split("/")
+        fields = dict(zip(parts[::2], parts[1::2]))
 
         def positive(key: str) -> int | None:
-            value = query.get(key, [""])[0]
+            value = fields.get(key, "")
             return int(value) if value.isdigit() and int(value) > 0 else None
 
         return cls(run=positive("run"), trial=positive("trial"))
@@ -39,7 +41,7 @@ class ViewRequest:
 
 def page_url(host: str, port: int, run: int, trial: int) -> str:
     """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds)."""
-    socket = f"ws://{host}:{port}/?run={run}&trial={trial}"
+    socket = f"ws://{host}:{port}/run/{run}/trial/{trial}"
     return f"http://{host}:{port}/?websocket={urllib.parse.quote(socket, safe='')}"
 
 

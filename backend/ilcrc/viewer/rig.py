@@ -52,7 +52,7 @@ class Gantry:
         box(f"{root}/bridge/carriage/plate", (0.12, 0.12, 0.10), CARRIAGE_GREY, (0, 0, 0))
         self.gripper = scene.add_frame(f"{root}/bridge/carriage/gripper", show_axes=False)
         g = f"{root}/bridge/carriage/gripper"
-        box(f"{g}/column", (0.04, 0.04, 0.55), GRIPPER_ORANGE, (0, 0, 0.32))
+        box(f"{g}/column", (0.04, 0.04, 0.50), GRIPPER_ORANGE, (0, 0, 0.295))
         box(f"{g}/head", (0.08, 0.07, 0.03), CARRIAGE_GREY, (0, 0, 0.03))
         for side, x in (("a", -0.031), ("b", 0.031)):
             box(f"{g}/finger_{side}", (0.01, 0.03, 0.045), CARRIAGE_GREY, (x, 0, -0.01))
@@ -107,7 +107,7 @@ class Paths:
         for name, points, colour in (("reference", reference, REFERENCE_COLOUR), ("actual", actual, ACTUAL_COLOUR)):
             segments = np.stack([points[:-1], points[1:]], axis=1)
             self._scene.add_line_segments(
-                f"/paths/{name}", points=segments, colors=colour, thickness=3.0, thickness_units="screen"
+                f"/paths/{name}", points=segments, colors=colour, thickness=4.0, thickness_units="screen"
             )
 
 

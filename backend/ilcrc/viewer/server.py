@@ -17,8 +17,8 @@ from .session import Session
 from .source import RunSource, TrialCache
 
 FPS = 30.0
-CAMERA_POSITION = (1.45, -1.35, 1.10)
-CAMERA_LOOK_AT = (0.0, -0.05, 0.40)
+CAMERA_POSITION = (0.62, -1.22, 0.88)
+CAMERA_LOOK_AT = (0.0, 0.0, 0.36)
 
 
 class ViewerHandle:
@@ -33,7 +33,7 @@ class ViewerHandle:
         self._ticks: collections.deque[float] = collections.deque(maxlen=int(2 * FPS))
         self.server.initial_camera.position = CAMERA_POSITION
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
-        self.server.gui.configure_theme(control_layout="collapsible", show_share_button=False)
+        self.server.gui.configure_theme(show_share_button=False)
         build_static_scene(self.server.scene)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)

@@ -1,0 +1,151 @@
+"""The viewer against a real viser server in this process, with real engine signals."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from ilcrc.engine import RunResult
+from ilcrc.viewer import ViewerHandle, layout
+from ilcrc.viewer.session import Session
+
+from .conftest import TRIALS
+
+STATIC_NODES = ["/ground", "/gantry/rails/left", "/gantry/rails/right", "/gantry/posts/p0", "/pick_station",
+                "/conveyor/bed", "/labels/x", "/labels/y", "/labels/z"]
+CLIENT_NODES = ["/gantry/bridge", "/gantry/bridge/carriage", "/gantry/bridge/carriage/gripper",
+                "/gantry/bridge/carriage/gripper/error", "/ghost/bridge/carriage/gripper", "/payload",
+                "/conveyor/belt", "/conveyor/belt/slat00", "/paths/reference", "/paths/actual"]
+
+
+def tool_point(session: Session) -> np.ndarray:
+    """Where the scene's bridge, carriage and gripper poses put the tool point."""
+    gantry = session.parts.gantry
+    return np.array([gantry.bridge.position[0], gantry.carriage.position[1],
+                     gantry.bridge.position[2] + gantry.gripper.position[2]])
+
+
+def axes_y(result: RunResult, k: int) -> np.ndarray:
+    """(N, 3) outputs of trial k (1-based), straight from the engine's result."""
+    return np.stack([result.axes[a].y[k - 1, :, 0] for a in ("x", "y", "z")], axis=1)
+
+
+def test_the_client_receives_the_whole_scene(connect) -> None:
+    tab = connect("/")
+    time.sleep(0.5)
+    names = {message.get("name") for message in tab.messages()}
+    assert not [name for name in STATIC_NODES + CLIENT_NODES if name not in names]
+
+
+def test_each_frame_puts_the_carriage_at_the_trials_output(connect, result: RunResult) -> None:
+    session = connect("/run/1/trial/3").session
+    assert session.frames is not None and session.frames.signals.trial == 3
+    session.set_playing(False)
+    y = axes_y(result, 3)
+    expected = layout.HOME + layout.GAIN * y * (1.0, 1.0, -1.0)
+    for sample in range(len(y)):
+        session.draw(sample)
+        # viser skips a pose update that np.allclose calls unchanged (rtol 1e-5): a few µm in the scene.
+        np.testing.assert_allclose(tool_point(session), expected[sample], rtol=2e-5, atol=1e-8)
+    error = np.linalg.norm([result.axes[a].e[2, -1, 0] for a in ("x", "y", "z")]) * 1e3
+    assert session.parts.error.text == f"e = {error:.2f} mm"
+
+
+def last_position(messages: list[dict], name: str) -> np.ndarray:
+    """The last position the client was told for node `name`."""
+    return np.array([m["position"] for m in messages if m["type"] == "SetPositionMessage" and m["name"] == name][-1])
+
+
+def test_the_browser_gets_the_poses_the_server_set(connect) -> None:
+    tab = connect("/run/1/trial/2")
+    tab.session.set_playing(False)
+    tab.session.draw(77)
+    time.sleep(0.3)
+    messages = tab.messages()
+    for name, part in (("/gantry/bridge", "bridge"), ("/gantry/bridge/carriage", "carriage")):
+        np.testing.assert_allclose(last_position(messages, name), getattr(tab.session.parts.gantry, part).position)
+
+
+def test_playback_moves_poses_only_at_about_thirty_frames_a_second(connect, viewer: ViewerHandle) -> None:
+    tab = connect("/run/1/trial/1")
+    time.sleep(0.3)
+    before, start = len(tab.messages()), tab.session.frames_sent
+    time.sleep(1.0)
+    played = {m["type"] for m in tab.messages()[before:]}
+    assert played <= {"SetPositionMessage", "SceneNodeUpdateMessage"}
+    assert tab.session.frames_sent - start >= 15 and viewer.frame_rate() > 15.0
+
+
+def test_the_payload_rides_from_pick_to_place_then_on_the_belt(connect) -> None:
+    frames = connect("/run/1/trial/4").session.frames
+    pick, place = layout.handover_samples(frames.signals.r[:, 2])
+    assert (pick, place) == (50, 150)
+    offset = np.array([0.0, 0.0, layout.PAYLOAD_SIZE / 2])
+    np.testing.assert_allclose(frames.payload[pick:place], frames.tip[pick:place] - offset)
+    assert np.all(frames.payload[:pick, :2] == layout.PICK_XY)
+    assert np.all(np.diff(frames.payload[place:, 1]) < 0)
+
+
+def test_the_controls_change_what_is_shown(connect, result: RunResult) -> None:
+    session = connect("/run/1/trial/1").session
+    session.trial_slider.value = 2
+    assert session.frames.signals.trial == 2 and "Trial 2 of 4" in session.status.content
+
+    session.ghost_box.value = True
+    session.set_playing(False)
+    session.draw(120)
+    ghost = session.parts.ghost
+    assert ghost.visible
+    first = layout.tip_positions(axes_y(result, 1))[120]
+    np.testing.assert_allclose(ghost.bridge.position[0], first[0])
+    assert abs(ghost.bridge.position[0] - session.parts.gantry.bridge.position[0]) > 1e-4
+
+    session.play_button.value = True
+    assert session.clock.playing and session.play_button.label == "Pause"
+    session.speed_slider.value = 2.0
+    session.loop_box.value = False
+    assert session.clock.speed == 2.0 and not session.clock.loop
+
+    session.run_menu.value = next(label for label in session.run_menu.options if label.startswith("#2 "))
+    assert session.run_id == 2 and session.frames.signals.trial == 1 and session.trial_slider.value == 1
+    assert session.trial_slider.max == TRIALS
+
+
+def test_two_tabs_watch_different_runs(connect) -> None:
+    one, two = connect("/run/1/trial/1").session, connect("/run/2/trial/4").session
+    assert (one.run_id, one.frames.signals.trial) == (1, 1)
+    assert (two.run_id, two.frames.signals.trial) == (2, 4)
+    one.set_playing(False)
+    two.set_playing(False)
+    one.draw(100)
+    two.draw(100)
+    assert not np.allclose(tool_point(one), tool_point(two))
+
+
+def test_an_unknown_run_falls_back_to_the_newest(connect) -> None:
+    session = connect("/run/99/trial/1").session
+    assert session.run_id == 2 and session.frames is not None
+
+
+def test_an_unknown_trial_leaves_the_shown_one(connect) -> None:
+    session = connect("/run/1/trial/2").session
+    session.show(1, TRIALS + 1)
+    assert session.frames.signals.trial == 2
+
+
+@pytest.mark.parametrize("loop, expected", [(True, 10), (False, 199)])
+def test_the_clock_loops_or_stops_at_the_end(loop: bool, expected: int) -> None:
+    from ilcrc.viewer.playback import Clock
+
+    clock = Clock(samples=200, dt=0.01)
+    clock.loop = loop
+    assert clock.advance(2.1) == expected and clock.playing == loop
+
+
+def test_the_clock_refuses_speeds_outside_its_range() -> None:
+    from ilcrc.viewer.playback import Clock
+
+    with pytest.raises(ValueError, match="speed"):
+        Clock(samples=200, dt=0.01).speed = 8.0
