@@ -2,7 +2,8 @@
 
 import { api, ApiError, fieldErrors } from "./api.js";
 import { el, fmt, schemeKey, toast } from "./ui.js";
-import { upsert, watch, setState } from "./store.js";
+import { upsert, watch } from "./store.js";
+import { applyPreset } from "./compare.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
 const CHOICE_TEXT = {
@@ -15,7 +16,7 @@ const CHOICE_HELP = {
   models: { 2: "Φ plus a second model in the estimator (§3)", 1: "one internal model (§4)" },
   error_path: { current: "current-error feedback, D_w = 1", previous: "previous-error feedforward, D_w = 0" },
 };
-const CHOICE_LABEL = { mode: "Mode", models: "Internal models", error_path: "Error path" };
+const CHOICE_LABEL = { mode: "Mode", models: "Models", error_path: "Error path" };
 
 let form, catalog;
 const fields = new Map(); // wire path ("weights.q1") -> {input, error}
@@ -55,13 +56,14 @@ function register(path, input, container) {
 
 function schemeFieldset() {
   const fs = el("fieldset.scheme", {}, el("legend", {}, "Scheme"));
+  const first = catalog.variants[0].scheme;
   for (const [name, options] of Object.entries(catalog.choices)) {
     const group = el("div.choice", { role: "radiogroup", "aria-label": CHOICE_LABEL[name] },
       el("span.choice-label", {}, CHOICE_LABEL[name]));
-    options.forEach((value, i) => {
+    options.forEach((value) => {
       const id = `f-${name}-${value}`;
       group.append(el("label.seg", { for: id, title: CHOICE_HELP[name][value] },
-        el("input", { type: "radio", name, id, value: String(value), checked: i === 0 }),
+        el("input", { type: "radio", name, id, value: String(value), checked: value === first[name] }),
         el("span", {}, CHOICE_TEXT[name][value])));
     });
     fs.append(group);
@@ -284,7 +286,7 @@ async function launchPaperSet() {
   btn.disabled = true;
   const d = catalog.defaults;
   try {
-    const ids = [];
+    const runs = [];
     for (const v of catalog.variants) {
       const run = await api.launch({
         spec: { scheme: v.scheme, weights: v.weights, observer: v.observer, trials: d.trials },
@@ -292,10 +294,10 @@ async function launchPaperSet() {
       });
       upsert(run);
       watch(run.id);
-      ids.push(run.id);
+      runs.push(run);
     }
-    toast(`Launched the paper set: runs #${ids[0]}–#${ids.at(-1)}`);
-    setState({ view: "compare", selected: ids, preset: "ilc-rc" });
+    toast(`Launched the paper set: runs #${runs[0].id}–#${runs.at(-1).id}. Curves fill in live.`);
+    applyPreset("ilc-rc", runs);
   } catch (err) {
     showErrors(err);
   } finally {

@@ -57,7 +57,7 @@ export function writeUrl() {
   if (store.preset) q.set("preset", store.preset);
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
-  const url = `${location.pathname}?${q}`;
+  const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
   if (url !== location.pathname + location.search) history.replaceState(null, "", url);
 }
 

@@ -28,6 +28,8 @@ export const schemeKey = (s) => `${s.mode}-${s.models}-${s.error_path}`;
 export const schemeShort = (s) =>
   `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`;
 
+export const schemeTiny = (s) => `${s.mode.toUpperCase()} · ${s.models} · ${s.error_path}`;
+
 export function weightsText(spec) {
   const w = spec.weights || {};
   const o = spec.observer || {};

@@ -1,0 +1,241 @@
+// The compare view: MSE and effort per trial of the ticked runs, presets for the paper's three
+// questions, and a table of only the parameters that differ. State lives in the URL (store.js).
+
+import { api } from "./api.js";
+import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
+import { store, on, setState, isActive } from "./store.js";
+
+const PRESETS = {
+  "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
+  models: { label: "One vs two models", dim: "models", values: { 1: "1 model", 2: "2 models" } },
+  "error-path": { label: "Current vs previous error", dim: "error_path", values: { current: "current", previous: "previous" } },
+  paper: { label: "All seven", dim: null },
+};
+const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"];
+const PAIR_COLORS = ["#1f5fb4", "#d0452a"];
+const DASHES = ["solid", "dash", "dot", "dashdot"];
+const PREFERRED = { done: 0, running: 1, queued: 2 };
+
+const metrics = new Map(); // run id -> metrics body
+let root, plots, table, chips, note;
+
+export function buildCompare() {
+  root = document.getElementById("view-compare");
+  const presetBar = el("div.group", { role: "group", "aria-label": "Presets" }, el("span.label", {}, "Presets"),
+    ...Object.entries(PRESETS).map(([key, p]) => el("button", { type: "button", dataset: { preset: key },
+      onclick: () => applyPreset(key) }, p.label)));
+  const radios = (name, options, label) => el("div.group", { role: "radiogroup", "aria-label": label },
+    el("span.label", {}, label),
+    ...options.map(([value, text]) => el("label.seg", {},
+      el("input", { type: "radio", name, value, onchange: () => setState({ [name]: value }) }), el("span", {}, text))));
+  note = el("p.preset-note", { id: "preset-note" });
+  chips = el("div.chips", { id: "compare-chips" });
+  plots = {
+    mse: el("div.plot", { id: "compare-mse", role: "img", "aria-label": "MSE per trial of the ticked runs" }),
+    effort: el("div.plot", { id: "compare-effort", role: "img", "aria-label": "control effort per trial" }),
+  };
+  table = el("div.table-wrap.params", { id: "compare-params" });
+  root.replaceChildren(
+    el("div.toolbar", {}, presetBar,
+      radios("axis", [["all", "Overall"], ["x", "X"], ["y", "Y"], ["z", "Z"]], "Axis"),
+      radios("scale", [["log", "log"], ["linear", "linear"]], "MSE scale")),
+    note, chips,
+    el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort),
+      el("h3", {}, "What differs"), table),
+    el("p.empty", { id: "compare-empty" }, "Tick runs in the Runs table, or pick a preset above."));
+  on("state", () => { if (store.view === "compare") render(); });
+  on("runs", () => { if (store.view === "compare") render(); });
+  const refresh = new Map();
+  on("progress", ({ id }) => {
+    if (!store.selected.includes(id)) return;
+    if (!refresh.has(id)) refresh.set(id, throttle(() => load(id).then(draw), 800));
+    refresh.get(id)();
+  });
+  on("run", (id) => { if (store.selected.includes(id)) load(id).then(draw); });
+}
+
+// ---- presets ----
+
+/** The run to stand for each scheme among `runs`: tagged "paper" first, then finished, then newest. */
+function bestPerScheme(runs) {
+  const best = new Map();
+  const rank = (r) => [(r.tags || []).includes("paper") ? 0 : 1, PREFERRED[r.status] ?? 9, -r.id];
+  const less = (a, b) => {
+    const x = rank(a), y = rank(b);
+    const i = x.findIndex((v, j) => v !== y[j]);
+    return i >= 0 && x[i] < y[i];
+  };
+  for (const r of runs) {
+    if (!(r.status in PREFERRED)) continue;
+    const k = schemeKey(r.scheme);
+    const cur = best.get(k);
+    if (!cur || less(r, cur)) best.set(k, r);
+  }
+  return best;
+}
+
+/** The scheme's two choices other than `dim`, as a key: runs with equal keys form a pair. */
+const otherChoices = (run, dim) => ["mode", "models", "error_path"].filter((k) => k !== dim).map((k) => run.scheme[k]).join("/");
+
+/** Runs that come in pairs differing only in `dim` (all of them when dim is null). */
+function presetRuns(key, candidates) {
+  const { dim } = PRESETS[key];
+  const runs = [...bestPerScheme(candidates).values()];
+  if (!dim) return runs;
+  const groups = new Map();
+  for (const r of runs) {
+    const other = otherChoices(r, dim);
+    if (!groups.has(other)) groups.set(other, []);
+    groups.get(other).push(r);
+  }
+  return [...groups.values()].filter((g) => new Set(g.map((r) => r.scheme[dim])).size > 1).flat();
+}
+
+/** Select the runs of a preset, from `candidates` (a fresh paper set) or from every run. */
+export function applyPreset(key, candidates = [...store.runs.values()]) {
+  const runs = presetRuns(key, candidates);
+  if (!runs.length) {
+    note.textContent = "No runs for this preset yet: press “Run the paper set” in the launch panel first.";
+    return;
+  }
+  runs.sort((a, b) => a.id - b.id);
+  setState({ view: "compare", preset: key, selected: runs.map((r) => r.id) });
+}
+
+// ---- data ----
+
+async function load(id) {
+  try { metrics.set(id, await api.metrics(id)); } catch { metrics.delete(id); }
+}
+
+async function render() {
+  for (const input of root.querySelectorAll('input[name="axis"], input[name="scale"]')) {
+    input.checked = store[input.name] === input.value;
+  }
+  for (const b of root.querySelectorAll("button[data-preset]")) {
+    b.setAttribute("aria-pressed", String(b.dataset.preset === store.preset));
+  }
+  const missing = store.selected.filter((id) => !metrics.has(id) || isActive(store.runs.get(id)));
+  await Promise.all(missing.map(load));
+  draw();
+}
+
+/** Colour and dash of a run's curve: by the preset's dimension, or one colour per run. */
+function styleOf(run, i) {
+  const p = PRESETS[store.preset];
+  if (!p || !p.dim) return { color: PALETTE[i % PALETTE.length], dash: "solid" };
+  const values = Object.keys(p.values);
+  const others = [...new Set(selectedRuns().map((r) => otherChoices(r, p.dim)))];
+  return {
+    color: PAIR_COLORS[values.indexOf(String(run.scheme[p.dim]))] || "#555",
+    dash: DASHES[others.indexOf(otherChoices(run, p.dim)) % DASHES.length],
+  };
+}
+
+const selectedRuns = () => store.selected.map((id) => store.runs.get(id)).filter(Boolean);
+
+function series(m, what) {
+  if (!m) return null;
+  if (store.axis === "all") return m[what];
+  return m.axes?.[store.axis]?.[what] ?? null;
+}
+
+function traces(what) {
+  return selectedRuns().flatMap((run, i) => {
+    const y = series(metrics.get(run.id), what);
+    if (!y || !y.length) return [];
+    const { color, dash } = styleOf(run, i);
+    return [{
+      x: y.map((_, k) => k + 1), y, type: "scatter", mode: "lines", name: `#${run.id} ${run.name}`,
+      line: { color, dash, width: 1.6 },
+      hovertemplate: `#${run.id} ${run.name}<br>trial %{x}: %{y:.3e}<extra></extra>`,
+    }];
+  });
+}
+
+function draw() {
+  if (store.view !== "compare") return;
+  const runs = selectedRuns();
+  document.getElementById("compare-empty").hidden = runs.length > 0;
+  root.querySelector(".compare-body").hidden = runs.length === 0;
+  drawNote();
+  drawChips(runs);
+  if (!runs.length) return;
+  const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
+  Plotly.react(plots.mse, traces("mse"), plotLayout({
+    title: { text: `MSE per trial (${axisText})`, font: { size: 12 } },
+    xaxis: { title: { text: "trial" }, zeroline: false },
+    yaxis: { title: { text: "MSE (m²)" }, type: store.scale, exponentformat: "power" },
+    showlegend: false,
+    margin: { l: 62, r: 8, t: 28, b: 38 },
+  }), PLOT_CONFIG);
+  Plotly.react(plots.effort, traces("effort"), plotLayout({
+    title: { text: `Control effort per trial: mean u² (${axisText})`, font: { size: 12 } },
+    xaxis: { title: { text: "trial" }, zeroline: false },
+    yaxis: { title: { text: "mean u²" }, exponentformat: "power" },
+    showlegend: false,
+    margin: { l: 62, r: 8, t: 28, b: 38 },
+  }), PLOT_CONFIG);
+  drawTable(runs);
+}
+
+function drawNote() {
+  const p = PRESETS[store.preset];
+  if (!p) { note.textContent = ""; return; }
+  note.textContent = p.dim
+    ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}. Colour: ${Object.values(p.values)
+      .map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`
+    : "All seven variants of Figures 15–21.";
+}
+
+/** A short line in the curve's colour and dash: the chips and the table are the plot's legend. */
+function swatchStyle(run, i) {
+  const { color, dash } = styleOf(run, i);
+  return `border-top: 2.5px ${{ solid: "solid", dash: "dashed", dot: "dotted" }[dash] || "dashed"} ${color}`;
+}
+
+function drawChips(runs) {
+  chips.replaceChildren(...runs.map((r, i) => {
+    const { color } = styleOf(r, i);
+    const m = metrics.get(r.id);
+    const progress = isActive(r) ? ` · ${m ? m.trials_done : 0}/${r.progress?.trials ?? "?"}` : "";
+    return el("span.chip", { style: `border-color:${color}` },
+      el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}${progress}`,
+      el("button.x", { type: "button", "aria-label": `remove run ${r.id} from the comparison`,
+        onclick: () => setState({ selected: store.selected.filter((x) => x !== r.id), preset: "" }) }, "×"));
+  }));
+}
+
+// ---- the parameter table ----
+
+function flatten(obj, prefix = "", out = {}) {
+  for (const [k, v] of Object.entries(obj || {})) {
+    const path = prefix ? `${prefix}.${k}` : k;
+    if (v && typeof v === "object" && !Array.isArray(v)) flatten(v, path, out);
+    else out[path] = Array.isArray(v) && v.length > 6 ? `[${v.length} values]` : JSON.stringify(v);
+  }
+  return out;
+}
+
+function drawTable(runs) {
+  const flat = runs.map((r) => flatten(r.spec));
+  const keys = [...new Set(flat.flatMap(Object.keys))].sort();
+  const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "–")).size > 1);
+  const finals = runs.map((r) => r.summary?.final_mse ?? Infinity);
+  const bestFinal = Math.min(...finals);
+  const metricCols = [["final MSE", "final_mse"], ["min MSE", "min_mse"], ["first MSE", "first_mse"], ["mean effort", "mean_effort"]];
+  const head = el("tr", {}, el("th", { scope: "col" }, "run"), el("th", { scope: "col" }, "status"),
+    ...differ.map((k) => el("th.diff", { scope: "col" }, k)),
+    ...metricCols.map(([label]) => el("th.num.metric", { scope: "col" }, label)));
+  const body = runs.map((r, i) => el("tr", {},
+    el("th", { scope: "row" }, el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}`),
+    el("td", {}, el("span", { class: `status ${r.status}` }, r.status)),
+    ...differ.map((k) => el("td.mono.diff", {}, (flat[i][k] ?? "–").replace(/^"|"$/g, ""))),
+    ...metricCols.map(([, key]) => el(`td.num.metric${key === "final_mse" && finals[i] === bestFinal ? ".best" : ""}`, {},
+      fmt(r.summary?.[key])))));
+  table.replaceChildren(
+    el("table.params", {}, el("thead", {}, head), el("tbody", {}, body)),
+    el("p.help", {}, differ.length
+      ? `Shaded columns: the ${differ.length} settings that differ between the ticked runs; all other settings are equal. Best final MSE in green.`
+      : "The ticked runs have identical settings."));
+}

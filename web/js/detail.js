@@ -1,0 +1,256 @@
+// Run detail: r and y, error and input of any trial (slider), MSE per trial, the design analysis
+// (closed-loop eigenvalues against the unit circle, slowest modes, ||H(e^jw)|| against 1), and the 3D view.
+
+import { api } from "./api.js";
+import { el, fmt, schemeShort, weightsText, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
+import { store, on, setState, isActive } from "./store.js";
+
+const analyses = new Map(); // run id -> Promise of the analyse body
+let root, parts, viewer = null, shownRun = null, metricsOf = null;
+
+export function buildDetail() {
+  root = document.getElementById("view-run");
+  on("state", (patch) => { if (store.view === "run" && ("runId" in patch || "view" in patch)) render(); });
+  on("run", (id) => { if (store.view === "run" && id === store.runId) render(); });
+  const refresh = throttle(() => refreshMetrics(), 1000);
+  on("progress", ({ id }) => { if (store.view === "run" && id === store.runId) refresh(); });
+}
+
+function skeleton(run) {
+  const slider = el("input", { type: "range", id: "trial-slider", min: 1, max: 1, value: 1, step: 1,
+    "aria-label": "trial", oninput: (e) => pickTrial(Number(e.target.value), false) });
+  const step = (d, label) => el("button.small", { type: "button", "aria-label": label,
+    onclick: () => pickTrial(Number(slider.value) + d, true) }, d < 0 ? "◀" : "▶");
+  parts = {
+    slider,
+    trialText: el("output", { id: "trial-text", for: "trial-slider" }),
+    tracking: el("div.plot", { id: "detail-tracking", role: "img", "aria-label": "reference and output of the trial" }),
+    error: el("div.plot.short", { id: "detail-error", role: "img", "aria-label": "error of the trial" }),
+    input: el("div.plot.short", { id: "detail-input", role: "img", "aria-label": "input of the trial" }),
+    mse: el("div.plot.short", { id: "detail-mse", role: "img", "aria-label": "MSE per trial of this run" }),
+    viewer: el("div.viewer", { id: "viewer-3d", "aria-label": "3D view of the gantry" }),
+    analysis: el("div.analysis", { id: "detail-analysis" }),
+  };
+  const s = run.summary || {};
+  root.replaceChildren(
+    el("div.detail-head", {},
+      el("h2", {}, `#${run.id} ${run.name}`),
+      el("span.status", { class: `status ${run.status}` }, run.status),
+      el("span", {}, schemeShort(run.scheme)),
+      el("span.mono", {}, weightsText(run.spec || {})),
+      el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
+      run.notes ? el("span.help", {}, run.notes) : null,
+      run.error ? el("span.field-error", {}, run.error) : null),
+    el("div.trialbar", {}, el("label", { for: "trial-slider" }, "Trial"), step(-1, "previous trial"), slider,
+      step(1, "next trial"), parts.trialText),
+    el("div.detail-grid", {},
+      el("div.signals", {}, parts.tracking, parts.error, parts.input),
+      el("div.side", {}, parts.viewer, parts.mse)),
+    el("h3", {}, "Design analysis"), parts.analysis);
+}
+
+async function render() {
+  const id = store.runId;
+  if (!id) {
+    root.replaceChildren(el("p.empty", {}, "Open a run by clicking its name in the Runs table."));
+    return;
+  }
+  let run = store.runs.get(id);
+  try { run = await api.run(id); } catch (err) {
+    if (!run) { root.replaceChildren(el("p.empty", {}, `Run #${id}: ${err.message}`)); return; }
+  }
+  skeleton(run);
+  shownRun = run;
+  mountViewer();
+  await refreshMetrics();
+  renderAnalysis(run);
+}
+
+async function refreshMetrics() {
+  const run = shownRun;
+  try { metricsOf = await api.metrics(run.id); } catch { return; }
+  const done = metricsOf.trials_done;
+  parts.slider.max = String(Math.max(done, 1));
+  parts.slider.disabled = done === 0;
+  const wanted = store.trial && store.trial <= done ? store.trial : done;
+  drawMse();
+  if (done > 0 && (Number(parts.slider.value) !== wanted || !parts.tracking.data)) pickTrial(wanted, true);
+  else if (done === 0) parts.trialText.textContent = isActive(run) ? "waiting for the first trial…" : "no trials";
+}
+
+const loadTrial = throttle(async (k) => {
+  const run = shownRun;
+  let data;
+  try { data = await api.trial(run.id, k); } catch (err) { parts.trialText.textContent = err.message; return; }
+  if (run !== shownRun) return;
+  drawSignals(data);
+  showInViewer(run, k);
+}, 150);
+
+function pickTrial(k, moveSlider) {
+  const max = Number(parts.slider.max);
+  k = Math.min(Math.max(1, k), max);
+  if (moveSlider) parts.slider.value = String(k);
+  const mse = metricsOf?.mse?.[k - 1];
+  parts.trialText.textContent = `${k} of ${max}${mse !== undefined ? ` · MSE ${fmt(mse)}` : ""}`;
+  if (store.trial !== k) setState({ trial: k });
+  drawMse();
+  loadTrial(k);
+}
+
+function signalTraces(data, key, withRef) {
+  const traces = [];
+  for (const [axis, sig] of Object.entries(data.axes)) {
+    const color = AXIS_COLORS[axis] || "#555";
+    const t = sig[key][0].map((_, i) => +(i * data.dt).toFixed(6));
+    sig[key].forEach((y, c) => {
+      const ch = sig[key].length > 1 ? `${c + 1}` : "";
+      if (withRef) {
+        traces.push({ x: t, y: sig.r[c], type: "scatter", mode: "lines", name: `${axis.toUpperCase()}${ch} r`,
+          line: { color, dash: "dot", width: 1.2 }, opacity: 0.8 });
+      }
+      traces.push({ x: t, y, type: "scatter", mode: "lines", name: `${axis.toUpperCase()}${ch} ${key}`,
+        line: { color, width: 1.5 } });
+    });
+  }
+  return traces;
+}
+
+function drawSignals(data) {
+  const layout = (title, ytitle, extra = {}) => plotLayout({
+    title: { text: title, font: { size: 12 } },
+    xaxis: { title: { text: "time (s)" }, zeroline: false },
+    yaxis: { title: { text: ytitle }, exponentformat: "power" },
+    legend: { orientation: "v", x: 1.01, y: 1, font: { size: 10 } },
+    margin: { l: 62, r: 8, t: 28, b: 36 }, ...extra,
+  });
+  Plotly.react(parts.tracking, signalTraces(data, "y", true), layout(`Trial ${data.trial}: reference r (dotted) and output y`, "position (m)"), PLOT_CONFIG);
+  Plotly.react(parts.error, signalTraces(data, "e", false), layout("error e = r − y", "e (m)"), PLOT_CONFIG);
+  Plotly.react(parts.input, signalTraces(data, "u", false), layout("input u", "u"), PLOT_CONFIG);
+}
+
+function drawMse() {
+  if (!metricsOf || !metricsOf.mse.length) return;
+  const k = Number(parts.slider.value);
+  const x = metricsOf.mse.map((_, i) => i + 1);
+  const traces = [{ x, y: metricsOf.mse, type: "scatter", mode: "lines", name: "all axes", line: { color: "#333", width: 1.6 } },
+    ...Object.entries(metricsOf.axes || {}).map(([a, m]) => ({ x, y: m.mse, type: "scatter", mode: "lines",
+      name: a.toUpperCase(), line: { color: AXIS_COLORS[a], width: 1, dash: "dot" } })),
+    { x: [k], y: [metricsOf.mse[k - 1]], type: "scatter", mode: "markers", name: `trial ${k}`,
+      marker: { color: "#e67e22", size: 9, symbol: "diamond" }, hoverinfo: "skip" }];
+  Plotly.react(parts.mse, traces, plotLayout({
+    title: { text: "MSE per trial (click to pick a trial)", font: { size: 12 } },
+    xaxis: { title: { text: "trial" } }, yaxis: { type: "log", exponentformat: "power" },
+    margin: { l: 54, r: 8, t: 28, b: 36 }, legend: { orientation: "v", x: 1.01, y: 1, font: { size: 10 } },
+  }), PLOT_CONFIG);
+  if (!parts.mse.dataset.clickable) {
+    parts.mse.dataset.clickable = "1";
+    parts.mse.on("plotly_click", (ev) => pickTrial(Math.round(ev.points[0].x), true));
+  }
+}
+
+// ---- 3D view (web/viewer.js, from the viewer) ----
+
+function mountViewer() {
+  const api3d = window.ilcrcViewer;
+  const port = store.health?.viewer?.port;
+  if (!api3d || typeof api3d.mount !== "function" || !port) {
+    parts.viewer.replaceChildren(el("p.unavailable", { id: "viewer-unavailable" },
+      "3D view unavailable", el("br"), el("span.help", {}, port ? "the viewer script did not load" : "the service runs no 3D viewer")));
+    viewer = null;
+    return;
+  }
+  try {
+    viewer = api3d.mount(parts.viewer, { port }) || api3d;
+  } catch (err) {
+    parts.viewer.replaceChildren(el("p.unavailable", {}, `3D view unavailable: ${err.message}`));
+    viewer = null;
+  }
+}
+
+function showInViewer(run, k) {
+  if (!viewer || run.status !== "done") return;
+  try { window.ilcrcViewer.show(run.id, k); } catch { /* the viewer reports its own state */ }
+}
+
+// ---- design analysis ----
+
+function renderAnalysis(run) {
+  if (!analyses.has(run.id)) analyses.set(run.id, api.design(run.spec));
+  parts.analysis.replaceChildren(el("p.loading", {}, "Designing and analysing the controller (a few seconds)…"));
+  analyses.get(run.id).then((report) => {
+    if (run === shownRun) drawAnalysis(report);
+  }, (err) => {
+    analyses.delete(run.id);
+    if (run === shownRun) parts.analysis.replaceChildren(el("p.field-error", {}, `Design analysis failed: ${err.message}`));
+  });
+}
+
+function drawAnalysis(report) {
+  const names = Object.keys(report.axes || {});
+  const pick = el("div.group", { role: "radiogroup", "aria-label": "axis of the analysis" }, el("span.label", {}, "Axis"),
+    ...names.map((a, i) => el("label.seg", {}, el("input", { type: "radio", name: "analysis-axis", value: a, checked: i === 0,
+      onchange: () => drawAxis(report.axes[a]) }), el("span", {}, a.toUpperCase()))));
+  parts.eig = el("div.plot.square", { id: "analysis-eigs", role: "img", "aria-label": "closed-loop eigenvalues and the unit circle" });
+  parts.hplot = el("div.plot.short", { id: "analysis-h", role: "img", "aria-label": "gain of H against 1" });
+  parts.facts = el("div.facts", {});
+  parts.modes = el("div.table-wrap", {});
+  parts.analysis.replaceChildren(pick,
+    el("div.analysis-grid", {}, parts.eig, el("div", {}, parts.hplot, parts.facts), parts.modes));
+  if (names.length) drawAxis(report.axes[names[0]]);
+}
+
+function fact(label, value, ok) {
+  return el("div.fact", { class: ok === undefined ? "fact" : ok ? "fact ok" : "fact bad" },
+    el("span.label", {}, label), el("span.value", {}, value));
+}
+
+function drawAxis(a) {
+  const circle = Array.from({ length: 361 }, (_, i) => (i * Math.PI) / 180);
+  const pairs = (list) => ({ x: list.map((p) => p[0]), y: list.map((p) => p[1]) });
+  const eigs = pairs(a.eigenvalues || []);
+  const slow = a.slowest_modes || [];
+  Plotly.react(parts.eig, [
+    { x: circle.map(Math.cos), y: circle.map(Math.sin), type: "scatter", mode: "lines", name: "|z| = 1",
+      line: { color: "#999", width: 1 }, hoverinfo: "skip" },
+    { ...eigs, type: "scatter", mode: "markers", name: "closed-loop eigenvalues",
+      marker: { size: 4, color: "#1f5fb4", opacity: 0.7 }, hovertemplate: "%{x:.5f} %{y:+.5f}j<extra></extra>" },
+    { x: slow.map((m) => m.re), y: slow.map((m) => m.im), type: "scatter", mode: "markers", name: "slowest modes",
+      marker: { size: 9, color: "rgba(0,0,0,0)", line: { color: "#d0452a", width: 1.5 } },
+      hovertemplate: "|z| = %{customdata[0]:.7f}<br>%{customdata[1]:.2f} Hz<extra></extra>",
+      customdata: slow.map((m) => [m.abs, m.frequency_hz]) },
+  ], plotLayout({
+    title: { text: `Closed-loop eigenvalues (${(a.eigenvalues || []).length})`, font: { size: 12 } },
+    xaxis: { title: { text: "Re z" }, range: [-1.15, 1.15], zeroline: true, zerolinecolor: "#ddd" },
+    yaxis: { title: { text: "Im z" }, range: [-1.15, 1.15], scaleanchor: "x", zeroline: true, zerolinecolor: "#ddd" },
+    margin: { l: 48, r: 8, t: 28, b: 40 }, legend: { orientation: "h", y: -0.18, font: { size: 10 } },
+  }), PLOT_CONFIG);
+  const h = a.h || { frequency_hz: [], gain: [] };
+  const fmax = h.frequency_hz.at(-1) || 1;
+  Plotly.react(parts.hplot, [
+    { x: h.frequency_hz, y: h.gain, type: "scatter", mode: "lines", name: "‖H(e^jω)‖", line: { color: "#1f5fb4", width: 1.6 } },
+    { x: [0, fmax], y: [1, 1], type: "scatter", mode: "lines", name: "1 (condition (18))", line: { color: "#d0452a", dash: "dash", width: 1 } },
+  ], plotLayout({
+    title: { text: "‖H(e^jω)‖ against 1: below 1 everywhere is sufficient for convergence", font: { size: 12 } },
+    xaxis: { title: { text: "frequency (Hz)" } }, yaxis: { title: { text: "gain" }, rangemode: "tozero" },
+    margin: { l: 48, r: 8, t: 28, b: 36 }, legend: { orientation: "h", y: -0.3, font: { size: 10 } },
+  }), PLOT_CONFIG);
+  const lifted = a.lifted;
+  parts.facts.replaceChildren(
+    fact("spectral radius of the closed loop", fmt(a.spectral_radius, 8), a.spectral_radius < 1),
+    fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
+    fact("condition (18)", h.holds ? "holds: ‖H‖∞ < 1" : "does not hold (only sufficient)", h.holds),
+    ...(lifted ? [
+      fact("lifted trial map: spectral radius (seen by e)", fmt(lifted.error_spectral_radius, 6), lifted.converges),
+      fact("lifted error map: 2-norm", fmt(lifted.error_map_norm, 6), lifted.monotonic),
+      fact("error converges / monotonically", `${lifted.converges ? "yes" : "no"} / ${lifted.monotonic ? "yes" : "no"}`, lifted.converges),
+    ] : []),
+    fact("states: plant / controller / closed loop",
+      a.states ? `${a.states.plant} / ${a.states.controller} / ${a.states.closed_loop}` : "–"));
+  parts.modes.replaceChildren(el("table.modes", {},
+    el("caption", {}, "Slowest closed-loop modes"),
+    el("thead", {}, el("tr", {}, ...["|z|", "frequency (Hz)", "decay (samples)", "decay (trials)"].map((t) => el("th", { scope: "col" }, t)))),
+    el("tbody", {}, ...slow.map((m) => el("tr", {},
+      el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(m.frequency_hz, 4)),
+      el("td.num", {}, fmt(m.decay_samples)), el("td.num", {}, fmt(m.decay_samples / (a.n_samples || 1))))))));
+}

@@ -1,0 +1,63 @@
+// Boot: load the catalog and health, build the panels, restore the view from the URL.
+
+import { api } from "./api.js";
+import { store, on, readUrl, setState, refreshRuns } from "./store.js";
+import { buildLaunch } from "./launch.js";
+import { buildRuns } from "./runs.js";
+import { buildCompare } from "./compare.js";
+import { buildDetail } from "./detail.js";
+import { toast } from "./ui.js";
+
+const VIEWS = ["runs", "compare", "run"];
+
+function showView() {
+  for (const v of VIEWS) {
+    const tab = document.getElementById(`tab-${v}`);
+    const active = store.view === v;
+    tab.setAttribute("aria-selected", String(active));
+    tab.tabIndex = active ? 0 : -1;
+    document.getElementById(`view-${v}`).hidden = !active;
+  }
+  document.getElementById("sel-count").textContent = String(store.selected.length);
+  document.getElementById("tab-run").textContent = store.runId ? `Run #${store.runId}` : "Run detail";
+}
+
+function wireTabs() {
+  const tabs = VIEWS.map((v) => document.getElementById(`tab-${v}`));
+  tabs.forEach((tab, i) => {
+    tab.addEventListener("click", () => setState({ view: tab.dataset.view }));
+    tab.addEventListener("keydown", (e) => {
+      const d = { ArrowRight: 1, ArrowLeft: -1 }[e.key];
+      if (!d) return;
+      const next = tabs[(i + d + tabs.length) % tabs.length];
+      next.focus();
+      setState({ view: next.dataset.view });
+    });
+  });
+}
+
+async function boot() {
+  readUrl();
+  wireTabs();
+  try {
+    [store.catalog, store.health] = await Promise.all([api.schemes(), api.health()]);
+  } catch (err) {
+    document.getElementById("health").textContent = `service unreachable: ${err.message}`;
+    document.getElementById("health").className = "health bad";
+    return;
+  }
+  const h = document.getElementById("health");
+  h.textContent = `engine ${store.health.engine_version} · connected`;
+  h.className = "health ok";
+  buildLaunch(store.catalog);
+  buildRuns();
+  buildCompare();
+  buildDetail();
+  on("state", showView);
+  on("runs", showView);
+  try { await refreshRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
+  showView();
+  setState({ view: store.view }); // first render of the view in the URL
+}
+
+boot();
