@@ -4,14 +4,18 @@ that has the engine imported already (a start costs milliseconds, a crash or a h
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import multiprocessing as mp
+import os
+import signal
+import sys
 import threading
 import time
-from multiprocessing import forkserver
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing import forkserver
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
@@ -20,6 +24,8 @@ from .executor import JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, J
 __all__ = ["ProcessPool"]
 
 log = logging.getLogger(__name__)
+
+_BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 @dataclass
@@ -97,7 +103,12 @@ class ProcessPool:
             log.exception("job event handler failed for %s", event)
 
     def _loop(self) -> None:
-        forkserver.ensure_running()  # import the engine once, now, rather than at the first run
+        # The forkserver inherits this environment: one BLAS thread per worker, since the pool is the
+        # parallelism (measured: a 20-trial run took 15 s with threaded OpenBLAS on a loaded 2-core
+        # machine, 0.8 s with one thread). Then import the engine once, now, not at the first run.
+        for name in _BLAS_THREAD_VARS:
+            os.environ.setdefault(name, "1")
+        forkserver.ensure_running()
         while not self._closing.is_set():
             self._start_pending()
             waitables: list[Any] = [self._wake_r]
@@ -168,4 +179,13 @@ def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
 def _target(conn: Connection, spec: dict[str, Any], stop: Any) -> None:
     from .worker import run_job
 
+    _die_with_parent()
     run_job(conn, spec, stop)
+
+
+def _die_with_parent() -> None:
+    """On Linux, have the kernel kill this worker when its parent (the forkserver, which ends with the
+    service) goes, so that a killed service leaves no run computing behind it."""
+    if sys.platform.startswith("linux"):
+        pr_set_pdeathsig = 1
+        ctypes.CDLL(None).prctl(pr_set_pdeathsig, signal.SIGKILL)
