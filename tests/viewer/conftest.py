@@ -12,12 +12,17 @@ from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
 from .fake_client import FakeClient
 
 TRIALS = 4
+SAMPLES = 100
+"""A 1 s cycle instead of the rig's 2 s: the design's Riccati solve is then a second, not ten."""
+
+
+SPEC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": TRIALS, "samples": SAMPLES}
 
 
 @pytest.fixture(scope="session")
 def result() -> RunResult:
     """ILC, two internal models, current error: a few trials are enough to see learning."""
-    return run({"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": TRIALS})
+    return run(SPEC)
 
 
 @pytest.fixture

@@ -1,0 +1,36 @@
+"""Debian's Chromium through Playwright, as the browser tests of the viewer use it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from playwright.sync_api import Frame, Page, sync_playwright
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--disable-quic", "--no-first-run"]
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
+
+
+@contextmanager
+def chromium_page(width: int = 1100, height: int = 700) -> Iterator[Page]:
+    """A fresh headless Chromium page (no browser download: Debian's binary)."""
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            yield browser.new_page(viewport={"width": width, "height": height})
+        finally:
+            browser.close()
+
+
+def wait_connected(frame: Page | Frame, timeout_ms: float = 30_000) -> None:
+    """Wait for viser's "Connected" status, then dismiss the software-WebGL notice if it shows."""
+    frame.get_by_text("Connected", exact=True).wait_for(timeout=timeout_ms)
+    notice = frame.get_by_text("Software WebGL rendering detected")
+    try:
+        notice.wait_for(timeout=2_000)
+    except Exception:  # the notice is optional (hardware WebGL shows none)
+        return
+    frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()
