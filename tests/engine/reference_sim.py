@@ -88,7 +88,7 @@ def simulate(des: Design, true: Plant, r: np.ndarray, d: np.ndarray, noise: np.n
     else:
         al, _, cl, dl = shift_model(n_samples, p, d_w)
         ll, llp = g["L_l"], g["L'_l"]
-        dlu = dl[:, :m]
+        dlu = dl  # ILC has p = m
         xl, xh = np.zeros(n_samples * p), np.zeros(n)
         for t in range(trials):
             x[:] = 0.0

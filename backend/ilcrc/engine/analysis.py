@@ -173,11 +173,11 @@ def _h_ilc_one(des: Design, zs: np.ndarray) -> np.ndarray:
     plant = des.plant
     ll, llp = des.gains["L_l"], des.gains["L'_l"]
     d_w = des.internal_model.d_w
-    dl_u = np.eye(plant.p, plant.m) * d_w
-    mi = np.linalg.inv(np.eye(plant.m) - plant.d @ dl_u)
-    x = freqresp(plant.a, plant.b @ dl_u - llp, np.eye(plant.n), np.zeros((plant.n, plant.m)), zs)
+    dl = d_w * np.eye(plant.p)  # ILC has p = m
+    mi = np.linalg.inv(np.eye(plant.m) - plant.d @ dl)
+    x = freqresp(plant.a, plant.b @ dl - llp, np.eye(plant.n), np.zeros((plant.n, plant.m)), zs)
     p_z = _plant_response(des, zs)
-    lhs = np.eye(plant.m) + mi @ p_z @ dl_u - mi @ plant.c @ x
+    lhs = np.eye(plant.m) + mi @ p_z @ dl - mi @ plant.c @ x
     t = -np.linalg.solve(lhs, mi @ p_z)
     taps = np.arange(n)
     l_prime = _taps(ll.T, n, zs, taps + 1, taps).transpose(0, 2, 1)  # (len(zs), p, m)

@@ -39,7 +39,8 @@ class Design:
 
     `feedback_eigs` are those of the state-feedback (or output-injection) equivalent system
     (31)/(37)/(41)/(49); `estimator_eigs` those of the estimator; together they are the spectrum of
-    the closed loop (separation). `internal_model` is the real Phi (not the estimator's copy).
+    the closed loop (separation). In Section 4.2 the "estimator" part is eig(A): the plant itself
+    runs open loop within a trial, only x - x_hat is injected. `internal_model` is the real Phi.
     """
 
     scheme: Scheme
@@ -57,6 +58,11 @@ def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, obser
     """Design `scheme` for `plant` with N = n_samples; raises DesignError when it cannot be done."""
     if plant.p < plant.m:
         raise DesignError("plant", f"needs p >= m inputs (eq. (9)), got p = {plant.p}, m = {plant.m}")
+    if scheme.mode == "ilc" and plant.p != plant.m:
+        raise DesignError(
+            "plant", f"ILC places I_p (x) Phi in the input space and observes it through m outputs: with "
+            f"p = {plant.p} > m = {plant.m} its modes are not detectable, so ILC needs p = m"
+        )
     builder = {
         ("ilc", 2): _ilc_two_models,
         ("rc", 2): _rc_two_models,
@@ -184,24 +190,21 @@ def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
     """Section 4.2: output injection [L_l; L'_l] on (49) by the dual LQR (54); innovation (I - D D_l)^-1 (e + C x_hat)."""
     im = InternalModel(n_samples, plant.p, scheme.error_path)
     aa, _, ca, _, al, _, cl, dl = _ilc_augmented(plant, im)
-    if im.d_w and plant.p != plant.m:
-        raise DesignError(
-            "scheme", "current-error feedback of Section 4.2 feeds the m-dimensional innovation "
-            f"through D_l (p x p): needs p = m, got p = {plant.p}, m = {plant.m}"
-        )
     q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
     inj = _lqr(aa.T, ca.T, q, _diag(w.r, plant.m, "weights.r"), "the output injection of Section 4.2")
     g = inj.k.T
     ll, llp = g[: im.order], g[im.order :]
     a, b, c, d = plant.a, plant.b, plant.c, plant.d
-    dl_u = dl if im.d_w else np.zeros((plant.p, plant.m))  # D_l acting on the innovation
-    mi = np.linalg.inv(np.eye(plant.m) - d @ dl_u)
-    bx = b @ dl_u - llp
+    try:
+        mi = np.linalg.inv(np.eye(plant.m) - d @ dl)
+    except np.linalg.LinAlgError:
+        raise DesignError("plant", "I - D D_l is singular: the innovation of Section 4.2 is undefined") from None
+    bx = b @ dl - llp
     controller = Controller(
         a=np.block([[al, ll @ mi @ c], [np.zeros((plant.n, im.order)), a + bx @ mi @ c]]),
         b=np.vstack([ll @ mi, bx @ mi]),
-        c=np.hstack([cl, dl_u @ mi @ c]),
-        d=dl_u @ mi,
+        c=np.hstack([cl, dl @ mi @ c]),
+        d=dl @ mi,
         reset=np.r_[np.zeros(im.order, bool), np.ones(plant.n, bool)],
     )
     return Design(

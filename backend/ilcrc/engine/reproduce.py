@@ -1,0 +1,186 @@
+"""`ilcrc reproduce`: the seven variants of Figures 15-21 on the gantry, their figures, and the four
+trends of Section 5 computed from the runs (not asserted): whether each holds in simulation."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .analysis import analyse
+from .defaults import VARIANTS, Variant
+from .run import run
+
+__all__ = ["reproduce", "trends"]
+
+TREND_STATEMENTS = {
+    "i": "ILC attains lower error than RC (resetting between trials)",
+    "ii": "previous-error feedforward converges faster, with larger transients, than current-error feedback",
+    "iii": "two internal models lead to slightly lower error than one",
+    "iv": "two internal models need more control effort than one",
+}
+CONVERGED = 1e-2
+"""Convergence speed: the first trial whose MSE is at most CONVERGED x the first trial's."""
+
+
+def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
+    """Run the seven variants, write fig15..fig21.png, overlay.png, trends.json and trends.md to `out`."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, dict[str, Any]] = {}
+    for variant in VARIANTS:
+        spec = {"scheme": variant.scheme.model_dump(), "trials": trials}
+        t0 = time.perf_counter()
+        result = run(spec)
+        t1 = time.perf_counter()
+        report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]  # the three axes share one design
+        rows[variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report, t1 - t0)
+        log(f"fig {variant.figure} {variant.scheme.key}: MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e} "
+            f"in {t1 - t0:.2f} s")
+    summary = {"trials": trials, "variants": rows, "trends": trends(rows)}
+    _figures(out, rows)
+    (out / "trends.json").write_text(json.dumps(summary, indent=1))
+    (out / "trends.md").write_text(_markdown(summary))
+    log(f"wrote {out}/fig15.png .. fig21.png, overlay.png, trends.json, trends.md")
+    return summary
+
+
+def _row(variant: Variant, mse: np.ndarray, effort: np.ndarray, peak: np.ndarray,
+         report: dict[str, Any], seconds: float) -> dict[str, Any]:
+    below = np.flatnonzero(mse <= CONVERGED * mse[0])
+    slowest = report["slowest_modes"][0]
+    return {
+        "figure": variant.figure,
+        "section": variant.section,
+        "title": variant.title,
+        "weights": variant.weights.model_dump(),
+        "observer": variant.observer.model_dump(),
+        "mse": mse.tolist(),
+        "mse_at": {str(k): float(mse[k - 1]) for k in (1, 10, 50, len(mse)) if k <= len(mse)},
+        "final_mse": float(mse[-1]),
+        "mean_effort": float(effort.mean()),
+        "max_peak_error": float(peak.max()),
+        "largest_rise": _largest_rise(mse),
+        "trials_to_converge": int(below[0] + 1) if below.size else None,
+        "slowest_mode": {"abs": slowest["abs"], "frequency_hz": slowest["frequency_hz"]},
+        "hinf": report["h"]["hinf"],
+        "hinf_holds": report["h"]["holds"],
+        "lifted": report.get("lifted"),
+        "seconds": seconds,
+    }
+
+
+def _largest_rise(mse: np.ndarray) -> float:
+    """Transient growth of an MSE curve: max over k of MSE_k / min_{j<k} MSE_j (1 when monotone)."""
+    running_min = np.minimum.accumulate(mse)
+    return float(max(1.0, np.max(mse[1:] / running_min[:-1]))) if mse.size > 1 else 1.0
+
+
+def _pairs(rows: dict[str, dict[str, Any]], pairs: list[tuple[str, str]], metric: Callable[[dict], float],
+           better: Callable[[float, float], bool]) -> tuple[list[dict[str, Any]], bool]:
+    evidence = []
+    for a, b in pairs:
+        va, vb = metric(rows[a]), metric(rows[b])
+        evidence.append({"a": a, "b": b, "a_value": va, "b_value": vb, "holds": bool(better(va, vb))})
+    return evidence, sum(e["holds"] for e in evidence) > len(evidence) / 2
+
+
+def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """The four conclusions of Section 5, each with the numbers behind it and whether it holds.
+
+    Each is judged pair by pair over variants that differ in that one choice only, and holds when it
+    holds for most pairs: (i) final MSE, ILC below RC; (ii) trials to converge (previous fewer) and
+    the largest rise of the MSE curve (previous larger); (iii) final MSE, two models below one;
+    (iv) mean effort, two models above one.
+    """
+    def speed(r: dict) -> float:
+        return r["trials_to_converge"] or float("inf")
+
+    lower = lambda a, b: a < b  # noqa: E731 - tiny comparison predicates read best inline
+    higher = lambda a, b: a > b  # noqa: E731
+    same_path = [("ilc-2-current", "rc-2-current"), ("ilc-2-previous", "rc-2-previous"),
+                 ("ilc-1-current", "rc-1-current")]
+    paths = [("ilc-2-previous", "ilc-2-current"), ("rc-2-previous", "rc-2-current"),
+             ("ilc-1-previous", "ilc-1-current")]
+    models = [("ilc-2-current", "ilc-1-current"), ("ilc-2-previous", "ilc-1-previous"),
+              ("rc-2-current", "rc-1-current")]
+    out = []
+    ev, holds = _pairs(rows, same_path, lambda r: r["final_mse"], lower)
+    out.append({"id": "i", "metric": "final MSE (a: ILC, b: RC)", "evidence": ev, "holds": holds})
+    ev_fast, fast = _pairs(rows, paths, speed, lower)
+    ev_tr, larger = _pairs(rows, paths, lambda r: r["largest_rise"], higher)
+    out.append({"id": "ii", "metric": "trials until MSE <= 1e-2 x trial 1, and the largest rise of the MSE "
+                "curve, max_k MSE_k / min_(j<k) MSE_j (a: previous, b: current)",
+                "evidence": ev_fast + ev_tr, "holds": fast and larger,
+                "parts": {"converges_faster": fast, "larger_transients": larger}})
+    ev, holds = _pairs(rows, models, lambda r: r["final_mse"], lower)
+    out.append({"id": "iii", "metric": "final MSE (a: two models, b: one)", "evidence": ev, "holds": holds})
+    ev, holds = _pairs(rows, models, lambda r: r["mean_effort"], higher)
+    out.append({"id": "iv", "metric": "mean effort (a: two models, b: one)", "evidence": ev, "holds": holds})
+    for trend in out:
+        trend["statement"] = TREND_STATEMENTS[trend["id"]]
+    return out
+
+
+def _figures(out: Path, rows: dict[str, dict[str, Any]]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    for row in rows.values():
+        fig, ax = plt.subplots(figsize=(6, 3.6), dpi=110)
+        _plot(ax, row)
+        ax.set_title(f"Fig. {row['figure']}: {row['title']}", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(out / f"fig{row['figure']}.png")
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
+    for row in rows.values():
+        _plot(ax, row, label=f"Fig. {row['figure']}: {row['title']}")
+    ax.legend(fontsize=7)
+    ax.set_title("MSE per trial, all seven variants (gantry, default weights)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "overlay.png")
+    plt.close(fig)
+
+
+def _plot(ax: Any, row: dict[str, Any], label: str | None = None) -> None:
+    mse = np.asarray(row["mse"])
+    ax.semilogy(np.arange(1, mse.size + 1), mse, label=label, lw=1.2)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("MSE (m$^2$)")
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def _markdown(summary: dict[str, Any]) -> str:
+    lines = [
+        f"# Reproduction of Figures 15-21 ({summary['trials']} trials, gantry, default weights)", "",
+        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | time (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, r in summary["variants"].items():
+        at = r["mse_at"]
+        w = r["weights"]
+        mode = r["slowest_mode"]
+        hinf = "holds" if r["hinf_holds"] else f"does not hold ({r['hinf']:.3f})"
+        lines.append(
+            f"| {r['figure']} | {key} | {w['q1']:g} | {w['q2']:g} | {w['r']:g} | {at.get('1', 0):.2e} | "
+            f"{at.get('10', float('nan')):.2e} | {at.get('50', float('nan')):.2e} | {r['final_mse']:.2e} | "
+            f"{r['mean_effort']:.3f} | abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | "
+            f"{hinf} | {r['seconds']:.2f} |"
+        )
+    lines += ["", "## The four trends of Section 5, computed", ""]
+    for t in summary["trends"]:
+        lines.append(f"### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}")
+        lines.append("")
+        lines.append(f"Metric: {t['metric']}.")
+        lines.append("")
+        for e in t["evidence"]:
+            lines.append(f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
+                         f"{'holds' if e['holds'] else 'does not hold'}")
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,88 @@
+"""Analysis: H(z) checked against an independent state-space cut of the delay chain and against the
+characteristic equation, the 17 Hz modes, the lifted views of (5)-(9)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ilcrc.engine import analyse, design_axes
+from ilcrc.engine.analysis import equivalent_h
+from ilcrc.engine.closed_loop import close_loop
+from ilcrc.engine.freqresp import freqresp
+from ilcrc.engine.lifted import classical_update, lifted_plant
+from ilcrc.engine.plants import Plant, gantry_axis
+
+from .cases import SCHEMES, scheme_id
+
+
+def _design(scheme: dict, samples: int = 30):
+    spec = {"scheme": scheme, "samples": samples, "axes": {"x": {}}, "weights": {"q1": 1.0, "q2": 1.0, "r": 1.0}}
+    return design_axes(spec)[0][1]
+
+
+@pytest.mark.parametrize("scheme", [s for s in SCHEMES if not (s["mode"] == "ilc" and s["models"] == 1)], ids=scheme_id)
+def test_h_equals_the_closed_loop_cut_at_the_delay_output(scheme: dict) -> None:
+    """Replace every read of the delay-chain output x_w[0] by an input o and read what enters x_w[N-1]."""
+    des = _design(scheme)
+    loop = close_loop(des.plant, des.controller)
+    n, big_n, ch = des.plant.n, des.n_samples, des.internal_model.channels
+    out_idx = n + np.arange(ch) * big_n
+    tail = out_idx + big_n - 1
+    a_cut, b_o = loop.a.copy(), loop.a[:, out_idx].copy()
+    a_cut[:, out_idx] = 0.0
+    zs = np.exp(1j * np.linspace(0.05, 3.1, 9))
+    brute = freqresp(a_cut, b_o, a_cut[tail], b_o[tail], zs)
+    np.testing.assert_allclose(equivalent_h(des, zs), brute, rtol=1e-9, atol=1e-11)
+
+
+@pytest.mark.parametrize("scheme", [s for s in SCHEMES if s["models"] == 1], ids=scheme_id)
+def test_equivalent_system_poles_solve_the_characteristic_equation(scheme: dict) -> None:
+    """Poles of (41)/(49) are where det(I - z^-N H(z)) = 0: the loop is z^-N I in feedback with H."""
+    des = _design(scheme)
+    lam = des.feedback_eigs[(np.abs(des.feedback_eigs) > 0.3) & (np.abs(des.feedback_eigs) < 0.999)]
+    assert lam.size > 3
+    h = equivalent_h(des, lam)
+    for i, z in enumerate(lam):
+        s = np.linalg.svd(np.eye(h.shape[1]) - z ** (-des.n_samples) * h[i], compute_uv=False)
+        assert s[-1] <= 1e-7 * max(1.0, s[0])
+
+
+def test_rc_shows_the_slow_17_hz_modes() -> None:
+    report = analyse({"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "axes": {"x": {}}})
+    slowest = report["axes"]["x"]["slowest_modes"][0]
+    assert slowest["abs"] > 0.99999
+    assert slowest["frequency_hz"] == pytest.approx(17.0, abs=0.6)
+    h = report["axes"]["x"]["h"]
+    assert len(h["gain"]) == len(h["frequency_hz"]) and h["holds"] == (h["hinf"] < 1)
+
+
+def test_ilc_report_has_the_lifted_map() -> None:
+    report = analyse({"scheme": {"mode": "ilc", "models": 1, "error_path": "previous"}, "axes": {"y": {}}})
+    lifted = report["axes"]["y"]["lifted"]
+    assert lifted["carried_states"] == 200
+    assert lifted["error_spectral_radius"] < 1.0 and lifted["converges"]
+    assert lifted["error_spectral_radius"] <= lifted["spectral_radius"] + 1e-12
+    assert lifted["monotonic"] == (lifted["error_map_norm"] < 1.0)
+
+
+def test_lifted_plant_matches_the_time_response() -> None:
+    plant, n = gantry_axis(), 50
+    g = lifted_plant(plant, n)
+    u = np.random.default_rng(0).normal(size=n)
+    x, y = np.zeros(plant.n), np.empty(n)
+    for i in range(n):
+        y[i] = (plant.c @ x + plant.d @ u[i : i + 1])[0]
+        x = plant.a @ x + plant.b[:, 0] * u[i]
+    np.testing.assert_allclose(g @ u, y, rtol=1e-10, atol=1e-14)
+    assert np.allclose(np.triu(g, 1), 0.0)
+
+
+def test_classical_update_distinguishes_convergence_from_monotonic_convergence() -> None:
+    """P-type update (7) with Q = 0.5 D^-1 I: I - GQ is lower triangular with 0.5 on its diagonal, so it
+    converges (9), but its 2-norm exceeds 1 (transient growth): the two checks are not the same."""
+    plant = Plant.from_tf([1.0, 0.5], [1.0, -0.9], dt=0.01)  # D = 1
+    g = lifted_plant(plant, 40)
+    report = classical_update(g, 0.5 * np.eye(40))
+    assert report["converges"] and report["spectral_radius"] == pytest.approx(0.5, abs=1e-9)
+    assert report["norm"] > 1.0 and not report["monotonic"]
