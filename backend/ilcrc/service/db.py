@@ -17,8 +17,9 @@ BUSY_TIMEOUT_MS = 10_000
 
 
 def make_engine(url: str) -> Engine:
-    """An engine for `url`; for SQLite: the file's folder created, WAL, busy timeout, foreign keys,
-    and write transactions that take the lock at BEGIN (so a reader never fails upgrading to a writer)."""
+    """An engine for `url`; for SQLite: the file's folder created, WAL, busy timeout, foreign keys, and
+    transactions that take the write lock at BEGIN (so that a transaction that read never fails when it
+    then writes). Hence: at most one open session per thread, or the second waits on the first."""
     parsed = make_url(url)
     if not parsed.drivername.startswith("sqlite"):
         return create_engine(url)

@@ -37,10 +37,10 @@ class JobManager:
         """Queue a stored (queued) run."""
         self.executor.submit(run.id, run.spec)
 
-    def cancel(self, run_id: int) -> bool:
-        """Mark the run cancelled now and stop its job; False if it had already finished."""
-        with self.sessions() as session:
-            cancelled = repo.mark_cancelled(session, run_id=run_id)
+    def cancel(self, *, session: Session, run_id: int) -> bool:
+        """Mark the run cancelled now (in the caller's session: one session per thread, as SQLite's
+        write lock is taken at BEGIN) and stop its job; False if it had already finished."""
+        cancelled = repo.mark_cancelled(session, run_id=run_id)
         if cancelled:
             self.hub.publish(run_id, RunEvent("cancelled", {"status": RunStatus.cancelled.value}))
         self.executor.cancel(run_id)

@@ -97,7 +97,7 @@ def update_run(run_id: int, body: RunUpdate, session: SessionDep, jobs: JobsDep)
 def cancel_run(run_id: int, session: SessionDep, jobs: JobsDep) -> RunPublic:
     """Cancel a queued or running run; 409 if it has finished."""
     run = repo.get_run(session, run_id=run_id)
-    if not jobs.cancel(run.id):
+    if not jobs.cancel(session=session, run_id=run.id):
         raise Conflict(f"run {run_id} has already finished ({repo.get_run(session, run_id=run_id).status})")
     return public(repo.get_run(session, run_id=run_id), jobs)
 
@@ -107,7 +107,7 @@ def delete_run(run_id: int, session: SessionDep, jobs: JobsDep) -> Response:
     """Delete a run (cancelling it first if it is still active) with its metrics and signals."""
     run = repo.get_run(session, run_id=run_id)
     if run.status in (RunStatus.queued, RunStatus.running):
-        jobs.cancel(run.id)
+        jobs.cancel(session=session, run_id=run.id)
     repo.delete_run(session, run=repo.get_run(session, run_id=run_id))
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
