@@ -42,11 +42,10 @@ def test_the_client_receives_the_whole_scene(connect) -> None:
 def test_each_frame_puts_the_carriage_at_the_trials_output(connect, result: RunResult) -> None:
     session = connect("/run/1/trial/3").session
     assert session.frames is not None and session.frames.signals.trial == 3
-    session.set_playing(False)
     y = axes_y(result, 3)
     expected = layout.HOME + layout.GAIN * y * (1.0, 1.0, -1.0)
     for sample in range(len(y)):
-        session.draw(sample)
+        session.seek(sample)
         # viser skips a pose update that np.allclose calls unchanged (rtol 1e-5): a few µm in the scene.
         np.testing.assert_allclose(tool_point(session), expected[sample], rtol=2e-5, atol=1e-8)
     error = np.linalg.norm([result.axes[a].e[2, -1, 0] for a in ("x", "y", "z")]) * 1e3
@@ -60,8 +59,7 @@ def last_position(messages: list[dict], name: str) -> np.ndarray:
 
 def test_the_browser_gets_the_poses_the_server_set(connect) -> None:
     tab = connect("/run/1/trial/2")
-    tab.session.set_playing(False)
-    tab.session.draw(77)
+    tab.session.seek(77)
     time.sleep(0.3)
     messages = tab.messages()
     for name, part in (("/gantry/bridge", "bridge"), ("/gantry/bridge/carriage", "carriage")):
@@ -94,8 +92,7 @@ def test_the_controls_change_what_is_shown(connect, result: RunResult) -> None:
     assert session.frames.signals.trial == 2 and "Trial 2 of 4" in session.status.content
 
     session.ghost_box.value = True
-    session.set_playing(False)
-    session.draw(60)
+    session.seek(60)
     ghost = session.parts.ghost
     assert ghost.visible
     first = layout.tip_positions(axes_y(result, 1))[60]
@@ -117,10 +114,8 @@ def test_two_tabs_watch_different_runs(connect) -> None:
     one, two = connect("/run/1/trial/1").session, connect("/run/2/trial/4").session
     assert (one.run_id, one.frames.signals.trial) == (1, 1)
     assert (two.run_id, two.frames.signals.trial) == (2, 4)
-    one.set_playing(False)
-    two.set_playing(False)
-    one.draw(50)
-    two.draw(50)
+    one.seek(50)
+    two.seek(50)
     assert not np.allclose(tool_point(one), tool_point(two))
 
 

@@ -21,7 +21,7 @@ class Session:
     def __init__(self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest) -> None:
         self.client = client
         self._cache = cache
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
         self._runs: dict[str, dict[str, Any]] = {}
         self.frames: Frames | None = None
         self.clock = Clock(samples=1, dt=1.0)
@@ -85,8 +85,9 @@ class Session:
             self.show(self.run_id, int(self.trial_slider.value))
 
     def _on_ghost(self) -> None:
-        self.parts.ghost.visible = bool(self.ghost_box.value)
-        self._shown = None
+        with self._lock:
+            self.parts.ghost.visible = bool(self.ghost_box.value)
+            self._draw(self.clock.sample)
 
     def set_playing(self, playing: bool) -> None:
         """Play or pause, and relabel the button."""
@@ -109,12 +110,12 @@ class Session:
             self.clock = Clock(samples=signals.samples, dt=signals.dt)
             self.clock.speed = float(self.speed_slider.value)
             self.clock.loop = bool(self.loop_box.value)
-            self._shown = None
+            self._shown = 0
+            self._draw(0)
         self.set_playing(True)
         self._sync_controls(run_id, signals.trial, signals.trials)
         self.status.content = f"Trial {signals.trial} of {signals.trials} · MSE {signals.mse:.3g} m²"
         self.parts.paths.draw(frames.reference, frames.tip)
-        self.draw(0)
 
     def _sync_controls(self, run_id: int, trial: int, trials: int) -> None:
         label = next((label for label, run in self._runs.items() if int(run["id"]) == run_id), None)
@@ -127,13 +128,20 @@ class Session:
         """Advance the clock by `wall` seconds and redraw if the sample changed."""
         with self._lock:
             sample = self.clock.advance(wall)
-            if self.frames is None or sample == self._shown:
-                return
-            self._shown = sample
-        self.draw(sample)
+            if self.frames is not None and sample != self._shown:
+                self._shown = sample
+                self._draw(sample)
 
-    def draw(self, sample: int) -> None:
-        """Pose every moving part for `sample`, as one atomic update."""
+    def seek(self, sample: int) -> None:
+        """Pause on `sample` (0-based) and show it."""
+        with self._lock:
+            self.set_playing(False)
+            self.clock.seek(sample)
+            self._shown = sample
+            self._draw(sample)
+
+    def _draw(self, sample: int) -> None:
+        """Pose every moving part for `sample`, as one atomic update (caller holds the lock)."""
         frames = self.frames
         if frames is None:
             return
