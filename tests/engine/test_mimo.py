@@ -1,0 +1,26 @@
+"""A coupled 2x2 plant through the whole engine: design, simulation, analysis, every scheme."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ilcrc.engine import analyse, run
+
+from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_coupled_two_by_two_plant_learns(scheme: dict) -> None:
+    n = 40
+    t = np.arange(n) / n
+    reference = np.column_stack([np.sin(np.pi * t) ** 2, np.sin(2 * np.pi * t) * np.sin(np.pi * t)])
+    spec = {"scheme": scheme, "trials": 60, "plant": plant_spec(coupled_mimo()), "reference": reference.tolist(),
+            "weights": {"q1": 10.0, "q2": 0.1, "r": 1.0}}
+    result = run(spec)
+    axis = result.axes["x"]
+    assert axis.mse_channels.shape == (60, 2) and axis.u.shape == (60, n, 2)
+    assert result.mse[-1] < 1e-2 * result.mse[0]
+    report = analyse(spec)["axes"]["x"]
+    assert report["states"]["plant"] == 4
+    assert np.array(report["h"]["gain"]).shape == (512,)
