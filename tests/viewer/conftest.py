@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 
 import pytest
 
 from ilcrc.engine import RunResult, run
 from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
+from ilcrc.viewer.session import Session
 
 from .fake_client import FakeClient
 
@@ -34,13 +36,32 @@ def viewer(result: RunResult) -> Iterator[ViewerHandle]:
     handle.stop()
 
 
-@pytest.fixture
-def connect(viewer: ViewerHandle) -> Iterator[Callable[[str], FakeClient]]:
-    """connect(path) opens a tab on the viewer; every tab is closed at the end."""
-    clients: list[FakeClient] = []
+class Tab(FakeClient):
+    """A fake tab together with the viewer session it got."""
 
-    def open_tab(path: str = "/") -> FakeClient:
-        clients.append(FakeClient(viewer, path))
+    session: Session
+
+
+def wait_for_session(viewer: ViewerHandle, before: set[int], timeout: float = 10.0) -> Session:
+    """The session of a client that was not connected at `before`."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        new = [session for key, session in viewer.sessions().items() if key not in before]
+        if new:
+            return new[0]
+        time.sleep(0.02)
+    raise TimeoutError(f"no new viewer session within {timeout} s")
+
+
+@pytest.fixture
+def connect(viewer: ViewerHandle) -> Iterator[Callable[[str], Tab]]:
+    """connect(path) opens a tab on the viewer and waits for its session; all are closed at the end."""
+    clients: list[Tab] = []
+
+    def open_tab(path: str = "/") -> Tab:
+        before = set(viewer.sessions())
+        clients.append(Tab(viewer.port, path))
+        clients[-1].session = wait_for_session(viewer, before)
         return clients[-1]
 
     yield open_tab

@@ -10,15 +10,11 @@ from typing import Any
 
 import asyncio
 import threading
-import time
 
 import msgspec
 import viser
 import websockets
 import zstandard
-
-from ilcrc.viewer import ViewerHandle
-from ilcrc.viewer.session import Session
 
 HELLO = {
     "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [1.0, -1.0, 1.0],
@@ -37,19 +33,16 @@ def decode(frame: bytes) -> list[dict[str, Any]]:
 class FakeClient:
     """One tab, on its own thread. viser counts a client as connected after its first camera message."""
 
-    def __init__(self, viewer: ViewerHandle, path: str = "/") -> None:
-        self._url = f"ws://127.0.0.1:{viewer.port}{path}"
-        self._viewer = viewer
+    def __init__(self, port: int, path: str = "/") -> None:
+        self.url = f"ws://127.0.0.1:{port}{path}"
         self._received: list[dict[str, Any]] = []
         self._stop = threading.Event()
-        before = set(viewer.sessions())
         self._thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
         self._thread.start()
-        self.session = self._wait_for_session(before)
 
     async def _run(self) -> None:
         protocol = websockets.Subprotocol(f"viser-v{viser.__version__}")
-        async with websockets.connect(self._url, subprotocols=[protocol], max_size=None) as ws:
+        async with websockets.connect(self.url, subprotocols=[protocol], max_size=None) as ws:
             await ws.send(msgspec.msgpack.encode(HELLO))
             while not self._stop.is_set():
                 try:
@@ -59,15 +52,6 @@ class FakeClient:
                 except websockets.ConnectionClosed:
                     return
                 self._received.extend(decode(frame))
-
-    def _wait_for_session(self, before: set[int], timeout: float = 10.0) -> Session:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            new = {k: s for k, s in self._viewer.sessions().items() if k not in before}
-            if new:
-                return next(iter(new.values()))
-            time.sleep(0.02)
-        raise TimeoutError(f"no viewer session for {self._url} within {timeout} s")
 
     def messages(self) -> list[dict[str, Any]]:
         """Every message the server sent so far, as decoded dicts with a "type"."""

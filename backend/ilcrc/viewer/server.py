@@ -52,10 +52,13 @@ class ViewerHandle:
 
     async def _tick_forever(self) -> None:
         """Advance every session's playback FPS times a second, on viser's event loop."""
-        last = time.perf_counter()
+        period = 1.0 / FPS
+        last = deadline = time.perf_counter()
         while True:
-            await asyncio.sleep(max(0.0, last + 1.0 / FPS - time.perf_counter()))
+            deadline += period
+            await asyncio.sleep(max(0.0, deadline - time.perf_counter()))
             now = time.perf_counter()
+            deadline = max(deadline, now - period)  # after a stall, carry on rather than burst
             with self._lock:
                 sessions = tuple(self._sessions.values())
             for session in sessions:
