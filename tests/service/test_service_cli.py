@@ -1,0 +1,58 @@
+"""`ilcrc submit | runs | show` over ilcrc.client, and the viewer's source, against the live service."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import httpx
+import pytest
+from sqlalchemy import create_engine
+
+from ilcrc.client import ApiError, Client
+from ilcrc.service.db import make_sessionmaker
+from ilcrc.service.viewer_source import StoreSource
+from tests.support.api import DEFAULT_SPEC
+from tests.support.live_server import LiveService
+
+SPEC = {**DEFAULT_SPEC, "trials": 4, "axes": {"y": {}}}
+
+
+def _ilcrc(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "ilcrc.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_submit_wait_runs_show(service: LiveService, tmp_path):
+    spec_file = tmp_path / "spec.json"
+    spec_file.write_text(json.dumps(SPEC))
+    submitted = _ilcrc("submit", str(spec_file), "--wait", "--name", "cli", "--tag", "cli", "--url", service.url)
+    assert submitted.returncode == 0, submitted.stderr
+    run_id = int(submitted.stdout.split()[2])
+    assert f"submitted run {run_id} (queued)" in submitted.stdout and "done" in submitted.stdout
+
+    listed = _ilcrc("runs", "--tag", "cli", "--url", service.url)
+    assert listed.returncode == 0 and "1 of 1 runs" in listed.stdout and "final MSE" in listed.stdout
+
+    shown = _ilcrc("show", str(run_id), "--url", service.url)
+    assert json.loads(shown.stdout) == httpx.get(f"{service.url}/api/runs/{run_id}").json()
+
+    missing = _ilcrc("show", "9999", "--url", service.url)
+    assert missing.returncode == 1 and "HTTP 404: run 9999 not found" in missing.stderr
+
+
+def test_client_errors_carry_the_detail(service: LiveService):
+    with Client(service.url) as api, pytest.raises(ApiError) as caught:
+        api.submit({"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}})
+    assert caught.value.status == 422 and caught.value.detail[0]["loc"] == ["body", "spec", "scheme"]
+
+
+def test_viewer_source_reads_what_the_api_serves(service: LiveService):
+    with Client(service.url) as api:
+        run = api.wait(api.submit(SPEC, name="for the viewer")["id"])
+        engine = create_engine(f"sqlite:///{service.db_path}")
+        source = StoreSource(make_sessionmaker(engine))
+        listed = {r["id"]: r for r in source.list_runs()}
+        assert listed[run["id"]] == {"id": run["id"], "name": "for the viewer", "status": "done", "trials": 4}
+        assert source.trial(run["id"], 2) == api.trial(run["id"], 2)
+        engine.dispose()

@@ -1,0 +1,87 @@
+"""Cancel and crash-restart against a real service with one worker (so a freed slot is observable)."""
+
+from __future__ import annotations
+
+import httpx
+
+from tests.support.api import DEFAULT_SPEC, events, wait_status
+from tests.support.live_server import live_service, start_service
+
+# Its design alone takes seconds (a 407-state Riccati equation), so it is still running when cancelled or killed.
+SLOW_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 400, "trials": 1000,
+             "axes": {"x": {}}}  # fmt: skip
+QUICK_SPEC = {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}}
+# Many cheap trials (noise makes each one new): the cancel arrives while trials are being simulated.
+MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
+
+
+def _submit(url: str, spec: dict) -> int:
+    response = httpx.post(f"{url}/api/runs", json={"spec": spec}, timeout=30)
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
+
+def test_cancel_running_runs_and_free_the_worker(tmp_path):
+    with live_service(tmp_path, workers=1) as svc:
+        slow = _submit(svc.url, SLOW_SPEC)
+        wait_status(svc.url, slow, {"running"})
+        cancelled = httpx.post(f"{svc.url}/api/runs/{slow}/cancel", timeout=30)
+        assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+        assert cancelled.json()["finished_at"] is not None and cancelled.json()["summary"] is None
+        assert events(svc.url, slow) == [("cancelled", {"status": "cancelled"})]
+        assert httpx.post(f"{svc.url}/api/runs/{slow}/cancel").status_code == 409
+
+        # the one worker was stopped (terminated after the grace time, as the design does not poll)
+        many = _submit(svc.url, MANY_TRIALS_SPEC)
+        with httpx.stream("GET", f"{svc.url}/api/runs/{many}/events", timeout=120) as stream:
+            lines = stream.iter_lines()
+            for line in lines:
+                if line.startswith("event: progress"):
+                    break
+            assert httpx.post(f"{svc.url}/api/runs/{many}/cancel", timeout=30).status_code == 200
+            rest = [line for line in lines if line.startswith("event:")]
+        assert rest[-1] == "event: cancelled"
+        run = httpx.get(f"{svc.url}/api/runs/{many}").json()
+        assert run["status"] == "cancelled" and run["progress"]["trial"] == 0
+        assert httpx.get(f"{svc.url}/api/runs/{many}/metrics").json()["trials_done"] == 0
+
+        quick = _submit(svc.url, QUICK_SPEC)
+        assert wait_status(svc.url, quick, {"done", "failed"}, timeout=60)["status"] == "done"
+
+
+def test_kill_mid_run_and_restart(tmp_path):
+    svc = start_service(tmp_path, workers=1)
+    try:
+        done = _submit(svc.url, QUICK_SPEC)
+        wait_status(svc.url, done, {"done"})
+        metrics_before = httpx.get(f"{svc.url}/api/runs/{done}/metrics").json()
+        trial_before = httpx.get(f"{svc.url}/api/runs/{done}/trials/3").json()
+        running = _submit(svc.url, SLOW_SPEC)
+        wait_status(svc.url, running, {"running"})
+        queued = _submit(svc.url, QUICK_SPEC)
+        assert httpx.get(f"{svc.url}/api/runs/{queued}").json()["status"] == "queued"
+    finally:
+        svc.kill()
+
+    with live_service(tmp_path / "again", workers=1, db_path=svc.db_path) as again:
+        interrupted = httpx.get(f"{again.url}/api/runs/{running}").json()
+        assert interrupted["status"] == "failed"
+        assert interrupted["error"] == "interrupted: the service stopped during this run"
+        assert wait_status(again.url, queued, {"done", "failed"}, timeout=60)["status"] == "done"
+        assert httpx.get(f"{again.url}/api/runs/{done}/metrics").json() == metrics_before
+        assert httpx.get(f"{again.url}/api/runs/{done}/trials/3").json() == trial_before
+        statuses = [r["status"] for r in httpx.get(f"{again.url}/api/runs").json()["data"]]
+        assert "running" not in statuses and "queued" not in statuses
+
+
+def test_an_engine_failure_fails_only_that_run(tmp_path):
+    """A plant whose design is impossible (B = 0: not stabilisable) fails with the engine's message."""
+    bad = {**DEFAULT_SPEC, "trials": 2, "axes": {"x": {"plant": {"dt": 0.01, "a": [[0.5]], "b": [[0.0]],
+           "c": [[1.0]], "d": [[0.0]]}}}}  # fmt: skip
+    with live_service(tmp_path, workers=1) as svc:
+        failing, fine = _submit(svc.url, bad), _submit(svc.url, QUICK_SPEC)
+        stream = events(svc.url, failing)
+        run = httpx.get(f"{svc.url}/api/runs/{failing}").json()
+        assert run["status"] == "failed" and "cannot be designed" in run["error"] and run["summary"] is None
+        assert stream[-1] == ("failed", {"status": "failed", "error": run["error"]})
+        assert wait_status(svc.url, fine, {"done", "failed"})["status"] == "done"
