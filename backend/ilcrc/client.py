@@ -57,6 +57,10 @@ class Client:
     def health(self) -> dict[str, Any]:
         return self._call("GET", "/health")
 
+    def schemes(self) -> dict[str, Any]:
+        """The variants, their parameters and defaults, the engine's and the server's limits."""
+        return self._call("GET", "/schemes")
+
     def submit(self, spec: dict[str, Any], *, name: str | None = None, tags: list[str] | None = None) -> dict[str, Any]:
         """Queue a run (202); the Run."""
         body: dict[str, Any] = {"spec": spec, "tags": tags or []}
