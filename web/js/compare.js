@@ -17,6 +17,7 @@ const DASHES = ["solid", "dash", "dot", "dashdot"];
 const PREFERRED = { done: 0, running: 1, queued: 2 };
 
 const metrics = new Map(); // run id -> metrics body
+const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
 let root, plots, table, chips, note;
 
 export function buildCompare() {
@@ -104,9 +105,20 @@ export function applyPreset(key, candidates = [...store.runs.values()]) {
 
 // ---- data ----
 
+const requests = new Map(); // run id -> number of the latest metrics request (older answers are dropped)
+
 async function load(id) {
-  try { metrics.set(id, await api.metrics(id)); } catch { metrics.delete(id); }
+  const status = store.runs.get(id)?.status;
+  const n = (requests.get(id) || 0) + 1;
+  requests.set(id, n);
+  let body = null;
+  try { body = await api.metrics(id); } catch { /* deleted: the run leaves the selection */ }
+  if (requests.get(id) !== n) return;
+  if (body) { metrics.set(id, body); loadedWith.set(id, status); } else metrics.delete(id);
 }
+
+/** Metrics are stale while the run is active, and once more after it finished. */
+const stale = (id) => !metrics.has(id) || isActive(store.runs.get(id)) || loadedWith.get(id) !== store.runs.get(id)?.status;
 
 async function render() {
   for (const input of root.querySelectorAll('input[name="axis"], input[name="scale"]')) {
@@ -115,8 +127,7 @@ async function render() {
   for (const b of root.querySelectorAll("button[data-preset]")) {
     b.setAttribute("aria-pressed", String(b.dataset.preset === store.preset));
   }
-  const missing = store.selected.filter((id) => !metrics.has(id) || isActive(store.runs.get(id)));
-  await Promise.all(missing.map(load));
+  await Promise.all(store.selected.filter(stale).map(load));
   draw();
 }
 

@@ -228,18 +228,19 @@ function drawAxis(a) {
   const h = a.h || { frequency_hz: [], gain: [] };
   const fmax = h.frequency_hz.at(-1) || 1;
   Plotly.react(parts.hplot, [
-    { x: h.frequency_hz, y: h.gain, type: "scatter", mode: "lines", name: "‖H(e^jω)‖", line: { color: "#1f5fb4", width: 1.6 } },
+    { x: h.frequency_hz, y: h.gain, type: "scatter", mode: "lines", name: "‖H(e<sup>jω</sup>)‖", line: { color: "#1f5fb4", width: 1.6 } },
     { x: [0, fmax], y: [1, 1], type: "scatter", mode: "lines", name: "1 (condition (18))", line: { color: "#d0452a", dash: "dash", width: 1 } },
   ], plotLayout({
-    title: { text: "‖H(e^jω)‖ against 1: below 1 everywhere is sufficient for convergence", font: { size: 12 } },
+    title: { text: "‖H(e<sup>jω</sup>)‖ against 1", font: { size: 12 } },
     xaxis: { title: { text: "frequency (Hz)" } }, yaxis: { title: { text: "gain" }, rangemode: "tozero" },
-    margin: { l: 48, r: 8, t: 28, b: 36 }, legend: { orientation: "h", y: -0.3, font: { size: 10 } },
+    margin: { l: 48, r: 8, t: 28, b: 36 },
+    legend: { x: 1, xanchor: "right", y: 0.02, yanchor: "bottom", font: { size: 10 }, bgcolor: "rgba(255,255,255,0.85)" },
   }), PLOT_CONFIG);
   const lifted = a.lifted;
   parts.facts.replaceChildren(
-    fact("spectral radius of the closed loop", fmt(a.spectral_radius, 8), a.spectral_radius < 1),
+    fact("spectral radius of the closed loop", a.spectral_radius.toFixed(7), a.spectral_radius < 1),
     fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
-    fact("condition (18)", h.holds ? "holds: ‖H‖∞ < 1" : "does not hold (only sufficient)", h.holds),
+    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds),
     ...(lifted ? [
       fact("lifted trial map: spectral radius (seen by e)", fmt(lifted.error_spectral_radius, 6), lifted.converges),
       fact("lifted error map: 2-norm", fmt(lifted.error_map_norm, 6), lifted.monotonic),
@@ -249,8 +250,11 @@ function drawAxis(a) {
       a.states ? `${a.states.plant} / ${a.states.controller} / ${a.states.closed_loop}` : "–"));
   parts.modes.replaceChildren(el("table.modes", {},
     el("caption", {}, "Slowest closed-loop modes"),
-    el("thead", {}, el("tr", {}, ...["|z|", "frequency (Hz)", "decay (samples)", "decay (trials)"].map((t) => el("th", { scope: "col" }, t)))),
+    el("thead", {}, el("tr", {}, ...[["|z|"], ["Hz", "frequency of the mode"],
+      ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"]]
+      .map(([t, title]) => el("th.num", { scope: "col", title }, t)))),
     el("tbody", {}, ...slow.map((m) => el("tr", {},
       el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(m.frequency_hz, 4)),
-      el("td.num", {}, fmt(m.decay_samples)), el("td.num", {}, fmt(m.decay_samples / (a.n_samples || 1))))))));
+      el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"))))),
+    el("p.help", {}, "Modes with |z| close to 1 decay slowly: they set how many trials learning takes."));
 }

@@ -126,7 +126,7 @@ function simulationFieldset() {
   const axes = el("div.row", { dataset: { field: "axes" }, role: "group", "aria-label": "Axes" },
     el("span.label", {}, "Axes"),
     ...["x", "y", "z"].map((a) => el("label.check", {},
-      el("input", { type: "checkbox", name: "axis", value: a, checked: d.axes.includes(a) }), a.toUpperCase())));
+      el("input", { type: "checkbox", name: "axes", value: a, checked: d.axes.includes(a) }), a.toUpperCase())));
   register("axes", axes.querySelector("input"), axes);
   return el("fieldset", {}, el("legend", {}, "Simulation"),
     plainInput("trials", "Trials", { value: String(d.trials), inputmode: "numeric" }, `1 … ${catalog.limits.trials}`),
@@ -205,7 +205,7 @@ function readSpec() {
   spec.trials = value("trials");
   spec.noise = { std: value("noise.std"), seed: value("noise.seed") };
   spec.true_plant = { gain: value("true_plant.gain"), pole_scale: value("true_plant.pole_scale") };
-  const axes = [...form.querySelectorAll('input[name="axis"]:checked')].map((x) => x.value);
+  const axes = [...form.querySelectorAll('input[name="axes"]:checked')].map((x) => x.value);
   if (axes.length === 3 && !(cloneBase && cloneBase.axes)) delete spec.axes;
   else spec.axes = Object.fromEntries(axes.map((a) => [a, (cloneBase?.axes || {})[a] || {}]));
   return spec;
@@ -329,7 +329,7 @@ export function cloneIntoForm(run) {
   set("name", `${run.name} (clone)`);
   set("tags", (run.tags || []).join(", "));
   const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
-  for (const box of form.querySelectorAll('input[name="axis"]')) box.checked = axes.includes(box.value);
+  for (const box of form.querySelectorAll('input[name="axes"]')) box.checked = axes.includes(box.value);
   const note = document.getElementById("clone-note");
   note.hidden = false;
   note.replaceChildren(`Cloned from run #${run.id}; its other settings are kept. `,
