@@ -30,7 +30,7 @@ def wait_connected(frame: Page | Frame, timeout_ms: float = 30_000) -> None:
     frame.get_by_text("Connected", exact=True).wait_for(timeout=timeout_ms)
     notice = frame.get_by_text("Software WebGL rendering detected")
     try:
-        notice.wait_for(timeout=2_000)
+        notice.wait_for(timeout=5_000)
     except Exception:  # the notice is optional (hardware WebGL shows none)
         return
     frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()

@@ -19,6 +19,15 @@ from .source import RunSource, TrialCache
 FPS = 30.0
 CAMERA_POSITION = (0.62, -1.22, 0.88)
 CAMERA_LOOK_AT = (0.0, 0.0, 0.36)
+SMALL_VIEW_PX = 760
+"""Below this width (an embedded view) the controls start folded away."""
+
+
+def camera_position(aspect: float) -> tuple[float, float, float]:
+    """The initial camera position, backed off for views narrower than 3:2 so the frame fits."""
+    back = max(1.0, 1.5 / max(aspect, 0.3)) ** 0.6
+    x, y, z = (t + back * (p - t) for p, t in zip(CAMERA_POSITION, CAMERA_LOOK_AT))
+    return x, y, z
 
 
 class ViewerHandle:
@@ -42,7 +51,12 @@ class ViewerHandle:
         )
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = Session(client, self._cache, requested_view(self.server, client))
+        camera = client.camera
+        if camera.image_height > 0:
+            camera.position = camera_position(camera.image_width / camera.image_height)
+            camera.look_at = CAMERA_LOOK_AT
+        compact = 0 < camera.image_width < SMALL_VIEW_PX
+        session = Session(client, self._cache, requested_view(self.server, client), compact=compact)
         with self._lock:
             self._sessions[client.client_id] = session
 

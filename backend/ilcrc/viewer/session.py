@@ -18,7 +18,10 @@ NO_RUNS = "(no finished runs)"
 class Session:
     """Per-client state. GUI callbacks run on viser's thread pool; `tick` on its event loop."""
 
-    def __init__(self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest) -> None:
+    def __init__(
+        self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest, *, compact: bool = False
+    ) -> None:
+        """compact: a small (embedded) view, whose controls start folded away."""
         self.client = client
         self._cache = cache
         self._lock = threading.RLock()
@@ -30,7 +33,7 @@ class Session:
         self.frames_sent = 0
         with client.atomic():
             self.parts = MovingParts(client.scene)
-            self._build_gui()
+            self._build_gui(compact)
         self.refresh_runs(prefer=request.run)
         if self.run_id is not None:
             self.show(self.run_id, request.trial or 1)
@@ -38,9 +41,12 @@ class Session:
 
     # --- GUI -------------------------------------------------------------------------------
 
-    def _build_gui(self) -> None:
+    def _build_gui(self, compact: bool) -> None:
         gui = self.client.gui
-        gui.add_markdown("**ilcrc** · gantry pick-and-place")
+        with gui.add_folder("ilcrc · gantry pick-and-place", expand_by_default=not compact):
+            self._add_controls(gui)
+
+    def _add_controls(self, gui: viser.GuiApi) -> None:
         self.run_menu = gui.add_dropdown("Run", (NO_RUNS,))
         self.trial_slider = gui.add_slider("Trial", min=1, max=2, step=1, initial_value=1)
         self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
