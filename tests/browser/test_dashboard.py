@@ -67,7 +67,6 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
     open_dashboard(page, service)
     expect(page.locator("#variant-line")).to_contain_text("Fig. 15")
     page.fill("#f-name", "from the form")
-    page.screenshot(path=str(artifacts / "dashboard-launch.png"))
     page.press("#f-name", "Enter")  # the keyboard submits the form
     created = page.locator("#runs-table tbody tr", has=page.get_by_role("button", name="from the form"))
     progress = created.locator(".progress")
@@ -79,6 +78,8 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
     run = api.get(f"/runs/{created.get_attribute('data-id')}").json()
     final = f"{run['summary']['final_mse']:.2e}".replace("e-0", "e-")
     expect(created).to_contain_text(final)
+    page.locator(".launch").evaluate("panel => { panel.scrollTop = 0; }")
+    page.screenshot(path=str(artifacts / "dashboard-launch.png"))
 
 
 def test_a_bad_weight_shows_the_services_message_beside_the_field(page: Page, service, watch):

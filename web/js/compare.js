@@ -18,7 +18,7 @@ const PREFERRED = { done: 0, running: 1, queued: 2 };
 
 const metrics = new Map(); // run id -> metrics body
 const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
-let root, plots, table, chips, note;
+let root, plots, table, chips, note, pairs;
 
 export function buildCompare() {
   root = document.getElementById("view-compare");
@@ -30,6 +30,7 @@ export function buildCompare() {
     ...options.map(([value, text]) => el("label.seg", {},
       el("input", { type: "radio", name, value, onchange: () => setState({ [name]: value }) }), el("span", {}, text))));
   note = el("p.preset-note", { id: "preset-note" });
+  pairs = el("div.pairs", { id: "compare-pairs" });
   chips = el("div.chips", { id: "compare-chips" });
   plots = {
     mse: el("div.plot", { id: "compare-mse", role: "img", "aria-label": "MSE per trial of the ticked runs" }),
@@ -41,7 +42,7 @@ export function buildCompare() {
       radios("axis", [["all", "Overall"], ["x", "X"], ["y", "Y"], ["z", "Z"]], "Axis"),
       radios("scale", [["log", "log"], ["linear", "linear"]], "MSE scale")),
     note, chips,
-    el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort),
+    el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort), pairs,
       el("h3", {}, "What differs"), table),
     el("p.empty", { id: "compare-empty" }, "Tick runs in the Runs table, or pick a preset above."));
   on("state", () => { if (store.view === "compare") render(); });
@@ -187,7 +188,37 @@ function draw() {
     showlegend: false,
     margin: { l: 62, r: 8, t: 28, b: 38 },
   }), PLOT_CONFIG);
+  drawPairs(runs);
   drawTable(runs);
+}
+
+/** One line per pair of the preset: which of the two reached the lower MSE, and at what effort. */
+function drawPairs(runs) {
+  const p = PRESETS[store.preset];
+  if (!p || !p.dim) { pairs.replaceChildren(); return; }
+  const [first, second] = Object.keys(p.values);
+  const groups = new Map();
+  for (const r of runs) {
+    const key = otherChoices(r, p.dim);
+    groups.set(key, { ...groups.get(key), [String(r.scheme[p.dim])]: r });
+  }
+  const last = (r, what) => series(metrics.get(r.id), what)?.at(-1);
+  const mean = (r) => { const e = series(metrics.get(r.id), "effort") || []; return e.length ? e.reduce((a, b) => a + b, 0) / e.length : undefined; };
+  const label = (r) => schemeShort(r.scheme).split(" · ").filter((_, i) => i !== ["mode", "models", "error_path"].indexOf(p.dim)).join(" · ");
+  const rows = [...groups.values()].filter((g) => g[first] && g[second]).map((g) => {
+    const a = last(g[first], "mse"), b = last(g[second], "mse");
+    const winner = a === undefined || b === undefined ? "–"
+      : a < b ? `${p.values[first]}, ${fmt(b / a, 2)}× lower` : `${p.values[second]}, ${fmt(a / b, 2)}× lower`;
+    return el("tr", {}, el("th", { scope: "row" }, label(g[first])),
+      el("td.num", {}, fmt(a)), el("td.num", {}, fmt(b)), el("td", {}, winner),
+      el("td.num", {}, fmt(mean(g[first]))), el("td.num", {}, fmt(mean(g[second]))));
+  });
+  const v1 = p.values[first], v2 = p.values[second];
+  pairs.replaceChildren(el("table.params", {},
+    el("caption", {}, `${p.label}, pair by pair (latest trial, ${store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`})`),
+    el("thead", {}, el("tr", {}, ...["pair", `${v1} MSE`, `${v2} MSE`, "lower MSE", `${v1} mean u²`, `${v2} mean u²`]
+      .map((t) => el("th", { scope: "col" }, t)))),
+    el("tbody", {}, rows)));
 }
 
 function drawNote() {
@@ -235,12 +266,13 @@ function drawTable(runs) {
   const finals = runs.map((r) => r.summary?.final_mse ?? Infinity);
   const bestFinal = Math.min(...finals);
   const metricCols = [["final MSE", "final_mse"], ["min MSE", "min_mse"], ["first MSE", "first_mse"], ["mean effort", "mean_effort"]];
-  const head = el("tr", {}, el("th", { scope: "col" }, "run"), el("th", { scope: "col" }, "status"),
+  const showStatus = runs.some((r) => r.status !== "done");
+  const head = el("tr", {}, el("th", { scope: "col" }, "run"), showStatus ? el("th", { scope: "col" }, "status") : null,
     ...differ.map((k) => el("th.diff", { scope: "col" }, k)),
     ...metricCols.map(([label]) => el("th.num.metric", { scope: "col" }, label)));
   const body = runs.map((r, i) => el("tr", {},
     el("th", { scope: "row" }, el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}`),
-    el("td", {}, el("span", { class: `status ${r.status}` }, r.status)),
+    showStatus ? el("td", {}, el("span", { class: `status ${r.status}` }, r.status)) : null,
     ...differ.map((k) => el("td.mono.diff", {}, (flat[i][k] ?? "–").replace(/^"|"$/g, ""))),
     ...metricCols.map(([, key]) => el(`td.num.metric${key === "final_mse" && finals[i] === bestFinal ? ".best" : ""}`, {},
       fmt(r.summary?.[key])))));

@@ -2,8 +2,8 @@
 // (closed-loop eigenvalues against the unit circle, slowest modes, ||H(e^jw)|| against 1), and the 3D view.
 
 import { api } from "./api.js";
-import { el, fmt, schemeShort, weightsText, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
-import { store, on, setState, isActive } from "./store.js";
+import { el, fmt, schemeShort, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
+import { store, on, setState, isActive, weightsText } from "./store.js";
 
 const analyses = new Map(); // run id -> Promise of the analyse body
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
@@ -37,7 +37,7 @@ function skeleton(run) {
       el("h2", {}, `#${run.id} ${run.name}`),
       el("span.status", { class: `status ${run.status}` }, run.status),
       el("span", {}, schemeShort(run.scheme)),
-      el("span.mono", {}, weightsText(run.spec || {})),
+      el("span.mono", {}, weightsText(run)),
       el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
       run.notes ? el("span.help", {}, run.notes) : null,
       run.error ? el("span.field-error", {}, run.error) : null),

@@ -1,15 +1,15 @@
 // The runs table: live progress, sort, filter, edit (name, tags, notes), clone, cancel, delete, export.
 
 import { api } from "./api.js";
-import { el, fmt, schemeKey, schemeShort, schemeTiny, timeText, toast, weightsText } from "./ui.js";
-import { store, on, setState, upsert, forget, isActive } from "./store.js";
+import { el, fmt, schemeKey, schemeShort, schemeTiny, timeText, toast } from "./ui.js";
+import { store, on, setState, upsert, forget, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 
 const COLUMNS = [
   { key: "id", label: "#", get: (r) => r.id, num: true },
   { key: "name", label: "Name", get: (r) => r.name.toLowerCase() },
   { key: "scheme", label: "Scheme", title: "mode · internal models · error path", get: (r) => schemeKey(r.scheme) },
-  { key: "weights", label: "Weights", get: (r) => weightsText(r.spec || {}) },
+  { key: "weights", label: "Weights", get: (r) => weightsText(r) },
   { key: "status", label: "Status", get: (r) => r.status },
   { key: "final_mse", label: "Final MSE", get: (r) => r.summary?.final_mse, num: true },
   { key: "min_mse", label: "Min MSE", get: (r) => r.summary?.min_mse, num: true },
@@ -148,7 +148,7 @@ function row(run) {
     el("td.num", {}, String(run.id)),
     name,
     el("td", { title: schemeShort(run.scheme) }, schemeTiny(run.scheme)),
-    el("td.mono", {}, weightsText(run.spec || {})),
+    el("td.mono", {}, weightsText(run)),
     el("td", {}, progressCell(run)),
     el("td.num", {}, fmt(s.final_mse)),
     el("td.num", {}, fmt(s.min_mse)),

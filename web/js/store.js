@@ -2,6 +2,7 @@
 // and live progress from the SSE streams.
 
 import { api } from "./api.js";
+import { fmt, schemeKey } from "./ui.js";
 
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
@@ -34,6 +35,15 @@ export function emit(topic, payload) {
 }
 
 export const isActive = (run) => run && !FINAL.has(run.status);
+
+/** "q1=0.1 q2=0.01 r=1": the run's weights, else its variant's defaults; observer weights unless 1. */
+export function weightsText(run) {
+  const variant = store.catalog?.variants.find((v) => v.key === schemeKey(run.scheme));
+  const w = run.spec?.weights || variant?.weights || {};
+  const o = run.spec?.observer || {};
+  const show = (obj, keys, skipOne) => keys.filter((k) => k in obj && !(skipOne && obj[k] === 1)).map((k) => `${k}=${fmt(obj[k], 2)}`);
+  return [...show(w, ["q1", "q2", "r"], false), ...show(o, ["qo1", "qo2", "ro"], true)].join(" ");
+}
 
 // ---- URL ----
 

@@ -30,14 +30,6 @@ export const schemeShort = (s) =>
 
 export const schemeTiny = (s) => `${s.mode.toUpperCase()} · ${s.models} · ${s.error_path}`;
 
-export function weightsText(spec) {
-  const w = spec.weights || {};
-  const o = spec.observer || {};
-  const parts = ["q1", "q2", "r"].filter((k) => k in w).map((k) => `${k}=${fmt(w[k], 2)}`);
-  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => `${k}=${fmt(o[k], 2)}`);
-  return [...parts, ...obs].join(" ") || "defaults";
-}
-
 export function timeText(iso) {
   if (!iso) return "–";
   const d = new Date(iso);
