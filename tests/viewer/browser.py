@@ -7,6 +7,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from playwright.sync_api import Frame, Page, sync_playwright
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -31,6 +32,6 @@ def wait_connected(frame: Page | Frame, timeout_ms: float = 30_000) -> None:
     notice = frame.get_by_text("Software WebGL rendering detected")
     try:
         notice.wait_for(timeout=5_000)
-    except Exception:  # the notice is optional (hardware WebGL shows none)
+    except PlaywrightTimeout:  # the notice is optional (hardware WebGL shows none)
         return
     frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()

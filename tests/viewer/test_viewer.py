@@ -9,6 +9,7 @@ import pytest
 
 from ilcrc.engine import RunResult
 from ilcrc.viewer import ViewerHandle, layout
+from ilcrc.viewer.playback import Clock
 from ilcrc.viewer.session import Session
 
 from .conftest import TRIALS
@@ -132,15 +133,11 @@ def test_an_unknown_trial_leaves_the_shown_one(connect) -> None:
 
 @pytest.mark.parametrize("loop, expected", [(True, 10), (False, 199)])
 def test_the_clock_loops_or_stops_at_the_end(loop: bool, expected: int) -> None:
-    from ilcrc.viewer.playback import Clock
-
     clock = Clock(samples=200, dt=0.01)
     clock.loop = loop
     assert clock.advance(2.1) == expected and clock.playing == loop
 
 
 def test_the_clock_refuses_speeds_outside_its_range() -> None:
-    from ilcrc.viewer.playback import Clock
-
     with pytest.raises(ValueError, match="speed"):
         Clock(samples=200, dt=0.01).speed = 8.0

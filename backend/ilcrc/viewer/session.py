@@ -71,7 +71,7 @@ class Session:
         runs = self._cache.list_runs()
         self._runs = {f"#{run['id']} {run['name']}": run for run in sorted(runs, key=lambda r: -int(r["id"]))}
         options = tuple(self._runs) or (NO_RUNS,)
-        chosen = next((label for label, run in self._runs.items() if run["id"] == prefer), options[0])
+        chosen = next((label for label, run in self._runs.items() if int(run["id"]) == prefer), options[0])
         self.run_menu.options = options
         self.run_menu.value = chosen
         self.run_menu.disabled = not self._runs
