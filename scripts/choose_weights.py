@@ -15,10 +15,10 @@ from __future__ import annotations
 import itertools
 
 from ilcrc.engine import VARIANTS, EngineError, run
+from ilcrc.engine.defaults import LAB_CONDITIONS
 
 Q1 = (0.1, 1.0, 10.0, 100.0, 1000.0)
 Q2 = (0.01, 1.0)
-LAB = {"true_plant": {"gain": 1.3, "pole_scale": 0.0}, "noise": {"std": 1e-5, "seed": 1}}
 
 
 def _final_over_first(spec: dict) -> tuple[float, float]:
@@ -36,7 +36,7 @@ def main() -> None:
         for q1, q2 in itertools.product(Q1, Q2):
             weights = {"q1": q1, "q2": q2, "r": 1.0}
             final, ratio = _final_over_first({"scheme": scheme, "weights": weights})
-            lab, robust = _final_over_first({"scheme": scheme, "weights": weights, **LAB})
+            lab, robust = _final_over_first({"scheme": scheme, "weights": weights, **LAB_CONDITIONS})
             needed = 1e-3 if scheme["mode"] == "ilc" else 1.0
             ok = ratio < needed and robust < 1.0
             print(f"{variant.scheme.key:15s} q1={q1:<7g} q2={q2:<5g} final={final:.3e} "

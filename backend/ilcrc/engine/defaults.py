@@ -1,8 +1,9 @@
 """The seven variants of the paper (Figures 15-21) and their documented default weights.
 
-How the defaults were chosen: see `docs/weights.md` (a sweep on the gantry axis, N = 200, picking for
-each variant the weights with the lowest MSE at trial 200 among those whose closed loop keeps a
-stability margin; two internal models need larger q1/r, as Section 5 says).
+How the defaults were chosen: `scripts/choose_weights.py` sweeps q1 and q2 (r = 1) on the gantry and
+keeps, per variant, the weights with the lowest MSE at trial 200 in "lab conditions" (30 % gain
+mismatch, 10 um noise) among those that learn on the nominal plant; docs/weights.md has the table.
+Observer weights stay at 1.
 """
 
 from __future__ import annotations
@@ -11,7 +12,10 @@ from dataclasses import dataclass
 
 from .spec import ObserverWeights, Scheme, Weights
 
-__all__ = ["Variant", "VARIANTS", "default_weights", "default_observer", "variant_of"]
+__all__ = ["Variant", "VARIANTS", "LAB_CONDITIONS", "default_weights", "default_observer", "variant_of"]
+
+LAB_CONDITIONS = {"true_plant": {"gain": 1.3, "pole_scale": 0.0}, "noise": {"std": 1e-5, "seed": 1}}
+"""Spec fields of "lab conditions": a true plant with 30 % more gain than the model, 10 um noise."""
 
 
 @dataclass(frozen=True)
@@ -39,13 +43,13 @@ def _variant(mode: str, models: int, error_path: str, section: str, figure: int,
 
 
 VARIANTS: tuple[Variant, ...] = (
-    _variant("ilc", 2, "current", "3.1", 15, "ILC, two models, current-error feedback", 1.0, 1.0, 1.0),
-    _variant("ilc", 2, "previous", "3.1", 16, "ILC, two models, previous-error feedforward", 1.0, 1.0, 1.0),
-    _variant("rc", 2, "current", "3.2", 17, "RC, two models, current-error feedback", 1.0, 1.0, 1.0),
-    _variant("rc", 2, "previous", "3.2", 18, "RC, two models, previous-error feedforward", 1.0, 1.0, 1.0),
-    _variant("rc", 1, "current", "4.1", 19, "RC, one model, explicit current-error loop", 1.0, 1.0, 1.0),
-    _variant("ilc", 1, "current", "4.2", 20, "ILC, one model, current-error feedback", 1.0, 1.0, 1.0),
-    _variant("ilc", 1, "previous", "4.2", 21, "ILC, one model, previous-error feedforward", 1.0, 1.0, 1.0),
+    _variant("ilc", 2, "current", "3.1", 15, "ILC, two models, current-error feedback", 0.1, 0.01, 1.0),
+    _variant("ilc", 2, "previous", "3.1", 16, "ILC, two models, previous-error feedforward", 10.0, 0.01, 1.0),
+    _variant("rc", 2, "current", "3.2", 17, "RC, two models, current-error feedback", 1000.0, 0.01, 1.0),
+    _variant("rc", 2, "previous", "3.2", 18, "RC, two models, previous-error feedforward", 1000.0, 0.01, 1.0),
+    _variant("rc", 1, "current", "4.1", 19, "RC, one model, explicit current-error loop", 10.0, 0.01, 1.0),
+    _variant("ilc", 1, "current", "4.2", 20, "ILC, one model, current-error feedback", 10.0, 0.01, 1.0),
+    _variant("ilc", 1, "previous", "4.2", 21, "ILC, one model, previous-error feedforward", 10.0, 0.01, 1.0),
 )
 
 

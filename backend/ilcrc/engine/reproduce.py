@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .analysis import analyse
-from .defaults import VARIANTS, Variant
+from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .run import run
 
 __all__ = ["reproduce", "trends"]
@@ -27,21 +27,31 @@ CONVERGED = 1e-2
 """Convergence speed: the first trial whose MSE is at most CONVERGED x the first trial's."""
 
 
+CONDITIONS = {"nominal": {}, "lab": LAB_CONDITIONS}
+"""Each variant runs on the design model ("nominal") and in lab conditions (model error and noise)."""
+
+
 def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
     """Run the seven variants, write fig15..fig21.png, overlay.png, trends.json and trends.md to `out`."""
     out.mkdir(parents=True, exist_ok=True)
-    rows: dict[str, dict[str, Any]] = {}
+    runs: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in CONDITIONS}
     for variant in VARIANTS:
         spec = {"scheme": variant.scheme.model_dump(), "trials": trials}
-        t0 = time.perf_counter()
-        result = run(spec)
-        t1 = time.perf_counter()
         report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]  # the three axes share one design
-        rows[variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report, t1 - t0)
-        log(f"fig {variant.figure} {variant.scheme.key}: MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e} "
-            f"in {t1 - t0:.2f} s")
-    summary = {"trials": trials, "variants": rows, "trends": trends(rows)}
-    _figures(out, rows)
+        for name, extra in CONDITIONS.items():
+            t0 = time.perf_counter()
+            result = run({**spec, **extra})
+            seconds = time.perf_counter() - t0
+            runs[name][variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report, seconds)
+            log(f"fig {variant.figure} {variant.scheme.key} ({name}): MSE {result.mse[0]:.2e} -> "
+                f"{result.mse[-1]:.2e}, {seconds:.2f} s")
+    summary = {
+        "trials": trials,
+        "conditions": CONDITIONS,
+        "variants": runs,
+        "trends": {name: trends(rows) for name, rows in runs.items()},
+    }
+    _figures(out, runs)
     (out / "trends.json").write_text(json.dumps(summary, indent=1))
     (out / "trends.md").write_text(_markdown(summary))
     log(f"wrote {out}/fig15.png .. fig21.png, overlay.png, trends.json, trends.md")
@@ -125,21 +135,24 @@ def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _figures(out: Path, rows: dict[str, dict[str, Any]]) -> None:
+def _figures(out: Path, runs: dict[str, dict[str, dict[str, Any]]]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib import pyplot as plt
 
-    for row in rows.values():
+    nominal, lab = runs["nominal"], runs["lab"]
+    for key, row in nominal.items():
         fig, ax = plt.subplots(figsize=(6, 3.6), dpi=110)
-        _plot(ax, row)
+        _plot(ax, row, label="nominal model")
+        _plot(ax, lab[key], label="lab: +30 % gain, 10 um noise", style="--")
+        ax.legend(fontsize=7)
         ax.set_title(f"Fig. {row['figure']}: {row['title']}", fontsize=9)
         fig.tight_layout()
         fig.savefig(out / f"fig{row['figure']}.png")
         plt.close(fig)
     fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
-    for row in rows.values():
+    for row in nominal.values():
         _plot(ax, row, label=f"Fig. {row['figure']}: {row['title']}")
     ax.legend(fontsize=7)
     ax.set_title("MSE per trial, all seven variants (gantry, default weights)", fontsize=9)
@@ -148,39 +161,41 @@ def _figures(out: Path, rows: dict[str, dict[str, Any]]) -> None:
     plt.close(fig)
 
 
-def _plot(ax: Any, row: dict[str, Any], label: str | None = None) -> None:
+def _plot(ax: Any, row: dict[str, Any], label: str | None = None, style: str = "-") -> None:
     mse = np.asarray(row["mse"])
-    ax.semilogy(np.arange(1, mse.size + 1), mse, label=label, lw=1.2)
+    ax.semilogy(np.arange(1, mse.size + 1), mse, style, label=label, lw=1.2)
     ax.set_xlabel("trial")
     ax.set_ylabel("MSE (m$^2$)")
     ax.grid(True, which="both", alpha=0.3)
 
 
 def _markdown(summary: dict[str, Any]) -> str:
+    lines = [f"# Reproduction of Figures 15-21 ({summary['trials']} trials, gantry, default weights)", ""]
+    for name, extra in summary["conditions"].items():
+        lines += [f"## {name} conditions: {json.dumps(extra) if extra else 'the design model, no noise'}", ""]
+        lines += _variant_table(summary["variants"][name]) + [""]
+        lines += [f"### The four trends of Section 5, computed ({name})", ""]
+        for t in summary["trends"][name]:
+            lines += [f"#### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}", "",
+                      f"Metric: {t['metric']}.", ""]
+            lines += [f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
+                      f"{'holds' if e['holds'] else 'does not hold'}" for e in t["evidence"]]
+            lines.append("")
+    return "\n".join(lines)
+
+
+def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
-        f"# Reproduction of Figures 15-21 ({summary['trials']} trials, gantry, default weights)", "",
-        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | time (s) |",
+        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | run (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for key, r in summary["variants"].items():
-        at = r["mse_at"]
-        w = r["weights"]
-        mode = r["slowest_mode"]
+    for key, r in rows.items():
+        at, w, mode = r["mse_at"], r["weights"], r["slowest_mode"]
         hinf = "holds" if r["hinf_holds"] else f"does not hold ({r['hinf']:.3f})"
         lines.append(
             f"| {r['figure']} | {key} | {w['q1']:g} | {w['q2']:g} | {w['r']:g} | {at.get('1', 0):.2e} | "
             f"{at.get('10', float('nan')):.2e} | {at.get('50', float('nan')):.2e} | {r['final_mse']:.2e} | "
-            f"{r['mean_effort']:.3f} | abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | "
-            f"{hinf} | {r['seconds']:.2f} |"
+            f"{r['mean_effort']:.3f} | abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | {hinf} | "
+            f"{r['seconds']:.2f} |"
         )
-    lines += ["", "## The four trends of Section 5, computed", ""]
-    for t in summary["trends"]:
-        lines.append(f"### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}")
-        lines.append("")
-        lines.append(f"Metric: {t['metric']}.")
-        lines.append("")
-        for e in t["evidence"]:
-            lines.append(f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
-                         f"{'holds' if e['holds'] else 'does not hold'}")
-        lines.append("")
-    return "\n".join(lines)
+    return lines
