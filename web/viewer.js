@@ -5,17 +5,18 @@
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
 // `?websocket=` parameter, and the viewer reads the run and trial from that URL's path,
-// ws://HOST:PORT/run/ID/trial/K. Each tab gets its own viewer session. show() reloads the iframe
-// (about a second); calls that follow each other quickly (a dragged slider) are coalesced.
+// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN. Each tab gets its own viewer session. show() reloads the
+// iframe (about a second); TOKEN (one per page) lets the view keep the camera and the playback
+// settings across reloads. Calls that follow each other quickly (a dragged slider) are coalesced.
 
 const SETTLE_MS = 150;
 
-const state = { frame: null, port: null, wanted: null, timer: null };
+const state = { frame: null, port: null, wanted: null, timer: null, token: Math.random().toString(36).slice(2, 12) };
 
 function pageUrl(port, runId, trial) {
   const secure = window.location.protocol === "https:";
   const host = window.location.hostname || "127.0.0.1";
-  const socket = `${secure ? "wss" : "ws"}://${host}:${port}/run/${runId}/trial/${trial}`;
+  const socket = `${secure ? "wss" : "ws"}://${host}:${port}/run/${runId}/trial/${trial}/tab/${state.token}`;
   return `${secure ? "https" : "http"}://${host}:${port}/?websocket=${encodeURIComponent(socket)}`;
 }
 

@@ -37,7 +37,7 @@ function skeleton(run) {
       el("h2", {}, `#${run.id} ${run.name}`),
       el("span.status", { class: `status ${run.status}` }, run.status),
       el("span", {}, schemeShort(run.scheme)),
-      el("span.mono", {}, weightsText(run)),
+      el("span.mono", {}, `q1/q2/r = ${weightsText(run)}`),
       el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
       run.notes ? el("span.help", {}, run.notes) : null,
       run.error ? el("span.field-error", {}, run.error) : null),

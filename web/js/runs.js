@@ -9,11 +9,11 @@ const COLUMNS = [
   { key: "id", label: "#", get: (r) => r.id, num: true },
   { key: "name", label: "Name", get: (r) => r.name.toLowerCase() },
   { key: "scheme", label: "Scheme", title: "mode · internal models · error path", get: (r) => schemeKey(r.scheme) },
-  { key: "weights", label: "Weights", get: (r) => weightsText(r) },
+  { key: "weights", label: "q1/q2/r", title: "LQR weights (observer weights listed when not 1)", get: (r) => weightsText(r) },
   { key: "status", label: "Status", get: (r) => r.status },
   { key: "final_mse", label: "Final MSE", get: (r) => r.summary?.final_mse, num: true },
   { key: "min_mse", label: "Min MSE", get: (r) => r.summary?.min_mse, num: true },
-  { key: "mean_effort", label: "Mean effort", get: (r) => r.summary?.mean_effort, num: true },
+  { key: "mean_effort", label: "Effort", title: "mean control effort u² over all trials", get: (r) => r.summary?.mean_effort, num: true },
   { key: "created_at", label: "Created", get: (r) => r.created_at },
 ];
 
@@ -140,9 +140,8 @@ function row(run) {
   const check = el("input", { type: "checkbox", checked: selected, "aria-label": `tick run ${run.id} for comparison`,
     onchange: (e) => toggle(run.id, e.target.checked) });
   const name = el("td.name", {},
-    el("button.link", { type: "button", title: "open the run detail", onclick: () => openRun(run.id) }, run.name),
-    ...(run.tags || []).map((t) => el("span.tag", {}, t)),
-    run.notes ? el("span.note", { title: run.notes }, "✎") : null);
+    el("button.link", { type: "button", title: run.notes || "open the run detail", onclick: () => openRun(run.id) }, run.name),
+    ...(run.tags || []).map((t) => el("span.tag", {}, t)));
   return el("tr", { dataset: { id: run.id }, class: selected ? "selected" : "" },
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),
@@ -154,14 +153,14 @@ function row(run) {
     el("td.num", {}, fmt(s.min_mse)),
     el("td.num", {}, fmt(s.mean_effort)),
     el("td.time", { title: run.created_at }, timeText(run.created_at)),
-    el("td.actions", {}, actions(run)));
+    el("td", {}, el("div.actions", {}, actions(run))));
 }
 
 function actions(run) {
   const b = (label, title, fn, cls = "") => el(`button.small${cls}`, { type: "button", title, onclick: fn }, label);
   const exp = (format) => el("a", { href: api.exportUrl(run.id, format), download: `run-${run.id}.${format}`,
     title: `download the per-trial metrics as ${format.toUpperCase()}` }, format.toUpperCase());
-  const exports = el("details.menu", {}, el("summary", { "aria-label": `export run ${run.id}` }, "Export"),
+  const exports = el("details.menu", {}, el("summary", { "aria-label": `export run ${run.id}`, title: "export the per-trial metrics" }, "⤓"),
     el("div.menu-items", {}, exp("csv"), exp("json")));
   return [
     b("Edit", "rename, tag or annotate", () => editRun(run)),

@@ -36,13 +36,14 @@ export function emit(topic, payload) {
 
 export const isActive = (run) => run && !FINAL.has(run.status);
 
-/** "q1=0.1 q2=0.01 r=1": the run's weights, else its variant's defaults; observer weights unless 1. */
+/** "0.1/0.01/1" (q1/q2/r): the run's weights, else its variant's defaults; observer weights unless 1. */
 export function weightsText(run) {
   const variant = store.catalog?.variants.find((v) => v.key === schemeKey(run.scheme));
   const w = run.spec?.weights || variant?.weights || {};
   const o = run.spec?.observer || {};
-  const show = (obj, keys, skipOne) => keys.filter((k) => k in obj && !(skipOne && obj[k] === 1)).map((k) => `${k}=${fmt(obj[k], 2)}`);
-  return [...show(w, ["q1", "q2", "r"], false), ...show(o, ["qo1", "qo2", "ro"], true)].join(" ");
+  const main = ["q1", "q2", "r"].map((k) => (k in w ? fmt(w[k], 2) : "?")).join("/");
+  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmt(o[k], 2)}`);
+  return main + obs.join("");
 }
 
 // ---- URL ----

@@ -28,14 +28,14 @@ export const schemeKey = (s) => `${s.mode}-${s.models}-${s.error_path}`;
 export const schemeShort = (s) =>
   `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`;
 
-export const schemeTiny = (s) => `${s.mode.toUpperCase()} · ${s.models} · ${s.error_path}`;
+export const schemeTiny = (s) => `${s.mode.toUpperCase()} ${s.models} ${s.error_path}`;
 
 export function timeText(iso) {
   if (!iso) return "–";
   const d = new Date(iso);
   const today = new Date().toDateString() === d.toDateString();
-  return today ? d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", second: "2-digit" })
-    : d.toLocaleString([], { dateStyle: "short", timeStyle: "short" });
+  return today ? d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", hour12: false })
+    : d.toLocaleString([], { dateStyle: "short", timeStyle: "short", hour12: false });
 }
 
 let toastTimer;
