@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import urllib.parse
 
+import pytest
+
 from ilcrc.viewer import page_url
 from ilcrc.viewer.link import ViewRequest
 
@@ -19,3 +21,12 @@ def test_a_path_without_a_request_asks_for_nothing() -> None:
     assert ViewRequest.parse("/") == ViewRequest()
     assert ViewRequest.parse("/run/x/trial/0") == ViewRequest()
     assert ViewRequest.parse("/run/5") == ViewRequest(run=5)
+
+
+def test_a_page_token_rides_along_and_is_checked() -> None:
+    socket = urllib.parse.unquote(page_url("127.0.0.1", 8080, 3, 17, tab="a1-b2"))
+    assert socket.endswith("ws://127.0.0.1:8080/run/3/trial/17/tab/a1-b2")
+    assert ViewRequest.parse("/run/3/trial/17/tab/a1-b2").tab == "a1-b2"
+    assert ViewRequest.parse("/run/3/trial/17/tab/<script>").tab is None
+    with pytest.raises(ValueError, match="tab"):
+        page_url("127.0.0.1", 8080, 3, 17, tab="no spaces")

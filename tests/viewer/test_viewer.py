@@ -141,3 +141,18 @@ def test_the_clock_loops_or_stops_at_the_end(loop: bool, expected: int) -> None:
 def test_the_clock_refuses_speeds_outside_its_range() -> None:
     with pytest.raises(ValueError, match="speed"):
         Clock(samples=200, dt=0.01).speed = 8.0
+
+
+def test_a_reloaded_page_keeps_its_camera_and_settings(connect, viewer: ViewerHandle) -> None:
+    first = connect("/run/1/trial/1/tab/page-1")
+    first.session.speed_slider.value = 2.0
+    first.session.ghost_box.value = True
+    before = first.session.memory()
+    first.close()
+    deadline = time.monotonic() + 5.0
+    while first.session in viewer.sessions().values() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    second = connect("/run/1/trial/3/tab/page-1").session
+    assert second.frames.signals.trial == 3 and second.memory() == before
+    assert second.clock.speed == 2.0 and second.parts.ghost.visible
+    assert connect("/run/1/trial/3/tab/page-2").session.speed_slider.value == 1.0

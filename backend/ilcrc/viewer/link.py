@@ -3,9 +3,11 @@
 viser's client connects to the URL given by its `?websocket=` page parameter, so an embedding
 page opens
 
-    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K>
+    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN]>
 
-and the server reads run ID and trial K from that client's websocket handshake. (A path, not a
+and the server reads run ID and trial K from that client's websocket handshake. TOKEN (optional,
+1-32 letters, digits, `-` or `_`) names the embedding page: when a page reloads its view with a new
+trial, the view keeps that page's camera and playback settings (see memory.py). (A path, not a
 query: viser rewrites its page URL with the websocket URL unencoded, and an `&` would split it.) viser 1.1.1 has
 no public accessor for the handshake, so `requested_view` reads it from the server's connection
 table; if that is ever missing, the tab simply starts on the defaults and its GUI still works.
@@ -14,21 +16,25 @@ table; if that is ever missing, the tab simply starts on the defaults and its GU
 from __future__ import annotations
 
 import dataclasses
+import re
 import urllib.parse
 
 import viser
 
+TOKEN = re.compile(r"[A-Za-z0-9_-]{1,32}")
+
 
 @dataclasses.dataclass(frozen=True)
 class ViewRequest:
-    """Run id and 1-based trial a tab asked for; None where it asked for nothing."""
+    """Run id, 1-based trial and page token a tab asked for; None where it asked for nothing."""
 
     run: int | None = None
     trial: int | None = None
+    tab: str | None = None
 
     @classmethod
     def parse(cls, path: str) -> ViewRequest:
-        """Read run and trial from a request path such as `/run/3/trial/7`; ignore bad values."""
+        """Read run, trial and tab from a path such as `/run/3/trial/7/tab/a1b2`; ignore bad values."""
         parts = urllib.parse.urlsplit(path).path.strip("/").split("/")
         fields = dict(zip(parts[::2], parts[1::2]))
 
@@ -36,12 +42,15 @@ class ViewRequest:
             value = fields.get(key, "")
             return int(value) if value.isdigit() and int(value) > 0 else None
 
-        return cls(run=positive("run"), trial=positive("trial"))
+        tab = fields.get("tab", "")
+        return cls(run=positive("run"), trial=positive("trial"), tab=tab if TOKEN.fullmatch(tab) else None)
 
 
-def page_url(host: str, port: int, run: int, trial: int) -> str:
+def page_url(host: str, port: int, run: int, trial: int, tab: str | None = None) -> str:
     """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds)."""
-    socket = f"ws://{host}:{port}/run/{run}/trial/{trial}"
+    if tab is not None and not TOKEN.fullmatch(tab):
+        raise ValueError(f"tab must be 1-32 letters, digits, '-' or '_'; got {tab!r}")
+    socket = f"ws://{host}:{port}/run/{run}/trial/{trial}" + (f"/tab/{tab}" if tab else "")
     return f"http://{host}:{port}/?websocket={urllib.parse.quote(socket, safe='')}"
 
 

@@ -11,7 +11,8 @@ import time
 
 import viser
 
-from .link import requested_view
+from .link import ViewRequest, requested_view
+from .memory import Memories, TabMemory
 from .scene import build_static_scene
 from .session import Session
 from .source import RunSource, TrialCache
@@ -38,6 +39,7 @@ class ViewerHandle:
         self.port: int = self.server.get_port()
         self._cache = TrialCache(source)
         self._sessions: dict[int, Session] = {}
+        self._memories = Memories()
         self._lock = threading.Lock()
         self._ticks: collections.deque[float] = collections.deque(maxlen=int(2 * FPS))
         self.server.initial_camera.position = CAMERA_POSITION
@@ -51,18 +53,32 @@ class ViewerHandle:
         )
 
     def _connect(self, client: viser.ClientHandle) -> None:
+        request = requested_view(self.server, client)
+        memory = self._recall(request)
         camera = client.camera
-        if camera.image_height > 0:
+        if memory is not None:
+            camera.position, camera.look_at = memory.position, memory.look_at
+        elif camera.image_height > 0:
             camera.position = camera_position(camera.image_width / camera.image_height)
             camera.look_at = CAMERA_LOOK_AT
         compact = 0 < camera.image_width < SMALL_VIEW_PX
-        session = Session(client, self._cache, requested_view(self.server, client), compact=compact)
+        session = Session(client, self._cache, request, compact=compact, memory=memory)
         with self._lock:
             self._sessions[client.client_id] = session
 
+    def _recall(self, request: ViewRequest) -> TabMemory | None:
+        """The page's previous view settings: from its view still open, else from the last one closed."""
+        if request.tab is None:
+            return None
+        with self._lock:
+            live = [session for session in self._sessions.values() if session.tab == request.tab]
+        return live[-1].memory() if live else self._memories.recall(request.tab)
+
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
-            self._sessions.pop(client.client_id, None)
+            session = self._sessions.pop(client.client_id, None)
+        if session is not None and session.tab is not None:
+            self._memories.store(session.tab, session.memory())
 
     async def _tick_forever(self) -> None:
         """Advance every session's playback FPS times a second, on viser's event loop."""

@@ -8,6 +8,7 @@ from typing import Any
 import viser
 
 from .link import ViewRequest
+from .memory import TabMemory
 from .playback import Clock, Frames
 from .rig import MovingParts
 from .source import TrialCache
@@ -19,10 +20,13 @@ class Session:
     """Per-client state. GUI callbacks run on viser's thread pool; `tick` on its event loop."""
 
     def __init__(
-        self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest, *, compact: bool = False
+        self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest, *,
+        compact: bool = False, memory: TabMemory | None = None,
     ) -> None:
-        """compact: a small (embedded) view, whose controls start folded away."""
+        """compact: a small (embedded) view, whose controls start folded away;
+        memory: the playback settings this page's view had before it was reloaded."""
         self.client = client
+        self.tab = request.tab
         self._cache = cache
         self._lock = threading.RLock()
         self._runs: dict[str, dict[str, Any]] = {}
@@ -33,7 +37,8 @@ class Session:
         self.frames_sent = 0
         with client.atomic():
             self.parts = MovingParts(client.scene)
-            self._build_gui(compact)
+            self._build_gui(compact, memory or TabMemory.DEFAULT)
+            self.parts.ghost.visible = bool(self.ghost_box.value)
         self.refresh_runs(prefer=request.run)
         if self.run_id is not None:
             self.show(self.run_id, request.trial or 1)
@@ -41,18 +46,18 @@ class Session:
 
     # --- GUI -------------------------------------------------------------------------------
 
-    def _build_gui(self, compact: bool) -> None:
+    def _build_gui(self, compact: bool, memory: TabMemory) -> None:
         gui = self.client.gui
         with gui.add_folder("ilcrc · gantry pick-and-place", expand_by_default=not compact):
-            self._add_controls(gui)
+            self._add_controls(gui, memory)
 
-    def _add_controls(self, gui: viser.GuiApi) -> None:
+    def _add_controls(self, gui: viser.GuiApi, memory: TabMemory) -> None:
         self.run_menu = gui.add_dropdown("Run", (NO_RUNS,))
         self.trial_slider = gui.add_slider("Trial", min=1, max=2, step=1, initial_value=1)
         self.play_button = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE)
-        self.speed_slider = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
-        self.loop_box = gui.add_checkbox("Loop", initial_value=True)
-        self.ghost_box = gui.add_checkbox("Compare with trial 1", initial_value=False)
+        self.speed_slider = gui.add_slider("Speed", min=0.25, max=4.0, step=0.25, initial_value=memory.speed)
+        self.loop_box = gui.add_checkbox("Loop", initial_value=memory.loop)
+        self.ghost_box = gui.add_checkbox("Compare with trial 1", initial_value=memory.ghost)
         self.status = gui.add_markdown("")
         self.refresh_button = gui.add_button("Refresh runs", icon=viser.Icon.REFRESH)
 
@@ -75,6 +80,14 @@ class Session:
         self.run_menu.options = options
         self.run_menu.value = chosen
         self.run_menu.disabled = not self._runs
+
+    def memory(self) -> TabMemory:
+        """This view's camera pose and playback settings, for its page's next reload."""
+        camera = self.client.camera
+        return TabMemory(
+            position=TabMemory.vector(camera.position), look_at=TabMemory.vector(camera.look_at),
+            speed=float(self.speed_slider.value), loop=bool(self.loop_box.value), ghost=bool(self.ghost_box.value),
+        )
 
     @property
     def run_id(self) -> int | None:
