@@ -213,3 +213,20 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     page.screenshot(path=str(artifacts / "dashboard-run-detail.png"))
     page.locator("#detail-analysis").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "dashboard-run-analysis.png"))
+
+
+def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api):
+    done = submit(api, "exported", trials=5)
+    long = api.post("/runs", json={"spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+                                            "trials": 1000}, "name": "too long"}).json()
+    open_dashboard(page, service)
+    row(page, long["id"]).get_by_role("button", name="Cancel", exact=True).click()
+    expect(row(page, long["id"]).locator(".progress")).to_have_attribute("data-status", "cancelled", timeout=30_000)
+    assert api.get(f"/runs/{long['id']}").json()["status"] == "cancelled"
+
+    row(page, done["id"]).get_by_label(f"export run {done['id']}").click()
+    with page.expect_download() as download:
+        row(page, done["id"]).get_by_role("link", name="CSV").click()
+    assert download.value.suggested_filename == f"run-{done['id']}.csv"
+    lines = Path(download.value.path()).read_text().splitlines()
+    assert lines[0].startswith("trial,mse,effort") and len(lines) == 6

@@ -3,7 +3,7 @@
 
 import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
-import { store, on, setState, isActive } from "./store.js";
+import { store, on, setState, isActive, effectiveSpec } from "./store.js";
 
 const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -260,7 +260,7 @@ function flatten(obj, prefix = "", out = {}) {
 }
 
 function drawTable(runs) {
-  const flat = runs.map((r) => flatten(r.spec));
+  const flat = runs.map((r) => flatten(effectiveSpec(r)));
   const keys = [...new Set(flat.flatMap(Object.keys))].sort();
   const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "–")).size > 1);
   const finals = runs.map((r) => r.summary?.final_mse ?? Infinity);

@@ -70,9 +70,11 @@ async function refreshMetrics() {
   const run = shownRun;
   try { metricsOf = await api.metrics(run.id); } catch { return; }
   const done = metricsOf.trials_done;
+  // a slider at the newest trial follows the run; elsewhere (or from the URL) it stays put
+  const following = parts.tracking.data && Number(parts.slider.value) === Number(parts.slider.max);
   parts.slider.max = String(Math.max(done, 1));
   parts.slider.disabled = done === 0;
-  const wanted = store.trial && store.trial <= done ? store.trial : done;
+  const wanted = !following && store.trial && store.trial <= done ? store.trial : done;
   drawMse();
   if (done > 0 && (Number(parts.slider.value) !== wanted || !parts.tracking.data)) pickTrial(wanted, true);
   else if (done === 0) parts.trialText.textContent = isActive(run) ? "waiting for the first trial…" : "no trials";

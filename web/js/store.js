@@ -36,11 +36,24 @@ export function emit(topic, payload) {
 
 export const isActive = (run) => run && !FINAL.has(run.status);
 
-/** "0.1/0.01/1" (q1/q2/r): the run's weights, else its variant's defaults; observer weights unless 1. */
-export function weightsText(run) {
+/** The run's spec with what it left out filled from the catalog (the variant's weights, the defaults). */
+export function effectiveSpec(run) {
   const variant = store.catalog?.variants.find((v) => v.key === schemeKey(run.scheme));
-  const w = run.spec?.weights || variant?.weights || {};
-  const o = run.spec?.observer || {};
+  const d = store.catalog?.defaults || {};
+  const spec = run.spec || {};
+  return {
+    ...spec,
+    trials: spec.trials ?? d.trials,
+    weights: spec.weights ?? variant?.weights,
+    observer: { ...variant?.observer, ...spec.observer },
+    noise: { ...d.noise, ...spec.noise },
+    true_plant: { ...d.true_plant, ...spec.true_plant },
+  };
+}
+
+/** "0.1/0.01/1" (q1/q2/r), observer weights too unless 1. */
+export function weightsText(run) {
+  const { weights: w = {}, observer: o = {} } = effectiveSpec(run);
   const main = ["q1", "q2", "r"].map((k) => (k in w ? fmt(w[k], 2) : "?")).join("/");
   const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmt(o[k], 2)}`);
   return main + obs.join("");
