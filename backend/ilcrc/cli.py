@@ -10,6 +10,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from . import bench
+from .service.commands import register
+
 __all__ = ["main"]
 
 
@@ -85,12 +88,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--trials", type=int, default=200)
     p.set_defaults(func=_cmd_reproduce)
-    try:
-        from .service.commands import register
-    except ImportError:
-        pass
-    else:
-        register(sub)
+    p = sub.add_parser("bench", help="engine speed against scipy / python-control baselines")
+    bench.add_arguments(p)
+    p.set_defaults(func=bench.run_from_args)
+    register(sub)
     return parser
 
 
