@@ -217,8 +217,9 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
 
 def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api):
     done = submit(api, "exported", trials=5)
+    # N = 1000 samples makes the design take far longer than the click (N = 200 runs 1000 trials in seconds)
     long = api.post("/runs", json={"spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"},
-                                            "trials": 1000}, "name": "too long"}).json()
+                                            "trials": 1000, "samples": 1000}, "name": "too long"}).json()
     open_dashboard(page, service)
     row(page, long["id"]).get_by_role("button", name="Cancel", exact=True).click()
     expect(row(page, long["id"]).locator(".progress")).to_have_attribute("data-status", "cancelled", timeout=30_000)
