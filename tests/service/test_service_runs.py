@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import csv
 import io
+import json
+import os
+import pickle
+import subprocess
+import sys
 
 import httpx
 import numpy as np
 import pytest
 
-from ilcrc.engine import run as engine_run
+from ilcrc.engine import RunResult
 from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService
 
@@ -22,9 +27,17 @@ def default_run(service: LiveService) -> tuple[dict, list]:
     return created.json(), events(service.url, created.json()["id"])
 
 
+# The engine run directly, configured as the service's workers are (one BLAS thread): a threaded BLAS
+# sums in another order and moves the last digit (measured: 0.001870526017420439 vs ...203284).
+_DIRECT = "import json, pickle, sys; from ilcrc.engine import run; pickle.dump(run(json.loads(sys.argv[1])), sys.stdout.buffer)"
+
+
 @pytest.fixture(scope="module")
-def direct():
-    return engine_run(DEFAULT_SPEC)
+def direct() -> RunResult:
+    env = os.environ | {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    done = subprocess.run([sys.executable, "-c", _DIRECT, json.dumps(DEFAULT_SPEC)], env=env, capture_output=True,
+                          check=True, timeout=300)  # fmt: skip
+    return pickle.loads(done.stdout)
 
 
 def test_submit_answers_at_once_with_the_queued_run(default_run):
@@ -100,8 +113,10 @@ def test_patch_list_filter_sort_clone_and_delete(api, default_run):
     by_mse = [r["final_mse"] for r in (x["summary"] for x in api.get("/runs", params={"sort": "final_mse",
               "status": "done"}).json()["data"])]  # fmt: skip
     assert by_mse == sorted(by_mse)
-    first = api.get("/runs", params={"limit": 1, "sort": "created_at"}).json()
-    assert len(first["data"]) == 1 and first["count"] >= 2 and first["data"][0]["id"] == run_id
+    everything = api.get("/runs", params={"sort": "created_at"}).json()
+    assert [r["created_at"] for r in everything["data"]] == sorted(r["created_at"] for r in everything["data"])
+    page = api.get("/runs", params={"sort": "created_at", "limit": 1, "offset": 1}).json()
+    assert page["count"] == everything["count"] >= 2 and page["data"] == everything["data"][1:2]
 
     assert api.delete(f"/runs/{clone_run['id']}").status_code == 204
     assert api.get(f"/runs/{clone_run['id']}").status_code == 404
