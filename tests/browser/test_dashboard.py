@@ -110,7 +110,7 @@ def test_rename_tag_clone_and_delete(page: Page, service, api):
     page.fill("#edit-name", "renamed")
     page.fill("#edit-tags", "mine, keep")
     page.fill("#edit-notes", "q1 halved")
-    page.click("#edit-save")
+    page.press("#edit-tags", "Enter")  # the keyboard saves the dialog
     expect(target.locator("td.name")).to_contain_text("renamed")
     expect(target.locator(".tag")).to_have_text(["mine", "keep"])
     stored = api.get(f"/runs/{run['id']}").json()

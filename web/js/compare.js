@@ -223,11 +223,13 @@ function drawPairs(runs) {
 
 function drawNote() {
   const p = PRESETS[store.preset];
-  if (!p) { note.textContent = ""; return; }
-  note.textContent = p.dim
+  const active = selectedRuns().filter(isActive).length;
+  const waiting = active ? ` ${active} of ${store.selected.length} runs still going: a curve appears when its run finishes.` : "";
+  if (!p) { note.textContent = waiting.trim(); return; }
+  note.textContent = (p.dim
     ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}. Colour: ${Object.values(p.values)
       .map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`
-    : "All seven variants of Figures 15–21.";
+    : "All seven variants of Figures 15–21.") + waiting;
 }
 
 /** A short line in the curve's colour and dash: the chips and the table are the plot's legend. */
@@ -239,8 +241,7 @@ function swatchStyle(run, i) {
 function drawChips(runs) {
   chips.replaceChildren(...runs.map((r, i) => {
     const { color } = styleOf(r, i);
-    const m = metrics.get(r.id);
-    const progress = isActive(r) ? ` · ${m ? m.trials_done : 0}/${r.progress?.trials ?? "?"}` : "";
+    const progress = isActive(r) ? ` · ${r.status} ${r.progress?.trial ?? 0}/${r.progress?.trials ?? "?"}` : "";
     return el("span.chip", { style: `border-color:${color}` },
       el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}${progress}`,
       el("button.x", { type: "button", "aria-label": `remove run ${r.id} from the comparison`,

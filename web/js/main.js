@@ -39,6 +39,9 @@ function wireTabs() {
 async function boot() {
   readUrl();
   wireTabs();
+  for (const b of document.querySelectorAll("dialog [data-close]")) {
+    b.addEventListener("click", () => b.closest("dialog").close("cancel"));
+  }
   try {
     [store.catalog, store.health] = await Promise.all([api.schemes(), api.health()]);
   } catch (err) {
