@@ -4,7 +4,6 @@ trends of Section 5 computed from the runs (not asserted): whether each holds in
 from __future__ import annotations
 
 import json
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -39,12 +38,12 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
         spec = {"scheme": variant.scheme.model_dump(), "trials": trials}
         report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]  # the three axes share one design
         for name, extra in CONDITIONS.items():
-            t0 = time.perf_counter()
             result = run({**spec, **extra})
-            seconds = time.perf_counter() - t0
-            runs[name][variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report, seconds)
+            runs[name][variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report,
+                                                  result.timings)
             log(f"fig {variant.figure} {variant.scheme.key} ({name}): MSE {result.mse[0]:.2e} -> "
-                f"{result.mse[-1]:.2e}, {seconds:.2f} s")
+                f"{result.mse[-1]:.2e}, design {result.timings['design_s']:.2f} s, "
+                f"simulation {result.timings['simulate_s']:.2f} s")
     summary = {
         "trials": trials,
         "conditions": CONDITIONS,
@@ -59,7 +58,7 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
 
 
 def _row(variant: Variant, mse: np.ndarray, effort: np.ndarray, peak: np.ndarray,
-         report: dict[str, Any], seconds: float) -> dict[str, Any]:
+         report: dict[str, Any], timings: dict[str, float]) -> dict[str, Any]:
     below = np.flatnonzero(mse <= CONVERGED * mse[0])
     slowest = report["slowest_modes"][0]
     return {
@@ -79,7 +78,7 @@ def _row(variant: Variant, mse: np.ndarray, effort: np.ndarray, peak: np.ndarray
         "hinf": report["h"]["hinf"],
         "hinf_holds": report["h"]["holds"],
         "lifted": report.get("lifted"),
-        "seconds": seconds,
+        "timings": timings,
     }
 
 
@@ -186,8 +185,8 @@ def _markdown(summary: dict[str, Any]) -> str:
 
 def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
-        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | run (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | design (s) | simulation (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, r in rows.items():
         at, w, mode = r["mse_at"], r["weights"], r["slowest_mode"]
@@ -196,6 +195,6 @@ def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
             f"| {r['figure']} | {key} | {w['q1']:g} | {w['q2']:g} | {w['r']:g} | {at.get('1', 0):.2e} | "
             f"{at.get('10', float('nan')):.2e} | {at.get('50', float('nan')):.2e} | {r['final_mse']:.2e} | "
             f"{r['mean_effort']:.3f} | abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | {hinf} | "
-            f"{r['seconds']:.2f} |"
+            f"{r['timings']['design_s']:.2f} | {r['timings']['simulate_s']:.2f} |"
         )
     return lines
