@@ -51,14 +51,6 @@ class InternalModel:
             self.d_w * eye,
         )
 
-    def output_rows(self) -> np.ndarray:
-        """Index of the delay-chain output state x_w[0] of each channel."""
-        return np.arange(self.channels) * self.n_samples
-
-    def tail_rows(self) -> np.ndarray:
-        """Index of the delay-chain input state x_w[N-1] of each channel."""
-        return np.arange(self.channels) * self.n_samples + self.n_samples - 1
-
     def transfer(self, z: complex) -> complex:
         """The closed form of one channel: (z^N - 1)^-1 or (1 - z^-N)^-1."""
         if self.error_path == "previous":

@@ -80,11 +80,6 @@ class Plant:
         """A 'true plant' for robustness studies: C, D scaled by `gain`, every pole scaled by (1 + pole_scale)."""
         return Plant((1.0 + pole_scale) * self.a, self.b, gain * self.c, gain * self.d, self.dt)
 
-    def freqresp(self, z: np.ndarray) -> np.ndarray:
-        """P(z) = C (zI - A)^-1 B + D at the points z, shape (len(z), m, p)."""
-        eye = np.eye(self.n)
-        return np.stack([self.c @ np.linalg.solve(zk * eye - self.a, self.b) + self.d for zk in z])
-
 
 def gantry_axis() -> Plant:
     """The seed's model of one gantry axis at 100 Hz (Section 5), realised by tf2ss."""
