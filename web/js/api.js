@@ -1,8 +1,14 @@
 // The REST client (docs/api.md): JSON in and out, errors as ApiError with the service's detail.
 
+const describe = (status, detail) => {
+  if (typeof detail === "string") return detail;
+  if (Array.isArray(detail)) return fieldErrors(detail).map(({ field, msg }) => (field ? `${field}: ${msg}` : msg)).join("; ");
+  return `request failed (${status})`;
+};
+
 export class ApiError extends Error {
   constructor(status, detail) {
-    super(typeof detail === "string" ? detail : `request failed (${status})`);
+    super(describe(status, detail));
     this.status = status;
     this.detail = detail;
   }

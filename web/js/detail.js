@@ -4,6 +4,7 @@
 import { api } from "./api.js";
 import { el, fmt, schemeShort, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
 import { store, on, setState, isActive, weightsText } from "./store.js";
+import { cloneIntoForm } from "./launch.js";
 
 const analyses = new Map(); // run id -> Promise of the analyse body
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
@@ -40,7 +41,11 @@ function skeleton(run) {
       el("span.mono", {}, `q1/q2/r = ${weightsText(run)}`),
       el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
       run.notes ? el("span.help", {}, run.notes) : null,
-      run.error ? el("span.field-error", {}, run.error) : null),
+      run.error ? el("span.field-error", {}, run.error) : null,
+      el("span.spacer"),
+      el("button.small", { type: "button", title: "copy the settings into the launch panel", onclick: () => cloneIntoForm(run) }, "Clone"),
+      el("button.small", { type: "button", title: "tick this run and open the comparison",
+        onclick: () => setState({ view: "compare", preset: "", selected: [...new Set([...store.selected, run.id])] }) }, "Compare")),
     el("div.trialbar", {}, el("label", { for: "trial-slider" }, "Trial"), step(-1, "previous trial"), slider,
       step(1, "next trial"), parts.trialText),
     el("div.detail-grid", {},
