@@ -176,7 +176,7 @@ function toggle(id, on) {
   setState({ selected, preset: "" });
 }
 
-export function openRun(id) {
+function openRun(id) {
   setState({ view: "run", runId: id, trial: null });
 }
 

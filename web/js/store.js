@@ -30,7 +30,7 @@ export function on(topic, fn) {
   if (!listeners.has(topic)) listeners.set(topic, new Set());
   listeners.get(topic).add(fn);
 }
-export function emit(topic, payload) {
+function emit(topic, payload) {
   for (const fn of listeners.get(topic) || []) fn(payload);
 }
 
@@ -72,7 +72,7 @@ export function readUrl() {
   store.trial = Number(q.get("trial")) || null;
 }
 
-export function writeUrl() {
+function writeUrl() {
   const q = new URLSearchParams();
   q.set("view", store.view);
   if (store.selected.length) q.set("runs", store.selected.join(","));
