@@ -6,7 +6,7 @@ import httpx
 import pytest
 
 from ilcrc.engine import LIMITS
-from tests.support.api import DEFAULT_SPEC, wait_status
+from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService
 
 SCHEME = DEFAULT_SPEC["scheme"]
@@ -110,3 +110,17 @@ def test_schemes_carry_engine_and_server_limits(api):
 def test_invalid_json_is_422(service: LiveService):
     response = httpx.post(f"{service.url}/api/runs", content=b"{not json", headers={"content-type": "application/json"})
     assert response.status_code == 422
+
+
+# B = 0: not stabilisable, so the design is impossible (found only when the run designs, not at submission)
+UNDESIGNABLE_PLANT = {"dt": 0.01, "a": [[0.5]], "b": [[0.0]], "c": [[1.0]], "d": [[0.0]]}
+
+
+def test_an_engine_failure_fails_only_that_run(api, service: LiveService):
+    failing = api.post("/runs", json={"spec": _spec(trials=2, axes={"x": {"plant": UNDESIGNABLE_PLANT}})}).json()
+    fine = api.post("/runs", json={"spec": _spec(trials=2, axes={"z": {}})}).json()
+    stream = events(service.url, failing["id"])
+    run = api.get(f"/runs/{failing['id']}").json()
+    assert run["status"] == "failed" and "cannot be designed" in run["error"] and run["summary"] is None
+    assert stream[-1] == ("failed", {"status": "failed", "error": run["error"]})
+    assert wait_status(service.url, fine["id"], {"done", "failed"})["status"] == "done"

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import signal
+import sqlite3
+
 import httpx
 
 from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
+
+INTERRUPTED = "interrupted: the service stopped during this run"
 
 # Its design alone takes seconds (a 407-state Riccati equation), so it is still running when cancelled or killed.
 SLOW_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 400, "trials": 1000,
@@ -48,6 +53,14 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
         quick = _submit(svc.url, QUICK_SPEC)
         assert wait_status(svc.url, quick, {"done", "failed"}, timeout=60)["status"] == "done"
 
+        # a clean stop (SIGTERM) fails the run it interrupts at once, with the reason
+        stopped = _submit(svc.url, SLOW_SPEC)
+        wait_status(svc.url, stopped, {"running"})
+        assert svc.stop() in (0, -signal.SIGTERM)  # uvicorn re-raises the signal after its clean shutdown
+        with sqlite3.connect(svc.db_path) as db:
+            row = db.execute("SELECT status, error FROM runs WHERE id = ?", (stopped,)).fetchone()
+        assert row == ("failed", INTERRUPTED)
+
 
 def test_kill_mid_run_and_restart(tmp_path):
     svc = start_service(tmp_path, workers=1)
@@ -66,22 +79,9 @@ def test_kill_mid_run_and_restart(tmp_path):
     with live_service(tmp_path / "again", workers=1, db_path=svc.db_path) as again:
         interrupted = httpx.get(f"{again.url}/api/runs/{running}").json()
         assert interrupted["status"] == "failed"
-        assert interrupted["error"] == "interrupted: the service stopped during this run"
+        assert interrupted["error"] == INTERRUPTED
         assert wait_status(again.url, queued, {"done", "failed"}, timeout=60)["status"] == "done"
         assert httpx.get(f"{again.url}/api/runs/{done}/metrics").json() == metrics_before
         assert httpx.get(f"{again.url}/api/runs/{done}/trials/3").json() == trial_before
         statuses = [r["status"] for r in httpx.get(f"{again.url}/api/runs").json()["data"]]
         assert "running" not in statuses and "queued" not in statuses
-
-
-def test_an_engine_failure_fails_only_that_run(tmp_path):
-    """A plant whose design is impossible (B = 0: not stabilisable) fails with the engine's message."""
-    bad = {**DEFAULT_SPEC, "trials": 2, "axes": {"x": {"plant": {"dt": 0.01, "a": [[0.5]], "b": [[0.0]],
-           "c": [[1.0]], "d": [[0.0]]}}}}  # fmt: skip
-    with live_service(tmp_path, workers=1) as svc:
-        failing, fine = _submit(svc.url, bad), _submit(svc.url, QUICK_SPEC)
-        stream = events(svc.url, failing)
-        run = httpx.get(f"{svc.url}/api/runs/{failing}").json()
-        assert run["status"] == "failed" and "cannot be designed" in run["error"] and run["summary"] is None
-        assert stream[-1] == ("failed", {"status": "failed", "error": run["error"]})
-        assert wait_status(svc.url, fine, {"done", "failed"})["status"] == "done"

@@ -58,7 +58,8 @@ class LiveService:
         return self.log_path.read_text(errors="replace")
 
     def stop(self, timeout: float = 15.0) -> int:
-        """SIGTERM and wait (SIGKILL after `timeout` seconds); the exit code."""
+        """SIGTERM and wait (SIGKILL after `timeout` seconds); the exit code (-SIGTERM after a clean
+        shutdown too: uvicorn re-raises the signal once it has shut down)."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:

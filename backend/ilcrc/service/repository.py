@@ -26,7 +26,8 @@ __all__ = [
     "store_outcome",
     "mark_failed",
     "mark_cancelled",
-    "recover_interrupted",
+    "fail_running",
+    "queued_runs",
     "read_metrics",
     "read_trial",
     "finished_runs",
@@ -154,14 +155,18 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
     return True
 
 
-def recover_interrupted(session: Session) -> list[Run]:
-    """After a restart: runs left running are failed with the reason; the queued ones are returned to re-queue."""
-    session.execute(
-        update(Run)
-        .where(Run.status == RunStatus.running)
-        .values(status=RunStatus.failed, finished_at=_now(), error="interrupted: the service stopped during this run")
-    )
+def fail_running(session: Session, *, error: str) -> int:
+    """Mark every running run failed with `error` (the service stopped under it); how many there were."""
+    result = session.execute(
+        update(Run).where(Run.status == RunStatus.running)
+        .values(status=RunStatus.failed, finished_at=_now(), error=error)
+    )  # fmt: skip
     session.commit()
+    return result.rowcount
+
+
+def queued_runs(session: Session) -> list[Run]:
+    """Runs waiting to run, oldest first."""
     return list(session.scalars(select(Run).where(Run.status == RunStatus.queued).order_by(Run.id)).all())
 
 

@@ -16,6 +16,8 @@ __all__ = ["JobManager"]
 
 log = logging.getLogger(__name__)
 
+INTERRUPTED = "interrupted: the service stopped during this run"
+
 
 class JobManager:
     """Submits runs to the executor and records what it reports (the only writer of run results)."""
@@ -26,9 +28,10 @@ class JobManager:
         self.hub = hub
 
     def start(self) -> None:
-        """Settle runs a previous service left behind, then start the executor and re-queue them."""
+        """Settle runs a previous service left behind (running: failed; queued: queued again), then start."""
         with self.sessions() as session:
-            queued = repo.recover_interrupted(session)
+            repo.fail_running(session, error=INTERRUPTED)
+            queued = repo.queued_runs(session)
         self.executor.start(self._on_event)
         for run in queued:
             self.submit(run)
@@ -47,7 +50,10 @@ class JobManager:
         return cancelled
 
     def shutdown(self) -> None:
+        """Stop the executor; runs it was running are failed (queued ones run at the next start)."""
         self.executor.shutdown()
+        with self.sessions() as session:
+            repo.fail_running(session, error=INTERRUPTED)
 
     def _on_event(self, event: JobEvent) -> None:
         if isinstance(event, JobProgress):  # kept in memory: a database write per trial would cost more than the trial
