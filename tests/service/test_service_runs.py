@@ -136,3 +136,5 @@ def test_health_and_dashboard(service: LiveService):
     health = httpx.get(f"{service.url}/api/health").json()
     assert health["status"] == "ok" and health["viewer"]["port"] == service.viewer_port
     assert httpx.get(f"{service.url}/docs").status_code == 200
+    dashboard = httpx.get(f"{service.url}/")
+    assert dashboard.status_code == 200 and dashboard.headers["content-type"].startswith("text/html")
