@@ -124,3 +124,14 @@ def test_an_engine_failure_fails_only_that_run(api, service: LiveService):
     assert run["status"] == "failed" and "cannot be designed" in run["error"] and run["summary"] is None
     assert stream[-1] == ("failed", {"status": "failed", "error": run["error"]})
     assert wait_status(service.url, fine["id"], {"done", "failed"})["status"] == "done"
+
+
+def test_designs_answer_the_analysis_or_the_design_error(api):
+    report = api.post("/designs", json={"spec": _spec(axes={"x": {}})}, timeout=120)
+    assert report.status_code == 200 and set(report.json()["axes"]) == {"x"}
+    impossible = api.post("/designs", json={"spec": _spec(axes={"x": {"plant": UNDESIGNABLE_PLANT}})}, timeout=120)
+    assert impossible.status_code == 422
+    (error,) = impossible.json()["detail"]
+    assert error["loc"] == ["body", "spec", "scheme"] and error["type"] == "DesignError"
+    assert "cannot be designed" in error["msg"]
+    assert api.post("/designs", json={"spec": _spec(trials=0)}).status_code == 422
