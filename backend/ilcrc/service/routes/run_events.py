@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 from collections.abc import AsyncIterator
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import StreamingResponse
 from sqlalchemy.orm import Session, sessionmaker
@@ -34,7 +34,8 @@ def _load(sessions: sessionmaker[Session], run_id: int) -> Run:
         return repo.get_run(session, run_id=run_id)
 
 
-async def _stream(run_id: int, jobs: JobManager, request: Request) -> AsyncIterator[str]:
+async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
+    """The run's events; a client that goes away ends it (Starlette cancels it, or the next write fails)."""
     with jobs.hub.subscribe(run_id) as queue:
         run = await run_in_threadpool(_load, jobs.sessions, run_id)
         if run.status in FINISHED:
@@ -43,7 +44,7 @@ async def _stream(run_id: int, jobs: JobManager, request: Request) -> AsyncItera
         live = jobs.hub.progress(run_id)
         if live is not None:
             yield RunEvent("progress", {"trial": live[0], "trials": live[1], "mse": None}).encode()
-        while not await request.is_disconnected():
+        while True:
             try:
                 event = await asyncio.wait_for(queue.get(), timeout=KEEPALIVE_S)
             except TimeoutError:
@@ -55,8 +56,8 @@ async def _stream(run_id: int, jobs: JobManager, request: Request) -> AsyncItera
 
 
 @router.get("/{run_id}/events", response_class=StreamingResponse)
-async def run_events(run_id: int, request: Request, jobs: JobsDep) -> StreamingResponse:
+async def run_events(run_id: int, jobs: JobsDep) -> StreamingResponse:
     """Progress of every trial as it finishes; for a finished run only the closing event."""
     await run_in_threadpool(_load, jobs.sessions, run_id)  # 404 before the stream starts
     headers = {"Cache-Control": "no-cache", "X-Accel-Buffering": "no"}
-    return StreamingResponse(_stream(run_id, jobs, request), media_type="text/event-stream", headers=headers)
+    return StreamingResponse(_stream(run_id, jobs), media_type="text/event-stream", headers=headers)
