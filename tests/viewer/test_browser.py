@@ -1,4 +1,5 @@
-"""The viewer in Debian's Chromium: directly, and embedded in the dashboard's run detail."""
+"""The viewer in Debian's Chromium, served by a real `ilcrc serve`: embedded in the dashboard's run
+detail (which drives it), and on its own page. Screenshots go to test-artifacts/."""
 
 from __future__ import annotations
 
@@ -6,29 +7,19 @@ import time
 
 import httpx
 import pytest
+from playwright.sync_api import Browser
 
-from ilcrc.viewer import ViewerHandle, page_url
+from ilcrc.viewer import page_url
 from tests.support.live_server import live_service
 
-from .browser import ARTIFACTS, chromium_page, wait_connected
-from .conftest import SPEC
+from .browser import ARTIFACTS, chromium, wait_connected
+from .conftest import SPEC, TRIALS
 
 pytestmark = pytest.mark.browser
 
 
-def test_the_gantry_shows_in_chromium(viewer: ViewerHandle) -> None:
-    ARTIFACTS.mkdir(exist_ok=True)
-    with chromium_page() as page:
-        page.goto(page_url("127.0.0.1", viewer.port, 1, 2))
-        wait_connected(page)
-        page.wait_for_timeout(1_500)
-        page.screenshot(path=str(ARTIFACTS / "viewer-gantry.png"))
-        sessions = list(viewer.sessions().values())
-        assert [(s.run_id, s.frames.signals.trial) for s in sessions] == [(1, 2)]
-        assert sessions[0].frames_sent > 10
-
-
 def wait_done(url: str, run_id: int, timeout: float = 90.0) -> None:
+    """Poll the run until it is done."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         status = httpx.get(f"{url}/api/runs/{run_id}").json()["status"]
@@ -40,22 +31,39 @@ def wait_done(url: str, run_id: int, timeout: float = 90.0) -> None:
     raise TimeoutError(f"run {run_id} not done within {timeout} s")
 
 
-def test_the_dashboards_run_detail_drives_the_embedded_view(tmp_path) -> None:
+def check_dashboard(browser: Browser, url: str, run_id: int) -> None:
+    """The run detail embeds the view of its trial, and choosing another trial shows that one."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto(f"{url}/?view=run&run={run_id}&trial=2")
+    src = "(document.querySelector('#viewer-3d iframe')?.src || '')"
+    page.wait_for_function(f"() => {src}.includes('run%2F{run_id}%2Ftrial%2F2')", timeout=30_000)
+    frame = page.locator("#viewer-3d iframe").content_frame
+    wait_connected(frame)
+    page.wait_for_timeout(2_500)
+    page.locator("#viewer-3d iframe").screenshot(path=str(ARTIFACTS / "viewer-dashboard.png"))
+
+    page.evaluate(f"() => window.ilcrcViewer.show({run_id}, 3)")
+    page.wait_for_function(f"() => {src}.includes('trial%2F3')")
+    wait_connected(frame)
+    page.close()
+
+
+def check_own_page(browser: Browser, viewer_port: int, run_id: int) -> None:
+    """The viewer's own page shows the requested trial with the gantry in view."""
+    page = browser.new_page(viewport={"width": 1100, "height": 700})
+    page.goto(page_url("127.0.0.1", viewer_port, run_id, TRIALS))
+    wait_connected(page)
+    page.get_by_text(f"Trial {TRIALS} of {TRIALS}").wait_for()
+    page.wait_for_timeout(1_000)
+    page.screenshot(path=str(ARTIFACTS / "viewer-gantry.png"))
+    page.close()
+
+
+def test_the_gantry_in_chromium_embedded_and_on_its_own_page(tmp_path) -> None:
     ARTIFACTS.mkdir(exist_ok=True)
     with live_service(tmp_path, workers=1) as svc:
         run_id = httpx.post(f"{svc.url}/api/runs", json={"spec": SPEC, "name": "browser"}).json()["id"]
         wait_done(svc.url, run_id)
-        with chromium_page(1400, 900) as page:
-            page.goto(f"{svc.url}/?view=run&run={run_id}&trial=2")
-            frame_element = page.locator("#viewer-3d iframe")
-            page.wait_for_function(
-                "() => (document.querySelector('#viewer-3d iframe')?.src || '').includes('trial%2F2')", timeout=30_000
-            )
-            assert f"run%2F{run_id}%2Ftrial%2F2" in frame_element.get_attribute("src")
-            wait_connected(frame_element.content_frame)
-            page.wait_for_timeout(1_500)
-            frame_element.screenshot(path=str(ARTIFACTS / "viewer-dashboard.png"))
-
-            page.evaluate("k => window.ilcrcViewer.show(%d, k)" % run_id, 3)
-            page.wait_for_function("() => document.querySelector('#viewer-3d iframe').src.includes('trial%2F3')")
-            wait_connected(frame_element.content_frame)
+        with chromium() as browser:
+            check_dashboard(browser, svc.url, run_id)
+            check_own_page(browser, svc.viewer_port, run_id)

@@ -14,7 +14,10 @@ BELT_BED = (70, 72, 80)
 
 def build_static_scene(scene: viser.SceneApi) -> None:
     """Add the parts that never move to a server-wide scene (every client sees them)."""
-    scene.add_grid("/ground", width=2.4, height=2.4, cell_size=0.1, section_size=0.5, plane="xy")
+    scene.add_grid(
+        "/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5, plane="xy",
+        cell_color=(218, 218, 222), section_color=(176, 176, 184),
+    )
     scene.add_frame("/gantry", show_axes=False)
     _frame(scene)
     _pick_station(scene)
