@@ -30,6 +30,9 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
     with live_service(tmp_path, workers=1) as svc:
         slow = _submit(svc.url, SLOW_SPEC)
         wait_status(svc.url, slow, {"running"})
+        waiting = _submit(svc.url, SLOW_SPEC)
+        assert httpx.post(f"{svc.url}/api/runs/{waiting}/cancel", timeout=30).json()["status"] == "cancelled"
+        assert events(svc.url, waiting) == [("cancelled", {"status": "cancelled"})]
         cancelled = httpx.post(f"{svc.url}/api/runs/{slow}/cancel", timeout=30)
         assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
         assert cancelled.json()["finished_at"] is not None and cancelled.json()["summary"] is None

@@ -42,6 +42,7 @@ class _Active:
 class _State:
     pending: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
     active: dict[int, _Active] = field(default_factory=dict)
+    dropped: list[int] = field(default_factory=list)  # cancelled before they started, not yet reported
 
 
 class ProcessPool:
@@ -74,12 +75,11 @@ class ProcessPool:
             queued = [job for job in self._state.pending if job[0] == run_id]
             for job in queued:
                 self._state.pending.remove(job)
+                self._state.dropped.append(run_id)
             active = self._state.active.get(run_id)
             if active is not None and active.cancel_deadline is None:
                 active.stop.set()
                 active.cancel_deadline = time.monotonic() + self.cancel_grace_s
-        if queued:
-            self._emit(JobCancelled(run_id))
         self._wake()
 
     def shutdown(self) -> None:
@@ -117,6 +117,10 @@ class ProcessPool:
             wait(waitables, timeout=0.5)
             while self._wake_r.poll():
                 self._wake_r.recv_bytes()
+            with self._lock:
+                dropped, self._state.dropped = self._state.dropped, []
+            for run_id in dropped:
+                self._emit(JobCancelled(run_id))
             for job in list(self._state.active.values()):
                 self._service(job)
 
