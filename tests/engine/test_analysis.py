@@ -48,10 +48,15 @@ def test_equivalent_system_poles_solve_the_characteristic_equation(scheme: dict)
         assert s[-1] <= 1e-7 * max(1.0, s[0])
 
 
-def test_rc_shows_the_slow_17_hz_modes() -> None:
-    report = analyse({"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "axes": {"x": {}}})
+@pytest.mark.parametrize("q1, slowest_abs", [(1.0, 0.99999), (1000.0, 0.9999)])
+def test_rc_shows_the_slow_17_hz_modes(q1: float, slowest_abs: float) -> None:
+    """Internal-model modes near the plant's 17 Hz zero pair are nearly uncontrollable: RC's slowest
+    closed-loop modes sit there (|z| = 0.9999996 at q1 = 1; a 1000 times larger q1 only reaches 0.9999)."""
+    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "axes": {"x": {}},
+            "weights": {"q1": q1, "q2": 0.01, "r": 1.0}}
+    report = analyse(spec)
     slowest = report["axes"]["x"]["slowest_modes"][0]
-    assert slowest["abs"] > 0.99999
+    assert slowest_abs < slowest["abs"] < 1.0
     assert slowest["frequency_hz"] == pytest.approx(17.0, abs=0.6)
     h = report["axes"]["x"]["h"]
     assert len(h["gain"]) == len(h["frequency_hz"]) and h["holds"] == (h["hinf"] < 1)

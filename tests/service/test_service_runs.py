@@ -69,6 +69,14 @@ def test_metrics_are_the_engines_to_the_digit(api, default_run, direct):
     assert summary == direct.summary()
 
 
+def test_live_progress_carries_each_trials_mse(default_run, direct):
+    """The SSE progress of trial k carries the MSE of trial k, as the engine computed it."""
+    live = {data["trial"]: data["mse"] for kind, data in default_run[1] if kind == "progress" and data["mse"] is not None}
+    assert live, "no progress event carried an MSE"
+    for k, mse in live.items():
+        assert mse == pytest.approx(direct.mse[k - 1], rel=1e-12)
+
+
 @pytest.mark.parametrize("k", [1, 137, 200])
 def test_a_stored_trial_is_the_engines_trial(api, default_run, direct, k):
     body = api.get(f"/runs/{default_run[0]['id']}/trials/{k}").json()

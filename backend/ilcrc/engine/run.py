@@ -19,7 +19,7 @@ from .spec import RunSpec
 
 __all__ = ["run", "design_axes", "parse_spec"]
 
-Progress = Callable[[int, int], None]
+Progress = Callable[[int, int, float], None]
 
 
 def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
@@ -48,8 +48,8 @@ def run(
 ) -> RunResult:
     """Design and simulate `spec`: ILC resets the plant between trials, RC runs one continuous signal.
 
-    progress(k, trials) is called after each trial; should_stop() is polled before each trial and
-    raises Cancelled when true.
+    progress(k, trials, mse) is called after each trial with that trial's MSE (over every channel of
+    every axis); should_stop() is polled before each trial and raises Cancelled when true.
     """
     spec = parse_spec(spec)
     t0 = time.perf_counter()
@@ -74,7 +74,8 @@ def run(
             except SimulationError as exc:
                 raise SimulationError(f"axes.{designed[j][0].name}", f"trial {k + 1}: {exc.message}") from None
         if progress is not None:
-            progress(k + 1, spec.trials)
+            errors = [out[k, :, -problem.plant.m :] for (problem, _), out in zip(designed, outs)]
+            progress(k + 1, spec.trials, float(np.mean(np.concatenate(errors, axis=1) ** 2)))
     t2 = time.perf_counter()
     axes = {}
     for (problem, des), out in zip(designed, outs):

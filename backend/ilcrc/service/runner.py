@@ -57,7 +57,7 @@ class JobManager:
 
     def _on_event(self, event: JobEvent) -> None:
         if isinstance(event, JobProgress):  # kept in memory: a database write per trial would cost more than the trial
-            data = {"trial": event.trial, "trials": event.trials, "mse": None}
+            data = {"trial": event.trial, "trials": event.trials, "mse": event.mse}
             self.hub.publish(event.run_id, RunEvent("progress", data))
             return
         with self.sessions() as session:

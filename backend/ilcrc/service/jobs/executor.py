@@ -21,6 +21,7 @@ class JobProgress:
     run_id: int
     trial: int
     trials: int
+    mse: float
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import ctypes
 import logging
 import multiprocessing as mp
-import os
 import signal
 import sys
 import threading
@@ -24,9 +23,6 @@ from .executor import JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, J
 __all__ = ["ProcessPool"]
 
 log = logging.getLogger(__name__)
-
-_BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
 
 @dataclass
 class _Active:
@@ -103,11 +99,8 @@ class ProcessPool:
             log.exception("job event handler failed for %s", event)
 
     def _loop(self) -> None:
-        # The forkserver inherits this environment: one BLAS thread per worker, since the pool is the
-        # parallelism (measured: a 20-trial run took 15 s with threaded OpenBLAS on a loaded 2-core
-        # machine, 0.8 s with one thread). Then import the engine once, now, not at the first run.
-        for name in _BLAS_THREAD_VARS:
-            os.environ.setdefault(name, "1")
+        # The forkserver inherits this environment, with one BLAS thread (set by `ilcrc/__init__.py`):
+        # the pool is the parallelism. Import the engine once, now, not at the first run.
         forkserver.ensure_running()
         while not self._closing.is_set():
             self._start_pending()
@@ -172,7 +165,7 @@ class ProcessPool:
 def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
     kind = message[0]
     if kind == "progress":
-        return JobProgress(run_id, message[1], message[2])
+        return JobProgress(run_id, message[1], message[2], message[3])
     if kind == "done":
         return JobDone(run_id, message[1])
     if kind == "failed":
