@@ -231,3 +231,26 @@ def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api
     assert download.value.suggested_filename == f"run-{done['id']}.csv"
     lines = Path(download.value.path()).read_text().splitlines()
     assert lines[0].startswith("trial,mse,effort") and len(lines) == 6
+
+
+def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, api, artifacts: Path):
+    # N = 500 samples: a few seconds of design, then 1000 trials stream for a few more
+    run = api.post("/runs", json={"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+                                           "trials": 1000, "samples": 500}, "name": "live curve"}).json()
+    open_dashboard(page, service, f"?view=compare&runs={run['id']}")
+    expect(page.locator("#preset-note")).to_contain_text("1 of 1 runs still going: MSE curves grow live")
+    points = "(document.getElementById('compare-mse').data?.[0]?.y.length ?? 0)"
+    # fewer than 1000 points can only come from the SSE series: /metrics has all or nothing
+    page.wait_for_function(f"() => {points} > 0 && {points} < 1000", timeout=60_000)
+    first = page.evaluate(points)
+    page.wait_for_function(f"() => {points} > {first} && {points} < 1000")
+    expect(row(page, run["id"]).locator(".progress")).to_have_attribute("title", re.compile(r"latest MSE \d"))
+    page.screenshot(path=str(artifacts / "dashboard-compare-live.png"))
+
+    assert wait_finished(api, [run["id"]])[0]["status"] == "done"
+    stored = api.get(f"/runs/{run['id']}/metrics").json()["mse"]
+    page.wait_for_function("() => document.getElementById('compare-effort').data?.[0]?.y.length === 1000")
+    plot = page.evaluate("() => { const t = document.getElementById('compare-mse').data[0]; return {x: t.x, y: t.y}; }")
+    assert plot["x"] == list(range(1, 1001))
+    assert plot["y"] == pytest.approx(stored)
+    expect(page.locator("#preset-note")).to_be_empty()

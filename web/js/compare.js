@@ -3,7 +3,7 @@
 
 import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
-import { store, on, setState, isActive, effectiveSpec } from "./store.js";
+import { store, on, setState, isActive, effectiveSpec, watch } from "./store.js";
 
 const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -18,6 +18,7 @@ const PREFERRED = { done: 0, running: 1, queued: 2 };
 
 const metrics = new Map(); // run id -> metrics body
 const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
+const liveDrawn = new Map(); // run id -> {index, n}: its MSE trace drawn from the SSE series, with n points
 let root, plots, table, chips, note, pairs;
 
 export function buildCompare() {
@@ -47,12 +48,8 @@ export function buildCompare() {
     el("p.empty", { id: "compare-empty" }, "Tick runs in the Runs table, or pick a preset above."));
   on("state", () => { if (store.view === "compare") render(); });
   on("runs", () => { if (store.view === "compare") render(); });
-  const refresh = new Map();
-  on("progress", ({ id }) => {
-    if (!store.selected.includes(id)) return;
-    if (!refresh.has(id)) refresh.set(id, throttle(() => load(id).then(draw), 800));
-    refresh.get(id)();
-  });
+  const grow = throttle(growLive, 100);
+  on("progress", ({ id }) => { if (store.selected.includes(id)) grow(); });
   on("run", (id) => { if (store.selected.includes(id)) load(id).then(draw); });
 }
 
@@ -128,6 +125,7 @@ async function render() {
   for (const b of root.querySelectorAll("button[data-preset]")) {
     b.setAttribute("aria-pressed", String(b.dataset.preset === store.preset));
   }
+  for (const run of selectedRuns()) if (isActive(run)) watch(run.id);
   await Promise.all(store.selected.filter(stale).map(load));
   draw();
 }
@@ -152,17 +150,42 @@ function series(m, what) {
   return m.axes?.[store.axis]?.[what] ?? null;
 }
 
+/** The SSE series that stands in for a run's overall MSE curve until its metrics are stored. */
+const liveOf = (run) => (store.axis === "all" && !metrics.get(run.id)?.mse?.length ? store.live[run.id] : undefined);
+
 function traces(what) {
-  return selectedRuns().flatMap((run, i) => {
-    const y = series(metrics.get(run.id), what);
-    if (!y || !y.length) return [];
+  const out = [];
+  selectedRuns().forEach((run, i) => {
+    const live = what === "mse" ? liveOf(run) : undefined;
+    const y = live ? [...live.y] : series(metrics.get(run.id), what);
+    if (!y || !y.length) return;
+    if (live) liveDrawn.set(run.id, { index: out.length, n: y.length });
     const { color, dash } = styleOf(run, i);
-    return [{
-      x: y.map((_, k) => k + 1), y, type: "scatter", mode: "lines", name: `#${run.id} ${run.name}`,
+    out.push({
+      x: live ? [...live.x] : y.map((_, k) => k + 1), y, type: "scatter", mode: "lines", name: `#${run.id} ${run.name}`,
       line: { color, dash, width: 1.6 },
       hovertemplate: `#${run.id} ${run.name}<br>trial %{x}: %{y:.3e}<extra></extra>`,
-    }];
+    });
   });
+  return out;
+}
+
+/** Append the trials reported since the last redraw to the live MSE curves (a new live curve redraws all). */
+function growLive() {
+  if (store.view !== "compare") return;
+  const runs = selectedRuns();
+  if (runs.some((r) => !liveDrawn.has(r.id) && liveOf(r)?.x.length)) { draw(); return; }
+  drawChips(runs);
+  const update = { x: [], y: [] }, indices = [];
+  for (const [id, drawn] of liveDrawn) {
+    const live = store.live[id];
+    if (live.x.length <= drawn.n) continue;
+    update.x.push(live.x.slice(drawn.n));
+    update.y.push(live.y.slice(drawn.n));
+    indices.push(drawn.index);
+    drawn.n = live.x.length;
+  }
+  if (indices.length) Plotly.extendTraces(plots.mse, update, indices);
 }
 
 function draw() {
@@ -174,6 +197,7 @@ function draw() {
   drawChips(runs);
   if (!runs.length) return;
   const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
+  liveDrawn.clear();
   Plotly.react(plots.mse, traces("mse"), plotLayout({
     title: { text: `MSE per trial (${axisText})`, font: { size: 12 } },
     xaxis: { title: { text: "trial" }, zeroline: false },
@@ -224,7 +248,9 @@ function drawPairs(runs) {
 function drawNote() {
   const p = PRESETS[store.preset];
   const active = selectedRuns().filter(isActive).length;
-  const waiting = active ? ` ${active} of ${store.selected.length} runs still going: a curve appears when its run finishes.` : "";
+  const until = store.axis === "all" ? "MSE curves grow live, effort curves appear when their run finishes"
+    : "per-axis curves appear when their run finishes (the live MSE is over all axes only)";
+  const waiting = active ? ` ${active} of ${store.selected.length} runs still going: ${until}.` : "";
   if (!p) { note.textContent = waiting.trim(); return; }
   note.textContent = (p.dim
     ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}. Colour: ${Object.values(p.values)

@@ -120,18 +120,30 @@ function render() {
 }
 
 function progressCell(run) {
+  const cell = el("div.progress", {}, el("span.status"), el("progress", { "aria-label": `run ${run.id} progress` }), el("span.ptext"));
+  fillProgress(cell, run);
+  return cell;
+}
+
+/** Fills the cell in place: a cell replaced at every SSE event would never show its tooltip. */
+function fillProgress(cell, run) {
   const p = run.progress || { trial: 0, trials: run.spec?.trials || 0 };
-  const bar = el("progress", { max: p.trials || 1, value: p.trial, "aria-label": `run ${run.id} progress` });
-  return el("div.progress", { dataset: { status: run.status, trial: p.trial, trials: p.trials, events: store.events[run.id] || 0 } },
-    el("span.status", { class: `status ${run.status}`, title: run.error || "" }, run.status),
-    bar, el("span.ptext", {}, `${p.trial}/${p.trials}`));
+  const mse = store.live[run.id]?.y.at(-1);
+  const [status, bar, text] = cell.children;
+  Object.assign(cell.dataset, { status: run.status, trial: p.trial, trials: p.trials, events: store.events[run.id] || 0 });
+  cell.title = `trial ${p.trial} of ${p.trials}${mse === undefined ? "" : `, latest MSE ${fmt(mse)}`}`;
+  status.className = `status ${run.status}`;
+  status.textContent = run.status;
+  if (run.error) status.title = run.error; else status.removeAttribute("title");
+  bar.max = p.trials || 1;
+  bar.value = p.trial;
+  text.textContent = `${p.trial}/${p.trials}`;
 }
 
 function updateProgress(id) {
   const run = store.runs.get(id);
   const entry = rows.get(id);
-  if (!run || !entry) return;
-  entry.tr.querySelector(".progress").replaceWith(progressCell(run));
+  if (run && entry) fillProgress(entry.tr.querySelector(".progress"), run);
 }
 
 function row(run) {

@@ -23,6 +23,8 @@ export const store = {
   trial: null,
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
+  /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
+  live: {},
 };
 
 const listeners = new Map();
@@ -119,6 +121,7 @@ export function upsert(run) {
 
 export function forget(id) {
   store.runs.delete(id);
+  delete store.live[id];
   store.selected = store.selected.filter((x) => x !== id);
   unwatch(id);
   writeUrl();
@@ -148,6 +151,9 @@ export function watch(id, force = false) {
   source.addEventListener("progress", (ev) => {
     const data = JSON.parse(ev.data);
     store.events[id] = (store.events[id] || 0) + 1;
+    const live = (store.live[id] ||= { x: [], y: [] });
+    // the catch-up event has no MSE; a reconnected stream may repeat the latest trial
+    if (typeof data.mse === "number" && !(live.x.at(-1) >= data.trial)) { live.x.push(data.trial); live.y.push(data.mse); }
     const run = store.runs.get(id);
     if (run) {
       run.progress = { trial: data.trial, trials: data.trials };
