@@ -9,6 +9,7 @@ analysis need nothing else of the scheme.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import block_diag
@@ -37,8 +38,9 @@ class Controller:
 class Design:
     """A designed scheme: its controller, the gains by the paper's names, and the separated spectra.
 
-    `feedback_eigs` are those of the state-feedback (or output-injection) equivalent system
-    (31)/(37)/(41)/(49); `estimator_eigs` those of the estimator; together they are the spectrum of
+    `feedback` is the matrix of the state-feedback (or output-injection) equivalent system
+    (31)/(37)/(41)/(49), `estimator` that of the estimator error; their eigenvalues (computed on first
+    use: the simulation does not need them) together are the spectrum of
     the closed loop (separation). In Section 4.2 the "estimator" part is eig(A): the plant itself
     runs open loop within a trial, only x - x_hat is injected. `internal_model` is the real Phi.
     """
@@ -49,9 +51,17 @@ class Design:
     controller: Controller
     internal_model: InternalModel
     gains: dict[str, np.ndarray]
-    feedback_eigs: np.ndarray
-    estimator_eigs: np.ndarray
+    feedback: np.ndarray = field(repr=False)
+    estimator: np.ndarray = field(repr=False)
     lqr: dict[str, LqrSolution] = field(repr=False)
+
+    @cached_property
+    def feedback_eigs(self) -> np.ndarray:
+        return np.linalg.eigvals(self.feedback)
+
+    @cached_property
+    def estimator_eigs(self) -> np.ndarray:
+        return np.linalg.eigvals(self.estimator)
 
 
 def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> Design:
@@ -131,7 +141,7 @@ def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o:
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
-        np.linalg.eigvals(aa - ba @ k), np.linalg.eigvals(aa - lo @ ca), {"K": fb, "Lo": est},
+        aa - ba @ k, aa - lo @ ca, {"K": fb, "Lo": est},
     )
 
 
@@ -155,7 +165,7 @@ def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
-        np.linalg.eigvals(aa - ba @ k), np.linalg.eigvals(aa - lo @ cv), {"K": fb, "Lo": est},
+        aa - ba @ k, aa - lo @ cv, {"K": fb, "Lo": est},
     )
 
 
@@ -182,7 +192,7 @@ def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: O
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"Kr": kr, "K": kp, "Lp": lp},
-        np.linalg.eigvals(aa - ba @ fb.k), np.linalg.eigvals(a - lp @ c), {"Ks": fb, "Lp": est},
+        aa - ba @ fb.k, a - lp @ c, {"Ks": fb, "Lp": est},
     )
 
 
@@ -209,5 +219,5 @@ def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"L_l": ll, "L'_l": llp, "G": g},
-        np.linalg.eigvals(aa - g @ ca), np.linalg.eigvals(a), {"G": inj},
+        aa - g @ ca, a, {"G": inj},
     )

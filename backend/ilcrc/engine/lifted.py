@@ -7,7 +7,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .plants import Plant
-from .simulate import trial_map
+from .simulate import loop_map
 
 __all__ = ["lifted_plant", "classical_update", "trial_to_trial"]
 
@@ -51,10 +51,9 @@ def trial_to_trial(loop: ClosedLoop, n_samples: int) -> dict[str, float | bool]:
     modes the error sees, decides convergence of e. ||O_e Phi O_e^+||_2 < 1 decides monotonic
     convergence of the error.
     """
-    exogenous = np.zeros((n_samples, loop.m + loop.p))
-    tmap = trial_map(loop, exogenous, ilc=True, noise=False)
-    phi = tmap.phi
-    obs_e = tmap.obs.reshape(n_samples, tmap.q, -1)[:, loop.m + loop.p :, :].reshape(n_samples * loop.m, -1)
+    lmap = loop_map(loop, n_samples, ilc=True, noise=False)
+    phi = lmap.phi
+    obs_e = lmap.obs.reshape(n_samples, lmap.q, -1)[:, loop.m + loop.p :, :].reshape(n_samples * loop.m, -1)
     error_map = obs_e @ phi @ np.linalg.pinv(obs_e, rcond=1e-12)
     eigs, vecs = np.linalg.eig(phi)
     seen = np.linalg.norm(obs_e @ vecs, axis=0) > _UNOBSERVABLE * np.linalg.norm(obs_e, 2)

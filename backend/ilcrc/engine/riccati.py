@@ -20,6 +20,8 @@ RESIDUAL_TOL = 1e-10
 """Largest accepted relative DARE residual ||res||_F / max(1, ||X||_F)."""
 
 _SDA_MAX_ITER = 80
+_CERTIFY = 1e-12
+"""||A_k|| below this (relative to ||A||) ends the iteration and certifies a Schur closed loop."""
 
 
 class RiccatiError(ValueError):
@@ -50,9 +52,10 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD.
     Raises RiccatiError when neither solver returns a stabilising solution within RESIDUAL_TOL.
     """
-    x = _sda(a, b, q, r)
+    x, certified = _sda(a, b, q, r)
     solver = "sda"
     if x is None or dare_residual(a, b, q, r, x) > RESIDUAL_TOL:
+        certified = False
         solver = "scipy"
         try:
             x = linalg.solve_discrete_are(a, b, q, r)
@@ -64,14 +67,19 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
         raise RiccatiError(f"Riccati residual {residual:.2e} exceeds {RESIDUAL_TOL:.0e}")
     bx = b.T @ x
     k = np.linalg.solve(r + bx @ b, bx @ a)
-    radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
-    if not radius < 1.0:
-        raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
+    if not certified:
+        radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
+        if not radius < 1.0:
+            raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
     return LqrSolution(k=k, x=x, residual=residual, solver=solver)
 
 
-def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray | None:
-    """SDA iteration A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A, W = I + G H."""
+def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
+    """SDA iteration A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A, W = I + G H.
+
+    Returns (H, certified): A_k behaves like (A - B K)^(2^k), so A_k -> 0 certifies that the limit is
+    the stabilising solution (Schur closed loop) without an eigenvalue computation.
+    """
     n = a.shape[0]
     ak = a.copy()
     gk = b @ np.linalg.solve(r, b.T)
@@ -82,14 +90,15 @@ def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarr
         return _sda_iterate(ak, gk, hk, eye)
 
 
-def _sda_iterate(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, eye: np.ndarray) -> np.ndarray | None:
+def _sda_iterate(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, eye: np.ndarray) -> tuple[np.ndarray | None, bool]:
     n = ak.shape[0]
+    scale = np.linalg.norm(ak)
     for _ in range(_SDA_MAX_ITER):
         w = eye + gk @ hk
         try:
             sol = np.linalg.solve(w, np.hstack([ak, gk]))
         except np.linalg.LinAlgError:
-            return None
+            return None, False
         w_a, w_g = sol[:, :n], sol[:, n:]
         h_next = hk + ak.T @ hk @ w_a
         gk = gk + ak @ w_g @ ak.T
@@ -97,9 +106,10 @@ def _sda_iterate(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, eye: np.ndarray
         ak = ak @ w_a
         h_next = 0.5 * (h_next + h_next.T)
         if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
-            return None
+            return None, False
         change = np.linalg.norm(h_next - hk) / max(1.0, np.linalg.norm(h_next))
         hk = h_next
-        if change < 1e-15 or np.linalg.norm(ak) < 1e-300:
-            return hk
-    return hk
+        small = np.linalg.norm(ak) <= _CERTIFY * max(1.0, scale)
+        if change < 1e-15 or small:
+            return hk, bool(small)
+    return hk, False

@@ -12,9 +12,10 @@ from .. import __version__
 from .closed_loop import close_loop
 from .design import Design, design
 from .errors import Cancelled, SimulationError
+from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
-from .simulate import trial_map
+from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 
 __all__ = ["run", "design_axes", "parse_spec"]
@@ -57,14 +58,17 @@ def run(
     t1 = time.perf_counter()
     ilc = spec.scheme.mode == "ilc"
     maps, noises, states, outs = [], [], [], []
+    lifted: dict[bytes, LoopMap] = {}  # axes with the same design and true plant share one loop map
     for problem, des in designed:
-        loop = close_loop(problem.true_plant, des.controller)
-        exogenous = np.hstack([problem.reference, problem.disturbance])
         noisy = problem.noise_std > 0
-        maps.append(trial_map(loop, exogenous, ilc=ilc, noise=noisy))
+        key = b"%d%d" % (id(des), noisy) + _plant_key(problem.true_plant)
+        if key not in lifted:
+            loop = close_loop(problem.true_plant, des.controller)
+            lifted[key] = loop_map(loop, problem.n_samples, ilc=ilc, noise=noisy)
+        maps.append(lifted[key].with_input(np.hstack([problem.reference, problem.disturbance])))
         noises.append(_noise(problem, spec.trials) if noisy else None)
-        states.append(np.zeros(maps[-1].carried.size))
-        outs.append(np.empty((spec.trials, problem.n_samples, maps[-1].q)))
+        states.append(np.zeros(lifted[key].carried.size))
+        outs.append(np.empty((spec.trials, problem.n_samples, lifted[key].q)))
     for k in range(spec.trials):
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before trial {k + 1}")
@@ -104,16 +108,18 @@ def _noise(problem: AxisProblem, trials: int) -> np.ndarray:
     return problem.noise_std * rng.standard_normal((trials, problem.n_samples, problem.plant.m))
 
 
+def _plant_key(plant: Plant) -> bytes:
+    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt])]
+    return b"".join(np.ascontiguousarray(x).tobytes() + str(x.shape).encode() for x in parts)
+
+
 def _design_key(problem: AxisProblem) -> bytes:
-    plant = problem.plant
-    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt, problem.n_samples])]
     text = problem.scheme.key + problem.weights.model_dump_json() + problem.observer.model_dump_json()
-    return text.encode() + b"".join(np.ascontiguousarray(x).tobytes() for x in parts)
+    return text.encode() + b"%d" % problem.n_samples + _plant_key(problem.plant)
 
 
 def _design_info(des: Design) -> dict[str, Any]:
     return {
         "solvers": {name: sol.solver for name, sol in des.lqr.items()},
         "residuals": {name: sol.residual for name, sol in des.lqr.items()},
-        "spectral_radius": float(np.max(np.abs(np.r_[des.feedback_eigs, des.estimator_eigs]))),
     }

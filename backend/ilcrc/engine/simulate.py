@@ -4,8 +4,10 @@ Within a trial the loop is LTI, so with the state s carried into the trial (ILC:
 models, plant parts reset to zero; RC: everything, no reset), the trial's outputs and the state
 carried out are affine in s and in that trial's noise:
   out_k = O s_k + out_aff + T n_k,     s_{k+1} = Phi s_k + z_aff + W n_k     (cf. (4), (8)).
-O, Phi, T, W are built once per run (O(N (n_z)^2) work plus a matrix power); each trial is then a
-few matrix-vector products. Agrees with the plain time-stepped loop to rounding (see tests).
+O, Phi, T, W depend on the loop only (`LoopMap`, O(N n_z^2) work plus a matrix power) and are shared
+by axes with the same loop; out_aff, z_aff are the response to one axis's reference and
+disturbance (`TrialMap`). Each trial is then a few matrix-vector products. Agrees with the plain
+time-stepped loop to rounding (tests/engine/test_simulation.py).
 """
 
 from __future__ import annotations
@@ -17,45 +19,66 @@ import numpy as np
 from .closed_loop import ClosedLoop
 from .errors import SimulationError
 
-__all__ = ["TrialMap", "trial_map"]
+__all__ = ["LoopMap", "TrialMap", "loop_map"]
 
 _DIVERGED = 1e150
 
 
 @dataclass(frozen=True)
-class TrialMap:
-    """The affine trial-to-trial map of a closed loop over N samples (see the module docstring)."""
+class LoopMap:
+    """The linear part of the trial-to-trial map of a closed loop over N samples."""
 
+    loop: ClosedLoop
     carried: np.ndarray  # indices of the states carried from trial to trial
     phi: np.ndarray  # (nJ, nJ)
     obs: np.ndarray  # (N q, nJ)
-    z_aff: np.ndarray  # (nJ,)
-    out_aff: np.ndarray  # (N q,)
     toeplitz: np.ndarray | None  # (N q, N m) noise to outputs
     w_noise: np.ndarray | None  # (nJ, N m) noise to the carried state
     n_samples: int
-    q: int
+
+    @property
+    def q(self) -> int:
+        return self.loop.c.shape[0]
+
+    def with_input(self, exogenous: np.ndarray) -> TrialMap:
+        """The affine map for the periodic exogenous input w = [r, d] of shape (N, m + p)."""
+        loop = self.loop
+        z = np.zeros(loop.order)
+        out_aff = np.empty((self.n_samples, self.q))
+        for i in range(self.n_samples):
+            out_aff[i] = loop.c @ z + loop.dw @ exogenous[i]
+            z = loop.a @ z + loop.bw @ exogenous[i]
+        return TrialMap(self, z[self.carried], out_aff.reshape(-1))
+
+
+@dataclass(frozen=True)
+class TrialMap:
+    """A LoopMap with the response to one axis's reference and disturbance."""
+
+    lifted: LoopMap
+    z_aff: np.ndarray  # (nJ,)
+    out_aff: np.ndarray  # (N q,)
 
     def advance(self, s: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One trial from carried state s: (outputs (N, q), next carried state)."""
-        out = self.obs @ s + self.out_aff
-        s_next = self.phi @ s + self.z_aff
+        lm = self.lifted
+        out = lm.obs @ s + self.out_aff
+        s_next = lm.phi @ s + self.z_aff
         if noise is not None:
             flat = noise.reshape(-1)
-            out = out + self.toeplitz @ flat
-            s_next = s_next + self.w_noise @ flat
+            out = out + lm.toeplitz @ flat
+            s_next = s_next + lm.w_noise @ flat
         if not (np.all(np.isfinite(s_next)) and np.max(np.abs(s_next), initial=0.0) < _DIVERGED):
             raise SimulationError("", "the closed loop diverged (states beyond 1e150)")
-        return out.reshape(self.n_samples, self.q), s_next
+        return out.reshape(lm.n_samples, lm.q), s_next
 
 
-def trial_map(loop: ClosedLoop, exogenous: np.ndarray, *, ilc: bool, noise: bool) -> TrialMap:
-    """Lifted map of `loop` over one trial with the periodic exogenous input w (N, m + p).
+def loop_map(loop: ClosedLoop, n_samples: int, *, ilc: bool, noise: bool) -> LoopMap:
+    """Lifted map of `loop` over N = n_samples samples.
 
     ilc: the states in loop.reset are zeroed at the start of every trial (else nothing is reset).
     noise: also build the maps of the per-trial measurement noise.
     """
-    n_samples = exogenous.shape[0]
     a = loop.a
     carried = np.flatnonzero(~loop.reset) if ilc else np.arange(loop.order)
     q = loop.c.shape[0]
@@ -69,13 +92,6 @@ def trial_map(loop: ClosedLoop, exogenous: np.ndarray, *, ilc: bool, noise: bool
         power = np.linalg.matrix_power(a, n_samples)
     if not np.all(np.isfinite(power)):
         raise SimulationError("", "the closed loop diverges within one trial (a^N overflows)")
-    phi = power[np.ix_(carried, carried)]
-    # response to the periodic reference/disturbance from a zero state
-    z = np.zeros(loop.order)
-    out_aff = np.empty((n_samples, q))
-    for i in range(n_samples):
-        out_aff[i] = loop.c @ z + loop.dw @ exogenous[i]
-        z = a @ z + loop.bw @ exogenous[i]
     toeplitz = w_noise = None
     if noise:
         m = loop.bn.shape[1]
@@ -90,6 +106,4 @@ def trial_map(loop: ClosedLoop, exogenous: np.ndarray, *, ilc: bool, noise: bool
             w_noise[:, j, :] = v
             v = a @ v
         w_noise = w_noise[carried].reshape(carried.size, n_samples * m)
-    return TrialMap(
-        carried, phi, obs, z[carried], out_aff.reshape(-1), toeplitz, w_noise, n_samples, q
-    )
+    return LoopMap(loop, carried, power[np.ix_(carried, carried)], obs, toeplitz, w_noise, n_samples)
