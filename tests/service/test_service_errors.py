@@ -28,9 +28,13 @@ def _spec(**fields):
         ({"spec": _spec(trials=LIMITS["trials"] + 1)}, ["body", "spec", "trials"], f"{LIMITS['trials']}"),
         ({"spec": _spec(), "owner": "me"}, ["body", "owner"], "Extra inputs are not permitted"),
         ({"name": "no spec"}, ["body", "spec"], "Field required"),
+        ({"spec": _spec(samples=200, reference=[0.0] * 150)}, ["body", "spec", "reference"],
+         "150 samples long but samples = 200"),
+        ({"spec": _spec(axes={"y": {"disturbance": {"samples": [0.1] * 7}}})},
+         ["body", "spec", "axes", "y", "disturbance", "samples"], "expected N = 200"),
     ],
     ids=["unknown-field", "wrong-type", "rc-1-previous", "negative-weight", "trials-beyond-limit",
-         "unknown-body-field", "missing-spec"],
+         "unknown-body-field", "missing-spec", "reference-not-N-long", "disturbance-not-N-long"],
 )  # fmt: skip
 def test_bad_submission_is_422_naming_the_field(api, body, loc, says):
     response = api.post("/runs", json=body)

@@ -13,13 +13,14 @@ from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
 from .result import AxisResult, RunResult
-from .run import design_axes, parse_spec, run
+from .run import check_spec, design_axes, parse_spec, run
 from .spec import LIMITS, RunSpec, Scheme
 
 __all__ = [
     "run",
     "design_axes",
     "parse_spec",
+    "check_spec",
     "analyse",
     "catalog",
     "RunSpec",

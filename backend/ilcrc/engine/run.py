@@ -18,7 +18,7 @@ from .result import AxisResult, RunResult
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 
-__all__ = ["run", "design_axes", "parse_spec"]
+__all__ = ["run", "design_axes", "parse_spec", "check_spec"]
 
 Progress = Callable[[int, int, float], None]
 
@@ -26,6 +26,14 @@ Progress = Callable[[int, int, float], None]
 def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     """A validated RunSpec (pydantic ValidationError on bad input)."""
     return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+
+
+def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
+    """parse_spec plus the consistency checks that need no design (lengths, shapes, limits, p >= m):
+    ValidationError or SpecError naming the field. Cheap (milliseconds): for an API's edge."""
+    parsed = parse_spec(spec)
+    resolve(parsed)
+    return parsed
 
 
 def design_axes(spec: RunSpec | dict[str, Any]) -> list[tuple[AxisProblem, Design]]:

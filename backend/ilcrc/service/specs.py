@@ -8,7 +8,7 @@ from typing import Any
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 
-from ilcrc.engine import EngineError, RunSpec, parse_spec
+from ilcrc.engine import EngineError, RunSpec, check_spec
 
 __all__ = ["SPEC_LOC", "validated_spec", "engine_error", "merged"]
 
@@ -16,9 +16,12 @@ SPEC_LOC = ("body", "spec")
 
 
 def validated_spec(spec: dict[str, Any]) -> RunSpec:
-    """The engine's RunSpec for `spec`; RequestValidationError (422) naming each bad field otherwise."""
+    """The engine's RunSpec for `spec`; RequestValidationError (422) naming each bad field otherwise
+    (the engine's consistency checks included; only what needs a design is found when the run designs)."""
     try:
-        return parse_spec(spec)
+        return check_spec(spec)
+    except EngineError as exc:
+        raise engine_error(exc) from None
     except ValidationError as exc:
         errors = [
             {"loc": [*SPEC_LOC, *err["loc"]], "msg": err["msg"], "type": err["type"]}
