@@ -6,7 +6,8 @@ measured in the same process; medians of `repeats` runs; ratios are baseline / o
   where its cubic extrapolation from the last measured size exceeds `limit_s`;
 - simulation: `run` (the lifted trial map) against `control.forced_response` on the same RC closed loop
   (trials x N samples, one continuous signal);
-- `Stepper.step` latency (median, p99) and the peak traced memory of design + run.
+- `Stepper.step` latency (median, p99) of that RC design over 5 periods (at least 2000 samples), fed the
+  first simulated period's error, and the peak traced memory of design + run.
 """
 
 from __future__ import annotations
@@ -22,9 +23,10 @@ from scipy import linalg
 
 from .engine import design_axes, run
 from .engine.closed_loop import close_loop
-from .engine.design import _ilc_augmented  # the §3.1 system, exactly as the design builds it
+from .engine.design import Design, _ilc_augmented  # the §3.1 system, exactly as the design builds it
 from .engine.internal_model import InternalModel
 from .engine.plants import gantry_axis
+from .engine.problem import AxisProblem
 from .engine.riccati import dlqr
 from .engine.stepper import Stepper
 
@@ -67,17 +69,17 @@ def bench(sizes: list[int], repeats: int, limit_s: float, trials: int) -> None:
         peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
         sim_ours = statistics.median(run(spec).timings["simulate_s"] for _ in range(repeats))
-        sim_base, sim_ratio = _forced_response_time(spec, trials, limit_s, sim_ours)
-        lat = _step_latency(spec, result.axes["x"].e[0])
+        ((problem, des),) = design_axes(spec)
+        sim_base, sim_ratio = _forced_response_time(problem, des, trials, sim_ours)
+        lat = _step_latency(des, result.axes["x"].e[0])
         print(f"{n:>5} {a.shape[0]:>6} {ours:>10.3f} {scipy_text:>11} {ratio_text:>7} "
               f"{sim_ours:>9.3f} {sim_base:>11} {sim_ratio:>7} {lat[0] * 1e6:>8.1f}u {lat[1] * 1e6:>8.1f}u "
               f"{peak_mb:>8.1f}", flush=True)
 
 
-def _forced_response_time(spec: dict, trials: int, limit_s: float, ours: float) -> tuple[str, str]:
+def _forced_response_time(problem: AxisProblem, des: Design, trials: int, ours: float) -> tuple[str, str]:
     import control
 
-    ((problem, des),) = design_axes(spec)
     loop = close_loop(problem.true_plant, des.controller)
     if loop.order > 1200:
         return "skip", "-"
@@ -89,11 +91,10 @@ def _forced_response_time(spec: dict, trials: int, limit_s: float, ours: float) 
     return f"{base:.3f}", f"{base / ours:.1f}x"
 
 
-def _step_latency(spec: dict, e: np.ndarray) -> tuple[float, float]:
-    ((_, des),) = design_axes(spec)
+def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
     stepper = Stepper(des)
     times = []
-    for i in range(2000):
+    for i in range(max(2000, 5 * e.shape[0])):
         t0 = time.perf_counter()
         stepper.step(e[i % e.shape[0]])
         times.append(time.perf_counter() - t0)

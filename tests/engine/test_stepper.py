@@ -8,18 +8,47 @@ import pytest
 from ilcrc.engine import design_axes, run
 from ilcrc.engine.stepper import Stepper
 
-from .cases import SCHEMES, scheme_id
+from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
+
+
+def _replay(spec: dict) -> None:
+    """Feed the simulated e into a Stepper and, alongside, into the dense Design.controller:
+    the Stepper's u must be the simulated u, its state the dense controller's state."""
+    result = run(spec)
+    for problem, des in design_axes(spec):
+        axis = result.axes[problem.name]
+        ctrl = des.controller
+        stepper = Stepper(des)
+        dense = np.zeros(ctrl.a.shape[0])
+        u = np.empty_like(axis.u)
+        for k in range(axis.e.shape[0]):
+            for i in range(axis.e.shape[1]):
+                u[k, i] = stepper.step(axis.e[k, i])
+                dense = ctrl.a @ dense + ctrl.b @ axis.e[k, i]
+            stepper.end_trial()
+            if des.scheme.mode == "ilc":
+                dense[ctrl.reset] = 0.0
+        assert np.max(np.abs(u - axis.u)) <= 1e-9 * np.max(np.abs(axis.u)), problem.name
+        assert np.max(np.abs(stepper.state - dense)) <= 1e-9 * np.max(np.abs(dense)), problem.name
 
 
 @pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
 def test_step_reproduces_the_simulated_input(scheme: dict) -> None:
-    spec = {"scheme": scheme, "trials": 5, "axes": {"y": {}}, "noise": {"std": 1e-4, "seed": 2}}
-    axis = run(spec).axes["y"]
-    ((_, des),) = design_axes(spec)
-    stepper = Stepper(des)
-    u = np.empty_like(axis.u)
-    for k in range(axis.e.shape[0]):
-        for i in range(axis.e.shape[1]):
-            u[k, i] = stepper.step(axis.e[k, i])
-        stepper.end_trial()
-    assert np.max(np.abs(u - axis.u)) <= 1e-9 * np.max(np.abs(axis.u))
+    _replay({"scheme": scheme, "trials": 5, "axes": {"y": {}}, "noise": {"std": 1e-4, "seed": 2}})
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_step_reproduces_a_coupled_mimo_loop_with_disturbance_and_mismatch(scheme: dict) -> None:
+    """2x2 with D != 0: every gain block of every structure (several channels per delay line) is used."""
+    n = 16
+    t = np.arange(n) / n
+    _replay({
+        "scheme": scheme,
+        "trials": 6,
+        "plant": plant_spec(coupled_mimo(feedthrough=True)),
+        "reference": np.column_stack([np.sin(np.pi * t) ** 2, 0.5 * np.sin(2 * np.pi * t)]).tolist(),
+        "weights": {"q1": 2.0, "q2": 0.5, "r": 1.0},
+        "noise": {"std": 1e-3, "seed": 7},
+        "disturbance": {"amplitude": 0.05, "harmonic": 2},
+        "true_plant": {"gain": 1.1, "pole_scale": -0.02},
+    })
