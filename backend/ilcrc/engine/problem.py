@@ -105,8 +105,8 @@ def _plant(spec: PlantSpec | None, field: str) -> Plant:
     return plant
 
 
-def _complex(value: float | tuple[float, float]) -> complex:
-    return complex(*value) if isinstance(value, tuple) else complex(value)
+def _complex(value: float | list[float]) -> complex:
+    return complex(*value) if isinstance(value, list) else complex(value)
 
 
 def _reference(ref: list | None, name: str, plant: Plant, samples: int | None, field: str) -> np.ndarray:

@@ -37,6 +37,8 @@ LIMITS = {
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 PositiveWeight = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Weight = PositiveWeight | Annotated[list[PositiveWeight], Field(min_length=1)]
+ComplexPair = Annotated[list[Finite], Field(min_length=2, max_length=2)]
+"""A complex number as [re, im] (JSON has no complex type)."""
 
 
 class _Model(BaseModel):
@@ -86,8 +88,8 @@ class PlantSpec(_Model):
     dt: PositiveWeight
     num: list[Finite] | None = None
     den: list[Finite] | None = None
-    zeros: list[Finite | tuple[Finite, Finite]] | None = None
-    poles: list[Finite | tuple[Finite, Finite]] | None = None
+    zeros: list[Finite | ComplexPair] | None = None
+    poles: list[Finite | ComplexPair] | None = None
     gain: Finite | None = None
     a: list[list[Finite]] | None = None
     b: list[list[Finite]] | None = None

@@ -1,0 +1,49 @@
+"""Plants: the seed's gantry axis, and user plants in each of the three forms."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from ilcrc.engine import run
+from ilcrc.engine.plants import Plant, gantry_axis
+
+
+def _response(plant: Plant, z: complex) -> np.ndarray:
+    return plant.c @ np.linalg.solve(z * np.eye(plant.n) - plant.a, plant.b) + plant.d
+
+
+def test_gantry_axis_is_the_seed_model() -> None:
+    plant = gantry_axis()
+    assert (plant.n, plant.m, plant.p, plant.dt) == (7, 1, 1, 0.01)
+    assert np.allclose(plant.d, 0.0) and abs((plant.c @ plant.b)[0, 0]) > 0  # D = 0, CB != 0
+    poles = np.sort_complex(np.linalg.eigvals(plant.a))
+    want = np.sort_complex(np.concatenate([[1.0], *(np.roots(q) for q in ([1, 0.1141, 0.2479], [1, -1.247, 0.7866], [1, -0.2767, 0.8075]))]))
+    np.testing.assert_allclose(poles, want, atol=1e-9)
+    z = np.exp(0.3j)
+    num = 0.00029625 * np.polyval([1, -0.1162, 0.1911], z) * np.polyval([1, -0.9333, 0.9225], z) * np.polyval([1, 0.0619, 0.8731], z)
+    den = np.polyval(np.poly(want), z)
+    assert _response(plant, z)[0, 0] == pytest.approx(num / den, rel=1e-9)
+
+
+def test_continuous_zpk_is_discretised_by_zero_order_hold() -> None:
+    """Checked against python-control's own ZOH of the same transfer function."""
+    dt = 0.01
+    plant = Plant.from_zpk_continuous([-20.0], [0.0, -5.0, -50.0], 400.0, dt)
+    ref = control.sample_system(control.zpk([-20.0], [0.0, -5.0, -50.0], 400.0), dt, method="zoh")
+    for w in (0.1, 1.0, 2.5):
+        z = np.exp(1j * w)
+        assert _response(plant, z)[0, 0] == pytest.approx(complex(ref(z)), rel=1e-8)
+
+
+def test_complex_poles_in_a_spec_as_pairs() -> None:
+    spec = {"scheme": {"mode": "ilc", "models": 1, "error_path": "previous"}, "trials": 3,
+            "plant": {"zeros": [], "poles": [[-2.0, 6.0], [-2.0, -6.0]], "gain": 40.0, "dt": 0.01}}
+    result = run(spec)
+    assert result.axes["x"].y.shape == (3, 200, 1) and np.all(np.isfinite(result.mse))
+
+
+def test_state_space_shapes_are_checked_with_the_matrix_named() -> None:
+    with pytest.raises(ValueError, match="matrix C has the wrong number of columns; expected 2 instead of 3"):
+        Plant(np.eye(2), np.ones((2, 1)), np.ones((1, 3)), np.zeros((1, 1)), dt=0.01)
