@@ -4,7 +4,9 @@ X = A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q, K = (R + B^T X B)^-1 B^T X A
 
 Solved by the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin, 2005), which converges
 quadratically at a rate set by the closed loop's slowest mode; `scipy.linalg.solve_discrete_are`
-is the fallback. The relative residual is always checked and a bad answer raises.
+is the fallback. Large sparse systems (the augmented designs) first try `structured_riccati` (the same SDA,
+its first doublings kept sparse + low rank), then the dense SDA, then scipy. The relative residual is always
+checked and a bad answer raises.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
+
+from . import structured_riccati
 
 __all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL"]
 
@@ -52,17 +56,24 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD.
     Raises RiccatiError when neither solver returns a stabilising solution within RESIDUAL_TOL.
     """
-    x, certified = _sda(a, b, q, r)
-    solver = "sda"
-    if x is None or dare_residual(a, b, q, r, x) > RESIDUAL_TOL:
+    x, certified, solver, residual = None, False, "sda", np.inf
+    if structured_riccati.worth_trying(a):
+        x, certified = structured_riccati.structured_sda(a, b, q, r)
+        solver = "sda-structured"
+        residual = _checked(a, b, q, r, x)
+    if not residual <= RESIDUAL_TOL:
+        x, certified = _sda(a, b, q, r)
+        solver = "sda"
+        residual = _checked(a, b, q, r, x)
+    if not residual <= RESIDUAL_TOL:
         certified = False
         solver = "scipy"
         try:
             x = linalg.solve_discrete_are(a, b, q, r)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise RiccatiError(f"no stabilising Riccati solution: {exc}") from None
+        residual = _checked(a, b, q, r, x)
     x = 0.5 * (x + x.T)
-    residual = dare_residual(a, b, q, r, x)
     if not np.isfinite(residual) or residual > RESIDUAL_TOL:
         raise RiccatiError(f"Riccati residual {residual:.2e} exceeds {RESIDUAL_TOL:.0e}")
     bx = b.T @ x
@@ -72,6 +83,14 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
         if not radius < 1.0:
             raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
     return LqrSolution(k=k, x=x, residual=residual, solver=solver)
+
+
+def _checked(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray | None) -> float:
+    """Residual of the symmetrised x (what dlqr returns), inf for no answer."""
+    if x is None:
+        return np.inf
+    residual = dare_residual(a, b, q, r, 0.5 * (x + x.T))
+    return residual if np.isfinite(residual) else np.inf
 
 
 def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
