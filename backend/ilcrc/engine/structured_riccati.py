@@ -26,6 +26,8 @@ _MAX_ITER = 80
 _CERTIFY = 1e-12
 _RANK_FRACTION = 0.35
 """Leave the structured form once l_k + g_k would exceed this fraction of n."""
+_LOW_RANK_G = 0.6
+"""Then keep G_k = E_k E_k^T factored while its rank is below this fraction of n."""
 _MIN_STATES = 120
 _MAX_GROWTH = 1e3
 """Leave it once A^(2^k) has grown this much (unstable open loop): A_k = P_k + L_k R_k^T would cancel."""
@@ -60,8 +62,7 @@ def _iterate(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
         g_rank, l_rank = e.shape[1], left.shape[1]
         grown = p_k.nnz and float(np.max(np.abs(p_k.data))) > _MAX_GROWTH * scale
         if 2 * l_rank + 2 * g_rank > _RANK_FRACTION * n or grown:
-            ak = p_k.toarray() + left @ right.T
-            return _dense(ak, e @ e.T, h, scale, _MAX_ITER - it)
+            return _low_rank_g(p_k.toarray() + left @ right.T, e, h, scale, _MAX_ITER - it)
         he = h @ e
         m = np.eye(g_rank) + e.T @ he
         m = 0.5 * (m + m.T)
@@ -107,6 +108,33 @@ def _compress(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarr
     u, s, vt = np.linalg.svd(rl @ rr.T)
     keep = int(np.sum(s > 1e-15 * s[0])) if s[0] > 0 else 0
     return ql @ (u[:, :keep] * s[:keep]), qr_ @ vt[:keep].T
+
+
+def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
+    """SDA doublings with A_k dense but G_k = E E^T still of rank g < n: 6 n^3 + O(n^2 g) flops each
+    (A^T H A, A A) instead of the dense ~17 n^3; then the dense SDA."""
+    n = ak.shape[0]
+    for it in range(iters):
+        if e.shape[1] > _LOW_RANK_G * n:
+            return _dense(ak, e @ e.T, h, scale, iters - it)
+        he = h @ e
+        m = np.eye(e.shape[1]) + e.T @ he
+        cm = linalg.cholesky(0.5 * (m + m.T), lower=True)
+        ae = ak @ e
+        z = he.T @ ak
+        w = linalg.solve_triangular(cm, z, lower=True)
+        h_next = h + ak.T @ (h @ ak) - w.T @ w
+        h_next = 0.5 * (h_next + h_next.T)
+        ak = ak @ ak - ae @ linalg.cho_solve((cm, True), z)
+        e = np.hstack([e, linalg.solve_triangular(cm, ae.T, lower=True).T])
+        if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
+            return None, False
+        change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
+        h = h_next
+        small = np.linalg.norm(ak) <= _CERTIFY * scale
+        if change < 1e-15 or small:
+            return h, bool(small)
+    return h, False
 
 
 def _dense(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
