@@ -11,8 +11,10 @@ rank p and H0 = Q. For as long as 2^k is small against the state count, the SDA 
 (L_k R_k^T is recompressed each step; measured on the gantry systems, l_k = g_k - 1.)
 
 So these doublings cost O(n^2 rank) instead of the dense O(n^3). Once the ranks reach a fraction of n (or
-A^(2^k) grows, for an unstable open loop, so that P_k + L_k R_k^T would cancel digits) the iterates are assembled and the plain dense SDA finishes. The iteration is algebraically the SDA of
-`riccati._sda`; the caller checks the residual as for any solver.
+A^(2^k) grows, for an unstable open loop, so that P_k + L_k R_k^T would cancel digits) A_k is assembled;
+G_k stays factored (6 n^3 + O(n^2 g) flops a doubling instead of ~17 n^3) until g_k > 0.6 n; then the
+plain dense SDA finishes. The iteration is algebraically the SDA of `riccati._sda`; the caller checks the
+residual as for any solver.
 """
 
 from __future__ import annotations
