@@ -24,8 +24,6 @@ RESIDUAL_TOL = 1e-10
 """Largest accepted relative DARE residual ||res||_F / max(1, ||X||_F)."""
 
 _SDA_MAX_ITER = 80
-_CERTIFY = 1e-12
-"""||A_k|| below this (relative to ||A||) ends the iteration and certifies a Schur closed loop."""
 
 
 class RiccatiError(ValueError):
@@ -94,41 +92,8 @@ def _checked(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.n
 
 
 def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
-    """SDA iteration A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A, W = I + G H.
-
-    Returns (H, certified): A_k behaves like (A - B K)^(2^k), so A_k -> 0 certifies that the limit is
-    the stabilising solution (Schur closed loop) without an eigenvalue computation.
-    """
-    n = a.shape[0]
-    ak = a.copy()
-    gk = b @ np.linalg.solve(r, b.T)
-    gk = 0.5 * (gk + gk.T)
-    hk = q.copy()
-    eye = np.eye(n)
+    """Dense SDA from A_0 = A, G_0 = B R^-1 B^T, H_0 = Q; returns (H, certified)."""
     with np.errstate(over="ignore", invalid="ignore"):
-        return _sda_iterate(ak, gk, hk, eye)
-
-
-def _sda_iterate(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, eye: np.ndarray) -> tuple[np.ndarray | None, bool]:
-    n = ak.shape[0]
-    scale = np.linalg.norm(ak)
-    for _ in range(_SDA_MAX_ITER):
-        w = eye + gk @ hk
-        try:
-            sol = np.linalg.solve(w, np.hstack([ak, gk]))
-        except np.linalg.LinAlgError:
-            return None, False
-        w_a, w_g = sol[:, :n], sol[:, n:]
-        h_next = hk + ak.T @ hk @ w_a
-        gk = gk + ak @ w_g @ ak.T
-        gk = 0.5 * (gk + gk.T)
-        ak = ak @ w_a
-        h_next = 0.5 * (h_next + h_next.T)
-        if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
-            return None, False
-        change = np.linalg.norm(h_next - hk) / max(1.0, np.linalg.norm(h_next))
-        hk = h_next
-        small = np.linalg.norm(ak) <= _CERTIFY * max(1.0, scale)
-        if change < 1e-15 or small:
-            return hk, bool(small)
-    return hk, False
+        return structured_riccati.dense_doublings(
+            a.copy(), b @ np.linalg.solve(r, b.T), q.copy(), max(1.0, float(np.linalg.norm(a))), _SDA_MAX_ITER
+        )

@@ -22,10 +22,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg, sparse
 
-__all__ = ["structured_sda", "worth_trying"]
+__all__ = ["structured_sda", "worth_trying", "dense_doublings", "CERTIFY"]
 
 _MAX_ITER = 80
-_CERTIFY = 1e-12
+CERTIFY = 1e-12
+"""||A_k|| below this (relative to max(1, ||A||)) ends the iteration and certifies a Schur closed loop."""
 _RANK_FRACTION = 0.35
 """Leave the structured form once l_k + g_k would exceed this fraction of n."""
 _LOW_RANK_G = 0.6
@@ -97,7 +98,7 @@ def _iterate(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
         h, left, right = h_next, new_left, new_right
         if change < 1e-15:
             ak = p_k.toarray() + left @ right.T
-            return h, bool(np.linalg.norm(ak) <= _CERTIFY * scale)
+            return h, bool(np.linalg.norm(ak) <= CERTIFY * scale)
     return h, False
 
 
@@ -118,7 +119,7 @@ def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iter
     n = ak.shape[0]
     for it in range(iters):
         if e.shape[1] > _LOW_RANK_G * n:
-            return _dense(ak, e @ e.T, h, scale, iters - it)
+            return dense_doublings(ak, e @ e.T, h, scale, iters - it)
         he = h @ e
         m = np.eye(e.shape[1]) + e.T @ he
         cm = linalg.cholesky(0.5 * (m + m.T), lower=True)
@@ -129,35 +130,42 @@ def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iter
         h_next = 0.5 * (h_next + h_next.T)
         ak = ak @ ak - ae @ linalg.cho_solve((cm, True), z)
         e = np.hstack([e, linalg.solve_triangular(cm, ae.T, lower=True).T])
-        if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
-            return None, False
-        change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
+        done, certified = _finished(h_next, h, ak, scale)
         h = h_next
-        small = np.linalg.norm(ak) <= _CERTIFY * scale
-        if change < 1e-15 or small:
-            return h, bool(small)
+        if done:
+            return (None, False) if certified is None else (h, certified)
     return h, False
 
 
-def _dense(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
-    """The plain SDA from (A_k, G_k, H_k), as in `riccati._sda_iterate`, certified against ||A||."""
+def dense_doublings(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
+    """The plain SDA from (A_k, G_k, H_k): A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A,
+    W = I + G H; certified against scale = max(1, ||A||) (see `_finished`)."""
     n = ak.shape[0]
     eye = np.eye(n)
     gk = 0.5 * (gk + gk.T)
     for _ in range(iters):
-        w = eye + gk @ hk
-        sol = np.linalg.solve(w, np.hstack([ak, gk]))
+        try:
+            sol = np.linalg.solve(eye + gk @ hk, np.hstack([ak, gk]))
+        except np.linalg.LinAlgError:
+            return None, False
         w_a, w_g = sol[:, :n], sol[:, n:]
         h_next = hk + ak.T @ hk @ w_a
         gk = gk + ak @ w_g @ ak.T
         gk = 0.5 * (gk + gk.T)
         ak = ak @ w_a
         h_next = 0.5 * (h_next + h_next.T)
-        if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
-            return None, False
-        change = np.linalg.norm(h_next - hk) / max(1.0, np.linalg.norm(h_next))
+        done, certified = _finished(h_next, hk, ak, scale)
         hk = h_next
-        small = np.linalg.norm(ak) <= _CERTIFY * scale
-        if change < 1e-15 or small:
-            return hk, bool(small)
+        if done:
+            return (None, False) if certified is None else (hk, certified)
     return hk, False
+
+
+def _finished(h_next: np.ndarray, h: np.ndarray, ak: np.ndarray, scale: float) -> tuple[bool, bool | None]:
+    """(stop, certified) after a doubling: stop on a non-finite iterate (certified None), on no change in
+    H, or when ||A_k|| <= CERTIFY scale, which certifies a Schur closed loop (A_k ~ (A - B K)^(2^k))."""
+    if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
+        return True, None
+    small = bool(np.linalg.norm(ak) <= CERTIFY * scale)
+    change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
+    return bool(change < 1e-15 or small), small
