@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 from ilcrc.engine import design_axes, run
+from ilcrc.engine.closed_loop import close_loop
+from ilcrc.engine.delay_lines import delay_line_map
 from ilcrc.engine.plants import Plant
+from ilcrc.engine.simulate import loop_map
 
 from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
 from .reference_sim import simulate
@@ -61,11 +64,13 @@ def test_rc_is_one_continuous_signal_and_ilc_resets() -> None:
         spec = {"scheme": {"mode": mode, "models": models, "error_path": "current"}, "trials": 3,
                 "plant": {"num": [0.5], "den": [1.0, -0.9], "dt": 0.01}, "reference": reference}
         axis = run(spec).axes["x"]
-        # y(0) = C x(0) with D = 0: zero after a reset, the previous period's end state otherwise
+        # y(0) = C x(0) with D = 0: zero after a reset (to the FFT's rounding), the previous period's
+        # end state otherwise
+        scale = np.max(np.abs(axis.y))
         if mode == "ilc":
-            np.testing.assert_array_equal(axis.y[:, 0, 0], 0.0)
+            assert np.max(np.abs(axis.y[:, 0, 0])) <= 1e-14 * scale
         else:
-            assert np.all(axis.y[1:, 0, 0] != 0.0)
+            assert np.all(np.abs(axis.y[1:, 0, 0]) > 1e-3 * scale)
     assert plant.n == 1
 
 
@@ -75,3 +80,26 @@ def test_noise_is_reproducible_from_the_seed() -> None:
     np.testing.assert_array_equal(a.mse, b.mse)
     other = run({**spec, "noise": {"std": 1e-4, "seed": 4}})
     assert not np.array_equal(a.mse, other.mse)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_delay_line_and_dense_lifted_maps_agree(scheme: dict) -> None:
+    """run() simulates with the delay-line map; the dense lifted map (which the trial-map analysis uses)
+    must give the same trials, noise included."""
+    spec = {"scheme": scheme, "trials": 3, "samples": 40, "noise": {"std": 1e-3, "seed": 2},
+            "true_plant": {"gain": 1.2, "pole_scale": 0.0}, "axes": {"z": {}}}
+    ((problem, des),) = design_axes(spec)
+    loop = close_loop(problem.true_plant, des.controller)
+    ilc = scheme["mode"] == "ilc"
+    fast = delay_line_map(loop, problem.n_samples, ilc=ilc)
+    dense = loop_map(loop, problem.n_samples, ilc=ilc, noise=True)
+    np.testing.assert_array_equal(fast.carried, dense.carried)
+    exogenous = np.hstack([problem.reference, problem.disturbance])
+    s_fast = s_dense = np.zeros(dense.carried.size)
+    noise = 1e-3 * np.random.default_rng(5).standard_normal((3, problem.n_samples, problem.plant.m))
+    for k in range(3):
+        out_fast, s_fast = fast.with_input(exogenous).advance(s_fast, noise[k])
+        out_dense, s_dense = dense.with_input(exogenous).advance(s_dense, noise[k])
+        assert np.max(np.abs(out_fast - out_dense)) <= TOL * np.max(np.abs(out_dense))
+        assert np.max(np.abs(s_fast - s_dense)) <= TOL * np.max(np.abs(s_dense))
+    assert run(spec).axes["z"].design["simulation"] == "delay-lines"

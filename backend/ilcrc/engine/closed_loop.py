@@ -20,7 +20,8 @@ __all__ = ["ClosedLoop", "close_loop"]
 
 @dataclass(frozen=True)
 class ClosedLoop:
-    """z+ = a z + bw w + bn n, out = c z + dw w + dn n; `reset` marks the states ILC zeroes each trial."""
+    """z+ = a z + bw w + bn n, out = c z + dw w + dn n; `reset` marks the states ILC zeroes each trial,
+    `delay_lines` where the controller's N-tap delay lines start in z."""
 
     a: np.ndarray
     bw: np.ndarray
@@ -29,6 +30,7 @@ class ClosedLoop:
     dw: np.ndarray
     dn: np.ndarray
     reset: np.ndarray
+    delay_lines: tuple[int, ...]
     m: int
     p: int
 
@@ -69,6 +71,7 @@ def close_loop(plant: Plant, controller: Controller) -> ClosedLoop:
         dw=np.vstack([dy_w, ku_w, de_w]),
         dn=np.vstack([dy_n, ku_n, de_n]),
         reset=np.r_[np.ones(n, bool), controller.reset],
+        delay_lines=tuple(n + start for start in controller.delay_lines),
         m=m,
         p=p,
     )

@@ -25,13 +25,15 @@ __all__ = ["Controller", "Design", "design"]
 
 @dataclass(frozen=True)
 class Controller:
-    """c+ = a c + b e, u = c c + d e; `reset` marks the states zeroed between ILC trials."""
+    """c+ = a c + b e, u = c c + d e; `reset` marks the states zeroed between ILC trials, `delay_lines`
+    where the N-tap delay lines of the internal models (and their estimates) start in c."""
 
     a: np.ndarray
     b: np.ndarray
     c: np.ndarray
     d: np.ndarray
     reset: np.ndarray
+    delay_lines: tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -138,6 +140,7 @@ def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o:
         c=np.hstack([cl, -dl @ k]),
         d=np.zeros((plant.p, plant.m)),
         reset=np.r_[np.zeros(im.order + im.order, bool), np.ones(plant.n, bool)],
+        delay_lines=im.lines(0) + im.lines(im.order),
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
@@ -162,6 +165,7 @@ def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
         c=np.hstack([np.zeros((plant.p, im.order)), -k]),
         d=np.zeros((plant.p, plant.m)),
         reset=np.zeros(im.order + nx, bool),
+        delay_lines=im.lines(0) + im.lines(im.order),
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
@@ -189,6 +193,7 @@ def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: O
         c=np.hstack([kr, kp]),
         d=np.zeros((plant.p, plant.m)),
         reset=np.zeros(im.order + plant.n, bool),
+        delay_lines=im.lines(0),
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"Kr": kr, "K": kp, "Lp": lp},
@@ -216,6 +221,7 @@ def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
         c=np.hstack([cl, dl @ mi @ c]),
         d=dl @ mi,
         reset=np.r_[np.zeros(im.order, bool), np.ones(plant.n, bool)],
+        delay_lines=im.lines(0),
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"L_l": ll, "L'_l": llp, "G": g},

@@ -34,6 +34,10 @@ class InternalModel:
     def order(self) -> int:
         return self.n_samples * self.channels
 
+    def lines(self, offset: int = 0) -> tuple[int, ...]:
+        """Where each channel's N-tap delay line starts, for the model's states placed at `offset`."""
+        return tuple(range(offset, offset + self.order, self.n_samples))
+
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, C, D) of I_channels (x) {A_w, B_w, C_w, D_w}."""
         n = self.n_samples

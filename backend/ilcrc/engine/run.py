@@ -9,12 +9,13 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from .closed_loop import close_loop
+from .closed_loop import ClosedLoop, close_loop
 from .design import Design, design
 from .errors import Cancelled, SimulationError
 from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
+from .delay_lines import DelayLineMap, delay_line_map
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 
@@ -66,13 +67,12 @@ def run(
     t1 = time.perf_counter()
     ilc = spec.scheme.mode == "ilc"
     maps, noises, states, outs = [], [], [], []
-    lifted: dict[bytes, LoopMap] = {}  # axes with the same design and true plant share one loop map
+    lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
     for problem, des in designed:
         noisy = problem.noise_std > 0
         key = b"%d%d" % (id(des), noisy) + _plant_key(problem.true_plant)
         if key not in lifted:
-            loop = close_loop(problem.true_plant, des.controller)
-            lifted[key] = loop_map(loop, problem.n_samples, ilc=ilc, noise=noisy)
+            lifted[key] = _trial_map(close_loop(problem.true_plant, des.controller), problem.n_samples, ilc, noisy)
         maps.append(lifted[key].with_input(np.hstack([problem.reference, problem.disturbance])))
         noises.append(_noise(problem, spec.trials) if noisy else None)
         states.append(np.zeros(lifted[key].carried.size))
@@ -90,7 +90,7 @@ def run(
             progress(k + 1, spec.trials, float(np.mean(np.concatenate(errors, axis=1) ** 2)))
     t2 = time.perf_counter()
     axes = {}
-    for (problem, des), out in zip(designed, outs):
+    for (problem, des), out, tmap in zip(designed, outs, maps):
         m, p = problem.plant.m, problem.plant.p
         axes[problem.name] = AxisResult(
             name=problem.name,
@@ -99,7 +99,7 @@ def run(
             y=out[..., :m],
             u=out[..., m : m + p],
             e=out[..., m + p :],
-            design=_design_info(des),
+            design={**_design_info(des), "simulation": tmap.lifted.method},
         )
     return RunResult(
         spec=spec.model_dump(mode="json", exclude_none=True),
@@ -107,6 +107,12 @@ def run(
         timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
         engine_version=__version__,
     )
+
+
+def _trial_map(loop: ClosedLoop, n_samples: int, ilc: bool, noise: bool) -> DelayLineMap | LoopMap:
+    """The delay-line map (O(N log N) a trial), or the dense lifted map where the loop has no delay lines
+    coupled through a low-rank part."""
+    return delay_line_map(loop, n_samples, ilc=ilc) or loop_map(loop, n_samples, ilc=ilc, noise=noise)
 
 
 def _noise(problem: AxisProblem, trials: int) -> np.ndarray:

@@ -8,6 +8,9 @@ O, Phi, T, W depend on the loop only (`LoopMap`, O(N n_z^2) work plus a matrix p
 by axes with the same loop; out_aff, z_aff are the response to one axis's reference and
 disturbance (`TrialMap`). Each trial is then a few matrix-vector products. Agrees with the plain
 time-stepped loop to rounding (tests/engine/test_simulation.py).
+
+The matrix power costs O(n_z^3 log N): `run` uses `delay_lines` (O(N log N) a trial) and keeps this map
+for loops without delay lines; the trial-map analysis (`lifted.trial_to_trial`) needs Phi itself.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ _DIVERGED = 1e150
 @dataclass(frozen=True)
 class LoopMap:
     """The linear part of the trial-to-trial map of a closed loop over N samples."""
+
+    method = "lifted"
 
     loop: ClosedLoop
     carried: np.ndarray  # indices of the states carried from trial to trial
