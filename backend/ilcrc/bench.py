@@ -1,13 +1,17 @@
 """`ilcrc bench` / bench/engine.py: engine speed against the baselines a user would otherwise pick,
 measured in the same process; medians of `repeats` runs; ratios are baseline / ours.
 
-- design: our Riccati solver (`ilcrc.engine.riccati.dlqr`) against `scipy.linalg.solve_discrete_are`
-  on the same Section 3.1 augmented system (N p + n states); the baseline is skipped, and said so,
-  where its cubic extrapolation from the last measured size exceeds `limit_s`;
-- simulation: `run` (the lifted trial map) against `control.forced_response` on the same RC closed loop
-  (trials x N samples, one continuous signal);
-- `Stepper.step` latency (median, p99) of that RC design over 5 periods (at least 2000 samples), fed the
-  first simulated period's error, and the peak traced memory of design + run.
+Per N (gantry X axis, default weights):
+- design of each of the seven variants (every Riccati equation of it, gains, controller assembly) with
+  our solver and with `scipy.linalg.solve_discrete_are` through the same design code
+  (`riccati.scipy_only`); a baseline predicted (cubic in N, from the last size measured) to exceed
+  `limit_s` is skipped, and said so;
+- the `trials`-trial simulation of the Section 3.2 RC loop (`run`'s simulate time) against
+  `control.forced_response` on the same closed loop as one continuous signal (skipped the same way);
+- `Stepper.step` latency (median, p99) of that design over at least 2000 samples, fed the first
+  simulated period's error, and the peak traced memory of design + run;
+- design + `trials` trials of that RC variant: ours in total, and the baseline's sum (scipy design +
+  forced_response).
 """
 
 from __future__ import annotations
@@ -18,16 +22,15 @@ import time
 import tracemalloc
 from collections.abc import Callable
 
+import control
 import numpy as np
-from scipy import linalg
 
-from .engine import design_axes, run
+from .engine import VARIANTS, design_axes, run
 from .engine.closed_loop import close_loop
-from .engine.design import Design, _ilc_augmented  # the §3.1 system, exactly as the design builds it
-from .engine.internal_model import InternalModel
-from .engine.plants import gantry_axis
+from .engine.design import Design, design
 from .engine.problem import AxisProblem
-from .engine.riccati import dlqr
+from .engine.riccati import scipy_only
+from .engine.spec import Scheme
 from .engine.stepper import Stepper
 
 __all__ = ["main"]
@@ -42,53 +45,74 @@ def _median_time(fn: Callable[[], object], repeats: int) -> float:
     return statistics.median(times)
 
 
-def _dare_problem(n_samples: int) -> tuple[np.ndarray, ...]:
-    plant = gantry_axis()
-    aa, ba, *_ = _ilc_augmented(plant, InternalModel(n_samples, 1, "previous"))
-    return aa, ba, np.eye(aa.shape[0]), np.eye(1)
+def _spec(scheme: Scheme, n_samples: int, trials: int) -> dict:
+    return {"scheme": scheme.model_dump(), "samples": n_samples, "trials": trials, "axes": {"x": {}}}
 
 
-def bench(sizes: list[int], repeats: int, limit_s: float, trials: int) -> None:
-    scipy_last: tuple[int, float] | None = None
-    print(f"{'N':>5} {'states':>6} {'ours DARE':>10} {'scipy DARE':>11} {'ratio':>7} "
-          f"{'run ours':>9} {'forced_resp':>11} {'ratio':>7} {'step med':>9} {'step p99':>9} {'peak MB':>8}")
-    for n in sizes:
-        a, b, q, r = _dare_problem(n)
-        ours = _median_time(lambda: dlqr(a, b, q, r), repeats)
-        predicted = None if scipy_last is None else scipy_last[1] * (n / scipy_last[0]) ** 3
-        if predicted is not None and predicted > limit_s:
-            scipy_s, scipy_text, ratio_text = None, f"skip~{predicted:.0f}s", "-"
-        else:
-            scipy_s = _median_time(lambda: linalg.solve_discrete_are(a, b, q, r), max(1, repeats // 2))
-            scipy_last = (n, scipy_s)
-            scipy_text, ratio_text = f"{scipy_s:.3f}", f"{scipy_s / ours:.1f}x"
-        spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": trials,
-                "samples": n, "axes": {"x": {}}}
-        tracemalloc.start()
-        result = run(spec)
-        peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
-        tracemalloc.stop()
-        sim_ours = statistics.median(run(spec).timings["simulate_s"] for _ in range(repeats))
-        ((problem, des),) = design_axes(spec)
-        sim_base, sim_ratio = _forced_response_time(problem, des, trials, sim_ours)
-        lat = _step_latency(des, result.axes["x"].e[0])
-        print(f"{n:>5} {a.shape[0]:>6} {ours:>10.3f} {scipy_text:>11} {ratio_text:>7} "
-              f"{sim_ours:>9.3f} {sim_base:>11} {sim_ratio:>7} {lat[0] * 1e6:>8.1f}u {lat[1] * 1e6:>8.1f}u "
-              f"{peak_mb:>8.1f}", flush=True)
+class _Baseline:
+    """Times a baseline unless its cubic extrapolation from the last measured size exceeds the limit."""
+
+    def __init__(self, limit_s: float, repeats: int) -> None:
+        self.limit_s, self.repeats = limit_s, repeats
+        self.last: dict[str, tuple[int, float]] = {}
+
+    def time(self, name: str, n: int, fn: Callable[[], object]) -> tuple[float | None, str]:
+        if name in self.last:
+            n0, t0 = self.last[name]
+            predicted = t0 * (n / n0) ** 3
+            if predicted > self.limit_s:
+                return None, f"skip~{predicted:.0f}s"
+        seconds = _median_time(fn, self.repeats)
+        self.last[name] = (n, seconds)
+        return seconds, f"{seconds:.3f}"
 
 
-def _forced_response_time(problem: AxisProblem, des: Design, trials: int, ours: float) -> tuple[str, str]:
-    import control
+def _ratio(base: float | None, ours: float) -> str:
+    return "-" if base is None else f"{base / ours:.1f}x"
 
+
+def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[float, float | None]]:
+    print(f"{'variant':<16} {'ours s':>8} {'scipy s':>10} {'ratio':>7}  solvers")
+    times = {}
+    for variant in VARIANTS:
+        ((problem, des),) = design_axes(_spec(variant.scheme, n, 1))
+        args = (problem.scheme, problem.plant, n, problem.weights, problem.observer)
+        ours = _median_time(lambda: design(*args), repeats)
+
+        def with_scipy() -> Design:
+            with scipy_only():
+                return design(*args)
+
+        base, base_text = baseline.time(variant.scheme.key, n, with_scipy)
+        solvers = ",".join(f"{k}:{s.solver}" for k, s in des.lqr.items())
+        print(f"{variant.scheme.key:<16} {ours:>8.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}", flush=True)
+        times[variant.scheme.key] = (ours, base)
+    return times
+
+
+def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> float | None:
+    """Prints the RC simulation against forced_response, the step latency and peak memory; returns the
+    forced_response time (None when skipped)."""
+    spec = _spec(Scheme(mode="rc", models=2, error_path="current"), n, trials)
+    tracemalloc.start()
+    result = run(spec)
+    peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    ours = statistics.median(run(spec).timings["simulate_s"] for _ in range(repeats))
+    ((problem, des),) = design_axes(spec)
+    base, base_text = baseline.time("forced_response", n, lambda: _forced_response(problem, des, trials))
+    median, p99 = _step_latency(des, result.axes["x"].e[0])
+    print(f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} s "
+          f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
+          f"peak memory of design + run {peak_mb:.0f} MB", flush=True)
+    return base
+
+
+def _forced_response(problem: AxisProblem, des: Design, trials: int) -> None:
     loop = close_loop(problem.true_plant, des.controller)
-    if loop.order > 1200:
-        return "skip", "-"
     sys = control.ss(loop.a, loop.bw, loop.c, loop.dw, problem.plant.dt)
     w = np.tile(np.hstack([problem.reference, problem.disturbance]), (trials, 1)).T
-    t0 = time.perf_counter()
     control.forced_response(sys, U=w)
-    base = time.perf_counter() - t0
-    return f"{base:.3f}", f"{base / ours:.1f}x"
 
 
 def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
@@ -101,15 +125,38 @@ def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
     return float(np.median(times)), float(np.percentile(times, 99))
 
 
+def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: float | None) -> None:
+    scheme = Scheme(mode="rc", models=2, error_path="current")  # the loop forced_response was timed on
+    ours = _median_time(lambda: run(_spec(scheme, n, trials)), repeats)
+    base = design_times[scheme.key][1]
+    total = None if base is None or forced is None else base + forced
+    text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
+    print(f"design + {trials} trials, {scheme.key}: ours {ours:.3f} s, baseline {text} ({_ratio(total, ours)})",
+          flush=True)
+
+
+def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
+    baseline = _Baseline(limit_s, baseline_repeats)
+    print(f"medians of {repeats} runs (baselines: {baseline_repeats}); ratio = baseline / ours")
+    for n in sizes:
+        print(f"\nN = {n}")
+        design_times = _design_table(n, repeats, baseline)
+        forced = _simulation_row(n, repeats, trials, baseline)
+        _one_variant(n, repeats, trials, design_times, forced)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800], help="samples per trial N")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800, 2000], help="samples per trial N")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--baseline-repeats", type=int, default=5)
     parser.add_argument("--limit", type=float, default=120.0, help="skip a baseline predicted to exceed this (s)")
     parser.add_argument("--trials", type=int, default=200)
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    bench(args.sizes, args.repeats, args.limit, args.trials)
+    if min(args.repeats, args.baseline_repeats) < 1:
+        raise SystemExit("ilcrc bench: --repeats and --baseline-repeats must be at least 1")
+    bench(args.sizes, args.repeats, args.baseline_repeats, args.limit, args.trials)
     return 0
 
 

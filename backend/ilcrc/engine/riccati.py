@@ -11,6 +11,9 @@ checked and a bad answer raises.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,12 +21,25 @@ from scipy import linalg
 
 from . import structured_riccati
 
-__all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL"]
+__all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL", "scipy_only"]
 
 RESIDUAL_TOL = 1e-10
 """Largest accepted relative DARE residual ||res||_F / max(1, ||X||_F)."""
 
 _SDA_MAX_ITER = 80
+_SCIPY_ONLY: ContextVar[bool] = ContextVar("scipy_only", default=False)
+
+
+@contextmanager
+def scipy_only() -> Iterator[None]:
+    """Within this block dlqr is `scipy.linalg.solve_discrete_are` plus the gain, its answer taken as it
+    is (no residual, no Schur check: what a user of scipy would do): the baseline of `ilcrc bench`, timed
+    through the same design code."""
+    token = _SCIPY_ONLY.set(True)
+    try:
+        yield
+    finally:
+        _SCIPY_ONLY.reset(token)
 
 
 class RiccatiError(ValueError):
@@ -55,11 +71,12 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     Raises RiccatiError when neither solver returns a stabilising solution within RESIDUAL_TOL.
     """
     x, certified, solver, residual = None, False, "sda", np.inf
-    if structured_riccati.worth_trying(a):
+    baseline = _SCIPY_ONLY.get()
+    if not baseline and structured_riccati.worth_trying(a):
         x, certified = structured_riccati.structured_sda(a, b, q, r)
         solver = "sda-structured"
         residual = _checked(a, b, q, r, x)
-    if not residual <= RESIDUAL_TOL:
+    if not (baseline or residual <= RESIDUAL_TOL):
         x, certified = _sda(a, b, q, r)
         solver = "sda"
         residual = _checked(a, b, q, r, x)
@@ -70,13 +87,13 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
             x = linalg.solve_discrete_are(a, b, q, r)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise RiccatiError(f"no stabilising Riccati solution: {exc}") from None
-        residual = _checked(a, b, q, r, x)
+        residual = np.nan if baseline else _checked(a, b, q, r, x)
     x = 0.5 * (x + x.T)
-    if not np.isfinite(residual) or residual > RESIDUAL_TOL:
+    if not baseline and not (np.isfinite(residual) and residual <= RESIDUAL_TOL):
         raise RiccatiError(f"Riccati residual {residual:.2e} exceeds {RESIDUAL_TOL:.0e}")
     bx = b.T @ x
     k = np.linalg.solve(r + bx @ b, bx @ a)
-    if not certified:
+    if not (certified or baseline):
         radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
         if not radius < 1.0:
             raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
