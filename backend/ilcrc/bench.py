@@ -57,6 +57,8 @@ class _Baseline:
         self.last: dict[str, tuple[int, float]] = {}
 
     def time(self, name: str, n: int, fn: Callable[[], object]) -> tuple[float | None, str]:
+        if self.limit_s <= 0:
+            return None, "skipped"
         if name in self.last:
             n0, t0 = self.last[name]
             predicted = t0 * (n / n0) ** 3
@@ -149,7 +151,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800, 2000], help="samples per trial N")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--baseline-repeats", type=int, default=5)
-    parser.add_argument("--limit", type=float, default=120.0, help="skip a baseline predicted to exceed this (s)")
+    parser.add_argument("--limit", type=float, default=120.0, help="skip a baseline predicted to exceed this (s); 0 skips every baseline")
     parser.add_argument("--trials", type=int, default=200)
 
 
