@@ -7,7 +7,7 @@ import pytest
 from scipy import linalg
 
 from ilcrc.engine import design_axes
-from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr
+from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr, scipy_only
 
 
 def test_gain_matches_scipy_on_random_systems(rng: np.random.Generator) -> None:
@@ -45,3 +45,19 @@ def test_unstabilisable_pair_raises() -> None:
     b = np.array([[0.0], [1.0]])  # the unstable mode is not reachable
     with pytest.raises(RiccatiError):
         dlqr(a, b, np.eye(2), np.eye(1))
+
+
+def test_scipy_only_is_the_plain_scipy_baseline(rng: np.random.Generator) -> None:
+    """`ilcrc bench` times its baseline through dlqr under scipy_only(): scipy's own answer, and the
+    normal solver chain again once the block ends."""
+    a = rng.standard_normal((6, 6))
+    b = rng.standard_normal((6, 2))
+    q, r = np.eye(6), np.eye(2)
+    with scipy_only():
+        base = dlqr(a, b, q, r)
+    assert base.solver == "scipy"
+    x = linalg.solve_discrete_are(a, b, q, r)
+    np.testing.assert_array_equal(base.x, 0.5 * (x + x.T))
+    ours = dlqr(a, b, q, r)
+    assert ours.solver == "sda"
+    np.testing.assert_allclose(ours.k, base.k, rtol=1e-8, atol=1e-10)
