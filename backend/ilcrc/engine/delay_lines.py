@@ -51,9 +51,8 @@ class DelayLineMap:
     write_f: np.ndarray  # rfft of Gc along the taps: (L, N // 2 + 1, g)
     kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (N + 1, q + g, h + nx)
     from_s0: np.ndarray  # responses of [out; g] to the carried small states: (N, q + g, ns0)
-    end_s: np.ndarray | None  # s(N) from [psi; x] at every instant, (ns0, N (h + nx)), and from s0: see end_s0
-    end_s0: np.ndarray | None
-    small_carried: np.ndarray  # which small states are carried (their order in s)
+    end_s: np.ndarray | None  # carried small states at N from [psi; x] at every instant: (ns0, N (h + nx))
+    end_s0: np.ndarray | None  # ... and from themselves at 0: (ns0, ns0); None when none is carried
     h: int
 
     def with_input(self, exogenous: np.ndarray) -> DelayLineTrial:
@@ -151,7 +150,6 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
         from_s0=responses[:, :, drive_cols:],
         end_s=end_s,
         end_s0=end_s0,
-        small_carried=small_carried,
         h=h,
     )
 
