@@ -3,8 +3,8 @@ measured in the same process; medians of `repeats` runs; ratios are baseline / o
 
 Per N (gantry X axis, default weights):
 - design of each of the seven variants (every Riccati equation of it, gains, controller assembly) with
-  our solver and with `scipy.linalg.solve_discrete_are` through the same design code
-  (`riccati.scipy_only`); a baseline predicted (cubic in N, from the last size measured) to exceed
+  our solver, cold and on a re-tune (q1 doubled: the estimator's solution is reused), and with
+  `scipy.linalg.solve_discrete_are` through the same design code (`riccati.scipy_only`); a baseline predicted (cubic in N, from the last size measured) to exceed
   `limit_s` is skipped, and said so;
 - the `trials`-trial simulation of the Section 3.2 RC loop (`run`'s simulate time) against
   `control.forced_response` on the same closed loop as one continuous signal (skipped the same way);
@@ -29,7 +29,7 @@ from .engine import VARIANTS, design_axes, run
 from .engine.closed_loop import close_loop
 from .engine.design import Design, design
 from .engine.problem import AxisProblem
-from .engine.riccati import scipy_only
+from .engine.riccati import forget_solutions, scipy_only
 from .engine.spec import Scheme
 from .engine.stepper import Stepper
 
@@ -73,13 +73,30 @@ def _ratio(base: float | None, ours: float) -> str:
     return "-" if base is None else f"{base / ours:.1f}x"
 
 
+def _cold_and_retuned(args: tuple, repeats: int) -> tuple[float, float]:
+    """Medians of a cold design (nothing remembered) and of the next try with q1 doubled, which reuses
+    every Riccati solution that q1 does not enter (the estimators)."""
+    scheme, plant, n, weights, observer = args
+    retuned = weights.model_copy(update={"q1": 2.0 * weights.q1})
+    cold, again = [], []
+    for _ in range(repeats):
+        forget_solutions()
+        t0 = time.perf_counter()
+        design(*args)
+        t1 = time.perf_counter()
+        design(scheme, plant, n, retuned, observer)
+        cold.append(t1 - t0)
+        again.append(time.perf_counter() - t1)
+    return statistics.median(cold), statistics.median(again)
+
+
 def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[float, float | None]]:
-    print(f"{'variant':<16} {'ours s':>8} {'scipy s':>10} {'ratio':>7}  solvers")
+    print(f"{'variant':<16} {'ours s':>8} {'re-tune s':>10} {'scipy s':>10} {'ratio':>7}  solvers")
     times = {}
     for variant in VARIANTS:
         ((problem, des),) = design_axes(_spec(variant.scheme, n, 1))
         args = (problem.scheme, problem.plant, n, problem.weights, problem.observer)
-        ours = _median_time(lambda: design(*args), repeats)
+        ours, retune = _cold_and_retuned(args, repeats)
 
         def with_scipy() -> Design:
             with scipy_only():
@@ -87,7 +104,8 @@ def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[
 
         base, base_text = baseline.time(variant.scheme.key, n, with_scipy)
         solvers = ",".join(f"{k}:{s.solver}" for k, s in des.lqr.items())
-        print(f"{variant.scheme.key:<16} {ours:>8.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}", flush=True)
+        print(f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}",
+              flush=True)
         times[variant.scheme.key] = (ours, base)
     return times
 
@@ -129,7 +147,12 @@ def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
 
 def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: float | None) -> None:
     scheme = Scheme(mode="rc", models=2, error_path="current")  # the loop forced_response was timed on
-    ours = _median_time(lambda: run(_spec(scheme, n, trials)), repeats)
+
+    def cold_run() -> None:
+        forget_solutions()
+        run(_spec(scheme, n, trials))
+
+    ours = _median_time(cold_run, repeats)
     base = design_times[scheme.key][1]
     total = None if base is None or forced is None else base + forced
     text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
