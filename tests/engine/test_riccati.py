@@ -61,3 +61,14 @@ def test_scipy_only_is_the_plain_scipy_baseline(rng: np.random.Generator) -> Non
     ours = dlqr(a, b, q, r)
     assert ours.solver == "sda"
     np.testing.assert_allclose(ours.k, base.k, rtol=1e-8, atol=1e-10)
+
+
+def test_a_retune_reuses_the_estimator_solution() -> None:
+    """Changing q1 re-solves the state feedback only; the remembered solutions are read-only."""
+    spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 30, "axes": {"x": {}}}
+    ((_, first),) = design_axes(spec)
+    ((_, second),) = design_axes({**spec, "weights": {"q1": 3.0, "q2": 0.01, "r": 1.0}})
+    assert second.lqr["Lo"] is first.lqr["Lo"]
+    assert not np.allclose(second.lqr["K"].k, first.lqr["K"].k)
+    with pytest.raises(ValueError):
+        first.lqr["K"].k[0, 0] = 0.0
