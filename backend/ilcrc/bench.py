@@ -17,6 +17,7 @@ Per N (gantry X axis, default weights):
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 import tracemalloc
@@ -29,7 +30,8 @@ from .engine import VARIANTS, design_axes, run
 from .engine.closed_loop import close_loop
 from .engine.design import Design, design
 from .engine.problem import AxisProblem
-from .engine.riccati import forget_solutions, scipy_only
+from .engine import solutions
+from .engine.riccati import scipy_only
 from .engine.spec import Scheme
 from .engine.stepper import Stepper
 
@@ -80,7 +82,7 @@ def _cold_and_retuned(args: tuple, repeats: int) -> tuple[float, float]:
     retuned = weights.model_copy(update={"q1": 2.0 * weights.q1})
     cold, again = [], []
     for _ in range(repeats):
-        forget_solutions()
+        solutions.forget()
         t0 = time.perf_counter()
         design(*args)
         t1 = time.perf_counter()
@@ -149,7 +151,7 @@ def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: 
     scheme = Scheme(mode="rc", models=2, error_path="current")  # the loop forced_response was timed on
 
     def cold_run() -> None:
-        forget_solutions()
+        solutions.forget()
         run(_spec(scheme, n, trials))
 
     ours = _median_time(cold_run, repeats)
@@ -161,6 +163,7 @@ def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: 
 
 
 def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
+    os.environ.pop(solutions.ENV, None)  # cold designs: nothing from a solution store on disk
     baseline = _Baseline(limit_s, baseline_repeats)
     print(f"medians of {repeats} runs (baselines: {baseline_repeats}); ratio = baseline / ours")
     for n in sizes:

@@ -68,7 +68,7 @@ def test_a_retune_reuses_the_estimator_solution() -> None:
     spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 30, "axes": {"x": {}}}
     ((_, first),) = design_axes(spec)
     ((_, second),) = design_axes({**spec, "weights": {"q1": 3.0, "q2": 0.01, "r": 1.0}})
-    assert second.lqr["Lo"] is first.lqr["Lo"]
+    assert second.lqr["Lo"].k is first.lqr["Lo"].k
     assert not np.allclose(second.lqr["K"].k, first.lqr["K"].k)
     with pytest.raises(ValueError):
         first.lqr["K"].k[0, 0] = 0.0

@@ -32,12 +32,17 @@ def default_run(service: LiveService) -> tuple[dict, list]:
 _DIRECT = "import json, pickle, sys; from ilcrc.engine import run; pickle.dump(run(json.loads(sys.argv[1])), sys.stdout.buffer)"
 
 
-@pytest.fixture(scope="module")
-def direct() -> RunResult:
+def _run_directly(spec: dict) -> RunResult:
     env = os.environ | {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
-    done = subprocess.run([sys.executable, "-c", _DIRECT, json.dumps(DEFAULT_SPEC)], env=env, capture_output=True,
+    env.pop("ILCRC_SOLUTIONS", None)  # a cold design
+    done = subprocess.run([sys.executable, "-c", _DIRECT, json.dumps(spec)], env=env, capture_output=True,
                           check=True, timeout=300)  # fmt: skip
     return pickle.loads(done.stdout)
+
+
+@pytest.fixture(scope="module")
+def direct() -> RunResult:
+    return _run_directly(DEFAULT_SPEC)
 
 
 def test_submit_answers_at_once_with_the_queued_run(default_run):
@@ -67,6 +72,18 @@ def test_metrics_are_the_engines_to_the_digit(api, default_run, direct):
         assert stored["mse_channels"] == axis.mse_channels.T.tolist()
     summary = api.get(f"/runs/{run_id}").json()["summary"]
     assert summary == direct.summary()
+
+
+def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(api, service, default_run):
+    """Runs share Riccati solutions through `solutions/` next to the database: a run that changes only
+    q1 solves one new equation (the state feedback) and its numbers are those of a cold design."""
+    store = service.db_path.parent / "solutions"
+    assert len(list(store.glob("*.npz"))) == 2  # the default run's state feedback and estimator
+    spec = {**DEFAULT_SPEC, "trials": 30, "weights": {"q1": 0.3, "q2": 0.01, "r": 1.0}}
+    run_id = api.post("/runs", json={"spec": spec}).json()["id"]
+    assert wait_status(service.url, run_id, {"done", "failed"})["status"] == "done"
+    assert len(list(store.glob("*.npz"))) == 3
+    assert api.get(f"/runs/{run_id}/metrics").json()["mse"] == _run_directly(spec).mse.tolist()
 
 
 def test_live_progress_carries_each_trials_mse(default_run, direct):

@@ -87,7 +87,7 @@ def start_service(
     db_path = db_path or tmp_path / "ilcrc.db"
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
-    env = {k: v for k, v in os.environ.items() if k != "ILCRC_DATABASE_URL"}
+    env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
     cmd = [
         sys.executable, "-m", "ilcrc.cli", "serve",
         "--host", "127.0.0.1", "--port", str(port),

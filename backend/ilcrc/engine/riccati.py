@@ -8,15 +8,12 @@ is the fallback. Large sparse systems (the augmented designs) first try `structu
 its first doublings kept sparse + low rank), then the dense SDA, then scipy. The relative residual is always
 checked and a bad answer raises.
 
-The last few solutions are remembered (keyed by a hash of A, B, Q, R): a user tuning q1, q2, r re-solves
-only the state-feedback equation, while the estimator's, which those weights do not touch, is reused.
+Solutions are remembered (`solutions`): a user tuning q1, q2, r re-solves only the state-feedback equation,
+while the estimator's, which those weights do not touch, is reused.
 """
 
 from __future__ import annotations
 
-import hashlib
-import threading
-from collections import OrderedDict
 from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -25,19 +22,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from . import structured_riccati
+from . import solutions, structured_riccati
 
-__all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL", "scipy_only", "forget_solutions"]
+__all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL", "scipy_only"]
 
 RESIDUAL_TOL = 1e-10
 """Largest accepted relative DARE residual ||res||_F / max(1, ||X||_F)."""
 
 _SDA_MAX_ITER = 80
 _SCIPY_ONLY: ContextVar[bool] = ContextVar("scipy_only", default=False)
-_REMEMBERED = 4
-"""How many solutions dlqr keeps (each holds an n x n X: 32 MB at N = 2000)."""
-_solutions: OrderedDict[bytes, LqrSolution] = OrderedDict()
-_solutions_lock = threading.Lock()
 
 
 @contextmanager
@@ -74,12 +67,6 @@ def dare_residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x:
     return float(np.linalg.norm(res) / max(1.0, np.linalg.norm(x)))
 
 
-def forget_solutions() -> None:
-    """Drop the remembered solutions (the benchmark times cold designs)."""
-    with _solutions_lock:
-        _solutions.clear()
-
-
 def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
     """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (read-only arrays).
 
@@ -89,22 +76,13 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     baseline = _SCIPY_ONLY.get()
     if baseline:
         return _solve(a, b, q, r, baseline)
-    digest = hashlib.blake2b(digest_size=20)
-    for part in (a, b, q, r):
-        part = np.ascontiguousarray(part, dtype=float)
-        digest.update(str(part.shape).encode() + part.tobytes())
-    key = digest.digest()
-    with _solutions_lock:
-        if key in _solutions:
-            _solutions.move_to_end(key)
-            return _solutions[key]
+    name = solutions.key(a, b, q, r)
+    known = solutions.load(name)
+    if known is not None:
+        return LqrSolution(k=known["k"], x=known["x"], residual=float(known["residual"]), solver=str(known["solver"]))
     solution = _solve(a, b, q, r, baseline)
-    for array in (solution.k, solution.x):
-        array.flags.writeable = False
-    with _solutions_lock:
-        _solutions[key] = solution
-        while len(_solutions) > _REMEMBERED:
-            _solutions.popitem(last=False)
+    solutions.save(name, {"k": solution.k, "x": solution.x, "residual": np.array(solution.residual),
+                          "solver": np.array(solution.solver)})
     return solution
 
 

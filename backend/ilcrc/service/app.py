@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
@@ -12,6 +13,7 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from .. import __version__
+from ..engine import solutions
 from .db import make_engine, make_sessionmaker, upgrade_to_head
 from .errors import ServiceError
 from .events import EventHub
@@ -30,6 +32,7 @@ log = logging.getLogger(__name__)
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
+    os.environ[solutions.ENV] = str(settings.solution_store())  # before the workers' forkserver starts
     engine = make_engine(settings.database_url)
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessionmaker(engine)

@@ -46,6 +46,18 @@ class Settings(BaseModel):
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
+    solutions_dir: Path | None = Field(default_factory=lambda: Path(os.environ["ILCRC_SOLUTIONS"])
+                                       if os.environ.get("ILCRC_SOLUTIONS") else None)
+
+    def solution_store(self) -> Path:
+        """Where runs share Riccati solutions (`engine.solutions`): `solutions_dir`, else `solutions/`
+        next to the SQLite file, else in `user_data_dir()`."""
+        if self.solutions_dir is not None:
+            return self.solutions_dir
+        prefix = "sqlite:///"
+        if self.database_url.startswith(prefix) and self.database_url != prefix + ":memory:":
+            return Path(self.database_url[len(prefix) :]).parent / "solutions"
+        return user_data_dir() / "solutions"
 
     @classmethod
     def for_sqlite_file(cls, path: Path, **values: Any) -> Settings:

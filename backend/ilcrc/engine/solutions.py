@@ -1,0 +1,112 @@
+"""Riccati solutions remembered between designs: the last few in memory, and on disk when the environment
+variable ILCRC_SOLUTIONS names a directory (the service sets it, so that its worker processes share them).
+
+A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
+not touch, is found here. Keys hash A, B, Q, R with the ilcrc and numpy versions, so a remembered answer
+has the bits a cold solve would give. Files are written atomically; the directory is trimmed to
+`DISK_BYTES`, oldest first; an unreadable file is ignored.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+import threading
+from collections import OrderedDict
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+
+__all__ = ["key", "load", "save", "forget", "MEMORY", "DISK_BYTES", "ENV"]
+
+ENV = "ILCRC_SOLUTIONS"
+MEMORY = 4
+"""Solutions kept in memory (each holds an n x n X: 32 MB at N = 2000)."""
+DISK_BYTES = 1 << 30
+"""Largest total size of the directory's solution files."""
+
+Fields = dict[str, np.ndarray]
+_memory: OrderedDict[str, Fields] = OrderedDict()
+_lock = threading.Lock()
+
+
+def key(*arrays: np.ndarray) -> str:
+    """A hex digest of the arrays (shapes and values) and the software versions."""
+    digest = hashlib.blake2b(f"{__version__} {np.__version__}".encode(), digest_size=20)
+    for array in arrays:
+        array = np.ascontiguousarray(array, dtype=float)
+        digest.update(str(array.shape).encode() + array.tobytes())
+    return digest.hexdigest()
+
+
+def load(name: str) -> Fields | None:
+    """The fields saved under `name` (read-only arrays), from memory, else from disk, else None."""
+    with _lock:
+        if name in _memory:
+            _memory.move_to_end(name)
+            return _memory[name]
+    directory = _directory()
+    if directory is None:
+        return None
+    try:
+        with np.load(directory / f"{name}.npz", allow_pickle=False) as data:
+            fields = {field: data[field] for field in data.files}
+    except (OSError, ValueError):
+        return None
+    _remember(name, fields)
+    return fields
+
+
+def save(name: str, fields: Fields) -> None:
+    """Keep `fields` under `name` (the arrays become read-only)."""
+    _remember(name, fields)
+    directory = _directory()
+    if directory is None:
+        return
+    tmp = None
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
+        with os.fdopen(fd, "wb") as out:
+            np.savez(out, **fields)
+        os.replace(tmp, directory / f"{name}.npz")
+        tmp = None
+        _trim(directory)
+    except OSError:
+        pass  # a store that cannot be written only costs the next design its time
+    finally:
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
+
+
+def forget() -> None:
+    """Drop what memory holds (the benchmark times cold designs; disk is left alone)."""
+    with _lock:
+        _memory.clear()
+
+
+def _remember(name: str, fields: Fields) -> None:
+    for array in fields.values():
+        array.flags.writeable = False
+    with _lock:
+        _memory[name] = fields
+        while len(_memory) > MEMORY:
+            _memory.popitem(last=False)
+
+
+def _directory() -> Path | None:
+    value = os.environ.get(ENV)
+    return Path(value) if value else None
+
+
+def _trim(directory: Path) -> None:
+    files = sorted(directory.glob("*.npz"), key=lambda path: path.stat().st_mtime)
+    total = sum(path.stat().st_size for path in files)
+    for path in files:
+        if total <= DISK_BYTES:
+            break
+        total -= path.stat().st_size
+        path.unlink(missing_ok=True)
