@@ -124,7 +124,8 @@ def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> f
     ((problem, des),) = design_axes(spec)
     base, base_text = baseline.time("forced_response", n, lambda: _forced_response(problem, des, trials))
     median, p99 = _step_latency(des, result.axes["x"].e[0])
-    print(f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} s "
+    base_text += "" if base is None else " s"
+    print(f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} "
           f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
           f"peak memory of design + run {peak_mb:.0f} MB", flush=True)
     return base
