@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ilcrc.engine import analyse, design_axes
-from ilcrc.engine.analysis import equivalent_h
+from ilcrc.engine.analysis import LIFTED_STATES, equivalent_h
 from ilcrc.engine.closed_loop import close_loop
 from ilcrc.engine.freqresp import freqresp
 from ilcrc.engine.lifted import classical_update, lifted_plant
@@ -69,6 +69,28 @@ def test_ilc_report_has_the_lifted_map() -> None:
     assert lifted["error_spectral_radius"] < 1.0 and lifted["converges"]
     assert lifted["error_spectral_radius"] <= lifted["spectral_radius"] + 1e-12
     assert lifted["monotonic"] == (lifted["error_map_norm"] < 1.0)
+
+
+@pytest.mark.slow
+def test_a_large_lifted_map_is_reported_as_not_analysed() -> None:
+    """Past LIFTED_STATES carried states the report says why the lifted map is missing (its analysis
+    would take minutes); the closed-loop spectrum, from the separated parts, is all there."""
+    n = LIFTED_STATES // 2 + 1  # Section 3.1 carries both internal models: 2 N states
+    report = analyse({"scheme": {"mode": "ilc", "models": 2, "error_path": "previous"}, "samples": n,
+                      "axes": {"x": {}}})["axes"]["x"]
+    assert report["lifted"]["carried_states"] == 2 * n
+    assert "more than the 1600 analysed" in report["lifted"]["skipped"]
+    assert len(report["eigenvalues"]) == report["states"]["closed_loop"]
+
+
+def test_eigenvalues_are_the_closed_loops() -> None:
+    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 30, "axes": {"x": {}}}
+    ((_, des),) = design_axes(spec)
+    got = np.array([complex(*z) for z in analyse(spec)["axes"]["x"]["eigenvalues"]])
+    want = np.linalg.eigvals(close_loop(des.plant, des.controller).a)
+    distance = np.abs(got[:, None] - want[None, :])
+    assert got.size == want.size
+    assert distance.min(axis=1).max() < 1e-7 and distance.min(axis=0).max() < 1e-7
 
 
 def test_lifted_plant_matches_the_time_response() -> None:

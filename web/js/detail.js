@@ -248,7 +248,8 @@ function drawAxis(a) {
     fact("spectral radius of the closed loop", a.spectral_radius.toFixed(7), a.spectral_radius < 1),
     fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
     fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds),
-    ...(lifted ? [
+    ...(lifted && lifted.skipped ? [fact("lifted trial map", `not analysed: ${lifted.skipped}`)] : []),
+    ...(lifted && !lifted.skipped ? [
       fact("lifted trial map: spectral radius (seen by e)", fmt(lifted.error_spectral_radius, 6), lifted.converges),
       fact("lifted error map: 2-norm", fmt(lifted.error_map_norm, 6), lifted.monotonic),
       fact("error converges / monotonically", `${lifted.converges ? "yes" : "no"} / ${lifted.monotonic ? "yes" : "no"}`, lifted.converges),

@@ -24,10 +24,13 @@ from .lifted import trial_to_trial
 from .run import design_axes
 from .spec import RunSpec
 
-__all__ = ["analyse", "equivalent_h", "slowest_modes", "H_POINTS"]
+__all__ = ["analyse", "equivalent_h", "slowest_modes", "H_POINTS", "LIFTED_STATES"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
+LIFTED_STATES = 1600
+"""Largest carried state (N p per internal model) whose lifted trial map is analysed: its eigen- and
+singular-value decompositions are O(n^3), about 15 s at 1600 states here and minutes beyond."""
 
 
 def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
@@ -44,7 +47,7 @@ def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
 def _analyse_design(des: Design) -> dict[str, Any]:
     dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
-    eigs = np.linalg.eigvals(loop.a)
+    eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     omega = np.pi * (np.arange(H_POINTS) + 0.5) / H_POINTS
     h = equivalent_h(des, np.exp(1j * omega))
     gain = np.linalg.norm(h, ord=2, axis=(1, 2))
@@ -69,7 +72,11 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         },
     }
     if des.scheme.mode == "ilc":
-        out["lifted"] = trial_to_trial(loop, des.n_samples)
+        carried = int(np.count_nonzero(~loop.reset))
+        out["lifted"] = trial_to_trial(loop, des.n_samples) if carried <= LIFTED_STATES else {
+            "carried_states": carried,
+            "skipped": f"{carried} carried states, more than the {LIFTED_STATES} analysed (O(n^3) work: minutes)",
+        }
     return out
 
 
