@@ -9,12 +9,13 @@ import os
 import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import httpx
 import numpy as np
 import pytest
 
-from ilcrc.engine import RunResult
+from ilcrc.engine import RunResult, design_axes, solutions
 from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService
 
@@ -74,16 +75,35 @@ def test_metrics_are_the_engines_to_the_digit(api, default_run, direct):
     assert summary == direct.summary()
 
 
-def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(api, service, default_run):
+def _equation_files(spec: dict, store: Path, monkeypatch: pytest.MonkeyPatch) -> set[str]:
+    """The store's file names for the Riccati equations of spec's design (designed here, in a store of
+    its own)."""
+    monkeypatch.setenv(solutions.ENV, str(store))
+    solutions.forget()
+    design_axes(spec)
+    solutions.forget()
+    monkeypatch.delenv(solutions.ENV)
+    return {path.name for path in store.glob("*.npz")}
+
+
+def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(api, service, tmp_path, monkeypatch):
     """Runs share Riccati solutions through `solutions/` next to the database: a run that changes only
-    q1 solves one new equation (the state feedback) and its numbers are those of a cold design."""
+    q1 finds the estimator's solution there (its file is not written again) and its numbers are those of
+    a cold design."""
+    first = {**DEFAULT_SPEC, "samples": 60, "trials": 20, "axes": {"x": {}}}
+    retuned = {**first, "weights": {"q1": 0.3, "q2": 0.01, "r": 1.0}}
+    names_first = _equation_files(first, tmp_path / "a", monkeypatch)
+    names_retuned = _equation_files(retuned, tmp_path / "b", monkeypatch)
+    (estimator,) = names_first & names_retuned
     store = service.db_path.parent / "solutions"
-    assert len(list(store.glob("*.npz"))) == 2  # the default run's state feedback and estimator
-    spec = {**DEFAULT_SPEC, "trials": 30, "weights": {"q1": 0.3, "q2": 0.01, "r": 1.0}}
-    run_id = api.post("/runs", json={"spec": spec}).json()["id"]
-    assert wait_status(service.url, run_id, {"done", "failed"})["status"] == "done"
-    assert len(list(store.glob("*.npz"))) == 3
-    assert api.get(f"/runs/{run_id}/metrics").json()["mse"] == _run_directly(spec).mse.tolist()
+    for spec, names in ((first, names_first), (retuned, names_retuned)):
+        run_id = api.post("/runs", json={"spec": spec}).json()["id"]
+        assert wait_status(service.url, run_id, {"done", "failed"})["status"] == "done"
+        assert names <= {path.name for path in store.glob("*.npz")}
+        if spec is first:
+            written = (store / estimator).stat().st_mtime_ns
+    assert (store / estimator).stat().st_mtime_ns == written
+    assert api.get(f"/runs/{run_id}/metrics").json()["mse"] == _run_directly(retuned).mse.tolist()
 
 
 def test_live_progress_carries_each_trials_mse(default_run, direct):
