@@ -11,7 +11,9 @@ Per N (gantry X axis, default weights):
 - `Stepper.step` latency (median, p99) of that design over at least 2000 samples, fed the first
   simulated period's error, and the peak traced memory of design + run;
 - design + `trials` trials of that RC variant: ours in total, and the baseline's sum (scipy design +
-  forced_response).
+  forced_response);
+- at N = 200, `ilcrc reproduce`-sized work (seven variants, three axes) against scipy designs +
+  forced_response of every axis (one continuous signal each: no ILC resets, which favours the baseline).
 """
 
 from __future__ import annotations
@@ -163,6 +165,31 @@ def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: 
           flush=True)
 
 
+def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
+    """`ilcrc reproduce`-sized work at the rig's N = 200: the seven variants on the three gantry axes."""
+    specs = [{"scheme": v.scheme.model_dump(), "trials": trials} for v in VARIANTS]
+
+    def ours() -> None:
+        solutions.forget()
+        for spec in specs:
+            run(spec)
+
+    def with_baselines() -> None:
+        for spec in specs:
+            designed = design_axes(spec)  # the three axes share one design
+            with scipy_only():
+                problem, des = designed[0]
+                design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+            for problem, des in designed:
+                _forced_response(problem, des, trials)
+
+    mine = _median_time(ours, repeats)
+    base, base_text = baseline.time("reproduce", 200, with_baselines)
+    base_text += "" if base is None else " s"
+    print(f"7 variants x 3 axes x {trials} trials (N = 200): ours {mine:.3f} s, scipy designs + forced_response "
+          f"{base_text} ({_ratio(base, mine)})", flush=True)
+
+
 def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
     os.environ.pop(solutions.ENV, None)  # cold designs: nothing from a solution store on disk
     baseline = _Baseline(limit_s, baseline_repeats)
@@ -172,6 +199,8 @@ def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float,
         design_times = _design_table(n, repeats, baseline)
         forced = _simulation_row(n, repeats, trials, baseline)
         _one_variant(n, repeats, trials, design_times, forced)
+        if n == 200:
+            _reproduce_row(repeats, trials, baseline)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
