@@ -1,0 +1,62 @@
+"""Where a cold design's time goes: the Riccati phases of `structured_riccati` under cProfile.
+
+Usage: .venv/bin/python bench/design_profile.py --samples 800 --scheme ilc-2-current
+Prints, summed over the variant's Riccati equations: the structured doublings, the doublings with G kept
+low rank, the dense doublings (and how many dense solves ran), the residual checks, and the rest of
+the design (gains, controller assembly).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import sys
+import time
+
+from ilcrc.engine import VARIANTS, parse_spec, solutions
+from ilcrc.engine.design import design
+from ilcrc.engine.problem import resolve
+
+
+def _cumulative(stats: pstats.Stats, module: str, function: str) -> tuple[float, int]:
+    """(cumulative seconds, calls) of `function` defined in a file whose path contains `module`."""
+    seconds, calls = 0.0, 0
+    for (path, _line, name), (_cc, ncalls, _tt, cum, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        if name == function and module in path:
+            seconds, calls = seconds + cum, calls + ncalls
+    return seconds, calls
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=800)
+    parser.add_argument("--scheme", default="ilc-2-current", choices=[v.scheme.key for v in VARIANTS])
+    args = parser.parse_args(argv)
+    os.environ.pop(solutions.ENV, None)
+    (variant,) = [v for v in VARIANTS if v.scheme.key == args.scheme]
+    spec = {"scheme": variant.scheme.model_dump(), "samples": args.samples, "trials": 1, "axes": {"x": {}}}
+    (problem,) = resolve(parse_spec(spec))
+    solutions.forget()
+    profile = cProfile.Profile()
+    t0 = time.perf_counter()
+    profile.enable()
+    design(problem.scheme, problem.plant, args.samples, problem.weights, problem.observer)
+    profile.disable()
+    total = time.perf_counter() - t0
+    stats = pstats.Stats(profile)
+    iterate, _ = _cumulative(stats, "structured_riccati", "_iterate")
+    low_rank, _ = _cumulative(stats, "structured_riccati", "_low_rank_g")
+    dense, _ = _cumulative(stats, "structured_riccati", "dense_doublings")
+    _, solves = _cumulative(stats, "numpy/linalg", "solve")
+    residual, _ = _cumulative(stats, "engine/riccati", "dare_residual")
+    print(f"{args.scheme}, N = {args.samples}: design {total:.2f} s")
+    print(f"  structured doublings {iterate - low_rank:.2f} s, low-rank-G doublings {low_rank - dense:.2f} s, "
+          f"dense doublings {dense:.2f} s ({solves} dense solves in all), residual checks {residual:.2f} s, "
+          f"rest {total - iterate - residual:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
