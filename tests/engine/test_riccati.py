@@ -64,11 +64,12 @@ def test_scipy_only_is_the_plain_scipy_baseline(rng: np.random.Generator) -> Non
 
 
 def test_a_retune_reuses_the_estimator_solution() -> None:
-    """Changing q1 re-solves the state feedback only; the remembered solutions are read-only."""
+    """Changing q1 re-solves the state feedback only; the remembered solutions (X) are read-only."""
     spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 30, "axes": {"x": {}}}
     ((_, first),) = design_axes(spec)
     ((_, second),) = design_axes({**spec, "weights": {"q1": 3.0, "q2": 0.01, "r": 1.0}})
-    assert second.lqr["Lo"].k is first.lqr["Lo"].k
+    assert second.lqr["Lo"].x is first.lqr["Lo"].x
+    np.testing.assert_array_equal(second.lqr["Lo"].k, first.lqr["Lo"].k)
     assert not np.allclose(second.lqr["K"].k, first.lqr["K"].k)
     with pytest.raises(ValueError):
-        first.lqr["K"].k[0, 0] = 0.0
+        first.lqr["K"].x[0, 0] = 0.0

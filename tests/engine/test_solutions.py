@@ -45,6 +45,18 @@ def test_a_retune_writes_only_the_new_state_feedback(store: Path) -> None:
     assert len(list(store.glob("*.npz"))) == 3
 
 
+def test_a_stored_solution_that_fails_the_residual_check_is_solved_again(store: Path) -> None:
+    first = _design()
+    for path in store.glob("*.npz"):
+        with np.load(path) as data:
+            np.savez(path, x=data["x"] * 1.01, solver=data["solver"])
+    solutions.forget()
+    again = _design()
+    for name in ("K", "Lo"):
+        np.testing.assert_array_equal(again.lqr[name].k, first.lqr[name].k)
+        assert again.lqr[name].residual <= 1e-10
+
+
 def test_an_unreadable_file_is_solved_again(store: Path) -> None:
     first = _design()
     for path in store.glob("*.npz"):
@@ -54,5 +66,5 @@ def test_an_unreadable_file_is_solved_again(store: Path) -> None:
     np.testing.assert_array_equal(again.lqr["K"].k, first.lqr["K"].k)
     for path in store.glob("*.npz"):
         with np.load(path) as data:
-            assert set(data.files) == {"k", "x", "residual", "solver"}
+            assert set(data.files) == {"x", "solver"}
     assert not list(store.glob("*.tmp"))

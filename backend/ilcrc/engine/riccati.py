@@ -68,7 +68,7 @@ def dare_residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x:
 
 
 def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
-    """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (read-only arrays).
+    """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (X read-only).
 
     a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD.
     Raises RiccatiError when neither solver returns a stabilising solution within RESIDUAL_TOL.
@@ -78,12 +78,18 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
         return _solve(a, b, q, r, baseline)
     name = solutions.key(a, b, q, r)
     known = solutions.load(name)
-    if known is not None:
-        return LqrSolution(k=known["k"], x=known["x"], residual=float(known["residual"]), solver=str(known["solver"]))
+    if known is not None and known["x"].shape == a.shape:
+        x, residual = known["x"], _checked(a, b, q, r, known["x"])
+        if residual <= RESIDUAL_TOL:  # checked like a fresh answer (the file crossed a process boundary)
+            return LqrSolution(k=_gain(a, b, r, x), x=x, residual=residual, solver=str(known["solver"]))
     solution = _solve(a, b, q, r, baseline)
-    solutions.save(name, {"k": solution.k, "x": solution.x, "residual": np.array(solution.residual),
-                          "solver": np.array(solution.solver)})
+    solutions.save(name, {"x": solution.x, "solver": np.array(solution.solver)})
     return solution
+
+
+def _gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
+    bx = b.T @ x
+    return np.linalg.solve(r + bx @ b, bx @ a)
 
 
 def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, baseline: bool) -> LqrSolution:
@@ -107,8 +113,7 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, baseline:
     x = 0.5 * (x + x.T)
     if not baseline and not (np.isfinite(residual) and residual <= RESIDUAL_TOL):
         raise RiccatiError(f"Riccati residual {residual:.2e} exceeds {RESIDUAL_TOL:.0e}")
-    bx = b.T @ x
-    k = np.linalg.solve(r + bx @ b, bx @ a)
+    k = _gain(a, b, r, x)
     if not (certified or baseline):
         radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
         if not radius < 1.0:

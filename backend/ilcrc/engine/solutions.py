@@ -3,8 +3,9 @@ variable ILCRC_SOLUTIONS names a directory (the service sets it, so that its wor
 
 A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
 not touch, is found here. Keys hash A, B, Q, R with the ilcrc and numpy versions, so a remembered answer
-has the bits a cold solve would give. Files are written atomically; the directory is trimmed to
-`DISK_BYTES`, oldest first; an unreadable file is ignored.
+has the bits a cold solve would give; `riccati.dlqr` stores X alone and checks its residual again before
+using it. Files are written atomically; the directory is trimmed to `DISK_BYTES`, oldest first; an
+unreadable file is ignored.
 """
 
 from __future__ import annotations
