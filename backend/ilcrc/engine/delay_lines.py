@@ -4,7 +4,7 @@ The closed loop's state is z = (R, s): the delay lines R (each internal-model ch
 estimator's copy of it, is an N-tap line with the cyclic shift A_w of eq. (23), S^N = I) and the small
 remainder s (plant, plant estimate). Everything that couples the lines to the rest is low rank:
 
-  R+ = S R + Gc g,     g = Sg v,   s+ = Ss v,   out = So v,   v = [eta; s; x],   eta = Hc R,
+  R+ = S R + Gc g,   g = to_g v,   s+ = to_s v,   out = to_out v,   v = [eta; s; x],   eta = Hc R,
 
 with x = [r; d; n] the exogenous input, Hc (h x N_R) the rows that read the lines and Gc (N_R x g) the
 columns that write them (both orthonormal; found from the assembled loop, see `_factor`). From a carried
@@ -13,8 +13,8 @@ psi(i) = Hc S^i R0 (a circular correlation), x and s0: a causal convolution with
 responses, computed once by stepping the loop N samples, then R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a
 circular convolution) and s(N) from the recorded responses of s. All products are FFTs.
 
-Same interface and the same numbers as `simulate.LoopMap` (to rounding), without the closed loop's
-N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
+Same interface and the same numbers as `simulate.LoopMap` / `TrialMap` (to rounding), without the closed
+loop's N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .closed_loop import ClosedLoop
-from .errors import SimulationError
+from .simulate import check_bounded
 
 __all__ = ["DelayLineMap", "DelayLineTrial", "delay_line_map"]
 
@@ -32,7 +32,6 @@ _RANK_TOL = 1e-15
 """Singular values below this fraction of the largest are dropped when compressing couplings."""
 _FACTOR_TOL = 1e-13
 """The line-to-line coupling must be reproduced by its low-rank factor to this relative accuracy."""
-_DIVERGED = 1e150
 
 
 @dataclass(frozen=True)
@@ -85,8 +84,7 @@ class DelayLineTrial:
         s_next[lm.in_lines] = (lines + np.roll(written, 1, axis=1)).reshape(-1)
         if lm.end_s is not None:
             s_next[lm.in_small] = lm.end_s @ drive.reshape(-1) + lm.end_s0 @ s0
-        if not (np.all(np.isfinite(s_next)) and np.max(np.abs(s_next), initial=0.0) < _DIVERGED):
-            raise SimulationError("", "the closed loop diverged (states beyond 1e150)")
+        check_bounded(s_next)
         return out, s_next
 
 

@@ -22,9 +22,15 @@ import numpy as np
 from .closed_loop import ClosedLoop
 from .errors import SimulationError
 
-__all__ = ["LoopMap", "TrialMap", "loop_map"]
+__all__ = ["LoopMap", "TrialMap", "loop_map", "check_bounded"]
 
 _DIVERGED = 1e150
+
+
+def check_bounded(state: np.ndarray) -> None:
+    """SimulationError when a carried state is not finite or beyond 1e150 (a diverging loop)."""
+    if not (np.all(np.isfinite(state)) and np.max(np.abs(state), initial=0.0) < _DIVERGED):
+        raise SimulationError("", "the closed loop diverged (states beyond 1e150)")
 
 
 @dataclass(frozen=True)
@@ -73,8 +79,7 @@ class TrialMap:
             flat = noise.reshape(-1)
             out = out + lm.toeplitz @ flat
             s_next = s_next + lm.w_noise @ flat
-        if not (np.all(np.isfinite(s_next)) and np.max(np.abs(s_next), initial=0.0) < _DIVERGED):
-            raise SimulationError("", "the closed loop diverged (states beyond 1e150)")
+        check_bounded(s_next)
         return out.reshape(lm.n_samples, lm.q), s_next
 
 
