@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from ilcrc.engine import DesignError, SpecError, design_axes, run
+from ilcrc.engine import DesignError, Scheme, SpecError, check_spec, design_axes, run
 from ilcrc.engine.closed_loop import close_loop
+from ilcrc.engine.design import weight_sizes
+from ilcrc.engine.plants import gantry_axis
 
 from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
 
@@ -58,6 +60,21 @@ def test_weight_vector_of_the_wrong_length_names_the_field() -> None:
         run(spec)
     assert info.value.field == "weights.q1"
     assert "needs 1 or 200" in info.value.message
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_check_spec_refuses_wrong_weight_lengths_without_designing(scheme: dict) -> None:
+    """check_spec (the API's edge) finds what no design could accept in microseconds, even at N = 2000,
+    naming the field where the user set it; weights that fit pass."""
+    sizes = weight_sizes(Scheme(**scheme), gantry_axis(), 2000)
+    for name, size in sizes.items():
+        group, field = name.split(".")
+        good = {"q1": 1.0, "q2": 1.0, "r": 1.0} if group == "weights" else {}
+        check_spec({"scheme": scheme, "samples": 2000, "axes": {"y": {group: {**good, field: [1.0] * size}}}})
+        with pytest.raises(DesignError) as info:
+            check_spec({"scheme": scheme, "samples": 2000, "axes": {"y": {group: {**good, field: [1.0] * (size + 1)}}}})
+        assert info.value.field == f"axes.y.{name}"
+    assert sizes["weights.q1"] == 2000 and ("observer.qo1" in sizes) == (scheme["models"] == 2)
 
 
 @pytest.mark.parametrize("models", [1, 2])

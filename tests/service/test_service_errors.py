@@ -32,9 +32,16 @@ def _spec(**fields):
          "150 samples long but samples = 200"),
         ({"spec": _spec(axes={"y": {"disturbance": {"samples": [0.1] * 7}}})},
          ["body", "spec", "axes", "y", "disturbance", "samples"], "expected N = 200"),
+        ({"spec": _spec(samples=2000, weights={"q1": [1.0, 2.0], "q2": 1.0, "r": 1.0})},
+         ["body", "spec", "weights", "q1"], "has 2 entries; this design needs 1 or 2000"),
+        ({"spec": _spec(axes={"z": {"observer": {"ro": [1.0, 1.0]}}})},
+         ["body", "spec", "axes", "z", "observer", "ro"], "needs 1 or 1"),
+        ({"spec": _spec(plant={"dt": 0.01, "a": [[0.5]], "b": [[1.0, 0.5]], "c": [[1.0]], "d": [[0.0, 0.0]]},
+                        reference=[0.0] * 20)}, ["body", "spec", "plant"], "ILC needs p = m"),
     ],
     ids=["unknown-field", "wrong-type", "rc-1-previous", "negative-weight", "trials-beyond-limit",
-         "unknown-body-field", "missing-spec", "reference-not-N-long", "disturbance-not-N-long"],
+         "unknown-body-field", "missing-spec", "reference-not-N-long", "disturbance-not-N-long",
+         "weight-list-length", "axis-observer-list-length", "ilc-with-p-above-m"],
 )  # fmt: skip
 def test_bad_submission_is_422_naming_the_field(api, body, loc, says):
     response = api.post("/runs", json=body)

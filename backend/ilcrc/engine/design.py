@@ -20,7 +20,7 @@ from .plants import Plant
 from .riccati import LqrSolution, RiccatiError, dlqr
 from .spec import ObserverWeights, Scheme, Weights
 
-__all__ = ["Controller", "Design", "design"]
+__all__ = ["Controller", "Design", "design", "check_inputs", "weight_sizes"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,19 @@ class Design:
 
 def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> Design:
     """Design `scheme` for `plant` with N = n_samples; raises DesignError when it cannot be done."""
+    check_inputs(scheme, plant, n_samples, weights, observer)
+    builder = {
+        ("ilc", 2): _ilc_two_models,
+        ("rc", 2): _rc_two_models,
+        ("rc", 1): _rc_one_model,
+        ("ilc", 1): _ilc_one_model,
+    }[(scheme.mode, scheme.models)]
+    return builder(scheme, plant, n_samples, _weighting(scheme, plant, n_samples, weights, observer))
+
+
+def check_inputs(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> None:
+    """The design's checks that need no Riccati equation (microseconds): channel counts and weight list
+    lengths; DesignError names the field ("plant", "weights.q1", ...)."""
     if plant.p < plant.m:
         raise DesignError("plant", f"needs p >= m inputs (eq. (9)), got p = {plant.p}, m = {plant.m}")
     if scheme.mode == "ilc" and plant.p != plant.m:
@@ -75,20 +88,48 @@ def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, obser
             "plant", f"ILC places I_p (x) Phi in the input space and observes it through m outputs: with "
             f"p = {plant.p} > m = {plant.m} its modes are not detectable, so ILC needs p = m"
         )
-    builder = {
-        ("ilc", 2): _ilc_two_models,
-        ("rc", 2): _rc_two_models,
-        ("rc", 1): _rc_one_model,
-        ("ilc", 1): _ilc_one_model,
-    }[(scheme.mode, scheme.models)]
-    return builder(scheme, plant, n_samples, weights, observer)
-
-
-def _diag(value: float | list[float], size: int, name: str) -> np.ndarray:
-    """q I for a scalar, diag(q) for a list of `size` entries."""
-    if isinstance(value, list):
-        if len(value) != size:
+    for name, size in weight_sizes(scheme, plant, n_samples).items():
+        value = _weight(weights, observer, name)
+        if isinstance(value, list) and len(value) != size:
             raise DesignError(name, f"has {len(value)} entries; this design needs 1 or {size}")
+
+
+def weight_sizes(scheme: Scheme, plant: Plant, n_samples: int) -> dict[str, int]:
+    """The entries each weight list must have (a scalar q stands for q I): q1 weighs the internal model
+    (N states per channel), q2 the plant states, r the inputs of the LQR problem (the outputs, for the
+    output injection of Section 4.2); observer weights exist where there is an estimator."""
+    order = n_samples * (plant.p if scheme.mode == "ilc" else plant.m)
+    injection = (scheme.mode, scheme.models) == ("ilc", 1)
+    sizes = {"weights.q1": order, "weights.q2": plant.n, "weights.r": plant.m if injection else plant.p}
+    if scheme.models == 2:
+        sizes["observer.qo1"] = order
+    if not injection:
+        sizes |= {"observer.qo2": plant.n, "observer.ro": plant.m}
+    return sizes
+
+
+def _weight(weights: Weights, observer: ObserverWeights, name: str) -> float | list[float]:
+    group, field_name = name.split(".")
+    return getattr(weights if group == "weights" else observer, field_name)
+
+
+def _weighting(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> dict[str, np.ndarray]:
+    """The LQR weight matrices: q = diag(Q1, Q2) and r (cost (32)); qo and ro of the estimator, where
+    there is one (Section 4.1's plant observer weighs the plant states alone)."""
+    d = {name: _diag(_weight(w, o, name), size) for name, size in weight_sizes(scheme, plant, n_samples).items()}
+    out = {"q": block_diag(d["weights.q1"], d["weights.q2"]), "r": d["weights.r"]}
+    if "observer.qo1" in d:
+        out["qo"] = block_diag(d["observer.qo1"], d["observer.qo2"])
+    elif "observer.qo2" in d:
+        out["qo"] = d["observer.qo2"]
+    if "observer.ro" in d:
+        out["ro"] = d["observer.ro"]
+    return out
+
+
+def _diag(value: float | list[float], size: int) -> np.ndarray:
+    """q I for a scalar, diag(q) for a list (its length checked by `check_inputs`)."""
+    if isinstance(value, list):
         return np.diag(np.asarray(value, dtype=float))
     return value * np.eye(size)
 
@@ -123,14 +164,12 @@ def _rc_augmented(plant: Plant, im: InternalModel) -> tuple[np.ndarray, ...]:
     return aa, ba, cv, ar, br, cr, dr
 
 
-def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, np.ndarray]) -> Design:
     """Section 3.1: state feedback K on (25), estimator Lo by the dual LQR; Phi in the input space."""
     im = InternalModel(n_samples, plant.p, scheme.error_path)
     aa, ba, ca, da, al, bl, cl, dl = _ilc_augmented(plant, im)
-    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
-    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 3.1")
-    qo = block_diag(_diag(o.qo1, im.order, "observer.qo1"), _diag(o.qo2, plant.n, "observer.qo2"))
-    est = _lqr(aa.T, ca.T, qo, _diag(o.ro, plant.m, "observer.ro"), "the estimator of Section 3.1")
+    fb = _lqr(aa, ba, wt["q"], wt["r"], "the state feedback of Section 3.1")
+    est = _lqr(aa.T, ca.T, wt["qo"], wt["ro"], "the estimator of Section 3.1")
     k, lo = fb.k, est.k.T
     f = aa - ba @ k - lo @ (ca - da @ k)
     nx = im.order + plant.n
@@ -148,14 +187,12 @@ def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o:
     )
 
 
-def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, np.ndarray]) -> Design:
     """Section 3.2: state feedback K on (34), estimator Lo of (36) by the dual LQR; Phi in the output space."""
     im = InternalModel(n_samples, plant.m, scheme.error_path)
     aa, ba, cv, ar, br, cr, dr = _rc_augmented(plant, im)
-    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
-    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 3.2")
-    qo = block_diag(_diag(o.qo1, im.order, "observer.qo1"), _diag(o.qo2, plant.n, "observer.qo2"))
-    est = _lqr(aa.T, cv.T, qo, _diag(o.ro, plant.m, "observer.ro"), "the estimator of Section 3.2")
+    fb = _lqr(aa, ba, wt["q"], wt["r"], "the state feedback of Section 3.2")
+    est = _lqr(aa.T, cv.T, wt["qo"], wt["ro"], "the estimator of Section 3.2")
     k, lo = fb.k, est.k.T
     f = aa - ba @ k - lo @ (cv + dr @ plant.d @ k)
     nx = im.order + plant.n
@@ -173,16 +210,12 @@ def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: 
     )
 
 
-def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, np.ndarray]) -> Design:
     """Section 4.1: [K_r K] = -Ks on (41), plant observer Lp; u = K_r x_r + K x_hat, eqs. (39)-(40)."""
     im = InternalModel(n_samples, plant.m, "current")
     aa, ba, _, ar, br, _, _ = _rc_augmented(plant, im)
-    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
-    fb = _lqr(aa, ba, q, _diag(w.r, plant.p, "weights.r"), "the state feedback of Section 4.1")
-    est = _lqr(
-        plant.a.T, plant.c.T, _diag(o.qo2, plant.n, "observer.qo2"), _diag(o.ro, plant.m, "observer.ro"),
-        "the plant observer of Section 4.1",
-    )
+    fb = _lqr(aa, ba, wt["q"], wt["r"], "the state feedback of Section 4.1")
+    est = _lqr(plant.a.T, plant.c.T, wt["qo"], wt["ro"], "the plant observer of Section 4.1")
     kr, kp = -fb.k[:, : im.order], -fb.k[:, im.order :]
     lp = est.k.T
     a, b, c, d = plant.a, plant.b, plant.c, plant.d
@@ -201,12 +234,11 @@ def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: O
     )
 
 
-def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Design:
+def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, np.ndarray]) -> Design:
     """Section 4.2: output injection [L_l; L'_l] on (49) by the dual LQR (54); innovation (I - D D_l)^-1 (e + C x_hat)."""
     im = InternalModel(n_samples, plant.p, scheme.error_path)
     aa, _, ca, _, al, _, cl, dl = _ilc_augmented(plant, im)
-    q = block_diag(_diag(w.q1, im.order, "weights.q1"), _diag(w.q2, plant.n, "weights.q2"))
-    inj = _lqr(aa.T, ca.T, q, _diag(w.r, plant.m, "weights.r"), "the output injection of Section 4.2")
+    inj = _lqr(aa.T, ca.T, wt["q"], wt["r"], "the output injection of Section 4.2")
     g = inj.k.T
     ll, llp = g[: im.order], g[im.order :]
     a, b, c, d = plant.a, plant.b, plant.c, plant.d

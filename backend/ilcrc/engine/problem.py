@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .defaults import default_observer, default_weights
-from .errors import SpecError
+from .design import check_inputs
+from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
 from .spec import LIMITS, AXIS_FIELDS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
@@ -36,7 +37,8 @@ class AxisProblem:
 
 
 def resolve(spec: RunSpec) -> list[AxisProblem]:
-    """Per-axis problems of a validated spec; raises SpecError naming the field on inconsistency."""
+    """Per-axis problems of a validated spec; raises SpecError naming the field on inconsistency, and
+    DesignError for what no design could accept (channel counts, weight list lengths)."""
     if spec.axes is None:
         single = spec.plant is not None or spec.reference is not None
         names = ["x"] if single else list(AXES)
@@ -45,13 +47,23 @@ def resolve(spec: RunSpec) -> list[AxisProblem]:
     else:
         axes = dict(spec.axes)
         where = {name: f"axes.{name}." for name in axes}
-    problems = [
-        _resolve_axis(spec, name, _merged(spec, axis), where[name]) for name, axis in axes.items()
-    ]
+    problems = []
+    for name, axis in axes.items():
+        problems.append(_resolve_axis(spec, name, _merged(spec, axis), where[name]))
+        _check_design_inputs(problems[-1], axis, where[name])
     lengths = {p.n_samples for p in problems}
     if len(lengths) > 1:
         raise SpecError("reference", f"all axes must have the same number of samples N, got {sorted(lengths)}")
     return problems
+
+
+def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str) -> None:
+    """`design.check_inputs`, its field named where the user set it (the axis's own, or the run's)."""
+    try:
+        check_inputs(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+    except DesignError as exc:
+        group = exc.field.split(".")[0]
+        raise DesignError((where if getattr(own, group) is not None else "") + exc.field, exc.message) from None
 
 
 def _merged(spec: RunSpec, axis: AxisSpec) -> AxisSpec:
@@ -80,6 +92,7 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
         noise_std=noise.std if noise else 0.0,
         noise_seed=(noise.seed if noise else 0),
     )
+    return problem
 
 
 def _plant(spec: PlantSpec | None, field: str) -> Plant:
