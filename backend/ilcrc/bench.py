@@ -176,10 +176,8 @@ def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
 
     def with_baselines() -> None:
         for spec in specs:
-            designed = design_axes(spec)  # the three axes share one design
             with scipy_only():
-                problem, des = designed[0]
-                design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+                designed = design_axes(spec)  # one scipy design, shared by the three axes
             for problem, des in designed:
                 _forced_response(problem, des, trials)
 

@@ -113,8 +113,8 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     k = w_c.shape[0]
     # rows reading the lines: [W; a_SR; c_R] = M Hc;  columns writing them: [U, a_RS, bx_R] = Gc Nw
     m_read, read = _compress_rows(np.vstack([w_c, a[np.ix_(small, reg)], loop.c[:, reg]]))
-    write, n_write = _compress_rows(np.hstack([u_c, a[np.ix_(reg, small)], bx[reg]]).T)
-    write, n_write = n_write.T, write.T
+    n_write_t, write_t = _compress_rows(np.hstack([u_c, a[np.ix_(reg, small)], bx[reg]]).T)
+    write, n_write = write_t.T, n_write_t.T
     h, ns = read.shape[0], small.size
     m_w, m_s, m_o = m_read[:k], m_read[k : k + ns], m_read[k + ns :]
     a_ss, c_s = a[np.ix_(small, small)], loop.c[:, small]
@@ -178,10 +178,9 @@ def _impulse_responses(
     s[small_carried, h + nx + np.arange(small_carried.size)] = 1.0
     y = np.empty((n, to_y.shape[0], cols))
     s_rec = np.empty((n, ns, cols))
-    q_g = to_y.shape[0]
-    for i in range(n):
-        head = i % n
-        eta = rows2[:, n - head : 2 * n - head, :].reshape(h, -1) @ flat
+    written = slice(to_y.shape[0] - write.shape[1], None)  # the rows g of y = [out; g]
+    for i in range(n):  # the head is at i while reading, at i + 1 once the lines have shifted
+        eta = rows2[:, n - i : 2 * n - i, :].reshape(h, -1) @ flat
         v[:h], v[h : h + ns], v[h + ns :] = eta, s, 0.0
         if i == 0:
             v += unit
@@ -189,7 +188,7 @@ def _impulse_responses(
         s = to_s @ v
         s_rec[i] = s
         head = (i + 1) % n
-        flat += cols2[n - head : 2 * n - head].reshape(n * n_lines, -1) @ y[i, q_g - write.shape[1] :]
+        flat += cols2[n - head : 2 * n - head].reshape(n * n_lines, -1) @ y[i, written]
     return y, s_rec
 
 

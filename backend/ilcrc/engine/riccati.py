@@ -80,7 +80,7 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     known = solutions.load(name)
     if known is not None and known["x"].shape == a.shape:
         x, residual = known["x"], _checked(a, b, q, r, known["x"])
-        if residual <= RESIDUAL_TOL:  # checked like a fresh answer (the file crossed a process boundary)
+        if residual <= RESIDUAL_TOL:  # checked like a fresh answer: it may have come from a file
             return LqrSolution(k=_gain(a, b, r, x), x=x, residual=residual, solver=str(known["solver"]))
     solution = _solve(a, b, q, r, baseline)
     solutions.save(name, {"x": solution.x, "solver": np.array(solution.solver)})
