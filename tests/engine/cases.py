@@ -1,10 +1,15 @@
-"""Shared cases for the engine tests: the seven schemes and a coupled MIMO plant."""
+"""Shared cases for the engine tests: the seven schemes, the Riccati equations their designs solve, and a
+coupled MIMO plant."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+import ilcrc.engine.design as design_module
+from ilcrc.engine import design_axes
 from ilcrc.engine.plants import Plant
+from ilcrc.engine.riccati import dlqr
 
 SCHEMES = [
     {"mode": "ilc", "models": 2, "error_path": "current"},
@@ -15,6 +20,26 @@ SCHEMES = [
     {"mode": "ilc", "models": 1, "error_path": "current"},
     {"mode": "ilc", "models": 1, "error_path": "previous"},
 ]
+
+
+# (mode, models, error_path) of every distinct Riccati structure: 3.1 K and its dual Lo, 3.2 K and Lo,
+# 4.1 Ks, 4.2 G (a dual)
+STRUCTURES = [("ilc", 2, "current"), ("ilc", 2, "previous"), ("rc", 2, "current"), ("rc", 2, "previous"),
+              ("rc", 1, "current"), ("ilc", 1, "previous")]
+
+
+def riccati_problems(monkeypatch: pytest.MonkeyPatch, spec: dict) -> list[tuple[np.ndarray, ...]]:
+    """Every (A, B, Q, R) that the design of `spec` hands to dlqr."""
+    seen: list[tuple[np.ndarray, ...]] = []
+
+    def recording(a, b, q, r):
+        seen.append((a, b, q, r))
+        return dlqr(a, b, q, r)
+
+    with monkeypatch.context() as m:
+        m.setattr(design_module, "dlqr", recording)
+        design_axes(spec)
+    return seen
 
 
 def scheme_id(scheme: dict) -> str:

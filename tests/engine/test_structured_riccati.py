@@ -7,41 +7,21 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-import ilcrc.engine.design as design_module
-from ilcrc.engine import design_axes, riccati, structured_riccati
+from ilcrc.engine import riccati, solutions, structured_riccati
 from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr
 from ilcrc.engine.structured_riccati import structured_sda
 
-from .cases import coupled_mimo, plant_spec
-
-
-def _problems(monkeypatch: pytest.MonkeyPatch, spec: dict) -> list[tuple[np.ndarray, ...]]:
-    """Every (A, B, Q, R) that the design of `spec` hands to dlqr."""
-    seen: list[tuple[np.ndarray, ...]] = []
-
-    def recording(a, b, q, r):
-        seen.append((a, b, q, r))
-        return dlqr(a, b, q, r)
-
-    with monkeypatch.context() as m:
-        m.setattr(design_module, "dlqr", recording)
-        design_axes(spec)
-    return seen
+from .cases import STRUCTURES, coupled_mimo, plant_spec, riccati_problems
 
 
 def _gain(a, b, q, r, x):
     return np.linalg.solve(r + b.T @ x @ b, b.T @ x @ a)
 
 
-# (mode, models, error_path): 3.1 K and its dual Lo, 3.2 K and Lo, 4.1 Ks, 4.2 G (a dual)
-STRUCTURES = [("ilc", 2, "current"), ("ilc", 2, "previous"), ("rc", 2, "current"), ("rc", 2, "previous"),
-              ("rc", 1, "current"), ("ilc", 1, "previous")]
-
-
 @pytest.mark.parametrize("mode,models,error_path", STRUCTURES)
 def test_matches_scipy_on_every_augmented_system(monkeypatch, mode, models, error_path) -> None:
     spec = {"scheme": {"mode": mode, "models": models, "error_path": error_path}, "samples": 100, "axes": {"x": {}}}
-    problems = [p for p in _problems(monkeypatch, spec) if p[0].shape[0] > 50]
+    problems = [p for p in riccati_problems(monkeypatch, spec) if p[0].shape[0] > 50]
     assert problems
     for a, b, q, r in problems:
         x, certified = structured_sda(a, b, q, r)
@@ -65,7 +45,7 @@ def test_mimo_plant_with_feedthrough(monkeypatch) -> None:
     plant = coupled_mimo(feedthrough=True)
     spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 60,
             "axes": {"x": {"plant": plant_spec(plant)}}}
-    problems = [p for p in _problems(monkeypatch, spec) if p[0].shape[0] > 50]
+    problems = [p for p in riccati_problems(monkeypatch, spec) if p[0].shape[0] > 50]
     assert len(problems) == 2
     for a, b, q, r in problems:
         x, certified = structured_sda(a, b, q, r)
@@ -77,15 +57,16 @@ def test_mimo_plant_with_feedthrough(monkeypatch) -> None:
         assert np.linalg.norm(_gain(a, b, q, r, x) - k_ref) <= 1e-8 * np.linalg.norm(k_ref)
 
 
-def test_dlqr_uses_it_at_n_200_and_agrees_with_the_dense_sda(monkeypatch) -> None:
+def test_at_n_200_it_agrees_with_the_dense_sda(monkeypatch) -> None:
     spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "previous"}, "samples": 200, "axes": {"x": {}}}
-    for a, b, q, r in _problems(monkeypatch, spec):
-        sol = dlqr(a, b, q, r)
-        assert sol.solver == "sda-structured"
-        assert sol.residual <= RESIDUAL_TOL
+    for a, b, q, r in riccati_problems(monkeypatch, spec):
+        x, certified = structured_sda(a, b, q, r)
+        assert x is not None and certified
+        x = 0.5 * (x + x.T)
+        assert dare_residual(a, b, q, r, x) <= RESIDUAL_TOL
         x_dense, _ = riccati._sda(a, b, q, r)
         k_dense = _gain(a, b, q, r, 0.5 * (x_dense + x_dense.T))
-        assert np.linalg.norm(sol.k - k_dense) <= 1e-8 * np.linalg.norm(k_dense)
+        assert np.linalg.norm(_gain(a, b, q, r, x) - k_dense) <= 1e-8 * np.linalg.norm(k_dense)
 
 
 def test_small_or_dense_systems_keep_the_dense_sda() -> None:
@@ -117,7 +98,9 @@ def test_not_stabilisable_fails_clearly() -> None:
 
 def test_a_bad_structured_answer_falls_back_to_the_dense_sda(monkeypatch) -> None:
     spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 100, "axes": {"x": {}}}
-    a, b, q, r = _problems(monkeypatch, spec)[0]
+    a, b, q, r = riccati_problems(monkeypatch, spec)[0]
+    solutions.forget()  # the design above remembered its answer
+    monkeypatch.setattr(riccati, "_SOLVERS", riccati._SOLVERS[1:])  # without the spectral route
     monkeypatch.setattr(structured_riccati, "structured_sda", lambda *args: (np.eye(a.shape[0]), True))
     sol = dlqr(a, b, q, r)
     assert sol.solver == "sda" and sol.residual <= RESIDUAL_TOL
@@ -125,7 +108,8 @@ def test_a_bad_structured_answer_falls_back_to_the_dense_sda(monkeypatch) -> Non
     assert dlqr(a, b, q, r).solver == "sda"
 
 
-def test_unstable_open_loop_leaves_the_structured_form_early_and_stays_accurate() -> None:
+def test_unstable_open_loop_leaves_the_structured_form_early_and_stays_accurate(monkeypatch) -> None:
+    monkeypatch.setattr(riccati, "_SOLVERS", riccati._SOLVERS[1:])  # without the spectral route
     n = 200
     a = np.zeros((n + 2, n + 2))
     a[:n, :n] = np.eye(n, k=1)

@@ -2,11 +2,11 @@
 
 X = A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q, K = (R + B^T X B)^-1 B^T X A, A - B K Schur.
 
-Solved by the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin, 2005), which converges
-quadratically at a rate set by the closed loop's slowest mode; `scipy.linalg.solve_discrete_are`
-is the fallback. Large sparse systems (the augmented designs) first try `structured_riccati` (the same SDA,
-its first doublings kept sparse + low rank), then the dense SDA, then scipy. The relative residual is always
-checked and a bad answer raises.
+The augmented designs (a delay line plus plant coupling) are solved from their closed-loop poles
+(`spectral_riccati`, O(N^2) and one dense solve). What that does not take, or where its answer misses the
+tolerance, goes to the structure-preserving doubling algorithm (SDA; Chu, Fan, Lin, 2005): first with its
+early doublings kept sparse + low rank (`structured_riccati`), then dense; `scipy.linalg.solve_discrete_are`
+is the last resort. The relative residual is always checked and a bad answer raises.
 
 Solutions are remembered (`solutions`): a user tuning q1, q2, r re-solves only the state-feedback equation,
 while the estimator's, which those weights do not touch, is reused.
@@ -14,7 +14,7 @@ while the estimator's, which those weights do not touch, is reused.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -22,7 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from . import solutions, structured_riccati
+from . import solutions, spectral_riccati, structured_riccati
+from .dare import gain as _gain
+from .dare import residual as dare_residual
 
 __all__ = ["dlqr", "LqrSolution", "RiccatiError", "RESIDUAL_TOL", "scipy_only"]
 
@@ -59,14 +61,6 @@ class LqrSolution:
     solver: str
 
 
-def dare_residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
-    """Relative residual of the DARE at x."""
-    bx = b.T @ x
-    gain = np.linalg.solve(r + bx @ b, bx @ a)
-    res = a.T @ x @ a - (bx @ a).T @ gain + q - x
-    return float(np.linalg.norm(res) / max(1.0, np.linalg.norm(x)))
-
-
 def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
     """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (X read-only).
 
@@ -87,24 +81,16 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     return solution
 
 
-def _gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
-    bx = b.T @ x
-    return np.linalg.solve(r + bx @ b, bx @ a)
-
-
 def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, baseline: bool) -> LqrSolution:
-    x, certified, solver, residual = None, False, "sda", np.inf
-    if not baseline and structured_riccati.worth_trying(a):
-        x, certified = structured_riccati.structured_sda(a, b, q, r)
-        solver = "sda-structured"
+    x, certified, solver, residual = None, False, "scipy", np.inf
+    for name, attempt in () if baseline else _SOLVERS:
+        x, certified = attempt(a, b, q, r)
         residual = _checked(a, b, q, r, x)
-    if not (baseline or residual <= RESIDUAL_TOL):
-        x, certified = _sda(a, b, q, r)
-        solver = "sda"
-        residual = _checked(a, b, q, r, x)
+        if residual <= RESIDUAL_TOL:
+            solver = name
+            break
     if not residual <= RESIDUAL_TOL:
         certified = False
-        solver = "scipy"
         try:
             x = linalg.solve_discrete_are(a, b, q, r)
         except (np.linalg.LinAlgError, ValueError) as exc:
@@ -135,3 +121,18 @@ def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np
         return structured_riccati.dense_doublings(
             a.copy(), b @ np.linalg.solve(r, b.T), q.copy(), max(1.0, float(np.linalg.norm(a))), _SDA_MAX_ITER
         )
+
+
+def _structured(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
+    if not structured_riccati.worth_trying(a):
+        return None, False
+    return structured_riccati.structured_sda(a, b, q, r)
+
+
+_SOLVERS: tuple[tuple[str, Callable[..., tuple[np.ndarray | None, bool]]], ...] = (
+    ("spectral", spectral_riccati.solve),
+    ("sda-structured", _structured),
+    ("sda", _sda),
+)
+"""Tried in turn until one's answer has a residual within RESIDUAL_TOL; each returns (X or None, certified)
+and the first two return None at once for a system without their structure."""

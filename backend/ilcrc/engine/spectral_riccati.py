@@ -1,0 +1,313 @@
+"""The DARE of a delay-line system from its closed-loop poles: O(N^2) work and one dense solve.
+
+Every augmented design (eqs. (25), (34) and their duals) has one N-tap delay line: A restricted to it is
+the cyclic shift S (S^N = I) or its transpose, and the line meets the plant through a few states only.
+Write A = S + E, with E and B nonzero on a small set Sigma of states, and let Q be q I on the line and
+uncoupled from it (the paper's weights q1 I).
+
+The stabilising solution is X = W U^-1, where the columns [u; w] span the stable deflating subspace of the
+symplectic pencil
+    A u = lam (u + G w),    w - Q u = lam A^T w,    G = B R^-1 B^T,
+and the stable eigenvalues lam are the closed-loop poles of A - B K. On the line the resolvents have closed
+forms in lam and zeta = 1 - lam^N (h = hops from tap b to tap a along the line):
+    (S - lam)^-1 [a, b] = lam^(N-1-h(a,b)) / zeta,    (I - lam S^T)^-1 [a, b] = lam^h(b,a) / zeta,
+so the pencil reduces to a 2|Sigma| x 2|Sigma| matrix M(lam), singular exactly at its eigenvalues
+(chi(lam) = zeta^2 lam^(n-N) det M(lam) is the pencil's characteristic polynomial up to a constant).
+
+The poles: one near each N-th root of unity w_k (Newton in zeta on the branch lam = w_k (1 - zeta)^(1/N),
+which keeps zeta exact where lam^N - 1 would cancel), and n - N more, found together by the Aberth-Ehrlich
+iteration from the poles of A's off-line block. Each eigenvector follows from a null vector of M(lam) in
+O(N), so everything but the one dense solve for X is O(N^2). The caller checks the DARE residual as for any
+solver; `solve` also certifies the closed loop Schur from the poles, the eigenvectors' residual and their
+condition (Bauer-Fike). What does not have this structure (a MIMO plant's several lines, weights that vary
+along the line) returns None and goes to the SDA.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, sparse
+
+from .dare import gain
+
+__all__ = ["solve", "DelayLineSystem"]
+
+_MIN_TAPS = 16
+_MAX_COUPLED = 64
+"""Most coupled states (|sigma|): M(lam) is 2|sigma| square, and n - N poles are found by Aberth's method."""
+_NEWTON_STEPS = 60
+_ROOT_TOL = 1e-12
+"""Newton stops after a step below this, relative to |zeta| (the bulk) or to max(1, |lam|): its error is then
+of the order of the step squared, under the rounding of chi."""
+_ROUNDING_TOL = 1e-6
+"""A root whose Newton steps stall above _ROOT_TOL (two close roots, where chi's rounding limits the
+accuracy) is kept if its last step is below this; the DARE residual then decides."""
+_REAL_TOL = 1e-10
+"""A pole whose imaginary part is below this (relative) is taken as real."""
+_CHUNK = 256
+"""Poles whose eigenvectors are assembled at once (bounds memory to _CHUNK x 2N complex numbers)."""
+
+
+@dataclass(frozen=True)
+class DelayLineSystem:
+    """(A, B, Q, R) as a delay line plus coupling on the states `sigma` (see the module docstring)."""
+
+    n: int
+    taps: int  # N
+    start: int  # the line's first state
+    step: int  # S e_b = e_(b + step) along the line: -1 for the shift, +1 for its transpose
+    q_line: float
+    sigma: np.ndarray  # coupled states: rows and columns of E, rows of B
+    on_line: np.ndarray  # which of sigma lie on the line
+    e: np.ndarray  # E[sigma, sigma]
+    g: np.ndarray  # G[sigma, sigma]
+    q_rest: np.ndarray  # Q[sigma, sigma] off the line (zero on line rows and columns)
+
+    @classmethod
+    def of(cls, a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> DelayLineSystem | None:
+        """The structure of (A, B, Q, R), or None when they do not have it."""
+        n = a.shape[0]
+        line = _find_line(a)
+        if line is None:
+            return None
+        start, taps, step = line
+        on = np.zeros(n, bool)
+        on[start:start + taps] = True
+        e = a.copy()
+        e[start:start + taps, start:start + taps] = 0.0
+        q_line = np.diag(q)[on]
+        q_off = q - np.diag(np.diag(q))
+        if np.ptp(q_line) != 0.0 or q_off[on].any() or q_off[:, on].any():
+            return None
+        sigma = np.flatnonzero(e.any(axis=1) | e.any(axis=0) | b.any(axis=1))
+        if np.count_nonzero(~on[sigma]) != n - taps or len(sigma) > _MAX_COUPLED:
+            return None  # a state outside both the line and the coupling, or a coupling too wide to pay
+        on_line = on[sigma]
+        rest = np.outer(~on_line, ~on_line)
+        g = b @ np.linalg.solve(r, b.T)
+        return cls(
+            n=n, taps=taps, start=start, step=step, q_line=float(q_line[0]), sigma=sigma, on_line=on_line,
+            e=e[np.ix_(sigma, sigma)], g=g[np.ix_(sigma, sigma)], q_rest=q[np.ix_(sigma, sigma)] * rest,
+        )
+
+    def hops(self, to: np.ndarray, origin: np.ndarray) -> np.ndarray:
+        """h(a, b): k with S^k e_b = e_a, for line positions a (rows) and b (columns)."""
+        return (self.step * (to[:, None] - origin[None, :])) % self.taps
+
+    def reduced(self, lam: np.ndarray, zeta: np.ndarray, derivative: bool = False) -> tuple[np.ndarray, ...]:
+        """M(lam) = I - Phi(lam) (and dM/dlam) for a vector of lam with zeta = 1 - lam^N, each
+        (len(lam), 2s, 2s): with P1 = (S - lam)^-1, P2 = (I - lam S^T)^-1 Q (S - lam)^-1 and
+        P3 = (I - lam S^T)^-1 on sigma, Phi = [[-P1 E, lam P1 G], [-P2 E, lam (P2 G + P3 E^T)]]."""
+        resolvents, derivatives = self._resolvents(lam, zeta)
+        lam3 = lam[:, None, None]
+        phi = self._phi(*resolvents, lam3)
+        m = np.eye(phi.shape[-1]) - phi
+        if not derivative:
+            return (m,)
+        s = len(self.sigma)
+        dphi = self._phi(*derivatives, lam3)
+        dphi[:, :, s:] += phi[:, :, s:] / lam3  # the product rule on lam (...)
+        return m, -dphi
+
+    def _phi(self, p1: np.ndarray, p2: np.ndarray, p3: np.ndarray, lam3: np.ndarray) -> np.ndarray:
+        e, g = self.e, self.g
+        return np.block([[-p1 @ e, lam3 * (p1 @ g)], [-p2 @ e, lam3 * (p2 @ g + p3 @ e.T)]])
+
+    def _resolvents(self, lam: np.ndarray, zeta: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+        """(P1, P2, P3) on sigma and their derivatives in lam. On the line, with h = h(a, b), h' = h(b, a):
+        P1 = lam^(N-1-h) / zeta, P3 = lam^h' / zeta, P2 = q ((N - h') lam^(N-1+h') + h' lam^(h'-1)) / zeta^2
+        (the sum over the line of the two closed forms); off it P1 = -I / lam, P2 = -Q / lam, P3 = I."""
+        big_n, s = self.taps, len(self.sigma)
+        line, rest = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
+        pos = self.sigma[line] - self.start
+        h_ab = self.hops(pos, pos)
+        h_ba = h_ab.T
+        lam3, zeta3 = lam[:, None, None], zeta[:, None, None]
+        log_lam = np.log(lam3)
+
+        def power(k: np.ndarray | int) -> np.ndarray:
+            return np.exp(k * log_lam)
+
+        grow = big_n * power(big_n - 1) / zeta3  # d(1/zeta)/dlam = grow / zeta
+
+        def over_zeta(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            f = power(k) / zeta3
+            return f, k * power(k - 1) / zeta3 + grow * f
+
+        kernel = (big_n - h_ba) * power(big_n - 1 + h_ba) + h_ba * power(h_ba - 1)
+        dkernel = (big_n - h_ba) * (big_n - 1 + h_ba) * power(big_n - 2 + h_ba) + h_ba * (h_ba - 1) * power(h_ba - 2)
+        on_line = [
+            over_zeta(big_n - 1 - h_ab),
+            (self.q_line * kernel / zeta3**2, self.q_line * (dkernel + 2 * grow * kernel) / zeta3**2),
+            over_zeta(h_ba),
+        ]
+        one = np.ones((len(lam), len(rest), 1))
+        eye = np.eye(len(rest))[None]
+        q_rest = self.q_rest[np.ix_(rest, rest)][None]
+        off_line = [(-eye / lam3, eye / lam3**2), (-q_rest / lam3, q_rest / lam3**2), (eye * one, 0 * eye * one)]
+        blocks: list[list[np.ndarray]] = [[], []]
+        for (value, slope), (value_rest, slope_rest) in zip(on_line, off_line):
+            for out, line_part, rest_part in ((blocks[0], value, value_rest), (blocks[1], slope, slope_rest)):
+                full = np.zeros((len(lam), s, s), complex)
+                full[:, line[:, None], line[None, :]] = line_part
+                full[:, rest[:, None], rest[None, :]] = rest_part
+                out.append(full)
+        return tuple(blocks[0]), tuple(blocks[1])
+
+    def log_derivative(self, lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+        """chi'(lam) / chi(lam)."""
+        m, dm = self.reduced(lam, zeta, derivative=True)
+        trace = np.trace(np.linalg.solve(m, dm), axis1=1, axis2=2)
+        return trace - 2 * self.taps * lam ** (self.taps - 1) / zeta + (self.n - self.taps) / lam
+
+
+def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
+    """(X, certified) of the DARE, or (None, False) when A is not a delay-line system or a step fails."""
+    system = DelayLineSystem.of(a, b, q, r)
+    if system is None:
+        return None, False
+    with np.errstate(all="ignore"):
+        try:
+            poles = _poles(system, a)
+            if poles is None:
+                return None, False
+            u, w = _eigenvectors(system, poles)
+            return _solution(a, b, r, poles, u, w)
+        except (np.linalg.LinAlgError, ValueError):
+            return None, False
+
+
+def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
+    """(start, N, step) of a block of A that is the cyclic shift (step -1) or its transpose (step +1)."""
+    for offset, step in ((1, -1), (-1, 1)):
+        ones = np.r_[False, np.diag(a, offset) == 1.0, False]
+        starts = np.flatnonzero(ones[1:] & ~ones[:-1])
+        ends = np.flatnonzero(~ones[1:] & ones[:-1])
+        for start, end in zip(starts, ends):
+            taps, block = end - start + 1, a[start:end + 1, start:end + 1]
+            corner = block[-1, 0] if step == -1 else block[0, -1]
+            if taps >= _MIN_TAPS and corner == 1.0 and np.count_nonzero(block) == taps:
+                return int(start), int(taps), step
+    return None
+
+
+def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
+    """The n stable eigenvalues of the pencil: the bulk near the roots of unity, then the rest."""
+    big_n = system.taps
+    roots = np.exp(2j * np.pi * np.arange(big_n) / big_n)
+    zeta = np.full(big_n, 0.5 + 0.1j)  # off the real axis: at w_0 = 1 the root may be complex
+    step = np.ones(big_n, complex)
+    active = np.ones(big_n, bool)
+    for _ in range(_NEWTON_STEPS):
+        z = zeta[active]
+        lam = roots[active] * np.exp(np.log1p(-z) / big_n)
+        step[active] = 1 / (system.log_derivative(lam, z) * (-lam / (big_n * (1 - z))))
+        zeta[active] = z - step[active]
+        active &= ~(np.abs(step) <= _ROOT_TOL * np.abs(zeta))
+        if not active.any():
+            break
+    if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(zeta)) and np.all(np.abs(1 - zeta) < 1)):
+        return None
+    bulk = roots * np.exp(np.log1p(-zeta) / big_n)
+    rest = _other_poles(system, a, bulk)
+    return None if rest is None else np.r_[bulk, rest]
+
+
+def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np.ndarray | None:
+    """The n - N stable poles off the bulk, all at once by the Aberth-Ehrlich iteration: Newton on chi with
+    the known roots (the bulk and its reflection 1 / conj(bulk)), the other iterates and every iterate's
+    reflection deflated. Started from the poles of A's off-line block, reflected into the unit disc."""
+    need = system.n - system.taps
+    if need == 0:
+        return np.zeros(0, complex)
+    off = np.setdiff1d(np.arange(system.n), np.arange(system.start, system.start + system.taps))
+    poles = np.linalg.eigvals(a[np.ix_(off, off)])
+    z = np.where(np.abs(poles) < 1, poles, 1 / np.conj(poles))
+    z = 0.95 * z * np.exp((0.02j - 0.01) * np.arange(1, need + 1))  # distinct where the poles repeat
+    known = np.r_[bulk, 1 / np.conj(bulk)]
+    step = np.ones_like(z)
+    for _ in range(_NEWTON_STEPS):
+        others = z[:, None] - z[None, :]
+        np.fill_diagonal(others, np.inf)
+        deflated = (np.sum(1 / (z[:, None] - known[None, :]), axis=1) + np.sum(1 / others, axis=1)
+                    + np.sum(1 / (z[:, None] - 1 / np.conj(z)[None, :]), axis=1))
+        step = 1 / (system.log_derivative(z, -np.expm1(system.taps * np.log(z))) - deflated)
+        z = z - step
+        if not np.all(np.isfinite(z)) or np.all(np.abs(step) <= _ROOT_TOL * np.abs(z)):
+            break
+    if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(z)) and np.all(np.abs(z) < 1)):
+        return None
+    return z
+
+
+def _eigenvectors(system: DelayLineSystem, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns u, w (n x n complex) of the pencil's eigenvectors, each u of unit norm."""
+    u = np.zeros((system.n, len(poles)), complex)
+    w = np.zeros_like(u)
+    for chunk in range(0, len(poles), _CHUNK):
+        cols = slice(chunk, chunk + _CHUNK)
+        u[:, cols], w[:, cols] = _eigenvector_chunk(system, poles[cols])
+    scale = 1 / np.linalg.norm(u, axis=0)
+    return u * scale, w * scale
+
+
+def _eigenvector_chunk(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    big_n, s = system.taps, len(system.sigma)
+    zeta = -np.expm1(big_n * np.log(lam))
+    m = system.reduced(lam, zeta)[0]
+    # The null vector [u_sigma; w_sigma], found again with w scaled to u's size: w = X u is far larger
+    # than u where X is (slow modes), and an unbalanced null vector loses u's digits.
+    z = np.conj(np.linalg.svd(m)[2][:, -1, :])
+    size = np.ones((len(lam), 2 * s))
+    size[:, s:] = (np.linalg.norm(z[:, s:], axis=1) / np.linalg.norm(z[:, :s], axis=1))[:, None]
+    z = np.conj(np.linalg.svd(m * size[:, None, :] / size[:, :, None])[2][:, -1, :]) * size
+    u_sig, w_sig = z[:, :s], z[:, s:]
+    y = lam[:, None] * (w_sig @ system.g.T) - u_sig @ system.e.T  # (S - lam) u = y on sigma
+    v = w_sig @ system.e  # E^T w on sigma
+    u = np.zeros((system.n, len(lam)), complex)
+    w = np.zeros_like(u)
+    taps = np.arange(big_n)
+    powers = np.exp(np.log(lam)[:, None] * np.arange(2 * big_n)[None, :])
+    line = slice(system.start, system.start + big_n)
+    for j in np.flatnonzero(system.on_line):
+        h_ab = system.hops(taps, np.array([system.sigma[j] - system.start]))[:, 0]
+        h_ba = (-h_ab) % big_n
+        r1 = powers[:, big_n - 1 - h_ab] / zeta[:, None]
+        r2 = powers[:, h_ba] / zeta[:, None]
+        r21 = ((big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]) / zeta[:, None] ** 2
+        u[line] += (r1 * y[:, j:j + 1]).T
+        w[line] += (system.q_line * r21 * y[:, j:j + 1] + lam[:, None] * r2 * v[:, j:j + 1]).T
+    rest = np.flatnonzero(~system.on_line)
+    u[system.sigma[rest]] = (-y[:, rest] / lam[:, None]).T
+    w[system.sigma[rest]] = (-(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]).T
+    return u, w
+
+
+def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray,
+              w: np.ndarray) -> tuple[np.ndarray | None, bool]:
+    """X = W U^-1 in a real basis of the subspace, and whether A - B K is certified Schur."""
+    upper = poles.imag > _REAL_TOL * np.abs(poles)
+    real = np.abs(poles.imag) <= _REAL_TOL * np.abs(poles)
+    if np.count_nonzero(upper) != np.count_nonzero(poles.imag < -_REAL_TOL * np.abs(poles)):
+        return None, False
+    phase = u[np.argmax(np.abs(u), axis=0), np.arange(u.shape[1])]
+    phase = np.where(real, phase / np.abs(phase), 1.0)
+    u, w = u / phase, w / phase
+    u_real = np.hstack([u[:, real].real, u[:, upper].real, u[:, upper].imag])
+    w_real = np.hstack([w[:, real].real, w[:, upper].real, w[:, upper].imag])
+    if u_real.shape[1] != a.shape[0]:
+        return None, False
+    lu = linalg.lu_factor(u_real.T)
+    x = linalg.lu_solve(lu, w_real.T).T
+    x = 0.5 * (x + x.T)
+    # Certificate: the poles are A - BK's eigenvalues to within cond(U) times their eigenvector residual.
+    # Bauer-Fike: each eigenvalue of A - BK lies within ||U^-1||_1 ||F||_1 of a pole, F = (A - BK) U - U diag(poles)
+    # (U complex; the real basis has the same inverse norm up to the factor 1 of its 2 x 2 blocks). dgecon
+    # estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers the estimate.
+    misfit = sparse.csr_matrix(a) @ u - b @ (gain(a, b, r, x) @ u) - u * poles
+    u_norm = float(np.abs(u_real).sum(axis=0).max())
+    rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
+    bound = 10 * float(np.abs(misfit).sum(axis=0).max()) / (rcond * u_norm) if rcond > 0 else np.inf
+    return x, bool(np.max(np.abs(poles)) + bound < 1.0)

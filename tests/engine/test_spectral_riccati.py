@@ -1,0 +1,132 @@
+"""The DARE from the closed-loop poles: agreement with the SDA and scipy on every augmented structure,
+the poles being A - BK's eigenvalues, dlqr using it for every variant, and what it leaves to the SDA."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+from ilcrc.engine import design_axes, riccati, solutions, spectral_riccati
+from ilcrc.engine.dare import gain
+from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr
+
+from .cases import SCHEMES, STRUCTURES, coupled_mimo, plant_spec, riccati_problems, scheme_id
+
+
+@pytest.fixture(autouse=True)
+def _nothing_remembered() -> None:
+    """These tests ask which solver ran: a remembered solution would answer with the solver that stored it."""
+    solutions.forget()
+
+
+def _large(monkeypatch: pytest.MonkeyPatch, spec: dict) -> list[tuple[np.ndarray, ...]]:
+    return [p for p in riccati_problems(monkeypatch, spec) if p[0].shape[0] > 50]
+
+
+@pytest.mark.parametrize("mode,models,error_path", STRUCTURES)
+def test_matches_the_sda_and_scipy_on_every_augmented_system(monkeypatch, mode, models, error_path) -> None:
+    spec = {"scheme": {"mode": mode, "models": models, "error_path": error_path}, "samples": 100, "axes": {"x": {}}}
+    problems = _large(monkeypatch, spec)
+    assert problems
+    for a, b, q, r in problems:
+        x, certified = spectral_riccati.solve(a, b, q, r)
+        assert x is not None and certified
+        assert dare_residual(a, b, q, r, x) <= RESIDUAL_TOL
+        k = gain(a, b, r, x)
+        x_sda, _ = riccati._sda(a, b, q, r)
+        k_sda = gain(a, b, r, 0.5 * (x_sda + x_sda.T))
+        assert np.linalg.norm(k - k_sda) <= 1e-8 * np.linalg.norm(k_sda)
+        # scipy: to 1e-8 where its own residual is <= 1e-12; on the slow duals it is the least accurate of the
+        # three (see test_structured_riccati), so 1e-6 there.
+        x_ref = linalg.solve_discrete_are(a, b, q, r)
+        accurate = dare_residual(a, b, q, r, 0.5 * (x_ref + x_ref.T)) <= 1e-12
+        k_ref = gain(a, b, r, x_ref)
+        assert np.linalg.norm(k - k_ref) <= (1e-8 if accurate else 1e-6) * np.linalg.norm(k_ref)
+
+
+def test_its_poles_are_the_closed_loop_eigenvalues(monkeypatch) -> None:
+    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 120, "axes": {"x": {}}}
+    for a, b, q, r in _large(monkeypatch, spec):
+        system = spectral_riccati.DelayLineSystem.of(a, b, q, r)
+        assert system is not None and system.taps == 120 and len(system.sigma) <= 10
+        poles = spectral_riccati._poles(system, a)
+        x, _ = spectral_riccati.solve(a, b, q, r)
+        eigenvalues = np.linalg.eigvals(a - b @ gain(a, b, r, x))
+        distance = np.abs(poles[:, None] - eigenvalues[None, :])
+        assert np.max(np.min(distance, axis=1)) <= 1e-9
+        assert len(set(np.argmin(distance, axis=1))) == a.shape[0]  # each eigenvalue once
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_dlqr_uses_it_for_every_variant_at_n_200(monkeypatch, scheme) -> None:
+    spec = {"scheme": scheme, "samples": 200, "axes": {"x": {}}}
+    problems = _large(monkeypatch, spec)
+    assert problems
+    for a, b, q, r in problems:
+        sol = dlqr(a, b, q, r)
+        assert sol.solver == "spectral" and sol.residual <= RESIDUAL_TOL
+
+
+def test_an_unstable_plant_block_and_a_shift_transposed() -> None:
+    n = 150
+    a = np.zeros((n + 2, n + 2))
+    a[:n, :n] = np.eye(n, k=-1)  # the transposed shift
+    a[0, n - 1] = 1.0
+    a[n:, n:] = [[1.3, 0.2], [0.0, 0.9]]  # an unstable "plant" driven by the line's first state
+    a[n, 0] = 1.0
+    b = np.zeros((n + 2, 1))
+    b[0, 0] = 1.0
+    b[n + 1, 0] = 0.5
+    q, r = np.diag(np.r_[np.full(n, 0.3), 1.0, 2.0]), np.eye(1)
+    x, certified = spectral_riccati.solve(a, b, q, r)
+    assert x is not None and certified and dare_residual(a, b, q, r, x) <= 1e-12
+    x_sda, _ = riccati._sda(a, b, q, r)
+    k_sda = gain(a, b, r, 0.5 * (x_sda + x_sda.T))
+    assert np.linalg.norm(gain(a, b, r, x) - k_sda) <= 1e-8 * np.linalg.norm(k_sda)
+
+
+def test_what_it_does_not_take_goes_to_the_sda(monkeypatch) -> None:
+    # weights that vary along the line are not q I there; a MIMO plant has two lines
+    varying = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 100,
+               "weights": {"q1": np.linspace(0.05, 0.2, 100).tolist(), "q2": 0.01, "r": 1.0}, "axes": {"x": {}}}
+    mimo = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 60,
+            "axes": {"x": {"plant": plant_spec(coupled_mimo())}}}
+    for spec in (varying, mimo):
+        for a, b, q, r in _large(monkeypatch, spec):
+            if spectral_riccati.DelayLineSystem.of(a, b, q, r) is None:
+                sol = dlqr(a, b, q, r)
+                assert sol.solver != "spectral" and sol.residual <= RESIDUAL_TOL
+    a, b, q, r = _large(monkeypatch, varying)[0]
+    assert spectral_riccati.DelayLineSystem.of(a, b, q, r) is None
+    assert spectral_riccati.solve(np.eye(30) * 0.5, np.ones((30, 1)), np.eye(30), np.eye(1)) == (None, False)
+
+
+def test_a_pair_that_cannot_be_stabilised_is_refused() -> None:
+    n = 150
+    a = np.zeros((n + 1, n + 1))
+    a[:n, :n] = np.eye(n, k=1)
+    a[n - 1, 0] = 1.0
+    a[n, n] = 1.5  # not reached by b
+    a[n, 0] = 0.0
+    b = np.zeros((n + 1, 1))
+    b[n - 1, 0] = 1.0
+    q, r = np.eye(n + 1), np.eye(1)
+    x, certified = spectral_riccati.solve(a, b, q, r)
+    assert not certified
+    assert x is None or not dare_residual(a, b, q, r, x) <= RESIDUAL_TOL
+    with pytest.raises(RiccatiError):
+        dlqr(a, b, q, r)
+
+
+def test_designs_through_it_equal_the_sda_designs_to_the_digits_reported(monkeypatch) -> None:
+    spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 200, "trials": 20,
+            "axes": {"x": {}}}
+    (_, spectral), = design_axes(spec)
+    solutions.forget()
+    monkeypatch.setattr(riccati, "_SOLVERS", riccati._SOLVERS[1:])
+    (_, sda), = design_axes(spec)
+    for name in ("K", "Lo"):
+        assert spectral.lqr[name].solver == "spectral" and sda.lqr[name].solver != "spectral"
+        k, k_sda = spectral.gains[name], sda.gains[name]
+        assert np.linalg.norm(k - k_sda) <= 1e-9 * np.linalg.norm(k_sda)
