@@ -99,29 +99,46 @@ class DelayLineSystem:
     def reduced(self, lam: np.ndarray, zeta: np.ndarray, derivative: bool = False) -> tuple[np.ndarray, ...]:
         """M(lam) = I - Phi(lam) (and dM/dlam) for a vector of lam with zeta = 1 - lam^N, each
         (len(lam), 2s, 2s): with P1 = (S - lam)^-1, P2 = (I - lam S^T)^-1 Q (S - lam)^-1 and
-        P3 = (I - lam S^T)^-1 on sigma, Phi = [[-P1 E, lam P1 G], [-P2 E, lam (P2 G + P3 E^T)]]."""
-        resolvents, derivatives = self._resolvents(lam, zeta)
+        P3 = (I - lam S^T)^-1 on sigma, Phi = [[-P1 E, lam P1 G], [-P2 E, lam (P2 G + P3 E^T)]].
+        Off the line P1 = -I / lam, P2 = -Q / lam, P3 = I."""
+        values, slopes = self._line_resolvents(lam, zeta)
         lam3 = lam[:, None, None]
-        phi = self._phi(*resolvents, lam3)
+        inverse = 1 / lam3
+        phi = self._phi(values, (-inverse, -inverse, 1.0), lam3)
         m = np.eye(phi.shape[-1]) - phi
         if not derivative:
             return (m,)
+        dphi = self._phi(slopes, (inverse**2, inverse**2, 0.0), lam3)
         s = len(self.sigma)
-        dphi = self._phi(*derivatives, lam3)
-        dphi[:, :, s:] += phi[:, :, s:] / lam3  # the product rule on lam (...)
+        dphi[:, :, s:] += phi[:, :, s:] * inverse  # the product rule on lam (...)
         return m, -dphi
 
-    def _phi(self, p1: np.ndarray, p2: np.ndarray, p3: np.ndarray, lam3: np.ndarray) -> np.ndarray:
-        e, g = self.e, self.g
-        return np.block([[-p1 @ e, lam3 * (p1 @ g)], [-p2 @ e, lam3 * (p2 @ g + p3 @ e.T)]])
+    def _phi(self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...], lam3: np.ndarray) -> np.ndarray:
+        """Phi from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
+        s = len(self.sigma)
+        on, off = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
+        q_off = self.q_rest[np.ix_(off, off)]
 
-    def _resolvents(self, lam: np.ndarray, zeta: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
-        """(P1, P2, P3) on sigma and their derivatives in lam. On the line, with h = h(a, b), h' = h(b, a):
+        def times(which: int, y: np.ndarray) -> np.ndarray:  # P_which @ y
+            out = np.empty((len(lam3), s, y.shape[1]), complex)
+            out[:, on] = line[which] @ y[on]
+            out[:, off] = rest[which] * (q_off @ y[off] if which == 1 else y[off])
+            return out
+
+        e, g = self.e, self.g
+        phi = np.empty((len(lam3), 2 * s, 2 * s), complex)
+        phi[:, :s, :s] = -times(0, e)
+        phi[:, :s, s:] = lam3 * times(0, g)
+        phi[:, s:, :s] = -times(1, e)
+        phi[:, s:, s:] = lam3 * (times(1, g) + times(2, e.T))
+        return phi
+
+    def _line_resolvents(self, lam: np.ndarray, zeta: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+        """(P1, P2, P3) on the line's coupled taps and their derivatives in lam. With h = h(a, b), h' = h(b, a):
         P1 = lam^(N-1-h) / zeta, P3 = lam^h' / zeta, P2 = q ((N - h') lam^(N-1+h') + h' lam^(h'-1)) / zeta^2
-        (the sum over the line of the two closed forms); off it P1 = -I / lam, P2 = -Q / lam, P3 = I."""
-        big_n, s = self.taps, len(self.sigma)
-        line, rest = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
-        pos = self.sigma[line] - self.start
+        (the sum over the line of the two closed forms)."""
+        big_n = self.taps
+        pos = self.sigma[self.on_line] - self.start
         h_ab = self.hops(pos, pos)
         h_ba = h_ab.T
         lam3, zeta3 = lam[:, None, None], zeta[:, None, None]
@@ -138,23 +155,9 @@ class DelayLineSystem:
 
         kernel = (big_n - h_ba) * power(big_n - 1 + h_ba) + h_ba * power(h_ba - 1)
         dkernel = (big_n - h_ba) * (big_n - 1 + h_ba) * power(big_n - 2 + h_ba) + h_ba * (h_ba - 1) * power(h_ba - 2)
-        on_line = [
-            over_zeta(big_n - 1 - h_ab),
-            (self.q_line * kernel / zeta3**2, self.q_line * (dkernel + 2 * grow * kernel) / zeta3**2),
-            over_zeta(h_ba),
-        ]
-        one = np.ones((len(lam), len(rest), 1))
-        eye = np.eye(len(rest))[None]
-        q_rest = self.q_rest[np.ix_(rest, rest)][None]
-        off_line = [(-eye / lam3, eye / lam3**2), (-q_rest / lam3, q_rest / lam3**2), (eye * one, 0 * eye * one)]
-        blocks: list[list[np.ndarray]] = [[], []]
-        for (value, slope), (value_rest, slope_rest) in zip(on_line, off_line):
-            for out, line_part, rest_part in ((blocks[0], value, value_rest), (blocks[1], slope, slope_rest)):
-                full = np.zeros((len(lam), s, s), complex)
-                full[:, line[:, None], line[None, :]] = line_part
-                full[:, rest[:, None], rest[None, :]] = rest_part
-                out.append(full)
-        return tuple(blocks[0]), tuple(blocks[1])
+        p1, p3 = over_zeta(big_n - 1 - h_ab), over_zeta(h_ba)
+        p2 = (self.q_line * kernel / zeta3**2, self.q_line * (dkernel + 2 * grow * kernel) / zeta3**2)
+        return (p1[0], p2[0], p3[0]), (p1[1], p2[1], p3[1])
 
     def log_derivative(self, lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
         """chi'(lam) / chi(lam)."""
@@ -194,17 +197,23 @@ def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
 
 
 def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
-    """The n stable eigenvalues of the pencil: the bulk near the roots of unity, then the rest."""
+    """The n stable eigenvalues of the pencil: the bulk near the roots of unity, then the rest.
+
+    Near w_k chi has a stable root zeta_s and its reflection, close to -conj(zeta_s): about a function of
+    zeta^2. Newton therefore runs in t = zeta^2 (one root, found in a few steps from far) until the steps are
+    small, then in zeta (quadratic convergence to the stable root itself)."""
     big_n = system.taps
     roots = np.exp(2j * np.pi * np.arange(big_n) / big_n)
     zeta = np.full(big_n, 0.5 + 0.1j)  # off the real axis: at w_0 = 1 the root may be complex
     step = np.ones(big_n, complex)
-    active = np.ones(big_n, bool)
+    active, squared = np.ones(big_n, bool), np.ones(big_n, bool)
     for _ in range(_NEWTON_STEPS):
         z = zeta[active]
         lam = roots[active] * np.exp(np.log1p(-z) / big_n)
-        step[active] = 1 / (system.log_derivative(lam, z) * (-lam / (big_n * (1 - z))))
-        zeta[active] = z - step[active]
+        slope = system.log_derivative(lam, z) * (-lam / (big_n * (1 - z)))  # d log chi / d zeta
+        new = np.where(squared[active], np.sqrt(z * z - 2 * z / slope), z - 1 / slope)
+        step[active], zeta[active] = z - new, new
+        squared &= ~(np.abs(step) <= 1e-2 * np.abs(zeta))
         active &= ~(np.abs(step) <= _ROOT_TOL * np.abs(zeta))
         if not active.any():
             break
@@ -257,9 +266,9 @@ def _eigenvector_chunk(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.nda
     big_n, s = system.taps, len(system.sigma)
     zeta = -np.expm1(big_n * np.log(lam))
     m = system.reduced(lam, zeta)[0]
-    # The null vector [u_sigma; w_sigma], found again with w scaled to u's size: w = X u is far larger
+    # The null vector [u_sigma; w_sigma], found again by SVD with w scaled to u's size: w = X u is far larger
     # than u where X is (slow modes), and an unbalanced null vector loses u's digits.
-    z = np.conj(np.linalg.svd(m)[2][:, -1, :])
+    z = np.linalg.solve(m, np.ones((len(lam), 2 * s, 1)))[..., 0]  # inverse iteration: enough for the sizes
     size = np.ones((len(lam), 2 * s))
     size[:, s:] = (np.linalg.norm(z[:, s:], axis=1) / np.linalg.norm(z[:, :s], axis=1))[:, None]
     z = np.conj(np.linalg.svd(m * size[:, None, :] / size[:, :, None])[2][:, -1, :]) * size
