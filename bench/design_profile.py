@@ -1,9 +1,10 @@
-"""Where a cold design's time goes: the Riccati phases of `structured_riccati` under cProfile.
+"""Where a cold design's time goes: the phases of its Riccati solvers under cProfile.
 
 Usage: .venv/bin/python bench/design_profile.py --samples 800 --scheme ilc-2-current
-Prints, summed over the variant's Riccati equations: the structured doublings, the doublings with G kept
-low rank, the dense doublings (and how many dense solves ran), the residual checks, and the rest of
-the design (gains, controller assembly).
+Prints, summed over the variant's Riccati equations: for `spectral_riccati`, the poles, the eigenvectors
+and the solve for X with its certificate; for the SDA (what the spectral route leaves to it), the
+structured doublings, the doublings with G kept low rank and the dense doublings; then the residual
+checks and the rest of the design (gains, controller assembly).
 """
 
 from __future__ import annotations
@@ -42,19 +43,25 @@ def main(argv: list[str] | None = None) -> int:
     profile = cProfile.Profile()
     t0 = time.perf_counter()
     profile.enable()
-    design(problem.scheme, problem.plant, args.samples, problem.weights, problem.observer)
+    designed = design(problem.scheme, problem.plant, args.samples, problem.weights, problem.observer)
     profile.disable()
     total = time.perf_counter() - t0
     stats = pstats.Stats(profile)
+    poles, _ = _cumulative(stats, "spectral_riccati", "_poles")
+    vectors, _ = _cumulative(stats, "spectral_riccati", "_eigenvectors")
+    solution, _ = _cumulative(stats, "spectral_riccati", "_solution")
+    spectral, _ = _cumulative(stats, "spectral_riccati", "solve")
     iterate, _ = _cumulative(stats, "structured_riccati", "_iterate")
     low_rank, _ = _cumulative(stats, "structured_riccati", "_low_rank_g")
     dense, _ = _cumulative(stats, "structured_riccati", "dense_doublings")
-    _, solves = _cumulative(stats, "numpy/linalg", "solve")
-    residual, _ = _cumulative(stats, "engine/riccati", "dare_residual")
-    print(f"{args.scheme}, N = {args.samples}: design {total:.2f} s")
-    print(f"  structured doublings {iterate - low_rank:.2f} s, low-rank-G doublings {low_rank - dense:.2f} s, "
-          f"dense doublings {dense:.2f} s ({solves} dense solves in all), residual checks {residual:.2f} s, "
-          f"rest {total - iterate - residual:.2f} s")
+    residual, _ = _cumulative(stats, "engine/dare", "residual")
+    solvers = ", ".join(f"{name}: {sol.solver}" for name, sol in designed.lqr.items())
+    print(f"{args.scheme}, N = {args.samples}: design {total:.2f} s ({solvers})")
+    print(f"  spectral {spectral:.2f} s: poles {poles:.2f} s, eigenvectors {vectors:.2f} s, "
+          f"X and certificate {solution:.2f} s")
+    print(f"  SDA: structured doublings {iterate - low_rank:.2f} s, low-rank-G doublings {low_rank - dense:.2f} s, "
+          f"dense doublings {dense:.2f} s")
+    print(f"  residual checks {residual:.2f} s, rest {total - spectral - iterate - residual:.2f} s")
     return 0
 
 

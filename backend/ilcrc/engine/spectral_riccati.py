@@ -253,16 +253,16 @@ def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np
 
 def _eigenvectors(system: DelayLineSystem, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Columns u, w (n x n complex) of the pencil's eigenvectors, each u of unit norm."""
-    u = np.zeros((system.n, len(poles)), complex)
-    w = np.zeros_like(u)
+    u = np.empty((len(poles), system.n), complex)  # a row per pole while assembling
+    w = np.empty_like(u)
     for chunk in range(0, len(poles), _CHUNK):
-        cols = slice(chunk, chunk + _CHUNK)
-        u[:, cols], w[:, cols] = _eigenvector_chunk(system, poles[cols])
-    scale = 1 / np.linalg.norm(u, axis=0)
-    return u * scale, w * scale
+        rows = slice(chunk, chunk + _CHUNK)
+        u[rows], w[rows] = _eigenvector_rows(system, poles[rows])
+    scale = 1 / np.linalg.norm(u, axis=1, keepdims=True)
+    return (u * scale).T, (w * scale).T
 
 
-def _eigenvector_chunk(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _eigenvector_rows(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     big_n, s = system.taps, len(system.sigma)
     zeta = -np.expm1(big_n * np.log(lam))
     m = system.reduced(lam, zeta)[0]
@@ -275,23 +275,29 @@ def _eigenvector_chunk(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.nda
     u_sig, w_sig = z[:, :s], z[:, s:]
     y = lam[:, None] * (w_sig @ system.g.T) - u_sig @ system.e.T  # (S - lam) u = y on sigma
     v = w_sig @ system.e  # E^T w on sigma
-    u = np.zeros((system.n, len(lam)), complex)
-    w = np.zeros_like(u)
-    taps = np.arange(big_n)
-    powers = np.exp(np.log(lam)[:, None] * np.arange(2 * big_n)[None, :])
-    line = slice(system.start, system.start + big_n)
+    # On the line u = P1 y and w = P2 y + lam P3 E^T w, with the closed forms of `_line_resolvents`.
+    u, w = np.zeros((len(lam), system.n), complex), np.zeros((len(lam), system.n), complex)
+    powers = _powers(lam, 2 * big_n)
+    y_zeta, v_zeta = y / zeta[:, None], lam[:, None] * v / zeta[:, None]
+    taps, line = np.arange(big_n), slice(system.start, system.start + big_n)
     for j in np.flatnonzero(system.on_line):
         h_ab = system.hops(taps, np.array([system.sigma[j] - system.start]))[:, 0]
         h_ba = (-h_ab) % big_n
-        r1 = powers[:, big_n - 1 - h_ab] / zeta[:, None]
-        r2 = powers[:, h_ba] / zeta[:, None]
-        r21 = ((big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]) / zeta[:, None] ** 2
-        u[line] += (r1 * y[:, j:j + 1]).T
-        w[line] += (system.q_line * r21 * y[:, j:j + 1] + lam[:, None] * r2 * v[:, j:j + 1]).T
+        kernel = (big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]
+        u[:, line] += powers[:, big_n - 1 - h_ab] * y_zeta[:, j:j + 1]
+        w[:, line] += system.q_line * kernel * (y_zeta[:, j:j + 1] / zeta[:, None]) + powers[:, h_ba] * v_zeta[:, j:j + 1]
     rest = np.flatnonzero(~system.on_line)
-    u[system.sigma[rest]] = (-y[:, rest] / lam[:, None]).T
-    w[system.sigma[rest]] = (-(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]).T
+    u[:, system.sigma[rest]] = -y[:, rest] / lam[:, None]
+    w[:, system.sigma[rest]] = -(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]
     return u, w
+
+
+def _powers(lam: np.ndarray, count: int, block: int = 64) -> np.ndarray:
+    """lam^e for e = 0 .. count - 1, (len(lam), count): lam^(block i) lam^j, two short tables of exp."""
+    log_lam = np.log(lam)[:, None]
+    low = np.exp(log_lam * np.arange(block))
+    high = np.exp(log_lam * (block * np.arange(-(-count // block))))
+    return (high[:, :, None] * low[:, None, :]).reshape(len(lam), -1)[:, :count]
 
 
 def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray,
