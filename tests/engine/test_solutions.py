@@ -66,5 +66,5 @@ def test_an_unreadable_file_is_solved_again(store: Path) -> None:
     np.testing.assert_array_equal(again.lqr["K"].k, first.lqr["K"].k)
     for path in store.glob("*.npz"):
         with np.load(path) as data:
-            assert set(data.files) == {"x", "solver"}
+            assert set(data.files) == {"x", "solver", "poles"}  # X, who solved it, A - BK's eigenvalues
     assert not list(store.glob("*.tmp"))

@@ -30,7 +30,7 @@ def test_matches_the_sda_and_scipy_on_every_augmented_system(monkeypatch, mode, 
     problems = _large(monkeypatch, spec)
     assert problems
     for a, b, q, r in problems:
-        x, certified = spectral_riccati.solve(a, b, q, r)
+        x, certified, _ = spectral_riccati.solve(a, b, q, r)
         assert x is not None and certified
         assert dare_residual(a, b, q, r, x) <= RESIDUAL_TOL
         k = gain(a, b, r, x)
@@ -50,8 +50,7 @@ def test_its_poles_are_the_closed_loop_eigenvalues(monkeypatch) -> None:
     for a, b, q, r in _large(monkeypatch, spec):
         system = spectral_riccati.DelayLineSystem.of(a, b, q, r)
         assert system is not None and system.taps == 120 and len(system.sigma) <= 10
-        poles = spectral_riccati._poles(system, a)
-        x, _ = spectral_riccati.solve(a, b, q, r)
+        x, _, poles = spectral_riccati.solve(a, b, q, r)
         eigenvalues = np.linalg.eigvals(a - b @ gain(a, b, r, x))
         distance = np.abs(poles[:, None] - eigenvalues[None, :])
         assert np.max(np.min(distance, axis=1)) <= 1e-9
@@ -79,7 +78,7 @@ def test_an_unstable_plant_block_and_a_shift_transposed() -> None:
     b[0, 0] = 1.0
     b[n + 1, 0] = 0.5
     q, r = np.diag(np.r_[np.full(n, 0.3), 1.0, 2.0]), np.eye(1)
-    x, certified = spectral_riccati.solve(a, b, q, r)
+    x, certified, _ = spectral_riccati.solve(a, b, q, r)
     assert x is not None and certified and dare_residual(a, b, q, r, x) <= 1e-12
     x_sda, _ = riccati._sda(a, b, q, r)
     k_sda = gain(a, b, r, 0.5 * (x_sda + x_sda.T))
@@ -99,7 +98,7 @@ def test_what_it_does_not_take_goes_to_the_sda(monkeypatch) -> None:
                 assert sol.solver != "spectral" and sol.residual <= RESIDUAL_TOL
     a, b, q, r = _large(monkeypatch, varying)[0]
     assert spectral_riccati.DelayLineSystem.of(a, b, q, r) is None
-    assert spectral_riccati.solve(np.eye(30) * 0.5, np.ones((30, 1)), np.eye(30), np.eye(1)) == (None, False)
+    assert spectral_riccati.solve(np.eye(30) * 0.5, np.ones((30, 1)), np.eye(30), np.eye(1)) == (None, False, None)
 
 
 def test_a_pair_that_cannot_be_stabilised_is_refused() -> None:
@@ -112,7 +111,7 @@ def test_a_pair_that_cannot_be_stabilised_is_refused() -> None:
     b = np.zeros((n + 1, 1))
     b[n - 1, 0] = 1.0
     q, r = np.eye(n + 1), np.eye(1)
-    x, certified = spectral_riccati.solve(a, b, q, r)
+    x, certified, _ = spectral_riccati.solve(a, b, q, r)
     assert not certified
     assert x is None or not dare_residual(a, b, q, r, x) <= RESIDUAL_TOL
     with pytest.raises(RiccatiError):

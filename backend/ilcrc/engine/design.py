@@ -56,14 +56,21 @@ class Design:
     feedback: np.ndarray = field(repr=False)
     estimator: np.ndarray = field(repr=False)
     lqr: dict[str, LqrSolution] = field(repr=False)
+    closed_loops: tuple[str | None, str | None] = (None, None)
+    """The LQR whose closed loop (A - BK, or its transpose for a dual) `feedback` and `estimator` are: their
+    eigenvalues are then that solution's poles when its solver found them, instead of an O(n^3) eig."""
 
     @cached_property
     def feedback_eigs(self) -> np.ndarray:
-        return np.linalg.eigvals(self.feedback)
+        return self._eigs(self.feedback, self.closed_loops[0])
 
     @cached_property
     def estimator_eigs(self) -> np.ndarray:
-        return np.linalg.eigvals(self.estimator)
+        return self._eigs(self.estimator, self.closed_loops[1])
+
+    def _eigs(self, matrix: np.ndarray, lqr: str | None) -> np.ndarray:
+        poles = None if lqr is None else self.lqr[lqr].poles
+        return np.linalg.eigvals(matrix) if poles is None else poles
 
 
 def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> Design:
@@ -183,7 +190,7 @@ def _ilc_two_models(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, 
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
-        aa - ba @ k, aa - lo @ ca, {"K": fb, "Lo": est},
+        aa - ba @ k, aa - lo @ ca, {"K": fb, "Lo": est}, ("K", "Lo"),
     )
 
 
@@ -206,7 +213,7 @@ def _rc_two_models(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, n
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"K": k, "Lo": lo, "F": f},
-        aa - ba @ k, aa - lo @ cv, {"K": fb, "Lo": est},
+        aa - ba @ k, aa - lo @ cv, {"K": fb, "Lo": est}, ("K", "Lo"),
     )
 
 
@@ -230,7 +237,7 @@ def _rc_one_model(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, np
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"Kr": kr, "K": kp, "Lp": lp},
-        aa - ba @ fb.k, a - lp @ c, {"Ks": fb, "Lp": est},
+        aa - ba @ fb.k, a - lp @ c, {"Ks": fb, "Lp": est}, ("Ks", "Lp"),
     )
 
 
@@ -257,5 +264,5 @@ def _ilc_one_model(scheme: Scheme, plant: Plant, n_samples: int, wt: dict[str, n
     )
     return Design(
         scheme, plant, n_samples, controller, im, {"L_l": ll, "L'_l": llp, "G": g},
-        aa - g @ ca, a, {"G": inj},
+        aa - g @ ca, a, {"G": inj}, ("G", None),
     )

@@ -53,12 +53,14 @@ class RiccatiError(ValueError):
 
 @dataclass(frozen=True)
 class LqrSolution:
-    """Gain k (p x n), DARE solution x (n x n), its relative residual, the solver used."""
+    """Gain k (p x n), DARE solution x (n x n), its relative residual, the solver used, and the closed loop's
+    eigenvalues where the solver found them (`spectral_riccati`; None otherwise)."""
 
     k: np.ndarray
     x: np.ndarray
     residual: float
     solver: str
+    poles: np.ndarray | None = None
 
 
 def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
@@ -75,22 +77,24 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolut
     if known is not None and known["x"].shape == a.shape:
         x, residual = known["x"], _checked(a, b, q, r, known["x"])
         if residual <= RESIDUAL_TOL:  # checked like a fresh answer: it may have come from a file
-            return LqrSolution(k=_gain(a, b, r, x), x=x, residual=residual, solver=str(known["solver"]))
+            poles = known.get("poles")
+            return LqrSolution(k=_gain(a, b, r, x), x=x, residual=residual, solver=str(known["solver"]), poles=poles)
     solution = _solve(a, b, q, r, baseline)
-    solutions.save(name, {"x": solution.x, "solver": np.array(solution.solver)})
+    fields = {"x": solution.x, "solver": np.array(solution.solver)}
+    solutions.save(name, fields if solution.poles is None else fields | {"poles": solution.poles})
     return solution
 
 
 def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, baseline: bool) -> LqrSolution:
-    x, certified, solver, residual = None, False, "scipy", np.inf
+    x, certified, poles, solver, residual = None, False, None, "scipy", np.inf
     for name, attempt in () if baseline else _SOLVERS:
-        x, certified = attempt(a, b, q, r)
+        x, certified, poles = attempt(a, b, q, r)
         residual = _checked(a, b, q, r, x)
         if residual <= RESIDUAL_TOL:
             solver = name
             break
     if not residual <= RESIDUAL_TOL:
-        certified = False
+        certified, poles = False, None
         try:
             x = linalg.solve_discrete_are(a, b, q, r)
         except (np.linalg.LinAlgError, ValueError) as exc:
@@ -104,7 +108,7 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, baseline:
         radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
         if not radius < 1.0:
             raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
-    return LqrSolution(k=k, x=x, residual=residual, solver=solver)
+    return LqrSolution(k=k, x=x, residual=residual, solver=solver, poles=poles)
 
 
 def _checked(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray | None) -> float:
@@ -123,16 +127,24 @@ def _sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np
         )
 
 
-def _structured(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
+Attempt = tuple[np.ndarray | None, bool, np.ndarray | None]
+"""(X or None, certified, closed-loop poles or None) from one solver."""
+
+
+def _structured(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt:
     if not structured_riccati.worth_trying(a):
-        return None, False
-    return structured_riccati.structured_sda(a, b, q, r)
+        return None, False, None
+    return *structured_riccati.structured_sda(a, b, q, r), None
 
 
-_SOLVERS: tuple[tuple[str, Callable[..., tuple[np.ndarray | None, bool]]], ...] = (
+def _dense(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt:
+    return *_sda(a, b, q, r), None
+
+
+_SOLVERS: tuple[tuple[str, Callable[..., Attempt]], ...] = (
     ("spectral", spectral_riccati.solve),
     ("sda-structured", _structured),
-    ("sda", _sda),
+    ("sda", _dense),
 )
-"""Tried in turn until one's answer has a residual within RESIDUAL_TOL; each returns (X or None, certified)
-and the first two return None at once for a system without their structure."""
+"""Tried in turn until one's answer has a residual within RESIDUAL_TOL; the first two return None at once
+for a system without their structure."""

@@ -166,20 +166,23 @@ class DelayLineSystem:
         return trace - 2 * self.taps * lam ** (self.taps - 1) / zeta + (self.n - self.taps) / lam
 
 
-def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
-    """(X, certified) of the DARE, or (None, False) when A is not a delay-line system or a step fails."""
+def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool, np.ndarray | None]:
+    """(X, certified, poles) of the DARE, the poles being A - BK's eigenvalues; (None, False, None) when A is
+    not a delay-line system or a step fails."""
     system = DelayLineSystem.of(a, b, q, r)
+    failed = None, False, None
     if system is None:
-        return None, False
+        return failed
     with np.errstate(all="ignore"):
         try:
             poles = _poles(system, a)
             if poles is None:
-                return None, False
+                return failed
             u, w = _eigenvectors(system, poles)
-            return _solution(a, b, r, poles, u, w)
+            x, certified = _solution(a, b, r, poles, u, w)
         except (np.linalg.LinAlgError, ValueError):
-            return None, False
+            return failed
+    return (x, certified, poles) if x is not None else failed
 
 
 def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
