@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy import linalg
 
-from ilcrc.engine import design_axes, riccati, solutions, spectral_riccati
+from ilcrc.engine import EngineError, design_axes, riccati, solutions, spectral_riccati
 from ilcrc.engine.dare import gain
 from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr
 
@@ -129,3 +131,37 @@ def test_designs_through_it_equal_the_sda_designs_to_the_digits_reported(monkeyp
         assert spectral.lqr[name].solver == "spectral" and sda.lqr[name].solver != "spectral"
         k, k_sda = spectral.gains[name], sda.gains[name]
         assert np.linalg.norm(k - k_sda) <= 1e-9 * np.linalg.norm(k_sda)
+
+
+@st.composite
+def _plants(draw: st.DrawFn) -> dict:
+    order = draw(st.integers(1, 3))
+    poles = [draw(st.floats(-1.3, 1.3)) for _ in range(order)]  # some outside the unit circle
+    num = [draw(st.floats(0.05, 2.0))] + [draw(st.floats(-0.95, 0.95)) for _ in range(draw(st.integers(0, order - 1)))]
+    return {"num": num, "den": np.poly(poles).tolist(), "dt": 0.01}
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(plant=_plants(), structure=st.sampled_from(STRUCTURES), q1=st.floats(1e-3, 1e3), q2=st.floats(1e-3, 1e3),
+       r=st.floats(1e-3, 1e3), n=st.integers(16, 40))
+def test_random_plants_and_weights_an_answer_is_right_or_none(plant, structure, q1, q2, r, n) -> None:
+    mode, models, error_path = structure
+    reference = np.sin(np.pi * np.arange(n) / n) ** 2
+    spec = {"scheme": {"mode": mode, "models": models, "error_path": error_path}, "plant": plant,
+            "reference": reference.tolist(), "weights": {"q1": q1, "q2": q2, "r": r}}
+    try:
+        problems = riccati_problems(pytest.MonkeyPatch(), spec)
+    except EngineError:
+        return  # not designable (e.g. a plant zero on z^N = 1): the SDA and scipy refused it too
+    for a, b, q, r_ in problems:
+        x, certified, poles = spectral_riccati.solve(a, b, q, r_)
+        if x is None or not dare_residual(a, b, q, r_, x) <= RESIDUAL_TOL:
+            continue  # dlqr goes on to the SDA
+        k = gain(a, b, r_, x)
+        if certified:
+            assert np.max(np.abs(np.linalg.eigvals(a - b @ k))) < 1.0
+            assert np.max(np.abs(poles)) < 1.0
+        x_sda, _ = riccati._sda(a, b, q, r_)
+        if x_sda is not None and dare_residual(a, b, q, r_, 0.5 * (x_sda + x_sda.T)) <= 1e-12:
+            k_sda = gain(a, b, r_, 0.5 * (x_sda + x_sda.T))
+            assert np.linalg.norm(k - k_sda) <= 1e-6 * max(1.0, np.linalg.norm(k_sda))

@@ -41,7 +41,7 @@ _NEWTON_STEPS = 60
 _ROOT_TOL = 1e-12
 """Newton stops after a step below this, relative to |zeta| (the bulk) or to max(1, |lam|): its error is then
 of the order of the step squared, under the rounding of chi."""
-_ROUNDING_TOL = 1e-6
+_ROUNDING_TOL = 1e-4
 """A root whose Newton steps stall above _ROOT_TOL (two close roots, where chi's rounding limits the
 accuracy) is kept if its last step is below this; the DARE residual then decides."""
 _REAL_TOL = 1e-10
@@ -162,8 +162,18 @@ class DelayLineSystem:
     def log_derivative(self, lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
         """chi'(lam) / chi(lam)."""
         m, dm = self.reduced(lam, zeta, derivative=True)
-        trace = np.trace(np.linalg.solve(m, dm), axis1=1, axis2=2)
+        try:
+            trace = np.trace(np.linalg.solve(m, dm), axis1=1, axis2=2)
+        except np.linalg.LinAlgError:  # some lam is a root to the last digit: an infinite slope, a zero step
+            trace = np.array([_trace_of_solve(one, slope) for one, slope in zip(m, dm)])
         return trace - 2 * self.taps * lam ** (self.taps - 1) / zeta + (self.n - self.taps) / lam
+
+
+def _trace_of_solve(m: np.ndarray, dm: np.ndarray) -> complex:
+    try:
+        return complex(np.trace(np.linalg.solve(m, dm)))
+    except np.linalg.LinAlgError:
+        return complex(np.inf)
 
 
 def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool, np.ndarray | None]:
@@ -321,11 +331,12 @@ def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u:
     x = linalg.lu_solve(lu, w_real.T).T
     x = 0.5 * (x + x.T)
     # Certificate: the poles are A - BK's eigenvalues to within cond(U) times their eigenvector residual.
-    # Bauer-Fike: each eigenvalue of A - BK lies within ||U^-1||_1 ||F||_1 of a pole, F = (A - BK) U - U diag(poles)
-    # (U complex; the real basis has the same inverse norm up to the factor 1 of its 2 x 2 blocks). dgecon
-    # estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers the estimate.
+    # Certificate: with F = (A - BK) U - U diag(poles), A - BK is similar to diag(poles) + U^-1 F, whose
+    # eigenvalues lie in the union of Gershgorin discs about the poles with radii ||U^-1 f_j||_1 <=
+    # ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks' factor 1).
+    # dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers the estimate.
     misfit = sparse.csr_matrix(a) @ u - b @ (gain(a, b, r, x) @ u) - u * poles
     u_norm = float(np.abs(u_real).sum(axis=0).max())
     rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
-    bound = 10 * float(np.abs(misfit).sum(axis=0).max()) / (rcond * u_norm) if rcond > 0 else np.inf
-    return x, bool(np.max(np.abs(poles)) + bound < 1.0)
+    radii = 10 * np.abs(misfit).sum(axis=0) / (rcond * u_norm) if rcond > 0 else np.inf
+    return x, bool(np.all(np.abs(poles) + radii < 1.0))
