@@ -184,7 +184,7 @@ function showInViewer(run, k) {
 
 function renderAnalysis(run) {
   if (!analyses.has(run.id)) analyses.set(run.id, api.design(run.spec));
-  parts.analysis.replaceChildren(el("p.loading", {}, "Designing and analysing the controller (a few seconds at N = 200, up to a minute at N = 2000)…"));
+  parts.analysis.replaceChildren(el("p.loading", {}, "Designing and analysing the controller (a second at N = 200, about half a minute at N = 2000)…"));
   analyses.get(run.id).then((report) => {
     if (run === shownRun) drawAnalysis(report);
   }, (err) => {
