@@ -221,13 +221,13 @@ def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
     step = np.ones(big_n, complex)
     active, squared = np.ones(big_n, bool), np.ones(big_n, bool)
     for _ in range(_NEWTON_STEPS):
-        z = zeta[active]
+        z, previous = zeta[active], np.abs(step)
         lam = roots[active] * np.exp(np.log1p(-z) / big_n)
         slope = system.log_derivative(lam, z) * (-lam / (big_n * (1 - z)))  # d log chi / d zeta
         new = np.where(squared[active], np.sqrt(z * z - 2 * z / slope), z - 1 / slope)
         step[active], zeta[active] = z - new, new
         squared &= ~(np.abs(step) <= 1e-2 * np.abs(zeta))
-        active &= ~(np.abs(step) <= _ROOT_TOL * np.abs(zeta))
+        active &= ~_converged(np.abs(step), previous, np.abs(zeta))
         if not active.any():
             break
     if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(zeta)) and np.all(np.abs(1 - zeta) < 1)):
@@ -235,6 +235,11 @@ def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
     bulk = roots * np.exp(np.log1p(-zeta) / big_n)
     rest = _other_poles(system, a, bulk)
     return None if rest is None else np.r_[bulk, rest]
+
+
+def _converged(step: np.ndarray, previous: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Below _ROOT_TOL, or below _ROUNDING_TOL and no longer shrinking (chi's rounding reached)."""
+    return (step <= _ROOT_TOL * size) | ((step <= _ROUNDING_TOL * size) & (step > 0.5 * previous))
 
 
 def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np.ndarray | None:
@@ -255,9 +260,10 @@ def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np
         np.fill_diagonal(others, np.inf)
         deflated = (np.sum(1 / (z[:, None] - known[None, :]), axis=1) + np.sum(1 / others, axis=1)
                     + np.sum(1 / (z[:, None] - 1 / np.conj(z)[None, :]), axis=1))
+        previous = np.abs(step)
         step = 1 / (system.log_derivative(z, -np.expm1(system.taps * np.log(z))) - deflated)
         z = z - step
-        if not np.all(np.isfinite(z)) or np.all(np.abs(step) <= _ROOT_TOL * np.abs(z)):
+        if not np.all(np.isfinite(z)) or np.all(_converged(np.abs(step), previous, np.abs(z))):
             break
     if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(z)) and np.all(np.abs(z) < 1)):
         return None
