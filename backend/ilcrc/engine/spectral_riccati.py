@@ -35,6 +35,7 @@ from .dare import gain
 __all__ = ["solve", "DelayLineSystem"]
 
 _MIN_TAPS = 16
+"""Shorter cyclic blocks are left to the SDA (too small for the structure to pay)."""
 _MAX_COUPLED = 64
 """Most coupled states (|sigma|): M(lam) is 2|sigma| square, and n - N poles are found by Aberth's method."""
 _NEWTON_STEPS = 60
