@@ -105,34 +105,37 @@ class DelayLineSystem:
         values, slopes = self._line_resolvents(lam, zeta)
         lam3 = lam[:, None, None]
         inverse = 1 / lam3
-        phi = self._phi(values, (-inverse, -inverse, 1.0), lam3)
-        m = np.eye(phi.shape[-1]) - phi
+        s = len(self.sigma)
+        left, right = self._columns(values, (-inverse, -inverse, 1.0))
+        m = np.empty((len(lam), 2 * s, 2 * s), complex)
+        m[:, :, :s], m[:, :, s:] = -left, -lam3 * right
+        m[:, np.arange(2 * s), np.arange(2 * s)] += 1.0
         if not derivative:
             return (m,)
-        dphi = self._phi(slopes, (inverse**2, inverse**2, 0.0), lam3)
-        s = len(self.sigma)
-        dphi[:, :, s:] += phi[:, :, s:] * inverse  # the product rule on lam (...)
-        return m, -dphi
+        d_left, d_right = self._columns(slopes, (inverse**2, inverse**2, 0.0))
+        dm = np.empty_like(m)
+        dm[:, :, :s], dm[:, :, s:] = -d_left, -(lam3 * d_right + right)  # the product rule on lam (...)
+        return m, dm
 
-    def _phi(self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...], lam3: np.ndarray) -> np.ndarray:
-        """Phi from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
+    def _columns(self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """Phi's two block columns without the factor lam of the second, [-P1 E; -P2 E] and [P1 G; P2 G + P3 E^T],
+        from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
         s = len(self.sigma)
         on, off = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
         q_off = self.q_rest[np.ix_(off, off)]
+        count = len(line[0])
 
         def times(which: int, y: np.ndarray) -> np.ndarray:  # P_which @ y
-            out = np.empty((len(lam3), s, y.shape[1]), complex)
+            out = np.empty((count, s, y.shape[1]), complex)
             out[:, on] = line[which] @ y[on]
             out[:, off] = rest[which] * (q_off @ y[off] if which == 1 else y[off])
             return out
 
         e, g = self.e, self.g
-        phi = np.empty((len(lam3), 2 * s, 2 * s), complex)
-        phi[:, :s, :s] = -times(0, e)
-        phi[:, :s, s:] = lam3 * times(0, g)
-        phi[:, s:, :s] = -times(1, e)
-        phi[:, s:, s:] = lam3 * (times(1, g) + times(2, e.T))
-        return phi
+        left, right = np.empty((count, 2 * s, s), complex), np.empty((count, 2 * s, s), complex)
+        left[:, :s], left[:, s:] = -times(0, e), -times(1, e)
+        right[:, :s], right[:, s:] = times(0, g), times(1, g) + times(2, e.T)
+        return left, right
 
     def _line_resolvents(self, lam: np.ndarray, zeta: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
         """(P1, P2, P3) on the line's coupled taps and their derivatives in lam. With h = h(a, b), h' = h(b, a):
