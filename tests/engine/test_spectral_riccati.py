@@ -165,3 +165,16 @@ def test_random_plants_and_weights_an_answer_is_right_or_none(plant, structure, 
         if x_sda is not None and dare_residual(a, b, q, r_, 0.5 * (x_sda + x_sda.T)) <= 1e-12:
             k_sda = gain(a, b, r_, 0.5 * (x_sda + x_sda.T))
             assert np.linalg.norm(k - k_sda) <= 1e-6 * max(1.0, np.linalg.norm(k_sda))
+
+
+@pytest.mark.parametrize("mode,models,error_path", STRUCTURES)
+def test_the_newton_step_brings_the_residual_to_rounding(monkeypatch, mode, models, error_path) -> None:
+    spec = {"scheme": {"mode": mode, "models": models, "error_path": error_path}, "samples": 100, "axes": {"x": {}}}
+    problems = _large(monkeypatch, spec)
+    monkeypatch.setattr(spectral_riccati, "_REFINE_ABOVE", 0.0)  # refine every answer
+    for a, b, q, r in problems:
+        x, certified, _ = spectral_riccati.solve(a, b, q, r)
+        assert x is not None and certified and dare_residual(a, b, q, r, x) <= 1e-14
+        x_sda, _ = riccati._sda(a, b, q, r)
+        k_sda = gain(a, b, r, 0.5 * (x_sda + x_sda.T))
+        assert np.linalg.norm(gain(a, b, r, x) - k_sda) <= 1e-10 * np.linalg.norm(k_sda)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, sparse
 
-from .dare import gain
+from .dare import gain, residual
 
 __all__ = ["solve", "DelayLineSystem"]
 
@@ -47,6 +47,11 @@ _ROUNDING_TOL = 1e-4
 accuracy) is kept if its last step is below this; the DARE residual then decides."""
 _REAL_TOL = 1e-10
 """A pole whose imaginary part is below this (relative) is taken as real."""
+_REFINE_ABOVE = 1e-11
+_REFINE_STATES = 1200
+"""An answer whose residual is above _REFINE_ABOVE (a tenth of the tolerance: high weight ratios, poles in a
+tight pair) gets one Newton step in the eigenvector basis, O(n^3) in complex arithmetic: up to about 1 s at
+_REFINE_STATES states, where a fallback to the SDA would cost far more."""
 _CHUNK = 256
 """Poles whose eigenvectors are assembled at once (bounds memory to _CHUNK x 2N complex numbers)."""
 
@@ -193,7 +198,7 @@ def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[n
             if poles is None:
                 return failed
             u, w = _eigenvectors(system, poles)
-            x, certified = _solution(a, b, r, poles, u, w)
+            x, certified = _solution(a, b, q, r, poles, u, w)
         except (np.linalg.LinAlgError, ValueError):
             return failed
     return (x, certified, poles) if x is not None else failed
@@ -249,7 +254,8 @@ def _converged(step: np.ndarray, previous: np.ndarray, size: np.ndarray) -> np.n
 def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np.ndarray | None:
     """The n - N stable poles off the bulk, all at once by the Aberth-Ehrlich iteration: Newton on chi with
     the known roots (the bulk and its reflection 1 / conj(bulk)), the other iterates and every iterate's
-    reflection deflated. Started from the poles of A's off-line block, reflected into the unit disc."""
+    reflection deflated. Started from the poles of A's off-line block, reflected into the unit disc, and kept
+    there (an iterate that leaves it is replaced by its reflection)."""
     need = system.n - system.taps
     if need == 0:
         return np.zeros(0, complex)
@@ -267,6 +273,7 @@ def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np
         previous = np.abs(step)
         step = 1 / (system.log_derivative(z, -np.expm1(system.taps * np.log(z))) - deflated)
         z = z - step
+        z = np.where(np.abs(z) > 1, 1 / np.conj(z), z)  # a root's reflection is a root: stay in the disc
         if not np.all(np.isfinite(z)) or np.all(_converged(np.abs(step), previous, np.abs(z))):
             break
     if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(z)) and np.all(np.abs(z) < 1)):
@@ -323,9 +330,10 @@ def _powers(lam: np.ndarray, count: int, block: int = 64) -> np.ndarray:
     return (high[:, :, None] * low[:, None, :]).reshape(len(lam), -1)[:, :count]
 
 
-def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray,
+def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray,
               w: np.ndarray) -> tuple[np.ndarray | None, bool]:
-    """X = W U^-1 in a real basis of the subspace, and whether A - B K is certified Schur."""
+    """X = W U^-1 in a real basis of the subspace (refined where it misses the tolerance), and whether
+    A - B K is certified Schur."""
     upper = poles.imag > _REAL_TOL * np.abs(poles)
     real = np.abs(poles.imag) <= _REAL_TOL * np.abs(poles)
     if np.count_nonzero(upper) != np.count_nonzero(poles.imag < -_REAL_TOL * np.abs(poles)):
@@ -340,7 +348,8 @@ def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u:
     lu = linalg.lu_factor(u_real.T)
     x = linalg.lu_solve(lu, w_real.T).T
     x = 0.5 * (x + x.T)
-    # Certificate: the poles are A - BK's eigenvalues to within cond(U) times their eigenvector residual.
+    if a.shape[0] <= _REFINE_STATES and residual(a, b, q, r, x) > _REFINE_ABOVE:
+        x = _refined(a, b, q, r, x, poles, u)
     # Certificate: with F = (A - BK) U - U diag(poles), A - BK is similar to diag(poles) + U^-1 F, whose
     # eigenvalues lie in the union of Gershgorin discs about the poles with radii ||U^-1 f_j||_1 <=
     # ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks' factor 1).
@@ -350,3 +359,17 @@ def _solution(a: np.ndarray, b: np.ndarray, r: np.ndarray, poles: np.ndarray, u:
     rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
     radii = 10 * np.abs(misfit).sum(axis=0) / (rcond * u_norm) if rcond > 0 else np.inf
     return x, bool(np.all(np.abs(poles) + radii < 1.0))
+
+
+def _refined(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray, poles: np.ndarray,
+             u: np.ndarray) -> np.ndarray:
+    """One Newton (Kleinman) step X + D, D - Ac^T D Ac = Res(X), Ac = A - BK, solved in Ac's eigenvector basis
+    U (D = U^-T Y U^-1, Y_ij = (U^T Res U)_ij / (1 - lam_i lam_j)); kept if it lowers the residual."""
+    op = sparse.csr_matrix(a)
+    x_a = (op.T @ x).T
+    defect = op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x
+    y = (u.T @ defect @ u) / (1 - poles[:, None] * poles[None, :])
+    factors = linalg.lu_factor(u.T)
+    step = linalg.lu_solve(factors, linalg.lu_solve(factors, y).T).T.real
+    better = x + 0.5 * (step + step.T)
+    return better if residual(a, b, q, r, better) < residual(a, b, q, r, x) else x
