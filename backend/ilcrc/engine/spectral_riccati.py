@@ -48,9 +48,9 @@ accuracy) is kept if its last step is below this; the DARE residual then decides
 _REAL_TOL = 1e-10
 """A pole whose imaginary part is below this (relative) is taken as real."""
 _REFINE_ABOVE = 1e-11
-_REFINE_STATES = 1200
+_REFINE_STATES = 600
 """An answer whose residual is above _REFINE_ABOVE (a tenth of the tolerance: high weight ratios, poles in a
-tight pair) gets one Newton step in the eigenvector basis, O(n^3) in complex arithmetic: up to about 1 s at
+tight pair) gets one Newton step in the eigenvector basis, O(n^3) in complex arithmetic: up to about 0.2 s at
 _REFINE_STATES states, where a fallback to the SDA would cost far more."""
 _CHUNK = 256
 """Poles whose eigenvectors are assembled at once (bounds memory to _CHUNK x 2N complex numbers)."""
