@@ -17,10 +17,11 @@ so the pencil reduces to a 2|Sigma| x 2|Sigma| matrix M(lam), singular exactly a
 The poles: one near each N-th root of unity w_k (Newton in zeta on the branch lam = w_k (1 - zeta)^(1/N),
 which keeps zeta exact where lam^N - 1 would cancel), and n - N more, found together by the Aberth-Ehrlich
 iteration from the poles of A's off-line block. Each eigenvector follows from a null vector of M(lam) in
-O(N), so everything but the one dense solve for X is O(N^2). The caller checks the DARE residual as for any
-solver; `solve` also certifies the closed loop Schur from the poles, the eigenvectors' residual and their
-condition (Bauer-Fike). What does not have this structure (a MIMO plant's several lines, weights that vary
-along the line) returns None and goes to the SDA.
+O(N), so everything but the one dense solve for X is O(N^2). An answer near the tolerance gets one Newton
+step in the closed loop's eigenvector basis. The caller checks the DARE residual as for any solver; `solve`
+also certifies the closed loop Schur from the poles, the eigenvectors' residual and their condition
+(Gershgorin discs). What does not have this structure (a MIMO plant's several lines, weights that vary along
+the line) returns None and goes to the SDA.
 """
 
 from __future__ import annotations
@@ -40,10 +41,10 @@ _MAX_COUPLED = 64
 """Most coupled states (|sigma|): M(lam) is 2|sigma| square, and n - N poles are found by Aberth's method."""
 _NEWTON_STEPS = 60
 _ROOT_TOL = 1e-12
-"""Newton stops after a step below this, relative to |zeta| (the bulk) or to max(1, |lam|): its error is then
-of the order of the step squared, under the rounding of chi."""
+"""Newton stops after a step below this, relative to |zeta| (the bulk) or to |lam| (the rest): its error is
+then of the order of the step squared, under the rounding of chi."""
 _ROUNDING_TOL = 1e-4
-"""A root whose Newton steps stall above _ROOT_TOL (two close roots, where chi's rounding limits the
+"""A root whose Newton steps stop shrinking above _ROOT_TOL (two close roots, where chi's rounding limits the
 accuracy) is kept if its last step is below this; the DARE residual then decides."""
 _REAL_TOL = 1e-10
 """A pole whose imaginary part is below this (relative) is taken as real."""
