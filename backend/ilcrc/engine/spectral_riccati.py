@@ -48,11 +48,12 @@ _ROUNDING_TOL = 1e-4
 accuracy) is kept if its last step is below this; the DARE residual then decides."""
 _REAL_TOL = 1e-10
 """A pole whose imaginary part is below this (relative) is taken as real."""
-_REFINE_ABOVE = 1e-11
+_REFINE_ABOVE = 1e-12
 _REFINE_STATES = 600
-"""An answer whose residual is above _REFINE_ABOVE (a tenth of the tolerance: high weight ratios, poles in a
-tight pair) gets one Newton step in the eigenvector basis, O(n^3) in complex arithmetic: up to about 0.2 s at
-_REFINE_STATES states, where a fallback to the SDA would cost far more."""
+"""An answer whose residual is above _REFINE_ABOVE (high weight ratios, a tight pair of poles: the slow 3.2
+estimators, whose gains are otherwise up to 8e-9 from the SDA's) gets one Newton step in the eigenvector
+basis, O(n^3) in complex arithmetic: up to about 0.2 s at _REFINE_STATES states, where a fallback to the
+SDA would cost far more."""
 _CHUNK = 256
 """Poles whose eigenvectors are assembled at once (bounds memory to _CHUNK x 2N complex numbers)."""
 
