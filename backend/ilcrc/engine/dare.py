@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-__all__ = ["gain", "residual"]
+__all__ = ["defect", "gain", "residual"]
 
 
 def gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -17,10 +17,14 @@ def gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarr
     return np.linalg.solve(r + bx @ b, bx @ a)
 
 
-def residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
-    """||res||_F / max(1, ||X||_F). A^T X A is formed with A sparse when it is (the augmented systems):
-    O(n nnz(A)) instead of 4 n^3."""
+def defect(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q - X, with A^T X A formed with A sparse when it is (the
+    augmented systems): O(n nnz(A)) instead of 4 n^3."""
     op = sparse.csr_matrix(a) if np.count_nonzero(a) <= 0.1 * a.size else a
     x_a = (op.T @ x.T).T
-    res = op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x
-    return float(np.linalg.norm(res) / max(1.0, np.linalg.norm(x)))
+    return op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x
+
+
+def residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
+    """||defect||_F / max(1, ||X||_F)."""
+    return float(np.linalg.norm(defect(a, b, q, r, x)) / max(1.0, np.linalg.norm(x)))

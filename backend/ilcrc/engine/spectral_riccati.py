@@ -27,11 +27,12 @@ the line) returns None and goes to the SDA.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import linalg, sparse
 
-from .dare import gain, residual
+from .dare import defect, gain, residual
 
 __all__ = ["solve", "DelayLineSystem"]
 
@@ -104,6 +105,14 @@ class DelayLineSystem:
         """h(a, b): k with S^k e_b = e_a, for line positions a (rows) and b (columns)."""
         return (self.step * (to[:, None] - origin[None, :])) % self.taps
 
+    @cached_property
+    def _parts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(positions in sigma on the line, off it, Q off the line, h(a, b) between the coupled taps): fixed
+        for the system, read by every evaluation of M."""
+        on, off = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
+        pos = self.sigma[on] - self.start
+        return on, off, self.q_rest[np.ix_(off, off)], self.hops(pos, pos)
+
     def reduced(self, lam: np.ndarray, zeta: np.ndarray, derivative: bool = False) -> tuple[np.ndarray, ...]:
         """M(lam) = I - Phi(lam) (and dM/dlam) for a vector of lam with zeta = 1 - lam^N, each
         (len(lam), 2s, 2s): with P1 = (S - lam)^-1, P2 = (I - lam S^T)^-1 Q (S - lam)^-1 and
@@ -128,8 +137,7 @@ class DelayLineSystem:
         """Phi's two block columns without the factor lam of the second, [-P1 E; -P2 E] and [P1 G; P2 G + P3 E^T],
         from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
         s = len(self.sigma)
-        on, off = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
-        q_off = self.q_rest[np.ix_(off, off)]
+        on, off, q_off, _ = self._parts
         count = len(line[0])
 
         def times(which: int, y: np.ndarray) -> np.ndarray:  # P_which @ y
@@ -149,8 +157,7 @@ class DelayLineSystem:
         P1 = lam^(N-1-h) / zeta, P3 = lam^h' / zeta, P2 = q ((N - h') lam^(N-1+h') + h' lam^(h'-1)) / zeta^2
         (the sum over the line of the two closed forms)."""
         big_n = self.taps
-        pos = self.sigma[self.on_line] - self.start
-        h_ab = self.hops(pos, pos)
+        h_ab = self._parts[3]
         h_ba = h_ab.T
         lam3, zeta3 = lam[:, None, None], zeta[:, None, None]
         log_lam = np.log(lam3)
@@ -350,8 +357,10 @@ def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles:
     lu = linalg.lu_factor(u_real.T)
     x = linalg.lu_solve(lu, w_real.T).T
     x = 0.5 * (x + x.T)
-    if a.shape[0] <= _REFINE_STATES and residual(a, b, q, r, x) > _REFINE_ABOVE:
-        x = _refined(a, b, q, r, x, poles, u)
+    if a.shape[0] <= _REFINE_STATES:
+        before = residual(a, b, q, r, x)
+        if before > _REFINE_ABOVE:
+            x = _refined(a, b, q, r, x, before, poles, u)
     # Certificate: with F = (A - BK) U - U diag(poles), A - BK is similar to diag(poles) + U^-1 F, whose
     # eigenvalues lie in the union of Gershgorin discs about the poles with radii ||U^-1 f_j||_1 <=
     # ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks' factor 1).
@@ -363,15 +372,12 @@ def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles:
     return x, bool(np.all(np.abs(poles) + radii < 1.0))
 
 
-def _refined(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray, poles: np.ndarray,
-             u: np.ndarray) -> np.ndarray:
-    """One Newton (Kleinman) step X + D, D - Ac^T D Ac = Res(X), Ac = A - BK, solved in Ac's eigenvector basis
-    U (D = U^-T Y U^-1, Y_ij = (U^T Res U)_ij / (1 - lam_i lam_j)); kept if it lowers the residual."""
-    op = sparse.csr_matrix(a)
-    x_a = (op.T @ x).T
-    defect = op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x
-    y = (u.T @ defect @ u) / (1 - poles[:, None] * poles[None, :])
+def _refined(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray, before: float,
+             poles: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """One Newton (Kleinman) step X + D, D - Ac^T D Ac = defect(X), Ac = A - BK, solved in Ac's eigenvector basis
+    U (D = U^-T Y U^-1, Y_ij = (U^T defect U)_ij / (1 - lam_i lam_j)); kept if it lowers the residual `before`."""
+    y = (u.T @ defect(a, b, q, r, x) @ u) / (1 - poles[:, None] * poles[None, :])
     factors = linalg.lu_factor(u.T)
     step = linalg.lu_solve(factors, linalg.lu_solve(factors, y).T).T.real
     better = x + 0.5 * (step + step.T)
-    return better if residual(a, b, q, r, better) < residual(a, b, q, r, x) else x
+    return better if residual(a, b, q, r, better) < before else x
