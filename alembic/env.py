@@ -7,8 +7,9 @@ The connection is the app's when the service upgrades itself on start; from the 
 from __future__ import annotations
 
 from alembic import context
+from sqlalchemy import Connection
 
-from ilcrc.service.db import make_engine
+from ilcrc.service.db import make_engine, migration_connection
 from ilcrc.service.models import Base
 from ilcrc.service.settings import default_database_url
 
@@ -16,7 +17,7 @@ config = context.config
 target_metadata = Base.metadata
 
 
-def _configure(connection) -> None:  # type: ignore[no-untyped-def]
+def _configure(connection: Connection) -> None:
     context.configure(connection=connection, target_metadata=target_metadata, render_as_batch=True)
     with context.begin_transaction():
         context.run_migrations()
@@ -29,7 +30,7 @@ def run_online() -> None:
         return
     url = context.get_x_argument(as_dictionary=True).get("url") or default_database_url()
     engine = make_engine(url)
-    with engine.connect() as connection:
+    with engine.connect() as connection, migration_connection(connection):
         _configure(connection)
     engine.dispose()
 

@@ -56,6 +56,7 @@ class Run(Base):
     """A submitted run: the spec as validated, its status, times and summary."""
 
     __tablename__ = "runs"
+    __table_args__ = {"sqlite_autoincrement": True}  # an id is never handed out twice, even after a delete
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200), default="")
