@@ -1,4 +1,9 @@
-"""Request-size limit (ASGI middleware): bodies over `max_bytes` get 413 before any parsing."""
+"""Request-body guard (ASGI middleware): a size limit and strict JSON, checked before any route runs.
+
+The whole body is read here first (it is at most `max_bytes`), so a body over the limit gets 413 however
+it is sent (declared length or chunked), and a JSON body with NaN or Infinity, which Python's parser
+accepts but JSON does not have, gets 422 naming the body, before a handler could echo it back.
+"""
 
 from __future__ import annotations
 
@@ -7,15 +12,15 @@ from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-__all__ = ["BodySizeLimit"]
+__all__ = ["BodyGuard"]
 
 
-class _TooLarge(Exception):
-    pass
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
 
 
-class BodySizeLimit:
-    """Reject a declared Content-Length over the limit at once, and a streamed body once it passes it."""
+class BodyGuard:
+    """413 for a body over `max_bytes`; 422 for a JSON body that is not strict JSON."""
 
     def __init__(self, app: ASGIApp, *, max_bytes: int) -> None:
         self.app = app
@@ -25,34 +30,60 @@ class BodySizeLimit:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        declared = dict(scope["headers"]).get(b"content-length")
+        headers = dict(scope["headers"])
+        declared = headers.get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            await self._reject(send)
+            await _reply(send, 413, f"request body larger than {self.max_bytes} bytes")
             return
+        chunks: list[bytes] = []
         seen = 0
-        started = False
-
-        async def limited_receive() -> Message:
-            nonlocal seen
+        while True:
             message = await receive()
-            seen += len(message.get("body", b""))
+            if message["type"] == "http.disconnect":
+                return
+            chunk = message.get("body", b"")
+            seen += len(chunk)
             if seen > self.max_bytes:
-                raise _TooLarge
-            return message
+                await _reply(send, 413, f"request body larger than {self.max_bytes} bytes")
+                return
+            chunks.append(chunk)
+            if not message.get("more_body", False):
+                break
+        body = b"".join(chunks)
+        problem = _not_strict_json(body) if b"json" in headers.get(b"content-type", b"") else None
+        if problem is not None:
+            await _reply(send, 422, [{"loc": ["body"], "msg": problem, "type": "json_invalid"}])
+            return
+        await self.app(scope, _replay(body, receive), send)
 
-        async def tracking_send(message: Message) -> None:
-            nonlocal started
-            started = started or message["type"] == "http.response.start"
-            await send(message)
 
-        try:
-            await self.app(scope, limited_receive, tracking_send)
-        except _TooLarge:
-            if not started:
-                await self._reject(send)
+def _not_strict_json(body: bytes) -> str | None:
+    """Why `body` is JSON that strict JSON refuses (NaN, Infinity), or None (malformed JSON is left to
+    FastAPI, which reports where it breaks)."""
+    try:
+        json.loads(body, parse_constant=_refuse_constant)
+    except ValueError as exc:
+        if "is not a JSON number" in str(exc):
+            return f"{exc}: numbers must be finite"
+    return None
 
-    async def _reject(self, send: Send) -> None:
-        body = json.dumps({"detail": f"request body larger than {self.max_bytes} bytes"}).encode()
-        headers: list[Any] = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
-        await send({"type": "http.response.start", "status": 413, "headers": headers})
-        await send({"type": "http.response.body", "body": body})
+
+def _replay(body: bytes, receive: Receive) -> Receive:
+    """A `receive` that hands the app the body already read, then waits for the client's disconnect."""
+    sent = False
+
+    async def replay() -> Message:
+        nonlocal sent
+        if not sent:
+            sent = True
+            return {"type": "http.request", "body": body, "more_body": False}
+        return await receive()
+
+    return replay
+
+
+async def _reply(send: Send, status: int, detail: Any) -> None:
+    body = json.dumps({"detail": detail}).encode()
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    await send({"type": "http.response.start", "status": status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Query, Response
 from fastapi.responses import JSONResponse
 
 from .. import repository as repo
-from ..deps import JobsDep, SessionDep
+from ..deps import JobsDep, RunId, SessionDep, TrialNumber
 from .runs import public
 
 __all__ = ["router"]
@@ -19,20 +19,20 @@ router = APIRouter(prefix="/runs", tags=["runs"])
 
 
 @router.get("/{run_id}/metrics")
-def read_metrics(run_id: int, session: SessionDep) -> dict[str, Any]:
+def read_metrics(run_id: RunId, session: SessionDep) -> dict[str, Any]:
     """Per-trial MSE, effort and peak |e|, overall and per axis (MSE per channel too)."""
     return repo.read_metrics(session, run=repo.get_run(session, run_id=run_id))
 
 
 @router.get("/{run_id}/trials/{k}")
-def read_trial(run_id: int, k: int, session: SessionDep) -> dict[str, Any]:
+def read_trial(run_id: RunId, k: TrialNumber, session: SessionDep) -> dict[str, Any]:
     """Signals r, y, u, e of trial k (1-based) per axis, one list of N samples per channel."""
     return repo.read_trial(session, run_id=run_id, k=k)
 
 
 @router.get("/{run_id}/export")
 def export_run(
-    run_id: int, session: SessionDep, jobs: JobsDep, format: Annotated[Literal["csv", "json"], Query()] = "csv"
+    run_id: RunId, session: SessionDep, jobs: JobsDep, format: Annotated[Literal["csv", "json"], Query()] = "csv"
 ) -> Response:
     """The run's metrics as CSV (one row per trial) or JSON (the run and its metrics)."""
     run = repo.get_run(session, run_id=run_id)

@@ -11,7 +11,7 @@ from fastapi.responses import StreamingResponse
 from sqlalchemy.orm import Session, sessionmaker
 
 from .. import repository as repo
-from ..deps import JobsDep
+from ..deps import JobsDep, RunId
 from ..events import RunEvent
 from ..models import FINISHED, Run
 from ..runner import JobManager
@@ -37,7 +37,7 @@ def _load(sessions: sessionmaker[Session], run_id: int) -> Run:
 async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
     """The run's events; a client that goes away ends it (Starlette cancels it, or the next write fails)."""
     with jobs.hub.subscribe(run_id) as queue:
-        run = await run_in_threadpool(_load, jobs.sessions, run_id)
+        run = await run_in_threadpool(_load, jobs.sessions.read, run_id)
         if run.status in FINISHED:
             yield final_event(run).encode()
             return
@@ -56,8 +56,8 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
 
 
 @router.get("/{run_id}/events", response_class=StreamingResponse)
-async def run_events(run_id: int, jobs: JobsDep) -> StreamingResponse:
+async def run_events(run_id: RunId, jobs: JobsDep) -> StreamingResponse:
     """Progress of every trial as it finishes; for a finished run only the closing event."""
-    await run_in_threadpool(_load, jobs.sessions, run_id)  # 404 before the stream starts
+    await run_in_threadpool(_load, jobs.sessions.read, run_id)  # 404 before the stream starts
     headers = {"Cache-Control": "no-cache", "X-Accel-Buffering": "no"}
     return StreamingResponse(_stream(run_id, jobs), media_type="text/event-stream", headers=headers)
