@@ -13,6 +13,10 @@ class EngineError(ValueError):
         self.field = field
         self.message = message
 
+    def __reduce__(self) -> tuple[type[EngineError], tuple[str, str]]:
+        """Pickled by field and message, so that it crosses a process boundary unchanged."""
+        return (type(self), (self.field, self.message))
+
 
 class SpecError(EngineError):
     """The spec is well-formed but inconsistent (lengths, shapes, limits)."""

@@ -46,6 +46,7 @@ class Settings(BaseModel):
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
+    design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
     solutions_dir: Path | None = Field(default_factory=lambda: Path(os.environ["ILCRC_SOLUTIONS"])
                                        if os.environ.get("ILCRC_SOLUTIONS") else None)
 
@@ -71,4 +72,5 @@ class Settings(BaseModel):
             "max_active_runs": self.max_active_runs,
             "max_page_size": self.max_page_size,
             "workers": self.workers,
+            "design_concurrency": self.design_concurrency,
         }

@@ -1,6 +1,18 @@
-"""Running specs outside the event loop: the executor interface, the local process pool, the worker."""
+"""Running specs outside the event loop: the executor interface, the local process pool, the worker,
+and the pool of design analyses."""
 
+from .analysis_pool import AnalysisPool
 from .executor import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
 from .pool import ProcessPool
 
-__all__ = ["Executor", "JobEvent", "JobStarted", "JobProgress", "JobDone", "JobFailed", "JobCancelled", "ProcessPool"]
+__all__ = [
+    "Executor",
+    "JobEvent",
+    "JobStarted",
+    "JobProgress",
+    "JobDone",
+    "JobFailed",
+    "JobCancelled",
+    "ProcessPool",
+    "AnalysisPool",
+]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from ..outcome import Outcome
@@ -27,7 +27,7 @@ class JobProgress:
 @dataclass(frozen=True)
 class JobDone:
     run_id: int
-    outcome: Outcome
+    outcome: Outcome = field(repr=False)  # megabytes of signals: never in a log line
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,54 @@
+"""Designs (`POST /api/designs`) off the event loop: worker processes under their own concurrency limit.
+
+A design at N = 2000 takes tens of seconds of CPU; in the service's own process it would hold the GIL
+between numpy calls and slow every other request. Here it runs in a warm process of the same forkserver
+as the runs (the engine is imported there already), and a request beyond `limit` designs in flight is
+refused at once with 429 instead of queueing behind them.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import multiprocessing as mp
+import threading
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+from ..errors import TooBusy
+
+__all__ = ["AnalysisPool"]
+
+
+def _analyse(spec: dict[str, Any]) -> dict[str, Any]:
+    from ilcrc.engine import analyse
+
+    return analyse(spec)
+
+
+class AnalysisPool:
+    """At most `limit` analyses at a time, each in a worker process; `TooBusy` beyond that."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self._in_flight = 0
+        self._lock = threading.Lock()
+        self._pool = ProcessPoolExecutor(max_workers=limit, mp_context=mp.get_context("forkserver"))
+
+    async def analyse(self, spec: dict[str, Any]) -> dict[str, Any]:
+        """The engine's `analyse(spec)`, computed in a worker process; its exceptions are re-raised here."""
+        with self._lock:
+            if self._in_flight >= self.limit:
+                raise TooBusy(f"{self.limit} design(s) are being computed already; try again shortly")
+            self._in_flight += 1
+        try:
+            return await asyncio.get_running_loop().run_in_executor(self._pool, _analyse, spec)
+        finally:
+            with self._lock:
+                self._in_flight -= 1
+
+    def shutdown(self) -> None:
+        """Drop waiting work and stop the worker processes (a design in progress is abandoned)."""
+        processes = list(getattr(self._pool, "_processes", {}).values())  # no public way to stop them
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
