@@ -11,7 +11,7 @@ import pytest
 from sqlalchemy import create_engine
 
 from ilcrc.client import ApiError, Client
-from ilcrc.service.db import make_sessionmaker
+from ilcrc.service.db import make_sessions
 from ilcrc.service.viewer_source import StoreSource
 from tests.support.api import DEFAULT_SPEC
 from tests.support.live_server import LiveService
@@ -51,7 +51,7 @@ def test_viewer_source_reads_what_the_api_serves(service: LiveService):
     with Client(service.url) as api:
         run = api.wait(api.submit(SPEC, name="for the viewer")["id"])
         engine = create_engine(f"sqlite:///{service.db_path}")
-        source = StoreSource(make_sessionmaker(engine))
+        source = StoreSource(make_sessions(engine).read)
         listed = {r["id"]: r for r in source.list_runs()}
         assert listed[run["id"]] == {"id": run["id"], "name": "for the viewer", "status": "done", "trials": 4}
         assert source.trial(run["id"], 2) == api.trial(run["id"], 2)

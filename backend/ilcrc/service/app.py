@@ -11,14 +11,15 @@ from typing import Any
 from fastapi import APIRouter, FastAPI, Request
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy.exc import OperationalError
 
 from .. import __version__
 from ..engine import solutions
-from .db import make_engine, make_sessionmaker, upgrade_to_head
-from .errors import ServiceError
+from .db import is_busy, make_engine, make_sessions, upgrade_to_head
+from .errors import ServiceError, Unavailable
 from .events import EventHub
-from .jobs import ProcessPool
-from .limits import BodySizeLimit
+from .jobs import AnalysisPool, ProcessPool
+from .limits import BodyGuard
 from .routes import designs, meta, run_data, run_events, runs
 from .runner import JobManager
 from .settings import Settings
@@ -35,19 +36,21 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     os.environ[solutions.ENV] = str(settings.solution_store())  # before the workers' forkserver starts
     engine = make_engine(settings.database_url)
     upgrade_to_head(engine, settings.migrations_dir)
-    app.state.sessions = make_sessionmaker(engine)
+    app.state.sessions = make_sessions(engine)
     app.state.jobs = JobManager(
         executor=ProcessPool(settings.workers, cancel_grace_s=settings.cancel_grace_s),
         sessions=app.state.sessions,
         hub=EventHub(),
     )
     app.state.jobs.start()
+    app.state.analyses = AnalysisPool(settings.design_concurrency)
     viewer = _start_viewer(app, settings)
     try:
         yield
     finally:
         if viewer is not None:
             viewer.stop()
+        app.state.analyses.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -59,22 +62,35 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         return None
     from ..viewer import start_viewer
 
-    handle = start_viewer(StoreSource(app.state.sessions), host=settings.host, port=settings.viewer_port)
+    handle = start_viewer(StoreSource(app.state.sessions.read), host=settings.host, port=settings.viewer_port)
     app.state.viewer_port = handle.port
     return handle
 
 
-async def _service_error(_request: Request, exc: ServiceError) -> JSONResponse:
-    return JSONResponse({"detail": exc.message}, status_code=exc.status_code)
+async def _service_error(_request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, ServiceError)
+    return JSONResponse({"detail": exc.message}, status_code=exc.status_code, headers=exc.headers)
+
+
+async def _database_error(request: Request, exc: Exception) -> JSONResponse:
+    """A locked database is a 503 with a message; any other database failure stays a server error."""
+    if not is_busy(exc):
+        raise exc
+    log.warning("%s %s: the database is busy", request.method, request.url.path)
+    busy = Unavailable("the database is locked by another process or a long write; try again shortly")
+    return await _service_error(request, busy)
 
 
 def create_app(settings: Settings) -> FastAPI:
-    """The FastAPI app; the database, the worker pool and the viewer start with its lifespan."""
-    app = FastAPI(title="ilcrc", version=__version__, lifespan=_lifespan,
-                  description="Design and simulate ILC and RC runs; see docs/api.md.")  # fmt: skip
+    """The FastAPI app; the database, the worker pools and the viewer start with its lifespan."""
+    app = FastAPI(
+        title="ilcrc", version=__version__, lifespan=_lifespan,
+        description="Design and simulate ILC and RC runs; see docs/api.md.",
+    )  # fmt: skip
     app.state.settings = settings
-    app.add_middleware(BodySizeLimit, max_bytes=settings.max_request_bytes)
-    app.add_exception_handler(ServiceError, _service_error)  # type: ignore[arg-type]
+    app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
+    app.add_exception_handler(ServiceError, _service_error)
+    app.add_exception_handler(OperationalError, _database_error)
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_events, designs, meta):
         api.include_router(module.router)

@@ -1,28 +1,47 @@
-"""Database setup: the SQLAlchemy engine (SQLite in WAL mode with a busy timeout) and Alembic upgrade."""
+"""Database setup: the SQLAlchemy engine, read and write sessions, and the Alembic upgrade.
+
+SQLite runs in WAL mode, so readers never wait for a writer and a writer waits only for another
+writer. A read session begins a deferred transaction (a snapshot, no lock); a write session begins
+with `BEGIN IMMEDIATE`, taking the write lock before its first read, so that a transaction that read
+cannot fail when it then writes. Other databases (PostgreSQL) use their own default transactions.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
-__all__ = ["make_engine", "make_sessionmaker", "alembic_config", "upgrade_to_head"]
+__all__ = [
+    "BUSY_TIMEOUT_MS",
+    "Sessions",
+    "make_engine",
+    "make_sessions",
+    "is_busy",
+    "alembic_config",
+    "upgrade_to_head",
+    "migration_connection",
+]
 
 BUSY_TIMEOUT_MS = 10_000
+_WRITE = "ilcrc_write"
 
 
 def make_engine(url: str) -> Engine:
     """An engine for `url`; for SQLite: the file's folder created, WAL, busy timeout, foreign keys, and
-    transactions that take the write lock at BEGIN (so that a transaction that read never fails when it
-    then writes). Hence: at most one open session per thread, or the second waits on the first."""
+    `BEGIN IMMEDIATE` for connections that carry the write option (see `make_sessions`)."""
     parsed = make_url(url)
     if not parsed.drivername.startswith("sqlite"):
-        return create_engine(url)
+        return create_engine(url, pool_pre_ping=True)
     if parsed.database and parsed.database != ":memory:":
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
     engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": BUSY_TIMEOUT_MS / 1000})
@@ -40,24 +59,65 @@ def _sqlite_on_connect(dbapi_connection: Any, _record: Any) -> None:
 
 
 def _sqlite_on_begin(connection: Any) -> None:
-    connection.exec_driver_sql("BEGIN IMMEDIATE")
+    write = connection.get_execution_options().get(_WRITE, False)
+    connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
 
-def make_sessionmaker(engine: Engine) -> sessionmaker[Session]:
-    """Sessions that keep loaded objects usable after commit."""
-    return sessionmaker(engine, expire_on_commit=False)
+@dataclass(frozen=True)
+class Sessions:
+    """The two session factories: `read()` for requests that only read, `write()` for the rest."""
+
+    read: sessionmaker[Session]
+    write: sessionmaker[Session]
+
+
+def make_sessions(engine: Engine) -> Sessions:
+    """Read and write sessions on one connection pool; loaded objects stay usable after commit."""
+    writer = engine.execution_options(**{_WRITE: True})
+    return Sessions(
+        read=sessionmaker(engine, expire_on_commit=False),
+        write=sessionmaker(writer, expire_on_commit=False),
+    )
+
+
+def is_busy(exc: BaseException) -> bool:
+    """Whether `exc` is the database being locked or busy (worth retrying, a 503 to a client)."""
+    if not isinstance(exc, OperationalError):
+        return False
+    text = str(exc.orig).lower()
+    return "locked" in text or "busy" in text
 
 
 def alembic_config(migrations_dir: Path) -> Config:
-    """An Alembic config pointing at `migrations_dir` (the repository's `alembic/`)."""
+    """An Alembic config pointing at `migrations_dir` (the package's migrations)."""
     cfg = Config()
     cfg.set_main_option("script_location", str(migrations_dir))
     return cfg
 
 
 def upgrade_to_head(engine: Engine, migrations_dir: Path) -> None:
-    """Upgrade the database behind `engine` to the newest migration."""
+    """Upgrade the database behind `engine` to the newest migration (see `migration_connection`)."""
     cfg = alembic_config(migrations_dir)
-    with engine.begin() as connection:
+    with engine.connect() as connection, migration_connection(connection):
         cfg.attributes["connection"] = connection
         command.upgrade(cfg, "head")
+
+
+@contextmanager
+def migration_connection(connection: Connection) -> Iterator[None]:
+    """One write transaction on `connection` for migrations. On SQLite, foreign keys are off meanwhile
+    (a table that batch mode rebuilds is dropped and recreated, which would otherwise cascade to its
+    children) and checked before the commit."""
+    sqlite = connection.dialect.name == "sqlite"
+    if sqlite:  # a pragma that only works outside a transaction: on the driver's connection, before BEGIN
+        connection.connection.driver_connection.execute("PRAGMA foreign_keys=OFF")  # type: ignore[union-attr]
+    try:
+        with connection.execution_options(**{_WRITE: True}).begin():
+            yield
+            if sqlite:
+                broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+                if broken:
+                    raise RuntimeError(f"the migration left {len(broken)} rows with broken foreign keys")
+    finally:
+        if sqlite:
+            connection.connection.driver_connection.execute("PRAGMA foreign_keys=ON")  # type: ignore[union-attr]

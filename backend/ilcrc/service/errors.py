@@ -1,14 +1,15 @@
-"""The service's own errors; `app` maps them to HTTP statuses (404, 409, 429)."""
+"""The service's own errors; `app` maps them to HTTP statuses (404, 409, 429, 503)."""
 
 from __future__ import annotations
 
-__all__ = ["ServiceError", "NotFound", "Conflict", "TooBusy"]
+__all__ = ["ServiceError", "NotFound", "Conflict", "TooBusy", "Unavailable"]
 
 
 class ServiceError(Exception):
-    """Base: `message` is what the client is told."""
+    """Base: `message` is what the client is told, `headers` go with the response."""
 
     status_code = 400
+    headers: dict[str, str] = {}
 
     def __init__(self, message: str) -> None:
         super().__init__(message)
@@ -24,4 +25,14 @@ class Conflict(ServiceError):
 
 
 class TooBusy(ServiceError):
+    """A limit is reached; the client may retry later."""
+
     status_code = 429
+    headers = {"Retry-After": "1"}
+
+
+class Unavailable(ServiceError):
+    """The database is locked by someone else for now; the client may retry."""
+
+    status_code = 503
+    headers = {"Retry-After": "1"}

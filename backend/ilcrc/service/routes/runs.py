@@ -11,7 +11,7 @@ from ilcrc.engine import RunSpec
 
 from ... import __version__
 from .. import repository as repo
-from ..deps import JobsDep, SessionDep, SettingsDep
+from ..deps import MAX_INT, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
 from ..errors import Conflict, TooBusy
 from ..models import Run, RunStatus
 from ..runner import JobManager
@@ -54,7 +54,7 @@ def _submit(
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
-def submit_run(body: RunCreate, session: SessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
+def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
     """Validate the spec and queue a run."""
     parsed = validated_spec(body.spec)
     return _submit(session, jobs, settings, spec=body.spec, parsed=parsed, name=body.name, tags=body.tags,
@@ -70,8 +70,8 @@ def list_runs(
     error_path: Annotated[str | None, Query(pattern="^(current|previous)$")] = None,
     tag: str | None = None,
     sort: SortKey = "-created_at",
-    limit: Annotated[int, Query(ge=1)] = 50,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
+    offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
 ) -> RunsPublic:  # fmt: skip
     """Runs matching every given filter, sorted and paginated (`limit` at most server_limits.max_page_size)."""
     rows, count = repo.list_runs(
@@ -82,19 +82,19 @@ def list_runs(
 
 
 @router.get("/{run_id}")
-def read_run(run_id: int, session: SessionDep, jobs: JobsDep) -> RunPublic:
+def read_run(run_id: RunId, session: SessionDep, jobs: JobsDep) -> RunPublic:
     return public(repo.get_run(session, run_id=run_id), jobs)
 
 
 @router.patch("/{run_id}")
-def update_run(run_id: int, body: RunUpdate, session: SessionDep, jobs: JobsDep) -> RunPublic:
+def update_run(run_id: RunId, body: RunUpdate, session: WriteSessionDep, jobs: JobsDep) -> RunPublic:
     """Change name, tags or notes."""
     run = repo.get_run(session, run_id=run_id)
     return public(repo.update_run(session, run=run, name=body.name, tags=body.tags, notes=body.notes), jobs)
 
 
 @router.post("/{run_id}/cancel")
-def cancel_run(run_id: int, session: SessionDep, jobs: JobsDep) -> RunPublic:
+def cancel_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep) -> RunPublic:
     """Cancel a queued or running run; 409 if it has finished."""
     run = repo.get_run(session, run_id=run_id)
     if not jobs.cancel(session=session, run_id=run.id):
@@ -103,7 +103,7 @@ def cancel_run(run_id: int, session: SessionDep, jobs: JobsDep) -> RunPublic:
 
 
 @router.delete("/{run_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_run(run_id: int, session: SessionDep, jobs: JobsDep) -> Response:
+def delete_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep) -> Response:
     """Delete a run (cancelling it first if it is still active) with its metrics and signals."""
     run = repo.get_run(session, run_id=run_id)
     if run.status in (RunStatus.queued, RunStatus.running):
@@ -113,7 +113,7 @@ def delete_run(run_id: int, session: SessionDep, jobs: JobsDep) -> Response:
 
 
 @router.post("/{run_id}/clone", status_code=status.HTTP_202_ACCEPTED)
-def clone_run(run_id: int, body: RunClone, session: SessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
+def clone_run(run_id: RunId, body: RunClone, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
     """A new run with the old spec, `overrides` merged in."""
     run = repo.get_run(session, run_id=run_id)
     spec = merged(run.spec, body.overrides)
