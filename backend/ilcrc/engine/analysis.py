@@ -23,6 +23,7 @@ from .freqresp import freqresp
 from .lifted import trial_to_trial
 from .run import design_axes
 from .spec import RunSpec
+from .threads import one_blas_thread
 
 __all__ = ["analyse", "equivalent_h", "slowest_modes", "H_POINTS", "LIFTED_STATES"]
 
@@ -33,6 +34,7 @@ LIFTED_STATES = 1600
 singular-value decompositions are O(n^3), about 15 s at 1600 states here and minutes beyond."""
 
 
+@one_blas_thread
 def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
     """Per axis: eigenvalues, slowest modes, ||H||_inf < 1 check, and for ILC the lifted map."""
     report: dict[str, Any] = {}

@@ -18,6 +18,7 @@ from .result import AxisResult, RunResult
 from .delay_lines import DelayLineMap, delay_line_map
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
+from .threads import one_blas_thread
 
 __all__ = ["run", "design_axes", "parse_spec", "check_spec"]
 
@@ -37,6 +38,7 @@ def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     return parsed
 
 
+@one_blas_thread
 def design_axes(spec: RunSpec | dict[str, Any]) -> list[tuple[AxisProblem, Design]]:
     """Each axis's problem with its design; axes with identical design inputs share one design."""
     problems = resolve(parse_spec(spec))
@@ -50,6 +52,7 @@ def design_axes(spec: RunSpec | dict[str, Any]) -> list[tuple[AxisProblem, Desig
     return out
 
 
+@one_blas_thread
 def run(
     spec: RunSpec | dict[str, Any],
     *,
