@@ -9,15 +9,27 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from types import TracebackType
 from typing import Any
 
 import httpx
 
-__all__ = ["Client", "ApiError", "FINISHED"]
+__all__ = ["Client", "ApiError", "FINISHED", "parse_sse"]
 
 FINISHED = frozenset({"done", "failed", "cancelled"})
+
+
+def parse_sse(lines: Iterable[str]) -> Iterator[tuple[str, dict[str, Any]]]:
+    """(event, data) pairs of a run's server-sent events, up to and including its closing event."""
+    kind = "message"
+    for line in lines:
+        if line.startswith("event:"):
+            kind = line.removeprefix("event:").strip()
+        elif line.startswith("data:"):
+            yield kind, json.loads(line.removeprefix("data:"))
+            if kind != "progress":
+                return
 
 
 class ApiError(Exception):
@@ -94,14 +106,7 @@ class Client:
             if response.is_error:
                 response.read()
                 raise ApiError(response.status_code, response.json().get("detail"))
-            kind = "message"
-            for line in response.iter_lines():
-                if line.startswith("event:"):
-                    kind = line.removeprefix("event:").strip()
-                elif line.startswith("data:"):
-                    yield kind, json.loads(line.removeprefix("data:"))
-                    if kind != "progress":
-                        return
+            yield from parse_sse(response.iter_lines())
 
     def wait(self, run_id: int) -> dict[str, Any]:
         """Follow the run's events to its end; the finished Run."""

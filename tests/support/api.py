@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import time
 from typing import Any
 
 import httpx
+
+from ilcrc.client import parse_sse
 
 __all__ = ["DEFAULT_SPEC", "events", "wait_status"]
 
@@ -16,17 +17,11 @@ DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_pa
 
 def events(base_url: str, run_id: int, *, timeout: float = 120.0) -> list[tuple[str, dict[str, Any]]]:
     """Every (event, data) of `GET /api/runs/{run_id}/events`, up to and including the closing event."""
-    out: list[tuple[str, dict[str, Any]]] = []
-    kind = "message"
     with httpx.stream("GET", f"{base_url}/api/runs/{run_id}/events", timeout=timeout) as response:
         response.raise_for_status()
-        for line in response.iter_lines():
-            if line.startswith("event:"):
-                kind = line.removeprefix("event:").strip()
-            elif line.startswith("data:"):
-                out.append((kind, json.loads(line.removeprefix("data:"))))
-                if kind != "progress":
-                    return out
+        out = list(parse_sse(response.iter_lines()))
+    if out and out[-1][0] != "progress":
+        return out
     raise AssertionError(f"the event stream of run {run_id} ended without a closing event: {out[-3:]}")
 
 

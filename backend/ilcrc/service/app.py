@@ -18,7 +18,7 @@ from ..engine import solutions
 from .db import is_busy, make_engine, make_sessions, upgrade_to_head
 from .errors import ServiceError, Unavailable
 from .events import EventHub
-from .jobs import AnalysisPool, ProcessPool
+from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
 from .routes import designs, meta, run_data, run_events, runs
 from .runner import JobManager
@@ -37,10 +37,9 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     engine = make_engine(settings.database_url)
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
+    executor = app.state.executor or ProcessPool(settings.workers, cancel_grace_s=settings.cancel_grace_s)
     app.state.jobs = JobManager(
-        executor=ProcessPool(settings.workers, cancel_grace_s=settings.cancel_grace_s),
-        sessions=app.state.sessions,
-        hub=EventHub(),
+        executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency)
@@ -81,13 +80,15 @@ async def _database_error(request: Request, exc: Exception) -> JSONResponse:
     return await _service_error(request, busy)
 
 
-def create_app(settings: Settings) -> FastAPI:
-    """The FastAPI app; the database, the worker pools and the viewer start with its lifespan."""
+def create_app(settings: Settings, *, executor: Executor | None = None) -> FastAPI:
+    """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
+    to `executor` if given (tests), else to a local process pool of `settings.workers`."""
     app = FastAPI(
         title="ilcrc", version=__version__, lifespan=_lifespan,
         description="Design and simulate ILC and RC runs; see docs/api.md.",
     )  # fmt: skip
     app.state.settings = settings
+    app.state.executor = executor
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)

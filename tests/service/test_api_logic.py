@@ -1,0 +1,169 @@
+"""The API's logic in process: `TestClient(create_app(...))` on a real SQLite file, with a scripted
+executor standing in for the worker processes, so that event orders a real pool produces only by
+chance (a result while the database is locked, progress after a cancel) are produced on purpose."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from ilcrc.client import parse_sse
+from ilcrc.service.app import create_app
+from ilcrc.service.jobs import JobProgress, JobStarted
+from ilcrc.service.settings import Settings
+from tests.support.scripted_executor import ScriptedExecutor
+
+SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
+HEADERS = {"X-Requested-With": "ilcrc"}
+
+
+@pytest.fixture
+def executor() -> ScriptedExecutor:
+    return ScriptedExecutor()
+
+
+def _client(db: Path, executor: ScriptedExecutor, **settings: object) -> TestClient:
+    values = {"viewer_port": None, "workers": 1, "allowed_hosts": ["testserver"]} | settings
+    app = create_app(Settings.for_sqlite_file(db, **_known(values)), executor=executor)
+    return TestClient(app, base_url="http://testserver", headers=HEADERS)
+
+
+def _known(values: dict[str, object]) -> dict[str, object]:
+    """Settings this version knows (the host allow-list may not exist on every branch of the API)."""
+    return {k: v for k, v in values.items() if k in Settings.model_fields}
+
+
+@pytest.fixture
+def client(tmp_path: Path, executor: ScriptedExecutor) -> Iterator[TestClient]:
+    with _client(tmp_path / "api.db", executor) as c:
+        yield c
+
+
+def _submit(client: TestClient, spec: dict = SPEC) -> int:
+    response = client.post("/api/runs", json={"spec": spec})
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
+
+def _wait_status(client: TestClient, run_id: int, status: str, timeout_s: float = 20.0) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        run = client.get(f"/api/runs/{run_id}").json()
+        if run["status"] == status:
+            return run
+        time.sleep(0.02)
+    raise AssertionError(f"run {run_id} is {run['status']}, not {status}, after {timeout_s} s")
+
+
+def test_a_run_goes_queued_running_done_with_live_progress(client, executor):
+    run_id = _submit(client)
+    assert executor.submitted == [(run_id, SPEC)]
+    assert client.get(f"/api/runs/{run_id}").json()["status"] == "queued"
+    executor.report(JobStarted(run_id))
+    _wait_status(client, run_id, "running")
+    executor.report(JobProgress(run_id, 2, 3, 1e-3))
+    assert client.get(f"/api/runs/{run_id}").json()["progress"] == {"trial": 2, "trials": 3}
+    executor.finish(run_id)
+    run = _wait_status(client, run_id, "done")
+    assert run["progress"] == {"trial": 3, "trials": 3} and run["summary"]["final_mse"] > 0
+    assert len(client.get(f"/api/runs/{run_id}/metrics").json()["mse"]) == 3
+    events = list(parse_sse(client.get(f"/api/runs/{run_id}/events").iter_lines()))
+    assert [kind for kind, _ in events] == ["done"]
+
+
+def test_progress_reported_after_a_cancel_is_ignored(client, executor):
+    run_id = _submit(client)
+    executor.report(JobStarted(run_id))
+    _wait_status(client, run_id, "running")
+    assert client.post(f"/api/runs/{run_id}/cancel").status_code == 200
+    assert executor.cancelled == [run_id]
+    executor.report(JobProgress(run_id, 1, 3, 1e-3))  # the worker had not seen the stop yet
+    assert client.app.state.jobs.hub.progress(run_id) is None
+    assert client.get(f"/api/runs/{run_id}").json()["status"] == "cancelled"
+
+
+def test_a_deleted_newest_id_is_not_handed_out_again(client, executor):
+    first = _submit(client)
+    executor.report(JobStarted(first))
+    executor.report(JobProgress(first, 2, 3, 1e-3))
+    assert client.delete(f"/api/runs/{first}").status_code == 204
+    second = _submit(client)
+    assert second > first
+    assert client.get(f"/api/runs/{second}").json()["progress"] == {"trial": 0, "trials": 3}
+
+
+def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_path, executor):
+    with _client(tmp_path / "locked.db", executor) as client:
+        run_id = _submit(client)
+        executor.report(JobStarted(run_id))
+        _wait_status(client, run_id, "running")
+        lock = sqlite3.connect(tmp_path / "locked.db", isolation_level=None)
+        lock.execute("BEGIN EXCLUSIVE")
+        executor.finish(run_id)
+        assert client.get(f"/api/runs/{run_id}").json()["status"] == "running"  # WAL readers still read
+        busy = client.post("/api/runs", json={"spec": SPEC})
+        assert busy.status_code == 503 and "database" in busy.json()["detail"]
+        lock.execute("ROLLBACK")
+        lock.close()
+        assert _wait_status(client, run_id, "done")["summary"] is not None
+
+
+@pytest.mark.slow
+def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tmp_path, executor):
+    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5) as client:
+        run_id = _submit(client)
+        executor.report(JobStarted(run_id))
+        _wait_status(client, run_id, "running")
+        lock = sqlite3.connect(tmp_path / "stuck.db", isolation_level=None)
+        lock.execute("BEGIN EXCLUSIVE")
+        executor.finish(run_id)
+        time.sleep(12)  # past the busy timeout (10 s) of the attempt that was waiting when patience ran out
+        lock.execute("ROLLBACK")
+        lock.close()
+        run = _wait_status(client, run_id, "failed")
+        assert "could not be stored in the database" in run["error"] and "locked" in run["error"]
+
+
+@pytest.mark.parametrize("path", ["/api/runs/9223372036854775808", "/api/runs/1000000000000000000000000000000",
+                                  "/api/runs/1/trials/9223372036854775808"])  # fmt: skip
+def test_ids_past_the_database_range_are_422(client, path):
+    response = client.get(path)
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"][0] == "path"
+
+
+def test_an_offset_past_the_database_range_is_422(client):
+    response = client.get("/api/runs", params={"offset": 2**63})
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query", "offset"]
+
+
+@pytest.mark.parametrize("body", ['{"spec": {}, "name": NaN}', '{"spec": {}, "notes": "x", "tags": [Infinity]}',
+                                  '{"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"},'
+                                  ' "weights": {"q1": -Infinity}}}'])  # fmt: skip
+def test_nan_and_infinity_anywhere_are_422_in_strict_json(client, body):
+    response = client.post("/api/runs", content=body, headers={"Content-Type": "application/json"})
+    assert response.status_code == 422
+    json.loads(response.text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
+
+
+def test_nan_in_clone_overrides_is_422(client, executor):
+    run_id = _submit(client)
+    response = client.post(f"/api/runs/{run_id}/clone", content='{"overrides": {"trials": NaN}}',
+                           headers={"Content-Type": "application/json"})  # fmt: skip
+    assert response.status_code == 422
+
+
+def test_a_chunked_body_over_the_limit_is_413(client):
+    def chunks() -> Iterator[bytes]:
+        yield b'{"spec": {}, "notes": "'
+        for _ in range(1100):
+            yield b"x" * 1024
+        yield b'"}'
+
+    response = client.post("/api/runs", content=chunks(), headers={"Content-Type": "application/json"})
+    assert response.status_code == 413 and "larger than" in response.json()["detail"]
