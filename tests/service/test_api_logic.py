@@ -131,7 +131,7 @@ def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tm
 
 
 @pytest.mark.parametrize("path", ["/api/runs/9223372036854775808", "/api/runs/1000000000000000000000000000000",
-                                  "/api/runs/1/trials/9223372036854775808"])  # fmt: skip
+                                  "/api/runs/2147483648", "/api/runs/1/trials/9223372036854775808"])  # fmt: skip
 def test_ids_past_the_database_range_are_422(client, path):
     response = client.get(path)
     assert response.status_code == 422 and response.json()["detail"][0]["loc"][0] == "path"

@@ -14,6 +14,7 @@ from .settings import Settings
 
 __all__ = [
     "MAX_INT",
+    "MAX_ID",
     "RunId",
     "TrialNumber",
     "SessionDep",
@@ -54,13 +55,15 @@ def get_settings(request: Request) -> Settings:
     return settings
 
 
-MAX_INT = 2**63 - 1  # the largest integer the database stores; beyond it a request is a 422, not an overflow
-RunId = Annotated[int, Path(ge=0, le=MAX_INT, description="a run's id")]
-TrialNumber = Annotated[int, Path(ge=0, le=MAX_INT, description="a trial number, 1-based")]
+MAX_INT = 2**63 - 1  # the largest integer SQLite stores (and PostgreSQL's bigint): offsets
+MAX_ID = 2**31 - 1  # ids and trial numbers are 32-bit integer columns; beyond that a request is a 422, not an overflow
+RunId = Annotated[int, Path(ge=0, le=MAX_ID, description="a run's id")]
+TrialNumber = Annotated[int, Path(ge=0, le=MAX_ID, description="a trial number, 1-based")]
 
-MAX_INT = 2**63 - 1  # the largest integer the database stores; beyond it a request is a 422, not an overflow
-RunId = Annotated[int, Path(ge=0, le=MAX_INT, description="a run's id")]
-TrialNumber = Annotated[int, Path(ge=0, le=MAX_INT, description="a trial number, 1-based")]
+MAX_INT = 2**63 - 1  # the largest integer SQLite stores (and PostgreSQL's bigint): offsets
+MAX_ID = 2**31 - 1  # ids and trial numbers are 32-bit integer columns; beyond that a request is a 422, not an overflow
+RunId = Annotated[int, Path(ge=0, le=MAX_ID, description="a run's id")]
+TrialNumber = Annotated[int, Path(ge=0, le=MAX_ID, description="a trial number, 1-based")]
 
 SessionDep = Annotated[Session, Depends(get_session)]
 WriteSessionDep = Annotated[Session, Depends(get_write_session)]
