@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
-# Install what the tests need (.venv, Debian's chromium for the browser tests) and run the whole suite.
+# Install what the tests need (.venv; Debian's chromium for the browser tests and postgresql for the
+# store's tests on PostgreSQL) and run the whole test suite.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
-if [ ! -x /usr/bin/chromium ]; then
+missing=()
+[ -x /usr/bin/chromium ] || missing+=(chromium)
+compgen -G "/usr/lib/postgresql/*/bin/postgres" >/dev/null || missing+=(postgresql)
+if [ "${#missing[@]}" -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null \
-    || { echo "could not install Debian's chromium (needed by the browser tests)" >&2; exit 1; }
+  $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null \
+    || { echo "could not install Debian's ${missing[*]} (needed by the browser and PostgreSQL tests)" >&2; exit 1; }
 fi
 .venv/bin/python -m pytest "$@"
 rc=$?

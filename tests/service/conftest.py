@@ -8,6 +8,7 @@ import httpx
 import pytest
 
 from tests.support.live_server import LiveService, live_service
+from tests.support.postgres import PostgresServer, postgres_bin, postgres_server
 
 
 @pytest.fixture(scope="session")
@@ -20,3 +21,12 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
 def api(service: LiveService) -> Iterator[httpx.Client]:
     with httpx.Client(base_url=f"{service.url}/api", timeout=30) as client:
         yield client
+
+
+@pytest.fixture(scope="session")
+def postgres() -> Iterator[PostgresServer]:
+    """A PostgreSQL server of this test session (Debian's `postgresql`, which scripts/test.sh installs)."""
+    if postgres_bin() is None:
+        pytest.skip("PostgreSQL's server is not installed here: apt-get install postgresql (scripts/test.sh does)")
+    with postgres_server() as server:
+        yield server

@@ -1,6 +1,7 @@
-"""The API's logic in process: `TestClient(create_app(...))` on a real SQLite file, with a scripted
-executor standing in for the worker processes, so that event orders a real pool produces only by
-chance (a result while the database is locked, progress after a cancel) are produced on purpose."""
+"""The API's logic in process: `TestClient(create_app(...))` on a real SQLite file and a real PostgreSQL
+database, with a scripted executor standing in for the worker processes, so that event orders a real
+pool produces only by chance (a result while the database is locked, progress after a cancel) are
+produced on purpose."""
 
 from __future__ import annotations
 
@@ -28,9 +29,15 @@ def executor() -> ScriptedExecutor:
     return ScriptedExecutor()
 
 
-def _client(db: Path, executor: ScriptedExecutor, **settings: object) -> TestClient:
+def _client(db: Path | str, executor: ScriptedExecutor, **settings: object) -> TestClient:
+    """A client of a new app on the SQLite file `db` or the database URL `db`."""
     values = {"viewer_port": None, "workers": 1, "allowed_hosts": ["testserver"]} | settings
-    app = create_app(Settings.for_sqlite_file(db, **_known(values)), executor=executor)
+    if isinstance(db, Path):
+        values["database_url"] = f"sqlite:///{db}"
+        values["solutions_dir"] = db.parent / "solutions"
+    else:
+        values["database_url"] = db
+    app = create_app(Settings(**_known(values)), executor=executor)
     return TestClient(app, base_url="http://testserver", headers=HEADERS)
 
 
@@ -39,9 +46,11 @@ def _known(values: dict[str, object]) -> dict[str, object]:
     return {k: v for k, v in values.items() if k in Settings.model_fields}
 
 
-@pytest.fixture
-def client(tmp_path: Path, executor: ScriptedExecutor) -> Iterator[TestClient]:
-    with _client(tmp_path / "api.db", executor) as c:
+@pytest.fixture(params=["sqlite", "postgresql"])
+def client(request: pytest.FixtureRequest, tmp_path: Path, executor: ScriptedExecutor) -> Iterator[TestClient]:
+    """A client on a fresh SQLite file, and on a fresh database of the session's PostgreSQL server."""
+    db = tmp_path / "api.db" if request.param == "sqlite" else request.getfixturevalue("postgres").new_database()
+    with _client(db, executor, solutions_dir=tmp_path / "solutions") as c:
         yield c
 
 

@@ -1,19 +1,22 @@
-"""Alembic: upgrade an empty file to head, down to base and up again; the models match the migrations."""
+"""Alembic: upgrade an empty database to head, down to base and up again, on SQLite and PostgreSQL; the
+models match the migrations; an upgrade keeps every stored row."""
 
 from __future__ import annotations
 
 import os
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
 from sqlalchemy import inspect
 
-from ilcrc.service.db import alembic_config, make_engine, upgrade_to_head
+from ilcrc.service.db import alembic_config, make_engine, migration_connection, upgrade_to_head
 from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
 
@@ -25,13 +28,20 @@ def _tables(engine) -> set[str]:
     return set(inspect(engine).get_table_names()) - {"alembic_version"}
 
 
-def test_upgrade_downgrade_upgrade_and_models_match(tmp_path):
-    engine = make_engine(f"sqlite:///{tmp_path / 'm.db'}")
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'm.db'}"
+    return request.getfixturevalue("postgres").new_database()
+
+
+def test_upgrade_downgrade_upgrade_and_models_match(database_url):
+    engine = make_engine(database_url)
     migrations = Settings().migrations_dir
     upgrade_to_head(engine, migrations)
     assert _tables(engine) == TABLES
     cfg = alembic_config(migrations)
-    with engine.begin() as connection:
+    with engine.connect() as connection, migration_connection(connection):
         cfg.attributes["connection"] = connection
         command.downgrade(cfg, "base")
     assert _tables(engine) == set()
@@ -40,9 +50,40 @@ def test_upgrade_downgrade_upgrade_and_models_match(tmp_path):
         context = MigrationContext.configure(connection)
         assert context.get_current_revision() == ScriptDirectory.from_config(cfg).get_current_head()
         assert compare_metadata(context, Base.metadata) == []
-    with engine.connect() as connection:
-        assert connection.exec_driver_sql("PRAGMA journal_mode").scalar() == "wal"
+    if engine.dialect.name == "sqlite":
+        with engine.connect() as connection:
+            assert connection.exec_driver_sql("PRAGMA journal_mode").scalar() == "wal"
     engine.dispose()
+
+
+def test_the_autoincrement_upgrade_keeps_every_row_and_never_reuses_an_id(tmp_path):
+    db = tmp_path / "old.db"
+    engine = make_engine(f"sqlite:///{db}")
+    cfg = alembic_config(Settings().migrations_dir)
+    with engine.connect() as connection, migration_connection(connection):
+        cfg.attributes["connection"] = connection
+        command.upgrade(cfg, "0001")  # a database as the first release left it, with three runs
+    with sqlite3.connect(db) as old:
+        for run_id in (1, 2, 3):
+            old.execute(
+                "INSERT INTO runs (id, name, notes, status, created_at, mode, models, error_path, spec, trials,"
+                " trials_done, engine_version) VALUES (?, ?, '', 'done', '2026-12-01', 'ilc', 2, 'current', '{}',"
+                " 1, 1, '0.1.0')", (run_id, f"run {run_id}"),
+            )  # fmt: skip
+            old.execute("INSERT INTO run_tags VALUES (?, 'paper', 0)", (run_id,))
+            old.execute("INSERT INTO trials VALUES (?, 1, 1e-3, 1e-2, 1e-1)", (run_id,))
+    upgrade_to_head(engine, Settings().migrations_dir)
+    engine.dispose()
+    with sqlite3.connect(db) as new:
+        counts = [new.execute(f"SELECT count(*) FROM {table}").fetchone()[0] for table in ("runs", "run_tags", "trials")]
+        assert counts == [3, 3, 3]
+        new.execute("PRAGMA foreign_keys=ON")
+        new.execute("DELETE FROM runs WHERE id = 3")
+        new.execute("INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials,"
+                    " trials_done, engine_version) VALUES ('next', '', 'queued', '2026-12-02', 'ilc', 2, 'current',"
+                    " '{}', 1, 0, '0.1.0')")  # fmt: skip
+        assert [row[0] for row in new.execute("SELECT id FROM runs ORDER BY id")] == [1, 2, 4]
+        assert new.execute("SELECT count(*) FROM trials").fetchone()[0] == 2  # run 3's trial went with it
 
 
 def test_alembic_command_line_from_the_repo_root(tmp_path):
