@@ -59,4 +59,6 @@ def serve(settings: Settings) -> None:
         print(f"3D view    http://{settings.host}:{settings.viewer_port}/", flush=True)
     elif settings.viewer_port == 0:
         print("3D view    on a free port (GET /api/health tells which)", flush=True)
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning")
+    # Open event streams (a dashboard tab) never end by themselves: they are closed after the grace time.
+    uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning",
+                timeout_graceful_shutdown=settings.shutdown_grace_s)  # fmt: skip

@@ -47,6 +47,7 @@ class Settings(BaseModel):
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0  # open requests (event streams) get this long at a stop
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0  # how long a finished run's result waits for a locked database
     solutions_dir: Path | None = Field(default_factory=lambda: Path(os.environ["ILCRC_SOLUTIONS"])
                                        if os.environ.get("ILCRC_SOLUTIONS") else None)
