@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 
 from .. import __version__
 from ..engine import solutions
+from . import security
 from .db import make_engine, make_sessionmaker, upgrade_to_head
 from .errors import ServiceError
 from .events import EventHub
@@ -59,7 +60,8 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         return None
     from ..viewer import start_viewer
 
-    handle = start_viewer(StoreSource(app.state.sessions), host=settings.host, port=settings.viewer_port)
+    handle = start_viewer(StoreSource(app.state.sessions), host=settings.host, port=settings.viewer_port,
+                          origins=security.viewer_policy(settings))
     app.state.viewer_port = handle.port
     return handle
 
@@ -74,6 +76,7 @@ def create_app(settings: Settings) -> FastAPI:
                   description="Design and simulate ILC and RC runs; see docs/api.md.")  # fmt: skip
     app.state.settings = settings
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_request_bytes)
+    security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
     app.add_exception_handler(ServiceError, _service_error)  # type: ignore[arg-type]
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_events, designs, meta):

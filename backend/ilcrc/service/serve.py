@@ -7,6 +7,7 @@ import logging
 import uvicorn
 
 from .app import create_app
+from .security import startup_problem
 from .settings import Settings
 
 __all__ = ["serve"]
@@ -14,6 +15,9 @@ __all__ = ["serve"]
 
 def serve(settings: Settings) -> None:
     """Run until interrupted; prints where the dashboard, the API docs and the 3D view are."""
+    problem = startup_problem(settings)
+    if problem is not None:
+        raise SystemExit(f"ilcrc serve: {problem}")
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     app = create_app(settings)
     base = f"http://{settings.host}:{settings.port}"

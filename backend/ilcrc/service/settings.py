@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, SecretStr
 
 __all__ = ["Settings", "default_database_url", "user_data_dir"]
 
@@ -23,6 +23,16 @@ def user_data_dir() -> Path:
     else:
         base = Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share")
     return base / "ilcrc"
+
+
+def _env_list(name: str) -> tuple[str, ...]:
+    """A comma-separated environment variable as a tuple of its non-empty, stripped items."""
+    return tuple(item.strip() for item in os.environ.get(name, "").split(",") if item.strip())
+
+
+def _env_secret(name: str) -> SecretStr | None:
+    value = os.environ.get(name, "").strip()
+    return SecretStr(value) if value else None
 
 
 def default_database_url() -> str:
@@ -48,6 +58,12 @@ class Settings(BaseModel):
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
     solutions_dir: Path | None = Field(default_factory=lambda: Path(os.environ["ILCRC_SOLUTIONS"])
                                        if os.environ.get("ILCRC_SOLUTIONS") else None)
+    allowed_hosts: tuple[str, ...] = Field(default_factory=lambda: _env_list("ILCRC_ALLOWED_HOSTS"))
+    """Host names accepted besides the loopback names and the bound address (service/security.py)."""
+    allowed_origins: tuple[str, ...] = Field(default_factory=lambda: _env_list("ILCRC_ALLOWED_ORIGINS"))
+    """Origins (`https://lab.example:8443`) accepted besides the request's own, also by the 3D view."""
+    api_token: SecretStr | None = Field(default_factory=lambda: _env_secret("ILCRC_API_TOKEN"))
+    """When set, every mutating request needs `Authorization: Bearer <token>`; required off loopback."""
 
     def solution_store(self) -> Path:
         """Where runs share Riccati solutions (`engine.solutions`): `solutions_dir`, else `solutions/`

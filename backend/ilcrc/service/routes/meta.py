@@ -10,6 +10,7 @@ from ilcrc.engine import catalog
 
 from ... import __version__
 from ..deps import SettingsDep
+from ..security import token_required
 
 __all__ = ["router"]
 
@@ -24,5 +25,7 @@ def schemes(settings: SettingsDep) -> dict[str, Any]:
 
 @router.get("/health")
 def health(request: Request) -> dict[str, Any]:
-    """Liveness, the engine version and the 3D view's port (null when it is off)."""
-    return {"status": "ok", "engine_version": __version__, "viewer": {"port": request.app.state.viewer_port}}
+    """Liveness, the engine version, the 3D view's port (null when it is off) and whether mutating
+    requests need the API token (`auth.token_required`; never the token)."""
+    return {"status": "ok", "engine_version": __version__, "viewer": {"port": request.app.state.viewer_port},
+            "auth": {"token_required": token_required(request.app.state.settings)}}  # fmt: skip
