@@ -12,7 +12,9 @@ Usage (Playwright or API tests):
 `live_service` waits until `/api/health` answers (or raises `RuntimeError` with the server's log),
 and stops the server on exit. `svc.stop()` (SIGTERM, then SIGKILL) and `svc.kill()` (SIGKILL at once)
 may also be called inside the block; starting a second service on the same `db_path` is how a
-restart is tested. The server's output goes to `svc.log_path`.
+restart is tested. The server's output goes to `svc.log_path`. `env` adds environment variables
+(`{"ILCRC_API_TOKEN": ...}`); the caller's own ILCRC_* settings are not inherited, only PYTHONPATH
+and the like.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +35,8 @@ import httpx
 __all__ = ["LiveService", "free_port", "live_service", "start_service"]
 
 _READY_TIMEOUT_S = 60.0
+_NOT_INHERITED = ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS", "ILCRC_API_TOKEN", "ILCRC_ALLOWED_HOSTS",
+                  "ILCRC_ALLOWED_ORIGINS", "ILCRC_URL")  # fmt: skip
 
 
 def free_port() -> int:
@@ -81,13 +85,14 @@ def start_service(
     workers: int = 2,
     db_path: Path | None = None,
     extra_args: tuple[str, ...] = (),
+    env: Mapping[str, str] | None = None,
 ) -> LiveService:
     """Start `python -m ilcrc.cli serve` on free ports and wait for `/api/health` (see module docstring)."""
     tmp_path.mkdir(parents=True, exist_ok=True)
     db_path = db_path or tmp_path / "ilcrc.db"
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
-    env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
+    environ = {k: v for k, v in os.environ.items() if k not in _NOT_INHERITED} | dict(env or {})
     cmd = [
         sys.executable, "-m", "ilcrc.cli", "serve",
         "--host", "127.0.0.1", "--port", str(port),
@@ -95,7 +100,7 @@ def start_service(
         "--workers", str(workers), *extra_args,
     ]  # fmt: skip
     with log_path.open("wb") as log:
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=environ)
     svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, db_path, log_path, proc)
     _wait_ready(svc)
     return svc
@@ -108,9 +113,10 @@ def live_service(
     workers: int = 2,
     db_path: Path | None = None,
     extra_args: tuple[str, ...] = (),
+    env: Mapping[str, str] | None = None,
 ) -> Iterator[LiveService]:
     """`start_service(...)` as a context manager that stops the server on exit."""
-    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args)
+    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args, env=env)
     try:
         yield svc
     finally:

@@ -11,6 +11,8 @@ import time
 
 import viser
 
+from ..origins import OriginPolicy
+from .guard import guard_handshake
 from .link import ViewRequest, requested_view
 from .memory import Memories, TabMemory
 from .scene import build_static_scene
@@ -34,9 +36,14 @@ def camera_position(aspect: float) -> tuple[float, float, float]:
 class ViewerHandle:
     """A running viewer: its port, its sessions, its achieved frame rate, and `stop()`."""
 
-    def __init__(self, source: RunSource, *, host: str, port: int) -> None:
+    def __init__(self, source: RunSource, *, host: str, port: int, origins: OriginPolicy | None = None) -> None:
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.port: int = self.server.get_port()
+        self.origins = (origins or OriginPolicy()).with_port(self.port)
+        if not guard_handshake(self.server, self.origins):
+            self.server.stop()
+            raise RuntimeError(f"the 3D view cannot check Origins with viser {viser.__version__} "
+                               "(see ilcrc/viewer/guard.py); not serving it unchecked")  # fmt: skip
         self._cache = TrialCache(source)
         self._sessions: dict[int, Session] = {}
         self._memories = Memories()
@@ -115,6 +122,11 @@ class ViewerHandle:
         self.server.stop()
 
 
-def start_viewer(source: RunSource, *, host: str = "127.0.0.1", port: int = 8080) -> ViewerHandle:
-    """Start the 3D view on host:port (0: any free port) in viser's own threads and return its handle."""
-    return ViewerHandle(source, host=host, port=port)
+def start_viewer(
+    source: RunSource, *, host: str = "127.0.0.1", port: int = 8080, origins: OriginPolicy | None = None
+) -> ViewerHandle:
+    """Start the 3D view on host:port (0: any free port) in viser's own threads and return its handle.
+
+    Websockets are accepted from pages `origins` allows plus its hosts on the view's own port
+    (default: the loopback names on that port only)."""
+    return ViewerHandle(source, host=host, port=port, origins=origins)
