@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Iterator
 from types import TracebackType
 from typing import Any
@@ -30,10 +31,16 @@ class ApiError(Exception):
 
 
 class Client:
-    """Calls on one ilcrc service; every method returns the decoded JSON body."""
+    """Calls on one ilcrc service; every method returns the decoded JSON body.
 
-    def __init__(self, base_url: str, *, timeout: float = 30.0) -> None:
-        self._http = httpx.Client(base_url=base_url.rstrip("/"), timeout=timeout)
+    Every request says it is the client's (`X-Requested-With: ilcrc`, which the service asks of
+    mutations) and carries `Authorization: Bearer <token>` when a token is given or `ILCRC_API_TOKEN`
+    is set."""
+
+    def __init__(self, base_url: str, *, timeout: float = 30.0, token: str | None = None) -> None:
+        token = token if token is not None else os.environ.get("ILCRC_API_TOKEN", "").strip()
+        headers = {"X-Requested-With": "ilcrc"} | ({"Authorization": f"Bearer {token}"} if token else {})
+        self._http = httpx.Client(base_url=base_url.rstrip("/"), timeout=timeout, headers=headers)
 
     def __enter__(self) -> Client:
         return self

@@ -11,6 +11,7 @@ import httpx
 import pytest
 from playwright.sync_api import Browser, ConsoleMessage, Page, Response, sync_playwright
 
+from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
 CHROMIUM = "/usr/bin/chromium"
@@ -85,7 +86,7 @@ def page(browser: Browser, service: LiveService, watch: Watch) -> Iterator[Page]
 
 @pytest.fixture
 def api(service: LiveService) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=f"{service.url}/api", timeout=30) as client:
+    with httpx.Client(base_url=f"{service.url}/api", timeout=30, headers=CLIENT_HEADERS) as client:
         yield client
 
 

@@ -7,6 +7,7 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
+from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
 
@@ -18,5 +19,5 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
 
 @pytest.fixture
 def api(service: LiveService) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=f"{service.url}/api", timeout=30) as client:
+    with httpx.Client(base_url=f"{service.url}/api", timeout=30, headers=CLIENT_HEADERS) as client:
         yield client

@@ -7,7 +7,7 @@ import sqlite3
 
 import httpx
 
-from tests.support.api import DEFAULT_SPEC, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
 INTERRUPTED = "interrupted: the service stopped during this run"
@@ -31,13 +31,14 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
         slow = _submit(svc.url, SLOW_SPEC)
         wait_status(svc.url, slow, {"running"})
         waiting = _submit(svc.url, SLOW_SPEC)
-        assert httpx.post(f"{svc.url}/api/runs/{waiting}/cancel", timeout=30).json()["status"] == "cancelled"
+        answer = httpx.post(f"{svc.url}/api/runs/{waiting}/cancel", headers=CLIENT_HEADERS, timeout=30)
+        assert answer.json()["status"] == "cancelled"
         assert events(svc.url, waiting) == [("cancelled", {"status": "cancelled"})]
-        cancelled = httpx.post(f"{svc.url}/api/runs/{slow}/cancel", timeout=30)
+        cancelled = httpx.post(f"{svc.url}/api/runs/{slow}/cancel", headers=CLIENT_HEADERS, timeout=30)
         assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
         assert cancelled.json()["finished_at"] is not None and cancelled.json()["summary"] is None
         assert events(svc.url, slow) == [("cancelled", {"status": "cancelled"})]
-        assert httpx.post(f"{svc.url}/api/runs/{slow}/cancel").status_code == 409
+        assert httpx.post(f"{svc.url}/api/runs/{slow}/cancel", headers=CLIENT_HEADERS).status_code == 409
 
         # the one worker was stopped (terminated after the grace time, as the design does not poll)
         many = _submit(svc.url, MANY_TRIALS_SPEC)
@@ -46,7 +47,7 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
             for line in lines:
                 if line.startswith("event: progress"):
                     break
-            assert httpx.post(f"{svc.url}/api/runs/{many}/cancel", timeout=30).status_code == 200
+            assert httpx.post(f"{svc.url}/api/runs/{many}/cancel", headers=CLIENT_HEADERS, timeout=30).status_code == 200
             rest = [line for line in lines if line.startswith("event:")]
         assert rest[-1] == "event: cancelled"
         run = httpx.get(f"{svc.url}/api/runs/{many}").json()

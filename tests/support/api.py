@@ -8,10 +8,13 @@ from typing import Any
 
 import httpx
 
-__all__ = ["DEFAULT_SPEC", "events", "wait_status"]
+__all__ = ["CLIENT_HEADERS", "DEFAULT_SPEC", "events", "wait_status"]
 
 DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 """The gantry's default run: three axes, 200 trials."""
+
+CLIENT_HEADERS: dict[str, str] = {"X-Requested-With": "ilcrc"}
+"""What a real client sends so that a body-less POST or DELETE is not taken for a cross-site form."""
 
 
 def events(base_url: str, run_id: int, *, timeout: float = 120.0) -> list[tuple[str, dict[str, Any]]]:
