@@ -1,4 +1,10 @@
 // The REST client (docs/api.md): JSON in and out, errors as ApiError with the service's detail.
+// Every request says it is the dashboard's (X-Requested-With, which the service asks of mutations) and
+// carries the stored API token; a 401 asks for the token (auth.js) and retries.
+
+import { askToken, storedToken } from "./auth.js";
+
+const MAX_TOKEN_PROMPTS = 5;
 
 const describe = (status, detail) => {
   if (typeof detail === "string") return detail;
@@ -14,19 +20,29 @@ export class ApiError extends Error {
   }
 }
 
-async function request(method, path, body) {
-  const init = { method, headers: {} };
+function send(method, path, body) {
+  const init = { method, headers: { "X-Requested-With": "ilcrc" } };
+  const token = storedToken();
+  if (token) init.headers.Authorization = `Bearer ${token}`;
   if (body !== undefined) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body);
   }
-  const res = await fetch(`/api${path}`, init);
-  if (res.status === 204) return null;
-  const text = await res.text();
-  let data = null;
-  try { data = text ? JSON.parse(text) : null; } catch { data = text; }
-  if (!res.ok) throw new ApiError(res.status, data && data.detail !== undefined ? data.detail : data);
-  return data;
+  return fetch(`/api${path}`, init);
+}
+
+async function request(method, path, body) {
+  for (let prompts = 0; ; prompts++) {
+    const res = await send(method, path, body);
+    if (res.status === 204) return null;
+    const text = await res.text();
+    let data = null;
+    try { data = text ? JSON.parse(text) : null; } catch { data = text; }
+    const detail = data && data.detail !== undefined ? data.detail : data;
+    if (res.status === 401 && prompts < MAX_TOKEN_PROMPTS && (await askToken(describe(401, detail)))) continue;
+    if (!res.ok) throw new ApiError(res.status, detail);
+    return data;
+  }
 }
 
 const query = (params) => {

@@ -1,6 +1,7 @@
 // Boot: load the catalog and health, build the panels, restore the view from the URL.
 
 import { api } from "./api.js";
+import { forgetToken, storedToken } from "./auth.js";
 import { store, on, readUrl, setState, refreshRuns } from "./store.js";
 import { buildLaunch } from "./launch.js";
 import { buildRuns } from "./runs.js";
@@ -36,9 +37,18 @@ function wireTabs() {
   });
 }
 
+function wireToken() {
+  const forget = document.getElementById("forget-token");
+  const show = () => { forget.hidden = !storedToken(); };
+  forget.addEventListener("click", () => { forgetToken(); toast("API token forgotten in this browser"); });
+  document.addEventListener("ilcrc:token", show);
+  show();
+}
+
 async function boot() {
   readUrl();
   wireTabs();
+  wireToken();
   for (const b of document.querySelectorAll("dialog [data-close]")) {
     b.addEventListener("click", () => b.closest("dialog").close("cancel"));
   }
