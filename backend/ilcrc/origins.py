@@ -12,9 +12,10 @@ import ipaddress
 import urllib.parse
 from collections.abc import Iterable
 
-__all__ = ["LOOPBACK_HOSTS", "Origin", "OriginPolicy", "host_name", "is_loopback", "split_host"]
+__all__ = ["LOOPBACK_HOSTS", "Origin", "OriginPolicy", "host_name", "is_loopback", "local_hosts", "split_host"]
 
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "[::1]"})
+_WILDCARD_BINDS = frozenset({"0.0.0.0", "[::]", ""})
 _DEFAULT_PORTS = {"http": 80, "https": 443}
 
 
@@ -49,6 +50,13 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(name).is_loopback
     except ValueError:
         return False
+
+
+def local_hosts(bound: str) -> frozenset[str]:
+    """The names a server bound to `bound` answers to by default: loopback, and `bound` if it is a
+    specific address or name (not `0.0.0.0` or `::`)."""
+    name = host_name(bound)
+    return LOOPBACK_HOSTS | ({name} if name not in _WILDCARD_BINDS else set())
 
 
 @dataclasses.dataclass(frozen=True)

@@ -211,7 +211,7 @@ def test_serving_on_every_address_without_a_token_refuses_to_start(tmp_path: Pat
     env = {k: v for k, v in os.environ.items() if k != "ILCRC_API_TOKEN"}
     cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "0.0.0.0", "--port", str(free_port()),
            "--viewer-port", str(free_port()), "--db", str(tmp_path / "ilcrc.db")]  # fmt: skip
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env, check=False)
     assert done.returncode != 0
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ilcrc serve: refusing to listen on 0.0.0.0"), done.stderr
@@ -240,9 +240,9 @@ def test_with_a_token_mutations_need_it_and_clients_send_it(tmp_path: Path) -> N
         spec_file.write_text(json.dumps(QUICK_SPEC))
         cli = [sys.executable, "-m", "ilcrc.cli", "submit", str(spec_file), "--url", svc.url]
         base = {k: v for k, v in os.environ.items() if k != "ILCRC_API_TOKEN"}
-        without = subprocess.run(cli, capture_output=True, text=True, timeout=60, env=base)
+        without = subprocess.run(cli, capture_output=True, text=True, timeout=60, env=base, check=False)
         assert without.returncode == 1 and "HTTP 401" in without.stderr
-        with_token = subprocess.run(cli, capture_output=True, text=True, timeout=60,
+        with_token = subprocess.run(cli, capture_output=True, text=True, timeout=60, check=False,
                                     env=base | {"ILCRC_API_TOKEN": TOKEN})  # fmt: skip
         assert with_token.returncode == 0 and "submitted run" in with_token.stdout, with_token.stderr
 

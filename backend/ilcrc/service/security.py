@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from ..origins import LOOPBACK_HOSTS, Origin, OriginPolicy, host_name, is_loopback, split_host
+from ..origins import Origin, OriginPolicy, host_name, is_loopback, local_hosts, split_host
 
 if TYPE_CHECKING:
     from fastapi import FastAPI
@@ -40,7 +40,6 @@ __all__ = [
 
 TOKEN_ENV = "ILCRC_API_TOKEN"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
-_WILDCARD_BINDS = frozenset({"0.0.0.0", "[::]", ""})
 
 
 class InsecureBinding(RuntimeError):
@@ -49,11 +48,7 @@ class InsecureBinding(RuntimeError):
 
 def allowed_hosts(settings: Settings) -> frozenset[str]:
     """Host names the service answers to: loopback, the bound address if specific, `allowed_hosts`."""
-    hosts = set(LOOPBACK_HOSTS) | {host_name(h) for h in settings.allowed_hosts}
-    bound = host_name(settings.host)
-    if bound not in _WILDCARD_BINDS:
-        hosts.add(bound)
-    return frozenset(hosts)
+    return local_hosts(settings.host) | {host_name(h) for h in settings.allowed_hosts}
 
 
 def _token(settings: Settings) -> str:

@@ -11,7 +11,7 @@ import time
 
 import viser
 
-from ..origins import OriginPolicy
+from ..origins import OriginPolicy, local_hosts
 from .guard import guard_handshake
 from .link import ViewRequest, requested_view
 from .memory import Memories, TabMemory
@@ -39,7 +39,7 @@ class ViewerHandle:
     def __init__(self, source: RunSource, *, host: str, port: int, origins: OriginPolicy | None = None) -> None:
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.port: int = self.server.get_port()
-        self.origins = (origins or OriginPolicy()).with_port(self.port)
+        self.origins = (origins or OriginPolicy(hosts=local_hosts(host))).with_port(self.port)
         if not guard_handshake(self.server, self.origins):
             self.server.stop()
             raise RuntimeError(f"the 3D view cannot check Origins with viser {viser.__version__} "
@@ -128,5 +128,5 @@ def start_viewer(
     """Start the 3D view on host:port (0: any free port) in viser's own threads and return its handle.
 
     Websockets are accepted from pages `origins` allows plus its hosts on the view's own port
-    (default: the loopback names on that port only)."""
+    (default: the loopback names and a specific bound address, on that port only)."""
     return ViewerHandle(source, host=host, port=port, origins=origins)
