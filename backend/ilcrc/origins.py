@@ -20,11 +20,16 @@ _DEFAULT_PORTS = {"http": 80, "https": 443}
 
 
 def host_name(host: str) -> str:
-    """`host` as compared: lower-case, an IPv6 address in brackets (`::1` -> `[::1]`)."""
+    """`host` as compared: lower-case, without a port, an IPv6 address in brackets (`::1` -> `[::1]`)."""
     host = host.strip().lower().rstrip(".")
-    if ":" in host and not host.startswith("["):
-        return f"[{host}]"
-    return host
+    if host.startswith("["):
+        return host.partition("]")[0] + "]"
+    try:
+        if ipaddress.ip_address(host).version == 6:
+            return f"[{host}]"
+    except ValueError:
+        pass
+    return host.partition(":")[0]
 
 
 def split_host(value: str) -> tuple[str, int | None]:

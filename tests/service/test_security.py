@@ -23,9 +23,9 @@ from websockets.exceptions import InvalidStatus
 from websockets.sync.client import connect
 
 from ilcrc.client import ApiError, Client
-from ilcrc.origins import Origin, is_loopback, split_host
+from ilcrc.origins import Origin, host_name, is_loopback, split_host
 from ilcrc.service.app import create_app
-from ilcrc.service.security import InsecureBinding, startup_problem
+from ilcrc.service.security import InsecureBinding, allowed_hosts, startup_problem, token_required
 from ilcrc.service.settings import Settings
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, wait_status
 from tests.support.live_server import LiveService, free_port, live_service
@@ -68,12 +68,27 @@ def test_hosts_and_origins_compare_without_case_and_with_default_ports() -> None
     assert split_host("[::1]:8000") == ("[::1]", 8000)
     assert split_host("LocalHost") == ("localhost", None)
     assert split_host("evil.example:80x") == ("", None)
+    assert [host_name(h) for h in ("::1", "[::1]:8000", "Lab.Example:8000", "lab.example.")] == [
+        "[::1]", "[::1]", "lab.example", "lab.example"]  # fmt: skip
     assert Origin.parse("http://LAB.example") == Origin("http", "lab.example", 80)
     assert Origin.parse("null") is None and Origin.parse("file:///x") is None
     assert Origin.parse("https://lab.example").matches_host("lab.example")
     assert not Origin.parse("http://127.0.0.1:8000").matches_host("127.0.0.1:8001")
     assert [is_loopback(h) for h in ("127.0.0.1", "127.1.2.3", "::1", "localhost", "0.0.0.0", "lab.example")] == [
         True, True, True, True, False, False]  # fmt: skip
+
+
+def test_the_settings_read_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("ILCRC_ALLOWED_HOSTS", " lab.example, 192.0.2.7 ,,")
+    monkeypatch.setenv("ILCRC_ALLOWED_ORIGINS", "https://lab.example:8443")
+    monkeypatch.setenv("ILCRC_API_TOKEN", TOKEN)
+    settings = Settings(host="0.0.0.0")
+    assert settings.allowed_hosts == ("lab.example", "192.0.2.7")
+    assert settings.allowed_origins == ("https://lab.example:8443",)
+    assert token_required(settings) and TOKEN not in repr(settings) and startup_problem(settings) is None
+    assert allowed_hosts(settings) == {"127.0.0.1", "localhost", "[::1]", "lab.example", "192.0.2.7"}
+    monkeypatch.setenv("ILCRC_API_TOKEN", "  ")
+    assert not token_required(Settings())
 
 
 # ---- Host allow-list (in process) ----
