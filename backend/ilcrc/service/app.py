@@ -15,6 +15,7 @@ from sqlalchemy.exc import OperationalError
 
 from .. import __version__
 from ..engine import solutions
+from . import security
 from .db import is_busy, make_engine, make_sessions, upgrade_to_head
 from .errors import ServiceError, Unavailable
 from .events import EventHub
@@ -61,7 +62,8 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         return None
     from ..viewer import start_viewer
 
-    handle = start_viewer(StoreSource(app.state.sessions.read), host=settings.host, port=settings.viewer_port)
+    handle = start_viewer(StoreSource(app.state.sessions.read), host=settings.host, port=settings.viewer_port,
+                          origins=security.viewer_policy(settings))
     app.state.viewer_port = handle.port
     return handle
 
@@ -90,6 +92,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.state.settings = settings
     app.state.executor = executor
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
+    security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)
     api = APIRouter(prefix="/api")

@@ -12,6 +12,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from .app import create_app
 from .db import make_engine, upgrade_to_head
+from .security import startup_problem
 from .settings import Settings
 
 __all__ = ["serve", "check_database"]
@@ -44,9 +45,9 @@ def check_database(settings: Settings) -> str | None:
 
 
 def serve(settings: Settings) -> None:
-    """Run until interrupted; prints where the dashboard, the API docs and the 3D view are. A database
-    that cannot be used ends it at once with one line naming it and exit status 2."""
-    problem = check_database(settings)
+    """Run until interrupted; prints where the dashboard, the API docs and the 3D view are. A binding
+    that is not safe, or a database that cannot be used, ends it at once with one line and exit status 2."""
+    problem = startup_problem(settings) or check_database(settings)
     if problem is not None:
         print(f"ilcrc serve: {problem}", file=sys.stderr)
         raise SystemExit(2)
