@@ -1,6 +1,7 @@
 // The 3D view embedded in a page: an iframe on the viser port that shows one trial of one run.
 //
-//   window.ilcrcViewer.mount(container, {port})   put the view in `container` (port: /api/health viewer.port)
+//   window.ilcrcViewer.mount(container, {port, url})   put the view in `container` (/api/health's viewer.port
+//                                                      and viewer.url: the public address behind a proxy, if set)
 //   window.ilcrcViewer.show(runId, trial)         show trial `trial` (1-based) of run `runId` in this tab
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
@@ -11,28 +12,43 @@
 
 const SETTLE_MS = 150;
 
-const state = { frame: null, port: null, wanted: null, timer: null, token: Math.random().toString(36).slice(2, 12) };
+const state = { frame: null, port: null, url: null, wanted: null, timer: null, token: Math.random().toString(36).slice(2, 12) };
 
-function pageUrl(port, runId, trial) {
-  const secure = window.location.protocol === "https:";
-  const host = window.location.hostname || "127.0.0.1";
-  const socket = `${secure ? "wss" : "ws"}://${host}:${port}/run/${runId}/trial/${trial}/tab/${state.token}`;
-  return `${secure ? "https" : "http"}://${host}:${port}/?websocket=${encodeURIComponent(socket)}`;
+// The view's page: the configured public URL, else this page's host on the viewer's port.
+function viewBase() {
+  if (state.url) return new URL(state.url, window.location.href);
+  const base = new URL(window.location.href);
+  base.port = String(state.port);
+  base.pathname = "/";
+  return base;
+}
+
+function pageUrl(runId, trial) {
+  const page = viewBase();
+  page.search = "";
+  page.hash = "";
+  const socket = new URL(page.href);
+  socket.protocol = page.protocol === "https:" ? "wss:" : "ws:";
+  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}`;
+  page.search = `?websocket=${encodeURIComponent(socket.href)}`;
+  return page.href;
 }
 
 function apply() {
   state.timer = null;
   if (!state.frame || !state.wanted) return;
-  const url = pageUrl(state.port, state.wanted.runId, state.wanted.trial);
+  const url = pageUrl(state.wanted.runId, state.wanted.trial);
   if (state.frame.dataset.src !== url) {
     state.frame.dataset.src = url;
     state.frame.src = url;
   }
 }
 
-function mount(container, { port } = {}) {
+function mount(container, { port, url = null } = {}) {
   if (!container) throw new Error("ilcrcViewer.mount: no container element");
-  if (!Number.isInteger(port) || port <= 0) throw new Error(`ilcrcViewer.mount: port must be a positive integer; got ${port}`);
+  if (!url && (!Number.isInteger(port) || port <= 0)) {
+    throw new Error(`ilcrcViewer.mount: port must be a positive integer; got ${port}`);
+  }
   if (!state.frame) {
     state.frame = document.createElement("iframe");
     state.frame.className = "ilcrc-viewer";
@@ -40,8 +56,9 @@ function mount(container, { port } = {}) {
     state.frame.allow = "fullscreen";
     Object.assign(state.frame.style, { width: "100%", height: "100%", minHeight: "420px", border: "0", display: "block" });
   }
-  if (state.port !== port) delete state.frame.dataset.src;
+  if (state.port !== port || state.url !== url) delete state.frame.dataset.src;
   state.port = port;
+  state.url = url;
   container.replaceChildren(state.frame);
   apply();
 }

@@ -168,7 +168,7 @@ function mountViewer() {
     return;
   }
   try {
-    viewer = api3d.mount(parts.viewer, { port }) || api3d;
+    viewer = api3d.mount(parts.viewer, { port, url: store.health?.viewer?.url || null }) || api3d;
   } catch (err) {
     parts.viewer.replaceChildren(el("p.unavailable", {}, `3D view unavailable: ${err.message}`));
     viewer = null;

@@ -1,15 +1,32 @@
-"""The service's settings, validated once at start (from the environment, then the command line)."""
+"""The service's settings, in one object read once at start: the environment (`ILCRC_*`), then the
+command line's flags, which override it (`ilcrc serve --print-config` shows the result).
+
+| setting | environment | default |
+|---|---|---|
+| database_url | ILCRC_DATABASE_URL | a SQLite file `ilcrc.db` in `user_data_dir()` |
+| host, port | ILCRC_HOST, ILCRC_PORT | 127.0.0.1, 8000 |
+| viewer_port | ILCRC_VIEWER_PORT | 8080 (0: a free port) |
+| viewer_url | ILCRC_VIEWER_URL | none: the dashboard uses its own host and `viewer_port` |
+| workers | ILCRC_WORKERS | the CPUs this process may use (affinity and cgroup quota) |
+| api_token | ILCRC_API_TOKEN | none (required off loopback) |
+| allowed_hosts, allowed_origins | ILCRC_ALLOWED_HOSTS, ILCRC_ALLOWED_ORIGINS | none (comma-separated) |
+| solutions_dir | ILCRC_SOLUTIONS_DIR (or ILCRC_SOLUTIONS) | `solutions/` beside the SQLite file |
+
+and the limits below, each `ILCRC_<NAME>`.
+"""
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, SecretStr
+from pydantic import AliasChoices, Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["Settings", "default_database_url", "user_data_dir"]
+__all__ = ["Settings", "default_database_url", "user_data_dir", "usable_cpus"]
 
 _REPO_ROOT = Path(__file__).resolve().parents[3]
 
@@ -25,31 +42,49 @@ def user_data_dir() -> Path:
     return base / "ilcrc"
 
 
-def _env_list(name: str) -> tuple[str, ...]:
-    """A comma-separated environment variable as a tuple of its non-empty, stripped items."""
-    return tuple(item.strip() for item in os.environ.get(name, "").split(",") if item.strip())
-
-
-def _env_secret(name: str) -> SecretStr | None:
-    value = os.environ.get(name, "").strip()
-    return SecretStr(value) if value else None
-
-
 def default_database_url() -> str:
-    """`ILCRC_DATABASE_URL` if set, else a SQLite file `ilcrc.db` in `user_data_dir()`."""
-    return os.environ.get("ILCRC_DATABASE_URL") or f"sqlite:///{user_data_dir() / 'ilcrc.db'}"
+    """A SQLite file `ilcrc.db` in `user_data_dir()` (ILCRC_DATABASE_URL overrides it)."""
+    return f"sqlite:///{user_data_dir() / 'ilcrc.db'}"
 
 
-class Settings(BaseModel):
+def usable_cpus(cgroup: Path = Path("/sys/fs/cgroup")) -> int:
+    """The CPUs this process may use: its affinity, capped by a cgroup CPU quota (a container's limit),
+    which `os.cpu_count()` ignores."""
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    quota = _cgroup_quota(cgroup)
+    return max(1, min(cpus, math.ceil(quota))) if quota else max(1, cpus)
+
+
+def _cgroup_quota(cgroup: Path) -> float | None:
+    """CPUs allowed by the cgroup v2 `cpu.max` or v1 `cpu.cfs_quota_us`, None when unlimited or unknown."""
+    try:
+        if (cgroup / "cpu.max").exists():
+            quota, period = (cgroup / "cpu.max").read_text().split()[:2]
+        else:
+            quota = (cgroup / "cpu" / "cpu.cfs_quota_us").read_text().strip()
+            period = (cgroup / "cpu" / "cpu.cfs_period_us").read_text().strip()
+    except (OSError, ValueError):
+        return None
+    if quota in ("max", "-1") or float(period) <= 0:
+        return None
+    return float(quota) / float(period)
+
+
+Names = Annotated[tuple[str, ...], NoDecode]  # from the environment as a comma-separated list
+
+
+class Settings(BaseSettings):
     """Everything the app factory needs; invalid values fail at start with the field's name."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = SettingsConfigDict(env_prefix="ILCRC_", extra="forbid", frozen=True, validate_by_name=True)
 
     database_url: str = Field(default_factory=default_database_url)
-    workers: Annotated[int, Field(ge=1, le=64)] = Field(default_factory=lambda: os.cpu_count() or 1)
+    workers: Annotated[int, Field(ge=1, le=64)] = Field(default_factory=usable_cpus)
     host: str = "127.0.0.1"
     port: Annotated[int, Field(ge=0, le=65535)] = 8000
     viewer_port: Annotated[int, Field(ge=0, le=65535)] | None = 8080
+    viewer_url: str | None = None
+    """Where browsers reach the 3D view when it is not the dashboard's host and `viewer_port` (a proxy)."""
     web_dir: Path = _REPO_ROOT / "web"
     migrations_dir: Path = _REPO_ROOT / "alembic"
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
@@ -57,16 +92,31 @@ class Settings(BaseModel):
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
-    shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0  # open requests (event streams) get this long at a stop
-    store_patience_s: Annotated[float, Field(gt=0)] = 120.0  # how long a finished run's result waits for a locked database
-    solutions_dir: Path | None = Field(default_factory=lambda: Path(os.environ["ILCRC_SOLUTIONS"])
-                                       if os.environ.get("ILCRC_SOLUTIONS") else None)
-    allowed_hosts: tuple[str, ...] = Field(default_factory=lambda: _env_list("ILCRC_ALLOWED_HOSTS"))
+    shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
+    """Open requests (event streams) get this long when the service stops."""
+    store_patience_s: Annotated[float, Field(gt=0)] = 120.0
+    """How long a finished run's result waits for a locked database before the run fails with the reason."""
+    solutions_dir: Path | None = Field(
+        default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
+    )
+    allowed_hosts: Names = ()
     """Host names accepted besides the loopback names and the bound address (service/security.py)."""
-    allowed_origins: tuple[str, ...] = Field(default_factory=lambda: _env_list("ILCRC_ALLOWED_ORIGINS"))
+    allowed_origins: Names = ()
     """Origins (`https://lab.example:8443`) accepted besides the request's own, also by the 3D view."""
-    api_token: SecretStr | None = Field(default_factory=lambda: _env_secret("ILCRC_API_TOKEN"))
+    api_token: SecretStr | None = None
     """When set, every mutating request needs `Authorization: Bearer <token>`; required off loopback."""
+
+    @field_validator("allowed_hosts", "allowed_origins", mode="before")
+    @classmethod
+    def _split(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            return tuple(item.strip() for item in value.split(",") if item.strip())
+        return value
+
+    @field_validator("api_token", "viewer_url", mode="before")
+    @classmethod
+    def _empty_is_none(cls, value: Any) -> Any:
+        return None if isinstance(value, str) and not value.strip() else value
 
     def solution_store(self) -> Path:
         """Where runs share Riccati solutions (`engine.solutions`): `solutions_dir`, else `solutions/`
@@ -82,6 +132,12 @@ class Settings(BaseModel):
     def for_sqlite_file(cls, path: Path, **values: Any) -> Settings:
         """Settings for a database file given as a path (`ilcrc serve --db PATH`)."""
         return cls(database_url=f"sqlite:///{Path(path).expanduser().resolve()}", **values)
+
+    def shown(self) -> dict[str, Any]:
+        """The settings as `--print-config` prints them: JSON values, the token masked."""
+        out = self.model_dump(mode="json")
+        out["api_token"] = "********" if self.api_token is not None else None
+        return out
 
     def server_limits(self) -> dict[str, int]:
         """The limits the service adds to the engine's (returned by `/api/schemes`)."""

@@ -25,7 +25,10 @@ def schemes(settings: SettingsDep) -> dict[str, Any]:
 
 @router.get("/health")
 def health(request: Request) -> dict[str, Any]:
-    """Liveness, the engine version, the 3D view's port (null when it is off) and whether mutating
-    requests need the API token (`auth.token_required`; never the token)."""
-    return {"status": "ok", "engine_version": __version__, "viewer": {"port": request.app.state.viewer_port},
-            "auth": {"token_required": token_required(request.app.state.settings)}}  # fmt: skip
+    """Liveness, the engine version, the 3D view's port (null when it is off) and public URL (null: the
+    dashboard's host on that port), and whether mutating requests need the API token
+    (`auth.token_required`; never the token)."""
+    settings = request.app.state.settings
+    viewer = {"port": request.app.state.viewer_port, "url": settings.viewer_url}
+    return {"status": "ok", "engine_version": __version__, "viewer": viewer,
+            "auth": {"token_required": token_required(settings)}}  # fmt: skip
