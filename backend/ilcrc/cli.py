@@ -10,7 +10,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from . import bench
+from . import __version__, bench
 from .service.commands import register
 
 __all__ = ["main"]
@@ -74,6 +74,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ilcrc", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"ilcrc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="design and simulate a spec")
     p.add_argument("spec")

@@ -28,7 +28,7 @@ from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 __all__ = ["Settings", "default_database_url", "user_data_dir", "usable_cpus"]
 
-_REPO_ROOT = Path(__file__).resolve().parents[3]
+_PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/: the dashboard and the migrations ship inside it
 
 
 def user_data_dir() -> Path:
@@ -85,8 +85,8 @@ class Settings(BaseSettings):
     viewer_port: Annotated[int, Field(ge=0, le=65535)] | None = 8080
     viewer_url: str | None = None
     """Where browsers reach the 3D view when it is not the dashboard's host and `viewer_port` (a proxy)."""
-    web_dir: Path = _REPO_ROOT / "web"
-    migrations_dir: Path = _REPO_ROOT / "alembic"
+    web_dir: Path = _PACKAGE / "web"
+    migrations_dir: Path = _PACKAGE / "service" / "migrations"
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
