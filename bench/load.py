@@ -16,7 +16,8 @@ What it does, all at once for `--duration` seconds:
 
 Readers stop at the deadline; listeners and runs get `--grace` seconds more to finish, then every task still
 open is cancelled, so the whole thing ends by itself. Afterwards each run that is done has its final MSE
-compared (==, bit for bit) with `ilcrc.engine.run(spec)` computed in this process.
+compared (==, bit for bit) with `ilcrc.engine.run(spec)` run outside the service (a fresh process with one
+BLAS thread, as the service's workers have).
 
 Printed: requests served (responses received), errors by kind (an HTTP status >= 400, or the exception's
 class), p50/p99 latency per endpoint, runs done out of submitted, listeners that received `done`, the MSE
@@ -251,23 +252,35 @@ def _percentiles(values: list[float]) -> dict[str, float]:
     return {"n": len(ordered), "p50": at(0.50), "p99": at(0.99), "max": ordered[-1]}
 
 
-def _check_mse(report: LoadReport, runs: dict[int, dict[str, Any]], specs: dict[int, dict[str, Any]]) -> None:
-    """Each done run's final MSE against the engine run in this process (the same spec, bit for bit)."""
-    from ilcrc.engine import run as engine_run
+# The engine run outside the service, configured as the service's workers are (one BLAS thread): a
+# threaded BLAS sums in another order and can move the last digit (tests/service/test_service_runs.py).
+_ENGINE = ("import json, sys; from ilcrc.engine import run; "
+           "print(json.dumps([run(s).summary()['final_mse'] for s in json.load(sys.stdin)]))")
 
-    expected: dict[str, float] = {}
-    for run_id, run in runs.items():
-        if run.get("status") != "done":
-            continue
-        key = json.dumps(specs[run_id], sort_keys=True)
-        if key not in expected:
-            expected[key] = float(engine_run(specs[run_id]).summary()["final_mse"])
+
+def engine_final_mse(specs: list[dict[str, Any]]) -> list[float]:
+    """`ilcrc.engine.run(spec).summary()["final_mse"]` of each spec, in one fresh process with one BLAS thread."""
+    env = {k: v for k, v in os.environ.items() if k != "ILCRC_SOLUTIONS"}
+    env |= {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_REPO / "backend"), env.get("PYTHONPATH")]))
+    done = subprocess.run([sys.executable, "-c", _ENGINE], input=json.dumps(specs), capture_output=True, text=True,
+                          env=env, check=True, timeout=300)  # fmt: skip
+    return [float(v) for v in json.loads(done.stdout)]
+
+
+def _check_mse(report: LoadReport, runs: dict[int, dict[str, Any]], specs: dict[int, dict[str, Any]]) -> None:
+    """Each done run's final MSE against the engine's for the same spec, compared with == (bit for bit)."""
+    done = {run_id: run for run_id, run in runs.items() if run.get("status") == "done"}
+    keys = sorted({json.dumps(specs[run_id], sort_keys=True) for run_id in done})
+    expected = dict(zip(keys, engine_final_mse([json.loads(k) for k in keys]), strict=True)) if keys else {}
+    for run_id, run in done.items():
+        want = expected[json.dumps(specs[run_id], sort_keys=True)]
         got = run["summary"]["final_mse"]
         report.mse_checked += 1
-        if got == expected[key]:
+        if got == want:
             report.mse_identical += 1
         else:
-            report.mse_mismatches.append({"id": run_id, "service": got, "in_process": expected[key]})
+            report.mse_mismatches.append({"id": run_id, "service": got, "engine": want})
 
 
 async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:

@@ -1,0 +1,392 @@
+"""A lab server that never loses a run (issue 11), each property on a real `ilcrc serve` and a real SQLite file.
+
+- a busy database file delays the service but never loses a run nor answers 500;
+- run ids are never reused, so a new run never shows an old run's progress;
+- every bad input is a 4xx with a body that strict JSON parsers read;
+- a service that cannot start says why in one line, without a traceback;
+- synchronous designs are admitted up to a limit (429 beyond it), so /api/health stays quick;
+- cancelling right after submitting leaves no traceback in the log;
+- under bench/load.py's load (bounded) nothing fails.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from ilcrc.service.db import BUSY_TIMEOUT_MS
+from tests.support.api import DEFAULT_SPEC, events, wait_status
+from tests.support.live_server import LiveService, free_port, live_service
+
+SCHEME = DEFAULT_SPEC["scheme"]
+FINISHED = {"done", "failed", "cancelled"}
+# 1000 trials of N = 1000 on one axis with noise (so each trial is new): about 2 s per run (measured on
+# 2 cores), so it is still running when the test acts on it and finishes while the database is locked.
+SLOW_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 1000, "samples": 1000, "axes": {"x": {}},
+                             "noise": {"std": 1e-4, "seed": 1}}  # fmt: skip
+QUICK_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 5, "axes": {"x": {}}}
+
+
+def _strict_json(text: str) -> Any:
+    """`json.loads` that rejects NaN and Infinity, as JSON.parse and most other parsers do."""
+
+    def reject(constant: str) -> Any:
+        raise ValueError(f"not JSON: {constant}")
+
+    return json.loads(text, parse_constant=reject)
+
+
+def _submit(url: str, spec: dict[str, Any]) -> dict[str, Any]:
+    response = httpx.post(f"{url}/api/runs", json={"spec": spec}, timeout=30)
+    assert response.status_code == 202, response.text
+    return response.json()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# A busy database file
+
+
+LOCK_HOLD_S = BUSY_TIMEOUT_MS / 1000 + 4.0
+"""Longer than the service's busy timeout, so that its writes and reads give up while the lock is held."""
+
+
+def _hold_exclusive_lock(db_path: Path, hold_s: float, locked: threading.Event) -> None:
+    """Another program writing to the file: an exclusive transaction held for `hold_s` seconds."""
+    db = sqlite3.connect(db_path, isolation_level=None, timeout=30)
+    try:
+        db.execute("BEGIN EXCLUSIVE")
+        locked.set()
+        time.sleep(hold_s)
+        db.execute("ROLLBACK")
+    finally:
+        db.close()
+
+
+def _reads_during(url: str, run_ids: list[int], lock: threading.Thread) -> list[tuple[str, int | str, str]]:
+    """GET /api/runs and each /api/runs/{id} while `lock` holds the file: (path, status or exception, body)."""
+    answers: list[tuple[str, int | str, str]] = []
+    paths = ["/api/runs", *(f"/api/runs/{i}" for i in run_ids)]
+    with httpx.Client(base_url=url, timeout=LOCK_HOLD_S + 15) as client:
+        while lock.is_alive() and len(answers) < 200:
+            path = paths[len(answers) % len(paths)]
+            try:
+                response = client.get(path)
+                answers.append((path, response.status_code, response.text))
+            except httpx.HTTPError as exc:
+                answers.append((path, type(exc).__name__, str(exc)))
+            time.sleep(0.2)
+    return answers
+
+
+def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
+    with live_service(tmp_path, workers=2) as svc:
+        run_ids = [_submit(svc.url, SLOW_SPEC)["id"] for _ in range(3)]
+        wait_status(svc.url, run_ids[0], {"running", *FINISHED}, timeout=30)
+        locked = threading.Event()
+        lock = threading.Thread(target=_hold_exclusive_lock, args=(svc.db_path, LOCK_HOLD_S, locked))
+        lock.start()
+        assert locked.wait(30), "could not lock the database file"
+        answers = _reads_during(svc.url, run_ids, lock)
+        lock.join()
+
+        for path, status, body in answers:
+            assert status in (200, 503), f"{path} answered {status} while the file was locked: {body[:300]}"
+            if status == 503:
+                assert "database" in str(_strict_json(body)["detail"]).lower(), body
+
+        deadline = time.monotonic() + 120
+        runs = {}
+        for run_id in run_ids:
+            runs[run_id] = wait_status(svc.url, run_id, FINISHED, timeout=max(1.0, deadline - time.monotonic()))
+        for run_id, run in runs.items():
+            assert run["status"] in ("done", "failed"), run
+            if run["status"] == "failed":
+                assert "database" in (run["error"] or "").lower(), run["error"]
+            closing = events(svc.url, run_id, timeout=30)[-1]
+            assert closing[0] == run["status"], closing
+        assert "Traceback" not in svc.log(), svc.log()[-3000:]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Run ids
+
+
+def _first_event(url: str, run_id: int) -> tuple[str, dict[str, Any]]:
+    kind = "message"
+    with httpx.stream("GET", f"{url}/api/runs/{run_id}/events", timeout=60) as response:
+        assert response.status_code == 200
+        for line in response.iter_lines():
+            if line.startswith("event:"):
+                kind = line.removeprefix("event:").strip()
+            elif line.startswith("data:"):
+                return kind, json.loads(line.removeprefix("data:"))
+    raise AssertionError(f"run {run_id}: the event stream ended without an event")
+
+
+@pytest.mark.parametrize("delete_when", ["done", "running"])
+def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_when):
+    url = service.url
+    a = _submit(url, QUICK_SPEC if delete_when == "done" else SLOW_SPEC)
+    if delete_when == "done":
+        wait_status(url, a["id"], {"done"})
+    else:
+        deadline = time.monotonic() + 60
+        while httpx.get(f"{url}/api/runs/{a['id']}").json()["progress"]["trial"] == 0:
+            assert time.monotonic() < deadline, "run A never reported progress"
+            time.sleep(0.05)
+    assert httpx.delete(f"{url}/api/runs/{a['id']}", timeout=30).status_code == 204
+
+    b_spec = {**DEFAULT_SPEC, "trials": 37, "axes": {"y": {}}}
+    b = _submit(url, b_spec)
+    assert b["id"] > a["id"], f"run B got id {b['id']}, after deleted run A's {a['id']}"
+    assert b["progress"]["trials"] == 37 and b["progress"]["trial"] == 0, b["progress"]
+    kind, data = _first_event(url, b["id"])
+    if kind == "progress":
+        assert data["trials"] == 37, f"B's first event is another run's progress: {data}"
+    else:
+        assert kind == "done", (kind, data)
+    assert wait_status(url, b["id"], FINISHED)["progress"] == {"trial": 37, "trials": 37}
+
+
+def test_ids_grow_across_a_restart_after_deleting_the_newest(tmp_path):
+    db_path = tmp_path / "ilcrc.db"
+    with live_service(tmp_path / "first", db_path=db_path) as svc:
+        a = _submit(svc.url, QUICK_SPEC)
+        wait_status(svc.url, a["id"], FINISHED)
+        assert httpx.delete(f"{svc.url}/api/runs/{a['id']}").status_code == 204
+    with live_service(tmp_path / "second", db_path=db_path) as svc:
+        b = _submit(svc.url, QUICK_SPEC)
+        assert b["id"] > a["id"], f"run {a['id']} was deleted, yet its id was given again after a restart"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Bad input
+
+
+@pytest.fixture(scope="module")
+def stored_run(service: LiveService) -> dict[str, Any]:
+    """A finished run of the shared service, for the requests that need an existing id."""
+    return wait_status(service.url, _submit(service.url, QUICK_SPEC)["id"], FINISHED)
+
+
+@pytest.mark.parametrize("run_id", [2**63, 2**63 - 1 + 10, 10**30], ids=["2^63", "2^63+9", "10^30"])
+@pytest.mark.parametrize(
+    ("method", "suffix"),
+    [("GET", ""), ("DELETE", ""), ("PATCH", ""), ("GET", "/metrics"), ("GET", "/trials/1"), ("GET", "/events"),
+     ("GET", "/export"), ("POST", "/cancel"), ("POST", "/clone")],
+)  # fmt: skip
+def test_an_id_beyond_64_bits_is_404_or_422(api, method, suffix, run_id):
+    response = api.request(method, f"/runs/{run_id}{suffix}", json={} if method in ("PATCH", "POST") else None)
+    assert response.status_code in (404, 422), response.text
+    assert "detail" in _strict_json(response.text)
+
+
+def test_a_trial_beyond_64_bits_is_404_or_422(api, stored_run):
+    response = api.get(f"/runs/{stored_run['id']}/trials/{2**63}")
+    assert response.status_code in (404, 422), response.text
+
+
+@pytest.mark.parametrize("offset", [2**63, 10**30])
+def test_an_offset_beyond_64_bits_is_422(api, offset):
+    response = api.get("/runs", params={"offset": offset})
+    assert response.status_code == 422, response.text
+    assert _strict_json(response.text)["detail"][0]["loc"] == ["query", "offset"]
+
+
+def test_a_limit_beyond_64_bits_is_capped_or_422(api):
+    response = api.get("/runs", params={"limit": 2**63})
+    assert response.status_code in (200, 422), response.text
+
+
+SPEC_JSON = json.dumps({"scheme": SCHEME, "trials": 3, "axes": {"x": {}}})
+NON_FINITE = ["NaN", "Infinity", "-Infinity"]
+
+
+@pytest.mark.parametrize("constant", NON_FINITE)
+@pytest.mark.parametrize(
+    ("method", "path", "body"),
+    [
+        ("POST", "/runs", '{"spec": %(spec)s, "name": %(c)s}'),
+        ("POST", "/runs", '{"spec": %(spec)s, "notes": %(c)s}'),
+        ("POST", "/runs", '{"spec": %(spec)s, "tags": [%(c)s]}'),
+        ("POST", "/runs", '{"spec": {"scheme": %(scheme)s, "trials": %(c)s}}'),
+        ("POST", "/runs", '{"spec": {"scheme": %(scheme)s, "weights": {"q1": %(c)s, "q2": 1.0, "r": 1.0}}}'),
+        ("POST", "/runs", '{"spec": {"scheme": %(scheme)s, "colour": %(c)s}}'),
+        ("POST", "/runs", '{"spec": %(spec)s, "owner": %(c)s}'),
+        ("PATCH", "/runs/{id}", '{"name": %(c)s}'),
+        ("PATCH", "/runs/{id}", '{"notes": %(c)s}'),
+        ("PATCH", "/runs/{id}", '{"tags": [%(c)s]}'),
+        ("POST", "/runs/{id}/clone", '{"overrides": {"trials": %(c)s}}'),
+        ("POST", "/runs/{id}/clone", '{"overrides": {"weights": {"q1": %(c)s, "q2": 1.0, "r": 1.0}}}'),
+        ("POST", "/runs/{id}/clone", '{"overrides": %(c)s}'),
+        ("POST", "/runs/{id}/clone", '{"name": %(c)s}'),
+        ("POST", "/designs", '{"spec": {"scheme": %(scheme)s, "reference": [0.0, %(c)s]}}'),
+    ],
+    ids=["name", "notes", "tags", "spec-trials", "spec-weight", "spec-unknown-field", "unknown-body-field",
+         "patch-name", "patch-notes", "patch-tags", "clone-trials", "clone-weight", "clone-overrides",
+         "clone-name", "design-reference"],
+)  # fmt: skip
+def test_a_non_finite_number_is_422_in_strict_json(api, stored_run, method, path, body, constant):
+    text = body % {"spec": SPEC_JSON, "scheme": json.dumps(SCHEME), "c": constant}
+    response = api.request(method, path.replace("{id}", str(stored_run["id"])), content=text.encode(),
+                           headers={"content-type": "application/json"})  # fmt: skip
+    assert response.status_code == 422, response.text
+    detail = _strict_json(response.text)["detail"]
+    assert detail, response.text
+
+
+def _chunks(total: int, size: int = 64 * 1024) -> Iterator[bytes]:
+    """A JSON body of `total` bytes (a long `notes`), in chunks: httpx sends it without Content-Length."""
+    head, tail = b'{"spec": ' + SPEC_JSON.encode() + b', "notes": "', b'"}'
+    yield head
+    left = total - len(head) - len(tail)
+    while left > 0:
+        yield b"x" * min(size, left)
+        left -= size
+    yield tail
+
+
+def test_a_chunked_body_over_the_limit_is_413(api):
+    limit = api.get("/schemes").json()["server_limits"]["max_request_bytes"]
+    response = api.post("/runs", content=_chunks(limit + 512 * 1024), headers={"content-type": "application/json"})
+    assert response.request.headers.get("transfer-encoding") == "chunked"
+    assert response.status_code == 413, response.text
+    assert api.get("/health").status_code == 200
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Startup failures
+
+
+def _not_a_database(tmp_path: Path) -> Path:
+    path = tmp_path / "notes.db"
+    path.write_text("these are my notes, not a database\n" * 200)
+    return path
+
+
+def _a_directory(tmp_path: Path) -> Path:
+    path = tmp_path / "adir"
+    path.mkdir()
+    return path
+
+
+def _under_a_file(tmp_path: Path) -> Path:
+    """A path whose folder is a regular file: it cannot be created, even by root (the tests run as root,
+    for whom a read-only folder is still writable)."""
+    (tmp_path / "plain-file").write_text("x")
+    return tmp_path / "plain-file" / "ilcrc.db"
+
+
+def _in_a_read_only_dir(tmp_path: Path) -> Path:
+    if os.geteuid() == 0:
+        pytest.skip("root writes into a read-only folder; the path under a regular file covers this case")
+    folder = tmp_path / "read-only"
+    folder.mkdir()
+    folder.chmod(0o500)
+    return folder / "ilcrc.db"
+
+
+@pytest.mark.parametrize("make_path", [_a_directory, _not_a_database, _under_a_file, _in_a_read_only_dir],
+                         ids=["a-directory", "not-a-database", "under-a-file", "read-only-dir"])  # fmt: skip
+def test_a_service_that_cannot_start_says_why_in_one_line(tmp_path, make_path):
+    db = make_path(tmp_path)
+    cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "127.0.0.1", "--port", str(free_port()),
+           "--viewer-port", "0", "--workers", "1", "--db", str(db)]  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+    except subprocess.TimeoutExpired as exc:
+        raise AssertionError(f"ilcrc serve --db {db} was still running after 60 s: {exc.stdout!r}") from None
+    output = done.stdout + done.stderr
+    assert done.returncode != 0, output
+    assert "Traceback" not in output, output
+    last = [line for line in done.stderr.splitlines() if line.strip()][-1:]
+    assert last and str(db) in last[0], f"the last line of stderr should name {db}:\n{output}"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Designs
+
+
+# N = 1000 samples on one axis: the synchronous analysis takes seconds (docs/api.md: ~1 s at N = 200,
+# ~26 s at N = 2000), long enough for the three requests to overlap.
+BIG_DESIGN = {"spec": {"scheme": SCHEME, "samples": 1000, "axes": {"x": {}}}}
+HEALTH_TARGET_S = 0.1
+HEALTH_TOLERANCE_S = 0.3
+"""The target is 100 ms; 0.3 s is allowed as the 2 cores are shared with other test runs and builds."""
+
+
+def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: LiveService):
+    limits = httpx.get(f"{service.url}/api/schemes").json()["server_limits"]
+    admitted = limits.get("design_concurrency", 1)
+    with ThreadPoolExecutor(3) as pool:
+        designs = [pool.submit(httpx.post, f"{service.url}/api/designs", json=BIG_DESIGN, timeout=180)
+                   for _ in range(3)]  # fmt: skip
+        health: list[float] = []
+        with httpx.Client(timeout=30) as client:
+            while not all(d.done() for d in designs) and len(health) < 3000:
+                t0 = time.perf_counter()
+                assert client.get(f"{service.url}/api/health").status_code == 200
+                health.append(time.perf_counter() - t0)
+                time.sleep(0.05)
+        answers = [d.result() for d in designs]
+    statuses = sorted(a.status_code for a in answers)
+    assert statuses == [200] * admitted + [429] * (3 - admitted), [a.text[:200] for a in answers]
+    for answer in answers:
+        if answer.status_code == 429:
+            assert int(answer.headers["retry-after"]) >= 1, answer.headers
+            assert "detail" in _strict_json(answer.text)
+    assert max(health) < HEALTH_TOLERANCE_S, f"/api/health took {max(health):.3f} s (target {HEALTH_TARGET_S} s)"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Cancel at once
+
+
+def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
+    """Cancel (even rounds) or delete (odd rounds: DELETE cancels an active run first) each run at once."""
+    with live_service(tmp_path, workers=2) as svc, httpx.Client(base_url=f"{svc.url}/api", timeout=30) as api:
+        cancelled = []
+        for round_ in range(20):
+            run_id = api.post("/runs", json={"spec": DEFAULT_SPEC}).json()["id"]
+            if round_ % 2 == 0:
+                assert api.post(f"/runs/{run_id}/cancel").status_code in (200, 409)
+                cancelled.append(run_id)
+            else:
+                assert api.delete(f"/runs/{run_id}").status_code == 204
+        for run_id in cancelled:
+            assert wait_status(svc.url, run_id, FINISHED, timeout=60)["status"] in ("cancelled", "done")
+        quick = _submit(svc.url, QUICK_SPEC)["id"]  # the workers are free again
+        assert wait_status(svc.url, quick, FINISHED, timeout=60)["status"] == "done"
+        time.sleep(1.0)  # the jobs thread reports the last cancelled workers' ends
+        assert "Traceback" not in svc.log(), svc.log()[-3000:]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Load
+
+
+@pytest.mark.slow
+def test_under_bounded_load_nothing_fails(tmp_path):
+    from bench.load import LoadConfig, run_load
+
+    config = LoadConfig(readers=30, runs=6, listeners=8, duration_s=8.0, grace_s=30.0, trials=50)
+    with live_service(tmp_path, workers=2) as svc:
+        report = asyncio.run(run_load(svc.url, config))
+    assert report.errors == {}, report.error_examples
+    assert report.runs_done == config.runs, report.run_statuses
+    assert report.listeners_done == config.listeners
+    assert report.mse_identical == report.mse_checked == config.runs, report.mse_mismatches
