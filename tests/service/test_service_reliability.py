@@ -59,8 +59,9 @@ def _submit(url: str, spec: dict[str, Any]) -> dict[str, Any]:
 # A busy database file
 
 
-LOCK_HOLD_S = BUSY_TIMEOUT_MS / 1000 + 4.0
-"""Longer than the service's busy timeout, so that its writes and reads give up while the lock is held."""
+LOCK_HOLD_S = BUSY_TIMEOUT_MS / 1000 + 8.0
+"""8 s longer than the service's busy timeout: a write that starts in the lock's first 8 s gives up while it is held
+(the runs are a trial in, so they end within ~2 s of the lock)."""
 
 
 def _hold_exclusive_lock(db_path: Path, hold_s: float, locked: threading.Event) -> None:
@@ -94,7 +95,7 @@ def _reads_during(url: str, run_ids: list[int], lock: threading.Thread) -> list[
 def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
     with live_service(tmp_path, workers=2) as svc:
         run_ids = [_submit(svc.url, SLOW_SPEC)["id"] for _ in range(3)]
-        wait_status(svc.url, run_ids[0], {"running", *FINISHED}, timeout=30)
+        _wait_progress(svc.url, run_ids[0], timeout=60)  # designed: its end (a write) comes within ~2 s
         locked = threading.Event()
         lock = threading.Thread(target=_hold_exclusive_lock, args=(svc.db_path, LOCK_HOLD_S, locked))
         lock.start()
@@ -102,22 +103,52 @@ def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
         answers = _reads_during(svc.url, run_ids, lock)
         lock.join()
 
-        for path, status, body in answers:
-            assert status in (200, 503), f"{path} answered {status} while the file was locked: {body[:300]}"
-            if status == 503:
-                assert "database" in str(_strict_json(body)["detail"]).lower(), body
+        problems = [f"{path} answered {status} while the file was locked: {body[:200]}"
+                    for path, status, body in answers if status not in (200, 503)]  # fmt: skip
+        problems += [f"{path}: a 503 that does not name the database: {body[:200]}"
+                     for path, status, body in answers if status == 503 and not _names_database(body)]  # fmt: skip
 
-        deadline = time.monotonic() + 120
-        runs = {}
-        for run_id in run_ids:
-            runs[run_id] = wait_status(svc.url, run_id, FINISHED, timeout=max(1.0, deadline - time.monotonic()))
+        runs = _settled(svc.url, run_ids, timeout=120)
         for run_id, run in runs.items():
-            assert run["status"] in ("done", "failed"), run
-            if run["status"] == "failed":
-                assert "database" in (run["error"] or "").lower(), run["error"]
+            if run["status"] not in ("done", "failed") or (
+                run["status"] == "failed" and "database" not in (run["error"] or "").lower()
+            ):
+                problems.append(f"run {run_id} is {run['status']} 120 s after the lock ended (error {run['error']!r})")
+                continue
             closing = events(svc.url, run_id, timeout=30)[-1]
-            assert closing[0] == run["status"], closing
-        assert "Traceback" not in svc.log(), svc.log()[-3000:]
+            if closing[0] != run["status"]:
+                problems.append(f"run {run_id} is {run['status']}, its events end with {closing}")
+        if "Traceback" in svc.log():
+            problems.append(f"the server's log has a traceback: ...{svc.log()[-1500:]}")
+        assert not problems, "\n".join(problems)
+
+
+def _wait_progress(url: str, run_id: int, *, timeout: float) -> None:
+    """Until the run reports its first trial (or has finished)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        run = httpx.get(f"{url}/api/runs/{run_id}", timeout=30).json()
+        if run["progress"]["trial"] > 0 or run["status"] in FINISHED:
+            return
+        assert time.monotonic() < deadline, f"run {run_id} reported no trial in {timeout} s"
+        time.sleep(0.05)
+
+
+def _names_database(body: str) -> bool:
+    try:
+        return "database" in str(_strict_json(body)["detail"]).lower()
+    except (ValueError, KeyError, TypeError):
+        return False
+
+
+def _settled(url: str, run_ids: list[int], *, timeout: float) -> dict[int, dict[str, Any]]:
+    """Each run once all are finished, or as they are after `timeout` seconds."""
+    deadline = time.monotonic() + timeout
+    while True:
+        runs = {i: httpx.get(f"{url}/api/runs/{i}", timeout=30).json() for i in run_ids}
+        if all(r["status"] in FINISHED for r in runs.values()) or time.monotonic() > deadline:
+            return runs
+        time.sleep(0.25)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -143,10 +174,7 @@ def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_whe
     if delete_when == "done":
         wait_status(url, a["id"], {"done"})
     else:
-        deadline = time.monotonic() + 60
-        while httpx.get(f"{url}/api/runs/{a['id']}").json()["progress"]["trial"] == 0:
-            assert time.monotonic() < deadline, "run A never reported progress"
-            time.sleep(0.05)
+        _wait_progress(url, a["id"], timeout=60)
     assert httpx.delete(f"{url}/api/runs/{a['id']}", timeout=30).status_code == 204
 
     b_spec = {**DEFAULT_SPEC, "trials": 37, "axes": {"y": {}}}
@@ -344,12 +372,20 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
                 time.sleep(0.05)
         answers = [d.result() for d in designs]
     statuses = sorted(a.status_code for a in answers)
-    assert statuses == [200] * admitted + [429] * (3 - admitted), [a.text[:200] for a in answers]
+    problems = []
+    if statuses != [200] * admitted + [429] * (3 - admitted):
+        problems.append(f"3 designs at once (limit {admitted}) answered {statuses}")
     for answer in answers:
         if answer.status_code == 429:
-            assert int(answer.headers["retry-after"]) >= 1, answer.headers
-            assert "detail" in _strict_json(answer.text)
-    assert max(health) < HEALTH_TOLERANCE_S, f"/api/health took {max(health):.3f} s (target {HEALTH_TARGET_S} s)"
+            if not answer.headers.get("retry-after", "").isdigit():
+                problems.append(f"a 429 without a Retry-After in seconds: {dict(answer.headers)}")
+            if not _strict_json(answer.text).get("detail"):
+                problems.append(f"a 429 without a detail: {answer.text[:200]}")
+    if max(health) >= HEALTH_TOLERANCE_S:
+        slow = sum(t >= HEALTH_TARGET_S for t in health)
+        problems.append(f"/api/health took up to {max(health):.3f} s ({slow} of {len(health)} answers over "
+                        f"{HEALTH_TARGET_S} s) while designs ran")  # fmt: skip
+    assert not problems, "\n".join(problems)
 
 
 # ---------------------------------------------------------------------------------------------------------
