@@ -47,7 +47,7 @@ from urllib.parse import urlsplit
 
 import httpx
 
-__all__ = ["LoadConfig", "LoadReport", "run_load", "local_service", "main"]
+__all__ = ["LoadConfig", "LoadReport", "local_service", "main", "run_load"]
 
 _REPO = Path(__file__).resolve().parents[1]
 _VARIANTS = [
@@ -192,9 +192,9 @@ class _Load:
             endpoint = "GET " + {"runs": "/api/runs", "run": "/api/runs/{id}", "metrics": "/api/runs/{id}/metrics",
                                  "trial": "/api/runs/{id}/trials/1"}.get(kind, path)  # fmt: skip
             response = await self.call(endpoint, "GET", path)
-            if kind == "run" and response is not None and response.status_code == 200:
-                if response.json()["status"] == "done":
-                    self.done_ids.add(run_id)
+            if kind == "run" and response is not None and response.status_code == 200 \
+                    and response.json()["status"] == "done":  # fmt: skip
+                self.done_ids.add(run_id)
 
     async def listener(self, run_id: int) -> None:
         endpoint = "SSE /api/runs/{id}/events (to the closing event)"

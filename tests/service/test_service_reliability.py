@@ -26,8 +26,8 @@ from typing import Any
 
 import httpx
 import pytest
-
 from ilcrc.service.db import BUSY_TIMEOUT_MS
+
 from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService, free_port, live_service
 
@@ -108,12 +108,12 @@ def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
         problems += [f"{path}: a 503 that does not name the database: {body[:200]}"
                      for path, status, body in answers if status == 503 and not _names_database(body)]  # fmt: skip
 
-        runs = _settled(svc.url, run_ids, timeout=120)
+        runs = _settled(svc.url, run_ids, timeout=60)
         for run_id, run in runs.items():
             if run["status"] not in ("done", "failed") or (
                 run["status"] == "failed" and "database" not in (run["error"] or "").lower()
             ):
-                problems.append(f"run {run_id} is {run['status']} 120 s after the lock ended (error {run['error']!r})")
+                problems.append(f"run {run_id} is {run['status']} 60 s after the lock ended (error {run['error']!r})")
                 continue
             closing = events(svc.url, run_id, timeout=30)[-1]
             if closing[0] != run["status"]:
@@ -335,7 +335,7 @@ def test_a_service_that_cannot_start_says_why_in_one_line(tmp_path, make_path):
            "--viewer-port", "0", "--workers", "1", "--db", str(db)]  # fmt: skip
     env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env)
+        done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=60, env=env)
     except subprocess.TimeoutExpired as exc:
         raise AssertionError(f"ilcrc serve --db {db} was still running after 60 s: {exc.stdout!r}") from None
     output = done.stdout + done.stderr
