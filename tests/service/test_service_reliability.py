@@ -14,6 +14,8 @@ from __future__ import annotations
 import asyncio
 import json
 import os
+import select
+import socket
 import sqlite3
 import subprocess
 import sys
@@ -277,7 +279,7 @@ def test_a_non_finite_number_is_422_in_strict_json(api, stored_run, method, path
 
 
 def _chunks(total: int, size: int = 64 * 1024) -> Iterator[bytes]:
-    """A JSON body of `total` bytes (a long `notes`), in chunks: httpx sends it without Content-Length."""
+    """A JSON body of `total` bytes (a long `notes`), in pieces."""
     head, tail = b'{"spec": ' + SPEC_JSON.encode() + b', "notes": "', b'"}'
     yield head
     left = total - len(head) - len(tail)
@@ -287,11 +289,40 @@ def _chunks(total: int, size: int = 64 * 1024) -> Iterator[bytes]:
     yield tail
 
 
-def test_a_chunked_body_over_the_limit_is_413(api):
+def _post_chunked(port: int, path: str, body: Iterator[bytes]) -> tuple[int, bytes]:
+    """POST `body` with `Transfer-Encoding: chunked` (no Content-Length) over a plain socket; stop sending
+    once the server answers (as a browser does), so that an early 413 is read, not lost to a reset."""
+    head = (f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+            "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n").encode()  # fmt: skip
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
+        sock.sendall(head)
+        try:
+            for piece in body:
+                if select.select([sock], [], [], 0)[0]:
+                    break
+                sock.sendall(b"%x\r\n%s\r\n" % (len(piece), piece))
+            else:
+                sock.sendall(b"0\r\n\r\n")
+        except (BrokenPipeError, ConnectionResetError):
+            pass  # the server answered and closed: read what it said
+        answer = b""
+        while len(answer) < 1024 * 1024:  # until the server closes (Connection: close)
+            try:
+                data = sock.recv(65536)
+            except ConnectionResetError:  # after its answer, with unread body left: read what came
+                break
+            if not data:
+                break
+            answer += data
+    status_line = answer.split(b"\r\n", 1)[0].split()
+    assert len(status_line) >= 2, f"no HTTP answer: {answer[:200]!r}"
+    return int(status_line[1]), answer.split(b"\r\n\r\n", 1)[-1]
+
+
+def test_a_chunked_body_over_the_limit_is_413(api, service: LiveService):
     limit = api.get("/schemes").json()["server_limits"]["max_request_bytes"]
-    response = api.post("/runs", content=_chunks(limit + 512 * 1024), headers={"content-type": "application/json"})
-    assert response.request.headers.get("transfer-encoding") == "chunked"
-    assert response.status_code == 413, response.text
+    status, body = _post_chunked(service.port, "/api/runs", _chunks(limit + 512 * 1024))
+    assert status == 413, body[:300]
     assert api.get("/health").status_code == 200
 
 
@@ -419,7 +450,9 @@ def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
 def test_under_bounded_load_nothing_fails(tmp_path):
     from bench.load import LoadConfig, run_load
 
-    config = LoadConfig(readers=30, runs=6, listeners=8, duration_s=8.0, grace_s=30.0, trials=50)
+    # 45 readers: where issue 11 measured the stall (4.4 req/s, p50 10.2 s, 14 of 47 answered 500); with
+    # 30 readers today's service answers everything, only slowly (p99 ~4 s on the shared 2 cores).
+    config = LoadConfig(readers=45, runs=6, listeners=8, duration_s=8.0, grace_s=30.0, trials=50)
     with live_service(tmp_path, workers=2) as svc:
         report = asyncio.run(run_load(svc.url, config))
     assert report.errors == {}, report.error_examples
