@@ -297,8 +297,9 @@ async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:
         hard_stop = load.deadline + config.grace_s
         rng = random.Random(config.seed)
         readers = [asyncio.create_task(load.reader(random.Random(rng.random()))) for _ in range(config.readers)]
-        await asyncio.wait([asyncio.create_task(load.submit(i)) for i in range(config.runs)],
-                           timeout=max(0.0, hard_stop - time.monotonic()))  # fmt: skip
+        submits = [asyncio.create_task(load.submit(i)) for i in range(config.runs)]
+        if submits:
+            await asyncio.wait(submits, timeout=max(0.0, hard_stop - time.monotonic()))
         listen_to = [load.run_ids[i % len(load.run_ids)] for i in range(config.listeners)] if load.run_ids else []
         listeners = [asyncio.create_task(load.listener(run_id)) for run_id in listen_to]
         pending = [t for t in readers + listeners if not t.done()]
@@ -407,8 +408,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.url:
         try:
             require_loopback(args.url)
+            httpx.get(f"{args.url.rstrip('/')}/api/health", timeout=10).raise_for_status()
         except ValueError as exc:
             parser.error(str(exc))
+        except httpx.HTTPError as exc:
+            parser.error(f"no ilcrc service answers at {args.url}: {exc}")
         report = asyncio.run(run_load(args.url, config))
     else:
         with local_service(workers=args.workers) as url:
