@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
@@ -31,8 +32,6 @@ REQUEST_TIMEOUT_S = 30.0
 @pytest.fixture(scope="module")
 def fuzzed_service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
     """A service of its own (generated DELETEs and PATCHes must not change the shared one), with one run."""
-    import httpx
-
     with live_service(Path(tmp_path_factory.mktemp("schemathesis")), workers=1) as svc:
         spec = {**DEFAULT_SPEC, "trials": 3, "axes": {"x": {}}}
         created = httpx.post(f"{svc.url}/api/runs", json={"spec": spec}, headers=HEADERS, timeout=30)

@@ -28,8 +28,8 @@ from typing import Any
 
 import httpx
 import pytest
-from ilcrc.service.db import BUSY_TIMEOUT_MS
 
+from ilcrc.service.db import BUSY_TIMEOUT_MS
 from tests.support.api import DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService, free_port, live_service
 
