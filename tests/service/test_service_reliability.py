@@ -212,7 +212,7 @@ def stored_run(service: LiveService) -> dict[str, Any]:
     return wait_status(service.url, _submit(service.url, QUICK_SPEC)["id"], FINISHED)
 
 
-@pytest.mark.parametrize("run_id", [2**63, 2**63 - 1 + 10, 10**30], ids=["2^63", "2^63+9", "10^30"])
+@pytest.mark.parametrize("run_id", [2**63, 2**63 + 9, 10**30, -(2**63) - 1], ids=["2^63", "2^63+9", "10^30", "-2^63-1"])
 @pytest.mark.parametrize(
     ("method", "suffix"),
     [("GET", ""), ("DELETE", ""), ("PATCH", ""), ("GET", "/metrics"), ("GET", "/trials/1"), ("GET", "/events"),
