@@ -291,7 +291,7 @@ async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:
     tasks_limit = config.readers + config.runs + config.listeners + 4
     limits = httpx.Limits(max_connections=tasks_limit, max_keepalive_connections=tasks_limit)
     timeout = httpx.Timeout(config.request_timeout_s)
-    async with httpx.AsyncClient(base_url=url.rstrip("/"), limits=limits, timeout=timeout) as client:
+    async with httpx.AsyncClient(base_url=url.rstrip("/"), limits=limits, timeout=timeout, headers={"X-Requested-With": "ilcrc"}) as client:
         load = _Load(client, config)
         t0 = time.monotonic()
         load.deadline = t0 + config.duration_s

@@ -30,7 +30,7 @@ import httpx
 import pytest
 
 from ilcrc.service.db import BUSY_TIMEOUT_MS
-from tests.support.api import DEFAULT_SPEC, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService, free_port, live_service
 
 SCHEME = DEFAULT_SPEC["scheme"]
@@ -177,7 +177,7 @@ def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_whe
         wait_status(url, a["id"], {"done"})
     else:
         _wait_progress(url, a["id"], timeout=60)
-    assert httpx.delete(f"{url}/api/runs/{a['id']}", timeout=30).status_code == 204
+    assert httpx.delete(f"{url}/api/runs/{a['id']}", headers=CLIENT_HEADERS, timeout=30).status_code == 204
 
     b_spec = {**DEFAULT_SPEC, "trials": 37, "axes": {"y": {}}}
     b = _submit(url, b_spec)
@@ -196,7 +196,7 @@ def test_ids_grow_across_a_restart_after_deleting_the_newest(tmp_path):
     with live_service(tmp_path / "first", db_path=db_path) as svc:
         a = _submit(svc.url, QUICK_SPEC)
         wait_status(svc.url, a["id"], FINISHED)
-        assert httpx.delete(f"{svc.url}/api/runs/{a['id']}").status_code == 204
+        assert httpx.delete(f"{svc.url}/api/runs/{a['id']}", headers=CLIENT_HEADERS).status_code == 204
     with live_service(tmp_path / "second", db_path=db_path) as svc:
         b = _submit(svc.url, QUICK_SPEC)
         assert b["id"] > a["id"], f"run {a['id']} was deleted, yet its id was given again after a restart"
@@ -425,7 +425,7 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
 
 def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
     """Cancel (even rounds) or delete (odd rounds: DELETE cancels an active run first) each run at once."""
-    with live_service(tmp_path, workers=2) as svc, httpx.Client(base_url=f"{svc.url}/api", timeout=30) as api:
+    with live_service(tmp_path, workers=2) as svc, httpx.Client(base_url=f"{svc.url}/api", headers=CLIENT_HEADERS, timeout=30) as api:
         cancelled = []
         for round_ in range(20):
             run_id = api.post("/runs", json={"spec": DEFAULT_SPEC}).json()["id"]
