@@ -1,8 +1,226 @@
-"""Engine benchmark: see `ilcrc.bench` (also `ilcrc bench`). Usage: .venv/bin/python bench/engine.py --sizes 200 400"""
+"""Engine speed against the baselines a user would otherwise pick, measured in the same process; medians of
+`repeats` runs; ratios are baseline / ours.
 
+    .venv/bin/python bench/engine.py --sizes 200 400      (or `ilcrc bench --sizes 200 400` in a checkout)
+
+Per N (gantry X axis, default weights):
+- design of each of the seven variants (every Riccati equation of it, gains, controller assembly) with
+  our solver, cold and on a re-tune (q1 doubled: the estimator's solution is reused), and with
+  `scipy.linalg.solve_discrete_are` through the same design code (`design(..., solver=scipy_dlqr)`); a
+  baseline predicted (cubic in N, from the last size measured) to exceed `limit_s` is skipped, and said so;
+- the `trials`-trial simulation of the Section 3.2 RC loop (`run`'s simulate time) against
+  `control.forced_response` on the same closed loop as one continuous signal (skipped the same way);
+- `Stepper.step` latency (median, p99) of that design over at least 2000 samples, fed the first
+  simulated period's error, and the peak traced memory of design + run;
+- design + `trials` trials of that RC variant: ours in total, and the baseline's sum (scipy design +
+  forced_response);
+- at N = 200, `ilcrc reproduce`-sized work (seven variants, three axes) against scipy designs +
+  forced_response of every axis (one continuous signal each: no ILC resets, which favours the baseline).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
 import sys
+import time
+import tracemalloc
+from collections.abc import Callable
 
-from ilcrc.bench import main
+from functools import partial
+from typing import Any
+
+import control
+import numpy as np
+
+from ilcrc.engine import VARIANTS, design_axes, run, solutions
+from ilcrc.engine.closed_loop import close_loop
+from ilcrc.engine.design import Design, design
+from ilcrc.engine.problem import AxisProblem
+from ilcrc.engine.riccati import scipy_dlqr
+from ilcrc.engine.spec import Scheme
+from ilcrc.engine.stepper import Stepper
+
+__all__ = ["bench", "main"]
+
+
+def _median_time(fn: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _spec(scheme: Scheme, n_samples: int, trials: int) -> dict[str, Any]:
+    return {"scheme": scheme.model_dump(), "samples": n_samples, "trials": trials, "axes": {"x": {}}}
+
+
+class _Baseline:
+    """Times a baseline unless its cubic extrapolation from the last measured size exceeds the limit."""
+
+    def __init__(self, limit_s: float, repeats: int) -> None:
+        self.limit_s, self.repeats = limit_s, repeats
+        self.last: dict[str, tuple[int, float]] = {}
+
+    def time(self, name: str, n: int, fn: Callable[[], object]) -> tuple[float | None, str]:
+        if self.limit_s <= 0:
+            return None, "skipped"
+        if name in self.last:
+            n0, t0 = self.last[name]
+            predicted = t0 * (n / n0) ** 3
+            if predicted > self.limit_s:
+                return None, f"skip~{predicted:.0f}s"
+        seconds = _median_time(fn, self.repeats)
+        self.last[name] = (n, seconds)
+        return seconds, f"{seconds:.3f}"
+
+
+def _ratio(base: float | None, ours: float) -> str:
+    return "-" if base is None else f"{base / ours:.1f}x"
+
+
+def _cold_and_retuned(args: tuple, repeats: int) -> tuple[float, float]:
+    """Medians of a cold design (nothing remembered) and of the next try with q1 doubled, which reuses
+    every Riccati solution that q1 does not enter (the estimators)."""
+    scheme, plant, n, weights, observer = args
+    retuned = weights.model_copy(update={"q1": 2.0 * weights.q1})
+    cold, again = [], []
+    for _ in range(repeats):
+        solutions.forget()
+        t0 = time.perf_counter()
+        design(*args)
+        t1 = time.perf_counter()
+        design(scheme, plant, n, retuned, observer)
+        cold.append(t1 - t0)
+        again.append(time.perf_counter() - t1)
+    return statistics.median(cold), statistics.median(again)
+
+
+def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[float, float | None]]:
+    print(f"{'variant':<16} {'ours s':>8} {'re-tune s':>10} {'scipy s':>10} {'ratio':>7}  solvers")
+    times = {}
+    for variant in VARIANTS:
+        ((problem, des),) = design_axes(_spec(variant.scheme, n, 1))
+        args = (problem.scheme, problem.plant, n, problem.weights, problem.observer)
+        ours, retune = _cold_and_retuned(args, repeats)
+
+        base, base_text = baseline.time(variant.scheme.key, n, partial(design, *args, solver=scipy_dlqr))
+        solvers = ",".join(f"{k}:{s.solver}" for k, s in des.lqr.items())
+        print(f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}",
+              flush=True)
+        times[variant.scheme.key] = (ours, base)
+    return times
+
+
+def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> float | None:
+    """Prints the RC simulation against forced_response, the step latency and peak memory; returns the
+    forced_response time (None when skipped)."""
+    spec = _spec(Scheme(mode="rc", models=2, error_path="current"), n, trials)
+    tracemalloc.start()
+    result = run(spec)
+    peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    ours = statistics.median(run(spec).timings["simulate_s"] for _ in range(repeats))
+    ((problem, des),) = design_axes(spec)
+    base, base_text = baseline.time("forced_response", n, lambda: _forced_response(problem, des, trials))
+    median, p99 = _step_latency(des, result.axes["x"].e[0])
+    base_text += "" if base is None else " s"
+    print(f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} "
+          f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
+          f"peak memory of design + run {peak_mb:.0f} MB", flush=True)
+    return base
+
+
+def _forced_response(problem: AxisProblem, des: Design, trials: int) -> None:
+    loop = close_loop(problem.true_plant, des.controller)
+    sys = control.ss(loop.a, loop.bw, loop.c, loop.dw, problem.plant.dt)
+    w = np.tile(np.hstack([problem.reference, problem.disturbance]), (trials, 1)).T
+    control.forced_response(sys, U=w)
+
+
+def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
+    stepper = Stepper(des)
+    times = []
+    for i in range(max(2000, 5 * e.shape[0])):
+        t0 = time.perf_counter()
+        stepper.step(e[i % e.shape[0]])
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), float(np.percentile(times, 99))
+
+
+def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: float | None) -> None:
+    scheme = Scheme(mode="rc", models=2, error_path="current")  # the loop forced_response was timed on
+
+    def cold_run() -> None:
+        solutions.forget()
+        run(_spec(scheme, n, trials))
+
+    ours = _median_time(cold_run, repeats)
+    base = design_times[scheme.key][1]
+    total = None if base is None or forced is None else base + forced
+    text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
+    print(f"design + {trials} trials, {scheme.key}: ours {ours:.3f} s, baseline {text} ({_ratio(total, ours)})",
+          flush=True)
+
+
+def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
+    """`ilcrc reproduce`-sized work at the rig's N = 200: the seven variants on the three gantry axes."""
+    specs = [{"scheme": v.scheme.model_dump(), "trials": trials} for v in VARIANTS]
+
+    def ours() -> None:
+        solutions.forget()
+        for spec in specs:
+            run(spec)
+
+    def with_baselines() -> None:
+        for spec in specs:
+            designed = design_axes(spec, solver=scipy_dlqr)  # one scipy design, shared by the three axes
+            for problem, des in designed:
+                _forced_response(problem, des, trials)
+
+    mine = _median_time(ours, repeats)
+    base, base_text = baseline.time("reproduce", 200, with_baselines)
+    base_text += "" if base is None else " s"
+    print(f"7 variants x 3 axes x {trials} trials (N = 200): ours {mine:.3f} s, scipy designs + forced_response "
+          f"{base_text} ({_ratio(base, mine)})", flush=True)
+
+
+def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
+    os.environ.pop(solutions.ENV, None)  # cold designs: nothing from a solution store on disk
+    baseline = _Baseline(limit_s, baseline_repeats)
+    print(f"medians of {repeats} runs (baselines: {baseline_repeats}); ratio = baseline / ours")
+    for n in sizes:
+        print(f"\nN = {n}")
+        design_times = _design_table(n, repeats, baseline)
+        forced = _simulation_row(n, repeats, trials, baseline)
+        _one_variant(n, repeats, trials, design_times, forced)
+        if n == 200:
+            _reproduce_row(repeats, trials, baseline)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800, 2000], help="samples per trial N")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--baseline-repeats", type=int, default=5)
+    parser.add_argument("--limit", type=float, default=120.0, help="skip a baseline predicted to exceed this (s); 0 skips every baseline")
+    parser.add_argument("--trials", type=int, default=200)
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    if min(args.repeats, args.baseline_repeats) < 1:
+        raise SystemExit("ilcrc bench: --repeats and --baseline-repeats must be at least 1")
+    bench(args.sizes, args.repeats, args.baseline_repeats, args.limit, args.trials)
+    return 0
+
+
+def main(argv: list[str] | None = None, prog: str = "bench/engine.py") -> int:
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    return run_from_args(parser.parse_args(argv))
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,111 +1,83 @@
-"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show`."""
+"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show`.
+
+The argument parser; the verbs are in `commands`, and a verb imports the engine or the service only when it
+runs.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
-from typing import Any
 
-from pydantic import ValidationError
+from . import commands
 
-from . import bench
-from .service.commands import register
-
-__all__ = ["main"]
-
-
-def _load_spec(path: str) -> dict[str, Any]:
-    try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise SystemExit(f"ilcrc: no such spec file: {path}") from None
-    except json.JSONDecodeError as exc:
-        raise SystemExit(f"ilcrc: {path} is not valid JSON: {exc}") from None
-
-
-def format_validation_error(exc: ValidationError) -> str:
-    """One line per problem: the dotted field path and pydantic's reason."""
-    lines = []
-    for err in exc.errors():
-        loc = ".".join(str(x) for x in err["loc"]) or "spec"
-        lines.append(f"  {loc}: {err['msg']}")
-    return "invalid spec:\n" + "\n".join(lines)
-
-
-def _cmd_run(args: argparse.Namespace) -> int:
-    from .engine import run
-
-    result = run(_load_spec(args.spec))
-    s = result.summary()
-    print(
-        f"{result.spec['scheme']['mode']} models={result.spec['scheme']['models']} "
-        f"{result.spec['scheme']['error_path']}: {result.trials} trials, "
-        f"MSE {s['first_mse']:.3e} -> {s['final_mse']:.3e} (min {s['min_mse']:.3e}), "
-        f"mean effort {s['mean_effort']:.3e}, design {result.timings['design_s']:.2f} s, "
-        f"simulation {result.timings['simulate_s']:.2f} s"
-    )
-    if args.out:
-        Path(args.out).write_text(json.dumps(result.to_json(signals=args.signals)))
-        print(f"wrote {args.out}")
-    return 0
-
-
-def _cmd_design(args: argparse.Namespace) -> int:
-    from .engine import analyse
-
-    report = analyse(_load_spec(args.spec))
-    text = json.dumps(report, indent=1)
-    if args.out:
-        Path(args.out).write_text(text)
-        print(f"wrote {args.out}")
-    else:
-        print(text)
-    return 0
-
-
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .engine.reproduce import reproduce
-
-    reproduce(Path(args.out), trials=args.trials, log=print)
-    return 0
+__all__ = ["build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ilcrc", description=__doc__)
+    parser = argparse.ArgumentParser(prog="ilcrc", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="design and simulate a spec")
     p.add_argument("spec")
     p.add_argument("--out", help="write the result as JSON")
     p.add_argument("--signals", action="store_true", help="include every trial's r, y, u, e in --out")
-    p.set_defaults(func=_cmd_run)
+    p.set_defaults(func=commands.run)
     p = sub.add_parser("design", help="design and analyse a spec (eigenvalues, ||H||, lifted map)")
     p.add_argument("spec")
     p.add_argument("--out")
-    p.set_defaults(func=_cmd_design)
+    p.set_defaults(func=commands.design)
     p = sub.add_parser("reproduce", help="run the seven variants of Figures 15-21 and compute the trends")
     p.add_argument("--out", required=True)
     p.add_argument("--trials", type=int, default=200)
-    p.set_defaults(func=_cmd_reproduce)
-    p = sub.add_parser("bench", help="engine speed against scipy / python-control baselines")
-    bench.add_arguments(p)
-    p.set_defaults(func=bench.run_from_args)
-    register(sub)
+    p.set_defaults(func=commands.reproduce)
+    p = sub.add_parser("bench", add_help=False, help="engine speed against scipy / python-control baselines "
+                       "(bench/engine.py of a source checkout; `ilcrc bench --help` for its options)")
+    p.set_defaults(func=commands.bench)  # its arguments are bench/engine.py's: see `main`
+    _service_verbs(sub)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    from .engine import EngineError
+def _service_verbs(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("serve", help="start the API, the dashboard and the 3D view")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=8000)
+    p.add_argument("--db", type=Path, help="SQLite file (default: ILCRC_DATABASE_URL, else the user data directory)")
+    p.add_argument("--viewer-port", type=int, default=8080)
+    p.add_argument("--workers", type=int, default=None, help="runs at a time (default: the number of cores)")
+    p.set_defaults(func=commands.serve)
 
-    args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except ValidationError as exc:
-        print(f"ilcrc: {format_validation_error(exc)}", file=sys.stderr)
-    except EngineError as exc:
-        print(f"ilcrc: {exc}", file=sys.stderr)
-    return 2
+    url_help = f"service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})"
+    p = sub.add_parser("submit", help="submit a spec to a running service")
+    p.add_argument("spec")
+    p.add_argument("--wait", action="store_true", help="follow the run to its end and print its summary")
+    p.add_argument("--name")
+    p.add_argument("--tag", action="append", default=[], help="a tag (repeatable)")
+    p.add_argument("--url", help=url_help)
+    p.set_defaults(func=commands.submit)
+
+    p = sub.add_parser("runs", help="list the service's runs")
+    p.add_argument("--status")
+    p.add_argument("--tag")
+    p.add_argument("--limit", type=int, default=50)
+    p.add_argument("--url", help=url_help)
+    p.set_defaults(func=commands.runs)
+
+    p = sub.add_parser("show", help="print one run as JSON")
+    p.add_argument("id", type=int)
+    p.add_argument("--url", help=url_help)
+    p.set_defaults(func=commands.show)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args, rest = parser.parse_known_args(argv)
+    if args.command == "bench":
+        args.argv = rest
+    elif rest:
+        parser.error(f"unrecognized arguments: {' '.join(rest)}")
+    status: int = args.func(args)
+    return status
 
 
 if __name__ == "__main__":

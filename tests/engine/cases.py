@@ -4,22 +4,18 @@ coupled MIMO plant."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
-import ilcrc.engine.design as design_module
 from ilcrc.engine import design_axes
 from ilcrc.engine.plants import Plant
-from ilcrc.engine.riccati import dlqr
+from ilcrc.engine.riccati import LqrSolution, dlqr
+from ilcrc.engine.structures import BUILT_IN
 
 SCHEMES = [
-    {"mode": "ilc", "models": 2, "error_path": "current"},
-    {"mode": "ilc", "models": 2, "error_path": "previous"},
-    {"mode": "rc", "models": 2, "error_path": "current"},
-    {"mode": "rc", "models": 2, "error_path": "previous"},
-    {"mode": "rc", "models": 1, "error_path": "current"},
-    {"mode": "ilc", "models": 1, "error_path": "current"},
-    {"mode": "ilc", "models": 1, "error_path": "previous"},
+    {"mode": structure.mode, "models": structure.models, "error_path": path}
+    for structure in BUILT_IN
+    for path in structure.error_paths
 ]
+"""Every scheme the paper's structures take (seven)."""
 
 
 # (mode, models, error_path) of every distinct Riccati structure: 3.1 K and its dual Lo, 3.2 K and Lo,
@@ -28,17 +24,15 @@ STRUCTURES = [("ilc", 2, "current"), ("ilc", 2, "previous"), ("rc", 2, "current"
               ("rc", 1, "current"), ("ilc", 1, "previous")]
 
 
-def riccati_problems(monkeypatch: pytest.MonkeyPatch, spec: dict) -> list[tuple[np.ndarray, ...]]:
+def riccati_problems(spec: dict) -> list[tuple[np.ndarray, ...]]:
     """Every (A, B, Q, R) that the design of `spec` hands to dlqr."""
     seen: list[tuple[np.ndarray, ...]] = []
 
-    def recording(a, b, q, r):
+    def recording(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> LqrSolution:
         seen.append((a, b, q, r))
         return dlqr(a, b, q, r)
 
-    with monkeypatch.context() as m:
-        m.setattr(design_module, "dlqr", recording)
-        design_axes(spec)
+    design_axes(spec, solver=recording)
     return seen
 
 

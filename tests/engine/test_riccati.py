@@ -7,7 +7,7 @@ import pytest
 from scipy import linalg
 
 from ilcrc.engine import design_axes
-from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dare_residual, dlqr, scipy_only
+from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dlqr, residual, scipy_dlqr
 
 
 def test_gain_matches_scipy_on_random_systems(rng: np.random.Generator) -> None:
@@ -36,8 +36,8 @@ def test_gantry_designs_have_small_dare_residuals(mode: str, models: int) -> Non
 def test_residual_is_recomputed_not_trusted() -> None:
     a, b, q, r = np.array([[1.1]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]])
     sol = dlqr(a, b, q, r)
-    assert dare_residual(a, b, q, r, sol.x) == pytest.approx(sol.residual)
-    assert dare_residual(a, b, q, r, sol.x + 0.1) > 1e-3
+    assert residual(a, b, q, r, sol.x) == pytest.approx(sol.residual)
+    assert residual(a, b, q, r, sol.x + 0.1) > 1e-3
 
 
 def test_unstabilisable_pair_raises() -> None:
@@ -47,14 +47,12 @@ def test_unstabilisable_pair_raises() -> None:
         dlqr(a, b, np.eye(2), np.eye(1))
 
 
-def test_scipy_only_is_the_plain_scipy_baseline(rng: np.random.Generator) -> None:
-    """`ilcrc bench` times its baseline through dlqr under scipy_only(): scipy's own answer, and the
-    normal solver chain again once the block ends."""
+def test_scipy_dlqr_is_the_plain_scipy_baseline(rng: np.random.Generator) -> None:
+    """The benchmark designs with solver=scipy_dlqr: scipy's own answer, symmetrised, and its gain."""
     a = rng.standard_normal((6, 6))
     b = rng.standard_normal((6, 2))
     q, r = np.eye(6), np.eye(2)
-    with scipy_only():
-        base = dlqr(a, b, q, r)
+    base = scipy_dlqr(a, b, q, r)
     assert base.solver == "scipy"
     x = linalg.solve_discrete_are(a, b, q, r)
     np.testing.assert_array_equal(base.x, 0.5 * (x + x.T))

@@ -6,6 +6,7 @@ Public API (the service, the CLI and scripted users rely on these names):
     analyse(spec)                   eigenvalues, slowest modes, ||H||_inf, lifted trial map
     RunSpec, Scheme, LIMITS         the validated spec and its limits
     VARIANTS                        the seven variants of the paper with their default weights
+    solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
 """
 
 from .analysis import analyse
@@ -13,6 +14,7 @@ from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
 from .result import AxisResult, RunResult
+from .riccati import solutions
 from .run import check_spec, design_axes, parse_spec, run
 from .spec import LIMITS, RunSpec, Scheme
 
@@ -38,4 +40,5 @@ __all__ = [
     "DesignError",
     "SimulationError",
     "Cancelled",
+    "solutions",
 ]

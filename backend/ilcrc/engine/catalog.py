@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from itertools import product
 from typing import Any
 
 from .defaults import VARIANTS
 from .spec import LIMITS
+from .structures import OBSERVER_WEIGHTS, registered, structure_of
 
 __all__ = ["catalog"]
 
@@ -20,10 +22,22 @@ _PARAMETERS = {
 
 
 def catalog() -> dict[str, Any]:
-    """The seven variants with defaults, the parameters with their meaning, and the limits."""
+    """The choices the registered structures offer and the combinations none takes, the seven variants with
+    defaults, the parameters with their meaning, and the limits."""
+    structures = registered()
+    choices = {
+        "mode": sorted({s.mode for s in structures}),
+        "models": sorted({s.models for s in structures}),
+        "error_path": list(dict.fromkeys(path for s in structures for path in s.error_paths)),
+    }
+    offered = {(s.mode, s.models, path) for s in structures for path in s.error_paths}
     return {
-        "choices": {"mode": ["ilc", "rc"], "models": [1, 2], "error_path": ["current", "previous"]},
-        "impossible": [{"mode": "rc", "models": 1, "error_path": "previous"}],
+        "choices": choices,
+        "impossible": [
+            {"mode": mode, "models": models, "error_path": path}
+            for mode, models, path in product(*choices.values())
+            if (mode, models, path) not in offered
+        ],
         "variants": [
             {
                 "key": v.scheme.key,
@@ -33,7 +47,9 @@ def catalog() -> dict[str, Any]:
                 "title": v.title,
                 "weights": v.weights.model_dump(),
                 "observer": v.observer.model_dump(),
-                "uses_observer": [k for k in ("qo1", "qo2", "ro") if _uses(v.scheme.key, k)],
+                "uses_observer": [
+                    k for k in OBSERVER_WEIGHTS if k in structure_of(v.scheme.mode, v.scheme.models).observer_weights
+                ],
             }
             for v in VARIANTS
         ],
@@ -45,11 +61,3 @@ def catalog() -> dict[str, Any]:
                      "true_plant": {"gain": 1.0, "pole_scale": 0.0}},
     }
 
-
-def _uses(key: str, weight: str) -> bool:
-    """Which observer weights a variant's design reads (Section 4.2 has no separate observer)."""
-    if key.startswith("ilc-1"):
-        return False
-    if key.startswith("rc-1"):
-        return weight in ("qo2", "ro")
-    return True

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .errors import SpecError
 from .spec import ObserverWeights, Scheme, Weights
 
 __all__ = ["Variant", "VARIANTS", "LAB_CONDITIONS", "default_weights", "default_observer", "variant_of"]
@@ -62,8 +63,13 @@ def variant_of(scheme: Scheme) -> Variant:
 
 
 def default_weights(scheme: Scheme) -> Weights:
-    return variant_of(scheme).weights
+    """The paper variant's weights; SpecError for a structure that has no variant (weights must be given)."""
+    try:
+        return variant_of(scheme).weights
+    except KeyError:
+        raise SpecError("weights", f"{scheme.key} is no variant of the paper and has no default weights") from None
 
 
 def default_observer(scheme: Scheme) -> ObserverWeights:
-    return variant_of(scheme).observer
+    """The paper variant's observer weights; all 1 for a structure that has no variant."""
+    return next((v.observer for v in VARIANTS if v.scheme == scheme), ObserverWeights())

@@ -1,11 +1,17 @@
-"""Frequency responses of state-space blocks on many points z, via one complex Schur form."""
+"""Frequency responses on many points z: of state-space blocks (one complex Schur form), of a plant, of
+the equivalent system H from a loop, and of gains read or injected along a delay line's taps."""
 
 from __future__ import annotations
 
 import numpy as np
+from typing import TYPE_CHECKING
+
 from scipy import linalg
 
-__all__ = ["freqresp"]
+if TYPE_CHECKING:
+    from .plants import Plant
+
+__all__ = ["freqresp", "loop_h", "plant_response", "tap_sum"]
 
 
 def freqresp(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, zs: np.ndarray) -> np.ndarray:
@@ -24,3 +30,25 @@ def freqresp(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, zs: np.
         np.fill_diagonal(shifted, z - diagonal)
         out[i] = ct @ linalg.solve_triangular(shifted, bt, check_finite=False) + d
     return out
+
+
+def plant_response(plant: Plant, zs: np.ndarray) -> np.ndarray:
+    """P(z) = C (zI - A)^-1 B + D at each z of zs."""
+    return freqresp(plant.a, plant.b, plant.c, plant.d, zs)
+
+
+def loop_h(t: np.ndarray, d_w: float) -> np.ndarray:
+    """H = I - (I + D_w T)^-1 T for a loop T from Phi's output to Phi's input."""
+    eye = np.eye(t.shape[1])
+    return eye - np.linalg.solve(eye + d_w * t, t)
+
+
+def tap_sum(gain: np.ndarray, n_samples: int, zs: np.ndarray, delays: np.ndarray, taps: np.ndarray) -> np.ndarray:
+    """sum_j gain_j z^-delay_j over the chosen taps j of every channel: (len(zs), rows, channels).
+
+    gain has one column (or row block) per internal-model state, ordered channel by channel.
+    """
+    channels = gain.shape[1] // n_samples
+    g = gain.reshape(gain.shape[0], channels, n_samples)[:, :, taps]  # (rows, channels, taps)
+    powers = zs[:, None] ** (-delays[None, :])  # (len(zs), taps)
+    return np.einsum("rct,zt->zrc", g, powers)

@@ -10,11 +10,13 @@ import numpy as np
 
 from .. import __version__
 from .closed_loop import ClosedLoop, close_loop
-from .design import Design, design
+from .controller import Design
+from .design import design
 from .errors import Cancelled, SimulationError
 from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
+from .riccati import Solver, dlqr
 from .delay_lines import DelayLineMap, delay_line_map
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
@@ -37,15 +39,17 @@ def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     return parsed
 
 
-def design_axes(spec: RunSpec | dict[str, Any]) -> list[tuple[AxisProblem, Design]]:
-    """Each axis's problem with its design; axes with identical design inputs share one design."""
+def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
+    """Each axis's problem with its design (Riccati equations by `solver`, as for `design`); axes with
+    identical design inputs share one design."""
     problems = resolve(parse_spec(spec))
     cache: dict[bytes, Design] = {}
     out = []
     for problem in problems:
         key = _design_key(problem)
         if key not in cache:
-            cache[key] = design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+            cache[key] = design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer,
+                                solver=solver)
         out.append((problem, cache[key]))
     return out
 

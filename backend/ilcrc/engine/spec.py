@@ -1,15 +1,18 @@
 """The run specification (the wire format of `ilcrc run`, the REST API and the dashboard).
 
 Validated with pydantic: unknown fields, wrong types, non-finite numbers, non-positive weights,
-the impossible scheme (rc, models 1, previous) and sizes beyond LIMITS are rejected with a
+a scheme no registered structure takes (rc, models 1, previous) and sizes beyond LIMITS are rejected with a
 message that names the field.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+from .structures import registered, structure_of
 
 __all__ = [
     "LIMITS",
@@ -46,24 +49,47 @@ class _Model(BaseModel):
 
 
 class Scheme(_Model):
-    """The three choices of the paper's comparison (DESIGN.md table)."""
+    """The three choices of the paper's comparison (DESIGN.md table); a (mode, models) is valid when a
+    structure is registered for it (`structures`), an error_path when that structure takes it."""
 
-    mode: Literal["ilc", "rc"]
-    models: Literal[1, 2]
+    mode: str
+    models: int
     error_path: Literal["current", "previous"]
+
+    @field_validator("mode")
+    @classmethod
+    def _registered_mode(cls, mode: str) -> str:
+        modes = list(dict.fromkeys(s.mode for s in registered()))
+        if mode not in modes:
+            raise ValueError(f"Input should be {_either(modes)}")
+        return mode
+
+    @field_validator("models")
+    @classmethod
+    def _registered_models(cls, models: int, info: ValidationInfo) -> int:
+        mode = info.data.get("mode")
+        allowed = sorted({s.models for s in registered() if s.mode == mode or mode is None})
+        if models not in allowed:
+            raise ValueError(f"Input should be {_either(allowed)}")
+        return models
 
     @model_validator(mode="after")
     def _possible(self) -> Scheme:
-        if self.mode == "rc" and self.models == 1 and self.error_path == "previous":
+        structure = structure_of(self.mode, self.models)
+        if self.error_path not in structure.error_paths:
             raise ValueError(
-                "rc with models = 1 is the explicit current-error loop of Section 4.1: "
-                "error_path must be 'current'"
+                f"{self.mode} with models = {self.models} is {structure.title} of Section {structure.section}: "
+                f"error_path must be {_either(structure.error_paths)}"
             )
         return self
 
     @property
     def key(self) -> str:
         return f"{self.mode}-{self.models}-{self.error_path}"
+
+
+def _either(values: Sequence[object]) -> str:
+    return " or ".join(repr(v) for v in values)
 
 
 class Weights(_Model):

@@ -18,7 +18,7 @@ The poles: one near each N-th root of unity w_k (Newton in zeta on the branch la
 which keeps zeta exact where lam^N - 1 would cancel), and n - N more, found together by the Aberth-Ehrlich
 iteration from the poles of A's off-line block. Each eigenvector follows from a null vector of M(lam) in
 O(N), so everything but the one dense solve for X is O(N^2). An answer near the tolerance gets one Newton
-step in the closed loop's eigenvector basis. The caller checks the DARE residual as for any solver; `solve`
+step in the closed loop's eigenvector basis. `dlqr` checks the DARE residual as for any solver; `solve`
 also certifies the closed loop Schur from the poles, the eigenvectors' residual and their condition
 (Gershgorin discs). What does not have this structure (a MIMO plant's several lines, weights that vary along
 the line) returns None and goes to the SDA.
@@ -32,9 +32,9 @@ from functools import cached_property
 import numpy as np
 from scipy import linalg, sparse
 
-from .dare import defect, gain, residual
+from .dare import Attempt, defect, gain, residual
 
-__all__ = ["solve", "DelayLineSystem"]
+__all__ = ["REFINE_ABOVE", "DelayLineSystem", "solve"]
 
 _MIN_TAPS = 16
 """Shorter cyclic blocks are left to the SDA (too small for the structure to pay)."""
@@ -49,9 +49,9 @@ _ROUNDING_TOL = 1e-4
 accuracy) is kept if its last step is below this; the DARE residual then decides."""
 _REAL_TOL = 1e-10
 """A pole whose imaginary part is below this (relative) is taken as real."""
-_REFINE_ABOVE = 1e-12
+REFINE_ABOVE = 1e-12
 _REFINE_STATES = 600
-"""An answer whose residual is above _REFINE_ABOVE (high weight ratios, a tight pair of poles: the slow 3.2
+"""An answer whose residual is above REFINE_ABOVE (high weight ratios, a tight pair of poles: the slow 3.2
 estimators, whose gains are otherwise up to 8e-9 from the SDA's) gets one Newton step in the eigenvector
 basis, O(n^3) in complex arithmetic: up to about 0.2 s at _REFINE_STATES states, where a fallback to the
 SDA would cost far more."""
@@ -194,11 +194,11 @@ def _trace_of_solve(m: np.ndarray, dm: np.ndarray) -> complex:
         return complex(np.inf)
 
 
-def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool, np.ndarray | None]:
+def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt:
     """(X, certified, poles) of the DARE, the poles being A - BK's eigenvalues; (None, False, None) when A is
     not a delay-line system or a step fails."""
     system = DelayLineSystem.of(a, b, q, r)
-    failed = None, False, None
+    failed = Attempt(None, False, None)
     if system is None:
         return failed
     with np.errstate(all="ignore"):
@@ -210,7 +210,7 @@ def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[n
             x, certified = _solution(a, b, q, r, poles, u, w)
         except (np.linalg.LinAlgError, ValueError):
             return failed
-    return (x, certified, poles) if x is not None else failed
+    return Attempt(x, certified, poles) if x is not None else failed
 
 
 def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
@@ -359,7 +359,7 @@ def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles:
     x = 0.5 * (x + x.T)
     if a.shape[0] <= _REFINE_STATES:
         before = residual(a, b, q, r, x)
-        if before > _REFINE_ABOVE:
+        if before > REFINE_ABOVE:
             x = _refined(a, b, q, r, x, before, poles, u)
     # Certificate: with F = (A - BK) U - U diag(poles), A - BK is similar to diag(poles) + U^-1 F, whose
     # eigenvalues lie in the union of Gershgorin discs about the poles with radii ||U^-1 f_j||_1 <=

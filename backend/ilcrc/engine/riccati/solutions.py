@@ -3,7 +3,7 @@ variable ILCRC_SOLUTIONS names a directory (the service sets it, so that its wor
 
 A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
 not touch, is found here. Keys hash A, B, Q, R with the ilcrc and numpy versions, so a remembered answer
-has the bits a cold solve would give; `riccati.dlqr` stores X alone and checks its residual again before
+has the bits a cold solve would give; `dlqr` stores X alone and checks its residual again before
 using it. Files are written atomically; the directory is trimmed to `DISK_BYTES`, oldest first; an
 unreadable file is ignored.
 """
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from ... import __version__
 
 __all__ = ["key", "load", "save", "forget", "MEMORY", "DISK_BYTES", "ENV"]
 

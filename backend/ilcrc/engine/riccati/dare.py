@@ -1,14 +1,26 @@
-"""The discrete algebraic Riccati equation itself: a solution's relative residual and its LQR gain.
+"""The discrete algebraic Riccati equation itself: a solution's defect, relative residual and LQR gain, and
+what every method returns (`Attempt`).
 
 X = A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q,   K = (R + B^T X B)^-1 B^T X A.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy import sparse
 
-__all__ = ["defect", "gain", "residual"]
+__all__ = ["Attempt", "defect", "gain", "residual"]
+
+
+class Attempt(NamedTuple):
+    """One method's answer: X (None when it failed or does not apply), whether it certified A - BK Schur,
+    and the closed-loop poles where it found them."""
+
+    x: np.ndarray | None
+    certified: bool
+    poles: np.ndarray | None = None
 
 
 def gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -22,7 +34,7 @@ def defect(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.nda
     augmented systems): O(n nnz(A)) instead of 4 n^3."""
     op = sparse.csr_matrix(a) if np.count_nonzero(a) <= 0.1 * a.size else a
     x_a = (op.T @ x.T).T
-    return op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x
+    return np.asarray(op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x)
 
 
 def residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:

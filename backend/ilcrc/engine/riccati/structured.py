@@ -13,8 +13,8 @@ rank p and H0 = Q. For as long as 2^k is small against the state count, the SDA 
 So these doublings cost O(n^2 rank) instead of the dense O(n^3). Once the ranks reach a fraction of n (or
 A^(2^k) grows, for an unstable open loop, so that P_k + L_k R_k^T would cancel digits) A_k is assembled;
 G_k stays factored (6 n^3 + O(n^2 g) flops a doubling instead of ~17 n^3) until g_k > 0.6 n; then the
-plain dense SDA finishes. The iteration is algebraically the SDA of `riccati._sda`; the caller checks the
-residual as for any solver.
+plain dense SDA (`doubling`) finishes. The iteration is algebraically the dense SDA; `dlqr` checks the
+residual as for any method.
 """
 
 from __future__ import annotations
@@ -22,11 +22,12 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg, sparse
 
-__all__ = ["structured_sda", "worth_trying", "dense_doublings", "CERTIFY"]
+from .dare import Attempt
+from .doubling import doublings, finished
+from .limits import CERTIFY, MAX_DOUBLINGS
 
-_MAX_ITER = 80
-CERTIFY = 1e-12
-"""||A_k|| below this (relative to max(1, ||A||)) ends the iteration and certifies a Schur closed loop."""
+__all__ = ["solve", "structured_sda", "worth_trying"]
+
 _RANK_FRACTION = 0.35
 """Leave the structured form once l_k + g_k would exceed this fraction of n."""
 _LOW_RANK_G = 0.6
@@ -42,8 +43,15 @@ def worth_trying(a: np.ndarray) -> bool:
     return n >= _MIN_STATES and np.count_nonzero(a) <= 0.1 * n * n
 
 
+def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt:
+    """The structured SDA as a `dlqr` method: no answer for a system too small or too dense for it to pay."""
+    if not worth_trying(a):
+        return Attempt(None, False)
+    return Attempt(*structured_sda(a, b, q, r))
+
+
 def structured_sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray | None, bool]:
-    """(X, certified) as `riccati._sda`, or (None, False) when the iteration breaks down."""
+    """(X, certified) as `doubling.dense_sda`, or (None, False) when the iteration breaks down."""
     with np.errstate(over="ignore", invalid="ignore"):
         try:
             return _iterate(a, b, q, r)
@@ -61,11 +69,11 @@ def _iterate(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
     e = linalg.solve_triangular(linalg.cholesky(r, lower=True), b.T, lower=True).T
     h = np.array(q, dtype=float, copy=True)
     h = 0.5 * (h + h.T)
-    for it in range(_MAX_ITER):
+    for it in range(MAX_DOUBLINGS):
         g_rank, l_rank = e.shape[1], left.shape[1]
         grown = p_k.nnz and float(np.max(np.abs(p_k.data))) > _MAX_GROWTH * scale
         if 2 * l_rank + 2 * g_rank > _RANK_FRACTION * n or grown:
-            return _low_rank_g(p_k.toarray() + left @ right.T, e, h, scale, _MAX_ITER - it)
+            return _low_rank_g(p_k.toarray() + left @ right.T, e, h, scale, MAX_DOUBLINGS - it)
         he = h @ e
         m = np.eye(g_rank) + e.T @ he
         m = 0.5 * (m + m.T)
@@ -119,7 +127,7 @@ def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iter
     n = ak.shape[0]
     for it in range(iters):
         if e.shape[1] > _LOW_RANK_G * n:
-            return dense_doublings(ak, e @ e.T, h, scale, iters - it)
+            return doublings(ak, e @ e.T, h, scale, iters - it)
         he = h @ e
         m = np.eye(e.shape[1]) + e.T @ he
         cm = linalg.cholesky(0.5 * (m + m.T), lower=True)
@@ -130,42 +138,8 @@ def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iter
         h_next = 0.5 * (h_next + h_next.T)
         ak = ak @ ak - ae @ linalg.cho_solve((cm, True), z)
         e = np.hstack([e, linalg.solve_triangular(cm, ae.T, lower=True).T])
-        done, certified = _finished(h_next, h, ak, scale)
+        done, certified = finished(h_next, h, ak, scale)
         h = h_next
         if done:
             return (None, False) if certified is None else (h, certified)
     return h, False
-
-
-def dense_doublings(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
-    """The plain SDA from (A_k, G_k, H_k): A+ = A W^-1 A, G+ = G + A W^-1 G A^T, H+ = H + A^T H W^-1 A,
-    W = I + G H; certified against scale = max(1, ||A||) (see `_finished`)."""
-    n = ak.shape[0]
-    eye = np.eye(n)
-    gk = 0.5 * (gk + gk.T)
-    for _ in range(iters):
-        try:
-            sol = np.linalg.solve(eye + gk @ hk, np.hstack([ak, gk]))
-        except np.linalg.LinAlgError:
-            return None, False
-        w_a, w_g = sol[:, :n], sol[:, n:]
-        h_next = hk + ak.T @ hk @ w_a
-        gk = gk + ak @ w_g @ ak.T
-        gk = 0.5 * (gk + gk.T)
-        ak = ak @ w_a
-        h_next = 0.5 * (h_next + h_next.T)
-        done, certified = _finished(h_next, hk, ak, scale)
-        hk = h_next
-        if done:
-            return (None, False) if certified is None else (hk, certified)
-    return hk, False
-
-
-def _finished(h_next: np.ndarray, h: np.ndarray, ak: np.ndarray, scale: float) -> tuple[bool, bool | None]:
-    """(stop, certified) after a doubling: stop on a non-finite iterate (certified None), on no change in
-    H, or when ||A_k|| <= CERTIFY scale, which certifies a Schur closed loop (A_k ~ (A - B K)^(2^k))."""
-    if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
-        return True, None
-    small = bool(np.linalg.norm(ak) <= CERTIFY * scale)
-    change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
-    return bool(change < 1e-15 or small), small

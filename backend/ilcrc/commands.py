@@ -1,0 +1,193 @@
+"""The verbs of the `ilcrc` command line (`cli` parses the arguments and calls one of these).
+
+Engine verbs: `run`, `design`, `reproduce`, `bench`; service verbs: `serve`, and `submit`, `runs`, `show`
+over `ilcrc.client`. Each verb imports what it uses when it runs, so that `ilcrc runs` and every `--help`
+start without the engine (numpy, scipy, python-control) or the service (FastAPI, SQLAlchemy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+__all__ = ["DEFAULT_URL", "bench", "design", "reproduce", "run", "runs", "serve", "show", "submit"]
+
+DEFAULT_URL = "http://127.0.0.1:8000"
+BENCH = Path(__file__).resolve().parents[2] / "bench" / "engine.py"
+"""The engine benchmark of a source checkout (it is not part of the installed package)."""
+
+
+def _engine_verb(verb: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """`verb`, with a spec's ValidationError or an EngineError printed on stderr as exit status 2."""
+
+    def checked(args: argparse.Namespace) -> int:
+        from pydantic import ValidationError
+
+        from .engine import EngineError
+
+        try:
+            return verb(args)
+        except ValidationError as exc:
+            print(f"ilcrc: {format_validation_error(exc)}", file=sys.stderr)
+        except EngineError as exc:
+            print(f"ilcrc: {exc}", file=sys.stderr)
+        return 2
+
+    checked.__doc__ = verb.__doc__
+    return checked
+
+
+def format_validation_error(exc: Any) -> str:
+    """One line per problem of a pydantic ValidationError: the dotted field path and pydantic's reason."""
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(x) for x in err["loc"]) or "spec"
+        lines.append(f"  {loc}: {err['msg']}")
+    return "invalid spec:\n" + "\n".join(lines)
+
+
+def _load_spec(path: str) -> dict[str, Any]:
+    try:
+        spec: dict[str, Any] = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise SystemExit(f"ilcrc: no such spec file: {path}") from None
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"ilcrc: {path} is not valid JSON: {exc}") from None
+    return spec
+
+
+@_engine_verb
+def run(args: argparse.Namespace) -> int:
+    """Design and simulate a spec; print its summary, write the result with --out."""
+    from .engine import run as run_spec
+
+    result = run_spec(_load_spec(args.spec))
+    s = result.summary()
+    print(
+        f"{result.spec['scheme']['mode']} models={result.spec['scheme']['models']} "
+        f"{result.spec['scheme']['error_path']}: {result.trials} trials, "
+        f"MSE {s['first_mse']:.3e} -> {s['final_mse']:.3e} (min {s['min_mse']:.3e}), "
+        f"mean effort {s['mean_effort']:.3e}, design {result.timings['design_s']:.2f} s, "
+        f"simulation {result.timings['simulate_s']:.2f} s"
+    )
+    if args.out:
+        Path(args.out).write_text(json.dumps(result.to_json(signals=args.signals)))
+        print(f"wrote {args.out}")
+    return 0
+
+
+@_engine_verb
+def design(args: argparse.Namespace) -> int:
+    """Design and analyse a spec; print or write the report."""
+    from .engine import analyse
+
+    report = analyse(_load_spec(args.spec))
+    text = json.dumps(report, indent=1)
+    if args.out:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    else:
+        print(text)
+    return 0
+
+
+@_engine_verb
+def reproduce(args: argparse.Namespace) -> int:
+    """The seven variants of Figures 15-21 and their trends, into --out."""
+    from .engine.reproduce import reproduce as reproduce_figures
+
+    reproduce_figures(Path(args.out), trials=args.trials, log=print)
+    return 0
+
+
+def bench(args: argparse.Namespace) -> int:
+    """bench/engine.py of the source checkout, with the arguments that follow `ilcrc bench`."""
+    if not BENCH.is_file():
+        raise SystemExit(f"ilcrc bench: the benchmark is part of the source checkout, not of the package ({BENCH})")
+    spec = importlib.util.spec_from_file_location("ilcrc_bench_engine", BENCH)
+    assert spec is not None and spec.loader is not None  # a .py file that exists always has a loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    status: int = module.main(args.argv, prog="ilcrc bench")
+    return status
+
+
+def serve(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    from .service.serve import serve
+    from .service.settings import Settings
+
+    values: dict[str, Any] = {"host": args.host, "port": args.port, "viewer_port": args.viewer_port}
+    if args.workers is not None:
+        values["workers"] = args.workers
+    try:
+        settings = Settings.for_sqlite_file(args.db, **values) if args.db else Settings(**values)
+    except ValidationError as exc:
+        problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())
+        raise SystemExit(f"ilcrc serve: {problems}") from None
+    serve(settings)
+    return 0
+
+
+def _client(args: argparse.Namespace) -> Any:
+    from .client import Client
+
+    return Client(args.url or os.environ.get("ILCRC_URL") or DEFAULT_URL)
+
+
+def _call(args: argparse.Namespace, action: Any) -> int:
+    """Run `action(client)`; an API error becomes a message on stderr and exit status 1."""
+    from .client import ApiError
+
+    try:
+        with _client(args) as api:
+            action(api)
+    except ApiError as exc:
+        detail = exc.detail if isinstance(exc.detail, str) else json.dumps(exc.detail, indent=1)
+        print(f"ilcrc: HTTP {exc.status}: {detail}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _line(run: dict[str, Any]) -> str:
+    s = run["summary"]
+    scheme = run["scheme"]
+    mse = f"final MSE {s['final_mse']:.3e}" if s else f"{run['progress']['trial']}/{run['progress']['trials']}"
+    key = f"{scheme['mode']}-{scheme['models']}-{scheme['error_path']:<8}"
+    return f"{run['id']:>5}  {run['status']:<9}  {key}  {mse}  {run['name']}"
+
+
+def submit(args: argparse.Namespace) -> int:
+    spec = json.loads(Path(args.spec).read_text())
+
+    def action(api: Any) -> None:
+        run = api.submit(spec, name=args.name, tags=args.tag)
+        print(f"submitted run {run['id']} ({run['status']})", flush=True)
+        if args.wait:
+            run = api.wait(run["id"])
+            print(_line(run))
+            if run["error"]:
+                print(f"error: {run['error']}")
+
+    return _call(args, action)
+
+
+def runs(args: argparse.Namespace) -> int:
+    def action(api: Any) -> None:
+        page = api.runs(status=args.status, tag=args.tag, limit=args.limit)
+        for run in page["data"]:
+            print(_line(run))
+        print(f"{len(page['data'])} of {page['count']} runs")
+
+    return _call(args, action)
+
+
+def show(args: argparse.Namespace) -> int:
+    return _call(args, lambda api: print(json.dumps(api.run(args.id), indent=1)))

@@ -1,0 +1,77 @@
+"""Section 3.1, ILC with two internal models: state feedback K on (25), the estimator Lo by the dual LQR,
+Phi in the input space; the plant and the plant part of the estimator reset between trials."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..controller import Controller, Design
+from ..freqresp import freqresp, loop_h, plant_response
+from ..internal_model import InternalModel
+from ..loops import TwoModelsLoop
+from .augmented import ilc_augmented
+from .base import Lqr, Structure, Weighting
+
+if TYPE_CHECKING:
+    from ..plants import Plant
+    from ..spec import Scheme
+
+__all__ = ["IlcTwoModels"]
+
+
+class IlcTwoModels(Structure):
+    mode, models, section = "ilc", 2, "3.1"
+    title = "ILC with two internal models"
+
+    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
+        im = InternalModel(n_samples, plant.p, scheme.error_path)
+        aa, ba, ca, da, al, bl, cl, dl = ilc_augmented(plant, im)
+        fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.1")
+        est = lqr(aa.T, ca.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.1")
+        k, lo = fb.k, est.k.T
+        f = aa - ba @ k - lo @ (ca - da @ k)
+        nx = im.order + plant.n
+        controller = Controller(
+            a=np.block([[al, -bl @ k], [np.zeros((nx, im.order)), f]]),
+            b=np.vstack([np.zeros((im.order, plant.m)), -lo]),
+            c=np.hstack([cl, -dl @ k]),
+            d=np.zeros((plant.p, plant.m)),
+            reset=np.r_[np.zeros(im.order + im.order, bool), np.ones(plant.n, bool)],
+            delay_lines=im.lines(0) + im.lines(im.order),
+        )
+        return Design(
+            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller, internal_model=im,
+            gains={"K": k, "Lo": lo, "F": f}, feedback=aa - ba @ k, estimator=aa - lo @ ca,
+            lqr={"K": fb, "Lo": est}, closed_loops=("K", "Lo"),
+        )
+
+    def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:
+        """L(z) = K (zI - F)^-1 Lo (27) maps e to u~; T = L P; (28) for D_w = 0, (30) for D_w = 1."""
+        k, lo, f = des.gains["K"], des.gains["Lo"], des.gains["F"]
+        l_z = freqresp(f, lo, k, np.zeros((k.shape[0], lo.shape[1])), zs)
+        return loop_h(l_z @ plant_response(des.plant, zs), des.internal_model.d_w)
+
+    def loop(self, des: Design) -> IlcTwoModelsLoop:
+        return IlcTwoModelsLoop(des)
+
+
+class IlcTwoModelsLoop(TwoModelsLoop):
+    """Phi = w:  u~ = -K xi;  u = C_l w + D_l u~;  w+ = A_l w + B_l u~;
+    xi+ = Aa xi + Ba u~ - Lo s,  s = Ca xi + Da u~ + e = D u^ + C xi_p + e,  u^ = C_l xi_m + D_l u~
+    (Aa xi + Ba u~: xi_m shifts in u~, xi_p+ = A xi_p + B u^).
+    """
+
+    lo_sign = -1.0
+
+    def step(self, e: np.ndarray) -> np.ndarray:
+        ut = self.est.read(self.k_m) + self.k_p @ self.x
+        u = self.phi.output() + self.d_w * ut
+        uhat = self.est.output() + self.d_w * ut
+        s = self.d @ uhat + self.c @ self.x + e
+        self.phi.shift(ut)
+        self.est.shift(ut)
+        self.est.inject(self.lo_m, s)
+        self.x = self.a @ self.x + self.b @ uhat + self.lo_p @ s
+        return u

@@ -1,0 +1,76 @@
+"""Section 3.2, RC with two internal models: state feedback K on (34), the estimator Lo of (36) by the dual
+LQR, Phi in the output space; no reset (trial k is period k of one continuous run)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..controller import Controller, Design
+from ..freqresp import freqresp, loop_h, plant_response
+from ..internal_model import InternalModel
+from ..loops import TwoModelsLoop
+from .augmented import rc_augmented
+from .base import Lqr, Structure, Weighting
+
+if TYPE_CHECKING:
+    from ..plants import Plant
+    from ..spec import Scheme
+
+__all__ = ["RcTwoModels"]
+
+
+class RcTwoModels(Structure):
+    mode, models, section = "rc", 2, "3.2"
+    title = "RC with two internal models"
+
+    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
+        im = InternalModel(n_samples, plant.m, scheme.error_path)
+        aa, ba, cv, ar, br, cr, dr = rc_augmented(plant, im)
+        fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.2")
+        est = lqr(aa.T, cv.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.2")
+        k, lo = fb.k, est.k.T
+        f = aa - ba @ k - lo @ (cv + dr @ plant.d @ k)
+        nx = im.order + plant.n
+        controller = Controller(
+            a=np.block([[ar, np.zeros((im.order, nx))], [lo @ cr, f]]),
+            b=np.vstack([br, lo @ dr]),
+            c=np.hstack([np.zeros((plant.p, im.order)), -k]),
+            d=np.zeros((plant.p, plant.m)),
+            reset=np.zeros(im.order + nx, bool),
+            delay_lines=im.lines(0) + im.lines(im.order),
+        )
+        return Design(
+            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller, internal_model=im,
+            gains={"K": k, "Lo": lo, "F": f}, feedback=aa - ba @ k, estimator=aa - lo @ cv,
+            lqr={"K": fb, "Lo": est}, closed_loops=("K", "Lo"),
+        )
+
+    def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:
+        """R(z) = -K (zI - F)^-1 Lo (36) maps v to u; T = P R; (19) and its current-error form."""
+        k, lo, f = des.gains["K"], des.gains["Lo"], des.gains["F"]
+        r_z = freqresp(f, lo, -k, np.zeros((k.shape[0], lo.shape[1])), zs)
+        return loop_h(plant_response(des.plant, zs) @ r_z, des.internal_model.d_w)
+
+    def loop(self, des: Design) -> RcTwoModelsLoop:
+        return RcTwoModelsLoop(des)
+
+
+class RcTwoModelsLoop(TwoModelsLoop):
+    """Phi = x_r:  v = C_r x_r + D_r e;  x_r+ = A_r x_r + B_r e;  u = -K xi;
+    xi+ = Aa xi + Ba u + Lo s,  s = v - Cv xi + D_r D u = v - C_r xi_m + D_r y^,  y^ = C xi_p + D u
+    (Aa xi + Ba u: xi_m shifts in -y^, xi_p+ = A xi_p + B u).
+    """
+
+    lo_sign = 1.0
+
+    def step(self, e: np.ndarray) -> np.ndarray:
+        u = self.est.read(self.k_m) + self.k_p @ self.x
+        yhat = self.c @ self.x + self.d @ u
+        s = self.phi.output() + self.d_w * e - self.est.output() + self.d_w * yhat
+        self.phi.shift(e)
+        self.est.shift(-yhat)
+        self.est.inject(self.lo_m, s)
+        self.x = self.a @ self.x + self.b @ u + self.lo_p @ s
+        return u
