@@ -27,7 +27,6 @@ import sys
 import time
 import tracemalloc
 from collections.abc import Callable
-
 from functools import partial
 from typing import Any
 
@@ -106,11 +105,10 @@ def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[
         ((problem, des),) = design_axes(_spec(variant.scheme, n, 1))
         args = (problem.scheme, problem.plant, n, problem.weights, problem.observer)
         ours, retune = _cold_and_retuned(args, repeats)
-
         base, base_text = baseline.time(variant.scheme.key, n, partial(design, *args, solver=scipy_dlqr))
         solvers = ",".join(f"{k}:{s.solver}" for k, s in des.lqr.items())
-        print(f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}",
-              flush=True)
+        print(f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  "
+              f"{solvers}", flush=True)
         times[variant.scheme.key] = (ours, base)
     return times
 
@@ -205,7 +203,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800, 2000], help="samples per trial N")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--baseline-repeats", type=int, default=5)
-    parser.add_argument("--limit", type=float, default=120.0, help="skip a baseline predicted to exceed this (s); 0 skips every baseline")
+    parser.add_argument("--limit", type=float, default=120.0,
+                        help="skip a baseline predicted to exceed this (s); 0 skips every baseline")
     parser.add_argument("--trials", type=int, default=200)
 
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import argparse
 import time
-from typing import Any
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 from ilcrc.client import Client
 
@@ -56,7 +56,7 @@ def main() -> None:
         results = list(pool.map(lambda _i: _one(args.url, t0), range(args.many)))
     statuses = sorted({s for _t, s in results})
     print(f"{args.many} default runs at once: all {statuses} in {max(t for t, _s in results):.2f} s "
-          f"(first done after {min(t for t, _s in results):.2f} s)")  # fmt: skip
+          f"(first done after {min(t for t, _s in results):.2f} s)")
     for n_samples in args.samples:
         _tuning(args.url, n_samples)
 

@@ -24,7 +24,7 @@ from .run import design_axes
 from .spec import RunSpec
 from .structures import structure_of
 
-__all__ = ["analyse", "equivalent_h", "slowest_modes", "H_POINTS", "LIFTED_STATES"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "slowest_modes"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""

@@ -25,18 +25,16 @@ def catalog() -> dict[str, Any]:
     """The choices the registered structures offer and the combinations none takes, the seven variants with
     defaults, the parameters with their meaning, and the limits."""
     structures = registered()
-    choices = {
-        "mode": sorted({s.mode for s in structures}),
-        "models": sorted({s.models for s in structures}),
-        "error_path": list(dict.fromkeys(path for s in structures for path in s.error_paths)),
-    }
+    modes = sorted({s.mode for s in structures})
+    models = sorted({s.models for s in structures})
+    paths = list(dict.fromkeys(path for s in structures for path in s.error_paths))
     offered = {(s.mode, s.models, path) for s in structures for path in s.error_paths}
     return {
-        "choices": choices,
+        "choices": {"mode": modes, "models": models, "error_path": paths},
         "impossible": [
-            {"mode": mode, "models": models, "error_path": path}
-            for mode, models, path in product(*choices.values())
-            if (mode, models, path) not in offered
+            {"mode": mode, "models": count, "error_path": path}
+            for mode, count, path in product(modes, models, paths)
+            if (mode, count, path) not in offered
         ],
         "variants": [
             {

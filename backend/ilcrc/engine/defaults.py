@@ -11,9 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .errors import SpecError
-from .spec import ObserverWeights, Scheme, Weights
+from .spec import ErrorPath, ObserverWeights, Scheme, Weights
 
-__all__ = ["Variant", "VARIANTS", "LAB_CONDITIONS", "default_weights", "default_observer", "variant_of"]
+__all__ = ["LAB_CONDITIONS", "VARIANTS", "Variant", "default_observer", "default_weights", "variant_of"]
 
 LAB_CONDITIONS = {"true_plant": {"gain": 1.3, "pole_scale": 0.0}, "noise": {"std": 1e-5, "seed": 1}}
 """Spec fields of "lab conditions": a true plant with 30 % more gain than the model, 10 um noise."""
@@ -31,7 +31,7 @@ class Variant:
     observer: ObserverWeights
 
 
-def _variant(mode: str, models: int, error_path: str, section: str, figure: int, title: str,
+def _variant(mode: str, models: int, error_path: ErrorPath, section: str, figure: int, title: str,
              q1: float, q2: float, r: float, qo1: float = 1.0, qo2: float = 1.0, ro: float = 1.0) -> Variant:
     return Variant(
         Scheme(mode=mode, models=models, error_path=error_path),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["EngineError", "SpecError", "DesignError", "SimulationError", "Cancelled"]
+__all__ = ["Cancelled", "DesignError", "EngineError", "SimulationError", "SpecError"]
 
 
 class EngineError(ValueError):

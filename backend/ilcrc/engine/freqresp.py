@@ -3,9 +3,9 @@ the equivalent system H from a loop, and of gains read or injected along a delay
 
 from __future__ import annotations
 
-import numpy as np
 from typing import TYPE_CHECKING
 
+import numpy as np
 from scipy import linalg
 
 if TYPE_CHECKING:

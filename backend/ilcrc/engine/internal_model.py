@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["InternalModel", "D_W"]
+__all__ = ["D_W", "InternalModel"]
 
 D_W = {"current": 1.0, "previous": 0.0}
 """D_w of eq. (24) for each error path."""

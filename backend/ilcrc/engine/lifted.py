@@ -9,7 +9,7 @@ from .closed_loop import ClosedLoop
 from .plants import Plant
 from .simulate import loop_map
 
-__all__ = ["lifted_plant", "classical_update", "trial_to_trial"]
+__all__ = ["classical_update", "lifted_plant", "trial_to_trial"]
 
 _UNOBSERVABLE = 1e-9
 """A mode v of Phi is invisible in the error when ||O_e v|| <= this times ||O_e||_2 ||v||."""

@@ -5,9 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import signal
 
-__all__ = ["Plant", "gantry_axis", "GANTRY_DT", "GANTRY_CYCLE_S"]
+__all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "gantry_axis"]
 
 GANTRY_DT = 0.01
 """Sample time of the rig (100 Hz)."""
@@ -62,7 +63,7 @@ class Plant:
         if den[0] == 0:
             raise ValueError("leading coefficient of den must be non-zero")
         a, b, c, d = signal.tf2ss(num, den)
-        return cls(*(np.atleast_2d(np.asarray(x, dtype=float)) for x in (a, b, c, d)), dt=dt)
+        return cls.of_matrices(a, b, c, d, dt)
 
     @classmethod
     def from_zpk_continuous(
@@ -74,7 +75,13 @@ class Plant:
         num, den = signal.zpk2tf(zeros, poles, gain)
         a, b, c, d = signal.tf2ss(np.real_if_close(num), np.real_if_close(den))
         ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="zoh")
-        return cls(*(np.atleast_2d(np.asarray(x, dtype=float)) for x in (ad, bd, cd, dd)), dt=dt)
+        return cls.of_matrices(ad, bd, cd, dd, dt)
+
+    @classmethod
+    def of_matrices(cls, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: ArrayLike, dt: float) -> Plant:
+        """{A, B, C, D} as 2-D float arrays."""
+        a2, b2, c2, d2 = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (a, b, c, d))
+        return cls(a2, b2, c2, d2, dt=dt)
 
     def perturbed(self, *, gain: float = 1.0, pole_scale: float = 0.0) -> Plant:
         """A 'true plant' for robustness studies: C, D scaled by `gain`, every pole scaled by (1 + pole_scale)."""
@@ -94,7 +101,7 @@ def gantry_axis() -> Plant:
 def _check_shape(name: str, mat: np.ndarray, shape: tuple[int | None, int | None]) -> None:
     if mat.ndim != 2:
         raise ValueError(f"state-space matrix {name} must be 2-D, got {mat.ndim}-D")
-    for axis, (got, want) in enumerate(zip(mat.shape, shape)):
+    for axis, (got, want) in enumerate(zip(mat.shape, shape, strict=True)):
         if want is not None and got != want:
             what = "rows" if axis == 0 else "columns"
             raise ValueError(

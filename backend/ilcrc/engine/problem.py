@@ -11,7 +11,7 @@ from .design import check_inputs
 from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
-from .spec import LIMITS, AXIS_FIELDS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
+from .spec import AXIS_FIELDS, LIMITS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
 __all__ = ["AxisProblem", "resolve"]
 
@@ -39,13 +39,14 @@ class AxisProblem:
 def resolve(spec: RunSpec) -> list[AxisProblem]:
     """Per-axis problems of a validated spec; raises SpecError naming the field on inconsistency, and
     DesignError for what no design could accept (channel counts, weight list lengths)."""
+    axes: dict[str, AxisSpec]
     if spec.axes is None:
         single = spec.plant is not None or spec.reference is not None
         names = ["x"] if single else list(AXES)
         axes = {name: AxisSpec() for name in names}
         where = {name: "" for name in names}
     else:
-        axes = dict(spec.axes)
+        axes = dict(spec.axes.items())
         where = {name: f"axes.{name}." for name in axes}
     problems = []
     for name, axis in axes.items():
@@ -92,21 +93,21 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
         noise_std=noise.std if noise else 0.0,
         noise_seed=(noise.seed if noise else 0),
     )
-    return problem
 
 
 def _plant(spec: PlantSpec | None, field: str) -> Plant:
     if spec is None:
         return gantry_axis()
     try:
-        if spec.form == "tf":
+        if spec.num is not None and spec.den is not None:  # the one form given, complete (PlantSpec checks)
             plant = Plant.from_tf(spec.num, spec.den, spec.dt)
-        elif spec.form == "zpk":
+        elif spec.zeros is not None and spec.poles is not None and spec.gain is not None:
             plant = Plant.from_zpk_continuous(
                 [_complex(z) for z in spec.zeros], [_complex(p) for p in spec.poles], spec.gain, spec.dt
             )
         else:
-            plant = Plant(*(np.array(getattr(spec, k), dtype=float, ndmin=2) for k in "abcd"), dt=spec.dt)
+            a, b, c, d = (np.array(getattr(spec, k), dtype=float, ndmin=2) for k in "abcd")
+            plant = Plant(a, b, c, d, dt=spec.dt)
     except ValueError as exc:
         raise SpecError(field, str(exc)) from None
     if plant.n > LIMITS["plant_order"]:
@@ -124,9 +125,11 @@ def _complex(value: float | list[float]) -> complex:
 
 def _reference(ref: list | None, name: str, plant: Plant, samples: int | None, field: str) -> np.ndarray:
     if ref is None:
-        n_samples = samples or int(round(GANTRY_CYCLE_S / plant.dt))
+        n_samples = samples or round(GANTRY_CYCLE_S / plant.dt)
         if not 10 <= n_samples <= LIMITS["samples"]:
-            raise SpecError(field, f"the 2 s cycle at dt = {plant.dt} gives N = {n_samples}, outside 10..{LIMITS['samples']}")
+            raise SpecError(
+                field, f"the 2 s cycle at dt = {plant.dt} gives N = {n_samples}, outside 10..{LIMITS['samples']}"
+            )
         axes = [AXES[(AXES.index(name) + j) % 3] for j in range(plant.m)]
         return np.column_stack([pick_and_place(a, n_samples) for a in axes])
     try:

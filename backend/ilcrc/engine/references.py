@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["pick_and_place", "AXES", "satisfies_condition_22"]
+__all__ = ["AXES", "pick_and_place", "satisfies_condition_22"]
 
 AXES = ("x", "y", "z")
 

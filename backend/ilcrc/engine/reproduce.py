@@ -90,7 +90,7 @@ def _largest_rise(mse: np.ndarray) -> float:
 
 def _pairs(rows: dict[str, dict[str, Any]], pairs: list[tuple[str, str]], metric: Callable[[dict], float],
            better: Callable[[float, float], bool]) -> tuple[list[dict[str, Any]], bool]:
-    evidence = []
+    evidence: list[dict[str, Any]] = []
     for a, b in pairs:
         va, vb = metric(rows[a]), metric(rows[b])
         evidence.append({"a": a, "b": b, "a_value": va, "b_value": vb, "holds": bool(better(va, vb))})
@@ -116,7 +116,7 @@ def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
              ("ilc-1-previous", "ilc-1-current")]
     models = [("ilc-2-current", "ilc-1-current"), ("ilc-2-previous", "ilc-1-previous"),
               ("rc-2-current", "rc-1-current")]
-    out = []
+    out: list[dict[str, Any]] = []
     ev, holds = _pairs(rows, same_path, lambda r: r["final_mse"], lower)
     out.append({"id": "i", "metric": "final MSE (a: ILC, b: RC)", "evidence": ev, "holds": holds})
     ev_fast, fast = _pairs(rows, paths, speed, lower)
@@ -172,7 +172,7 @@ def _markdown(summary: dict[str, Any]) -> str:
     lines = [f"# Reproduction of Figures 15-21 ({summary['trials']} trials, gantry, default weights)", ""]
     for name, extra in summary["conditions"].items():
         lines += [f"## {name} conditions: {json.dumps(extra) if extra else 'the design model, no noise'}", ""]
-        lines += _variant_table(summary["variants"][name]) + [""]
+        lines += [*_variant_table(summary["variants"][name]), ""]
         lines += [f"### The four trends of Section 5, computed ({name})", ""]
         for t in summary["trends"][name]:
             lines += [f"#### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}", "",
@@ -185,7 +185,8 @@ def _markdown(summary: dict[str, Any]) -> str:
 
 def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
-        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode | ‖H‖∞ < 1 | design (s) | simulation (s) |",
+        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode "
+        "| ‖H‖∞ < 1 | design (s) | simulation (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, r in rows.items():

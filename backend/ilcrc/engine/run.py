@@ -11,17 +11,17 @@ import numpy as np
 from .. import __version__
 from .closed_loop import ClosedLoop, close_loop
 from .controller import Design
+from .delay_lines import DelayLineMap, delay_line_map
 from .design import design
 from .errors import Cancelled, SimulationError
 from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
-from .delay_lines import DelayLineMap, delay_line_map
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 
-__all__ = ["run", "design_axes", "parse_spec", "check_spec"]
+__all__ = ["check_spec", "design_axes", "parse_spec", "run"]
 
 Progress = Callable[[int, int, float], None]
 
@@ -70,7 +70,8 @@ def run(
     designed = design_axes(spec)
     t1 = time.perf_counter()
     ilc = spec.scheme.mode == "ilc"
-    maps, noises, states, outs = [], [], [], []
+    maps, states, outs = [], [], []
+    noises: list[np.ndarray | None] = []
     lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
     for problem, des in designed:
         noisy = problem.noise_std > 0
@@ -86,15 +87,16 @@ def run(
             raise Cancelled(f"stopped before trial {k + 1}")
         for j, tmap in enumerate(maps):
             try:
-                outs[j][k], states[j] = tmap.advance(states[j], None if noises[j] is None else noises[j][k])
+                noise = noises[j]
+                outs[j][k], states[j] = tmap.advance(states[j], None if noise is None else noise[k])
             except SimulationError as exc:
                 raise SimulationError(f"axes.{designed[j][0].name}", f"trial {k + 1}: {exc.message}") from None
         if progress is not None:
-            errors = [out[k, :, -problem.plant.m :] for (problem, _), out in zip(designed, outs)]
+            errors = [out[k, :, -problem.plant.m :] for (problem, _), out in zip(designed, outs, strict=True)]
             progress(k + 1, spec.trials, float(np.mean(np.concatenate(errors, axis=1) ** 2)))
     t2 = time.perf_counter()
     axes = {}
-    for (problem, des), out, tmap in zip(designed, outs, maps):
+    for (problem, des), out, tmap in zip(designed, outs, maps, strict=True):
         m, p = problem.plant.m, problem.plant.p
         axes[problem.name] = AxisResult(
             name=problem.name,

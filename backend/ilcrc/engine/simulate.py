@@ -22,7 +22,7 @@ import numpy as np
 from .closed_loop import ClosedLoop
 from .errors import SimulationError
 
-__all__ = ["LoopMap", "TrialMap", "loop_map", "check_bounded"]
+__all__ = ["LoopMap", "TrialMap", "check_bounded", "loop_map"]
 
 _DIVERGED = 1e150
 
@@ -102,18 +102,19 @@ def loop_map(loop: ClosedLoop, n_samples: int, *, ilc: bool, noise: bool) -> Loo
         power = np.linalg.matrix_power(a, n_samples)
     if not np.all(np.isfinite(power)):
         raise SimulationError("", "the closed loop diverges within one trial (a^N overflows)")
-    toeplitz = w_noise = None
+    toeplitz: np.ndarray | None = None
+    w_noise: np.ndarray | None = None
     if noise:
         m = loop.bn.shape[1]
         markov = np.concatenate([loop.dn[None], rows[:-1] @ loop.bn])  # (N, q, m): h_0 = dn, h_j = c a^(j-1) bn
-        toeplitz = np.zeros((n_samples, q, n_samples, m))
+        blocks = np.zeros((n_samples, q, n_samples, m))
         for j in range(n_samples):
-            toeplitz[j:, :, j, :] = markov[: n_samples - j]
-        toeplitz = toeplitz.reshape(n_samples * q, n_samples * m)
-        w_noise = np.empty((loop.order, n_samples, m))
+            blocks[j:, :, j, :] = markov[: n_samples - j]
+        toeplitz = blocks.reshape(n_samples * q, n_samples * m)
+        columns = np.empty((loop.order, n_samples, m))
         v = loop.bn
         for j in range(n_samples - 1, -1, -1):
-            w_noise[:, j, :] = v
+            columns[:, j, :] = v
             v = a @ v
-        w_noise = w_noise[carried].reshape(carried.size, n_samples * m)
+        w_noise = columns[carried].reshape(carried.size, n_samples * m)
     return LoopMap(loop, carried, power[np.ix_(carried, carried)], obs, toeplitz, w_noise, n_samples)

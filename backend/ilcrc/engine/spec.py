@@ -15,17 +15,18 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 from .structures import registered, structure_of
 
 __all__ = [
+    "AXIS_FIELDS",
     "LIMITS",
-    "Scheme",
-    "Weights",
+    "AxisSpec",
+    "DisturbanceSpec",
+    "ErrorPath",
+    "NoiseSpec",
     "ObserverWeights",
     "PlantSpec",
-    "NoiseSpec",
-    "DisturbanceSpec",
-    "TruePlantSpec",
-    "AxisSpec",
     "RunSpec",
-    "AXIS_FIELDS",
+    "Scheme",
+    "TruePlantSpec",
+    "Weights",
 ]
 
 LIMITS = {
@@ -44,6 +45,10 @@ ComplexPair = Annotated[list[Finite], Field(min_length=2, max_length=2)]
 """A complex number as [re, im] (JSON has no complex type)."""
 
 
+ErrorPath = Literal["current", "previous"]
+"""D_w = 1 (current-error feedback) or D_w = 0 (previous-error feedforward) of eq. (24)."""
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
@@ -54,7 +59,7 @@ class Scheme(_Model):
 
     mode: str
     models: int
-    error_path: Literal["current", "previous"]
+    error_path: ErrorPath
 
     @field_validator("mode")
     @classmethod
@@ -161,7 +166,8 @@ class DisturbanceSpec(_Model):
 
 
 class TruePlantSpec(_Model):
-    """The plant that is simulated when it differs from the design model: C, D scaled by gain, poles by 1 + pole_scale."""
+    """The plant that is simulated when it differs from the design model: C, D scaled by gain, poles by
+    1 + pole_scale."""
 
     gain: PositiveWeight = 1.0
     pole_scale: Annotated[float, Field(gt=-1, allow_inf_nan=False)] = 0.0

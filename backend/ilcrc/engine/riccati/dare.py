@@ -39,4 +39,4 @@ def defect(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.nda
 
 def residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:
     """||defect||_F / max(1, ||X||_F)."""
-    return float(np.linalg.norm(defect(a, b, q, r, x)) / max(1.0, np.linalg.norm(x)))
+    return float(np.linalg.norm(defect(a, b, q, r, x)) / max(1.0, float(np.linalg.norm(x))))

@@ -29,7 +29,9 @@ def dense_sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tup
                          MAX_DOUBLINGS)
 
 
-def doublings(ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
+def doublings(
+    ak: np.ndarray, gk: np.ndarray, hk: np.ndarray, scale: float, iters: int
+) -> tuple[np.ndarray | None, bool]:
     """At most `iters` dense doublings from (A_k, G_k, H_k); certified against scale = max(1, ||A||)."""
     n = ak.shape[0]
     eye = np.eye(n)
@@ -58,5 +60,5 @@ def finished(h_next: np.ndarray, h: np.ndarray, ak: np.ndarray, scale: float) ->
     if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(ak))):
         return True, None
     small = bool(np.linalg.norm(ak) <= CERTIFY * scale)
-    change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
+    change = np.linalg.norm(h_next - h) / max(1.0, float(np.linalg.norm(h_next)))
     return bool(change < 1e-15 or small), small

@@ -21,7 +21,7 @@ import numpy as np
 
 from ... import __version__
 
-__all__ = ["key", "load", "save", "forget", "MEMORY", "DISK_BYTES", "ENV"]
+__all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save"]
 
 ENV = "ILCRC_SOLUTIONS"
 MEMORY = 4
@@ -72,7 +72,7 @@ def save(name: str, fields: Fields) -> None:
         directory.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
         with os.fdopen(fd, "wb") as out:
-            np.savez(out, **fields)
+            np.savez(out, **fields)  # type: ignore[arg-type]  # numpy's stub reads **fields as allow_pickle
         os.replace(tmp, directory / f"{name}.npz")
         tmp = None
         _trim(directory)

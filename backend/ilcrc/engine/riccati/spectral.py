@@ -133,7 +133,9 @@ class DelayLineSystem:
         dm[:, :, :s], dm[:, :, s:] = -d_left, -(lam3 * d_right + right)  # the product rule on lam (...)
         return m, dm
 
-    def _columns(self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    def _columns(
+        self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Phi's two block columns without the factor lam of the second, [-P1 E; -P2 E] and [P1 G; P2 G + P3 E^T],
         from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
         s = len(self.sigma)
@@ -152,7 +154,9 @@ class DelayLineSystem:
         right[:, :s], right[:, s:] = times(0, g), times(1, g) + times(2, e.T)
         return left, right
 
-    def _line_resolvents(self, lam: np.ndarray, zeta: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    def _line_resolvents(
+        self, lam: np.ndarray, zeta: np.ndarray
+    ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
         """(P1, P2, P3) on the line's coupled taps and their derivatives in lam. With h = h(a, b), h' = h(b, a):
         P1 = lam^(N-1-h) / zeta, P3 = lam^h' / zeta, P2 = q ((N - h') lam^(N-1+h') + h' lam^(h'-1)) / zeta^2
         (the sum over the line of the two closed forms)."""
@@ -183,7 +187,7 @@ class DelayLineSystem:
         try:
             trace = np.trace(np.linalg.solve(m, dm), axis1=1, axis2=2)
         except np.linalg.LinAlgError:  # some lam is a root to the last digit: an infinite slope, a zero step
-            trace = np.array([_trace_of_solve(one, slope) for one, slope in zip(m, dm)])
+            trace = np.array([_trace_of_solve(one, slope) for one, slope in zip(m, dm, strict=True)])
         return trace - 2 * self.taps * lam ** (self.taps - 1) / zeta + (self.n - self.taps) / lam
 
 
@@ -219,7 +223,7 @@ def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
         ones = np.r_[False, np.diag(a, offset) == 1.0, False]
         starts = np.flatnonzero(ones[1:] & ~ones[:-1])
         ends = np.flatnonzero(~ones[1:] & ones[:-1])
-        for start, end in zip(starts, ends):
+        for start, end in zip(starts, ends, strict=True):
             taps, block = end - start + 1, a[start:end + 1, start:end + 1]
             corner = block[-1, 0] if step == -1 else block[0, -1]
             if taps >= _MIN_TAPS and corner == 1.0 and np.count_nonzero(block) == taps:
@@ -324,7 +328,8 @@ def _eigenvector_rows(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndar
         h_ba = (-h_ab) % big_n
         kernel = (big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]
         u[:, line] += powers[:, big_n - 1 - h_ab] * y_zeta[:, j:j + 1]
-        w[:, line] += system.q_line * kernel * (y_zeta[:, j:j + 1] / zeta[:, None]) + powers[:, h_ba] * v_zeta[:, j:j + 1]
+        w[:, line] += (system.q_line * kernel * (y_zeta[:, j:j + 1] / zeta[:, None])
+                       + powers[:, h_ba] * v_zeta[:, j:j + 1])
     rest = np.flatnonzero(~system.on_line)
     u[:, system.sigma[rest]] = -y[:, rest] / lam[:, None]
     w[:, system.sigma[rest]] = -(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]

@@ -102,7 +102,7 @@ def _iterate(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
         e = np.hstack([e, linalg.solve_triangular(cm, ae.T, lower=True).T])
         if not (np.all(np.isfinite(h_next)) and np.all(np.isfinite(new_left)) and np.all(np.isfinite(new_right))):
             return None, False
-        change = np.linalg.norm(h_next - h) / max(1.0, np.linalg.norm(h_next))
+        change = np.linalg.norm(h_next - h) / max(1.0, float(np.linalg.norm(h_next)))
         h, left, right = h_next, new_left, new_right
         if change < 1e-15:
             ak = p_k.toarray() + left @ right.T
@@ -121,7 +121,9 @@ def _compress(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return ql @ (u[:, :keep] * s[:keep]), qr_ @ vt[:keep].T
 
 
-def _low_rank_g(ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iters: int) -> tuple[np.ndarray | None, bool]:
+def _low_rank_g(
+    ak: np.ndarray, e: np.ndarray, h: np.ndarray, scale: float, iters: int
+) -> tuple[np.ndarray | None, bool]:
     """SDA doublings with A_k dense but G_k = E E^T still of rank g < n: 6 n^3 + O(n^2 g) flops each
     (A^T H A, A A) instead of the dense ~17 n^3; then the dense SDA."""
     n = ak.shape[0]
