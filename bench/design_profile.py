@@ -1,7 +1,7 @@
 """Where a cold design's time goes: the phases of its Riccati solvers under cProfile.
 
 Usage: .venv/bin/python bench/design_profile.py --samples 800 --scheme ilc-2-current
-Prints, summed over the variant's Riccati equations: for `spectral_riccati`, the poles, the eigenvectors
+Prints, summed over the variant's Riccati equations: for `riccati.spectral`, the poles, the eigenvectors
 and the solve for X with its certificate; for the SDA (what the spectral route leaves to it), the
 structured doublings, the doublings with G kept low rank and the dense doublings; then the residual
 checks and the rest of the design (gains, controller assembly).
@@ -47,14 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     profile.disable()
     total = time.perf_counter() - t0
     stats = pstats.Stats(profile)
-    poles, _ = _cumulative(stats, "spectral_riccati", "_poles")
-    vectors, _ = _cumulative(stats, "spectral_riccati", "_eigenvectors")
-    solution, _ = _cumulative(stats, "spectral_riccati", "_solution")
-    spectral, _ = _cumulative(stats, "spectral_riccati", "solve")
-    iterate, _ = _cumulative(stats, "structured_riccati", "_iterate")
-    low_rank, _ = _cumulative(stats, "structured_riccati", "_low_rank_g")
-    dense, _ = _cumulative(stats, "structured_riccati", "dense_doublings")
-    residual, _ = _cumulative(stats, "engine/dare", "residual")
+    poles, _ = _cumulative(stats, "riccati/spectral", "_poles")
+    vectors, _ = _cumulative(stats, "riccati/spectral", "_eigenvectors")
+    solution, _ = _cumulative(stats, "riccati/spectral", "_solution")
+    spectral, _ = _cumulative(stats, "riccati/spectral", "solve")
+    iterate, _ = _cumulative(stats, "riccati/structured", "_iterate")
+    low_rank, _ = _cumulative(stats, "riccati/structured", "_low_rank_g")
+    dense, _ = _cumulative(stats, "riccati/doubling", "doublings")
+    residual, _ = _cumulative(stats, "riccati/dare", "residual")
     solvers = ", ".join(f"{name}: {sol.solver}" for name, sol in designed.lqr.items())
     print(f"{args.scheme}, N = {args.samples}: design {total:.2f} s ({solvers})")
     print(f"  spectral {spectral:.2f} s: poles {poles:.2f} s, eigenvectors {vectors:.2f} s, "
