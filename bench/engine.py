@@ -35,7 +35,8 @@ import numpy as np
 
 from ilcrc.engine import VARIANTS, design_axes, run, solutions
 from ilcrc.engine.closed_loop import close_loop
-from ilcrc.engine.design import Design, design
+from ilcrc.engine.controller import Design
+from ilcrc.engine.design import design
 from ilcrc.engine.problem import AxisProblem
 from ilcrc.engine.riccati import scipy_dlqr
 from ilcrc.engine.spec import Scheme

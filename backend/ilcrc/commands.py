@@ -111,7 +111,8 @@ def bench(args: argparse.Namespace) -> int:
     if not BENCH.is_file():
         raise SystemExit(f"ilcrc bench: the benchmark is part of the source checkout, not of the package ({BENCH})")
     spec = importlib.util.spec_from_file_location("ilcrc_bench_engine", BENCH)
-    assert spec is not None and spec.loader is not None  # a .py file that exists always has a loader
+    if spec is None or spec.loader is None:
+        raise SystemExit(f"ilcrc bench: cannot load {BENCH}")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     status: int = module.main(args.argv, prog="ilcrc bench")

@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ilcrc.engine.design import Design
+from ilcrc.engine.controller import Design
 from ilcrc.engine.plants import Plant
+
+SIMULATED = (("ilc", 2), ("rc", 2), ("rc", 1), ("ilc", 1))
+"""The (mode, models) this oracle simulates: Sections 3.1, 3.2, 4.1, 4.2."""
 
 
 def shift_model(n: int, channels: int, d_w: float) -> tuple[np.ndarray, ...]:
@@ -72,7 +75,7 @@ def simulate(des: Design, true: Plant, r: np.ndarray, d: np.ndarray, noise: np.n
                 xi = (aa - ba @ k) @ xi + lo @ (v - (cv + dr @ plant.d @ k) @ xi)
                 x = a @ x + b @ (u + d[i])
                 ys[t, i], us[t, i], es[t, i] = y, u, e
-    elif scheme.mode == "rc":
+    elif scheme.mode == "rc" and scheme.models == 1:
         ar, br, _, _ = shift_model(n_samples, m, 1.0)
         kr, kp, lp = g["Kr"], g["K"], g["Lp"]
         xr, xh = np.zeros(n_samples * m), np.zeros(n)
@@ -85,7 +88,7 @@ def simulate(des: Design, true: Plant, r: np.ndarray, d: np.ndarray, noise: np.n
                 xh = plant.a @ xh + plant.b @ u - lp @ (e + plant.c @ xh + plant.d @ u)
                 x = a @ x + b @ (u + d[i])
                 ys[t, i], us[t, i], es[t, i] = y, u, e
-    else:
+    elif scheme.mode == "ilc" and scheme.models == 1:
         al, _, cl, dl = shift_model(n_samples, p, d_w)
         ll, llp = g["L_l"], g["L'_l"]
         dlu = dl  # ILC has p = m
@@ -106,4 +109,6 @@ def simulate(des: Design, true: Plant, r: np.ndarray, d: np.ndarray, noise: np.n
                 xh = plant.a @ xh + plant.b @ dlu @ ut - llp @ ut
                 x = a @ x + b @ (u + d[i])
                 ys[t, i], us[t, i], es[t, i] = y, u, e
+    else:
+        raise NotImplementedError(f"no reference simulation of {scheme.key}: write one from its equations")
     return {"y": ys, "u": us, "e": es}

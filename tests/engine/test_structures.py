@@ -18,9 +18,10 @@ from ilcrc.engine.loops import Loop
 from ilcrc.engine.plants import Plant
 from ilcrc.engine.spec import Scheme
 from ilcrc.engine.stepper import Stepper
-from ilcrc.engine.structures import Lqr, Structure, Weighting, register, registered, unregister
+from ilcrc.engine.structures import BUILT_IN, Lqr, Structure, Weighting, register, registered, unregister
 
 from .cases import SCHEMES
+from .reference_sim import SIMULATED
 
 TOY = {"mode": "ilc", "models": 9, "error_path": "current"}
 
@@ -99,3 +100,7 @@ def test_the_test_schemes_are_those_of_the_registry() -> None:
         (s.mode, s.models, path) for s in registered() for path in s.error_paths
     ]
     assert len(SCHEMES) == 7
+
+
+def test_every_built_in_structure_has_an_independent_reference_simulation() -> None:
+    assert {s.key for s in BUILT_IN} == set(SIMULATED)

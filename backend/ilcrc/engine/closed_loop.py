@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Controller
+from .controller import Controller
 from .plants import Plant
 
 __all__ = ["ClosedLoop", "close_loop"]

@@ -9,14 +9,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import block_diag
 
-from .controller import Controller, Design
+from .controller import Design
 from .errors import DesignError
 from .plants import Plant
 from .riccati import LqrSolution, RiccatiError, Solver, dlqr
 from .spec import ObserverWeights, Scheme, Weights
 from .structures import Lqr, Weighting, structure_of
 
-__all__ = ["Controller", "Design", "check_inputs", "design", "weight_sizes"]
+__all__ = ["check_inputs", "design", "weight_sizes"]
 
 
 def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights, *,

@@ -57,23 +57,21 @@ class Scheme(_Model):
     """The three choices of the paper's comparison (DESIGN.md table); a (mode, models) is valid when a
     structure is registered for it (`structures`), an error_path when that structure takes it."""
 
-    mode: str
-    models: int
+    mode: Annotated[str, Field(json_schema_extra=lambda schema: schema.update(enum=_modes()))]
+    models: Annotated[int, Field(json_schema_extra=lambda schema: schema.update(enum=_models(None)))]
     error_path: ErrorPath
 
     @field_validator("mode")
     @classmethod
     def _registered_mode(cls, mode: str) -> str:
-        modes = list(dict.fromkeys(s.mode for s in registered()))
-        if mode not in modes:
-            raise ValueError(f"Input should be {_either(modes)}")
+        if mode not in _modes():
+            raise ValueError(f"Input should be {_either(_modes())}")
         return mode
 
     @field_validator("models")
     @classmethod
     def _registered_models(cls, models: int, info: ValidationInfo) -> int:
-        mode = info.data.get("mode")
-        allowed = sorted({s.models for s in registered() if s.mode == mode or mode is None})
+        allowed = _models(info.data.get("mode"))
         if models not in allowed:
             raise ValueError(f"Input should be {_either(allowed)}")
         return models
@@ -91,6 +89,15 @@ class Scheme(_Model):
     @property
     def key(self) -> str:
         return f"{self.mode}-{self.models}-{self.error_path}"
+
+
+def _modes() -> list[str]:
+    return list(dict.fromkeys(s.mode for s in registered()))
+
+
+def _models(mode: str | None) -> list[int]:
+    """The numbers of internal models registered for `mode` (for any mode when None)."""
+    return sorted({s.models for s in registered() if mode is None or s.mode == mode})
 
 
 def _either(values: Sequence[object]) -> str:
