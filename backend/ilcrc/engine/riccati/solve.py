@@ -66,7 +66,8 @@ def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, *,
          methods: tuple[Method, ...] = METHODS) -> LqrSolution:
     """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (X read-only).
 
-    a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD.
+    a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD. `methods` are tried in turn
+    (a remembered solution is used whichever they are: `solutions.forget()` first to time or test one).
     Raises RiccatiError when no method returns a stabilising solution within RESIDUAL_TOL.
     """
     name = solutions.key(a, b, q, r)
