@@ -7,6 +7,10 @@ Public API (the service, the CLI and scripted users rely on these names):
     RunSpec, Scheme, LIMITS         the validated spec and its limits
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
+
+Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
+loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
+(`delay_lines`, `simulate`) and the spec (`spec`, `problem`, `defaults`).
 """
 
 from .analysis import analyse

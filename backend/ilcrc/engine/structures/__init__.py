@@ -5,8 +5,9 @@ sizes and what it can be asked for (the error paths it takes, the observer weigh
 validation, `design.design`, `design.weight_sizes`, `analysis.equivalent_h`, `stepper.Stepper`, `catalog`
 and the tests' scheme lists all look it up here.
 
-Adding a structure (a baseline family, say) is one new module with a `Structure` subclass and one line in
-`BUILT_IN` below; `register` / `unregister` do the same at run time (the tests register a toy structure).
+Adding a structure (a baseline family, say) is one new module with a `Structure` subclass and one entry in
+`BUILT_IN` below (with its import); `register` / `unregister` do the same at run time (the tests register a
+toy structure). The tests' independent simulation (`tests/engine/reference_sim.py`) then needs its equations.
 
     ilc_two_models   Section 3.1      rc_two_models   Section 3.2
     rc_one_model     Section 4.1      ilc_one_model   Section 4.2
