@@ -6,6 +6,11 @@ Public API (the service, the CLI and scripted users rely on these names):
     analyse(spec)                   eigenvalues, slowest modes, ||H||_inf, lifted trial map
     RunSpec, Scheme, LIMITS         the validated spec and its limits
     VARIANTS                        the seven variants of the paper with their default weights
+    solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
+
+Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
+loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
+(`delay_lines`, `simulate`) and the spec (`spec`, `problem`, `defaults`).
 """
 
 from .analysis import analyse
@@ -13,29 +18,31 @@ from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
 from .result import AxisResult, RunResult
+from .riccati import solutions
 from .run import check_spec, design_axes, parse_spec, run
 from .spec import LIMITS, RunSpec, Scheme
 
 __all__ = [
-    "run",
-    "design_axes",
-    "parse_spec",
-    "check_spec",
-    "analyse",
-    "catalog",
-    "RunSpec",
-    "Scheme",
     "LIMITS",
     "VARIANTS",
-    "Variant",
-    "variant_of",
-    "default_weights",
-    "default_observer",
-    "RunResult",
     "AxisResult",
-    "EngineError",
-    "SpecError",
-    "DesignError",
-    "SimulationError",
     "Cancelled",
+    "DesignError",
+    "EngineError",
+    "RunResult",
+    "RunSpec",
+    "Scheme",
+    "SimulationError",
+    "SpecError",
+    "Variant",
+    "analyse",
+    "catalog",
+    "check_spec",
+    "default_observer",
+    "default_weights",
+    "design_axes",
+    "parse_spec",
+    "run",
+    "solutions",
+    "variant_of",
 ]

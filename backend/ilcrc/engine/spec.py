@@ -1,28 +1,32 @@
 """The run specification (the wire format of `ilcrc run`, the REST API and the dashboard).
 
 Validated with pydantic: unknown fields, wrong types, non-finite numbers, non-positive weights,
-the impossible scheme (rc, models 1, previous) and sizes beyond LIMITS are rejected with a
+a scheme no registered structure takes (rc, models 1, previous) and sizes beyond LIMITS are rejected with a
 message that names the field.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+
+from .structures import registered, structure_of
 
 __all__ = [
+    "AXIS_FIELDS",
     "LIMITS",
-    "Scheme",
-    "Weights",
+    "AxisSpec",
+    "DisturbanceSpec",
+    "ErrorPath",
+    "NoiseSpec",
     "ObserverWeights",
     "PlantSpec",
-    "NoiseSpec",
-    "DisturbanceSpec",
-    "TruePlantSpec",
-    "AxisSpec",
     "RunSpec",
-    "AXIS_FIELDS",
+    "Scheme",
+    "TruePlantSpec",
+    "Weights",
 ]
 
 LIMITS = {
@@ -41,29 +45,63 @@ ComplexPair = Annotated[list[Finite], Field(min_length=2, max_length=2)]
 """A complex number as [re, im] (JSON has no complex type)."""
 
 
+ErrorPath = Literal["current", "previous"]
+"""D_w = 1 (current-error feedback) or D_w = 0 (previous-error feedforward) of eq. (24)."""
+
+
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
 
 class Scheme(_Model):
-    """The three choices of the paper's comparison (DESIGN.md table)."""
+    """The three choices of the paper's comparison (DESIGN.md table); a (mode, models) is valid when a
+    structure is registered for it (`structures`), an error_path when that structure takes it."""
 
-    mode: Literal["ilc", "rc"]
-    models: Literal[1, 2]
-    error_path: Literal["current", "previous"]
+    mode: Annotated[str, Field(json_schema_extra=lambda schema: schema.update(enum=_modes()))]
+    models: Annotated[int, Field(json_schema_extra=lambda schema: schema.update(enum=_models(None)))]
+    error_path: ErrorPath
+
+    @field_validator("mode")
+    @classmethod
+    def _registered_mode(cls, mode: str) -> str:
+        if mode not in _modes():
+            raise ValueError(f"Input should be {_either(_modes())}")
+        return mode
+
+    @field_validator("models")
+    @classmethod
+    def _registered_models(cls, models: int, info: ValidationInfo) -> int:
+        allowed = _models(info.data.get("mode"))
+        if models not in allowed:
+            raise ValueError(f"Input should be {_either(allowed)}")
+        return models
 
     @model_validator(mode="after")
     def _possible(self) -> Scheme:
-        if self.mode == "rc" and self.models == 1 and self.error_path == "previous":
+        structure = structure_of(self.mode, self.models)
+        if self.error_path not in structure.error_paths:
             raise ValueError(
-                "rc with models = 1 is the explicit current-error loop of Section 4.1: "
-                "error_path must be 'current'"
+                f"{self.mode} with models = {self.models} is {structure.title} of Section {structure.section}: "
+                f"error_path must be {_either(structure.error_paths)}"
             )
         return self
 
     @property
     def key(self) -> str:
         return f"{self.mode}-{self.models}-{self.error_path}"
+
+
+def _modes() -> list[str]:
+    return list(dict.fromkeys(s.mode for s in registered()))
+
+
+def _models(mode: str | None) -> list[int]:
+    """The numbers of internal models registered for `mode` (for any mode when None)."""
+    return sorted({s.models for s in registered() if mode is None or s.mode == mode})
+
+
+def _either(values: Sequence[object]) -> str:
+    return " or ".join(repr(v) for v in values)
 
 
 class Weights(_Model):
@@ -135,7 +173,8 @@ class DisturbanceSpec(_Model):
 
 
 class TruePlantSpec(_Model):
-    """The plant that is simulated when it differs from the design model: C, D scaled by gain, poles by 1 + pole_scale."""
+    """The plant that is simulated when it differs from the design model: C, D scaled by gain, poles by
+    1 + pole_scale."""
 
     gain: PositiveWeight = 1.0
     pole_scale: Annotated[float, Field(gt=-1, allow_inf_nan=False)] = 0.0
