@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import os
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
@@ -14,7 +13,6 @@ from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import OperationalError
 
 from .. import __version__
-from ..engine import solutions
 from . import security
 from .db import is_busy, make_engine, make_sessions, upgrade_to_head
 from .errors import ServiceError, Unavailable
@@ -34,16 +32,18 @@ log = logging.getLogger(__name__)
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
-    os.environ[solutions.ENV] = str(settings.solution_store())  # before the workers' forkserver starts
     engine = make_engine(settings.database_url)
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
-    executor = app.state.executor or ProcessPool(settings.workers, cancel_grace_s=settings.cancel_grace_s)
+    store = settings.solution_store()  # the workers share remembered Riccati solutions there
+    executor = app.state.executor or ProcessPool(
+        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store
+    )
     app.state.jobs = JobManager(
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
-    app.state.analyses = AnalysisPool(settings.design_concurrency)
+    app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
         yield

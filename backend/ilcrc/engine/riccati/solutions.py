@@ -1,5 +1,6 @@
-"""Riccati solutions remembered between designs: the last few in memory, and on disk when the environment
-variable ILCRC_SOLUTIONS names a directory (the service sets it, so that its worker processes share them).
+"""Riccati solutions remembered between designs: the last few in memory, and on disk in the directory given
+to `use_directory` (the service gives its worker processes one, so that they share them), else the one the
+environment variable ILCRC_SOLUTIONS names.
 
 A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
 not touch, is found here. Keys hash A, B, Q, R with the ilcrc and numpy versions, so a remembered answer
@@ -21,7 +22,7 @@ import numpy as np
 
 from ... import __version__
 
-__all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save"]
+__all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save", "use_directory"]
 
 ENV = "ILCRC_SOLUTIONS"
 MEMORY = 4
@@ -32,6 +33,12 @@ DISK_BYTES = 1 << 30
 Fields = dict[str, np.ndarray]
 _memory: OrderedDict[str, Fields] = OrderedDict()
 _lock = threading.Lock()
+_chosen: list[Path | None] = []  # set by use_directory: this process's store, over the environment's
+
+
+def use_directory(directory: Path | str | None) -> None:
+    """Keep solutions on disk in `directory` in this process (None: in memory only), whatever ILCRC_SOLUTIONS says."""
+    _chosen[:] = [None if directory is None else Path(directory)]
 
 
 def key(*arrays: np.ndarray) -> str:
@@ -99,6 +106,8 @@ def _remember(name: str, fields: Fields) -> None:
 
 
 def _directory() -> Path | None:
+    if _chosen:
+        return _chosen[0]
     value = os.environ.get(ENV)
     return Path(value) if value else None
 

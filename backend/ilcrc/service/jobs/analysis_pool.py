@@ -12,7 +12,10 @@ import asyncio
 import multiprocessing as mp
 import threading
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any
+
+from ilcrc.engine import solutions
 
 from ..errors import TooBusy
 
@@ -28,11 +31,14 @@ def _analyse(spec: dict[str, Any]) -> dict[str, Any]:
 class AnalysisPool:
     """At most `limit` analyses at a time, each in a worker process; `TooBusy` beyond that."""
 
-    def __init__(self, limit: int) -> None:
+    def __init__(self, limit: int, *, solutions_dir: Path | None = None) -> None:
         self.limit = limit
         self._in_flight = 0
         self._lock = threading.Lock()
-        self._pool = ProcessPoolExecutor(max_workers=limit, mp_context=mp.get_context("forkserver"))
+        self._pool = ProcessPoolExecutor(
+            max_workers=limit, mp_context=mp.get_context("forkserver"),
+            initializer=solutions.use_directory, initargs=(solutions_dir,),
+        )  # fmt: skip
 
     async def analyse(self, spec: dict[str, Any]) -> dict[str, Any]:
         """The engine's `analyse(spec)`, computed in a worker process; its exceptions are re-raised here."""

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing import forkserver
 from multiprocessing.connection import Connection, wait
+from pathlib import Path
 from typing import Any
 
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
@@ -44,9 +45,10 @@ class _State:
 class ProcessPool:
     """`Executor` over local processes; see the module docstring."""
 
-    def __init__(self, workers: int, *, cancel_grace_s: float = 2.0) -> None:
+    def __init__(self, workers: int, *, cancel_grace_s: float = 2.0, solutions_dir: Path | None = None) -> None:
         self.workers = workers
         self.cancel_grace_s = cancel_grace_s
+        self.solutions_dir = solutions_dir
         self._ctx = mp.get_context("forkserver")
         self._ctx.set_forkserver_preload(["ilcrc.service.jobs.worker"])
         self._state = _State()
@@ -126,7 +128,7 @@ class ProcessPool:
                 reader, writer = self._ctx.Pipe(duplex=False)
                 stop = self._ctx.Event()
                 proc = self._ctx.Process(
-                    target=_target, args=(writer, spec, stop), name=f"ilcrc-run-{run_id}", daemon=True
+                    target=_target, args=(writer, spec, stop, self.solutions_dir), name=f"ilcrc-run-{run_id}", daemon=True
                 )
                 proc.start()
                 writer.close()
@@ -173,10 +175,13 @@ def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
     return JobCancelled(run_id)
 
 
-def _target(conn: Connection, spec: dict[str, Any], stop: Any) -> None:
+def _target(conn: Connection, spec: dict[str, Any], stop: Any, solutions_dir: Path | None) -> None:
+    from ilcrc.engine import solutions
+
     from .worker import run_job
 
     _die_with_parent()
+    solutions.use_directory(solutions_dir)
     run_job(conn, spec, stop)
 
 
