@@ -70,9 +70,10 @@ def watch(service: LiveService) -> Watch:
 
 
 @pytest.fixture
-def page(browser: Browser, service: LiveService, watch: Watch) -> Iterator[Page]:
-    """A fresh 1280×800 page; the test fails if the dashboard logged an error meanwhile."""
-    context = browser.new_context(viewport=VIEWPORT)
+def page(request: pytest.FixtureRequest, browser: Browser, service: LiveService, watch: Watch) -> Iterator[Page]:
+    """A fresh 1280×800 page (another size with `@pytest.mark.parametrize("page", [{"width": ..., "height": ...}],
+    indirect=True)`); the test fails if the dashboard logged an error meanwhile."""
+    context = browser.new_context(viewport=getattr(request, "param", VIEWPORT))
     tab = context.new_page()
     tab.set_default_timeout(30_000)
     tab.on("console", watch.console)

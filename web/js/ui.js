@@ -58,7 +58,17 @@ export function throttle(fn, ms) {
   };
 }
 
-export const PLOT_CONFIG = { displaylogo: false, responsive: true, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+/** The one Plotly config of every plot: nothing offers to send the data elsewhere. Plotly's defaults show a
+ * "Share chart..." button that uploads the figure to Plotly Cloud (plotlyServerURL defaults to its address)
+ * and a logo linking to plotly.com; both are off, and no server URL is given. */
+export const PLOT_CONFIG = {
+  displaylogo: false,
+  showSendToCloud: false,
+  showEditInChartStudio: false,
+  plotlyServerURL: "",
+  responsive: true,
+  modeBarButtonsToRemove: ["sendChartToCloud", "sendDataToCloud", "editInChartStudio", "lasso2d", "select2d"],
+};
 
 export function plotLayout(extra = {}) {
   return {
