@@ -74,7 +74,9 @@ export function readUrl() {
   store.trial = Number(q.get("trial")) || null;
 }
 
-function writeUrl() {
+/** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
+ * Back returns to the previous view; anything else (selection, axis, scale, trial) replaces the current one. */
+function writeUrl(push = false) {
   const q = new URLSearchParams();
   q.set("view", store.view);
   if (store.selected.length) q.set("runs", store.selected.join(","));
@@ -84,14 +86,25 @@ function writeUrl() {
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
-  if (url !== location.pathname + location.search) history.replaceState(null, "", url);
+  if (url === location.pathname + location.search) return;
+  if (push) history.pushState(null, "", url);
+  else history.replaceState(null, "", url);
 }
 
 export function setState(patch) {
+  const push = ("view" in patch && patch.view !== store.view)
+    || ("runId" in patch && patch.runId !== store.runId && (patch.view ?? store.view) === "run");
   Object.assign(store, patch);
-  writeUrl();
+  writeUrl(push);
   emit("state", patch);
 }
+
+// Back and Forward: the URL of the entry is the state to show
+window.addEventListener("popstate", () => {
+  readUrl();
+  const { view, selected, axis, scale, preset, runId, trial } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial });
+});
 
 // ---- runs list ----
 
