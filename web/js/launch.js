@@ -26,13 +26,13 @@ export function buildLaunch(cat) {
   catalog = cat;
   form = document.getElementById("launch-form");
   form.replaceChildren(
+    el("p.form-error", { id: "form-error", role: "alert", tabindex: "-1" }),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     labelFieldset(),
     el("p.clone-note", { id: "clone-note", hidden: true }),
-    el("p.form-error", { id: "form-error", role: "alert" }),
     el("div.buttons",
       {},
       el("button.primary", { type: "submit", id: "launch-btn" }, "Launch run"),
@@ -241,25 +241,41 @@ function fieldFor(path) {
   return null;
 }
 
+/** The field and message of a 422 entry. A check of the spec as a whole (loc names no field) states its
+ * field at the start of the message, as in "Value error, axes: give at least one of x, y, z". */
+function locate({ field, msg }) {
+  const text = msg.replace(/^Value error, /, "");
+  const named = !field && /^([a-z_]+(?:\.[a-z0-9_]+)*): (.+)$/s.exec(text);
+  if (named && fieldFor(named[1])) return { field: named[1], msg: named[2] };
+  return { field, msg: text };
+}
+
 function showErrors(err) {
-  if (!(err instanceof ApiError) || err.status !== 422) {
-    document.getElementById("form-error").textContent = err.message || String(err);
-    return;
-  }
+  const formError = document.getElementById("form-error");
   let first = null;
-  for (const { field, msg } of fieldErrors(err.detail)) {
-    const hit = fieldFor(field);
-    if (!hit) {
-      document.getElementById("form-error").append(`${field || "request"}: ${msg}. `);
-      continue;
+  if (!(err instanceof ApiError) || err.status !== 422) formError.textContent = err.message || String(err);
+  else {
+    for (const { field, msg } of fieldErrors(err.detail).map(locate)) {
+      const hit = fieldFor(field);
+      if (!hit) {
+        formError.append(`${field || "request"}: ${msg}. `);
+        continue;
+      }
+      const f = fields.get(hit.key);
+      // a union (number or list) reports one message per branch: keep the first per field
+      if (!f.error.textContent) f.error.textContent = msg;
+      f.input?.setAttribute("aria-invalid", "true");
+      first = first || f;
     }
-    const f = fields.get(hit.key);
-    // a union (number or list) reports one message per branch: keep the first per field
-    if (!f.error.textContent) f.error.textContent = msg;
-    f.input?.setAttribute("aria-invalid", "true");
-    first = first || f.input;
   }
-  first?.focus();
+  // the first field error in sight and focused; otherwise the form's own error at the top of the panel
+  if (first) {
+    first.error.scrollIntoView({ block: "center" });
+    first.input?.focus({ preventScroll: true });
+  } else if (formError.textContent) {
+    formError.scrollIntoView({ block: "nearest" });
+    formError.focus({ preventScroll: true });
+  }
 }
 
 // ---- launching ----
