@@ -162,10 +162,10 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     assert plot["scale"] == "log"
     assert sorted(n.split(" ")[-1].split("-")[0] for n in plot["names"]) == ["ilc"] * 3 + ["rc"] * 3
     shown = {r["id"]: r for r in runs if f"#{r['id']} {r['name']}" in plot["names"]}
-    differ = page.locator("#compare-params th.diff").all_inner_texts()
+    differ = [th.get_attribute("data-key") for th in page.locator("#compare-params th.diff").all()]  # the wire names
     assert sorted(differ) == differing_settings([r["spec"] for r in shown.values()])
     assert {"scheme.mode", "scheme.models", "scheme.error_path"} <= set(differ)
-    expect(page.locator("#compare-params tbody tr")).to_have_count(6)
+    expect(page.locator("#compare-params thead th.run")).to_have_count(6)  # one column per run
 
     page.locator("label.seg", has=page.locator('input[name="axis"][value="y"]')).click()
     expect(page).to_have_url(re.compile(r"axis=y"))

@@ -3,7 +3,7 @@
 
 import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
-import { store, on, setState, isActive, effectiveSpec, watch } from "./store.js";
+import { store, on, setState, isActive, effectiveSpec, watch, axesOf, axesText } from "./store.js";
 
 const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -197,23 +197,35 @@ function draw() {
   drawChips(runs);
   if (!runs.length) return;
   const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
+  const annotations = absenceNotes(runs);
   liveDrawn.clear();
   Plotly.react(plots.mse, traces("mse"), plotLayout({
     title: { text: `MSE per trial (${axisText})`, font: { size: 12 } },
     xaxis: { title: { text: "trial" }, zeroline: false },
     yaxis: { title: { text: "MSE (m²)" }, type: store.scale, exponentformat: "power" },
-    showlegend: false,
+    showlegend: false, annotations,
     margin: { l: 62, r: 8, t: 28, b: 38 },
   }), PLOT_CONFIG);
   Plotly.react(plots.effort, traces("effort"), plotLayout({
-    title: { text: `Control effort per trial: mean u² (${axisText})`, font: { size: 12 } },
+    title: { text: `Control effort per trial (${axisText})`, font: { size: 12 } },
     xaxis: { title: { text: "trial" }, zeroline: false },
-    yaxis: { title: { text: "mean u²" }, exponentformat: "power" },
-    showlegend: false,
+    yaxis: { title: { text: "effort (mean u²)" }, exponentformat: "power" },
+    showlegend: false, annotations,
     margin: { l: 62, r: 8, t: 28, b: 38 },
   }), PLOT_CONFIG);
   drawPairs(runs);
   drawTable(runs);
+}
+
+/** What a plot leaves out or mixes, said in the plot: a run without the chosen axis has no curve, and over
+ * all axes a run of fewer axes averages over those only. */
+function absenceNotes(runs) {
+  const lines = store.axis !== "all"
+    ? runs.filter((r) => !axesOf(r).includes(store.axis)).map((r) => `run #${r.id}: no ${store.axis.toUpperCase()} axis`)
+    : new Set(runs.map(axesText)).size > 1 ? runs.map((r) => `run #${r.id}: ${axesText(r)}`) : [];
+  if (!lines.length) return [];
+  return [{ text: lines.join("<br>"), xref: "paper", yref: "paper", x: 1, y: 1, xanchor: "right", yanchor: "top",
+    align: "right", showarrow: false, font: { size: 11, color: "#a05a00" }, bgcolor: "rgba(255,255,255,0.85)" }];
 }
 
 /** One line per pair of the preset: which of the two reached the lower MSE, and at what effort. */
@@ -231,7 +243,8 @@ function drawPairs(runs) {
   const label = (r) => schemeShort(r.scheme).split(" · ").filter((_, i) => i !== ["mode", "models", "error_path"].indexOf(p.dim)).join(" · ");
   const rows = [...groups.values()].filter((g) => g[first] && g[second]).map((g) => {
     const a = last(g[first], "mse"), b = last(g[second], "mse");
-    const winner = a === undefined || b === undefined ? "–"
+    const winner = axesText(g[first]) !== axesText(g[second]) ? "not comparable: different axes"
+      : a === undefined || b === undefined ? "–"
       : a < b ? `${p.values[first]}, ${fmt(b / a, 2)}× lower` : `${p.values[second]}, ${fmt(a / b, 2)}× lower`;
     return el("tr", {}, el("th", { scope: "row" }, label(g[first])),
       el("td.num", {}, fmt(a)), el("td.num", {}, fmt(b)), el("td", {}, winner),
@@ -268,14 +281,37 @@ function drawChips(runs) {
   chips.replaceChildren(...runs.map((r, i) => {
     const { color } = styleOf(r, i);
     const progress = isActive(r) ? ` · ${r.status} ${r.progress?.trial ?? 0}/${r.progress?.trials ?? "?"}` : "";
-    return el("span.chip", { style: `border-color:${color}` },
-      el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}${progress}`,
+    const absent = store.axis !== "all" && !axesOf(r).includes(store.axis);
+    const note = absent ? ` · no ${store.axis.toUpperCase()} axis` : "";
+    return el("span.chip", { style: `border-color:${color}`, class: absent ? "chip absent" : "chip",
+      title: `axes ${axesText(r)}` },
+      el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}${note}${progress}`,
       el("button.x", { type: "button", "aria-label": `remove run ${r.id} from the comparison`,
         onclick: () => setState({ selected: store.selected.filter((x) => x !== r.id), preset: "" }) }, "×"));
   }));
 }
 
 // ---- the parameter table ----
+
+/** Readable names of the spec's settings (the wire name is the row's tooltip). */
+const LABELS = {
+  axes: "Axes", trials: "Trials", samples: "Samples per trial (N)",
+  "scheme.mode": "Mode", "scheme.models": "Internal models", "scheme.error_path": "Error path",
+  "weights.q1": "q1: internal-model weight", "weights.q2": "q2: plant weight", "weights.r": "r: input weight",
+  "observer.qo1": "Observer qo1", "observer.qo2": "Observer qo2", "observer.ro": "Observer ro",
+  "noise.std": "Noise σ (m)", "noise.seed": "Noise seed",
+  "true_plant.gain": "True plant: gain", "true_plant.pole_scale": "True plant: pole shift",
+  plant: "Plant", reference: "Reference", disturbance: "Disturbance",
+  weights: "LQR weights", observer: "Observer weights", noise: "Noise", true_plant: "True plant",
+};
+
+function settingLabel(key) {
+  if (LABELS[key]) return LABELS[key];
+  const perAxis = /^axes\.([xyz])\.(.+)$/.exec(key);
+  if (perAxis) return `${perAxis[1].toUpperCase()} axis: ${settingLabel(perAxis[2])}`;
+  const [group, ...rest] = key.split(".");
+  return LABELS[group] ? `${LABELS[group]}: ${rest.join(".").replace(/_/g, " ")}` : key.replace(/_/g, " ");
+}
 
 function flatten(obj, prefix = "", out = {}) {
   for (const [k, v] of Object.entries(obj || {})) {
@@ -286,26 +322,78 @@ function flatten(obj, prefix = "", out = {}) {
   return out;
 }
 
+/** Every setting of a run as wire path -> text: the spec with its defaults, the axes it simulated by name,
+ * and each axis's own overrides under axes.<name>. (An empty axis entry {} flattens to nothing: its name
+ * is what differs.) */
+function settingsOf(run) {
+  const { axes, ...rest } = effectiveSpec(run);
+  const out = flatten(rest);
+  out.axes = axesText(run);
+  for (const [name, own] of Object.entries(axes || {})) flatten(own, `axes.${name}`, out);
+  return out;
+}
+
+const METRICS = [
+  { key: "final_mse", label: "final MSE", unit: "m²", ranked: true, of: (s) => s.at(-1), series: "mse" },
+  { key: "min_mse", label: "min MSE", unit: "m²", of: (s) => Math.min(...s), series: "mse" },
+  { key: "first_mse", label: "first MSE", unit: "m²", of: (s) => s[0], series: "mse" },
+  { key: "mean_effort", label: "mean effort", unit: "mean u²", of: (s) => s.reduce((a, b) => a + b, 0) / s.length, series: "effort" },
+];
+
+/** A run's metric on the chosen axis; null when the run did not simulate that axis. */
+function metricOf(run, m) {
+  if (store.axis === "all") return run.summary?.[m.key];
+  if (!axesOf(run).includes(store.axis)) return null;
+  const s = metrics.get(run.id)?.axes?.[store.axis]?.[m.series];
+  return s && s.length ? m.of(s) : undefined;
+}
+
+/** Which runs may be ranked against each other, and if not all, why. */
+function comparability(runs) {
+  const axis = store.axis;
+  if (axis !== "all") {
+    const absent = runs.filter((r) => !axesOf(r).includes(axis));
+    const present = runs.filter((r) => axesOf(r).includes(axis));
+    const why = absent.length ? `${absent.map((r) => `#${r.id}`).join(", ")} did not simulate the ${axis.toUpperCase()} axis.` : "";
+    return { ranked: present.length > 1 ? present : [], why };
+  }
+  const sets = new Set(runs.map(axesText));
+  if (sets.size <= 1) return { ranked: runs, why: "" };
+  return { ranked: [], why: `No best marked: the runs cover different axes (${runs.map((r) => `#${r.id} ${axesText(r)}`).join(", ")}), `
+    + "so their MSE and effort over all axes are not comparable. Pick an axis above to compare them axis by axis." };
+}
+
 function drawTable(runs) {
-  const flat = runs.map((r) => flatten(effectiveSpec(r)));
-  const keys = [...new Set(flat.flatMap(Object.keys))].sort();
-  const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "–")).size > 1);
-  const finals = runs.map((r) => r.summary?.final_mse ?? Infinity);
-  const bestFinal = Math.min(...finals);
-  const metricCols = [["final MSE", "final_mse"], ["min MSE", "min_mse"], ["first MSE", "first_mse"], ["mean effort", "mean_effort"]];
+  const flat = runs.map(settingsOf);
+  const keys = [...new Set(flat.flatMap(Object.keys))].sort((a, b) => (a === "axes" ? -1 : b === "axes" ? 1 : a.localeCompare(b)));
+  const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "default")).size > 1);
+  const { ranked, why } = comparability(runs);
+  const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
   const showStatus = runs.some((r) => r.status !== "done");
-  const head = el("tr", {}, el("th", { scope: "col" }, "run"), showStatus ? el("th", { scope: "col" }, "status") : null,
-    ...differ.map((k) => el("th.diff", { scope: "col" }, k)),
-    ...metricCols.map(([label]) => el("th.num.metric", { scope: "col" }, label)));
-  const body = runs.map((r, i) => el("tr", {},
-    el("th", { scope: "row" }, el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}`),
-    showStatus ? el("td", {}, el("span", { class: `status ${r.status}` }, r.status)) : null,
-    ...differ.map((k) => el("td.mono.diff", {}, (flat[i][k] ?? "–").replace(/^"|"$/g, ""))),
-    ...metricCols.map(([, key]) => el(`td.num.metric${key === "final_mse" && finals[i] === bestFinal ? ".best" : ""}`, {},
-      fmt(r.summary?.[key])))));
+  const head = el("tr", {}, el("th.corner", { scope: "col" }, "setting"),
+    ...runs.map((r, i) => el("th.run", { scope: "col", dataset: { run: r.id } },
+      el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} `, el("span.run-name", {}, r.name))));
+  const text = (v) => (v ?? "default").replace(/^"|"$/g, "");
+  const settingRows = differ.map((k) => el("tr", {},
+    el("th.diff", { scope: "row", title: k, dataset: { key: k } }, settingLabel(k)),
+    ...runs.map((r, i) => el("td.mono.diff", { dataset: { key: k, run: r.id } }, text(flat[i][k])))));
+  const metricRows = METRICS.map((m) => {
+    const values = runs.map((r) => metricOf(r, m));
+    const pool = ranked.map((r) => values[runs.indexOf(r)]).filter((v) => typeof v === "number");
+    const best = m.ranked && pool.length > 1 ? Math.min(...pool) : undefined;
+    return el("tr.metric", {},
+      el("th", { scope: "row", title: m.key }, `${m.label} (${m.unit}, ${axisText})`),
+      ...runs.map((r, i) => values[i] === null
+        ? el("td.num.absent", { dataset: { run: r.id } }, `no ${store.axis.toUpperCase()} axis`)
+        : el(`td.num${values[i] === best && ranked.includes(r) ? ".best" : ""}`, { dataset: { run: r.id } }, fmt(values[i]))));
+  });
+  const statusRow = showStatus ? el("tr", {}, el("th", { scope: "row" }, "status"),
+    ...runs.map((r) => el("td", {}, el("span", { class: `status ${r.status}` }, r.status)))) : null;
+  const said = differ.length
+    ? `Shaded rows: the ${differ.length} settings that differ between the ticked runs (hover a name for its field in the spec); all other settings are equal.`
+    : "The ticked runs have identical settings.";
+  const bestNote = ranked.length > 1 && !why ? " Lowest final MSE in green." : ranked.length > 1 ? ` Lowest final MSE in green among the others.` : "";
   table.replaceChildren(
-    el("table.params", {}, el("thead", {}, head), el("tbody", {}, body)),
-    el("p.help", {}, differ.length
-      ? `Shaded columns: the ${differ.length} settings that differ between the ticked runs; all other settings are equal. Best final MSE in green.`
-      : "The ticked runs have identical settings."));
+    el("table.params.diff-table", {}, el("thead", {}, head), el("tbody", {}, statusRow, settingRows, metricRows)),
+    el("p.help", {}, `${said}${bestNote} ${why}`.trim()));
 }

@@ -2,19 +2,21 @@
 
 import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, schemeTiny, timeText, toast } from "./ui.js";
-import { store, on, setState, upsert, forget, isActive, weightsText } from "./store.js";
+import { store, on, setState, upsert, forget, isActive, weightsText, axesText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 
+// label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means
 const COLUMNS = [
-  { key: "id", label: "#", get: (r) => r.id, num: true },
-  { key: "name", label: "Name", get: (r) => r.name.toLowerCase() },
-  { key: "scheme", label: "Scheme", title: "mode · internal models · error path", get: (r) => schemeKey(r.scheme) },
-  { key: "weights", label: "q1/q2/r", title: "LQR weights (observer weights listed when not 1)", get: (r) => weightsText(r) },
-  { key: "status", label: "Status", get: (r) => r.status },
-  { key: "final_mse", label: "Final MSE", get: (r) => r.summary?.final_mse, num: true },
-  { key: "min_mse", label: "Min MSE", get: (r) => r.summary?.min_mse, num: true },
-  { key: "mean_effort", label: "Effort", title: "mean control effort u² over all trials", get: (r) => r.summary?.mean_effort, num: true },
-  { key: "created_at", label: "Created", get: (r) => r.created_at },
+  { key: "id", label: "#", wire: "id", title: "run number", get: (r) => r.id, num: true },
+  { key: "name", label: "Name", wire: "name", title: "name and tags", get: (r) => r.name.toLowerCase() },
+  { key: "scheme", label: "Scheme", wire: "scheme", title: "mode · internal models · error path", get: (r) => schemeKey(r.scheme) },
+  { key: "weights", label: "Weights q1/q2/r", wire: "spec.weights", title: "LQR weights (observer weights listed when not 1)", get: (r) => weightsText(r) },
+  { key: "axes", label: "Axes", wire: "spec.axes", title: "the axes the run simulated", get: (r) => axesText(r) },
+  { key: "status", label: "Status", wire: "status, progress", title: "state and trials done", get: (r) => r.status },
+  { key: "final_mse", label: "Final MSE (m²)", wire: "summary.final_mse", title: "MSE of the last trial over the run's axes", get: (r) => r.summary?.final_mse, num: true },
+  { key: "min_mse", label: "Min MSE (m²)", wire: "summary.min_mse", title: "lowest MSE of any trial", get: (r) => r.summary?.min_mse, num: true },
+  { key: "mean_effort", label: "Effort (mean u²)", wire: "summary.mean_effort", title: "control effort: mean u² over all trials", get: (r) => r.summary?.mean_effort, num: true },
+  { key: "created_at", label: "Created", wire: "created_at", title: "date and time of the launch", get: (r) => r.created_at },
 ];
 
 const ui = { sort: "created_at", desc: true, scheme: "", tag: "", status: "" };
@@ -43,9 +45,9 @@ export function buildRuns() {
       "Compare ticked"),
     el("button", { type: "button", onclick: () => setState({ selected: [] }) }, "Untick all"));
   const head = el("tr", {}, el("th.sel", { scope: "col" }, el("span.sr", {}, "Compare")),
-    ...COLUMNS.map((c) => el("th", { scope: "col", class: c.num ? "num" : "", "aria-sort": "none", dataset: { key: c.key } },
-      el("button.sort", { type: "button", title: c.title || `sort by ${c.label.toLowerCase()}`,
-        onclick: () => sortBy(c.key) }, c.label))),
+    ...COLUMNS.map((c) => el("th", { scope: "col", class: `${c.num ? "num " : ""}col-${c.key}`, "aria-sort": "none",
+      title: `${c.wire}: ${c.title}`, dataset: { key: c.key } },
+      el("button.sort", { type: "button", onclick: () => sortBy(c.key) }, c.label))),
     el("th", { scope: "col" }, "Actions"));
   tbody = el("tbody");
   view.replaceChildren(toolbar,
@@ -158,13 +160,14 @@ function row(run) {
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),
     name,
-    el("td", { title: schemeShort(run.scheme) }, schemeTiny(run.scheme)),
-    el("td.mono", {}, weightsText(run)),
+    el("td.scheme", { title: schemeShort(run.scheme) }, schemeTiny(run.scheme)),
+    el("td.mono.weights", {}, ...weightsText(run).split("/").flatMap((w, i) => (i ? ["/", el("wbr"), w] : [w]))),
+    el("td.axes", {}, axesText(run)),
     el("td", {}, progressCell(run)),
     el("td.num", {}, fmt(s.final_mse)),
     el("td.num", {}, fmt(s.min_mse)),
     el("td.num", {}, fmt(s.mean_effort)),
-    el("td.time", { title: run.created_at }, timeText(run.created_at)),
+    el("td.time", { title: run.created_at }, ...timeText(run.created_at).flatMap((t, i) => (i ? [" ", el("span", {}, t)] : [el("span", {}, t)]))),
     el("td", {}, el("div.actions", {}, actions(run))));
 }
 
@@ -242,5 +245,5 @@ function deleteRun(run) {
   };
   dialog.returnValue = "";
   dialog.showModal();
-  document.getElementById("confirm-ok").focus();
+  dialog.querySelector("[data-close]").focus(); // Enter keeps the run: deleting takes a deliberate click
 }

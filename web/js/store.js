@@ -2,7 +2,7 @@
 // and live progress from the SSE streams.
 
 import { api } from "./api.js";
-import { fmt, schemeKey } from "./ui.js";
+import { fmtExact, schemeKey } from "./ui.js";
 
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
@@ -56,10 +56,18 @@ export function effectiveSpec(run) {
 /** "0.1/0.01/1" (q1/q2/r), observer weights too unless 1. */
 export function weightsText(run) {
   const { weights: w = {}, observer: o = {} } = effectiveSpec(run);
-  const main = ["q1", "q2", "r"].map((k) => (k in w ? fmt(w[k], 2) : "?")).join("/");
-  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmt(o[k], 2)}`);
+  const main = ["q1", "q2", "r"].map((k) => (k in w ? fmtExact(w[k]) : "?")).join("/");
+  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmtExact(o[k])}`);
   return main + obs.join("");
 }
+
+/** The axes a run simulated, in x, y, z order ("axes" left out: the gantry's three). */
+export function axesOf(run) {
+  const given = run.spec?.axes ? Object.keys(run.spec.axes) : store.catalog?.defaults.axes || ["x", "y", "z"];
+  return ["x", "y", "z"].filter((a) => given.includes(a));
+}
+
+export const axesText = (run) => axesOf(run).map((a) => a.toUpperCase()).join(" ");
 
 // ---- URL ----
 

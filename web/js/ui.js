@@ -30,12 +30,21 @@ export const schemeShort = (s) =>
 
 export const schemeTiny = (s) => `${s.mode.toUpperCase()} ${s.models} ${s.error_path}`;
 
+/** A launch time as [date, time] in the browser's locale ("15/12/2026", "00:17"): the date always, so that a
+ * run from yesterday does not look like one from today. */
 export function timeText(iso) {
-  if (!iso) return "–";
+  if (!iso) return ["–", ""];
   const d = new Date(iso);
-  const today = new Date().toDateString() === d.toDateString();
-  return today ? d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", hour12: false })
-    : d.toLocaleString([], { dateStyle: "short", timeStyle: "short", hour12: false });
+  return [d.toLocaleDateString([], { year: "numeric", month: "2-digit", day: "2-digit" }),
+    d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", hour12: false })];
+}
+
+/** A weight as typed: every significant digit (631, not 6.3e2 rounded to 630); powers of ten as 1e-5. */
+export function fmtExact(v) {
+  if (typeof v !== "number") return v === undefined || v === null ? "–" : String(v);
+  const a = Math.abs(v);
+  if (v !== 0 && (a >= 1e5 || a < 1e-3)) return v.toExponential().replace("e+", "e");
+  return String(Number(v.toPrecision(12)));
 }
 
 let toastTimer;
