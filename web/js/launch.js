@@ -40,9 +40,35 @@ export function buildLaunch(cat) {
         title: "Launch the seven variants of Figures 15–21 with their default weights, then compare them" },
       "Run the paper set (7)")),
   );
+  wireToggle();
   form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
   form.addEventListener("change", (ev) => { if (ev.target.name in CHOICE_TEXT) onSchemeChange(true); });
   onSchemeChange(true);
+}
+
+// ---- collapsing (remembered in this browser) ----
+
+const COLLAPSED_KEY = "ilcrc.launch-collapsed";
+
+/** Collapse or open the panel; `remember` keeps the choice for the next visit. */
+function setCollapsed(collapsed, remember = false) {
+  const toggle = document.getElementById("launch-toggle");
+  document.querySelector(".layout").classList.toggle("launch-collapsed", collapsed);
+  toggle.setAttribute("aria-expanded", String(!collapsed));
+  toggle.textContent = collapsed ? "»" : "«";
+  toggle.title = collapsed ? "show the launch panel" : "hide the launch panel";
+  if (remember) {
+    try { localStorage.setItem(COLLAPSED_KEY, collapsed ? "1" : "0"); } catch { /* storage off: not remembered */ }
+  }
+  window.dispatchEvent(new Event("resize")); // the plots take the width
+}
+
+function wireToggle() {
+  let stored = null;
+  try { stored = localStorage.getItem(COLLAPSED_KEY); } catch { /* storage off */ }
+  setCollapsed(stored === "1");
+  const toggle = document.getElementById("launch-toggle");
+  toggle.addEventListener("click", () => setCollapsed(toggle.getAttribute("aria-expanded") === "true", true));
 }
 
 // ---- building ----
@@ -251,6 +277,7 @@ function locate({ field, msg }) {
 }
 
 function showErrors(err) {
+  setCollapsed(false); // the messages are in the panel
   const formError = document.getElementById("form-error");
   let first = null;
   if (!(err instanceof ApiError) || err.status !== 422) formError.textContent = err.message || String(err);
