@@ -6,6 +6,8 @@ import { el, fmt, schemeShort, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } 
 import { store, on, setState, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 
+/** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
+const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
 const analyses = new Map(); // run id -> Promise of the analyse body
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
 
@@ -147,8 +149,8 @@ function drawMse() {
       marker: { color: "#e67e22", size: 9, symbol: "diamond" }, hoverinfo: "skip" }];
   Plotly.react(parts.mse, traces, plotLayout({
     title: { text: "MSE per trial (click to pick a trial)", font: { size: 12 } },
-    xaxis: { title: { text: "trial" } }, yaxis: { type: "log", exponentformat: "power" },
-    margin: { l: 54, r: 8, t: 28, b: 36 }, legend: { orientation: "v", x: 1.01, y: 1, font: { size: 10 } },
+    xaxis: { title: { text: "trial" } }, yaxis: { title: { text: "MSE (m²)" }, type: "log", exponentformat: "power" },
+    margin: { l: 54, r: 8, t: 28, b: 66 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
   if (!parts.mse.dataset.clickable) {
     parts.mse.dataset.clickable = "1";
@@ -207,6 +209,9 @@ function drawAnalysis(report) {
   if (names.length) drawAxis(report.axes[names[0]]);
 }
 
+/** A mode's frequency with the eigenvalue solver's round-off removed: a real mode is 0 Hz, not 2.6e-45 Hz. */
+const hz = (f) => (Math.abs(f) < 1e-9 ? 0 : f);
+
 function fact(label, value, ok) {
   return el("div.fact", { class: ok === undefined ? "fact" : ok ? "fact ok" : "fact bad" },
     el("span.label", {}, label), el("span.value", {}, value));
@@ -225,12 +230,12 @@ function drawAxis(a) {
     { x: slow.map((m) => m.re), y: slow.map((m) => m.im), type: "scatter", mode: "markers", name: "slowest modes",
       marker: { size: 9, color: "rgba(0,0,0,0)", line: { color: "#d0452a", width: 1.5 } },
       hovertemplate: "|z| = %{customdata[0]:.7f}<br>%{customdata[1]:.2f} Hz<extra></extra>",
-      customdata: slow.map((m) => [m.abs, m.frequency_hz]) },
+      customdata: slow.map((m) => [m.abs, hz(m.frequency_hz)]) },
   ], plotLayout({
     title: { text: `Closed-loop eigenvalues (${(a.eigenvalues || []).length})`, font: { size: 12 } },
-    xaxis: { title: { text: "Re z" }, range: [-1.15, 1.15], zeroline: true, zerolinecolor: "#ddd" },
+    xaxis: { title: { text: "Re z", standoff: 6 }, automargin: true, range: [-1.15, 1.15], zeroline: true, zerolinecolor: "#ddd" },
     yaxis: { title: { text: "Im z" }, range: [-1.15, 1.15], scaleanchor: "x", zeroline: true, zerolinecolor: "#ddd" },
-    margin: { l: 48, r: 8, t: 28, b: 40 }, legend: { orientation: "h", y: -0.18, font: { size: 10 } },
+    margin: { l: 48, r: 8, t: 28, b: 80 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
   const h = a.h || { frequency_hz: [], gain: [] };
   const fmax = h.frequency_hz.at(-1) || 1;
@@ -240,8 +245,7 @@ function drawAxis(a) {
   ], plotLayout({
     title: { text: "‖H(e<sup>jω</sup>)‖ against 1", font: { size: 12 } },
     xaxis: { title: { text: "frequency (Hz)" } }, yaxis: { title: { text: "gain" }, rangemode: "tozero" },
-    margin: { l: 48, r: 8, t: 28, b: 36 },
-    legend: { x: 1, xanchor: "right", y: 0.02, yanchor: "bottom", font: { size: 10 }, bgcolor: "rgba(255,255,255,0.85)" },
+    margin: { l: 48, r: 8, t: 28, b: 66 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
   const lifted = a.lifted;
   parts.facts.replaceChildren(
@@ -262,7 +266,7 @@ function drawAxis(a) {
       ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"]]
       .map(([t, title]) => el("th.num", { scope: "col", title }, t)))),
     el("tbody", {}, ...slow.map((m) => el("tr", {},
-      el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(m.frequency_hz, 4)),
+      el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(hz(m.frequency_hz), 4)),
       el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"))))),
     el("p.help", {}, "Modes with |z| close to 1 decay slowly: they set how many trials learning takes."));
 }
