@@ -256,3 +256,28 @@ def test_at_800_px_the_runs_toolbar_wraps_inside_the_window(page: Page, service,
     assert fits(page, "#view-runs .toolbar")
     box = page.locator("#compare-selected").bounding_box()
     assert box["x"] + box["width"] <= 800
+
+
+# ---- minors of the same issue ----
+
+def test_runs_table_words_units_dates_exact_weights_and_a_safe_delete_dialog(page: Page, service, client):
+    run = launch(client, "exact weights", weights={"q1": 631.0, "q2": 0.01, "r": 1.0})
+    wait_finished(client, [run])
+    open_dashboard(page, service)
+    target = row(page, run)
+    expect(target.locator("td.weights")).to_have_text("631/0.01/1")  # not 630
+    created = client.get(f"/runs/{run}").json()["created_at"]
+    date = page.evaluate("(iso) => new Date(iso).toLocaleDateString([], {year: 'numeric', month: '2-digit', day: '2-digit'})",
+                         created)
+    expect(target.locator("td.time")).to_contain_text(date)
+    effort = page.locator("#runs-table thead th[data-key=mean_effort]")
+    expect(effort).to_contain_text("mean u²")
+    expect(effort).to_have_attribute("title", re.compile(r"^summary\.mean_effort: "))
+    expect(page.locator("#runs-table thead th[data-key=final_mse]")).to_have_attribute("title", re.compile(r"^summary\.final_mse"))
+
+    target.get_by_role("button", name="Delete").click()
+    expect(page.get_by_role("button", name="Keep it")).to_be_focused()
+    page.keyboard.press("Enter")  # Enter keeps the run
+    expect(page.locator("#confirm-dialog")).to_be_hidden()
+    expect(target).to_be_visible()
+    assert client.get(f"/runs/{run}").status_code == 200
