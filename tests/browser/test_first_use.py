@@ -228,6 +228,11 @@ def test_the_launch_panel_collapses_and_the_tables_fit(page: Page, service, pair
     assert fits(page, "#compare-params"), "What differs scrolls sideways"
     page.locator("#compare-params").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / f"first-use-compare-table-{size}.png"))
+    page.click('button[data-preset="ilc-rc"]')
+    expect(page.locator("#compare-pairs tbody tr")).to_have_count(3)
+    assert fits(page, "#compare-pairs"), "the pair-by-pair table scrolls sideways"
+    page.locator("#compare-pairs").scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts / f"first-use-compare-pairs-{size}.png"))
 
     open_dashboard(page, service, f"?view=run&run={pair['xyz']['id']}")
     page.wait_for_selector("#analysis-h .legend", timeout=120_000)
@@ -281,3 +286,13 @@ def test_runs_table_words_units_dates_exact_weights_and_a_safe_delete_dialog(pag
     expect(page.locator("#confirm-dialog")).to_be_hidden()
     expect(target).to_be_visible()
     assert client.get(f"/runs/{run}").status_code == 200
+
+
+def test_a_real_slowest_mode_reads_0_hz_not_the_solvers_round_off(page: Page, service, seven):
+    # rc-2-current's slowest modes include a real one whose angle comes out as about 2.6e-45 Hz
+    rc = next(r for r in seven if r["name"].endswith("rc-2-current"))
+    open_dashboard(page, service, f"?view=run&run={rc['id']}")
+    page.wait_for_selector("table.modes tbody tr", timeout=120_000)
+    hz = page.locator("table.modes tbody tr td:nth-child(2)").all_inner_texts()
+    assert "0" in hz, hz
+    assert not any("e-" in h for h in hz), hz
