@@ -4,6 +4,7 @@ only comparable runs, errors appear beside their field, Back stays in the app, a
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -154,14 +155,31 @@ def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, se
     expect(error).to_be_in_viewport()
     assert page.evaluate("document.activeElement.name") == "axes"
     expect(page.locator("#form-error")).to_be_empty()
-    # a form-level error (one no field names) would show at the top of the panel, above the first fieldset
-    assert page.evaluate("""() => { const f = document.getElementById('form-error');
-        return f.compareDocumentPosition(document.querySelector('#launch-form fieldset')) & Node.DOCUMENT_POSITION_FOLLOWING; }""")
     page.locator('input[name="axes"][value="y"]').check()
     page.fill("#f-trials", "3")
     page.click("#launch-btn")
     expect(page.locator("#toast")).to_contain_text("Launched run")
     expect(error).to_be_empty()
+
+
+@at_both_sizes
+def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Page, service, client, watch):
+    watch.allowed.add(("POST", "/api/runs", 422))
+    # a Y axis with its own 150-sample reference: adding the X axis (200 samples) is refused for the spec's
+    # `reference`, which the panel does not show
+    reference = [0.05 * math.sin(math.pi * i / 150) ** 2 for i in range(150)]
+    run = launch(client, "short reference", trials=3, axes={"y": {"reference": reference}})
+    open_dashboard(page, service)
+    row(page, run).get_by_role("button", name="Clone", exact=True).click()
+    page.locator('input[name="axes"][value="x"]').check()
+    page.locator(".launch").evaluate("panel => { panel.scrollTop = panel.scrollHeight; }")
+    page.click("#launch-btn")
+    error = page.locator("#form-error")
+    expect(error).to_contain_text("same number of samples")
+    expect(error).to_be_in_viewport()
+    expect(error).to_be_focused()
+    assert page.evaluate("""() => document.getElementById('form-error')
+        .compareDocumentPosition(document.querySelector('#launch-form fieldset')) & Node.DOCUMENT_POSITION_FOLLOWING""")
 
 
 # ---- 4: Back stays in the app ----

@@ -313,6 +313,14 @@ function settingLabel(key) {
   return LABELS[group] ? `${LABELS[group]}: ${rest.join(".").replace(/_/g, " ")}` : key.replace(/_/g, " ");
 }
 
+/** Rows in the launch panel's order: axes and scheme first, per-axis overrides last. */
+const ORDER = ["axes", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples", "weights.q1", "weights.q2",
+  "weights.r", "observer", "noise", "true_plant", "disturbance", "plant", "reference", "axes."];
+const settingRank = (key) => {
+  const i = ORDER.findLastIndex((p) => key === p || key.startsWith(p.endsWith(".") ? p : `${p}.`));
+  return i < 0 ? ORDER.length - 1.5 : i;
+};
+
 function flatten(obj, prefix = "", out = {}) {
   for (const [k, v] of Object.entries(obj || {})) {
     const path = prefix ? `${prefix}.${k}` : k;
@@ -365,7 +373,7 @@ function comparability(runs) {
 
 function drawTable(runs) {
   const flat = runs.map(settingsOf);
-  const keys = [...new Set(flat.flatMap(Object.keys))].sort((a, b) => (a === "axes" ? -1 : b === "axes" ? 1 : a.localeCompare(b)));
+  const keys = [...new Set(flat.flatMap(Object.keys))].sort((a, b) => settingRank(a) - settingRank(b) || a.localeCompare(b));
   const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "default")).size > 1);
   const { ranked, why } = comparability(runs);
   const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
@@ -382,7 +390,8 @@ function drawTable(runs) {
     const pool = ranked.map((r) => values[runs.indexOf(r)]).filter((v) => typeof v === "number");
     const best = m.ranked && pool.length > 1 ? Math.min(...pool) : undefined;
     return el("tr.metric", {},
-      el("th", { scope: "row", title: m.key }, `${m.label} (${m.unit}, ${axisText})`),
+      el("th", { scope: "row", title: store.axis === "all" ? `summary.${m.key}` : `${m.key} of metrics axes.${store.axis}.${m.series}` },
+        `${m.label} (${m.unit}, ${axisText})`),
       ...runs.map((r, i) => values[i] === null
         ? el("td.num.absent", { dataset: { run: r.id } }, `no ${store.axis.toUpperCase()} axis`)
         : el(`td.num${values[i] === best && ranked.includes(r) ? ".best" : ""}`, { dataset: { run: r.id } }, fmt(values[i]))));
