@@ -2,7 +2,7 @@
 // and live progress from the SSE streams.
 
 import { api } from "./api.js";
-import { fmt, schemeKey } from "./ui.js";
+import { fmtExact, schemeKey } from "./ui.js";
 
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
@@ -56,10 +56,18 @@ export function effectiveSpec(run) {
 /** "0.1/0.01/1" (q1/q2/r), observer weights too unless 1. */
 export function weightsText(run) {
   const { weights: w = {}, observer: o = {} } = effectiveSpec(run);
-  const main = ["q1", "q2", "r"].map((k) => (k in w ? fmt(w[k], 2) : "?")).join("/");
-  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmt(o[k], 2)}`);
+  const main = ["q1", "q2", "r"].map((k) => (k in w ? fmtExact(w[k]) : "?")).join("/");
+  const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmtExact(o[k])}`);
   return main + obs.join("");
 }
+
+/** The axes a run simulated, in x, y, z order ("axes" left out: the gantry's three). */
+export function axesOf(run) {
+  const given = run.spec?.axes ? Object.keys(run.spec.axes) : store.catalog?.defaults.axes || ["x", "y", "z"];
+  return ["x", "y", "z"].filter((a) => given.includes(a));
+}
+
+export const axesText = (run) => axesOf(run).map((a) => a.toUpperCase()).join(" ");
 
 // ---- URL ----
 
@@ -74,7 +82,9 @@ export function readUrl() {
   store.trial = Number(q.get("trial")) || null;
 }
 
-function writeUrl() {
+/** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
+ * Back returns to the previous view; anything else (selection, axis, scale, trial) replaces the current one. */
+function writeUrl(push = false) {
   const q = new URLSearchParams();
   q.set("view", store.view);
   if (store.selected.length) q.set("runs", store.selected.join(","));
@@ -84,14 +94,25 @@ function writeUrl() {
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
-  if (url !== location.pathname + location.search) history.replaceState(null, "", url);
+  if (url === location.pathname + location.search) return;
+  if (push) history.pushState(null, "", url);
+  else history.replaceState(null, "", url);
 }
 
 export function setState(patch) {
+  const push = ("view" in patch && patch.view !== store.view)
+    || ("runId" in patch && patch.runId !== store.runId && (patch.view ?? store.view) === "run");
   Object.assign(store, patch);
-  writeUrl();
+  writeUrl(push);
   emit("state", patch);
 }
+
+// Back and Forward: the URL of the entry is the state to show
+window.addEventListener("popstate", () => {
+  readUrl();
+  const { view, selected, axis, scale, preset, runId, trial } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial });
+});
 
 // ---- runs list ----
 
