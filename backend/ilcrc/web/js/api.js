@@ -45,6 +45,21 @@ async function request(method, path, body) {
   }
 }
 
+// The service designs a few specs at a time and answers 429 beyond that: wait for a free slot instead of failing.
+const BUSY_RETRY_MS = 1000;
+const BUSY_RETRIES = 180;
+
+async function whenFree(call) {
+  for (let attempt = 0; ; attempt++) {
+    try {
+      return await call();
+    } catch (err) {
+      if (!(err instanceof ApiError) || err.status !== 429 || attempt >= BUSY_RETRIES) throw err;
+      await new Promise((resolve) => setTimeout(resolve, BUSY_RETRY_MS));
+    }
+  }
+}
+
 const query = (params) => {
   const q = new URLSearchParams();
   for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== null && v !== "") q.set(k, v);
@@ -63,7 +78,7 @@ export const api = {
   patch: (id, body) => request("PATCH", `/runs/${id}`, body),
   cancel: (id) => request("POST", `/runs/${id}/cancel`),
   remove: (id) => request("DELETE", `/runs/${id}`),
-  design: (spec) => request("POST", "/designs", { spec }),
+  design: (spec) => whenFree(() => request("POST", "/designs", { spec })),
   exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };
