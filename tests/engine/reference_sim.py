@@ -1,5 +1,5 @@
 """An independent, plainly time-stepped simulation of every scheme, written from the equations of
-DESIGN.md ("The equations, pinned") with the designed gains, sample by sample. It shares nothing
+docs/design.md (sections 1.3-1.4 and 3.1-3.4) with the designed gains, sample by sample. It shares nothing
 with the engine's controller assembly, closed loop or lifted trial map."""
 
 from __future__ import annotations

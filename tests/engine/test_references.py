@@ -1,4 +1,4 @@
-"""The rig's pick-and-place references (DESIGN.md facts), for any N."""
+"""The rig's pick-and-place references (docs/design.md, section 5.5), for any N."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ from tests.support.live_server import live_service, start_service
 
 INTERRUPTED = "interrupted: the service stopped during this run"
 
-# Its design alone takes seconds (a 407-state Riccati equation), so it is still running when cancelled or killed.
+# 1000 trials of a 400-sample RC run: still running when it is cancelled or killed.
 SLOW_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 400, "trials": 1000,
              "axes": {"x": {}}}  # fmt: skip
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}}

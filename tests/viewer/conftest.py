@@ -15,7 +15,7 @@ from .fake_client import FakeClient
 
 TRIALS = 4
 SAMPLES = 100
-"""A 1 s cycle instead of the rig's 2 s: the design's Riccati solve is then a second, not ten."""
+"""A 1 s cycle instead of the rig's 2 s: half the samples, so each test's design and run are quicker."""
 
 
 SPEC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": TRIALS, "samples": SAMPLES}

@@ -1,6 +1,6 @@
 """LQR design of a scheme: its inputs checked, its weights built, its structure's design called.
 
-The structures (Sections 3.1, 3.2, 4.1, 4.2, as DESIGN.md pins them) live in `structures`; every design
+The structures (Sections 3.1, 3.2, 4.1, 4.2; docs/design.md, section 3) live in `structures`; every design
 ends in a `controller.Design`.
 """
 

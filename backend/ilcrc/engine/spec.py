@@ -54,7 +54,7 @@ class _Model(BaseModel):
 
 
 class Scheme(_Model):
-    """The three choices of the paper's comparison (DESIGN.md table); a (mode, models) is valid when a
+    """The three choices of the paper's comparison (docs/design.md, section 1.7); a (mode, models) is valid when a
     structure is registered for it (`structures`), an error_path when that structure takes it."""
 
     mode: Annotated[str, Field(json_schema_extra=lambda schema: schema.update(enum=_modes()))]
