@@ -57,10 +57,14 @@ def main(argv: list[str] | None = None) -> int:
     residual, _ = _cumulative(stats, "riccati/dare", "residual")
     solvers = ", ".join(f"{name}: {sol.solver}" for name, sol in designed.lqr.items())
     print(f"{args.scheme}, N = {args.samples}: design {total:.2f} s ({solvers})")
-    print(f"  spectral {spectral:.2f} s: poles {poles:.2f} s, eigenvectors {vectors:.2f} s, "
-          f"X and certificate {solution:.2f} s")
-    print(f"  SDA: structured doublings {iterate - low_rank:.2f} s, low-rank-G doublings {low_rank - dense:.2f} s, "
-          f"dense doublings {dense:.2f} s")
+    print(
+        f"  spectral {spectral:.2f} s: poles {poles:.2f} s, eigenvectors {vectors:.2f} s, "
+        f"X and certificate {solution:.2f} s"
+    )
+    print(
+        f"  SDA: structured doublings {iterate - low_rank:.2f} s, low-rank-G doublings {low_rank - dense:.2f} s, "
+        f"dense doublings {dense:.2f} s"
+    )
     print(f"  residual checks {residual:.2f} s, rest {total - spectral - iterate - residual:.2f} s")
     return 0
 

@@ -108,8 +108,10 @@ def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[
         ours, retune = _cold_and_retuned(args, repeats)
         base, base_text = baseline.time(variant.scheme.key, n, partial(design, *args, solver=scipy_dlqr))
         solvers = ",".join(f"{k}:{s.solver}" for k, s in des.lqr.items())
-        print(f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  "
-              f"{solvers}", flush=True)
+        print(
+            f"{variant.scheme.key:<16} {ours:>8.3f} {retune:>10.3f} {base_text:>10} {_ratio(base, ours):>7}  {solvers}",
+            flush=True,
+        )
         times[variant.scheme.key] = (ours, base)
     return times
 
@@ -127,9 +129,12 @@ def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> f
     base, base_text = baseline.time("forced_response", n, lambda: _forced_response(problem, des, trials))
     median, p99 = _step_latency(des, result.axes["x"].e[0])
     base_text += "" if base is None else " s"
-    print(f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} "
-          f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
-          f"peak memory of design + run {peak_mb:.0f} MB", flush=True)
+    print(
+        f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} "
+        f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
+        f"peak memory of design + run {peak_mb:.0f} MB",
+        flush=True,
+    )
     return base
 
 
@@ -161,8 +166,10 @@ def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: 
     base = design_times[scheme.key][1]
     total = None if base is None or forced is None else base + forced
     text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
-    print(f"design + {trials} trials, {scheme.key}: ours {ours:.3f} s, baseline {text} ({_ratio(total, ours)})",
-          flush=True)
+    print(
+        f"design + {trials} trials, {scheme.key}: ours {ours:.3f} s, baseline {text} ({_ratio(total, ours)})",
+        flush=True,
+    )
 
 
 def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
@@ -183,8 +190,11 @@ def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
     mine = _median_time(ours, repeats)
     base, base_text = baseline.time("reproduce", 200, with_baselines)
     base_text += "" if base is None else " s"
-    print(f"7 variants x 3 axes x {trials} trials (N = 200): ours {mine:.3f} s, scipy designs + forced_response "
-          f"{base_text} ({_ratio(base, mine)})", flush=True)
+    print(
+        f"7 variants x 3 axes x {trials} trials (N = 200): ours {mine:.3f} s, scipy designs + forced_response "
+        f"{base_text} ({_ratio(base, mine)})",
+        flush=True,
+    )
 
 
 def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
@@ -204,8 +214,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[200, 400, 800, 2000], help="samples per trial N")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--baseline-repeats", type=int, default=5)
-    parser.add_argument("--limit", type=float, default=120.0,
-                        help="skip a baseline predicted to exceed this (s); 0 skips every baseline")
+    parser.add_argument(
+        "--limit",
+        type=float,
+        default=120.0,
+        help="skip a baseline predicted to exceed this (s); 0 skips every baseline",
+    )
     parser.add_argument("--trials", type=int, default=200)
 
 

@@ -187,14 +187,27 @@ class _Load:
             if kind in ("run", "metrics", "trial") and not ids:
                 kind = "runs"
             run_id = rng.choice(ids) if ids else 0
-            path = {"runs": "/api/runs", "run": f"/api/runs/{run_id}", "metrics": f"/api/runs/{run_id}/metrics",
-                    "trial": f"/api/runs/{run_id}/trials/1", "health": "/api/health",
-                    "schemes": "/api/schemes"}[kind]  # fmt: skip
-            endpoint = "GET " + {"runs": "/api/runs", "run": "/api/runs/{id}", "metrics": "/api/runs/{id}/metrics",
-                                 "trial": "/api/runs/{id}/trials/1"}.get(kind, path)  # fmt: skip
+            path = {
+                "runs": "/api/runs",
+                "run": f"/api/runs/{run_id}",
+                "metrics": f"/api/runs/{run_id}/metrics",
+                "trial": f"/api/runs/{run_id}/trials/1",
+                "health": "/api/health",
+                "schemes": "/api/schemes",
+            }[kind]
+            endpoint = "GET " + {
+                "runs": "/api/runs",
+                "run": "/api/runs/{id}",
+                "metrics": "/api/runs/{id}/metrics",
+                "trial": "/api/runs/{id}/trials/1",
+            }.get(kind, path)
             response = await self.call(endpoint, "GET", path)
-            if kind == "run" and response is not None and response.status_code == 200 \
-                    and response.json()["status"] == "done":  # fmt: skip
+            if (
+                kind == "run"
+                and response is not None
+                and response.status_code == 200
+                and response.json()["status"] == "done"
+            ):
                 self.done_ids.add(run_id)
 
     async def listener(self, run_id: int) -> None:
@@ -255,8 +268,10 @@ def _percentiles(values: list[float]) -> dict[str, float]:
 
 # The engine run outside the service, configured as the service's workers are (one BLAS thread): a
 # threaded BLAS sums in another order and can move the last digit (tests/service/test_service_runs.py).
-_ENGINE = ("import json, sys; from ilcrc.engine import run; "
-           "print(json.dumps([run(s).summary()['final_mse'] for s in json.load(sys.stdin)]))")
+_ENGINE = (
+    "import json, sys; from ilcrc.engine import run; "
+    "print(json.dumps([run(s).summary()['final_mse'] for s in json.load(sys.stdin)]))"
+)
 
 
 def engine_final_mse(specs: list[dict[str, Any]]) -> list[float]:
@@ -264,8 +279,15 @@ def engine_final_mse(specs: list[dict[str, Any]]) -> list[float]:
     env = {k: v for k, v in os.environ.items() if k != "ILCRC_SOLUTIONS"}
     env |= {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_REPO / "backend"), env.get("PYTHONPATH")]))
-    done = subprocess.run([sys.executable, "-c", _ENGINE], input=json.dumps(specs), capture_output=True, text=True,
-                          env=env, check=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", _ENGINE],
+        input=json.dumps(specs),
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+        timeout=300,
+    )
     return [float(v) for v in json.loads(done.stdout)]
 
 
@@ -291,7 +313,9 @@ async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:
     tasks_limit = config.readers + config.runs + config.listeners + 4
     limits = httpx.Limits(max_connections=tasks_limit, max_keepalive_connections=tasks_limit)
     timeout = httpx.Timeout(config.request_timeout_s)
-    async with httpx.AsyncClient(base_url=url.rstrip("/"), limits=limits, timeout=timeout, headers={"X-Requested-With": "ilcrc"}) as client:
+    async with httpx.AsyncClient(
+        base_url=url.rstrip("/"), limits=limits, timeout=timeout, headers={"X-Requested-With": "ilcrc"}
+    ) as client:
         load = _Load(client, config)
         t0 = time.monotonic()
         load.deadline = t0 + config.duration_s
@@ -341,8 +365,22 @@ def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterato
         port = _free_port()
         env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_REPO / "backend"), env.get("PYTHONPATH")]))
-        cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "127.0.0.1", "--port", str(port),
-               "--viewer-port", "0", "--db", str(Path(tmp) / "ilcrc.db"), "--workers", str(workers)]  # fmt: skip
+        cmd = [
+            sys.executable,
+            "-m",
+            "ilcrc.cli",
+            "serve",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--viewer-port",
+            "0",
+            "--db",
+            str(Path(tmp) / "ilcrc.db"),
+            "--workers",
+            str(workers),
+        ]
         log = (Path(tmp) / "serve.log").open("wb")
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
         url = f"http://127.0.0.1:{port}"
@@ -372,12 +410,16 @@ def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterato
 
 def _print(report: LoadReport) -> None:
     c = report.config
-    print(f"ilcrc load on {report.url}: {c['readers']} readers, {c['runs']} runs of {c['trials']} trials, "
-          f"{c['listeners']} SSE listeners, {c['duration_s']:g} s (+{c['grace_s']:g} s grace)")  # fmt: skip
+    print(
+        f"ilcrc load on {report.url}: {c['readers']} readers, {c['runs']} runs of {c['trials']} trials, "
+        f"{c['listeners']} SSE listeners, {c['duration_s']:g} s (+{c['grace_s']:g} s grace)"
+    )
     print(f"load average at start {report.loadavg_start[0]:.2f}, at end {report.loadavg_end[0]:.2f} (1 min)")
     rate = report.served / report.elapsed_s if report.elapsed_s else 0.0
-    print(f"requests served: {report.served} in {report.elapsed_s:.1f} s ({rate:.1f} req/s), {report.ok} ok, "
-          f"{report.error_count} errors")  # fmt: skip
+    print(
+        f"requests served: {report.served} in {report.elapsed_s:.1f} s ({rate:.1f} req/s), {report.ok} ok, "
+        f"{report.error_count} errors"
+    )
     for kind, count in report.errors.items():
         example = report.error_examples.get(kind, "")
         print(f"  {count:6d}  {kind}" + (f"   e.g. {example[:100]!r}" if example else ""))
@@ -386,8 +428,10 @@ def _print(report: LoadReport) -> None:
         print(f"{endpoint:52s} {p['n']:6d} {p['p50']:8.3f} {p['p99']:8.3f} {p['max']:8.3f}")
     print(f"runs done: {report.runs_done} of {report.runs_submitted} submitted {report.run_statuses}")
     print(f"SSE listeners that received done: {report.listeners_done} of {report.listeners}")
-    print(f"final MSE bit-identical to ilcrc.engine.run(spec): {report.mse_identical} of {report.mse_checked} "
-          f"done runs" + (f"; mismatches {report.mse_mismatches}" if report.mse_mismatches else ""))  # fmt: skip
+    print(
+        f"final MSE bit-identical to ilcrc.engine.run(spec): {report.mse_identical} of {report.mse_checked} "
+        f"done runs" + (f"; mismatches {report.mse_mismatches}" if report.mse_mismatches else "")
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -404,8 +448,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=defaults.trials)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     args = parser.parse_args(argv)
-    config = LoadConfig(readers=args.readers, runs=args.runs, listeners=args.listeners, duration_s=args.duration,
-                        grace_s=args.grace, trials=args.trials)  # fmt: skip
+    config = LoadConfig(
+        readers=args.readers,
+        runs=args.runs,
+        listeners=args.listeners,
+        duration_s=args.duration,
+        grace_s=args.grace,
+        trials=args.trials,
+    )
     if args.url:
         try:
             require_loopback(args.url)

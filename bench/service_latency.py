@@ -34,8 +34,11 @@ def _one(url: str, t0: float, spec: dict[str, Any] = DEFAULT_SPEC) -> tuple[floa
 def _tuning(url: str, n_samples: int) -> None:
     nudge = 1.0 + 1e-6 * (time.time_ns() % 997 + 1)
     cold = {**DEFAULT_SPEC, "samples": n_samples, "axes": {"x": {}}, "observer": {"qo1": nudge}}
-    steps = [("cold", cold), ("re-tune, q1 0.1 -> 0.2", {**cold, "weights": {"q1": 0.2, "q2": 0.01, "r": 1.0}}),
-             ("same spec again", cold)]
+    steps = [
+        ("cold", cold),
+        ("re-tune, q1 0.1 -> 0.2", {**cold, "weights": {"q1": 0.2, "q2": 0.01, "r": 1.0}}),
+        ("same spec again", cold),
+    ]
     for label, spec in steps:
         elapsed, status = _one(url, time.perf_counter(), spec)
         print(f"N = {n_samples}, {label}: POST -> {status} in {elapsed:.2f} s", flush=True)
@@ -55,8 +58,10 @@ def main() -> None:
     with ThreadPoolExecutor(args.many) as pool:
         results = list(pool.map(lambda _i: _one(args.url, t0), range(args.many)))
     statuses = sorted({s for _t, s in results})
-    print(f"{args.many} default runs at once: all {statuses} in {max(t for t, _s in results):.2f} s "
-          f"(first done after {min(t for t, _s in results):.2f} s)")
+    print(
+        f"{args.many} default runs at once: all {statuses} in {max(t for t, _s in results):.2f} s "
+        f"(first done after {min(t for t, _s in results):.2f} s)"
+    )
     for n_samples in args.samples:
         _tuning(args.url, n_samples)
 

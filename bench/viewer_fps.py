@@ -35,9 +35,16 @@ import zstandard
 TRIALS = 10
 SPEC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": TRIALS}
 CAMERA = {
-    "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [1.0, -1.0, 1.0],
-    "fov": 1.3, "near": 0.01, "far": 100.0, "image_height": 600, "image_width": 800,
-    "look_at": [0.0, 0.0, 0.3], "up_direction": [0.0, 0.0, 1.0],
+    "type": "ViewerCameraMessage",
+    "wxyz": [1.0, 0.0, 0.0, 0.0],
+    "position": [1.0, -1.0, 1.0],
+    "fov": 1.3,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 600,
+    "image_width": 800,
+    "look_at": [0.0, 0.0, 0.3],
+    "up_direction": [0.0, 0.0, 1.0],
 }
 """viser counts a tab as connected once it has sent a camera."""
 
@@ -47,8 +54,20 @@ def service(workdir: Path) -> Iterator[tuple[subprocess.Popen[bytes], str, int]]
     """`ilcrc serve` with one worker on free ports: (process, API URL, viewer port), stopped on exit."""
     port, viewer_port = _free_port(), _free_port()
     env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
-    command = [sys.executable, "-m", "ilcrc.cli", "serve", "--port", str(port), "--viewer-port", str(viewer_port),
-               "--db", str(workdir / "bench.db"), "--workers", "1"]
+    command = [
+        sys.executable,
+        "-m",
+        "ilcrc.cli",
+        "serve",
+        "--port",
+        str(port),
+        "--viewer-port",
+        str(viewer_port),
+        "--db",
+        str(workdir / "bench.db"),
+        "--workers",
+        "1",
+    ]
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -156,8 +175,12 @@ def load_api(url: str, run_id: int, seconds: float, threads: int, pid: int) -> d
     for thread in pool:
         thread.join()
     ordered = sorted(latencies)
-    return {"rps": len(ordered) / seconds, "p50": statistics.median(ordered), "p95": ordered[int(0.95 * len(ordered))],
-            "cpu": 100 * (cpu_seconds(pid) - cpu) / seconds}
+    return {
+        "rps": len(ordered) / seconds,
+        "p50": statistics.median(ordered),
+        "p95": ordered[int(0.95 * len(ordered))],
+        "cpu": 100 * (cpu_seconds(pid) - cpu) / seconds,
+    }
 
 
 def main() -> None:
@@ -188,8 +211,10 @@ def main() -> None:
             tab.close()
     print(f"service CPU, idle: {idle:.1f} %; with {args.tabs} tab(s) playing and no requests: {playing:.1f} %")
     for label, row in (("API alone", alone), (f"API with {args.tabs} tab(s)", shared)):
-        print(f"{label:<18} {row['rps']:7.1f} req/s  p50 {row['p50']:6.1f} ms  p95 {row['p95']:6.1f} ms"
-              f"  service CPU {row['cpu']:5.1f} %")
+        print(
+            f"{label:<18} {row['rps']:7.1f} req/s  p50 {row['p50']:6.1f} ms  p95 {row['p95']:6.1f} ms"
+            f"  service CPU {row['cpu']:5.1f} %"
+        )
     print("viewer frames per second per tab, during that load: " + ", ".join(f"{f:.1f}" for f in fps))
 
 

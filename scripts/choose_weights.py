@@ -39,8 +39,11 @@ def main() -> None:
             lab, robust = _final_over_first({"scheme": scheme, "weights": weights, **LAB_CONDITIONS})
             needed = 1e-3 if scheme["mode"] == "ilc" else 1.0
             ok = ratio < needed and robust < 1.0
-            print(f"{variant.scheme.key:15s} q1={q1:<7g} q2={q2:<5g} final={final:.3e} "
-                  f"final/first={ratio:.2e} lab final={lab:.3e} lab final/first={robust:.2e} {'ok' if ok else '-'}", flush=True)
+            print(
+                f"{variant.scheme.key:15s} q1={q1:<7g} q2={q2:<5g} final={final:.3e} "
+                f"final/first={ratio:.2e} lab final={lab:.3e} lab final/first={robust:.2e} {'ok' if ok else '-'}",
+                flush=True,
+            )
             if ok:
                 candidates.append((lab, q1, q2))
         if not candidates:

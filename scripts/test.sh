@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install what the tests need (.venv; Debian's chromium for the browser tests and postgresql for the
-# store's tests on PostgreSQL) and run the whole test suite.
+# store's tests on PostgreSQL), run the lint and type gate, then the whole test suite.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/bootstrap.sh || exit 1
@@ -12,6 +12,7 @@ if [ "${#missing[@]}" -gt 0 ]; then
   $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null \
     || { echo "could not install Debian's ${missing[*]} (needed by the browser and PostgreSQL tests)" >&2; exit 1; }
 fi
+bash scripts/lint.sh || { echo "the lint and type gate failed (scripts/lint.sh)" >&2; exit 1; }
 .venv/bin/python -m pytest "$@"
 rc=$?
 if [ "$rc" -eq 5 ]; then

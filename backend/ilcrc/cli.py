@@ -32,8 +32,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--trials", type=int, default=200)
     p.set_defaults(func=commands.reproduce)
-    p = sub.add_parser("bench", add_help=False, help="engine speed against scipy / python-control baselines "
-                       "(bench/engine.py of a source checkout; `ilcrc bench --help` for its options)")
+    p = sub.add_parser(
+        "bench",
+        add_help=False,
+        help="engine speed against scipy / python-control baselines "
+        "(bench/engine.py of a source checkout; `ilcrc bench --help` for its options)",
+    )
     p.set_defaults(func=commands.bench)  # its arguments are bench/engine.py's: see `main`
     _service_verbs(sub)
     return parser

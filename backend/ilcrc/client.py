@@ -1,9 +1,9 @@
 """A small client of the ilcrc REST API (docs/api.md), used by `ilcrc submit | runs | show`.
 
-    from ilcrc.client import Client
-    with Client("http://127.0.0.1:8000") as api:
-        run = api.submit({"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}})
-        run = api.wait(run["id"])
+from ilcrc.client import Client
+with Client("http://127.0.0.1:8000") as api:
+    run = api.submit({"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}})
+    run = api.wait(run["id"])
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 import httpx
 
-__all__ = ["Client", "ApiError", "FINISHED", "parse_sse"]
+__all__ = ["FINISHED", "ApiError", "Client", "parse_sse"]
 
 FINISHED = frozenset({"done", "failed", "cancelled"})
 

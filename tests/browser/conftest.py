@@ -15,8 +15,16 @@ from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
 CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--disable-quic", "--no-first-run"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-quic",
+    "--no-first-run",
+]
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 VIEWPORT = {"width": 1280, "height": 800}
 
@@ -45,7 +53,7 @@ class Watch:
     def response(self, res: Response) -> None:
         if res.status < 400 or not res.url.startswith(self.origin):
             return
-        path = res.url[len(self.origin):]
+        path = res.url[len(self.origin) :]
         method = res.request.method
         if not any(method == m and path.startswith(p) and res.status == s for m, p, s in self.allowed):
             self.errors.append(f"http: {method} {path} -> {res.status}")

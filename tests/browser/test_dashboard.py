@@ -33,7 +33,10 @@ def wait_finished(api: httpx.Client, ids: list[int], timeout_s: float = RUN_TIME
 
 
 def submit(api: httpx.Client, name: str, **spec: object) -> dict:
-    body = {"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20, **spec}, "name": name}
+    body = {
+        "spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20, **spec},
+        "name": name,
+    }
     res = api.post("/runs", json=body)
     assert res.status_code == 202, res.text
     return wait_finished(api, [res.json()["id"]])[0]
@@ -100,8 +103,12 @@ def test_a_bad_weight_shows_the_services_message_beside_the_field(page: Page, se
 
 
 def test_rename_tag_clone_and_delete(page: Page, service, api):
-    run = submit(api, "to edit", scheme={"mode": "ilc", "models": 1, "error_path": "previous"},
-                 weights={"q1": 0.5, "q2": 1.0, "r": 2.0})
+    run = submit(
+        api,
+        "to edit",
+        scheme={"mode": "ilc", "models": 1, "error_path": "previous"},
+        weights={"q1": 0.5, "q2": 1.0, "r": 2.0},
+    )
     other = submit(api, "bystander")
     open_dashboard(page, service)
     target = row(page, run["id"])
@@ -156,8 +163,11 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     runs = wait_finished(api, [r["id"] for r in launched])
     assert [r["status"] for r in runs] == ["done"] * 7
 
-    page.wait_for_function("""() => { const p = document.getElementById('compare-mse');
-        return p.data && p.data.length === 6 && p.data.every(t => t.y.length === 200); }""", timeout=60_000)
+    page.wait_for_function(
+        """() => { const p = document.getElementById('compare-mse');
+        return p.data && p.data.length === 6 && p.data.every(t => t.y.length === 200); }""",
+        timeout=60_000,
+    )
     plot = compare_plot(page)
     assert plot["scale"] == "log"
     assert sorted(n.split(" ")[-1].split("-")[0] for n in plot["names"]) == ["ilc"] * 3 + ["rc"] * 3
@@ -218,8 +228,13 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
 def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api):
     done = submit(api, "exported", trials=5)
     # N = 1000 samples makes the design take far longer than the click (N = 200 runs 1000 trials in seconds)
-    long = api.post("/runs", json={"spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"},
-                                            "trials": 1000, "samples": 1000}, "name": "too long"}).json()
+    long = api.post(
+        "/runs",
+        json={
+            "spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 1000},
+            "name": "too long",
+        },
+    ).json()
     open_dashboard(page, service)
     row(page, long["id"]).get_by_role("button", name="Cancel", exact=True).click()
     expect(row(page, long["id"]).locator(".progress")).to_have_attribute("data-status", "cancelled", timeout=30_000)
@@ -235,8 +250,13 @@ def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api
 
 def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, api, artifacts: Path):
     # N = 500 samples: a few seconds of design, then 1000 trials stream for a few more
-    run = api.post("/runs", json={"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
-                                           "trials": 1000, "samples": 500}, "name": "live curve"}).json()
+    run = api.post(
+        "/runs",
+        json={
+            "spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 500},
+            "name": "live curve",
+        },
+    ).json()
     open_dashboard(page, service, f"?view=compare&runs={run['id']}")
     expect(page.locator("#preset-note")).to_contain_text("1 of 1 runs still going: MSE curves grow live")
     points = "(document.getElementById('compare-mse').data?.[0]?.y.length ?? 0)"

@@ -40,8 +40,10 @@ def launch(client: httpx.Client, name: str, **spec: object) -> int:
 @pytest.fixture(scope="module")
 def pair(client: httpx.Client) -> dict[str, dict]:
     """The issue's pair: a noisy run of the Y axis only beside a run of all three axes."""
-    ids = [launch(client, "y only, noisy", axes={"y": {}}, noise={"std": 0.001, "seed": 3}),
-           launch(client, "three axes")]
+    ids = [
+        launch(client, "y only, noisy", axes={"y": {}}, noise={"std": 0.001, "seed": 3}),
+        launch(client, "three axes"),
+    ]
     y_only, three = wait_finished(client, ids)
     assert y_only["status"] == three["status"] == "done"
     return {"y": y_only, "xyz": three}
@@ -51,8 +53,10 @@ def pair(client: httpx.Client) -> dict[str, dict]:
 def seven(client: httpx.Client) -> list[dict]:
     """The seven variants of the paper with their default weights, five trials each."""
     variants = client.get("/schemes").json()["variants"]
-    ids = [launch(client, f"fig{v['figure']} {v['key']}", scheme=v["scheme"], weights=v["weights"],
-                  observer=v["observer"]) for v in variants]
+    ids = [
+        launch(client, f"fig{v['figure']} {v['key']}", scheme=v["scheme"], weights=v["weights"], observer=v["observer"])
+        for v in variants
+    ]
     runs = wait_finished(client, ids)
     assert [r["status"] for r in runs] == ["done"] * 7
     return runs
@@ -95,10 +99,13 @@ def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service,
     assert_no_upload(page, {"compare-mse", "compare-effort"})
     open_dashboard(page, service, f"?view=run&run={three}")
     page.wait_for_selector("#analysis-h .main-svg", timeout=120_000)
-    assert_no_upload(page, {"detail-tracking", "detail-error", "detail-input", "detail-mse", "analysis-eigs", "analysis-h"})
+    assert_no_upload(
+        page, {"detail-tracking", "detail-error", "detail-input", "detail-mse", "analysis-eigs", "analysis-h"}
+    )
 
 
 # ---- 2: "What differs" tells the truth ----
+
 
 @at_both_sizes
 def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: Page, service, pair, artifacts: Path):
@@ -140,6 +147,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
 
 
 # ---- 3: errors in sight ----
+
 
 @at_both_sizes
 def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, service, watch):
@@ -184,6 +192,7 @@ def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Pag
 
 # ---- 4: Back stays in the app ----
 
+
 @at_both_sizes
 def test_back_and_forward_walk_the_views(page: Page, service, pair):
     three = pair["xyz"]["id"]
@@ -217,6 +226,7 @@ def test_back_and_forward_walk_the_views(page: Page, service, pair):
 
 
 # ---- 5: the tables fit at 1024 × 768 ----
+
 
 @at_both_sizes
 def test_the_launch_panel_collapses_and_the_tables_fit(page: Page, service, pair, seven, artifacts: Path):
@@ -263,11 +273,15 @@ def test_the_launch_panel_collapses_and_the_tables_fit(page: Page, service, pair
 
 
 def legend_covers_plot(page: Page, plot: str) -> bool:
-    return page.evaluate("""(id) => { const gd = document.getElementById(id), s = gd._fullLayout._size;
+    return page.evaluate(
+        """(id) => { const gd = document.getElementById(id), s = gd._fullLayout._size;
         const box = gd.getBoundingClientRect(), leg = gd.querySelector('.legend').getBoundingClientRect();
         const area = {l: box.left + s.l, t: box.top + s.t, r: box.left + s.l + s.w, b: box.top + s.t + s.h};
         const outside = leg.bottom > box.bottom + 1 || leg.right > box.right + 1;
-        return outside || !(leg.right <= area.l || leg.left >= area.r || leg.bottom <= area.t || leg.top >= area.b); }""", plot)
+        const apart = leg.right <= area.l || leg.left >= area.r || leg.bottom <= area.t || leg.top >= area.b;
+        return outside || !apart; }""",
+        plot,
+    )
 
 
 @pytest.mark.parametrize("page", [{"width": 800, "height": 700}], indirect=True, ids=["800x700"])
@@ -283,6 +297,7 @@ def test_at_800_px_the_runs_toolbar_wraps_inside_the_window(page: Page, service,
 
 # ---- minors of the same issue ----
 
+
 def test_runs_table_words_units_dates_exact_weights_and_a_safe_delete_dialog(page: Page, service, client):
     run = launch(client, "exact weights", weights={"q1": 631.0, "q2": 0.01, "r": 1.0})
     wait_finished(client, [run])
@@ -290,13 +305,16 @@ def test_runs_table_words_units_dates_exact_weights_and_a_safe_delete_dialog(pag
     target = row(page, run)
     expect(target.locator("td.weights")).to_have_text("631/0.01/1")  # not 630
     created = client.get(f"/runs/{run}").json()["created_at"]
-    date = page.evaluate("(iso) => new Date(iso).toLocaleDateString([], {year: 'numeric', month: '2-digit', day: '2-digit'})",
-                         created)
+    date = page.evaluate(
+        "(iso) => new Date(iso).toLocaleDateString([], {year: 'numeric', month: '2-digit', day: '2-digit'})", created
+    )
     expect(target.locator("td.time")).to_contain_text(date)
     effort = page.locator("#runs-table thead th[data-key=mean_effort]")
     expect(effort).to_contain_text("mean u²")
     expect(effort).to_have_attribute("title", re.compile(r"^summary\.mean_effort: "))
-    expect(page.locator("#runs-table thead th[data-key=final_mse]")).to_have_attribute("title", re.compile(r"^summary\.final_mse"))
+    expect(page.locator("#runs-table thead th[data-key=final_mse]")).to_have_attribute(
+        "title", re.compile(r"^summary\.final_mse")
+    )
 
     target.get_by_role("button", name="Delete").click()
     expect(page.get_by_role("button", name="Keep it")).to_be_focused()

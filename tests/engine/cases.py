@@ -20,8 +20,14 @@ SCHEMES = [
 
 # (mode, models, error_path) of every distinct Riccati structure: 3.1 K and its dual Lo, 3.2 K and Lo,
 # 4.1 Ks, 4.2 G (a dual)
-STRUCTURES = [("ilc", 2, "current"), ("ilc", 2, "previous"), ("rc", 2, "current"), ("rc", 2, "previous"),
-              ("rc", 1, "current"), ("ilc", 1, "previous")]
+STRUCTURES = [
+    ("ilc", 2, "current"),
+    ("ilc", 2, "previous"),
+    ("rc", 2, "current"),
+    ("rc", 2, "previous"),
+    ("rc", 1, "current"),
+    ("ilc", 1, "previous"),
+]
 
 
 def riccati_problems(spec: dict) -> list[tuple[np.ndarray, ...]]:

@@ -52,8 +52,11 @@ def test_equivalent_system_poles_solve_the_characteristic_equation(scheme: dict)
 def test_rc_shows_the_slow_17_hz_modes(q1: float, slowest_abs: float) -> None:
     """Internal-model modes near the plant's 17 Hz zero pair are nearly uncontrollable: RC's slowest
     closed-loop modes sit there (|z| = 0.9999996 at q1 = 1; a 1000 times larger q1 only reaches 0.9999)."""
-    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "axes": {"x": {}},
-            "weights": {"q1": q1, "q2": 0.01, "r": 1.0}}
+    spec = {
+        "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+        "axes": {"x": {}},
+        "weights": {"q1": q1, "q2": 0.01, "r": 1.0},
+    }
     report = analyse(spec)
     slowest = report["axes"]["x"]["slowest_modes"][0]
     assert slowest_abs < slowest["abs"] < 1.0
@@ -76,8 +79,9 @@ def test_a_large_lifted_map_is_reported_as_not_analysed() -> None:
     """Past LIFTED_STATES carried states the report says why the lifted map is missing (its analysis
     would take minutes); the closed-loop spectrum, from the separated parts, is all there."""
     n = LIFTED_STATES // 2 + 1  # Section 3.1 carries both internal models: 2 N states
-    report = analyse({"scheme": {"mode": "ilc", "models": 2, "error_path": "previous"}, "samples": n,
-                      "axes": {"x": {}}})["axes"]["x"]
+    report = analyse(
+        {"scheme": {"mode": "ilc", "models": 2, "error_path": "previous"}, "samples": n, "axes": {"x": {}}}
+    )["axes"]["x"]
     assert report["lifted"]["carried_states"] == 2 * n
     assert "more than the 1600 analysed" in report["lifted"]["skipped"]
     assert len(report["eigenvalues"]) == report["states"]["closed_loop"]

@@ -48,8 +48,12 @@ def test_fewer_inputs_than_outputs_is_refused() -> None:
 
 def test_plant_zero_on_a_root_of_unity_is_refused() -> None:
     """A zero at z = -1 blocks the internal-model mode at z^N = 1 (N even): not stabilisable."""
-    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 2,
-            "plant": {"num": [0.1, 0.1], "den": [1.0, -0.5], "dt": 0.01}, "reference": [0.0] * 20}
+    spec = {
+        "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+        "trials": 2,
+        "plant": {"num": [0.1, 0.1], "den": [1.0, -0.5], "dt": 0.01},
+        "reference": [0.0] * 20,
+    }
     with pytest.raises(DesignError, match="cannot be designed"):
         run(spec)
 
@@ -82,8 +86,12 @@ def test_ilc_with_more_inputs_than_outputs_is_refused_rc_is_not(models: int) -> 
     """I_p (x) Phi in the input space, seen through m < p outputs, is not detectable."""
     b = np.array([[1.0, 0.2], [0.0, 1.0]])
     plant = {"a": [[0.5, 0.0], [0.0, 0.4]], "b": b.tolist(), "c": [[1.0, 1.0]], "d": [[0.0, 0.0]], "dt": 0.01}
-    spec = {"scheme": {"mode": "ilc", "models": models, "error_path": "current"}, "plant": plant,
-            "reference": np.sin(np.linspace(0, np.pi, 20)).tolist(), "trials": 3}
+    spec = {
+        "scheme": {"mode": "ilc", "models": models, "error_path": "current"},
+        "plant": plant,
+        "reference": np.sin(np.linspace(0, np.pi, 20)).tolist(),
+        "trials": 3,
+    }
     with pytest.raises(DesignError, match="ILC needs p = m"):
         run(spec)
     rc = run({**spec, "scheme": {"mode": "rc", "models": models, "error_path": "current"}})

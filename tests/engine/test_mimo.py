@@ -15,8 +15,13 @@ def test_coupled_two_by_two_plant_learns(scheme: dict) -> None:
     n = 40
     t = np.arange(n) / n
     reference = np.column_stack([np.sin(np.pi * t) ** 2, np.sin(2 * np.pi * t) * np.sin(np.pi * t)])
-    spec = {"scheme": scheme, "trials": 60, "plant": plant_spec(coupled_mimo()), "reference": reference.tolist(),
-            "weights": {"q1": 10.0, "q2": 0.1, "r": 1.0}}
+    spec = {
+        "scheme": scheme,
+        "trials": 60,
+        "plant": plant_spec(coupled_mimo()),
+        "reference": reference.tolist(),
+        "weights": {"q1": 10.0, "q2": 0.1, "r": 1.0},
+    }
     result = run(spec)
     axis = result.axes["x"]
     assert axis.mse_channels.shape == (60, 2) and axis.u.shape == (60, n, 2)

@@ -19,10 +19,19 @@ def test_gantry_axis_is_the_seed_model() -> None:
     assert (plant.n, plant.m, plant.p, plant.dt) == (7, 1, 1, 0.01)
     assert np.allclose(plant.d, 0.0) and abs((plant.c @ plant.b)[0, 0]) > 0  # D = 0, CB != 0
     poles = np.sort_complex(np.linalg.eigvals(plant.a))
-    want = np.sort_complex(np.concatenate([[1.0], *(np.roots(q) for q in ([1, 0.1141, 0.2479], [1, -1.247, 0.7866], [1, -0.2767, 0.8075]))]))
+    want = np.sort_complex(
+        np.concatenate(
+            [[1.0], *(np.roots(q) for q in ([1, 0.1141, 0.2479], [1, -1.247, 0.7866], [1, -0.2767, 0.8075]))]
+        )
+    )
     np.testing.assert_allclose(poles, want, atol=1e-9)
     z = np.exp(0.3j)
-    num = 0.00029625 * np.polyval([1, -0.1162, 0.1911], z) * np.polyval([1, -0.9333, 0.9225], z) * np.polyval([1, 0.0619, 0.8731], z)
+    num = (
+        0.00029625
+        * np.polyval([1, -0.1162, 0.1911], z)
+        * np.polyval([1, -0.9333, 0.9225], z)
+        * np.polyval([1, 0.0619, 0.8731], z)
+    )
     den = np.polyval(np.poly(want), z)
     assert _response(plant, z)[0, 0] == pytest.approx(num / den, rel=1e-9)
 
@@ -38,8 +47,11 @@ def test_continuous_zpk_is_discretised_by_zero_order_hold() -> None:
 
 
 def test_complex_poles_in_a_spec_as_pairs() -> None:
-    spec = {"scheme": {"mode": "ilc", "models": 1, "error_path": "previous"}, "trials": 3,
-            "plant": {"zeros": [], "poles": [[-2.0, 6.0], [-2.0, -6.0]], "gain": 40.0, "dt": 0.01}}
+    spec = {
+        "scheme": {"mode": "ilc", "models": 1, "error_path": "previous"},
+        "trials": 3,
+        "plant": {"zeros": [], "poles": [[-2.0, 6.0], [-2.0, -6.0]], "gain": 40.0, "dt": 0.01},
+    }
     result = run(spec)
     assert result.axes["x"].y.shape == (3, 200, 1) and np.all(np.isfinite(result.mse))
 

@@ -28,14 +28,21 @@ def plants(draw: st.DrawFn) -> dict:
 @given(
     plant=plants(),
     scheme=st.sampled_from(SCHEMES),
-    q1=weight, q2=weight, r=weight,
+    q1=weight,
+    q2=weight,
+    r=weight,
     n=st.integers(10, 24),
 )
 def test_random_plants_and_weights_never_give_silent_nan(plant, scheme, q1, q2, r, n) -> None:
     reference = np.sin(np.pi * np.arange(n) / n) ** 2
     reference[-2:] = 0.0
-    spec = {"scheme": scheme, "plant": plant, "reference": reference.tolist(), "trials": 8,
-            "weights": {"q1": q1, "q2": q2, "r": r}}
+    spec = {
+        "scheme": scheme,
+        "plant": plant,
+        "reference": reference.tolist(),
+        "trials": 8,
+        "weights": {"q1": q1, "q2": q2, "r": r},
+    }
     try:
         result = run(spec)
     except EngineError as exc:

@@ -27,7 +27,7 @@ def test_gain_matches_scipy_on_random_systems(rng: np.random.Generator) -> None:
 
 @pytest.mark.parametrize("mode,models", [("ilc", 2), ("rc", 2), ("rc", 1), ("ilc", 1)])
 def test_gantry_designs_have_small_dare_residuals(mode: str, models: int) -> None:
-    (_, des), = design_axes({"scheme": {"mode": mode, "models": models, "error_path": "current"}, "axes": {"x": {}}})
+    ((_, des),) = design_axes({"scheme": {"mode": mode, "models": models, "error_path": "current"}, "axes": {"x": {}}})
     for name, sol in des.lqr.items():
         assert sol.residual <= RESIDUAL_TOL, name
         assert np.all(np.isfinite(sol.k))

@@ -43,16 +43,18 @@ def test_mimo_with_noise_disturbance_and_mismatch_agrees(scheme: dict) -> None:
     n = 16
     t = np.arange(n) / n
     reference = np.column_stack([np.sin(np.pi * t) ** 2, 0.5 * np.sin(2 * np.pi * t)]).tolist()
-    _compare({
-        "scheme": scheme,
-        "trials": 6,
-        "plant": plant_spec(coupled_mimo(feedthrough=True)),
-        "reference": reference,
-        "weights": {"q1": 2.0, "q2": 0.5, "r": 1.0},
-        "noise": {"std": 1e-3, "seed": 7},
-        "disturbance": {"amplitude": 0.05, "harmonic": 2},
-        "true_plant": {"gain": 1.1, "pole_scale": -0.02},
-    })
+    _compare(
+        {
+            "scheme": scheme,
+            "trials": 6,
+            "plant": plant_spec(coupled_mimo(feedthrough=True)),
+            "reference": reference,
+            "weights": {"q1": 2.0, "q2": 0.5, "r": 1.0},
+            "noise": {"std": 1e-3, "seed": 7},
+            "disturbance": {"amplitude": 0.05, "harmonic": 2},
+            "true_plant": {"gain": 1.1, "pole_scale": -0.02},
+        }
+    )
 
 
 def test_rc_is_one_continuous_signal_and_ilc_resets() -> None:
@@ -61,8 +63,12 @@ def test_rc_is_one_continuous_signal_and_ilc_resets() -> None:
     plant = Plant.from_tf([0.5], [1.0, -0.9], dt=0.01)
     reference = np.sin(np.pi * np.arange(n) / n).tolist()
     for mode, models in (("ilc", 2), ("rc", 2)):
-        spec = {"scheme": {"mode": mode, "models": models, "error_path": "current"}, "trials": 3,
-                "plant": {"num": [0.5], "den": [1.0, -0.9], "dt": 0.01}, "reference": reference}
+        spec = {
+            "scheme": {"mode": mode, "models": models, "error_path": "current"},
+            "trials": 3,
+            "plant": {"num": [0.5], "den": [1.0, -0.9], "dt": 0.01},
+            "reference": reference,
+        }
         axis = run(spec).axes["x"]
         # y(0) = C x(0) with D = 0: zero after a reset (to the FFT's rounding), the previous period's
         # end state otherwise
@@ -86,8 +92,14 @@ def test_noise_is_reproducible_from_the_seed() -> None:
 def test_delay_line_and_dense_lifted_maps_agree(scheme: dict) -> None:
     """run() simulates with the delay-line map; the dense lifted map (which the trial-map analysis uses)
     must give the same trials, noise included."""
-    spec = {"scheme": scheme, "trials": 3, "samples": 40, "noise": {"std": 1e-3, "seed": 2},
-            "true_plant": {"gain": 1.2, "pole_scale": 0.0}, "axes": {"z": {}}}
+    spec = {
+        "scheme": scheme,
+        "trials": 3,
+        "samples": 40,
+        "noise": {"std": 1e-3, "seed": 2},
+        "true_plant": {"gain": 1.2, "pole_scale": 0.0},
+        "axes": {"z": {}},
+    }
     ((problem, des),) = design_axes(spec)
     loop = close_loop(problem.true_plant, des.controller)
     ilc = scheme["mode"] == "ilc"

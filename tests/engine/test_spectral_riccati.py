@@ -90,10 +90,17 @@ def test_an_unstable_plant_block_and_a_shift_transposed() -> None:
 
 def test_what_it_does_not_take_goes_to_the_sda() -> None:
     # weights that vary along the line are not q I there; a MIMO plant has two lines
-    varying = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 100,
-               "weights": {"q1": np.linspace(0.05, 0.2, 100).tolist(), "q2": 0.01, "r": 1.0}, "axes": {"x": {}}}
-    mimo = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 60,
-            "axes": {"x": {"plant": plant_spec(coupled_mimo())}}}
+    varying = {
+        "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+        "samples": 100,
+        "weights": {"q1": np.linspace(0.05, 0.2, 100).tolist(), "q2": 0.01, "r": 1.0},
+        "axes": {"x": {}},
+    }
+    mimo = {
+        "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+        "samples": 60,
+        "axes": {"x": {"plant": plant_spec(coupled_mimo())}},
+    }
     for spec in (varying, mimo):
         for a, b, q, r in _large(spec):
             if spectral.DelayLineSystem.of(a, b, q, r) is None:
@@ -122,11 +129,15 @@ def test_a_pair_that_cannot_be_stabilised_is_refused() -> None:
 
 
 def test_designs_through_it_equal_the_sda_designs_to_the_digits_reported() -> None:
-    spec = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 200, "trials": 20,
-            "axes": {"x": {}}}
-    (_, by_poles), = design_axes(spec)
+    spec = {
+        "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+        "samples": 200,
+        "trials": 20,
+        "axes": {"x": {}},
+    }
+    ((_, by_poles),) = design_axes(spec)
     solutions.forget()
-    (_, sda), = design_axes(spec, solver=partial(dlqr, methods=METHODS[1:]))  # without the spectral route
+    ((_, sda),) = design_axes(spec, solver=partial(dlqr, methods=METHODS[1:]))  # without the spectral route
     for name in ("K", "Lo"):
         assert by_poles.lqr[name].solver == "spectral" and sda.lqr[name].solver != "spectral"
         k, k_sda = by_poles.gains[name], sda.gains[name]
@@ -142,13 +153,23 @@ def _plants(draw: st.DrawFn) -> dict:
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(plant=_plants(), structure=st.sampled_from(STRUCTURES), q1=st.floats(1e-3, 1e3), q2=st.floats(1e-3, 1e3),
-       r=st.floats(1e-3, 1e3), n=st.integers(16, 40))
+@given(
+    plant=_plants(),
+    structure=st.sampled_from(STRUCTURES),
+    q1=st.floats(1e-3, 1e3),
+    q2=st.floats(1e-3, 1e3),
+    r=st.floats(1e-3, 1e3),
+    n=st.integers(16, 40),
+)
 def test_random_plants_and_weights_an_answer_is_right_or_none(plant, structure, q1, q2, r, n) -> None:
     mode, models, error_path = structure
     reference = np.sin(np.pi * np.arange(n) / n) ** 2
-    spec = {"scheme": {"mode": mode, "models": models, "error_path": error_path}, "plant": plant,
-            "reference": reference.tolist(), "weights": {"q1": q1, "q2": q2, "r": r}}
+    spec = {
+        "scheme": {"mode": mode, "models": models, "error_path": error_path},
+        "plant": plant,
+        "reference": reference.tolist(),
+        "weights": {"q1": q1, "q2": q2, "r": r},
+    }
     try:
         problems = riccati_problems(spec)
     except EngineError:

@@ -42,13 +42,15 @@ def test_step_reproduces_a_coupled_mimo_loop_with_disturbance_and_mismatch(schem
     """2x2 with D != 0: every gain block of every structure (several channels per delay line) is used."""
     n = 16
     t = np.arange(n) / n
-    _replay({
-        "scheme": scheme,
-        "trials": 6,
-        "plant": plant_spec(coupled_mimo(feedthrough=True)),
-        "reference": np.column_stack([np.sin(np.pi * t) ** 2, 0.5 * np.sin(2 * np.pi * t)]).tolist(),
-        "weights": {"q1": 2.0, "q2": 0.5, "r": 1.0},
-        "noise": {"std": 1e-3, "seed": 7},
-        "disturbance": {"amplitude": 0.05, "harmonic": 2},
-        "true_plant": {"gain": 1.1, "pole_scale": -0.02},
-    })
+    _replay(
+        {
+            "scheme": scheme,
+            "trials": 6,
+            "plant": plant_spec(coupled_mimo(feedthrough=True)),
+            "reference": np.column_stack([np.sin(np.pi * t) ** 2, 0.5 * np.sin(2 * np.pi * t)]).tolist(),
+            "weights": {"q1": 2.0, "q2": 0.5, "r": 1.0},
+            "noise": {"std": 1e-3, "seed": 7},
+            "disturbance": {"amplitude": 0.05, "harmonic": 2},
+            "true_plant": {"gain": 1.1, "pole_scale": -0.02},
+        }
+    )

@@ -53,8 +53,11 @@ def test_matches_scipy_on_every_augmented_system(mode, models, error_path) -> No
 
 def test_mimo_plant_with_feedthrough() -> None:
     plant = coupled_mimo(feedthrough=True)
-    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 60,
-            "axes": {"x": {"plant": plant_spec(plant)}}}
+    spec = {
+        "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+        "samples": 60,
+        "axes": {"x": {"plant": plant_spec(plant)}},
+    }
     problems = [p for p in riccati_problems(spec) if p[0].shape[0] > 50]
     assert len(problems) == 2
     for a, b, q, r in problems:

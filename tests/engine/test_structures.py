@@ -36,13 +36,23 @@ class Idle(Structure):
 
     def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
         controller = Controller(
-            a=np.zeros((1, 1)), b=np.zeros((1, plant.m)), c=np.zeros((plant.p, 1)), d=np.zeros((plant.p, plant.m)),
-            reset=np.ones(1, bool), delay_lines=(),
+            a=np.zeros((1, 1)),
+            b=np.zeros((1, plant.m)),
+            c=np.zeros((plant.p, 1)),
+            d=np.zeros((plant.p, plant.m)),
+            reset=np.ones(1, bool),
+            delay_lines=(),
         )
         return Design(
-            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller,
-            internal_model=InternalModel(n_samples, plant.p, scheme.error_path), gains={},
-            feedback=np.zeros((0, 0)), estimator=plant.a, lqr={},
+            scheme=scheme,
+            plant=plant,
+            n_samples=n_samples,
+            controller=controller,
+            internal_model=InternalModel(n_samples, plant.p, scheme.error_path),
+            gains={},
+            feedback=np.zeros((0, 0)),
+            estimator=plant.a,
+            lqr={},
         )
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

@@ -139,8 +139,15 @@ def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tm
         assert "could not be stored in the database" in run["error"] and "locked" in run["error"]
 
 
-@pytest.mark.parametrize("path", ["/api/runs/9223372036854775808", "/api/runs/1000000000000000000000000000000",
-                                  "/api/runs/2147483648", "/api/runs/1/trials/9223372036854775808"])  # fmt: skip
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/api/runs/9223372036854775808",
+        "/api/runs/1000000000000000000000000000000",
+        "/api/runs/2147483648",
+        "/api/runs/1/trials/9223372036854775808",
+    ],
+)
 def test_ids_past_the_database_range_are_422(client, path):
     response = client.get(path)
     assert response.status_code == 422 and response.json()["detail"][0]["loc"][0] == "path"
@@ -151,9 +158,14 @@ def test_an_offset_past_the_database_range_is_422(client):
     assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query", "offset"]
 
 
-@pytest.mark.parametrize("body", ['{"spec": {}, "name": NaN}', '{"spec": {}, "notes": "x", "tags": [Infinity]}',
-                                  '{"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"},'
-                                  ' "weights": {"q1": -Infinity}}}'])  # fmt: skip
+@pytest.mark.parametrize(
+    "body",
+    [
+        '{"spec": {}, "name": NaN}',
+        '{"spec": {}, "notes": "x", "tags": [Infinity]}',
+        '{"spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "weights": {"q1": -Infinity}}}',
+    ],
+)
 def test_nan_and_infinity_anywhere_are_422_in_strict_json(client, body):
     response = client.post("/api/runs", content=body, headers={"Content-Type": "application/json"})
     assert response.status_code == 422
@@ -162,8 +174,11 @@ def test_nan_and_infinity_anywhere_are_422_in_strict_json(client, body):
 
 def test_nan_in_clone_overrides_is_422(client, executor):
     run_id = _submit(client)
-    response = client.post(f"/api/runs/{run_id}/clone", content='{"overrides": {"trials": NaN}}',
-                           headers={"Content-Type": "application/json"})  # fmt: skip
+    response = client.post(
+        f"/api/runs/{run_id}/clone",
+        content='{"overrides": {"trials": NaN}}',
+        headers={"Content-Type": "application/json"},
+    )
     assert response.status_code == 422
 
 

@@ -3,7 +3,8 @@ answer matches the schema the service publishes.
 
 The service is a real `ilcrc serve` with its own SQLite file and one finished run (id 1), so that generated
 ids sometimes name a run that exists. Bounded: 25 examples per operation, a 15 s deadline per example (the
-2 cores are shared; an answer normally takes milliseconds), no example database; about a minute in all, valid and invalid requests.
+2 cores are shared; an answer normally takes milliseconds), no example database; about a minute in all,
+valid and invalid requests.
 """
 
 from __future__ import annotations
@@ -77,10 +78,15 @@ def test_no_input_is_a_server_error_and_every_answer_fits_the_schema(
     operation = api_schema[path][method]
 
     @given(case=operation.as_strategy(generation_mode=mode))
-    @settings(max_examples=25, deadline=15_000, database=None,
-              suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])  # fmt: skip
+    @settings(
+        max_examples=25,
+        deadline=15_000,
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+    )
     def fuzz(case: schemathesis.Case) -> None:
-        case.call_and_validate(headers=HEADERS, timeout=REQUEST_TIMEOUT_S,
-                               checks=[not_a_server_error, response_schema_conformance])  # fmt: skip
+        case.call_and_validate(
+            headers=HEADERS, timeout=REQUEST_TIMEOUT_S, checks=[not_a_server_error, response_schema_conformance]
+        )
 
     fuzz()

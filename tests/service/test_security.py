@@ -33,15 +33,24 @@ from tests.support.live_server import LiveService, free_port, live_service
 TOKEN = "correct-horse-battery-staple"
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 2, "axes": {"z": {}}}
 # A design of seconds (a 407-state Riccati equation): still running while the forged cancel arrives.
-SLOW_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 400, "trials": 1000,
-             "axes": {"x": {}}}  # fmt: skip
+SLOW_SPEC = {
+    "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+    "samples": 400,
+    "trials": 1000,
+    "axes": {"x": {}},
+}
 FORM = {"Content-Type": "text/plain"}  # what <form enctype="text/plain"> posts, no preflight
 EVIL = "http://evil.example"
 
 
 def _settings(tmp: Path, **values: object) -> Settings:
-    defaults: dict[str, object] = {"workers": 1, "viewer_port": None, "allowed_hosts": (), "allowed_origins": (),
-                                   "api_token": None}  # fmt: skip
+    defaults: dict[str, object] = {
+        "workers": 1,
+        "viewer_port": None,
+        "allowed_hosts": (),
+        "allowed_origins": (),
+        "api_token": None,
+    }
     return Settings.for_sqlite_file(tmp / "ilcrc.db", **(defaults | values))
 
 
@@ -69,13 +78,23 @@ def test_hosts_and_origins_compare_without_case_and_with_default_ports() -> None
     assert split_host("LocalHost") == ("localhost", None)
     assert split_host("evil.example:80x") == ("", None)
     assert [host_name(h) for h in ("::1", "[::1]:8000", "Lab.Example:8000", "lab.example.")] == [
-        "[::1]", "[::1]", "lab.example", "lab.example"]  # fmt: skip
+        "[::1]",
+        "[::1]",
+        "lab.example",
+        "lab.example",
+    ]
     assert Origin.parse("http://LAB.example") == Origin("http", "lab.example", 80)
     assert Origin.parse("null") is None and Origin.parse("file:///x") is None
     assert Origin.parse("https://lab.example").matches_host("lab.example")
     assert not Origin.parse("http://127.0.0.1:8000").matches_host("127.0.0.1:8001")
     assert [is_loopback(h) for h in ("127.0.0.1", "127.1.2.3", "::1", "localhost", "0.0.0.0", "lab.example")] == [
-        True, True, True, True, False, False]  # fmt: skip
+        True,
+        True,
+        True,
+        True,
+        False,
+        False,
+    ]
 
 
 def test_the_settings_read_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -146,10 +165,20 @@ def test_same_origin_requests_reach_the_routes(local: TestClient) -> None:
     run_id = created.json()["id"]
     # no Origin (not a browser) with the header; an allowed origin; the Host's own origin on localhost
     assert local.delete("/api/runs/99999", headers=CLIENT_HEADERS).status_code == 404
-    assert local.patch(f"/api/runs/{run_id}", json={"name": "lab"},
-                       headers={"Origin": "https://lab.example:8443"}).status_code == 200  # fmt: skip
-    assert local.patch(f"/api/runs/{run_id}", json={"name": "local"},
-                       headers={"Origin": "http://localhost:8000", "Host": "localhost:8000"}).status_code == 200
+    assert (
+        local.patch(
+            f"/api/runs/{run_id}", json={"name": "lab"}, headers={"Origin": "https://lab.example:8443"}
+        ).status_code
+        == 200
+    )
+    assert (
+        local.patch(
+            f"/api/runs/{run_id}",
+            json={"name": "local"},
+            headers={"Origin": "http://localhost:8000", "Host": "localhost:8000"},
+        ).status_code
+        == 200
+    )
     other_port = local.patch(f"/api/runs/{run_id}", json={"name": "x"}, headers={"Origin": "http://127.0.0.1:9"})
     assert other_port.status_code == 403
 
@@ -194,8 +223,9 @@ def test_a_forged_form_cancel_leaves_the_run_running(service: LiveService) -> No
     run_id = httpx.post(f"{service.url}/api/runs", json={"spec": SLOW_SPEC}, timeout=30).json()["id"]
     try:
         wait_status(service.url, run_id, {"running"})
-        forged = httpx.post(f"{service.url}/api/runs/{run_id}/cancel", content=b"", timeout=30,
-                            headers={"Origin": EVIL, **FORM})  # fmt: skip
+        forged = httpx.post(
+            f"{service.url}/api/runs/{run_id}/cancel", content=b"", timeout=30, headers={"Origin": EVIL, **FORM}
+        )
         assert forged.status_code == 403, forged.text
         assert httpx.get(f"{service.url}/api/runs/{run_id}").json()["status"] == "running"
     finally:
@@ -206,8 +236,11 @@ def test_a_forged_form_cancel_leaves_the_run_running(service: LiveService) -> No
 def test_a_rebound_host_cannot_delete(service: LiveService) -> None:
     run_id = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC}, timeout=30).json()["id"]
     wait_status(service.url, run_id, {"done"})
-    rebound = httpx.delete(f"{service.url}/api/runs/{run_id}", timeout=30,
-                           headers={"Host": f"evil.example:{service.port}", **CLIENT_HEADERS})  # fmt: skip
+    rebound = httpx.delete(
+        f"{service.url}/api/runs/{run_id}",
+        timeout=30,
+        headers={"Host": f"evil.example:{service.port}", **CLIENT_HEADERS},
+    )
     assert rebound.status_code == 400 and "evil.example" in rebound.json()["detail"]
     assert httpx.get(f"{service.url}/api/runs/{run_id}").status_code == 200
     same_origin = {"Origin": service.url, "Content-Type": "application/json"}
@@ -216,16 +249,32 @@ def test_a_rebound_host_cannot_delete(service: LiveService) -> None:
 
 def test_same_origin_json_is_accepted_live(service: LiveService) -> None:
     host = f"localhost:{service.port}"
-    created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC, "name": "same-origin"},
-                         headers={"Origin": f"http://{host}", "Host": host}, timeout=30)  # fmt: skip
+    created = httpx.post(
+        f"{service.url}/api/runs",
+        json={"spec": QUICK_SPEC, "name": "same-origin"},
+        headers={"Origin": f"http://{host}", "Host": host},
+        timeout=30,
+    )
     assert created.status_code == 202, created.text
     assert httpx.get(f"{service.url}/api/health").json()["auth"] == {"token_required": False}
 
 
 def test_serving_on_every_address_without_a_token_refuses_to_start(tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k != "ILCRC_API_TOKEN"}
-    cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "0.0.0.0", "--port", str(free_port()),
-           "--viewer-port", str(free_port()), "--db", str(tmp_path / "ilcrc.db")]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "ilcrc.cli",
+        "serve",
+        "--host",
+        "0.0.0.0",
+        "--port",
+        str(free_port()),
+        "--viewer-port",
+        str(free_port()),
+        "--db",
+        str(tmp_path / "ilcrc.db"),
+    ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env, check=False)
     assert done.returncode != 0
     lines = done.stderr.strip().splitlines()
@@ -257,8 +306,9 @@ def test_with_a_token_mutations_need_it_and_clients_send_it(tmp_path: Path) -> N
         base = {k: v for k, v in os.environ.items() if k != "ILCRC_API_TOKEN"}
         without = subprocess.run(cli, capture_output=True, text=True, timeout=60, env=base, check=False)
         assert without.returncode == 1 and "HTTP 401" in without.stderr
-        with_token = subprocess.run(cli, capture_output=True, text=True, timeout=60, check=False,
-                                    env=base | {"ILCRC_API_TOKEN": TOKEN})  # fmt: skip
+        with_token = subprocess.run(
+            cli, capture_output=True, text=True, timeout=60, check=False, env=base | {"ILCRC_API_TOKEN": TOKEN}
+        )
         assert with_token.returncode == 0 and "submitted run" in with_token.stdout, with_token.stderr
 
 
@@ -267,8 +317,12 @@ def test_with_a_token_mutations_need_it_and_clients_send_it(tmp_path: Path) -> N
 
 def _open_view(port: int, origin: str | None) -> bytes | str:
     """The first message the view sends a client with this Origin (raises InvalidStatus if refused)."""
-    with connect(f"ws://127.0.0.1:{port}/", origin=origin, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[arg-type,list-item]
-                 open_timeout=10) as ws:  # fmt: skip
+    with connect(
+        f"ws://127.0.0.1:{port}/",
+        origin=origin,
+        subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[arg-type,list-item]
+        open_timeout=10,
+    ) as ws:
         return ws.recv(timeout=10)
 
 

@@ -21,28 +21,65 @@ def _spec(**fields):
     [
         ({"spec": _spec(colour="red")}, ["body", "spec", "colour"], "Extra inputs are not permitted"),
         ({"spec": _spec(trials="many")}, ["body", "spec", "trials"], "valid integer"),
-        ({"spec": {"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}},
-         ["body", "spec", "scheme"], "error_path must be 'current'"),
-        ({"spec": _spec(weights={"q1": -1.0, "q2": 1.0, "r": 1.0})}, ["body", "spec", "weights", "q1"],
-         "greater than 0"),
+        (
+            {"spec": {"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}},
+            ["body", "spec", "scheme"],
+            "error_path must be 'current'",
+        ),
+        (
+            {"spec": _spec(weights={"q1": -1.0, "q2": 1.0, "r": 1.0})},
+            ["body", "spec", "weights", "q1"],
+            "greater than 0",
+        ),
         ({"spec": _spec(trials=LIMITS["trials"] + 1)}, ["body", "spec", "trials"], f"{LIMITS['trials']}"),
         ({"spec": _spec(), "owner": "me"}, ["body", "owner"], "Extra inputs are not permitted"),
         ({"name": "no spec"}, ["body", "spec"], "Field required"),
-        ({"spec": _spec(samples=200, reference=[0.0] * 150)}, ["body", "spec", "reference"],
-         "150 samples long but samples = 200"),
-        ({"spec": _spec(axes={"y": {"disturbance": {"samples": [0.1] * 7}}})},
-         ["body", "spec", "axes", "y", "disturbance", "samples"], "expected N = 200"),
-        ({"spec": _spec(samples=2000, weights={"q1": [1.0, 2.0], "q2": 1.0, "r": 1.0})},
-         ["body", "spec", "weights", "q1"], "has 2 entries; this design needs 1 or 2000"),
-        ({"spec": _spec(axes={"z": {"observer": {"ro": [1.0, 1.0]}}})},
-         ["body", "spec", "axes", "z", "observer", "ro"], "needs 1 or 1"),
-        ({"spec": _spec(plant={"dt": 0.01, "a": [[0.5]], "b": [[1.0, 0.5]], "c": [[1.0]], "d": [[0.0, 0.0]]},
-                        reference=[0.0] * 20)}, ["body", "spec", "plant"], "ILC needs p = m"),
+        (
+            {"spec": _spec(samples=200, reference=[0.0] * 150)},
+            ["body", "spec", "reference"],
+            "150 samples long but samples = 200",
+        ),
+        (
+            {"spec": _spec(axes={"y": {"disturbance": {"samples": [0.1] * 7}}})},
+            ["body", "spec", "axes", "y", "disturbance", "samples"],
+            "expected N = 200",
+        ),
+        (
+            {"spec": _spec(samples=2000, weights={"q1": [1.0, 2.0], "q2": 1.0, "r": 1.0})},
+            ["body", "spec", "weights", "q1"],
+            "has 2 entries; this design needs 1 or 2000",
+        ),
+        (
+            {"spec": _spec(axes={"z": {"observer": {"ro": [1.0, 1.0]}}})},
+            ["body", "spec", "axes", "z", "observer", "ro"],
+            "needs 1 or 1",
+        ),
+        (
+            {
+                "spec": _spec(
+                    plant={"dt": 0.01, "a": [[0.5]], "b": [[1.0, 0.5]], "c": [[1.0]], "d": [[0.0, 0.0]]},
+                    reference=[0.0] * 20,
+                )
+            },
+            ["body", "spec", "plant"],
+            "ILC needs p = m",
+        ),
     ],
-    ids=["unknown-field", "wrong-type", "rc-1-previous", "negative-weight", "trials-beyond-limit",
-         "unknown-body-field", "missing-spec", "reference-not-N-long", "disturbance-not-N-long",
-         "weight-list-length", "axis-observer-list-length", "ilc-with-p-above-m"],
-)  # fmt: skip
+    ids=[
+        "unknown-field",
+        "wrong-type",
+        "rc-1-previous",
+        "negative-weight",
+        "trials-beyond-limit",
+        "unknown-body-field",
+        "missing-spec",
+        "reference-not-N-long",
+        "disturbance-not-N-long",
+        "weight-list-length",
+        "axis-observer-list-length",
+        "ilc-with-p-above-m",
+    ],
+)
 def test_bad_submission_is_422_naming_the_field(api, body, loc, says):
     response = api.post("/runs", json=body)
     assert response.status_code == 422, response.text
@@ -58,16 +95,19 @@ def test_nothing_is_stored_for_a_rejected_spec(api):
     assert api.get("/runs").json()["count"] == before
 
 
-@pytest.mark.parametrize("path", ["/runs/9999", "/runs/9999/metrics", "/runs/9999/trials/1", "/runs/9999/events",
-                                  "/runs/9999/export"])  # fmt: skip
+@pytest.mark.parametrize(
+    "path", ["/runs/9999", "/runs/9999/metrics", "/runs/9999/trials/1", "/runs/9999/events", "/runs/9999/export"]
+)
 def test_unknown_run_is_404(api, path):
     response = api.get(path)
     assert response.status_code == 404
     assert response.json() == {"detail": "run 9999 not found"}
 
 
-@pytest.mark.parametrize(("method", "path"), [("POST", "/runs/9999/cancel"), ("DELETE", "/runs/9999"),
-                                              ("PATCH", "/runs/9999"), ("POST", "/runs/9999/clone")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("method", "path"),
+    [("POST", "/runs/9999/cancel"), ("DELETE", "/runs/9999"), ("PATCH", "/runs/9999"), ("POST", "/runs/9999/clone")],
+)
 def test_unknown_run_is_404_for_changes_too(api, method, path):
     response = api.request(method, path, json={} if method != "DELETE" else None)
     assert response.status_code == 404 and response.json()["detail"] == "run 9999 not found"
@@ -86,9 +126,14 @@ def test_cancel_of_a_finished_run_is_409_and_its_events_end_at_once(api, service
 
 @pytest.mark.parametrize(
     ("params", "field"),
-    [({"sort": "colour"}, "sort"), ({"status": "sleeping"}, "status"), ({"limit": 0}, "limit"),
-     ({"models": 3}, "models"), ({"mode": "pid"}, "mode")],
-)  # fmt: skip
+    [
+        ({"sort": "colour"}, "sort"),
+        ({"status": "sleeping"}, "status"),
+        ({"limit": 0}, "limit"),
+        ({"models": 3}, "models"),
+        ({"mode": "pid"}, "mode"),
+    ],
+)
 def test_bad_list_query_is_422(api, params, field):
     response = api.get("/runs", params=params)
     assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query", field]

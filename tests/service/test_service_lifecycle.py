@@ -13,8 +13,12 @@ from tests.support.live_server import live_service, start_service
 INTERRUPTED = "interrupted: the service stopped during this run"
 
 # 1000 trials of a 400-sample RC run: still running when it is cancelled or killed.
-SLOW_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 400, "trials": 1000,
-             "axes": {"x": {}}}  # fmt: skip
+SLOW_SPEC = {
+    "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+    "samples": 400,
+    "trials": 1000,
+    "axes": {"x": {}},
+}
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}}
 # Many cheap trials (noise makes each one new): the cancel arrives while trials are being simulated.
 MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
@@ -47,7 +51,9 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
             for line in lines:
                 if line.startswith("event: progress"):
                     break
-            assert httpx.post(f"{svc.url}/api/runs/{many}/cancel", headers=CLIENT_HEADERS, timeout=30).status_code == 200
+            assert (
+                httpx.post(f"{svc.url}/api/runs/{many}/cancel", headers=CLIENT_HEADERS, timeout=30).status_code == 200
+            )
             rest = [line for line in lines if line.startswith("event:")]
         assert rest[-1] == "event: cancelled"
         run = httpx.get(f"{svc.url}/api/runs/{many}").json()

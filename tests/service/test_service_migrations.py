@@ -68,20 +68,25 @@ def test_the_autoincrement_upgrade_keeps_every_row_and_never_reuses_an_id(tmp_pa
             old.execute(
                 "INSERT INTO runs (id, name, notes, status, created_at, mode, models, error_path, spec, trials,"
                 " trials_done, engine_version) VALUES (?, ?, '', 'done', '2026-12-01', 'ilc', 2, 'current', '{}',"
-                " 1, 1, '0.1.0')", (run_id, f"run {run_id}"),
-            )  # fmt: skip
+                " 1, 1, '0.1.0')",
+                (run_id, f"run {run_id}"),
+            )
             old.execute("INSERT INTO run_tags VALUES (?, 'paper', 0)", (run_id,))
             old.execute("INSERT INTO trials VALUES (?, 1, 1e-3, 1e-2, 1e-1)", (run_id,))
     upgrade_to_head(engine, Settings().migrations_dir)
     engine.dispose()
     with sqlite3.connect(db) as new:
-        counts = [new.execute(f"SELECT count(*) FROM {table}").fetchone()[0] for table in ("runs", "run_tags", "trials")]
+        counts = [
+            new.execute(f"SELECT count(*) FROM {table}").fetchone()[0] for table in ("runs", "run_tags", "trials")
+        ]
         assert counts == [3, 3, 3]
         new.execute("PRAGMA foreign_keys=ON")
         new.execute("DELETE FROM runs WHERE id = 3")
-        new.execute("INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials,"
-                    " trials_done, engine_version) VALUES ('next', '', 'queued', '2026-12-02', 'ilc', 2, 'current',"
-                    " '{}', 1, 0, '0.1.0')")  # fmt: skip
+        new.execute(
+            "INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials,"
+            " trials_done, engine_version) VALUES ('next', '', 'queued', '2026-12-02', 'ilc', 2, 'current',"
+            " '{}', 1, 0, '0.1.0')"
+        )
         assert [row[0] for row in new.execute("SELECT id FROM runs ORDER BY id")] == [1, 2, 4]
         assert new.execute("SELECT count(*) FROM trials").fetchone()[0] == 2  # run 3's trial went with it
 

@@ -37,8 +37,13 @@ SCHEME = DEFAULT_SPEC["scheme"]
 FINISHED = {"done", "failed", "cancelled"}
 # 1000 trials of N = 1000 on one axis with noise (so each trial is new): about 2 s per run (measured on
 # 2 cores), so it is still running when the test acts on it and finishes while the database is locked.
-SLOW_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 1000, "samples": 1000, "axes": {"x": {}},
-                             "noise": {"std": 1e-4, "seed": 1}}  # fmt: skip
+SLOW_SPEC: dict[str, Any] = {
+    **DEFAULT_SPEC,
+    "trials": 1000,
+    "samples": 1000,
+    "axes": {"x": {}},
+    "noise": {"std": 1e-4, "seed": 1},
+}
 QUICK_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 5, "axes": {"x": {}}}
 
 
@@ -105,10 +110,16 @@ def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
         answers = _reads_during(svc.url, run_ids, lock)
         lock.join()
 
-        problems = [f"{path} answered {status} while the file was locked: {body[:200]}"
-                    for path, status, body in answers if status not in (200, 503)]  # fmt: skip
-        problems += [f"{path}: a 503 that does not name the database: {body[:200]}"
-                     for path, status, body in answers if status == 503 and not _names_database(body)]  # fmt: skip
+        problems = [
+            f"{path} answered {status} while the file was locked: {body[:200]}"
+            for path, status, body in answers
+            if status not in (200, 503)
+        ]
+        problems += [
+            f"{path}: a 503 that does not name the database: {body[:200]}"
+            for path, status, body in answers
+            if status == 503 and not _names_database(body)
+        ]
 
         runs = _settled(svc.url, run_ids, timeout=60)
         for run_id, run in runs.items():
@@ -215,9 +226,18 @@ def stored_run(service: LiveService) -> dict[str, Any]:
 @pytest.mark.parametrize("run_id", [2**63, 2**63 + 9, 10**30, -(2**63) - 1], ids=["2^63", "2^63+9", "10^30", "-2^63-1"])
 @pytest.mark.parametrize(
     ("method", "suffix"),
-    [("GET", ""), ("DELETE", ""), ("PATCH", ""), ("GET", "/metrics"), ("GET", "/trials/1"), ("GET", "/events"),
-     ("GET", "/export"), ("POST", "/cancel"), ("POST", "/clone")],
-)  # fmt: skip
+    [
+        ("GET", ""),
+        ("DELETE", ""),
+        ("PATCH", ""),
+        ("GET", "/metrics"),
+        ("GET", "/trials/1"),
+        ("GET", "/events"),
+        ("GET", "/export"),
+        ("POST", "/cancel"),
+        ("POST", "/clone"),
+    ],
+)
 def test_an_id_beyond_64_bits_is_404_or_422(api, method, suffix, run_id):
     response = api.request(method, f"/runs/{run_id}{suffix}", json={} if method in ("PATCH", "POST") else None)
     assert response.status_code in (404, 422), response.text
@@ -265,14 +285,32 @@ NON_FINITE = ["NaN", "Infinity", "-Infinity"]
         ("POST", "/runs/{id}/clone", '{"name": %(c)s}'),
         ("POST", "/designs", '{"spec": {"scheme": %(scheme)s, "reference": [0.0, %(c)s]}}'),
     ],
-    ids=["name", "notes", "tags", "spec-trials", "spec-weight", "spec-unknown-field", "unknown-body-field",
-         "patch-name", "patch-notes", "patch-tags", "clone-trials", "clone-weight", "clone-overrides",
-         "clone-name", "design-reference"],
-)  # fmt: skip
+    ids=[
+        "name",
+        "notes",
+        "tags",
+        "spec-trials",
+        "spec-weight",
+        "spec-unknown-field",
+        "unknown-body-field",
+        "patch-name",
+        "patch-notes",
+        "patch-tags",
+        "clone-trials",
+        "clone-weight",
+        "clone-overrides",
+        "clone-name",
+        "design-reference",
+    ],
+)
 def test_a_non_finite_number_is_422_in_strict_json(api, stored_run, method, path, body, constant):
     text = body % {"spec": SPEC_JSON, "scheme": json.dumps(SCHEME), "c": constant}
-    response = api.request(method, path.replace("{id}", str(stored_run["id"])), content=text.encode(),
-                           headers={"content-type": "application/json"})  # fmt: skip
+    response = api.request(
+        method,
+        path.replace("{id}", str(stored_run["id"])),
+        content=text.encode(),
+        headers={"content-type": "application/json"},
+    )
     assert response.status_code == 422, response.text
     detail = _strict_json(response.text)["detail"]
     assert detail, response.text
@@ -292,8 +330,10 @@ def _chunks(total: int, size: int = 64 * 1024) -> Iterator[bytes]:
 def _post_chunked(port: int, path: str, body: Iterator[bytes]) -> tuple[int, bytes]:
     """POST `body` with `Transfer-Encoding: chunked` (no Content-Length) over a plain socket; stop sending
     once the server answers (as a browser does), so that an early 413 is read, not lost to a reset."""
-    head = (f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
-            "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n").encode()  # fmt: skip
+    head = (
+        f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\n"
+        "Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n"
+    ).encode()
     with socket.create_connection(("127.0.0.1", port), timeout=30) as sock:
         sock.sendall(head)
         try:
@@ -358,12 +398,29 @@ def _in_a_read_only_dir(tmp_path: Path) -> Path:
     return folder / "ilcrc.db"
 
 
-@pytest.mark.parametrize("make_path", [_a_directory, _not_a_database, _under_a_file, _in_a_read_only_dir],
-                         ids=["a-directory", "not-a-database", "under-a-file", "read-only-dir"])  # fmt: skip
+@pytest.mark.parametrize(
+    "make_path",
+    [_a_directory, _not_a_database, _under_a_file, _in_a_read_only_dir],
+    ids=["a-directory", "not-a-database", "under-a-file", "read-only-dir"],
+)
 def test_a_service_that_cannot_start_says_why_in_one_line(tmp_path, make_path):
     db = make_path(tmp_path)
-    cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "127.0.0.1", "--port", str(free_port()),
-           "--viewer-port", "0", "--workers", "1", "--db", str(db)]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "ilcrc.cli",
+        "serve",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(free_port()),
+        "--viewer-port",
+        "0",
+        "--workers",
+        "1",
+        "--db",
+        str(db),
+    ]
     env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
     try:
         done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=60, env=env)
@@ -392,8 +449,9 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
     limits = httpx.get(f"{service.url}/api/schemes").json()["server_limits"]
     admitted = limits.get("design_concurrency", 1)
     with ThreadPoolExecutor(3) as pool:
-        designs = [pool.submit(httpx.post, f"{service.url}/api/designs", json=BIG_DESIGN, timeout=180)
-                   for _ in range(3)]  # fmt: skip
+        designs = [
+            pool.submit(httpx.post, f"{service.url}/api/designs", json=BIG_DESIGN, timeout=180) for _ in range(3)
+        ]
         health: list[float] = []
         with httpx.Client(timeout=30) as client:
             while not all(d.done() for d in designs) and len(health) < 3000:
@@ -414,8 +472,10 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
                 problems.append(f"a 429 without a detail: {answer.text[:200]}")
     if max(health) >= HEALTH_TOLERANCE_S:
         slow = sum(t >= HEALTH_TARGET_S for t in health)
-        problems.append(f"/api/health took up to {max(health):.3f} s ({slow} of {len(health)} answers over "
-                        f"{HEALTH_TARGET_S} s) while designs ran")  # fmt: skip
+        problems.append(
+            f"/api/health took up to {max(health):.3f} s ({slow} of {len(health)} answers over "
+            f"{HEALTH_TARGET_S} s) while designs ran"
+        )
     assert not problems, "\n".join(problems)
 
 
@@ -425,7 +485,10 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
 
 def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
     """Cancel (even rounds) or delete (odd rounds: DELETE cancels an active run first) each run at once."""
-    with live_service(tmp_path, workers=2) as svc, httpx.Client(base_url=f"{svc.url}/api", headers=CLIENT_HEADERS, timeout=30) as api:
+    with (
+        live_service(tmp_path, workers=2) as svc,
+        httpx.Client(base_url=f"{svc.url}/api", headers=CLIENT_HEADERS, timeout=30) as api,
+    ):
         cancelled = []
         for round_ in range(20):
             run_id = api.post("/runs", json={"spec": DEFAULT_SPEC}).json()["id"]

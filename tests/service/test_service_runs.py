@@ -30,14 +30,18 @@ def default_run(service: LiveService) -> tuple[dict, list]:
 
 # The engine run directly, configured as the service's workers are (one BLAS thread): a threaded BLAS
 # sums in another order and moves the last digit (measured: 0.001870526017420439 vs ...203284).
-_DIRECT = "import json, pickle, sys; from ilcrc.engine import run; pickle.dump(run(json.loads(sys.argv[1])), sys.stdout.buffer)"
+_DIRECT = (
+    "import json, pickle, sys; from ilcrc.engine import run; "
+    "pickle.dump(run(json.loads(sys.argv[1])), sys.stdout.buffer)"
+)
 
 
 def _run_directly(spec: dict) -> RunResult:
     env = os.environ | {name: "1" for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     env.pop("ILCRC_SOLUTIONS", None)  # a cold design
-    done = subprocess.run([sys.executable, "-c", _DIRECT, json.dumps(spec)], env=env, capture_output=True,
-                          check=True, timeout=300)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", _DIRECT, json.dumps(spec)], env=env, capture_output=True, check=True, timeout=300
+    )
     return pickle.loads(done.stdout)
 
 
@@ -108,7 +112,9 @@ def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(ap
 
 def test_live_progress_carries_each_trials_mse(default_run, direct):
     """The SSE progress of trial k carries the MSE of trial k, as the engine computed it."""
-    live = {data["trial"]: data["mse"] for kind, data in default_run[1] if kind == "progress" and data["mse"] is not None}
+    live = {
+        data["trial"]: data["mse"] for kind, data in default_run[1] if kind == "progress" and data["mse"] is not None
+    }
     assert live, "no progress event carried an MSE"
     for k, mse in live.items():
         assert mse == pytest.approx(direct.mse[k - 1], rel=1e-12)
@@ -144,8 +150,10 @@ def test_patch_list_filter_sort_clone_and_delete(api, default_run):
     patched = api.patch(f"/runs/{run_id}", json={"name": "baseline", "notes": "seed model"}).json()
     assert (patched["name"], patched["notes"], patched["tags"]) == ("baseline", "seed model", ["paper", "default"])
 
-    clone = api.post(f"/runs/{run_id}/clone", json={"overrides": {"trials": 5, "scheme": {"error_path": "previous"}},
-                                                    "tags": ["clone"]})  # fmt: skip
+    clone = api.post(
+        f"/runs/{run_id}/clone",
+        json={"overrides": {"trials": 5, "scheme": {"error_path": "previous"}}, "tags": ["clone"]},
+    )
     assert clone.status_code == 202, clone.text
     clone_run = wait_status(api.base_url.scheme + "://" + api.base_url.netloc.decode(), clone.json()["id"], {"done"})
     assert clone_run["scheme"] == {"mode": "ilc", "models": 2, "error_path": "previous"}
@@ -155,8 +163,10 @@ def test_patch_list_filter_sort_clone_and_delete(api, default_run):
     assert run_id in [r["id"] for r in page["data"]] and clone_run["id"] not in [r["id"] for r in page["data"]]
     previous = api.get("/runs", params={"error_path": "previous", "status": "done"}).json()["data"]
     assert [r["id"] for r in previous] == [clone_run["id"]]
-    by_mse = [r["final_mse"] for r in (x["summary"] for x in api.get("/runs", params={"sort": "final_mse",
-              "status": "done"}).json()["data"])]  # fmt: skip
+    by_mse = [
+        r["final_mse"]
+        for r in (x["summary"] for x in api.get("/runs", params={"sort": "final_mse", "status": "done"}).json()["data"])
+    ]
     assert by_mse == sorted(by_mse)
     everything = api.get("/runs", params={"sort": "created_at"}).json()
     assert [r["created_at"] for r in everything["data"]] == sorted(r["created_at"] for r in everything["data"])

@@ -29,8 +29,10 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("wheel")
     built = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", str(root / "dist"), str(REPO)],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert built.returncode == 0, built.stderr[-3000:]
     wheel = next((root / "dist").glob("ilcrc-*.whl"))
     env_dir = root / "venv"
@@ -49,10 +51,18 @@ def _clean_env() -> dict[str, str]:
 
 def test_the_wheel_carries_the_dashboard_and_the_migrations(installed):
     where = subprocess.run(
-        [installed, "-c", "import ilcrc, pathlib; p = pathlib.Path(ilcrc.__file__).parent; "
-         "print(p); print((p / 'web' / 'index.html').is_file(), (p / 'service' / 'migrations' / 'env.py').is_file())"],
-        capture_output=True, text=True, cwd="/", env=_clean_env(),
-    )  # fmt: skip
+        [
+            installed,
+            "-c",
+            "import ilcrc, pathlib; p = pathlib.Path(ilcrc.__file__).parent; "
+            "print(p); print((p / 'web' / 'index.html').is_file(), "
+            "(p / 'service' / 'migrations' / 'env.py').is_file())",
+        ],
+        capture_output=True,
+        text=True,
+        cwd="/",
+        env=_clean_env(),
+    )
     package, found = where.stdout.splitlines()
     assert not package.startswith(str(REPO)) and found == "True True"
     version = subprocess.run([installed, "-m", "ilcrc", "--version"], capture_output=True, text=True, env=_clean_env())
@@ -62,8 +72,20 @@ def test_the_wheel_carries_the_dashboard_and_the_migrations(installed):
 @pytest.mark.slow
 def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(installed, tmp_path):
     port = free_port()
-    cmd = [installed, "-m", "ilcrc", "serve", "--port", str(port), "--viewer-port", "0", "--workers", "1",
-           "--db", str(tmp_path / "lab.db")]  # fmt: skip
+    cmd = [
+        installed,
+        "-m",
+        "ilcrc",
+        "serve",
+        "--port",
+        str(port),
+        "--viewer-port",
+        "0",
+        "--workers",
+        "1",
+        "--db",
+        str(tmp_path / "lab.db"),
+    ]
     log = (tmp_path / "serve.log").open("wb")
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=log, stderr=subprocess.STDOUT, env=_clean_env())
     base = f"http://127.0.0.1:{port}"

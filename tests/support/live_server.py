@@ -35,8 +35,14 @@ import httpx
 __all__ = ["LiveService", "free_port", "live_service", "start_service"]
 
 _READY_TIMEOUT_S = 60.0
-_NOT_INHERITED = ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS", "ILCRC_API_TOKEN", "ILCRC_ALLOWED_HOSTS",
-                  "ILCRC_ALLOWED_ORIGINS", "ILCRC_URL")  # fmt: skip
+_NOT_INHERITED = (
+    "ILCRC_DATABASE_URL",
+    "ILCRC_SOLUTIONS",
+    "ILCRC_API_TOKEN",
+    "ILCRC_ALLOWED_HOSTS",
+    "ILCRC_ALLOWED_ORIGINS",
+    "ILCRC_URL",
+)
 
 
 def free_port() -> int:
@@ -94,11 +100,22 @@ def start_service(
     log_path = tmp_path / f"serve-{port}.log"
     environ = {k: v for k, v in os.environ.items() if k not in _NOT_INHERITED} | dict(env or {})
     cmd = [
-        sys.executable, "-m", "ilcrc.cli", "serve",
-        "--host", "127.0.0.1", "--port", str(port),
-        "--viewer-port", str(viewer_port), "--db", str(db_path),
-        "--workers", str(workers), *extra_args,
-    ]  # fmt: skip
+        sys.executable,
+        "-m",
+        "ilcrc.cli",
+        "serve",
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+        "--viewer-port",
+        str(viewer_port),
+        "--db",
+        str(db_path),
+        "--workers",
+        str(workers),
+        *extra_args,
+    ]
     with log_path.open("wb") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=environ)
     svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, db_path, log_path, proc)

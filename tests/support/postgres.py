@@ -26,7 +26,7 @@ from pathlib import Path
 
 from tests.support.live_server import free_port
 
-__all__ = ["PostgresServer", "postgres_server", "postgres_bin"]
+__all__ = ["PostgresServer", "postgres_bin", "postgres_server"]
 
 _USER = "ilcrc"
 
@@ -83,8 +83,11 @@ def postgres_server() -> Iterator[PostgresServer]:
     try:
         yield PostgresServer(port)
     finally:
-        subprocess.run([*as_user, str(bindir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"],
-                       capture_output=True, timeout=60)  # fmt: skip
+        subprocess.run(
+            [*as_user, str(bindir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"],
+            capture_output=True,
+            timeout=60,
+        )
         shutil.rmtree(folder, ignore_errors=True)
 
 

@@ -6,10 +6,9 @@ viser's wire format: 8 bytes raw size, 8 bytes compressed size, a zstd-compresse
 
 from __future__ import annotations
 
-from typing import Any
-
 import asyncio
 import threading
+from typing import Any
 
 import msgspec
 import viser
@@ -17,9 +16,16 @@ import websockets
 import zstandard
 
 HELLO = {
-    "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [1.0, -1.0, 1.0],
-    "fov": 1.3, "near": 0.01, "far": 100.0, "image_height": 600, "image_width": 800,
-    "look_at": [0.0, 0.0, 0.3], "up_direction": [0.0, 0.0, 1.0],
+    "type": "ViewerCameraMessage",
+    "wxyz": [1.0, 0.0, 0.0, 0.0],
+    "position": [1.0, -1.0, 1.0],
+    "fov": 1.3,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 600,
+    "image_width": 800,
+    "look_at": [0.0, 0.0, 0.3],
+    "up_direction": [0.0, 0.0, 1.0],
 }
 
 
@@ -47,7 +53,7 @@ class FakeClient:
             while not self._stop.is_set():
                 try:
                     frame = await asyncio.wait_for(ws.recv(), 0.05)
-                except asyncio.TimeoutError:
+                except TimeoutError:
                     continue
                 except websockets.ConnectionClosed:
                     return

@@ -16,8 +16,12 @@ SUBPROTOCOL = f"viser-v{viser.__version__}"
 def _status(port: int, origin: str | None) -> int:
     """101 if a websocket with this Origin opens, else the HTTP status of the refusal."""
     try:
-        with connect(f"ws://127.0.0.1:{port}/", origin=origin, subprotocols=[SUBPROTOCOL],  # type: ignore[arg-type,list-item]
-                     open_timeout=10) as ws:  # fmt: skip
+        with connect(
+            f"ws://127.0.0.1:{port}/",
+            origin=origin,
+            subprotocols=[SUBPROTOCOL],  # type: ignore[arg-type,list-item]
+            open_timeout=10,
+        ) as ws:
             ws.recv(timeout=10)
             return 101
     except InvalidStatus as refused:

@@ -14,18 +14,37 @@ from ilcrc.viewer.session import Session
 
 from .conftest import TRIALS
 
-STATIC_NODES = ["/ground", "/gantry/rails/left", "/gantry/rails/right", "/gantry/posts/p0", "/pick_station",
-                "/conveyor/bed", "/labels/x", "/labels/y", "/labels/z"]
-CLIENT_NODES = ["/gantry/bridge", "/gantry/bridge/carriage", "/gantry/bridge/carriage/gripper",
-                "/gantry/bridge/carriage/gripper/error", "/ghost/bridge/carriage/gripper", "/payload",
-                "/conveyor/belt", "/conveyor/belt/slat00", "/paths/reference", "/paths/actual"]
+STATIC_NODES = [
+    "/ground",
+    "/gantry/rails/left",
+    "/gantry/rails/right",
+    "/gantry/posts/p0",
+    "/pick_station",
+    "/conveyor/bed",
+    "/labels/x",
+    "/labels/y",
+    "/labels/z",
+]
+CLIENT_NODES = [
+    "/gantry/bridge",
+    "/gantry/bridge/carriage",
+    "/gantry/bridge/carriage/gripper",
+    "/gantry/bridge/carriage/gripper/error",
+    "/ghost/bridge/carriage/gripper",
+    "/payload",
+    "/conveyor/belt",
+    "/conveyor/belt/slat00",
+    "/paths/reference",
+    "/paths/actual",
+]
 
 
 def tool_point(session: Session) -> np.ndarray:
     """Where the scene's bridge, carriage and gripper poses put the tool point."""
     gantry = session.parts.gantry
-    return np.array([gantry.bridge.position[0], gantry.carriage.position[1],
-                     gantry.bridge.position[2] + gantry.gripper.position[2]])
+    return np.array(
+        [gantry.bridge.position[0], gantry.carriage.position[1], gantry.bridge.position[2] + gantry.gripper.position[2]]
+    )
 
 
 def axes_y(result: RunResult, k: int) -> np.ndarray:

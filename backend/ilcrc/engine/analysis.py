@@ -75,10 +75,14 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     }
     if des.scheme.mode == "ilc":
         carried = int(np.count_nonzero(~loop.reset))
-        out["lifted"] = trial_to_trial(loop, des.n_samples) if carried <= LIFTED_STATES else {
-            "carried_states": carried,
-            "skipped": f"{carried} carried states, more than the {LIFTED_STATES} analysed (O(n^3) work: minutes)",
-        }
+        out["lifted"] = (
+            trial_to_trial(loop, des.n_samples)
+            if carried <= LIFTED_STATES
+            else {
+                "carried_states": carried,
+                "skipped": f"{carried} carried states, more than the {LIFTED_STATES} analysed (O(n^3) work: minutes)",
+            }
+        )
     return out
 
 
@@ -94,13 +98,15 @@ def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str,
     modes = []
     for z in upper[order]:
         radius = float(abs(z))
-        modes.append({
-            "re": float(z.real),
-            "im": float(z.imag),
-            "abs": radius,
-            "frequency_hz": float(abs(np.angle(z)) / (2 * np.pi * dt)),
-            "decay_samples": float(-1.0 / np.log(radius)) if 0 < radius < 1 else float("inf"),
-        })
+        modes.append(
+            {
+                "re": float(z.real),
+                "im": float(z.imag),
+                "abs": radius,
+                "frequency_hz": float(abs(np.angle(z)) / (2 * np.pi * dt)),
+                "decay_samples": float(-1.0 / np.log(radius)) if 0 < radius < 1 else float("inf"),
+            }
+        )
     return modes
 
 

@@ -55,7 +55,10 @@ def catalog() -> dict[str, Any]:
             name: {"description": text, "min_exclusive": 0.0, "scale": "log"} for name, text in _PARAMETERS.items()
         },
         "limits": dict(LIMITS),
-        "defaults": {"trials": 200, "axes": ["x", "y", "z"], "noise": {"std": 0.0, "seed": 0},
-                     "true_plant": {"gain": 1.0, "pole_scale": 0.0}},
+        "defaults": {
+            "trials": 200,
+            "axes": ["x", "y", "z"],
+            "noise": {"std": 0.0, "seed": 0},
+            "true_plant": {"gain": 1.0, "pole_scale": 0.0},
+        },
     }
-

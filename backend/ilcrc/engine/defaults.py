@@ -31,8 +31,20 @@ class Variant:
     observer: ObserverWeights
 
 
-def _variant(mode: str, models: int, error_path: ErrorPath, section: str, figure: int, title: str,
-             q1: float, q2: float, r: float, qo1: float = 1.0, qo2: float = 1.0, ro: float = 1.0) -> Variant:
+def _variant(
+    mode: str,
+    models: int,
+    error_path: ErrorPath,
+    section: str,
+    figure: int,
+    title: str,
+    q1: float,
+    q2: float,
+    r: float,
+    qo1: float = 1.0,
+    qo2: float = 1.0,
+    ro: float = 1.0,
+) -> Variant:
     return Variant(
         Scheme(mode=mode, models=models, error_path=error_path),
         section,

@@ -153,7 +153,13 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
 
 
 def _impulse_responses(
-    read: np.ndarray, write: np.ndarray, to_s: np.ndarray, to_y: np.ndarray, n: int, n_lines: int, h: int,
+    read: np.ndarray,
+    write: np.ndarray,
+    to_s: np.ndarray,
+    to_y: np.ndarray,
+    n: int,
+    n_lines: int,
+    h: int,
     small_carried: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Step the loop from R = 0 for N samples with one column per unit input: psi (h) and x at instant 0,

@@ -19,8 +19,9 @@ from .structures import Lqr, Weighting, structure_of
 __all__ = ["check_inputs", "design", "weight_sizes"]
 
 
-def design(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights, *,
-           solver: Solver = dlqr) -> Design:
+def design(
+    scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights, *, solver: Solver = dlqr
+) -> Design:
     """Design `scheme` for `plant` with N = n_samples, every Riccati equation solved by `solver` (the
     benchmark passes `riccati.scipy_dlqr`); raises DesignError when it cannot be done."""
     check_inputs(scheme, plant, n_samples, weights, observer)
@@ -80,8 +81,9 @@ def _lqr(solver: Solver) -> Lqr:
             return solver(a, b, q, r)
         except RiccatiError as exc:
             raise DesignError(
-                "scheme", f"{what} cannot be designed ({exc}); is the pair stabilisable/detectable? "
-                "A plant zero or pole on z^N = 1 blocks the internal model."
+                "scheme",
+                f"{what} cannot be designed ({exc}); is the pair stabilisable/detectable? "
+                "A plant zero or pole on z^N = 1 blocks the internal model.",
             ) from None
 
     return lqr

@@ -57,18 +57,14 @@ class Plant:
     def from_tf(cls, num: list[float], den: list[float], dt: float) -> Plant:
         """SISO P(z) = num(z)/den(z), realised by `scipy.signal.tf2ss` (controller canonical form)."""
         if len(num) > len(den):
-            raise ValueError(
-                f"transfer function is improper: num has degree {len(num) - 1}, den {len(den) - 1}"
-            )
+            raise ValueError(f"transfer function is improper: num has degree {len(num) - 1}, den {len(den) - 1}")
         if den[0] == 0:
             raise ValueError("leading coefficient of den must be non-zero")
         a, b, c, d = signal.tf2ss(num, den)
         return cls.of_matrices(a, b, c, d, dt)
 
     @classmethod
-    def from_zpk_continuous(
-        cls, zeros: list[complex], poles: list[complex], gain: float, dt: float
-    ) -> Plant:
+    def from_zpk_continuous(cls, zeros: list[complex], poles: list[complex], gain: float, dt: float) -> Plant:
         """Continuous P(s) = k prod(s - z)/prod(s - p), discretised by zero-order hold."""
         if len(zeros) > len(poles):
             raise ValueError(f"continuous plant is improper: {len(zeros)} zeros, {len(poles)} poles")
@@ -92,9 +88,7 @@ def gantry_axis() -> Plant:
     """The seed's model of one gantry axis at 100 Hz (Section 5), realised by tf2ss."""
     k = 0.00029625
     num = k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731])
-    den = np.polymul(
-        np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075])
-    )
+    den = np.polymul(np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075]))
     return Plant.from_tf(list(num), list(den), GANTRY_DT)
 
 

@@ -77,8 +77,10 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
     plant = _plant(axis.plant, where + "plant")
     reference = _reference(axis.reference, name, plant, spec.samples, where + "reference")
     n_samples = reference.shape[0]
-    true_plant = plant if axis.true_plant is None else plant.perturbed(
-        gain=axis.true_plant.gain, pole_scale=axis.true_plant.pole_scale
+    true_plant = (
+        plant
+        if axis.true_plant is None
+        else plant.perturbed(gain=axis.true_plant.gain, pole_scale=axis.true_plant.pole_scale)
     )
     noise = axis.noise
     return AxisProblem(

@@ -39,11 +39,14 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
         report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]  # the three axes share one design
         for name, extra in CONDITIONS.items():
             result = run({**spec, **extra})
-            runs[name][variant.scheme.key] = _row(variant, result.mse, result.effort, result.peak, report,
-                                                  result.timings)
-            log(f"fig {variant.figure} {variant.scheme.key} ({name}): MSE {result.mse[0]:.2e} -> "
+            runs[name][variant.scheme.key] = _row(
+                variant, result.mse, result.effort, result.peak, report, result.timings
+            )
+            log(
+                f"fig {variant.figure} {variant.scheme.key} ({name}): MSE {result.mse[0]:.2e} -> "
                 f"{result.mse[-1]:.2e}, design {result.timings['design_s']:.2f} s, "
-                f"simulation {result.timings['simulate_s']:.2f} s")
+                f"simulation {result.timings['simulate_s']:.2f} s"
+            )
     summary = {
         "trials": trials,
         "conditions": CONDITIONS,
@@ -57,8 +60,14 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
     return summary
 
 
-def _row(variant: Variant, mse: np.ndarray, effort: np.ndarray, peak: np.ndarray,
-         report: dict[str, Any], timings: dict[str, float]) -> dict[str, Any]:
+def _row(
+    variant: Variant,
+    mse: np.ndarray,
+    effort: np.ndarray,
+    peak: np.ndarray,
+    report: dict[str, Any],
+    timings: dict[str, float],
+) -> dict[str, Any]:
     below = np.flatnonzero(mse <= CONVERGED * mse[0])
     slowest = report["slowest_modes"][0]
     return {
@@ -88,8 +97,12 @@ def _largest_rise(mse: np.ndarray) -> float:
     return float(max(1.0, np.max(mse[1:] / running_min[:-1]))) if mse.size > 1 else 1.0
 
 
-def _pairs(rows: dict[str, dict[str, Any]], pairs: list[tuple[str, str]], metric: Callable[[dict], float],
-           better: Callable[[float, float], bool]) -> tuple[list[dict[str, Any]], bool]:
+def _pairs(
+    rows: dict[str, dict[str, Any]],
+    pairs: list[tuple[str, str]],
+    metric: Callable[[dict], float],
+    better: Callable[[float, float], bool],
+) -> tuple[list[dict[str, Any]], bool]:
     evidence: list[dict[str, Any]] = []
     for a, b in pairs:
         va, vb = metric(rows[a]), metric(rows[b])
@@ -105,26 +118,42 @@ def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     the largest rise of the MSE curve (previous larger); (iii) final MSE, two models below one;
     (iv) mean effort, two models above one.
     """
+
     def speed(r: dict) -> float:
         return r["trials_to_converge"] or float("inf")
 
     lower = lambda a, b: a < b  # noqa: E731 - tiny comparison predicates read best inline
     higher = lambda a, b: a > b  # noqa: E731
-    same_path = [("ilc-2-current", "rc-2-current"), ("ilc-2-previous", "rc-2-previous"),
-                 ("ilc-1-current", "rc-1-current")]
-    paths = [("ilc-2-previous", "ilc-2-current"), ("rc-2-previous", "rc-2-current"),
-             ("ilc-1-previous", "ilc-1-current")]
-    models = [("ilc-2-current", "ilc-1-current"), ("ilc-2-previous", "ilc-1-previous"),
-              ("rc-2-current", "rc-1-current")]
+    same_path = [
+        ("ilc-2-current", "rc-2-current"),
+        ("ilc-2-previous", "rc-2-previous"),
+        ("ilc-1-current", "rc-1-current"),
+    ]
+    paths = [
+        ("ilc-2-previous", "ilc-2-current"),
+        ("rc-2-previous", "rc-2-current"),
+        ("ilc-1-previous", "ilc-1-current"),
+    ]
+    models = [
+        ("ilc-2-current", "ilc-1-current"),
+        ("ilc-2-previous", "ilc-1-previous"),
+        ("rc-2-current", "rc-1-current"),
+    ]
     out: list[dict[str, Any]] = []
     ev, holds = _pairs(rows, same_path, lambda r: r["final_mse"], lower)
     out.append({"id": "i", "metric": "final MSE (a: ILC, b: RC)", "evidence": ev, "holds": holds})
     ev_fast, fast = _pairs(rows, paths, speed, lower)
     ev_tr, larger = _pairs(rows, paths, lambda r: r["largest_rise"], higher)
-    out.append({"id": "ii", "metric": "trials until MSE <= 1e-2 x trial 1, and the largest rise of the MSE "
-                "curve, max_k MSE_k / min_(j<k) MSE_j (a: previous, b: current)",
-                "evidence": ev_fast + ev_tr, "holds": fast and larger,
-                "parts": {"converges_faster": fast, "larger_transients": larger}})
+    out.append(
+        {
+            "id": "ii",
+            "metric": "trials until MSE <= 1e-2 x trial 1, and the largest rise of the MSE "
+            "curve, max_k MSE_k / min_(j<k) MSE_j (a: previous, b: current)",
+            "evidence": ev_fast + ev_tr,
+            "holds": fast and larger,
+            "parts": {"converges_faster": fast, "larger_transients": larger},
+        }
+    )
     ev, holds = _pairs(rows, models, lambda r: r["final_mse"], lower)
     out.append({"id": "iii", "metric": "final MSE (a: two models, b: one)", "evidence": ev, "holds": holds})
     ev, holds = _pairs(rows, models, lambda r: r["mean_effort"], higher)
@@ -175,10 +204,17 @@ def _markdown(summary: dict[str, Any]) -> str:
         lines += [*_variant_table(summary["variants"][name]), ""]
         lines += [f"### The four trends of Section 5, computed ({name})", ""]
         for t in summary["trends"][name]:
-            lines += [f"#### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}", "",
-                      f"Metric: {t['metric']}.", ""]
-            lines += [f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
-                      f"{'holds' if e['holds'] else 'does not hold'}" for e in t["evidence"]]
+            lines += [
+                f"#### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}",
+                "",
+                f"Metric: {t['metric']}.",
+                "",
+            ]
+            lines += [
+                f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
+                f"{'holds' if e['holds'] else 'does not hold'}"
+                for e in t["evidence"]
+            ]
             lines.append("")
     return "\n".join(lines)
 

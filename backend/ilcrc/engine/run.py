@@ -50,8 +50,9 @@ def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> lis
     for problem in problems:
         key = _design_key(problem)
         if key not in cache:
-            cache[key] = design(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer,
-                                solver=solver)
+            cache[key] = design(
+                problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer, solver=solver
+            )
         out.append((problem, cache[key]))
     return out
 

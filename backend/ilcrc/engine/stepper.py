@@ -1,7 +1,8 @@
 """A per-sample controller for a rig: `step(e) -> u`, the designed controller run one sample at a time.
 
 It runs each structure's loop (`structures`, built of `loops.Ring` and `loops.Loop`), the equations of
-docs/design.md (sections 3.1-3.4, "as stepped") in their own coordinates rather than the dense Design.controller: every internal model is a
+docs/design.md (sections 3.1-3.4, "as stepped") in their own coordinates rather than the dense
+Design.controller: every internal model is a
 delay line whose shift moves a head index. Cost per sample: O(N channels + n^2) instead of the dense
 O((N p + n)^2).
 

@@ -62,8 +62,12 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         return None
     from ..viewer import start_viewer
 
-    handle = start_viewer(StoreSource(app.state.sessions.read), host=settings.host, port=settings.viewer_port,
-                          origins=security.viewer_policy(settings))
+    handle = start_viewer(
+        StoreSource(app.state.sessions.read),
+        host=settings.host,
+        port=settings.viewer_port,
+        origins=security.viewer_policy(settings),
+    )
     app.state.viewer_port = handle.port
     return handle
 
@@ -86,9 +90,11 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
     to `executor` if given (tests), else to a local process pool of `settings.workers`."""
     app = FastAPI(
-        title="ilcrc", version=__version__, lifespan=_lifespan,
+        title="ilcrc",
+        version=__version__,
+        lifespan=_lifespan,
         description="Design and simulate ILC and RC runs; see docs/api.md.",
-    )  # fmt: skip
+    )
     app.state.settings = settings
     app.state.executor = executor
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)

@@ -24,12 +24,12 @@ from sqlalchemy.orm import Session, sessionmaker
 __all__ = [
     "BUSY_TIMEOUT_MS",
     "Sessions",
+    "alembic_config",
+    "is_busy",
     "make_engine",
     "make_sessions",
-    "is_busy",
-    "alembic_config",
-    "upgrade_to_head",
     "migration_connection",
+    "upgrade_to_head",
 ]
 
 BUSY_TIMEOUT_MS = 10_000

@@ -13,18 +13,18 @@ from .runner import JobManager
 from .settings import Settings
 
 __all__ = [
-    "MAX_INT",
     "MAX_ID",
-    "RunId",
-    "TrialNumber",
-    "SessionDep",
-    "WriteSessionDep",
+    "MAX_INT",
     "JobsDep",
+    "RunId",
+    "SessionDep",
     "SettingsDep",
-    "get_session",
-    "get_write_session",
+    "TrialNumber",
+    "WriteSessionDep",
     "get_jobs",
+    "get_session",
     "get_settings",
+    "get_write_session",
 ]
 
 
@@ -54,11 +54,6 @@ def get_settings(request: Request) -> Settings:
     settings: Settings = request.app.state.settings
     return settings
 
-
-MAX_INT = 2**63 - 1  # the largest integer SQLite stores (and PostgreSQL's bigint): offsets
-MAX_ID = 2**31 - 1  # ids and trial numbers are 32-bit integer columns; beyond that a request is a 422, not an overflow
-RunId = Annotated[int, Path(ge=0, le=MAX_ID, description="a run's id")]
-TrialNumber = Annotated[int, Path(ge=0, le=MAX_ID, description="a trial number, 1-based")]
 
 MAX_INT = 2**63 - 1  # the largest integer SQLite stores (and PostgreSQL's bigint): offsets
 MAX_ID = 2**31 - 1  # ids and trial numbers are 32-bit integer columns; beyond that a request is a 422, not an overflow

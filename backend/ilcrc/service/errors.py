@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-__all__ = ["ServiceError", "NotFound", "Conflict", "TooBusy", "Unavailable"]
+from typing import ClassVar
+
+__all__ = ["Conflict", "NotFound", "ServiceError", "TooBusy", "Unavailable"]
 
 
 class ServiceError(Exception):
     """Base: `message` is what the client is told, `headers` go with the response."""
 
     status_code = 400
-    headers: dict[str, str] = {}
+    headers: ClassVar[dict[str, str]] = {}
 
     def __init__(self, message: str) -> None:
         super().__init__(message)
@@ -28,11 +30,11 @@ class TooBusy(ServiceError):
     """A limit is reached; the client may retry later."""
 
     status_code = 429
-    headers = {"Retry-After": "1"}
+    headers: ClassVar[dict[str, str]] = {"Retry-After": "1"}
 
 
 class Unavailable(ServiceError):
     """The database is locked by someone else for now; the client may retry."""
 
     status_code = 503
-    headers = {"Retry-After": "1"}
+    headers: ClassVar[dict[str, str]] = {"Retry-After": "1"}

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["RunEvent", "EventHub"]
+__all__ = ["EventHub", "RunEvent"]
 
 
 @dataclass(frozen=True)

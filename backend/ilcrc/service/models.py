@@ -9,7 +9,7 @@ from typing import Any
 from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, MetaData, String, Text, TypeDecorator
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-__all__ = ["Base", "RunStatus", "Run", "RunTag", "RunAxis", "Trial", "TrialAxis", "FINISHED"]
+__all__ = ["FINISHED", "Base", "Run", "RunAxis", "RunStatus", "RunTag", "Trial", "TrialAxis"]
 
 _NAMING = {
     "ix": "ix_%(column_0_label)s",
@@ -56,7 +56,7 @@ class Run(Base):
     """A submitted run: the spec as validated, its status, times and summary."""
 
     __tablename__ = "runs"
-    __table_args__ = {"sqlite_autoincrement": True}  # an id is never handed out twice, even after a delete
+    __table_args__ = ({"sqlite_autoincrement": True},)  # an id is never handed out twice, even after a delete
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200), default="")

@@ -27,19 +27,33 @@ def outcome_of(result: RunResult) -> Outcome:
     """Metrics and compressed signals of every trial of `result`."""
     axes, trial_axes = [], []
     for name, axis in result.axes.items():
-        axes.append({
-            "axis": name, "dt": float(axis.dt), "samples": axis.r.shape[0],
-            "outputs": axis.r.shape[1], "inputs": axis.u.shape[2], "r": pack(axis.r),
-        })  # fmt: skip
+        axes.append(
+            {
+                "axis": name,
+                "dt": float(axis.dt),
+                "samples": axis.r.shape[0],
+                "outputs": axis.r.shape[1],
+                "inputs": axis.u.shape[2],
+                "r": pack(axis.r),
+            }
+        )
         mse, channels, effort, peak = axis.mse, axis.mse_channels, axis.effort, axis.peak
         for k in range(result.trials):
-            trial_axes.append({
-                "trial": k + 1, "axis": name, "mse": float(mse[k]), "mse_channels": channels[k].tolist(),
-                "effort": float(effort[k]), "peak": float(peak[k]),
-                "y": pack(axis.y[k]), "u": pack(axis.u[k]), "e": pack(axis.e[k]),
-            })  # fmt: skip
+            trial_axes.append(
+                {
+                    "trial": k + 1,
+                    "axis": name,
+                    "mse": float(mse[k]),
+                    "mse_channels": channels[k].tolist(),
+                    "effort": float(effort[k]),
+                    "peak": float(peak[k]),
+                    "y": pack(axis.y[k]),
+                    "u": pack(axis.u[k]),
+                    "e": pack(axis.e[k]),
+                }
+            )
     trials = [
         {"trial": k + 1, "mse": float(m), "effort": float(f), "peak": float(p)}
-        for k, (m, f, p) in enumerate(zip(result.mse, result.effort, result.peak))
+        for k, (m, f, p) in enumerate(zip(result.mse, result.effort, result.peak, strict=True))
     ]
     return Outcome(result.engine_version, result.summary(), axes, trials, trial_axes)

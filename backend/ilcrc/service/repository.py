@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from datetime import UTC, datetime
-from typing import Any
+from typing import Any, cast
 
 from sqlalchemy import func, insert, select, update
-from sqlalchemy.orm import Session, undefer
+from sqlalchemy.engine import CursorResult, Result
+from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from .codec import unpack
 from .errors import NotFound
@@ -16,24 +17,29 @@ from .outcome import Outcome
 
 __all__ = [
     "SORT_KEYS",
+    "count_active",
     "create_run",
+    "delete_run",
+    "fail_running",
+    "finished_runs",
     "get_run",
     "list_runs",
-    "update_run",
-    "delete_run",
-    "count_active",
-    "mark_started",
-    "store_outcome",
-    "mark_failed",
     "mark_cancelled",
-    "fail_running",
+    "mark_failed",
+    "mark_started",
     "queued_runs",
     "read_metrics",
     "read_trial",
-    "finished_runs",
+    "store_outcome",
+    "update_run",
 ]
 
-SORT_KEYS = {"created_at": Run.created_at, "name": Run.name, "final_mse": Run.final_mse, "status": Run.status}
+SORT_KEYS: dict[str, InstrumentedAttribute[Any]] = {
+    "created_at": Run.created_at,
+    "name": Run.name,
+    "final_mse": Run.final_mse,
+    "status": Run.status,
+}
 _ACTIVE = (RunStatus.queued, RunStatus.running)
 
 
@@ -42,15 +48,31 @@ def _now() -> datetime:
 
 
 def create_run(
-    session: Session, *, spec: dict[str, Any], scheme: dict[str, Any], trials: int,
-    engine_version: str, name: str, tags: Sequence[str], notes: str,
-) -> Run:  # fmt: skip
+    session: Session,
+    *,
+    spec: dict[str, Any],
+    scheme: dict[str, Any],
+    trials: int,
+    engine_version: str,
+    name: str,
+    tags: Sequence[str],
+    notes: str,
+) -> Run:
     """A new queued run (committed)."""
     run = Run(
-        name=name, notes=notes, status=RunStatus.queued, created_at=_now(), spec=spec, trials=trials,
-        trials_done=0, engine_version=engine_version, mode=scheme["mode"], models=scheme["models"],
-        error_path=scheme["error_path"], tag_rows=_tag_rows(tags),
-    )  # fmt: skip
+        name=name,
+        notes=notes,
+        status=RunStatus.queued,
+        created_at=_now(),
+        spec=spec,
+        trials=trials,
+        trials_done=0,
+        engine_version=engine_version,
+        mode=scheme["mode"],
+        models=scheme["models"],
+        error_path=scheme["error_path"],
+        tag_rows=_tag_rows(tags),
+    )
     session.add(run)
     session.commit()
     return run
@@ -70,10 +92,17 @@ def get_run(session: Session, *, run_id: int) -> Run:
 
 
 def list_runs(
-    session: Session, *, status: str | None = None, mode: str | None = None, models: int | None = None,
-    error_path: str | None = None, tag: str | None = None, sort: str = "-created_at", limit: int = 50,
+    session: Session,
+    *,
+    status: str | None = None,
+    mode: str | None = None,
+    models: int | None = None,
+    error_path: str | None = None,
+    tag: str | None = None,
+    sort: str = "-created_at",
+    limit: int = 50,
     offset: int = 0,
-) -> tuple[list[Run], int]:  # fmt: skip
+) -> tuple[list[Run], int]:
     """A page of runs matching every given filter, and how many match in all."""
     query = select(Run)
     for column, value in ((Run.status, status), (Run.mode, mode), (Run.models, models), (Run.error_path, error_path)):
@@ -89,9 +118,13 @@ def list_runs(
 
 
 def update_run(
-    session: Session, *, run: Run, name: str | None = None, tags: Sequence[str] | None = None,
+    session: Session,
+    *,
+    run: Run,
+    name: str | None = None,
+    tags: Sequence[str] | None = None,
     notes: str | None = None,
-) -> Run:  # fmt: skip
+) -> Run:
     """Change the run's name, tags or notes (the given ones)."""
     if name is not None:
         run.name = name
@@ -118,7 +151,7 @@ def _transition(session: Session, run_id: int, allowed: Sequence[str], **values:
     """Set `values` if the run's status is one of `allowed`; whether it was."""
     result = session.execute(update(Run).where(Run.id == run_id, Run.status.in_(allowed)).values(**values))
     session.commit()
-    return result.rowcount == 1
+    return _rowcount(result) == 1
 
 
 def mark_started(session: Session, *, run_id: int) -> bool:
@@ -158,11 +191,17 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
 def fail_running(session: Session, *, error: str) -> int:
     """Mark every running run failed with `error` (the service stopped under it); how many there were."""
     result = session.execute(
-        update(Run).where(Run.status == RunStatus.running)
+        update(Run)
+        .where(Run.status == RunStatus.running)
         .values(status=RunStatus.failed, finished_at=_now(), error=error)
-    )  # fmt: skip
+    )
     session.commit()
-    return result.rowcount
+    return _rowcount(result)
+
+
+def _rowcount(result: Result[Any]) -> int:
+    """Rows an UPDATE matched (its result is a CursorResult, which the generic type does not say)."""
+    return cast(CursorResult[Any], result).rowcount
 
 
 def queued_runs(session: Session) -> list[Run]:
@@ -186,7 +225,7 @@ def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
         axis["effort"].append(row.effort)
         axis["peak"].append(row.peak)
     for axis in axes.values():
-        axis["mse_channels"] = [list(ch) for ch in zip(*axis["mse_channels"])]
+        axis["mse_channels"] = [list(ch) for ch in zip(*axis["mse_channels"], strict=True)]
     return {
         "trials_done": len(trials),
         "trials": run.trials,
@@ -202,9 +241,11 @@ def read_trial(session: Session, *, run_id: int, k: int) -> dict[str, Any]:
     run = get_run(session, run_id=run_id)
     axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
     rows = session.scalars(
-        select(TrialAxis).options(undefer(TrialAxis.y), undefer(TrialAxis.u), undefer(TrialAxis.e))
-        .where(TrialAxis.run_id == run_id, TrialAxis.trial == k).order_by(TrialAxis.axis)
-    ).all()  # fmt: skip
+        select(TrialAxis)
+        .options(undefer(TrialAxis.y), undefer(TrialAxis.u), undefer(TrialAxis.e))
+        .where(TrialAxis.run_id == run_id, TrialAxis.trial == k)
+        .order_by(TrialAxis.axis)
+    ).all()
     if not rows:
         raise NotFound(f"trial {k} of run {run_id} not found (the run has {run.trials_done} stored trials)")
     out: dict[str, Any] = {}

@@ -25,7 +25,7 @@ from .events import EventHub, RunEvent
 from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
 from .models import Run, RunStatus
 
-__all__ = ["JobManager", "INTERRUPTED"]
+__all__ = ["INTERRUPTED", "JobManager"]
 
 log = logging.getLogger(__name__)
 

@@ -8,16 +8,16 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 __all__ = [
-    "RunCreate",
-    "RunUpdate",
-    "RunClone",
     "DesignRequest",
     "Progress",
-    "Summary",
-    "SchemeView",
+    "RunClone",
+    "RunCreate",
     "RunPublic",
+    "RunUpdate",
     "RunsPublic",
+    "SchemeView",
     "SortKey",
+    "Summary",
 ]
 
 Name = Annotated[str, StringConstraints(max_length=200)]

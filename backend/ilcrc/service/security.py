@@ -34,9 +34,15 @@ if TYPE_CHECKING:
     from .settings import Settings
 
 __all__ = [
-    "TOKEN_ENV", "InsecureBinding", "RequestGuard", "allowed_hosts", "install", "startup_problem",
-    "token_required", "viewer_policy",
-]  # fmt: skip
+    "TOKEN_ENV",
+    "InsecureBinding",
+    "RequestGuard",
+    "allowed_hosts",
+    "install",
+    "startup_problem",
+    "token_required",
+    "viewer_policy",
+]
 
 TOKEN_ENV = "ILCRC_API_TOKEN"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
@@ -69,9 +75,11 @@ def startup_problem(settings: Settings) -> str | None:
         return str(exc)
     if is_loopback(settings.host) or token_required(settings):
         return None
-    return (f"refusing to listen on {settings.host} without an API token: set {TOKEN_ENV} to a long random "
-            f"secret (e.g. {TOKEN_ENV}=$(python -c 'import secrets; print(secrets.token_urlsafe(32))')) "
-            f"or serve on 127.0.0.1")  # fmt: skip
+    return (
+        f"refusing to listen on {settings.host} without an API token: set {TOKEN_ENV} to a long random "
+        f"secret (e.g. {TOKEN_ENV}=$(python -c 'import secrets; print(secrets.token_urlsafe(32))')) "
+        f"or serve on 127.0.0.1"
+    )
 
 
 def viewer_policy(settings: Settings) -> OriginPolicy:
@@ -115,20 +123,35 @@ class RequestGuard:
         host = headers.get("host", "")
         name, _port = split_host(host)
         if name not in self.hosts:
-            return 400, (f"Host {host!r} is not one this service answers to; if it should, add its name "
-                         f"to ILCRC_ALLOWED_HOSTS"), {}  # fmt: skip
+            return (
+                400,
+                (
+                    f"Host {host!r} is not one this service answers to; if it should, add its name "
+                    f"to ILCRC_ALLOWED_HOSTS"
+                ),
+                {},
+            )
         if method.upper() in SAFE_METHODS:
             return None
         origin = headers.get("origin")
         if origin is not None and not self._same_origin(origin, host):
-            return 403, (f"cross-origin {method} refused: Origin {origin!r} is not this service's page "
-                         f"(Host {host!r}); if it should be allowed, add it to ILCRC_ALLOWED_ORIGINS"), {}
+            return (
+                403,
+                (
+                    f"cross-origin {method} refused: Origin {origin!r} is not this service's page "
+                    f"(Host {host!r}); if it should be allowed, add it to ILCRC_ALLOWED_ORIGINS"
+                ),
+                {},
+            )
         content_type = headers.get("content-type", "").partition(";")[0].strip().lower()
         if content_type != "application/json" and not headers.get("x-requested-with", "").strip():
             why = f"got Content-Type {content_type!r}" if content_type else "got neither"
             status = 415 if content_type else 403
-            return status, (f"a {method} needs Content-Type: application/json or the header "
-                            f"X-Requested-With: ilcrc ({why})"), {}  # fmt: skip
+            return (
+                status,
+                (f"a {method} needs Content-Type: application/json or the header X-Requested-With: ilcrc ({why})"),
+                {},
+            )
         if self.token:
             return self._token_refusal(headers.get("authorization", ""))
         return None

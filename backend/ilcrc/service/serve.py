@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from .db import make_engine, upgrade_to_head
 from .security import startup_problem
 from .settings import Settings
 
-__all__ = ["serve", "check_database"]
+__all__ = ["check_database", "serve"]
 
 
 def check_database(settings: Settings) -> str | None:
@@ -61,5 +62,10 @@ def serve(settings: Settings) -> None:
     elif settings.viewer_port == 0:
         print("3D view    on a free port (GET /api/health tells which)", flush=True)
     # Open event streams (a dashboard tab) never end by themselves: they are closed after the grace time.
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level="warning",
-                timeout_graceful_shutdown=settings.shutdown_grace_s)  # fmt: skip
+    uvicorn.run(
+        app,
+        host=settings.host,
+        port=settings.port,
+        log_level="warning",
+        timeout_graceful_shutdown=math.ceil(settings.shutdown_grace_s),
+    )

@@ -26,7 +26,7 @@ from typing import Annotated, Any
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["Settings", "default_database_url", "user_data_dir", "usable_cpus"]
+__all__ = ["Settings", "default_database_url", "usable_cpus", "user_data_dir"]
 
 _PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/: the dashboard and the migrations ship inside it
 

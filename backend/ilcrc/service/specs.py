@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from ilcrc.engine import EngineError, RunSpec, check_spec
 
-__all__ = ["SPEC_LOC", "validated_spec", "engine_error", "merged"]
+__all__ = ["SPEC_LOC", "engine_error", "merged", "validated_spec"]
 
 SPEC_LOC = ("body", "spec")
 

@@ -11,4 +11,4 @@ from .link import page_url
 from .server import ViewerHandle, start_viewer
 from .source import ResultSource, RunSource
 
-__all__ = ["start_viewer", "ViewerHandle", "RunSource", "ResultSource", "page_url"]
+__all__ = ["ResultSource", "RunSource", "ViewerHandle", "page_url", "start_viewer"]

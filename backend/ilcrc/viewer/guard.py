@@ -46,7 +46,7 @@ def _refusal(connection: ServerConnection, request: Request, policy: OriginPolic
 def _find_websockets_server(loop: asyncio.AbstractEventLoop) -> websockets.asyncio.server.Server | None:
     for task in asyncio.all_tasks(loop):
         frame = getattr(task.get_coro(), "cr_frame", None)
-        for value in (frame.f_locals.values() if frame is not None else ()):
+        for value in frame.f_locals.values() if frame is not None else ():
             if isinstance(value, websockets.asyncio.server.Server):
                 return value
     return None

@@ -36,7 +36,7 @@ class ViewRequest:
     def parse(cls, path: str) -> ViewRequest:
         """Read run, trial and tab from a path such as `/run/3/trial/7/tab/a1b2`; ignore bad values."""
         parts = urllib.parse.urlsplit(path).path.strip("/").split("/")
-        fields = dict(zip(parts[::2], parts[1::2]))
+        fields = dict(zip(parts[::2], parts[1::2], strict=False))  # a trailing key without a value is ignored
 
         def positive(key: str) -> int | None:
             value = fields.get(key, "")

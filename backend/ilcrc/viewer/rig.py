@@ -6,7 +6,7 @@ only moves node poses and changes the label's text.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import viser
@@ -33,15 +33,24 @@ class Gantry:
     """
 
     def __init__(
-        self, scene: viser.SceneApi, root: str, *, color: tuple[int, int, int] | None = None,
-        opacity: float | None = None, visible: bool = True,
+        self,
+        scene: viser.SceneApi,
+        root: str,
+        *,
+        color: tuple[int, int, int] | None = None,
+        opacity: float | None = None,
+        visible: bool = True,
     ) -> None:
         grow = 0.006 if opacity is not None else 0.0
 
         def box(name: str, dims: Sequence[float], colour: tuple[int, int, int], at: Sequence[float]) -> None:
             scene.add_box(
-                name, color=color or colour, dimensions=tuple(d + grow for d in dims),
-                position=tuple(at), opacity=opacity, cast_shadow=opacity is None,
+                name,
+                color=color or colour,
+                dimensions=np.asarray(dims, dtype=float) + grow,
+                position=np.asarray(at, dtype=float),
+                opacity=opacity,
+                cast_shadow=opacity is None,
             )
 
         self.bridge = scene.add_frame(f"{root}/bridge", show_axes=False, visible=visible)
@@ -79,7 +88,9 @@ class Conveyor:
     def __init__(self, scene: viser.SceneApi) -> None:
         x = L.PLACE_XY[0]
         scene.add_box(
-            "/conveyor/surface", color=BELT_BLACK, dimensions=(L.CONVEYOR_WIDTH, L.CONVEYOR_LENGTH, 0.004),
+            "/conveyor/surface",
+            color=BELT_BLACK,
+            dimensions=(L.CONVEYOR_WIDTH, L.CONVEYOR_LENGTH, 0.004),
             position=(x, 0.0, L.WORK_HEIGHT - 0.003),
         )
         self.belt = scene.add_frame("/conveyor/belt", show_axes=False, position=(x, 0.0, L.WORK_HEIGHT))
@@ -87,8 +98,11 @@ class Conveyor:
         first = -L.CONVEYOR_LENGTH / 2 + L.SLAT_PITCH
         for i in range(count):
             scene.add_box(
-                f"/conveyor/belt/slat{i:02d}", color=SLAT_GREY, dimensions=(L.CONVEYOR_WIDTH - 0.01, 0.012, 0.003),
-                position=(0.0, first + i * L.SLAT_PITCH, 0.0), cast_shadow=False,
+                f"/conveyor/belt/slat{i:02d}",
+                color=SLAT_GREY,
+                dimensions=(L.CONVEYOR_WIDTH - 0.01, 0.012, 0.003),
+                position=(0.0, first + i * L.SLAT_PITCH, 0.0),
+                cast_shadow=False,
             )
 
     def shift(self, offset: float) -> None:
@@ -119,7 +133,9 @@ class MovingParts:
         self.ghost = Gantry(scene, "/ghost", color=GHOST_COLOUR, opacity=0.3, visible=False)
         self.conveyor = Conveyor(scene)
         self.payload = scene.add_box(
-            "/payload", color=PAYLOAD_RED, dimensions=(L.PAYLOAD_SIZE,) * 3,
+            "/payload",
+            color=PAYLOAD_RED,
+            dimensions=(L.PAYLOAD_SIZE,) * 3,
             position=(L.PICK_XY[0], L.PICK_XY[1], L.WORK_HEIGHT + L.PAYLOAD_SIZE / 2),
         )
         self.error = scene.add_label(

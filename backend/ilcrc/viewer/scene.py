@@ -15,8 +15,14 @@ BELT_BED = (70, 72, 80)
 def build_static_scene(scene: viser.SceneApi) -> None:
     """Add the parts that never move to a server-wide scene (every client sees them)."""
     scene.add_grid(
-        "/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5, plane="xy",
-        cell_color=(218, 218, 222), section_color=(176, 176, 184),
+        "/ground",
+        width=2.0,
+        height=2.0,
+        cell_size=0.1,
+        section_size=0.5,
+        plane="xy",
+        cell_color=(218, 218, 222),
+        section_color=(176, 176, 184),
     )
     scene.add_frame("/gantry", show_axes=False)
     _frame(scene)
@@ -30,21 +36,29 @@ def _frame(scene: viser.SceneApi) -> None:
     x_end = L.RAIL_LENGTH / 2 - 0.02
     for i, (x, y) in enumerate((sx * x_end, sy * L.RAIL_Y) for sx in (-1, 1) for sy in (-1, 1)):
         scene.add_box(
-            f"/gantry/posts/p{i}", color=ALUMINIUM, dimensions=(0.05, 0.05, L.POST_HEIGHT - 0.02),
+            f"/gantry/posts/p{i}",
+            color=ALUMINIUM,
+            dimensions=(0.05, 0.05, L.POST_HEIGHT - 0.02),
             position=(x, y, (L.POST_HEIGHT - 0.02) / 2),
         )
     for side, y in (("left", -L.RAIL_Y), ("right", L.RAIL_Y)):
         scene.add_box(
-            f"/gantry/rails/{side}", color=STEEL, dimensions=(L.RAIL_LENGTH, 0.045, 0.04),
+            f"/gantry/rails/{side}",
+            color=STEEL,
+            dimensions=(L.RAIL_LENGTH, 0.045, 0.04),
             position=(0.0, y, L.POST_HEIGHT),
         )
         scene.add_box(
-            f"/gantry/base/{side}", color=ALUMINIUM, dimensions=(L.RAIL_LENGTH, 0.04, 0.04),
+            f"/gantry/base/{side}",
+            color=ALUMINIUM,
+            dimensions=(L.RAIL_LENGTH, 0.04, 0.04),
             position=(0.0, y, 0.02),
         )
     for end, x in (("back", -x_end), ("front", x_end)):
         scene.add_box(
-            f"/gantry/base/{end}", color=ALUMINIUM, dimensions=(0.04, 2 * L.RAIL_Y, 0.04),
+            f"/gantry/base/{end}",
+            color=ALUMINIUM,
+            dimensions=(0.04, 2 * L.RAIL_Y, 0.04),
             position=(x, 0.0, 0.02),
         )
 
@@ -52,7 +66,9 @@ def _frame(scene: viser.SceneApi) -> None:
 def _pick_station(scene: viser.SceneApi) -> None:
     """The pedestal the payload is collected from."""
     scene.add_box(
-        "/pick_station", color=TIMBER, dimensions=(0.08, 0.08, L.WORK_HEIGHT),
+        "/pick_station",
+        color=TIMBER,
+        dimensions=(0.08, 0.08, L.WORK_HEIGHT),
         position=(L.PICK_XY[0], L.PICK_XY[1], L.WORK_HEIGHT / 2),
     )
 
@@ -61,12 +77,16 @@ def _conveyor_bed(scene: viser.SceneApi) -> None:
     """The conveyor's bed and legs; its moving belt is per client (see rig.Conveyor)."""
     x = L.PLACE_XY[0]
     scene.add_box(
-        "/conveyor/bed", color=BELT_BED, dimensions=(L.CONVEYOR_WIDTH + 0.02, L.CONVEYOR_LENGTH, 0.03),
+        "/conveyor/bed",
+        color=BELT_BED,
+        dimensions=(L.CONVEYOR_WIDTH + 0.02, L.CONVEYOR_LENGTH, 0.03),
         position=(x, 0.0, L.WORK_HEIGHT - 0.02),
     )
     for i, y in enumerate((-0.6, 0.6)):
         scene.add_box(
-            f"/conveyor/legs/l{i}", color=STEEL, dimensions=(0.03, 0.03, L.WORK_HEIGHT - 0.03),
+            f"/conveyor/legs/l{i}",
+            color=STEEL,
+            dimensions=(0.03, 0.03, L.WORK_HEIGHT - 0.03),
             position=(x, y, (L.WORK_HEIGHT - 0.03) / 2),
         )
 
@@ -78,13 +98,15 @@ def _axis_labels(scene: viser.SceneApi) -> None:
     tips = {"x": (0.19, 0.0, 0.0), "y": (0.0, 0.19, 0.0), "z": (0.0, 0.0, 0.19)}
     for axis, (dx, dy, dz) in tips.items():
         scene.add_label(
-            f"/labels/{axis}", f"{axis.upper()} axis",
-            position=(corner[0] + dx, corner[1] + dy, corner[2] + dz), anchor="center-center",
+            f"/labels/{axis}",
+            f"{axis.upper()} axis",
+            position=(corner[0] + dx, corner[1] + dy, corner[2] + dz),
+            anchor="center-center",
         )
+    scene.add_label("/labels/pick", "pick", position=(L.PICK_XY[0], L.PICK_XY[1], 0.05), anchor="center-center")
     scene.add_label(
-        "/labels/pick", "pick", position=(L.PICK_XY[0], L.PICK_XY[1], 0.05), anchor="center-center"
-    )
-    scene.add_label(
-        "/labels/conveyor", "conveyor", position=(L.PLACE_XY[0], -0.62, L.WORK_HEIGHT + 0.05),
+        "/labels/conveyor",
+        "conveyor",
+        position=(L.PLACE_XY[0], -0.62, L.WORK_HEIGHT + 0.05),
         anchor="center-center",
     )

@@ -29,7 +29,7 @@ SMALL_VIEW_PX = 760
 def camera_position(aspect: float) -> tuple[float, float, float]:
     """The initial camera position, backed off for views narrower than 3:2 so the frame fits."""
     back = max(1.0, 1.5 / max(aspect, 0.3)) ** 0.6
-    x, y, z = (t + back * (p - t) for p, t in zip(CAMERA_POSITION, CAMERA_LOOK_AT))
+    x, y, z = (t + back * (p - t) for p, t in zip(CAMERA_POSITION, CAMERA_LOOK_AT, strict=True))
     return x, y, z
 
 
@@ -42,8 +42,10 @@ class ViewerHandle:
         self.origins = (origins or OriginPolicy(hosts=local_hosts(host))).with_port(self.port)
         if not guard_handshake(self.server, self.origins):
             self.server.stop()
-            raise RuntimeError(f"the 3D view cannot check Origins with viser {viser.__version__} "
-                               "(see ilcrc/viewer/guard.py); not serving it unchecked")  # fmt: skip
+            raise RuntimeError(
+                f"the 3D view cannot check Origins with viser {viser.__version__} "
+                "(see ilcrc/viewer/guard.py); not serving it unchecked"
+            )
         self._cache = TrialCache(source)
         self._sessions: dict[int, Session] = {}
         self._memories = Memories()

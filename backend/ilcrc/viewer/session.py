@@ -20,8 +20,13 @@ class Session:
     """Per-client state. GUI callbacks run on viser's thread pool; `tick` on its event loop."""
 
     def __init__(
-        self, client: viser.ClientHandle, cache: TrialCache, request: ViewRequest, *,
-        compact: bool = False, memory: TabMemory | None = None,
+        self,
+        client: viser.ClientHandle,
+        cache: TrialCache,
+        request: ViewRequest,
+        *,
+        compact: bool = False,
+        memory: TabMemory | None = None,
     ) -> None:
         """compact: a small (embedded) view, whose controls start folded away;
         memory: the playback settings this page's view had before it was reloaded."""
@@ -78,15 +83,18 @@ class Session:
         options = tuple(self._runs) or (NO_RUNS,)
         chosen = next((label for label, run in self._runs.items() if int(run["id"]) == prefer), options[0])
         self.run_menu.options = options
-        self.run_menu.value = chosen
+        self.run_menu.value = chosen  # type: ignore[misc]  # viser's handles declare `value` twice (props and input); the setter exists
         self.run_menu.disabled = not self._runs
 
     def memory(self) -> TabMemory:
         """This view's camera pose and playback settings, for its page's next reload."""
         camera = self.client.camera
         return TabMemory(
-            position=TabMemory.vector(camera.position), look_at=TabMemory.vector(camera.look_at),
-            speed=float(self.speed_slider.value), loop=bool(self.loop_box.value), ghost=bool(self.ghost_box.value),
+            position=TabMemory.vector(camera.position),
+            look_at=TabMemory.vector(camera.look_at),
+            speed=float(self.speed_slider.value),
+            loop=bool(self.loop_box.value),
+            ghost=bool(self.ghost_box.value),
         )
 
     @property
@@ -139,9 +147,9 @@ class Session:
     def _sync_controls(self, run_id: int, trial: int, trials: int) -> None:
         label = next((label for label, run in self._runs.items() if int(run["id"]) == run_id), None)
         if label is not None and self.run_menu.value != label:
-            self.run_menu.value = label
+            self.run_menu.value = label  # type: ignore[misc]  # viser's handles declare `value` twice (props and input); the setter exists
         self.trial_slider.max = max(trials, 2)
-        self.trial_slider.value = trial
+        self.trial_slider.value = trial  # type: ignore[misc]  # viser's handles declare `value` twice (props and input); the setter exists
 
     def tick(self, wall: float) -> None:
         """Advance the clock by `wall` seconds and redraw if the sample changed."""

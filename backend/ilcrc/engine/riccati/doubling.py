@@ -25,8 +25,9 @@ def dense_sda(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tup
     """(X, certified) of the DARE by dense doublings from A_0 = A, G_0 = B R^-1 B^T, H_0 = Q; (None, False)
     when an iterate breaks down."""
     with np.errstate(over="ignore", invalid="ignore"):
-        return doublings(a.copy(), b @ np.linalg.solve(r, b.T), q.copy(), max(1.0, float(np.linalg.norm(a))),
-                         MAX_DOUBLINGS)
+        return doublings(
+            a.copy(), b @ np.linalg.solve(r, b.T), q.copy(), max(1.0, float(np.linalg.norm(a))), MAX_DOUBLINGS
+        )
 
 
 def doublings(

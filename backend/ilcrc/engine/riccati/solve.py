@@ -62,8 +62,9 @@ METHODS: tuple[Method, ...] = (
 """Tried in turn until one's answer has a residual within RESIDUAL_TOL."""
 
 
-def dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, *,
-         methods: tuple[Method, ...] = METHODS) -> LqrSolution:
+def dlqr(
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, *, methods: tuple[Method, ...] = METHODS
+) -> LqrSolution:
     """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (X read-only).
 
     a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD. `methods` are tried in turn

@@ -83,9 +83,9 @@ class DelayLineSystem:
             return None
         start, taps, step = line
         on = np.zeros(n, bool)
-        on[start:start + taps] = True
+        on[start : start + taps] = True
         e = a.copy()
-        e[start:start + taps, start:start + taps] = 0.0
+        e[start : start + taps, start : start + taps] = 0.0
         q_line = np.diag(q)[on]
         q_off = q - np.diag(np.diag(q))
         if np.ptp(q_line) != 0.0 or q_off[on].any() or q_off[:, on].any():
@@ -97,8 +97,16 @@ class DelayLineSystem:
         rest = np.outer(~on_line, ~on_line)
         g = b @ np.linalg.solve(r, b.T)
         return cls(
-            n=n, taps=taps, start=start, step=step, q_line=float(q_line[0]), sigma=sigma, on_line=on_line,
-            e=e[np.ix_(sigma, sigma)], g=g[np.ix_(sigma, sigma)], q_rest=q[np.ix_(sigma, sigma)] * rest,
+            n=n,
+            taps=taps,
+            start=start,
+            step=step,
+            q_line=float(q_line[0]),
+            sigma=sigma,
+            on_line=on_line,
+            e=e[np.ix_(sigma, sigma)],
+            g=g[np.ix_(sigma, sigma)],
+            q_rest=q[np.ix_(sigma, sigma)] * rest,
         )
 
     def hops(self, to: np.ndarray, origin: np.ndarray) -> np.ndarray:
@@ -224,7 +232,7 @@ def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
         starts = np.flatnonzero(ones[1:] & ~ones[:-1])
         ends = np.flatnonzero(~ones[1:] & ones[:-1])
         for start, end in zip(starts, ends, strict=True):
-            taps, block = end - start + 1, a[start:end + 1, start:end + 1]
+            taps, block = end - start + 1, a[start : end + 1, start : end + 1]
             corner = block[-1, 0] if step == -1 else block[0, -1]
             if taps >= _MIN_TAPS and corner == 1.0 and np.count_nonzero(block) == taps:
                 return int(start), int(taps), step
@@ -281,8 +289,11 @@ def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np
     for _ in range(_NEWTON_STEPS):
         others = z[:, None] - z[None, :]
         np.fill_diagonal(others, np.inf)
-        deflated = (np.sum(1 / (z[:, None] - known[None, :]), axis=1) + np.sum(1 / others, axis=1)
-                    + np.sum(1 / (z[:, None] - 1 / np.conj(z)[None, :]), axis=1))
+        deflated = (
+            np.sum(1 / (z[:, None] - known[None, :]), axis=1)
+            + np.sum(1 / others, axis=1)
+            + np.sum(1 / (z[:, None] - 1 / np.conj(z)[None, :]), axis=1)
+        )
         previous = np.abs(step)
         step = 1 / (system.log_derivative(z, -np.expm1(system.taps * np.log(z))) - deflated)
         z = z - step
@@ -327,9 +338,10 @@ def _eigenvector_rows(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndar
         h_ab = system.hops(taps, np.array([system.sigma[j] - system.start]))[:, 0]
         h_ba = (-h_ab) % big_n
         kernel = (big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]
-        u[:, line] += powers[:, big_n - 1 - h_ab] * y_zeta[:, j:j + 1]
-        w[:, line] += (system.q_line * kernel * (y_zeta[:, j:j + 1] / zeta[:, None])
-                       + powers[:, h_ba] * v_zeta[:, j:j + 1])
+        u[:, line] += powers[:, big_n - 1 - h_ab] * y_zeta[:, j : j + 1]
+        w[:, line] += (
+            system.q_line * kernel * (y_zeta[:, j : j + 1] / zeta[:, None]) + powers[:, h_ba] * v_zeta[:, j : j + 1]
+        )
     rest = np.flatnonzero(~system.on_line)
     u[:, system.sigma[rest]] = -y[:, rest] / lam[:, None]
     w[:, system.sigma[rest]] = -(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]
@@ -344,8 +356,9 @@ def _powers(lam: np.ndarray, count: int, block: int = 64) -> np.ndarray:
     return (high[:, :, None] * low[:, None, :]).reshape(len(lam), -1)[:, :count]
 
 
-def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray,
-              w: np.ndarray) -> tuple[np.ndarray | None, bool]:
+def _solution(
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray, w: np.ndarray
+) -> tuple[np.ndarray | None, bool]:
     """X = W U^-1 in a real basis of the subspace (refined where it misses the tolerance), and whether
     A - B K is certified Schur."""
     upper = poles.imag > _REAL_TOL * np.abs(poles)
@@ -377,8 +390,16 @@ def _solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles:
     return x, bool(np.all(np.abs(poles) + radii < 1.0))
 
 
-def _refined(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray, before: float,
-             poles: np.ndarray, u: np.ndarray) -> np.ndarray:
+def _refined(
+    a: np.ndarray,
+    b: np.ndarray,
+    q: np.ndarray,
+    r: np.ndarray,
+    x: np.ndarray,
+    before: float,
+    poles: np.ndarray,
+    u: np.ndarray,
+) -> np.ndarray:
     """One Newton (Kleinman) step X + D, D - Ac^T D Ac = defect(X), Ac = A - BK, solved in Ac's eigenvector basis
     U (D = U^-T Y U^-1, Y_ij = (U^T defect U)_ij / (1 - lam_i lam_j)); kept if it lowers the residual `before`."""
     y = (u.T @ defect(a, b, q, r, x) @ u) / (1 - poles[:, None] * poles[None, :])

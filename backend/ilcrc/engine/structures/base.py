@@ -68,8 +68,9 @@ class Structure(ABC):
         """DesignError for a plant this structure cannot take (the mode's channel rule)."""
         if self.mode == "ilc" and plant.p != plant.m:
             raise DesignError(
-                "plant", f"ILC places I_p (x) Phi in the input space and observes it through m outputs: with "
-                f"p = {plant.p} > m = {plant.m} its modes are not detectable, so ILC needs p = m"
+                "plant",
+                f"ILC places I_p (x) Phi in the input space and observes it through m outputs: with "
+                f"p = {plant.p} > m = {plant.m} its modes are not detectable, so ILC needs p = m",
             )
 
     @abstractmethod

@@ -52,9 +52,16 @@ class IlcOneModel(Structure):
             delay_lines=im.lines(0),
         )
         return Design(
-            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller, internal_model=im,
-            gains={"L_l": ll, "L'_l": llp, "G": g}, feedback=aa - g @ ca, estimator=a,
-            lqr={"G": inj}, closed_loops=("G", None),
+            scheme=scheme,
+            plant=plant,
+            n_samples=n_samples,
+            controller=controller,
+            internal_model=im,
+            gains={"L_l": ll, "L'_l": llp, "G": g},
+            feedback=aa - g @ ca,
+            estimator=a,
+            lqr={"G": inj},
+            closed_loops=("G", None),
         )
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

@@ -42,9 +42,16 @@ class IlcTwoModels(Structure):
             delay_lines=im.lines(0) + im.lines(im.order),
         )
         return Design(
-            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller, internal_model=im,
-            gains={"K": k, "Lo": lo, "F": f}, feedback=aa - ba @ k, estimator=aa - lo @ ca,
-            lqr={"K": fb, "Lo": est}, closed_loops=("K", "Lo"),
+            scheme=scheme,
+            plant=plant,
+            n_samples=n_samples,
+            controller=controller,
+            internal_model=im,
+            gains={"K": k, "Lo": lo, "F": f},
+            feedback=aa - ba @ k,
+            estimator=aa - lo @ ca,
+            lqr={"K": fb, "Lo": est},
+            closed_loops=("K", "Lo"),
         )
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

@@ -45,9 +45,16 @@ class RcOneModel(Structure):
             delay_lines=im.lines(0),
         )
         return Design(
-            scheme=scheme, plant=plant, n_samples=n_samples, controller=controller, internal_model=im,
-            gains={"Kr": kr, "K": kp, "Lp": lp}, feedback=aa - ba @ fb.k, estimator=a - lp @ c,
-            lqr={"Ks": fb, "Lp": est}, closed_loops=("Ks", "Lp"),
+            scheme=scheme,
+            plant=plant,
+            n_samples=n_samples,
+            controller=controller,
+            internal_model=im,
+            gains={"Kr": kr, "K": kp, "Lp": lp},
+            feedback=aa - ba @ fb.k,
+            estimator=a - lp @ c,
+            lqr={"Ks": fb, "Lp": est},
+            closed_loops=("Ks", "Lp"),
         )
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

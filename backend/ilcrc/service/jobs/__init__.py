@@ -6,13 +6,13 @@ from .executor import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobP
 from .pool import ProcessPool
 
 __all__ = [
-    "Executor",
-    "JobEvent",
-    "JobStarted",
-    "JobProgress",
-    "JobDone",
-    "JobFailed",
-    "JobCancelled",
-    "ProcessPool",
     "AnalysisPool",
+    "Executor",
+    "JobCancelled",
+    "JobDone",
+    "JobEvent",
+    "JobFailed",
+    "JobProgress",
+    "JobStarted",
+    "ProcessPool",
 ]

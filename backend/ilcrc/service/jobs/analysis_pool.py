@@ -36,9 +36,11 @@ class AnalysisPool:
         self._in_flight = 0
         self._lock = threading.Lock()
         self._pool = ProcessPoolExecutor(
-            max_workers=limit, mp_context=mp.get_context("forkserver"),
-            initializer=solutions.use_directory, initargs=(solutions_dir,),
-        )  # fmt: skip
+            max_workers=limit,
+            mp_context=mp.get_context("forkserver"),
+            initializer=solutions.use_directory,
+            initargs=(solutions_dir,),
+        )
 
     async def analyse(self, spec: dict[str, Any]) -> dict[str, Any]:
         """The engine's `analyse(spec)`, computed in a worker process; its exceptions are re-raised here."""

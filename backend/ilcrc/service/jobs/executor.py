@@ -8,7 +8,7 @@ from typing import Any, Protocol
 
 from ..outcome import Outcome
 
-__all__ = ["Executor", "JobEvent", "JobStarted", "JobProgress", "JobDone", "JobFailed", "JobCancelled"]
+__all__ = ["Executor", "JobCancelled", "JobDone", "JobEvent", "JobFailed", "JobProgress", "JobStarted"]
 
 
 @dataclass(frozen=True)

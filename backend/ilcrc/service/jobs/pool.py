@@ -25,6 +25,7 @@ __all__ = ["ProcessPool"]
 
 log = logging.getLogger(__name__)
 
+
 @dataclass
 class _Active:
     run_id: int
@@ -128,7 +129,10 @@ class ProcessPool:
                 reader, writer = self._ctx.Pipe(duplex=False)
                 stop = self._ctx.Event()
                 proc = self._ctx.Process(
-                    target=_target, args=(writer, spec, stop, self.solutions_dir), name=f"ilcrc-run-{run_id}", daemon=True
+                    target=_target,
+                    args=(writer, spec, stop, self.solutions_dir),
+                    name=f"ilcrc-run-{run_id}",
+                    daemon=True,
                 )
                 proc.start()
                 writer.close()
@@ -144,8 +148,10 @@ class ProcessPool:
             self._drain(job)
             if not job.ended:
                 cancelled = job.cancel_deadline is not None
-                event = JobCancelled(job.run_id) if cancelled else JobFailed(
-                    job.run_id, f"the worker process ended unexpectedly (exit code {job.proc.exitcode})"
+                event = (
+                    JobCancelled(job.run_id)
+                    if cancelled
+                    else JobFailed(job.run_id, f"the worker process ended unexpectedly (exit code {job.proc.exitcode})")
                 )
                 self._emit(event)
             job.conn.close()

@@ -16,12 +16,15 @@ __all__ = ["run_job"]
 
 
 def run_job(conn: Connection, spec: dict[str, Any], stop: Event) -> None:
-    """Run `spec`; send ("progress", k, trials, mse) per trial, then ("done", Outcome) | ("failed", msg) | ("cancelled",).
+    """Run `spec`; send ("progress", k, trials, mse) per trial, then one of ("done", Outcome),
+    ("failed", msg) or ("cancelled",).
 
     If the service has gone, the next send fails and the worker ends.
     """
     try:
-        result = run(spec, progress=lambda k, trials, mse: conn.send(("progress", k, trials, mse)), should_stop=stop.is_set)
+        result = run(
+            spec, progress=lambda k, trials, mse: conn.send(("progress", k, trials, mse)), should_stop=stop.is_set
+        )
         conn.send(("done", outcome_of(result)))
     except Cancelled:
         conn.send(("cancelled",))

@@ -30,5 +30,9 @@ def health(request: Request) -> dict[str, Any]:
     (`auth.token_required`; never the token)."""
     settings = request.app.state.settings
     viewer = {"port": request.app.state.viewer_port, "url": settings.viewer_url}
-    return {"status": "ok", "engine_version": __version__, "viewer": viewer,
-            "auth": {"token_required": token_required(settings)}}  # fmt: skip
+    return {
+        "status": "ok",
+        "engine_version": __version__,
+        "viewer": viewer,
+        "auth": {"token_required": token_required(settings)},
+    }

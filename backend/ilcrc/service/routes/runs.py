@@ -19,7 +19,7 @@ from ..schemas import RunClone, RunCreate, RunPublic, RunsPublic, RunUpdate, Sor
 from ..settings import Settings
 from ..specs import merged, validated_spec
 
-__all__ = ["router", "public"]
+__all__ = ["public", "router"]
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 
@@ -28,27 +28,54 @@ def public(run: Run, jobs: JobManager) -> RunPublic:
     """The run as the API shows it, with live progress."""
     summary = None
     if run.status == RunStatus.done:
-        summary = {"first_mse": run.first_mse, "final_mse": run.final_mse, "min_mse": run.min_mse,
-                   "mean_effort": run.mean_effort}  # fmt: skip
-    return RunPublic(
-        id=run.id, name=run.name, tags=run.tags, notes=run.notes, status=run.status,
-        created_at=run.created_at, started_at=run.started_at, finished_at=run.finished_at,
-        scheme={"mode": run.mode, "models": run.models, "error_path": run.error_path},
-        spec=run.spec, engine_version=run.engine_version, error=run.error,
-        progress=jobs.progress_of(run), summary=summary,
-    )  # fmt: skip
+        summary = {
+            "first_mse": run.first_mse,
+            "final_mse": run.final_mse,
+            "min_mse": run.min_mse,
+            "mean_effort": run.mean_effort,
+        }
+    view: dict[str, Any] = {
+        "id": run.id,
+        "name": run.name,
+        "tags": run.tags,
+        "notes": run.notes,
+        "status": run.status,
+        "created_at": run.created_at,
+        "started_at": run.started_at,
+        "finished_at": run.finished_at,
+        "scheme": {"mode": run.mode, "models": run.models, "error_path": run.error_path},
+        "spec": run.spec,
+        "engine_version": run.engine_version,
+        "error": run.error,
+        "progress": jobs.progress_of(run),
+        "summary": summary,
+    }
+    return RunPublic.model_validate(view)
 
 
 def _submit(
-    session: Session, jobs: JobManager, settings: Settings, *, spec: dict[str, Any], parsed: RunSpec,
-    name: str | None, tags: list[str], notes: str,
-) -> RunPublic:  # fmt: skip
+    session: Session,
+    jobs: JobManager,
+    settings: Settings,
+    *,
+    spec: dict[str, Any],
+    parsed: RunSpec,
+    name: str | None,
+    tags: list[str],
+    notes: str,
+) -> RunPublic:
     if repo.count_active(session) >= settings.max_active_runs:
         raise TooBusy(f"{settings.max_active_runs} runs are queued or running already; try again later")
     run = repo.create_run(
-        session, spec=spec, scheme=parsed.scheme.model_dump(), trials=parsed.trials, engine_version=__version__,
-        name=name or parsed.scheme.key, tags=tags, notes=notes,
-    )  # fmt: skip
+        session,
+        spec=spec,
+        scheme=parsed.scheme.model_dump(),
+        trials=parsed.trials,
+        engine_version=__version__,
+        name=name or parsed.scheme.key,
+        tags=tags,
+        notes=notes,
+    )
     jobs.submit(run)
     return public(run, jobs)
 
@@ -57,13 +84,16 @@ def _submit(
 def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
     """Validate the spec and queue a run."""
     parsed = validated_spec(body.spec)
-    return _submit(session, jobs, settings, spec=body.spec, parsed=parsed, name=body.name, tags=body.tags,
-                   notes=body.notes)  # fmt: skip
+    return _submit(
+        session, jobs, settings, spec=body.spec, parsed=parsed, name=body.name, tags=body.tags, notes=body.notes
+    )
 
 
 @router.get("")
 def list_runs(
-    session: SessionDep, jobs: JobsDep, settings: SettingsDep,
+    session: SessionDep,
+    jobs: JobsDep,
+    settings: SettingsDep,
     status: Annotated[RunStatus | None, Query()] = None,
     mode: Annotated[str | None, Query(pattern="^(ilc|rc)$")] = None,
     models: Annotated[int | None, Query(ge=1, le=2)] = None,
@@ -72,12 +102,19 @@ def list_runs(
     sort: SortKey = "-created_at",
     limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
     offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
-) -> RunsPublic:  # fmt: skip
+) -> RunsPublic:
     """Runs matching every given filter, sorted and paginated (`limit` at most server_limits.max_page_size)."""
     rows, count = repo.list_runs(
-        session, status=status, mode=mode, models=models, error_path=error_path, tag=tag, sort=sort,
-        limit=min(limit, settings.max_page_size), offset=offset,
-    )  # fmt: skip
+        session,
+        status=status,
+        mode=mode,
+        models=models,
+        error_path=error_path,
+        tag=tag,
+        sort=sort,
+        limit=min(limit, settings.max_page_size),
+        offset=offset,
+    )
     return RunsPublic(data=[public(run, jobs) for run in rows], count=count)
 
 
@@ -113,11 +150,14 @@ def delete_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep) -> Respon
 
 
 @router.post("/{run_id}/clone", status_code=status.HTTP_202_ACCEPTED)
-def clone_run(run_id: RunId, body: RunClone, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
+def clone_run(
+    run_id: RunId, body: RunClone, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep
+) -> RunPublic:
     """A new run with the old spec, `overrides` merged in."""
     run = repo.get_run(session, run_id=run_id)
     spec = merged(run.spec, body.overrides)
     parsed = validated_spec(spec)
     tags = run.tags if body.tags is None else body.tags
-    return _submit(session, jobs, settings, spec=spec, parsed=parsed, name=body.name or f"{run.name} (clone)",
-                   tags=tags, notes="")  # fmt: skip
+    return _submit(
+        session, jobs, settings, spec=spec, parsed=parsed, name=body.name or f"{run.name} (clone)", tags=tags, notes=""
+    )

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The lint and type gate (configured in pyproject.toml): ruff's rules and format, then mypy on backend/.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+status=0
+.venv/bin/ruff check backend bench tests scripts || status=1
+.venv/bin/ruff format --check backend bench tests scripts || { echo "run: .venv/bin/ruff format backend bench tests scripts" >&2; status=1; }
+.venv/bin/mypy || status=1
+exit "$status"
