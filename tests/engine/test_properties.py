@@ -1,7 +1,10 @@
 """Hypothesis: random stable and unstable plants and random weights either give finite results or a
-clear EngineError; never a silent NaN."""
+clear EngineError; never a silent NaN. Most examples must run to the end, so that the property cannot
+hold merely because every example was refused."""
 
 from __future__ import annotations
+
+from collections import Counter
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -24,7 +27,11 @@ def plants(draw: st.DrawFn) -> dict:
     return {"num": num, "den": den, "dt": 0.01}
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+EXAMPLES = 25
+outcomes: Counter[str] = Counter()
+
+
+@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
 @given(
     plant=plants(),
     scheme=st.sampled_from(SCHEMES),
@@ -33,7 +40,7 @@ def plants(draw: st.DrawFn) -> dict:
     r=weight,
     n=st.integers(10, 24),
 )
-def test_random_plants_and_weights_never_give_silent_nan(plant, scheme, q1, q2, r, n) -> None:
+def _finite_or_refused(plant, scheme, q1, q2, r, n) -> None:
     reference = np.sin(np.pi * np.arange(n) / n) ** 2
     reference[-2:] = 0.0
     spec = {
@@ -47,7 +54,15 @@ def test_random_plants_and_weights_never_give_silent_nan(plant, scheme, q1, q2, 
         result = run(spec)
     except EngineError as exc:
         assert exc.message  # a reason, not an empty error
+        outcomes["refused"] += 1
         return
     assert np.all(np.isfinite(result.mse)) and np.all(np.isfinite(result.effort))
     axis = result.axes["x"]
     assert np.all(np.isfinite(axis.y)) and np.all(np.isfinite(axis.u))
+    outcomes["ran"] += 1
+
+
+def test_random_plants_and_weights_never_give_silent_nan() -> None:
+    outcomes.clear()
+    _finite_or_refused()
+    assert outcomes["ran"] >= EXAMPLES // 2, f"too few examples ran to the end: {dict(outcomes)}"
