@@ -42,7 +42,9 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
             yield final_event(run).encode()
             return
         live = jobs.hub.progress(run_id)
+        seen = 0  # the last trial sent: trials queued while the stream opened are not sent twice
         if live is not None:
+            seen = live[0]
             yield RunEvent("progress", {"trial": live[0], "trials": live[1], "mse": None}).encode()
         while True:
             try:
@@ -50,6 +52,10 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
             except TimeoutError:
                 yield ": keep-alive\n\n"
                 continue
+            if event.kind == "progress":
+                if event.data["trial"] <= seen:
+                    continue
+                seen = event.data["trial"]
             yield event.encode()
             if event.final:
                 return
