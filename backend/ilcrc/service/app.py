@@ -11,6 +11,7 @@ from fastapi import APIRouter, FastAPI, Request
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 from .. import __version__
 from . import security
@@ -101,6 +102,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)
+    app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_events, designs, meta):
         api.include_router(module.router)

@@ -19,6 +19,7 @@ from alembic.config import Config
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as PoolTimeout
 from sqlalchemy.orm import Session, sessionmaker
 
 __all__ = [
@@ -33,6 +34,8 @@ __all__ = [
 ]
 
 BUSY_TIMEOUT_MS = 10_000
+# Connections: every request thread (anyio's pool has 40) and the job writer may hold one at a time.
+POOL = {"pool_size": 10, "max_overflow": 50, "pool_timeout": 10}
 _WRITE = "ilcrc_write"
 
 
@@ -41,10 +44,10 @@ def make_engine(url: str) -> Engine:
     `BEGIN IMMEDIATE` for connections that carry the write option (see `make_sessions`)."""
     parsed = make_url(url)
     if not parsed.drivername.startswith("sqlite"):
-        return create_engine(url, pool_pre_ping=True)
+        return create_engine(url, pool_pre_ping=True, **POOL)
     if parsed.database and parsed.database != ":memory:":
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": BUSY_TIMEOUT_MS / 1000})
+    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": BUSY_TIMEOUT_MS / 1000}, **POOL)
     event.listen(engine, "connect", _sqlite_on_connect)
     event.listen(engine, "begin", _sqlite_on_begin)
     return engine
@@ -81,7 +84,10 @@ def make_sessions(engine: Engine) -> Sessions:
 
 
 def is_busy(exc: BaseException) -> bool:
-    """Whether `exc` is the database being locked or busy (worth retrying, a 503 to a client)."""
+    """Whether `exc` is the database being locked or busy, or every pooled connection in use (worth
+    retrying, a 503 to a client)."""
+    if isinstance(exc, PoolTimeout):
+        return True
     if not isinstance(exc, OperationalError):
         return False
     text = str(exc.orig).lower()

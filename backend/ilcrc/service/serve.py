@@ -68,4 +68,5 @@ def serve(settings: Settings) -> None:
         port=settings.port,
         log_level="warning",
         timeout_graceful_shutdown=math.ceil(settings.shutdown_grace_s),
+        timeout_keep_alive=30,  # past a busy client's pause: an idle keep-alive closed mid-request is a reset
     )

@@ -1,4 +1,8 @@
-"""/api/schemes (what a UI builds its forms from) and /api/health."""
+"""/api/schemes (what a UI builds its forms from) and /api/health.
+
+Both are computed on the event loop (no database, microseconds): they never wait for a thread of the
+pool that the database routes share, so health answers at once however busy the readers are.
+"""
 
 from __future__ import annotations
 
@@ -18,13 +22,13 @@ router = APIRouter(tags=["meta"])
 
 
 @router.get("/schemes")
-def schemes(settings: SettingsDep) -> dict[str, Any]:
+async def schemes(settings: SettingsDep) -> dict[str, Any]:
     """The engine's catalog (variants, parameters, defaults, limits) plus the service's own limits."""
     return catalog() | {"server_limits": settings.server_limits()}
 
 
 @router.get("/health")
-def health(request: Request) -> dict[str, Any]:
+async def health(request: Request) -> dict[str, Any]:
     """Liveness, the engine version, the 3D view's port (null when it is off) and public URL (null: the
     dashboard's host on that port), and whether mutating requests need the API token
     (`auth.token_required`; never the token)."""
