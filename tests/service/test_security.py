@@ -28,7 +28,7 @@ from ilcrc.service.app import create_app
 from ilcrc.service.security import InsecureBinding, allowed_hosts, startup_problem, token_required
 from ilcrc.service.settings import Settings
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, wait_status
-from tests.support.live_server import LiveService, free_port, live_service
+from tests.support.live_server import LiveService, free_port, live_service, serve_command, service_env
 
 TOKEN = "correct-horse-battery-staple"
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 2, "axes": {"z": {}}}
@@ -260,21 +260,8 @@ def test_same_origin_json_is_accepted_live(service: LiveService) -> None:
 
 
 def test_serving_on_every_address_without_a_token_refuses_to_start(tmp_path: Path) -> None:
-    env = {k: v for k, v in os.environ.items() if k != "ILCRC_API_TOKEN"}
-    cmd = [
-        sys.executable,
-        "-m",
-        "ilcrc.cli",
-        "serve",
-        "--host",
-        "0.0.0.0",
-        "--port",
-        str(free_port()),
-        "--viewer-port",
-        str(free_port()),
-        "--db",
-        str(tmp_path / "ilcrc.db"),
-    ]
+    env = service_env()
+    cmd = serve_command(host="0.0.0.0", port=free_port(), viewer_port=free_port(), db_path=tmp_path / "ilcrc.db")
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env, check=False)
     assert done.returncode != 0
     lines = done.stderr.strip().splitlines()

@@ -18,7 +18,6 @@ import select
 import socket
 import sqlite3
 import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -31,7 +30,7 @@ import pytest
 
 from ilcrc.service.db import BUSY_TIMEOUT_MS
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
-from tests.support.live_server import LiveService, free_port, live_service
+from tests.support.live_server import LiveService, free_port, live_service, serve_command, service_env
 
 SCHEME = DEFAULT_SPEC["scheme"]
 FINISHED = {"done", "failed", "cancelled"}
@@ -405,23 +404,8 @@ def _in_a_read_only_dir(tmp_path: Path) -> Path:
 )
 def test_a_service_that_cannot_start_says_why_in_one_line(tmp_path, make_path):
     db = make_path(tmp_path)
-    cmd = [
-        sys.executable,
-        "-m",
-        "ilcrc.cli",
-        "serve",
-        "--host",
-        "127.0.0.1",
-        "--port",
-        str(free_port()),
-        "--viewer-port",
-        "0",
-        "--workers",
-        "1",
-        "--db",
-        str(db),
-    ]
-    env = {k: v for k, v in os.environ.items() if k not in ("ILCRC_DATABASE_URL", "ILCRC_SOLUTIONS")}
+    cmd = serve_command(port=free_port(), viewer_port=0, db_path=db, workers=1)
+    env = service_env()
     try:
         done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=60, env=env)
     except subprocess.TimeoutExpired as exc:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import httpx
 
-__all__ = ["LiveService", "free_port", "live_service", "start_service"]
+__all__ = ["LiveService", "free_port", "live_service", "serve_command", "service_env", "start_service"]
 
 _READY_TIMEOUT_S = 60.0
 _NOT_INHERITED = (
@@ -85,6 +85,40 @@ class LiveService:
         return self.proc.wait()
 
 
+def serve_command(
+    *,
+    port: int,
+    viewer_port: int,
+    db_path: Path,
+    host: str = "127.0.0.1",
+    workers: int = 2,
+    extra_args: tuple[str, ...] = (),
+) -> list[str]:
+    """The command line of `ilcrc serve` on these ports and database, run by this interpreter."""
+    return [
+        sys.executable,
+        "-m",
+        "ilcrc.cli",
+        "serve",
+        "--host",
+        host,
+        "--port",
+        str(port),
+        "--viewer-port",
+        str(viewer_port),
+        "--db",
+        str(db_path),
+        "--workers",
+        str(workers),
+        *extra_args,
+    ]
+
+
+def service_env(extra: Mapping[str, str] | None = None) -> dict[str, str]:
+    """This process's environment without its ILCRC_* settings, plus `extra`."""
+    return {k: v for k, v in os.environ.items() if k not in _NOT_INHERITED} | dict(extra or {})
+
+
 def start_service(
     tmp_path: Path,
     *,
@@ -98,24 +132,8 @@ def start_service(
     db_path = db_path or tmp_path / "ilcrc.db"
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
-    environ = {k: v for k, v in os.environ.items() if k not in _NOT_INHERITED} | dict(env or {})
-    cmd = [
-        sys.executable,
-        "-m",
-        "ilcrc.cli",
-        "serve",
-        "--host",
-        "127.0.0.1",
-        "--port",
-        str(port),
-        "--viewer-port",
-        str(viewer_port),
-        "--db",
-        str(db_path),
-        "--workers",
-        str(workers),
-        *extra_args,
-    ]
+    environ = service_env(env)
+    cmd = serve_command(port=port, viewer_port=viewer_port, db_path=db_path, workers=workers, extra_args=extra_args)
     with log_path.open("wb") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=environ)
     svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, db_path, log_path, proc)
