@@ -1,22 +1,54 @@
-# The lab deployment: `docker compose -f docker/compose.yml up --build` from the repository root.
-# The service finds web/ and alembic/ next to the package, hence the editable install of /app.
-FROM python:3.11-slim
+# The lab image of ilcrc: `ilcrc serve` on 0.0.0.0 (API + dashboard :8000, 3D view :8080), runs in /data.
+#   podman build -f docker/Dockerfile -t localhost/ilcrc .            (or docker build; from the repo root)
+#   podman build --build-arg BASE=localhost/ilcrc-base:bookworm ...   (no registry: scripts/base-image.sh)
+# It installs only the hashed pins of requirements.lock, so a build needs no resolver, and the
+# dependency layer is cached until a lock file changes: a source edit rebuilds the last layers only.
 
-ENV PYTHONDONTWRITEBYTECODE=1 \
-    PYTHONUNBUFFERED=1 \
-    PIP_NO_CACHE_DIR=1 \
-    ILCRC_DATABASE_URL=sqlite:////data/ilcrc.db
+# Any Debian-like image with python3 (3.11+) and its venv module. The digest is of the official
+# python:3.11.10-slim-bookworm as published by Renovate-maintained pins elsewhere; it was not checked
+# against the registry from here (none reachable), so check it with `docker buildx imagetools inspect`.
+ARG BASE=docker.io/library/python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16
 
-WORKDIR /app
-COPY pyproject.toml README.md alembic.ini ./
+FROM ${BASE} AS builder
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ONLY_BINARY=:all: PIP_NO_INPUT=1
+# /opt/venv is what the image runs; /opt/build holds the build backend only, so it is not shipped
+RUN python3 -m venv /opt/venv && python3 -m venv /opt/build
+COPY requirements.lock requirements-build.lock /tmp/lock/
+# The optional secret pip-ca is a CA bundle for a network that intercepts TLS (--secret id=pip-ca,src=FILE);
+# it is used for the download only, and not kept in any layer.
+RUN --mount=type=secret,id=pip-ca \
+    if [ -s /run/secrets/pip-ca ]; then export PIP_CERT=/run/secrets/pip-ca; fi \
+ && /opt/venv/bin/pip install --require-hashes --no-deps -r /tmp/lock/requirements.lock \
+ && /opt/build/bin/pip install --require-hashes --no-deps -r /tmp/lock/requirements-build.lock
+# The source after the dependencies: editing it does not re-download them.
+WORKDIR /src
+COPY pyproject.toml README.md ./
 COPY backend ./backend
-COPY alembic ./alembic
-COPY web ./web
-RUN pip install -e . && useradd --create-home --uid 1000 ilcrc && mkdir /data && chown ilcrc /data
+# A real wheel (not editable): the dashboard and the migrations travel inside the package.
+RUN /opt/build/bin/pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/dist . \
+ && /opt/venv/bin/pip install --no-deps /tmp/dist/ilcrc-*.whl \
+ && /opt/venv/bin/python -m pip check \
+ && /opt/venv/bin/python -m pip uninstall --yes --quiet pip  # 16 MB the service never uses
 
-USER ilcrc
+FROM ${BASE}
+RUN useradd --create-home --uid 1000 --user-group ilcrc \
+ && mkdir /data && chown ilcrc:ilcrc /data
+COPY --from=builder /opt/venv /opt/venv
+# Configuration is the service's own settings (ILCRC_*, README "Lab deployment"); no command override.
+# The token is not set here: off loopback `ilcrc serve` refuses to start without ILCRC_API_TOKEN.
+ENV PATH=/opt/venv/bin:$PATH \
+    PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    ILCRC_HOST=0.0.0.0 \
+    ILCRC_PORT=8000 \
+    ILCRC_VIEWER_PORT=8080 \
+    ILCRC_DATABASE_URL=sqlite:////data/ilcrc.db \
+    ILCRC_SOLUTIONS_DIR=/data/solutions
+USER 1000:1000
+WORKDIR /data
 VOLUME ["/data"]
 EXPOSE 8000 8080
-HEALTHCHECK --interval=30s --timeout=5s --start-period=30s \
-  CMD python -c "import httpx; httpx.get('http://127.0.0.1:8000/api/health').raise_for_status()"
-CMD ["ilcrc", "serve", "--host", "0.0.0.0", "--port", "8000", "--viewer-port", "8080"]
+# Kept by docker and by `podman build --format docker` (the OCI format has no HEALTHCHECK).
+HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
+  CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/health' % os.environ.get('ILCRC_PORT', '8000'), timeout=4)"]
+CMD ["ilcrc", "serve"]
