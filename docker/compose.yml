@@ -1,22 +1,56 @@
-# Lab deployment of ilcrc: the API and dashboard on :8000, the 3D view on :8080, runs kept in a volume.
-#   ILCRC_API_TOKEN=... ILCRC_ALLOWED_HOSTS=lab-pc.local docker compose -f docker/compose.yml up --build -d
-# It listens on every address of the container, so it needs an API token (README, "Who may use the service").
+# Lab deployment of ilcrc (README "Lab deployment"): the API and dashboard, the 3D view, runs in a volume.
+#   cp .env.example .env    # then set ILCRC_API_TOKEN in it
+#   podman-compose --env-file .env -f docker/compose.yml up -d          (or docker compose ...)
+#   ... --profile postgres up -d                                        (PostgreSQL instead of SQLite)
+# Both ports are published on 127.0.0.1 unless ILCRC_PUBLISH says otherwise (README "Who may use the service").
+name: ilcrc
+
+x-base: &base
+  # the base image of both builds: a registry's python:3.11-slim by default, or scripts/base-image.sh's
+  BASE: ${ILCRC_BASE:-docker.io/library/python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16}
+
 services:
   ilcrc:
+    image: ${ILCRC_IMAGE:-localhost/ilcrc:latest}
     build:
       context: ..
       dockerfile: docker/Dockerfile
+      args: *base
+    # the same port numbers inside and out: the dashboard finds the 3D view by the port /api/health names
     ports:
-      - "8000:8000"
-      - "8080:8080"
+      - "${ILCRC_PUBLISH:-127.0.0.1}:${ILCRC_PORT:-8000}:${ILCRC_PORT:-8000}"
+      - "${ILCRC_PUBLISH:-127.0.0.1}:${ILCRC_VIEWER_PORT:-8080}:${ILCRC_VIEWER_PORT:-8080}"
     volumes:
       - ilcrc-data:/data
     environment:
-      ILCRC_API_TOKEN: ${ILCRC_API_TOKEN:?set ILCRC_API_TOKEN to a long random secret}
+      # the service listens on 0.0.0.0 inside its container, so it needs the token even when published on loopback
+      ILCRC_API_TOKEN: ${ILCRC_API_TOKEN:?set ILCRC_API_TOKEN (.env.example says how)}
+      ILCRC_PORT: ${ILCRC_PORT:-8000}
+      ILCRC_VIEWER_PORT: ${ILCRC_VIEWER_PORT:-8080}
+      ILCRC_VIEWER_URL: ${ILCRC_VIEWER_URL:-}
+      ILCRC_DATABASE_URL: ${ILCRC_DATABASE_URL:-sqlite:////data/ilcrc.db}
       ILCRC_ALLOWED_HOSTS: ${ILCRC_ALLOWED_HOSTS:-}
       ILCRC_ALLOWED_ORIGINS: ${ILCRC_ALLOWED_ORIGINS:-}
     restart: unless-stopped
-    stop_grace_period: 20s
+    # longer than the service's own stop: event streams are closed after shutdown_grace_s (3 s)
+    stop_grace_period: 15s
+
+  postgres:
+    profiles: [postgres]
+    image: ${ILCRC_POSTGRES_IMAGE:-localhost/ilcrc-postgres:latest}
+    build:
+      context: postgres
+      args: *base
+    # not published: only the service reaches it, on the compose network
+    volumes:
+      - ilcrc-postgres:/var/lib/postgresql/data
+    environment:
+      POSTGRES_USER: ilcrc
+      POSTGRES_DB: ilcrc
+      POSTGRES_PASSWORD: ${ILCRC_POSTGRES_PASSWORD:-}
+    restart: unless-stopped
+    stop_grace_period: 30s
 
 volumes:
   ilcrc-data:
+  ilcrc-postgres:
