@@ -9,7 +9,7 @@
 # against the registry from here (none reachable), so check it with `docker buildx imagetools inspect`.
 ARG BASE=docker.io/library/python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16
 
-FROM ${BASE} AS builder
+FROM ${BASE} AS deps
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ONLY_BINARY=:all: PIP_NO_INPUT=1
 # /opt/venv is what the image runs; /opt/build holds the build backend only, so it is not shipped
 RUN python3 -m venv /opt/venv && python3 -m venv /opt/build
@@ -20,20 +20,24 @@ RUN --mount=type=secret,id=pip-ca \
     if [ -s /run/secrets/pip-ca ]; then export PIP_CERT=/run/secrets/pip-ca; fi \
  && /opt/venv/bin/pip install --require-hashes --no-deps -r /tmp/lock/requirements.lock \
  && /opt/build/bin/pip install --require-hashes --no-deps -r /tmp/lock/requirements-build.lock
+
 # The source after the dependencies: editing it does not re-download them.
+FROM deps AS wheel
 WORKDIR /src
 COPY pyproject.toml README.md ./
 COPY backend ./backend
 # A real wheel (not editable): the dashboard and the migrations travel inside the package.
-RUN /opt/build/bin/pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/dist . \
- && /opt/venv/bin/pip install --no-deps /tmp/dist/ilcrc-*.whl \
- && /opt/venv/bin/python -m pip check \
- && /opt/venv/bin/python -m pip uninstall --yes --quiet pip  # 16 MB the service never uses
+RUN /opt/build/bin/pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/dist .
 
 FROM ${BASE}
 RUN useradd --create-home --uid 1000 --user-group ilcrc \
  && mkdir /data && chown ilcrc:ilcrc /data
-COPY --from=builder /opt/venv /opt/venv
+# Two layers: the dependencies (cached until a lock file changes), then ilcrc alone (~1 MB per source edit).
+COPY --from=deps /opt/venv /opt/venv
+# COPY, not a bind mount from the stage: podman 4's cache does not see a changed mount and reuses the layer.
+COPY --from=wheel /tmp/dist /tmp/dist
+RUN /opt/venv/bin/pip install --no-index --no-deps --no-cache-dir --disable-pip-version-check /tmp/dist/ilcrc-*.whl \
+ && /opt/venv/bin/pip check --disable-pip-version-check && rm -rf /tmp/dist
 # Configuration is the service's own settings (ILCRC_*, README "Lab deployment"); no command override.
 # The token is not set here: off loopback `ilcrc serve` refuses to start without ILCRC_API_TOKEN.
 ENV PATH=/opt/venv/bin:$PATH \
