@@ -135,6 +135,10 @@ started=$SECONDS
 "${compose[@]}" up -d >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "compose up"; }
 podman ps --filter "label=com.docker.compose.project=$PROJECT" --format '{{.Names}}  {{.Ports}}'
 wait_healthy 180
+podman logs "$(service_container)" 2>&1 | grep -m1 "database" || true  # which store it opened
+if [ "${ILCRC_CTEST_POSTGRES:-0}" = 1 ]; then
+  podman logs "$(service_container)" 2>&1 | grep -q "database postgresql" || fail "the service is not on PostgreSQL"
+fi
 
 # The API from the host, as a lab client would: loopback port, bearer token, the client header.
 api() { python3 - "$@" <<'PY'

@@ -8,9 +8,12 @@ RUN apt-get update \
  && mkdir -p /var/lib/postgresql/data /var/run/postgresql \
  && chown -R postgres:postgres /var/lib/postgresql /var/run/postgresql
 COPY --chmod=755 entrypoint.sh /usr/local/bin/ilcrc-postgres
-ENV PGDATA=/var/lib/postgresql/data
+# a folder inside the volume, so that the first start can build it aside and move it in
+ENV PGDATA=/var/lib/postgresql/data/cluster
 USER postgres
 VOLUME ["/var/lib/postgresql/data"]
 EXPOSE 5432
+# a fast shutdown (SIGTERM would wait for the service to disconnect first)
+STOPSIGNAL SIGINT
 HEALTHCHECK --interval=10s --timeout=5s --start-period=30s --retries=5 CMD ["pg_isready", "-h", "127.0.0.1", "-q"]
 CMD ["ilcrc-postgres"]
