@@ -30,6 +30,11 @@ export ILCRC_BASE=${ILCRC_BASE:-localhost/ilcrc-base:bookworm}
 IMAGE=localhost/ilcrc:ctest
 PG_IMAGE=localhost/ilcrc-postgres:ctest
 work=$(mktemp -d)
+# the README's SQLite backup: a consistent copy while the service runs (sqlite3's backup API), to stdout
+SQLITE_BACKUP='import sqlite3, sys, tempfile
+with tempfile.NamedTemporaryFile() as f:
+    sqlite3.connect("/data/ilcrc.db").backup(sqlite3.connect(f.name))
+    sys.stdout.buffer.write(open(f.name, "rb").read())'
 step() { printf '\n== %s (%ds)\n' "$*" "$SECONDS"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
@@ -174,6 +179,17 @@ elif action == "find":
     run = json.loads(get(f"/api/runs/{sys.argv[4]}")[1])
     assert run["status"] == "done", run
     print(f"run {run['id']} ({run['name']}) is {run['status']}, final MSE {run['summary']['final_mse']:.3g}")
+elif action == "delete":
+    req = urllib.request.Request(f"{base}/api/runs/{sys.argv[4]}", method="DELETE",
+                                 headers={"X-Requested-With": "ilcrc", "Authorization": f"Bearer {token}"})
+    with urllib.request.urlopen(req, timeout=10) as r:
+        assert r.status == 204, r.status
+    try:
+        get(f"/api/runs/{sys.argv[4]}")
+        sys.exit("the deleted run is still there")
+    except urllib.error.HTTPError as e:
+        assert e.code == 404, e.code
+    print(f"run {sys.argv[4]} deleted")
 elif action == "pages":
     viewer_base = sys.argv[4]
     status, page = get("/")
@@ -204,3 +220,30 @@ started=$SECONDS
 "${compose[@]}" up -d >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "compose up again"; }
 wait_healthy 180
 api "$base" "$token" find "$run_id" || fail "the run after the restart"
+
+# The README's backup and restore commands: back up, delete the run, restore, find the run again.
+step "backup, delete the run, restore"
+if [ "${ILCRC_CTEST_POSTGRES:-0}" = 1 ]; then
+  "${compose[@]}" exec -T postgres pg_dump -U ilcrc -Fc ilcrc >"$work/ilcrc.dump" 2>"$work/backup.log" \
+    || { cat "$work/backup.log"; fail "pg_dump"; }
+  echo "pg_dump: $(stat -c %s "$work/ilcrc.dump") bytes"
+  api "$base" "$token" delete "$run_id"
+  "${compose[@]}" stop ilcrc >/dev/null 2>&1
+  "${compose[@]}" exec -T postgres pg_restore -U ilcrc -d ilcrc --clean --if-exists <"$work/ilcrc.dump" \
+    >"$work/restore.log" 2>&1 || { cat "$work/restore.log"; fail "pg_restore"; }
+else
+  "${compose[@]}" exec -T ilcrc python3 -c "$SQLITE_BACKUP" >"$work/ilcrc-backup.db" 2>"$work/backup.log" \
+    || { cat "$work/backup.log"; fail "the SQLite backup"; }
+  echo "SQLite backup: $(stat -c %s "$work/ilcrc-backup.db") bytes"
+  api "$base" "$token" delete "$run_id"
+  "${compose[@]}" stop ilcrc >/dev/null 2>&1
+  # a folder the container's user (uid 1000) may read; $work itself is private
+  mkdir -m 755 "$work/backup" && install -m 644 "$work/ilcrc-backup.db" "$work/backup/"
+  podman run --rm -v "${PROJECT}_ilcrc-data:/data" -v "$work/backup:/backup:ro" "$IMAGE" \
+    sh -c 'cp /backup/ilcrc-backup.db /data/ilcrc.db && rm -f /data/ilcrc.db-wal /data/ilcrc.db-shm' \
+    2> >(grep -v systemd >&2) || fail "the SQLite restore"
+fi
+started=$SECONDS
+"${compose[@]}" start ilcrc >/dev/null 2>&1
+wait_healthy 180
+api "$base" "$token" find "$run_id" || fail "the run after the restore"

@@ -1,6 +1,7 @@
 #!/bin/sh
 # Initialise the cluster on first start (database POSTGRES_DB, owner POSTGRES_USER, password
-# POSTGRES_PASSWORD, password logins over TCP), then run PostgreSQL in the foreground.
+# POSTGRES_PASSWORD, password logins over TCP; the socket, reachable only inside the container, trusts
+# its users, so that `pg_dump -U ilcrc` works from `compose exec`), then run PostgreSQL in the foreground.
 set -eu
 : "${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD}"
 user=${POSTGRES_USER:-ilcrc}
@@ -13,7 +14,7 @@ if [ ! -s "$PGDATA/PG_VERSION" ]; then
   rm -rf "$tmp"
   pw=$(mktemp)
   printf '%s\n' "$POSTGRES_PASSWORD" >"$pw"
-  initdb -D "$tmp" -U "$user" --pwfile="$pw" -E UTF8 --auth-local=peer --auth-host=scram-sha-256 >/dev/null
+  initdb -D "$tmp" -U "$user" --pwfile="$pw" -E UTF8 --auth-local=trust --auth-host=scram-sha-256 >/dev/null
   rm -f "$pw"
   echo "listen_addresses = '*'" >>"$tmp/postgresql.conf"
   echo "host all all all scram-sha-256" >>"$tmp/pg_hba.conf"
