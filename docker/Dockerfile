@@ -7,7 +7,7 @@
 # Any Debian-like image with python3 (3.11+) and its venv module. The digest is of the official
 # python:3.11.10-slim-bookworm as published by Renovate-maintained pins elsewhere; it was not checked
 # against the registry from here (none reachable), so check it with `docker buildx imagetools inspect`.
-ARG BASE=docker.io/library/python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16
+ARG BASE=python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16
 
 FROM ${BASE} AS deps
 ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_ONLY_BINARY=:all: PIP_NO_INPUT=1

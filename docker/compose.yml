@@ -7,7 +7,7 @@ name: ilcrc
 
 x-base: &base
   # the base image of both builds: a registry's python:3.11-slim by default, or scripts/base-image.sh's
-  BASE: ${ILCRC_BASE:-docker.io/library/python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16}
+  BASE: ${ILCRC_BASE:-python:3.11.10-slim-bookworm@sha256:5148c0e4bbb64271bca1d3322360ebf4bfb7564507ae32dd639322e4952a6b16}
 
 services:
   ilcrc:
