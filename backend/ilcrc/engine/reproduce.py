@@ -3,6 +3,7 @@ trends of Section 5 computed from the runs (not asserted): whether each holds in
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -12,6 +13,7 @@ import numpy as np
 
 from .analysis import analyse
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
+from .errors import EngineError
 from .run import run
 
 __all__ = ["reproduce", "trends"]
@@ -31,7 +33,10 @@ CONDITIONS = {"nominal": {}, "lab": LAB_CONDITIONS}
 
 
 def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
-    """Run the seven variants, write fig15..fig21.png, overlay.png, trends.json and trends.md to `out`."""
+    """Run the seven variants, write fig15..fig21.png, overlay.png, trends.json and trends.md to `out`.
+    matplotlib (the `plots` extra) is checked first, so that a missing one is said before minutes of runs."""
+    if importlib.util.find_spec("matplotlib") is None:
+        raise EngineError("", "ilcrc reproduce draws its figures with matplotlib: pip install 'ilcrc[plots]'")
     out.mkdir(parents=True, exist_ok=True)
     runs: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in CONDITIONS}
     for variant in VARIANTS:

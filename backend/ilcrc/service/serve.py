@@ -55,7 +55,8 @@ def serve(settings: Settings) -> None:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     app = create_app(settings)
     base = f"http://{settings.host}:{settings.port}"
-    print(f"ilcrc {app.version}: database {settings.database_url}", flush=True)
+    shown = make_url(settings.database_url).render_as_string(hide_password=True)
+    print(f"ilcrc {app.version}: database {shown}", flush=True)
     print(f"dashboard  {base}/   (API {base}/api, OpenAPI {base}/docs)", flush=True)
     if settings.viewer_port:
         print(f"3D view    http://{settings.host}:{settings.viewer_port}/", flush=True)
