@@ -19,4 +19,12 @@ if [ "$rc" -eq 5 ]; then
   echo "pytest collected no tests: the suite is missing or every test was deselected" >&2
   exit 1
 fi
+[ "$rc" -eq 0 ] || exit "$rc"
+if [ "$#" -eq 0 ]; then
+  # The service's tests once more with every live service on PostgreSQL (tests/service/conftest.py).
+  echo "== the service tests on PostgreSQL"
+  ILCRC_TEST_DATABASE=postgresql .venv/bin/python -m pytest tests/service -m "not sqlite_file" -q -p no:cacheprovider
+  rc=$?
+  [ "$rc" -eq 5 ] && { echo "the PostgreSQL pass collected no tests" >&2; exit 1; }
+fi
 exit "$rc"

@@ -20,6 +20,8 @@ from ilcrc.service.jobs import JobProgress, JobStarted
 from ilcrc.service.settings import Settings
 from tests.support.scripted_executor import ScriptedExecutor
 
+pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
 HEADERS = {"X-Requested-With": "ilcrc"}
 

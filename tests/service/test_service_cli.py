@@ -50,7 +50,7 @@ def test_client_errors_carry_the_detail(service: LiveService):
 def test_viewer_source_reads_what_the_api_serves(service: LiveService):
     with Client(service.url) as api:
         run = api.wait(api.submit(SPEC, name="for the viewer")["id"])
-        engine = create_engine(f"sqlite:///{service.db_path}")
+        engine = create_engine(service.database_url)
         source = StoreSource(make_sessions(engine).read)
         listed = {r["id"]: r for r in source.list_runs()}
         assert listed[run["id"]] == {"id": run["id"], "name": "for the viewer", "status": "done", "trials": 4}

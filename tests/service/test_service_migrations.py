@@ -20,6 +20,8 @@ from ilcrc.service.db import alembic_config, make_engine, migration_connection, 
 from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
 
+pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+
 REPO = Path(__file__).resolve().parents[2]
 TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes"}
 

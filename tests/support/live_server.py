@@ -15,6 +15,10 @@ may also be called inside the block; starting a second service on the same `db_p
 restart is tested. The server's output goes to `svc.log_path`. `env` adds environment variables
 (`{"ILCRC_API_TOKEN": ...}`); the caller's own ILCRC_* settings are not inherited, only PYTHONPATH
 and the like.
+
+`use_databases(factory)` makes every service started without a `db_path` use a new database from
+`factory()` (a URL) instead of a SQLite file: how the service tests run a second time on PostgreSQL
+(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`.
 """
 
 from __future__ import annotations
@@ -25,14 +29,22 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
 
-__all__ = ["LiveService", "free_port", "live_service", "serve_command", "service_env", "start_service"]
+__all__ = [
+    "LiveService",
+    "free_port",
+    "live_service",
+    "serve_command",
+    "service_env",
+    "start_service",
+    "use_databases",
+]
 
 _READY_TIMEOUT_S = 60.0
 _NOT_INHERITED = (
@@ -62,6 +74,7 @@ class LiveService:
     db_path: Path
     log_path: Path
     proc: subprocess.Popen[bytes]
+    database_url: str
 
     def log(self) -> str:
         """Everything the server printed so far."""
@@ -89,12 +102,14 @@ def serve_command(
     *,
     port: int,
     viewer_port: int,
-    db_path: Path,
+    db_path: Path | None,
     host: str = "127.0.0.1",
     workers: int = 2,
     extra_args: tuple[str, ...] = (),
 ) -> list[str]:
-    """The command line of `ilcrc serve` on these ports and database, run by this interpreter."""
+    """The command line of `ilcrc serve` on these ports and SQLite file (None: ILCRC_DATABASE_URL), run by
+    this interpreter."""
+    database = [] if db_path is None else ["--db", str(db_path)]
     return [
         sys.executable,
         "-m",
@@ -106,8 +121,7 @@ def serve_command(
         str(port),
         "--viewer-port",
         str(viewer_port),
-        "--db",
-        str(db_path),
+        *database,
         "--workers",
         str(workers),
         *extra_args,
@@ -117,6 +131,14 @@ def serve_command(
 def service_env(extra: Mapping[str, str] | None = None) -> dict[str, str]:
     """This process's environment without its ILCRC_* settings, plus `extra`."""
     return {k: v for k, v in os.environ.items() if k not in _NOT_INHERITED} | dict(extra or {})
+
+
+_databases: list[Callable[[], str]] = []
+
+
+def use_databases(factory: Callable[[], str] | None) -> None:
+    """Services started without `db_path` get a new database from `factory()` (None: a SQLite file)."""
+    _databases[:] = [] if factory is None else [factory]
 
 
 def start_service(
@@ -129,14 +151,19 @@ def start_service(
 ) -> LiveService:
     """Start `python -m ilcrc.cli serve` on free ports and wait for `/api/health` (see module docstring)."""
     tmp_path.mkdir(parents=True, exist_ok=True)
-    db_path = db_path or tmp_path / "ilcrc.db"
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
-    environ = service_env(env)
-    cmd = serve_command(port=port, viewer_port=viewer_port, db_path=db_path, workers=workers, extra_args=extra_args)
+    extra = dict(env or {})
+    if db_path is None and _databases:
+        url, file = _databases[0](), None
+        extra |= {"ILCRC_DATABASE_URL": url, "ILCRC_SOLUTIONS_DIR": str(tmp_path / "solutions")}
+    else:
+        file = db_path or tmp_path / "ilcrc.db"
+        url = f"sqlite:///{file}"
+    cmd = serve_command(port=port, viewer_port=viewer_port, db_path=file, workers=workers, extra_args=extra_args)
     with log_path.open("wb") as log:
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=environ)
-    svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, db_path, log_path, proc)
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=service_env(extra))
+    svc = LiveService(f"http://127.0.0.1:{port}", port, viewer_port, file or tmp_path / "ilcrc.db", log_path, proc, url)
     _wait_ready(svc)
     return svc
 
