@@ -8,10 +8,11 @@ message that names the field.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
+from .python_control import is_system
 from .structures import registered, structure_of
 
 __all__ = [
@@ -121,7 +122,12 @@ class ObserverWeights(_Model):
 
 
 class PlantSpec(_Model):
-    """One of: discrete `num`/`den`; continuous `zeros`/`poles`/`gain` (ZOH); state-space `a`,`b`,`c`,`d`."""
+    """One of: discrete `num`/`den`; continuous `zeros`/`poles`/`gain` (ZOH); state-space `a`,`b`,`c`,`d`.
+
+    From Python, a `control.TransferFunction` or `control.StateSpace` may stand for it, alone when discrete
+    or as {"system": sys, "dt": dt}; it is converted to one of these forms on the way in
+    (`python_control.plant_spec_of`), so the stored spec is what the user could have typed.
+    """
 
     dt: PositiveWeight
     num: list[Finite] | None = None
@@ -133,6 +139,23 @@ class PlantSpec(_Model):
     b: list[list[Finite]] | None = None
     c: list[list[Finite]] | None = None
     d: list[list[Finite]] | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_python_control(cls, data: Any) -> Any:
+        system, dt = data, None
+        if isinstance(data, dict) and "system" in data:
+            extra = sorted(set(data) - {"system", "dt"})
+            if extra:
+                raise ValueError(f"a plant given as a system takes only system and dt, not {', '.join(extra)}")
+            system, dt = data["system"], data.get("dt")
+            if not is_system(system):
+                raise ValueError(f"system must be a control.TransferFunction or control.StateSpace, got {system!r}")
+        if not is_system(system):
+            return data
+        from .python_control import plant_spec_of
+
+        return plant_spec_of(system, dt)
 
     @model_validator(mode="after")
     def _one_form(self) -> PlantSpec:

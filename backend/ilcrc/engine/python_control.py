@@ -1,0 +1,137 @@
+"""python-control in and out: a `control.TransferFunction` or `control.StateSpace` as a spec's plant, and a
+design's controller and closed loop as `control.StateSpace` objects.
+
+In: `plant_spec_of(sys, dt)` turns a system into the spec's own plant form (docs/design.md, section 1.2), so
+that the stored spec stays JSON and reads as if it had been typed:
+
+- a SISO transfer function becomes `num`/`den` + `dt` (realised by `tf2ss`, as a typed one is);
+- a state-space system becomes `a`/`b`/`c`/`d` + `dt`, inputs and outputs in the system's order;
+- a discrete system keeps its sample time; a continuous one is sampled by zero-order hold
+  (`control.sample_system(sys, dt, "zoh")`) at the `dt` given beside it.
+
+`spec.PlantSpec` calls it, so wherever a spec takes a plant (the run's `plant`, an axis's `plant`) a system
+may stand, alone when discrete or as `{"system": sys, "dt": 0.01}`.
+
+Out: `controller_ss(design)` is the controller of section 3.0, c+ = Ac c + Bc e, u = Cc c + Dc e, from
+the error e to the plant input u; `closed_loop_ss(design, plant)` the loop of `closed_loop.py` over
+z = [x; c], inputs [r; d] (reference, input disturbance), outputs [y; u; e]. Both are one trial's (one
+period's) dynamics: ILC further zeroes the plant states and `Design.controller.reset` at the start of
+every trial, which no LTI object carries; its trial 1 starts from z = 0.
+
+python-control is imported inside these functions only: `spec` imports this module for `is_system`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import control
+
+    from .controller import Design
+    from .plants import Plant
+
+__all__ = ["closed_loop_ss", "controller_ss", "is_system", "plant_spec_of"]
+
+
+def is_system(value: object) -> bool:
+    """Whether `value` is a python-control LTI system (False without importing control if it is not loaded)."""
+    import sys
+
+    control = sys.modules.get("control")
+    return control is not None and isinstance(value, control.LTI)
+
+
+def plant_spec_of(system: Any, dt: float | None = None) -> dict[str, Any]:
+    """The spec's plant form of a python-control `system`: {"num", "den", "dt"} for a SISO transfer function,
+    {"a", "b", "c", "d", "dt"} for a state-space one; a continuous system is sampled by zero-order hold at
+    `dt`. Raises ValueError (which the spec reports under the plant's field) when no sample time is known,
+    or a discrete system's differs from `dt`."""
+    import control
+
+    if not isinstance(system, control.TransferFunction | control.StateSpace):
+        raise ValueError(
+            f"a python-control plant must be a TransferFunction or StateSpace, got {type(system).__name__}"
+        )
+    if system.isctime(strict=True):
+        if dt is None:
+            raise ValueError(
+                "a continuous python-control system needs a sample time for its zero-order hold: "
+                'give {"system": sys, "dt": ...}'
+            )
+        system = control.sample_system(system, dt, method="zoh")
+    elif system.dt is True or system.dt is None:  # discrete, or unspecified, with no sample time of its own
+        if dt is None:
+            raise ValueError('the discrete python-control system has no sample time: give {"system": sys, "dt": ...}')
+        system = _with_dt(system, dt)
+    elif dt is not None and float(dt) != float(system.dt):
+        raise ValueError(f"dt = {dt} differs from the discrete system's sample time {system.dt}")
+    sample_time = float(system.dt)
+    if isinstance(system, control.TransferFunction):
+        if system.ninputs != 1 or system.noutputs != 1:
+            raise ValueError(
+                f"a {system.noutputs}x{system.ninputs} transfer function: give a MIMO plant as a StateSpace "
+                "(control.ss(a, b, c, d, dt)), so that its state coordinates are yours"
+            )
+        num, den = (np.real_if_close(np.asarray(x[0][0], dtype=complex)) for x in (system.num, system.den))
+        return {"num": _floats(num), "den": _floats(den), "dt": sample_time}
+    return {k: _floats(np.atleast_2d(getattr(system, k.upper()))) for k in "abcd"} | {"dt": sample_time}
+
+
+def _with_dt(system: Any, dt: float) -> Any:
+    import control
+
+    if isinstance(system, control.TransferFunction):
+        return control.tf(system.num, system.den, dt)
+    return control.ss(system.A, system.B, system.C, system.D, dt)
+
+
+def _floats(x: np.ndarray) -> Any:
+    if np.iscomplexobj(x):
+        raise ValueError("the system has complex coefficients")
+    return np.asarray(x, dtype=float).tolist()
+
+
+def controller_ss(design: Design) -> control.StateSpace:
+    """The designed controller from e (m) to u (p), c+ = Ac c + Bc e, u = Cc c + Dc e (section 3.0), at the
+    plant's sample time; its states are the internal models' taps and the estimators' states."""
+    import control
+
+    ctrl, plant = design.controller, design.plant
+    return control.ss(
+        ctrl.a,
+        ctrl.b,
+        ctrl.c,
+        ctrl.d,
+        plant.dt,
+        inputs=_names("e", plant.m),
+        outputs=_names("u", plant.p),
+        name=f"{design.scheme.key} controller",
+    )
+
+
+def closed_loop_ss(design: Design, plant: Plant | None = None) -> control.StateSpace:
+    """The closed loop of `plant` (the design's model when None; a `Plant`, e.g. a perturbed one) with the
+    designed controller: states z = [x; c], inputs [r; d], outputs [y; u; e] (`closed_loop.close_loop`)."""
+    import control
+
+    from .closed_loop import close_loop
+
+    loop = close_loop(design.plant if plant is None else plant, design.controller)
+    m, p = loop.m, loop.p
+    return control.ss(
+        loop.a,
+        loop.bw,
+        loop.c,
+        loop.dw,
+        design.plant.dt,
+        inputs=_names("r", m) + _names("d", p),
+        outputs=_names("y", m) + _names("u", p) + _names("e", m),
+        name=f"{design.scheme.key} closed loop",
+    )
+
+
+def _names(base: str, count: int) -> list[str]:
+    return [base] if count == 1 else [f"{base}[{i}]" for i in range(count)]
