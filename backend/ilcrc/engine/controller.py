@@ -16,6 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    import control
+
     from .internal_model import InternalModel
     from .plants import Plant
     from .riccati import LqrSolution
@@ -72,3 +74,43 @@ class Design:
     def _eigs(self, matrix: np.ndarray, lqr: str | None) -> np.ndarray:
         poles = None if lqr is None else self.lqr[lqr].poles
         return np.linalg.eigvals(matrix) if poles is None else poles
+
+    @property
+    def eigs(self) -> np.ndarray:
+        """The closed-loop spectrum (of the design model), feedback and estimator parts together."""
+        return np.concatenate([self.feedback_eigs, self.estimator_eigs])
+
+    def slowest_mode(self) -> dict[str, float]:
+        """The closed-loop mode of largest |z|: re, im, abs, frequency_hz, decay_samples (to 1/e) and
+        decay_trials (decay_samples / N), as `analysis.slowest_modes`."""
+        from .analysis import slowest_modes
+
+        mode = slowest_modes(self.eigs, self.plant.dt, count=1)[0]
+        return mode | {"decay_trials": mode["decay_samples"] / self.n_samples}
+
+    def controller_ss(self) -> control.StateSpace:
+        """The controller from e to u as a `control.StateSpace` (`python_control.controller_ss`)."""
+        from .python_control import controller_ss
+
+        return controller_ss(self)
+
+    def closed_loop_ss(self, plant: Plant | None = None) -> control.StateSpace:
+        """The loop with `plant` (the design model when None) as a `control.StateSpace`: states [x; c],
+        inputs [r; d], outputs [y; u; e]; one trial's dynamics, ILC trial 1 from zero (`python_control`)."""
+        from .python_control import closed_loop_ss
+
+        return closed_loop_ss(self, plant)
+
+    def __repr__(self) -> str:
+        plant, mode = self.plant, self.slowest_mode()
+        solvers = ", ".join(sorted({sol.solver for sol in self.lqr.values()}))
+        return (
+            f"<Design {self.scheme.key}: plant n={plant.n} m={plant.m} p={plant.p} dt={plant.dt:g}, "
+            f"N={self.n_samples}, controller {self.controller.a.shape[0]} states, solvers {solvers}; "
+            f"slowest mode {_mode_text(mode)}>"
+        )
+
+
+def _mode_text(mode: dict[str, float]) -> str:
+    """|z| = 0.9987 at 0.00 Hz, decays by e in 3.85 trials."""
+    return f"|z| = {mode['abs']:.6f} at {mode['frequency_hz']:.2f} Hz, decays by e in {mode['decay_trials']:.3g} trials"
