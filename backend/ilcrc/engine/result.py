@@ -3,19 +3,28 @@
 Signal layout: r (N, m); y, e (trials, N, m); u (trials, N, p). y is the plant output, e the error
 the controller saw (r - y - noise). MSE of trial k is the mean over its N samples of e^2 (per output
 channel, and the mean over channels); effort is the mean of u^2; peak is max |e|.
+
+A RunResult prints as one line and shows as a table in a notebook; `plot()` and `plot_trial(k)` draw it
+(`presentation`, matplotlib imported there only when drawing).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["AxisResult", "RunResult"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class AxisResult:
     """One axis: metrics per trial (mse per channel (trials, m), effort and peak (trials,)) and signals."""
 
@@ -47,8 +56,16 @@ class AxisResult:
         """Signals of trial k (0-based): r, y, u, e, each (N, channels)."""
         return {"r": self.r, "y": self.y[k], "u": self.u[k], "e": self.e[k]}
 
+    def __repr__(self) -> str:
+        trials, n, m = self.e.shape
+        mse = self.mse
+        return (
+            f"<AxisResult {self.name}: {trials} trials of N={n}, m={m}, p={self.u.shape[2]}, dt={self.dt:g}; "
+            f"MSE {mse[0]:.3e} -> {mse[-1]:.3e}>"
+        )
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, repr=False)
 class RunResult:
     """A run: `mse`, `effort`, `peak` per trial over all axes and channels, plus `axes` by name."""
 
@@ -83,6 +100,29 @@ class RunResult:
             "first_mse": float(mse[0]),
             "mean_effort": float(self.effort.mean()),
         }
+
+    def __repr__(self) -> str:
+        from .presentation import text
+
+        return text(self)
+
+    def _repr_html_(self) -> str:
+        from .presentation import html_table
+
+        return html_table(self)
+
+    def plot(self, *, per_axis: bool = False, ax: Axes | None = None) -> Figure:
+        """MSE per trial on a log axis (Figures 15-21), one curve per axis too if `per_axis`; into `ax` if
+        given. Returns the figure."""
+        from .presentation import plot_mse
+
+        return plot_mse(self, per_axis=per_axis, ax=ax)
+
+    def plot_trial(self, k: int = -1, *, axes: Sequence[str] | None = None) -> Figure:
+        """Trial k (0-based, -1 the last) of each axis (or of `axes`): r and y, e, u against time."""
+        from .presentation import plot_trial
+
+        return plot_trial(self, k, axes=axes)
 
     def to_json(self, *, signals: bool = False) -> dict[str, Any]:
         """JSON-ready dict: "mse" per trial plus per-axis detail; trial signals only if asked."""
