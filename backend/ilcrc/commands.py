@@ -64,8 +64,10 @@ def _load_spec(path: str) -> dict[str, Any]:
 
 @_engine_verb
 def run(args: argparse.Namespace) -> int:
-    """Design and simulate a spec; print its summary, write the result with --out."""
+    """Design and simulate a spec; print its summary and MSE at trials 1, 10, 50 and the last, write the
+    result with --out."""
     from .engine import run as run_spec
+    from .engine.presentation import mse_table
 
     result = run_spec(_load_spec(args.spec))
     s = result.summary()
@@ -76,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         f"mean effort {s['mean_effort']:.3e}, design {result.timings['design_s']:.2f} s, "
         f"simulation {result.timings['simulate_s']:.2f} s"
     )
+    print(mse_table(result))
     if args.out:
         Path(args.out).write_text(json.dumps(result.to_json(signals=args.signals)))
         print(f"wrote {args.out}")
@@ -84,16 +87,20 @@ def run(args: argparse.Namespace) -> int:
 
 @_engine_verb
 def design(args: argparse.Namespace) -> int:
-    """Design and analyse a spec; print or write the report."""
+    """Design and analyse a spec; print a summary per design (--json: the full report), write the report
+    as JSON with --out."""
     from .engine import analyse
+    from .engine.presentation import analysis_text
 
     report = analyse(_load_spec(args.spec))
     text = json.dumps(report, indent=1)
+    if args.json:
+        print(text)
+    else:
+        print(analysis_text(report))
     if args.out:
         Path(args.out).write_text(text)
-        print(f"wrote {args.out}")
-    else:
-        print(text)
+        print(f"wrote {args.out}", file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
