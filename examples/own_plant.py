@@ -38,8 +38,9 @@ def main(argv: list[str] | None = None) -> int:
     print("the plant as stored:", result.spec["plant"])
 
     ((_, design),) = design_axes(spec)
-    print(design)  # its slowest mode is at 50 Hz: the sampled plant has a zero near z = -1, which Phi's
-    # mode there can barely be steered through; the error does not see it (the MSE falls regardless)
+    # Its slowest mode is Phi's at 50 Hz: the sampled plant has a zero near z = -1, so the design barely
+    # moves that mode; the error hardly sees it, and the MSE falls regardless.
+    print(design)
     loop = design.closed_loop_ss()  # states [x; c], inputs [r, d], outputs [y, u, e]
     print(f"closed loop: {loop.nstates} states, largest |pole| {np.max(np.abs(control.poles(loop))):.6f}")
 

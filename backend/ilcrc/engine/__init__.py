@@ -8,6 +8,10 @@ Public API (the service, the CLI and scripted users rely on these names):
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
 
+A spec's plant may be a python-control system (`python_control`); a design gives `controller_ss()` and
+`closed_loop_ss()`; a RunResult prints as one line and draws itself (`plot()`, `plot_trial(k)`,
+`presentation`), and `ilcrc.compare(results)` draws several on one axis.
+
 Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
 loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
 (`delay_lines`, `simulate`) and the spec (`spec`, `problem`, `defaults`).
