@@ -115,6 +115,24 @@ def test_python_controls_simulation_of_the_closed_loop_is_the_engines_first_tria
     assert np.max(np.abs(response.outputs - engine)) < 1e-9
 
 
+def test_the_closed_loop_with_the_true_plant_is_the_first_trial_of_a_mismatched_run() -> None:
+    spec = {**ILC, "trials": 1, "plant": TF, "samples": 60, "true_plant": {"gain": 1.3, "pole_scale": -0.02}}
+    ((problem, design),) = design_axes(spec)
+    axis = run(spec).axes["x"]
+    w = np.hstack([problem.reference, problem.disturbance]).T
+    t = np.arange(problem.n_samples) * TF["dt"]
+    engine = np.hstack([axis.y[0], axis.u[0], axis.e[0]]).T
+    loop = design.closed_loop_ss(problem.true_plant)
+    assert np.max(np.abs(control.forced_response(loop, t, w, X0=0).outputs - engine)) < 1e-9
+    # the same true plant as a python-control system (A scaled by 0.98, C and D by 1.3 in tf2ss's coordinates)
+    a, b, c, d = signal.tf2ss(TF["num"], TF["den"])
+    system = control.ss(0.98 * a, b, 1.3 * c, 1.3 * d, TF["dt"])
+    again = control.forced_response(design.closed_loop_ss(system), t, w, X0=0).outputs
+    assert np.max(np.abs(again - engine)) < 1e-9
+    with pytest.raises(ValueError, match="sample time"):
+        design.closed_loop_ss(control.ss(a, b, c, d, 0.02))
+
+
 def test_the_closed_loops_poles_are_the_designs_separated_spectrum() -> None:
     """poles of closed_loop_ss (python-control's eig) against Design.eigs (feedback and estimator parts)."""
     ((_, design),) = design_axes({**ILC, "plant": TF, "samples": 30})

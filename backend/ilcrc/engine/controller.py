@@ -94,9 +94,10 @@ class Design:
 
         return controller_ss(self)
 
-    def closed_loop_ss(self, plant: Plant | None = None) -> control.StateSpace:
-        """The loop with `plant` (the design model when None) as a `control.StateSpace`: states [x; c],
-        inputs [r; d], outputs [y; u; e]; one trial's dynamics, ILC trial 1 from zero (`python_control`)."""
+    def closed_loop_ss(self, plant: Plant | control.LTI | None = None) -> control.StateSpace:
+        """The loop with `plant` (the design model when None; a `Plant` such as a problem's `true_plant`, or
+        a python-control system) as a `control.StateSpace`: states [x; c], inputs [r; d], outputs
+        [y; u; e]; one trial's dynamics, ILC trial 1 from zero (`python_control`)."""
         from .python_control import closed_loop_ss
 
         return closed_loop_ss(self, plant)

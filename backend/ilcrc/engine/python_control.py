@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from .controller import Design
     from .plants import Plant
 
-__all__ = ["closed_loop_ss", "controller_ss", "is_system", "plant_spec_of"]
+__all__ = ["closed_loop_ss", "controller_ss", "is_system", "plant_of", "plant_spec_of"]
 
 
 def is_system(value: object) -> bool:
@@ -112,14 +112,22 @@ def controller_ss(design: Design) -> control.StateSpace:
     )
 
 
-def closed_loop_ss(design: Design, plant: Plant | None = None) -> control.StateSpace:
-    """The closed loop of `plant` (the design's model when None; a `Plant`, e.g. a perturbed one) with the
-    designed controller: states z = [x; c], inputs [r; d], outputs [y; u; e] (`closed_loop.close_loop`)."""
+def closed_loop_ss(design: Design, plant: Plant | Any | None = None) -> control.StateSpace:
+    """The closed loop of `plant` with the designed controller: states z = [x; c], inputs [r; d], outputs
+    [y; u; e] (`closed_loop.close_loop`). `plant` is the design's model when None, else the plant simulated
+    instead (a `Plant`, such as an `AxisProblem.true_plant`, or a python-control system at the design's
+    sample time)."""
     import control
 
     from .closed_loop import close_loop
 
-    loop = close_loop(design.plant if plant is None else plant, design.controller)
+    if plant is None:
+        plant = design.plant
+    elif is_system(plant):
+        plant = plant_of(plant, design.plant.dt)
+    if plant.dt != design.plant.dt:
+        raise ValueError(f"the plant's sample time {plant.dt} is not the design's {design.plant.dt}")
+    loop = close_loop(plant, design.controller)
     m, p = loop.m, loop.p
     return control.ss(
         loop.a,
@@ -131,6 +139,17 @@ def closed_loop_ss(design: Design, plant: Plant | None = None) -> control.StateS
         outputs=_names("y", m) + _names("u", p) + _names("e", m),
         name=f"{design.scheme.key} closed loop",
     )
+
+
+def plant_of(system: Any, dt: float | None = None) -> Plant:
+    """The engine's `Plant` of a python-control system, realised as the spec would realise it
+    (`plant_spec_of`, then `Plant.from_tf` or the matrices as given)."""
+    from .plants import Plant
+
+    form = plant_spec_of(system, dt)
+    if "num" in form:
+        return Plant.from_tf(form["num"], form["den"], form["dt"])
+    return Plant.of_matrices(form["a"], form["b"], form["c"], form["d"], form["dt"])
 
 
 def _names(base: str, count: int) -> list[str]:
