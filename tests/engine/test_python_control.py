@@ -78,6 +78,9 @@ def test_a_continuous_system_is_sampled_by_zero_order_hold_at_the_given_dt() -> 
         ({"plant": control.tf([1.0], [1.0, -0.5], True)}, "plant", "has no sample time"),
         ({"plant": {"system": control.tf([1.0], [1.0, -0.5], 0.01), "num": [1.0]}}, "plant", "only system and dt"),
         ({"plant": {"system": "1/(z - 0.5)", "dt": 0.01}}, "plant", "control.TransferFunction or"),
+        ({"plant": {"system": control.tf([1.0], [1.0, 1.0]), "dt": -0.01}}, "plant", "positive, finite"),
+        ({"plant": {"system": control.tf([1.0], [1.0, 1.0]), "dt": "0.01"}}, "plant", "positive, finite"),
+        ({"plant": {"system": control.tf([1.0], [1.0, 1.0]), "dt": float("nan")}}, "plant", "positive, finite"),
         (
             {"plant": control.tf([[[1.0], [1.0]], [[1.0], [2.0]]], [[[1.0, 0.1]] * 2] * 2, 0.01)},
             "plant",

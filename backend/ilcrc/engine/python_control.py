@@ -51,6 +51,8 @@ def plant_spec_of(system: Any, dt: float | None = None) -> dict[str, Any]:
     or a discrete system's differs from `dt`."""
     import control
 
+    if dt is not None and not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0 < dt < np.inf):
+        raise ValueError(f"dt must be a positive, finite sample time in seconds, got {dt!r}")
     if not isinstance(system, control.TransferFunction | control.StateSpace):
         raise ValueError(
             f"a python-control plant must be a TransferFunction or StateSpace, got {type(system).__name__}"
