@@ -11,7 +11,7 @@ from sqlalchemy import Connection
 
 from ilcrc.service.db import make_engine, migration_connection
 from ilcrc.service.models import Base
-from ilcrc.service.settings import default_database_url
+from ilcrc.service.settings import Settings
 
 config = context.config
 target_metadata = Base.metadata
@@ -28,7 +28,7 @@ def run_online() -> None:
     if connection is not None:
         _configure(connection)
         return
-    url = context.get_x_argument(as_dictionary=True).get("url") or default_database_url()
+    url = context.get_x_argument(as_dictionary=True).get("url") or Settings().database_url
     engine = make_engine(url)
     with engine.connect() as connection, migration_connection(connection):
         _configure(connection)
