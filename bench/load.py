@@ -21,7 +21,7 @@ BLAS thread, as the service's workers have).
 
 Printed: requests served (responses received), errors by kind (an HTTP status >= 400, or the exception's
 class), p50/p99 latency per endpoint, runs done out of submitted, listeners that received `done`, the MSE
-check, and the load average (os.getloadavg) at start and end. bench/load-before.md has the figures of the
+check, and the load average (os.getloadavg) at start and end. bench/load-figures.md has the figures of the
 service before issue 11's fixes.
 """
 
