@@ -1,9 +1,15 @@
-"""The local executor: at most `workers` jobs at a time, each in its own process forked from a forkserver
-that has the engine imported already (a start costs milliseconds, a crash or a hard cancel costs one job).
+"""The local executor: at most `workers` jobs at a time, in warm worker processes forked from a forkserver
+that has the engine imported already.
+
+A worker serves one job after another (`worker.serve`): it keeps the engine's in-memory state (Riccati
+solutions, caches) between runs, so a run costs what it costs in process. The pool starts its workers
+when it starts. A worker that dies (a crash, SIGKILL, or a cancel of a run that does not stop within
+`cancel_grace_s`, which terminates it) fails or cancels only its run and is replaced at the next start.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import logging
 import multiprocessing as mp
@@ -27,11 +33,24 @@ log = logging.getLogger(__name__)
 
 
 @dataclass
-class _Active:
-    run_id: int
+class _Worker:
+    """A worker process, the service's end of its duplex pipe, and its stop flag."""
+
     proc: Any
     conn: Connection
     stop: Any
+
+    def close(self) -> None:
+        if self.proc.is_alive():
+            self.proc.terminate()
+        self.proc.join(timeout=5)
+        self.conn.close()
+
+
+@dataclass
+class _Active:
+    run_id: int
+    worker: _Worker
     cancel_deadline: float | None = None
     ended: bool = False
 
@@ -40,6 +59,7 @@ class _Active:
 class _State:
     pending: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
     active: dict[int, _Active] = field(default_factory=dict)
+    idle: list[_Worker] = field(default_factory=list)
     dropped: list[int] = field(default_factory=list)  # cancelled before they started, not yet reported
 
 
@@ -60,7 +80,12 @@ class ProcessPool:
         self._on_event: Callable[[JobEvent], None] = lambda _event: None
 
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
+        """Start the workers (the forkserver imports the engine first: about a second), then the loop."""
         self._on_event = on_event
+        # The forkserver inherits this environment, with one BLAS thread (set by `ilcrc/__init__.py`):
+        # the pool is the parallelism.
+        forkserver.ensure_running()
+        self._spawn_idle()
         self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
         self._thread.start()
 
@@ -77,7 +102,7 @@ class ProcessPool:
                 self._state.dropped.append(run_id)
             active = self._state.active.get(run_id)
             if active is not None and active.cancel_deadline is None:
-                active.stop.set()
+                active.worker.stop.set()
                 active.cancel_deadline = time.monotonic() + self.cancel_grace_s
         self._wake()
 
@@ -86,11 +111,12 @@ class ProcessPool:
         self._wake()
         if self._thread is not None:
             self._thread.join(timeout=10)
-        for job in list(self._state.active.values()):
-            job.proc.terminate()
-            job.proc.join(timeout=5)
-            job.conn.close()
-        self._state.active.clear()
+        with self._lock:
+            workers = [job.worker for job in self._state.active.values()] + self._state.idle
+            self._state.active.clear()
+            self._state.idle.clear()
+        for worker in workers:
+            worker.close()
 
     def _wake(self) -> None:
         self._wake_w.send_bytes(b"")
@@ -102,14 +128,12 @@ class ProcessPool:
             log.exception("job event handler failed for %s", event)
 
     def _loop(self) -> None:
-        # The forkserver inherits this environment, with one BLAS thread (set by `ilcrc/__init__.py`):
-        # the pool is the parallelism. Import the engine once, now, not at the first run.
-        forkserver.ensure_running()
         while not self._closing.is_set():
             self._start_pending()
             waitables: list[Any] = [self._wake_r]
             for job in self._state.active.values():
-                waitables += [job.conn, job.proc.sentinel]
+                waitables += [job.worker.conn, job.worker.proc.sentinel]
+            waitables += [worker.proc.sentinel for worker in self._state.idle]
             wait(waitables, timeout=0.5)
             while self._wake_r.poll():
                 self._wake_r.recv_bytes()
@@ -119,6 +143,32 @@ class ProcessPool:
                 self._emit(JobCancelled(run_id))
             for job in list(self._state.active.values()):
                 self._service(job)
+            self._reap_idle()
+
+    def _spawn(self) -> _Worker:
+        ours, theirs = self._ctx.Pipe(duplex=True)
+        stop = self._ctx.Event()
+        proc = self._ctx.Process(
+            target=_target, args=(theirs, stop, self.solutions_dir), name="ilcrc-worker", daemon=True
+        )
+        proc.start()
+        theirs.close()
+        return _Worker(proc, ours, stop)
+
+    def _spawn_idle(self) -> None:
+        """Start the workers now, so that the first run does not wait for a process."""
+        with self._lock:
+            while len(self._state.idle) + len(self._state.active) < self.workers and not self._closing.is_set():
+                self._state.idle.append(self._spawn())
+
+    def _reap_idle(self) -> None:
+        """Forget idle workers that died (they are replaced when a job needs one)."""
+        with self._lock:
+            dead = [worker for worker in self._state.idle if worker.proc.exitcode is not None]
+            self._state.idle = [worker for worker in self._state.idle if worker.proc.exitcode is None]
+        for worker in dead:
+            log.warning("an idle worker process ended (exit code %s); it will be replaced", worker.proc.exitcode)
+            worker.close()
 
     def _start_pending(self) -> None:
         while True:
@@ -126,54 +176,60 @@ class ProcessPool:
                 if not self._state.pending or len(self._state.active) >= self.workers:
                     return
                 run_id, spec = self._state.pending.popleft()
-                reader, writer = self._ctx.Pipe(duplex=False)
-                stop = self._ctx.Event()
-                proc = self._ctx.Process(
-                    target=_target,
-                    args=(writer, spec, stop, self.solutions_dir),
-                    name=f"ilcrc-run-{run_id}",
-                    daemon=True,
-                )
-                proc.start()
-                writer.close()
-                self._state.active[run_id] = _Active(run_id, proc, reader, stop)
+                worker = self._state.idle.pop() if self._state.idle else self._spawn()
+                worker.stop.clear()
+                self._state.active[run_id] = _Active(run_id, worker)
+                with contextlib.suppress(OSError):  # it died since it was last seen: `_service` fails the run
+                    worker.conn.send(spec)
             self._emit(JobStarted(run_id))
 
     def _service(self, job: _Active) -> None:
         """Forward the job's messages; notice its end, a crash, or an overdue cancel."""
-        exited = job.proc.exitcode is not None
+        worker = job.worker
+        exited = worker.proc.exitcode is not None
         self._drain(job)
-        if exited or job.ended:
-            job.proc.join(timeout=5)
+        if exited:
+            worker.proc.join(timeout=5)
             self._drain(job)
             if not job.ended:
                 cancelled = job.cancel_deadline is not None
                 event = (
                     JobCancelled(job.run_id)
                     if cancelled
-                    else JobFailed(job.run_id, f"the worker process ended unexpectedly (exit code {job.proc.exitcode})")
+                    else JobFailed(
+                        job.run_id, f"the worker process ended unexpectedly (exit code {worker.proc.exitcode})"
+                    )
                 )
                 self._emit(event)
-            job.conn.close()
+            worker.close()
             with self._lock:
                 del self._state.active[job.run_id]
+        elif job.ended:
+            with self._lock:
+                del self._state.active[job.run_id]
+                if self._closing.is_set():
+                    worker.close()
+                else:
+                    self._state.idle.append(worker)
         elif job.cancel_deadline is not None and time.monotonic() > job.cancel_deadline:
-            job.proc.terminate()
+            worker.proc.terminate()
 
     def _drain(self, job: _Active) -> None:
-        while not job.ended and job.conn.poll():
+        while not job.ended and job.worker.conn.poll():
             try:
-                message = job.conn.recv()
-            except EOFError:
+                message = job.worker.conn.recv()
+            except (EOFError, OSError):
                 return
+            if message[0] == "progress":
+                for trial, trials, mse in message[1]:
+                    self._emit(JobProgress(job.run_id, trial, trials, mse))
+                continue
             self._emit(_event_of(job.run_id, message))
-            job.ended = message[0] != "progress"
+            job.ended = True
 
 
 def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
     kind = message[0]
-    if kind == "progress":
-        return JobProgress(run_id, message[1], message[2], message[3])
     if kind == "done":
         return JobDone(run_id, message[1])
     if kind == "failed":
@@ -181,14 +237,14 @@ def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
     return JobCancelled(run_id)
 
 
-def _target(conn: Connection, spec: dict[str, Any], stop: Any, solutions_dir: Path | None) -> None:
+def _target(conn: Connection, stop: Any, solutions_dir: Path | None) -> None:
     from ilcrc.engine import solutions
 
-    from .worker import run_job
+    from .worker import serve
 
     _die_with_parent()
     solutions.use_directory(solutions_dir)
-    run_job(conn, spec, stop)
+    serve(conn, stop)
 
 
 def _die_with_parent() -> None:
