@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sqlite3
+import sys
+from pathlib import Path
 
 import httpx
+import pytest
 
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
@@ -95,3 +99,34 @@ def test_kill_mid_run_and_restart(tmp_path):
         assert httpx.get(f"{again.url}/api/runs/{done}/trials/3").json() == trial_before
         statuses = [r["status"] for r in httpx.get(f"{again.url}/api/runs").json()["data"]]
         assert "running" not in statuses and "queued" not in statuses
+
+
+def _grandchildren(pid: int) -> list[int]:
+    """Processes whose parent is a child of `pid` (the forkserver's: the run workers), from /proc."""
+    parents: dict[int, int] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            parents[int(entry.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+    children = {p for p, parent in parents.items() if parent == pid}
+    return [p for p, parent in parents.items() if parent in children]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_killed_worker_fails_its_run_with_the_reason_and_is_replaced(tmp_path):
+    with live_service(tmp_path, workers=1) as svc:
+        warm = _submit(svc.url, QUICK_SPEC)
+        assert wait_status(svc.url, warm, {"done", "failed"})["status"] == "done"
+        (worker,) = _grandchildren(svc.proc.pid)  # one warm worker, alive between runs
+        slow = _submit(svc.url, SLOW_SPEC)
+        wait_status(svc.url, slow, {"running"})
+        os.kill(worker, signal.SIGKILL)
+        failed = wait_status(svc.url, slow, {"done", "failed", "cancelled"}, timeout=30)
+        assert failed["status"] == "failed"
+        assert failed["error"] == f"the worker process ended unexpectedly (exit code -{signal.SIGKILL})"
+        after = _submit(svc.url, QUICK_SPEC)
+        assert wait_status(svc.url, after, {"done", "failed"}, timeout=60)["status"] == "done"
+        assert _grandchildren(svc.proc.pid) not in ([], [worker])
