@@ -21,7 +21,7 @@ from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
 
 REPO = Path(__file__).resolve().parents[2]
-TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes"}
+TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses"}
 
 
 def _tables(engine) -> set[str]:

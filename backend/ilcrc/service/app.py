@@ -19,7 +19,7 @@ from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_data, run_events, runs
+from .routes import designs, meta, run_analysis, run_data, run_events, runs
 from .runner import JobManager
 from .settings import Settings
 from .viewer_source import StoreSource
@@ -102,7 +102,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_events, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, designs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -1,4 +1,5 @@
-"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals."""
+"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, and
+the design analysis of a run once it has been asked for."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import Any
 from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, MetaData, String, Text, TypeDecorator
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-__all__ = ["FINISHED", "Base", "Run", "RunAxis", "RunStatus", "RunTag", "Trial", "TrialAxis"]
+__all__ = ["FINISHED", "Base", "Run", "RunAnalysis", "RunAxis", "RunStatus", "RunTag", "Trial", "TrialAxis"]
 
 _NAMING = {
     "ix": "ix_%(column_0_label)s",
@@ -138,3 +139,14 @@ class TrialAxis(Base):
     y: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     u: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     e: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+
+
+class RunAnalysis(Base):
+    """The design analysis of a run's spec (`engine.analyse`), as the engine `engine_version` computed it."""
+
+    __tablename__ = "run_analyses"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
+    engine_version: Mapped[str] = mapped_column(String(32))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime)
+    report: Mapped[dict[str, Any]] = mapped_column(JSON)

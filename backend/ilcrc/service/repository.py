@@ -12,7 +12,7 @@ from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from .codec import unpack
 from .errors import NotFound
-from .models import Run, RunAxis, RunStatus, RunTag, Trial, TrialAxis
+from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, Trial, TrialAxis
 from .outcome import Outcome
 
 __all__ = [
@@ -28,8 +28,10 @@ __all__ = [
     "mark_failed",
     "mark_started",
     "queued_runs",
+    "read_analysis",
     "read_metrics",
     "read_trial",
+    "store_analysis",
     "store_outcome",
     "update_run",
 ]
@@ -266,3 +268,20 @@ def finished_runs(session: Session) -> list[dict[str, Any]]:
     """Done runs, newest first, as the viewer lists them."""
     rows = session.scalars(select(Run).where(Run.status == RunStatus.done).order_by(Run.id.desc())).all()
     return [{"id": r.id, "name": r.name, "status": r.status, "trials": r.trials} for r in rows]
+
+
+def read_analysis(session: Session, *, run_id: int, engine_version: str) -> dict[str, Any] | None:
+    """The stored design analysis of the run if this engine version computed it, else None."""
+    return session.scalar(
+        select(RunAnalysis.report).where(RunAnalysis.run_id == run_id, RunAnalysis.engine_version == engine_version)
+    )
+
+
+def store_analysis(session: Session, *, run_id: int, engine_version: str, report: dict[str, Any]) -> bool:
+    """Store (or replace) the run's design analysis; False if the run has gone meanwhile."""
+    if session.get(Run, run_id) is None:
+        session.rollback()
+        return False
+    session.merge(RunAnalysis(run_id=run_id, engine_version=engine_version, created_at=_now(), report=report))
+    session.commit()
+    return True

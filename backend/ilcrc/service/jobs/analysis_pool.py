@@ -34,6 +34,7 @@ class AnalysisPool:
     def __init__(self, limit: int, *, solutions_dir: Path | None = None) -> None:
         self.limit = limit
         self._in_flight = 0
+        self._shared: dict[Any, asyncio.Task[dict[str, Any]]] = {}
         self._lock = threading.Lock()
         self._pool = ProcessPoolExecutor(
             max_workers=limit,
@@ -53,6 +54,22 @@ class AnalysisPool:
         finally:
             with self._lock:
                 self._in_flight -= 1
+
+    async def analyse_shared(self, key: Any, spec: dict[str, Any]) -> dict[str, Any]:
+        """`analyse(spec)`, computed once for the callers that ask under the same `key` meanwhile (the
+        dashboard's views of one run): they share one slot of the pool and its answer or exception."""
+        loop = asyncio.get_running_loop()
+        shared = self._shared.get(key)
+        if shared is None or shared.get_loop() is not loop:
+            shared = loop.create_task(self.analyse(spec))
+            self._shared[key] = shared
+
+            def forget(done: asyncio.Task[dict[str, Any]]) -> None:
+                if self._shared.get(key) is done:
+                    del self._shared[key]
+
+            shared.add_done_callback(forget)
+        return await asyncio.shield(shared)
 
     def shutdown(self) -> None:
         """Drop waiting work and stop the worker processes (a design in progress is abandoned)."""

@@ -1,0 +1,84 @@
+"""GET /api/runs/{id}/analysis against a real service and its SQLite file: the design analysis of the
+run's spec, the same report as POST /api/designs, computed once and stored in `run_analyses`."""
+
+from __future__ import annotations
+
+import sqlite3
+from concurrent.futures import ThreadPoolExecutor
+
+import httpx
+import numpy as np
+import pytest
+
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, wait_status
+from tests.support.live_server import LiveService
+
+QUICK_SPEC = {**DEFAULT_SPEC, "trials": 2, "axes": {"x": {}}}
+
+
+def _stored(service: LiveService, run_id: int) -> list[tuple[int, str]]:
+    with sqlite3.connect(service.db_path) as db:
+        return db.execute("SELECT run_id, engine_version FROM run_analyses WHERE run_id = ?", (run_id,)).fetchall()
+
+
+def _leaves(report: object) -> list[object]:
+    """Every number, string and flag of a report, in order."""
+    if isinstance(report, dict):
+        return [leaf for key in sorted(report) for leaf in [key, *_leaves(report[key])]]
+    if isinstance(report, list):
+        return [leaf for item in report for leaf in _leaves(item)]
+    return [report]
+
+
+def _same_report(a: dict, b: dict) -> None:
+    left, right = _leaves(a), _leaves(b)
+    assert len(left) == len(right)
+    numbers = [(x, y) for x, y in zip(left, right, strict=True) if isinstance(x, float)]
+    assert [x for x in left if not isinstance(x, float)] == [y for y in right if not isinstance(y, float)]
+    np.testing.assert_allclose([x for x, _ in numbers], [y for _, y in numbers], rtol=0, atol=1e-10)
+
+
+@pytest.fixture(scope="module")
+def finished(service: LiveService) -> int:
+    created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC}, timeout=30)
+    assert created.status_code == 202, created.text
+    run_id = created.json()["id"]
+    assert wait_status(service.url, run_id, {"done", "failed"})["status"] == "done"
+    return run_id
+
+
+def test_the_analysis_of_a_run_is_its_specs_design_report_and_is_stored(service: LiveService, finished: int):
+    assert _stored(service, finished) == []
+    first = httpx.get(f"{service.url}/api/runs/{finished}/analysis", timeout=300)
+    assert first.status_code == 200, first.text
+    (row,) = _stored(service, finished)
+    assert row[0] == finished
+    design = httpx.post(f"{service.url}/api/designs", json={"spec": QUICK_SPEC}, timeout=300)
+    assert design.status_code == 200, design.text
+    _same_report(first.json(), design.json())
+    again = httpx.get(f"{service.url}/api/runs/{finished}/analysis", timeout=30)
+    assert again.status_code == 200 and again.json() == first.json()
+    assert list(first.json()["axes"]) == ["x"] and "lifted" in first.json()["axes"]["x"]
+
+
+def test_requests_that_arrive_together_share_one_computation(service: LiveService):
+    created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC, "name": "together"}, timeout=30)
+    run_id = created.json()["id"]
+    with ThreadPoolExecutor(3) as pool:
+        answers = list(
+            pool.map(lambda _i: httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=300), range(3))
+        )
+    assert [a.status_code for a in answers] == [200, 200, 200], [a.text[:200] for a in answers]
+    assert answers[0].json() == answers[1].json() == answers[2].json()
+    assert len(_stored(service, run_id)) == 1
+
+
+def test_a_deleted_run_takes_its_analysis_with_it(service: LiveService):
+    created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC}, timeout=30)
+    run_id = created.json()["id"]
+    wait_status(service.url, run_id, {"done", "failed"})
+    assert httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=300).status_code == 200
+    assert httpx.delete(f"{service.url}/api/runs/{run_id}", headers=CLIENT_HEADERS, timeout=30).status_code == 204
+    assert _stored(service, run_id) == []
+    missing = httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=30)
+    assert missing.status_code == 404 and str(run_id) in missing.json()["detail"]
