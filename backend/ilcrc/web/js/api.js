@@ -49,13 +49,15 @@ async function request(method, path, body) {
 const BUSY_RETRY_MS = 1000;
 const BUSY_RETRIES = 180;
 
-async function whenFree(call) {
+async function whenFree(call, onStage = () => {}) {
   for (let attempt = 0; ; attempt++) {
     try {
       return await call();
     } catch (err) {
       if (!(err instanceof ApiError) || err.status !== 429 || attempt >= BUSY_RETRIES) throw err;
+      onStage("busy");
       await new Promise((resolve) => setTimeout(resolve, BUSY_RETRY_MS));
+      onStage("computing");
     }
   }
 }
@@ -79,6 +81,9 @@ export const api = {
   cancel: (id) => request("POST", `/runs/${id}/cancel`),
   remove: (id) => request("DELETE", `/runs/${id}`),
   design: (spec) => whenFree(() => request("POST", "/designs", { spec })),
+  // The run's design analysis: stored after its first computation. onStage("busy") while the design
+  // pool is full (429, retried), onStage("computing") when the request goes (again).
+  analysis: (id, onStage) => whenFree(() => request("GET", `/runs/${id}/analysis`), onStage),
   exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };

@@ -8,7 +8,7 @@ import { cloneIntoForm } from "./launch.js";
 
 /** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
-const analyses = new Map(); // run id -> Promise of the analyse body
+const analyses = new Map(); // run id -> {promise of the analysis report, stage, shows} (see analysisOf)
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
 
 export function buildDetail() {
@@ -184,15 +184,41 @@ function showInViewer(run, k) {
 
 // ---- design analysis ----
 
+const ANALYSIS_STAGES = {
+  asking: "Reading the design analysis…",
+  computing: "Designing and analysing the controller (once per run, then stored: about a second at N = 200)…",
+  busy: "Waiting for a free design slot: other designs are being computed…",
+};
+const COMPUTING_AFTER_MS = 300; // a stored analysis answers well within this; a longer wait is a computation
+
+/** The analysis request of a run, shared by every render of it: its promise, its stage, who shows the stage. */
+function analysisOf(id) {
+  let entry = analyses.get(id);
+  if (!entry) {
+    entry = { stage: "asking", shows: new Set() };
+    const setStage = (stage) => { entry.stage = stage; entry.shows.forEach((show) => show(stage)); };
+    entry.promise = api.analysis(id, setStage);
+    const timer = setTimeout(() => { if (entry.stage === "asking") setStage("computing"); }, COMPUTING_AFTER_MS);
+    entry.promise.finally(() => clearTimeout(timer)).catch(() => {});
+    analyses.set(id, entry);
+  }
+  return entry;
+}
+
 function renderAnalysis(run) {
-  if (!analyses.has(run.id)) analyses.set(run.id, api.design(run.spec));
-  parts.analysis.replaceChildren(el("p.loading", {}, "Designing and analysing the controller (a second at N = 200, about half a minute at N = 2000)…"));
-  analyses.get(run.id).then((report) => {
+  const entry = analysisOf(run.id);
+  const stage = el("span.stage", {});
+  const show = (s) => { stage.textContent = ANALYSIS_STAGES[s]; };
+  show(entry.stage);
+  parts.analysis.replaceChildren(el("p.loading", { role: "status", "aria-live": "polite" },
+    el("span.spinner", { "aria-hidden": "true" }), stage));
+  entry.shows.add(show);
+  entry.promise.then((report) => {
     if (run === shownRun) drawAnalysis(report);
   }, (err) => {
     analyses.delete(run.id);
     if (run === shownRun) parts.analysis.replaceChildren(el("p.field-error", {}, `Design analysis failed: ${err.message}`));
-  });
+  }).finally(() => entry.shows.delete(show));
 }
 
 function drawAnalysis(report) {
