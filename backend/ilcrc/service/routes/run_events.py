@@ -50,8 +50,12 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
             except TimeoutError:
                 yield ": keep-alive\n\n"
                 continue
-            yield event.encode()
-            if event.final:
+            # the events already waiting go out with it, in one write: trials end faster than a write per trial
+            chunk = [event]
+            while not chunk[-1].final and not queue.empty():
+                chunk.append(queue.get_nowait())
+            yield "".join(e.encode() for e in chunk)
+            if chunk[-1].final:
                 return
 
 
