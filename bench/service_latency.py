@@ -1,34 +1,156 @@
-"""Time from POST /api/runs to the run's `done` event, for one default run and for ten at once.
+"""Time from POST /api/runs to the run's `done` event, against the same specs run in this process.
 
-    .venv/bin/ilcrc serve --port 8000 &          # any running service
-    .venv/bin/python bench/service_latency.py --url http://127.0.0.1:8000
+    .venv/bin/python bench/service_latency.py                # starts its own services (loopback, temp files)
+    .venv/bin/python bench/service_latency.py --url http://127.0.0.1:8000   # warm rows only, any service
 
-Each run is followed on its SSE stream (one thread per run); "ten at once" is the time from the first
-POST until the last of the ten has ended. The default run is the gantry's: three axes, 200 trials.
+Rows (medians of --repeats; every row is measured in this invocation, so that a noisy machine moves
+both sides alike):
 
-With --samples N it also times a user's tuning loop at that N (ILC two models, one axis, 200 trials): a
-cold run (its observer weight qo1 is nudged by a per-invocation factor of about 1e-6, so no stored
-Riccati solution applies), a re-tune with q1 doubled (the estimator's solution is reused from the
-service's store) and the same spec again.
+- one default run (the gantry's: three axes, 200 trials), warm: the same spec again on a service that
+  has run it, against `engine.run` in this process with its Riccati solutions in memory;
+- the same, cold: the first run of a service just started on an empty database and solution store,
+  against `engine.run` in this process after `solutions.forget()` with no store on disk;
+- the paper set (the seven variants of `ilcrc reproduce`, 200 trials) posted at once to a service with
+  2 workers, until the last is done, warm and cold, against the seven run one after another here;
+- the design analysis at each N of --analysis-samples (default 200; one repeat above N = 400) of a
+  default spec with 2 trials: `POST /api/designs`, and `GET /api/runs/{id}/analysis` of a run of it,
+  the first call (computed) and the next ones (stored);
+- with --samples N, a user's tuning loop at that N (ILC two models, one axis): a cold run, a re-tune
+  with q1 doubled (the estimator's solution is reused), the same spec again.
+
+Each run is followed on its SSE stream. The service and this process both use one BLAS thread.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
+import httpx
+
 from ilcrc.client import Client
+from ilcrc.engine import VARIANTS, run, solutions
 
-DEFAULT_SPEC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
+DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
+PAPER_SET: list[dict[str, Any]] = [{"scheme": v.scheme.model_dump(), "trials": 200} for v in VARIANTS]
 
 
-def _one(url: str, t0: float, spec: dict[str, Any] = DEFAULT_SPEC) -> tuple[float, str]:
-    with Client(url) as api:
-        run = api.submit(spec, tags=["bench"])
-        status = api.wait(run["id"])["status"]
-    return time.perf_counter() - t0, status
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+@contextmanager
+def _service(workers: int) -> Iterator[str]:
+    """`ilcrc serve` on loopback with a fresh database and solution store; its URL once it answers."""
+    with tempfile.TemporaryDirectory(prefix="ilcrc-bench-") as tmp:
+        port = _free_port()
+        env = {k: v for k, v in os.environ.items() if not k.startswith("ILCRC_")}
+        cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+        cmd += ["--viewer-port", "0", "--db", str(Path(tmp) / "bench.db"), "--workers", str(workers)]
+        with (Path(tmp) / "serve.log").open("wb") as log:
+            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        url = f"http://127.0.0.1:{port}"
+        try:
+            _wait_ready(url, proc)
+            yield url
+        finally:
+            proc.terminate()
+            proc.wait(30)
+
+
+def _wait_ready(url: str, proc: subprocess.Popen[bytes]) -> None:
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"ilcrc serve exited with {proc.returncode}")
+        try:
+            if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.05)
+    raise RuntimeError("ilcrc serve did not start")
+
+
+def _through_service(url: str, specs: list[dict[str, Any]]) -> tuple[float, list[int]]:
+    """Seconds from the first POST until the last run is done (each followed on its own stream), and the ids."""
+    t0 = time.perf_counter()
+
+    def one(spec: dict[str, Any]) -> int:
+        with Client(url) as api:
+            created = api.submit(spec, tags=["bench"])
+            status = api.wait(created["id"])["status"]
+        if status != "done":
+            raise RuntimeError(f"run {created['id']} ended {status}")
+        return int(created["id"])
+
+    with ThreadPoolExecutor(len(specs)) as pool:
+        ids = list(pool.map(one, specs))
+    return time.perf_counter() - t0, ids
+
+
+def _in_process(specs: list[dict[str, Any]], *, cold: bool) -> float:
+    if cold:
+        solutions.forget()
+    t0 = time.perf_counter()
+    for spec in specs:
+        run(spec)
+    return time.perf_counter() - t0
+
+
+def _median(measure: Callable[[], float], repeats: int) -> float:
+    return statistics.median(measure() for _ in range(repeats))
+
+
+def _row(label: str, service_s: float, process_s: float) -> None:
+    print(
+        f"{label}: service {service_s:.3f} s, in process {process_s:.3f} s ({service_s / process_s:.2f}x)", flush=True
+    )
+
+
+def _cold(specs: list[dict[str, Any]], workers: int, repeats: int) -> float:
+    """Median over `repeats` fresh services of the first submission of `specs`."""
+    times = []
+    for _ in range(repeats):
+        with _service(workers) as url:
+            times.append(_through_service(url, specs)[0])
+    return statistics.median(times)
+
+
+def _analysis(url: str, n_samples: int, repeats: int) -> None:
+    """POST /api/designs of a default spec at N, and GET /api/runs/{id}/analysis of a run of it: the first
+    call (computed) and the next ones (stored)."""
+    spec = {**DEFAULT_SPEC, "samples": n_samples, "trials": 2}
+    _, (run_id,) = _through_service(url, [spec])
+    with httpx.Client(base_url=f"{url}/api", timeout=900) as api:
+
+        def timed(method: str, path: str, **kwargs: Any) -> float:
+            t = time.perf_counter()
+            api.request(method, path, **kwargs).raise_for_status()
+            return time.perf_counter() - t
+
+        design_s = _median(lambda: timed("POST", "/designs", json={"spec": spec}), repeats)
+        text = f"analysis at N = {n_samples}: POST /api/designs {design_s:.3f} s"
+        if "/api/runs/{run_id}/analysis" in api.get("/openapi.json").json()["paths"]:
+            first_s = timed("GET", f"/runs/{run_id}/analysis")
+            next_s = _median(lambda: timed("GET", f"/runs/{run_id}/analysis"), repeats)
+            text += f"; GET /api/runs/{{id}}/analysis first {first_s:.3f} s, next {next_s:.3f} s"
+        else:
+            text += "; GET /api/runs/{id}/analysis not served here"
+        print(text, flush=True)
 
 
 def _tuning(url: str, n_samples: int) -> None:
@@ -40,30 +162,53 @@ def _tuning(url: str, n_samples: int) -> None:
         ("same spec again", cold),
     ]
     for label, spec in steps:
-        elapsed, status = _one(url, time.perf_counter(), spec)
-        print(f"N = {n_samples}, {label}: POST -> {status} in {elapsed:.2f} s", flush=True)
+        elapsed, _ids = _through_service(url, [spec])
+        print(f"N = {n_samples}, {label}: POST -> done in {elapsed:.2f} s", flush=True)
+
+
+def _warm_rows(url: str, repeats: int, analysis_samples: list[int]) -> None:
+    workers = Client(url).schemes()["server_limits"]["workers"]
+    _through_service(url, [DEFAULT_SPEC])
+    _in_process([DEFAULT_SPEC], cold=False)
+    one = _median(lambda: _through_service(url, [DEFAULT_SPEC])[0], repeats)
+    _row(
+        f"one default run, warm ({workers} workers)",
+        one,
+        _median(lambda: _in_process([DEFAULT_SPEC], cold=False), repeats),
+    )
+    _through_service(url, PAPER_SET)
+    paper = _median(lambda: _through_service(url, PAPER_SET)[0], repeats)
+    _row(f"paper set, warm ({workers} workers)", paper, _median(lambda: _in_process(PAPER_SET, cold=False), repeats))
+    for n_samples in analysis_samples:
+        _analysis(url, n_samples, repeats if n_samples <= 400 else 1)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--url", default="http://127.0.0.1:8000")
-    parser.add_argument("--many", type=int, default=10)
+    parser.add_argument("--url", help="a running service: warm rows only")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cold-repeats", type=int, default=3, help="fresh services per cold row")
     parser.add_argument("--samples", type=int, nargs="*", default=[], help="also time a tuning loop at these N")
+    parser.add_argument("--analysis-samples", type=int, nargs="*", default=[200], help="time the analysis at these N")
     args = parser.parse_args()
-    with Client(args.url) as api:
-        workers = api.schemes()["server_limits"]["workers"]
-    elapsed, status = _one(args.url, time.perf_counter())
-    print(f"one default run: POST -> {status} in {elapsed:.2f} s ({workers} workers)")
-    t0 = time.perf_counter()
-    with ThreadPoolExecutor(args.many) as pool:
-        results = list(pool.map(lambda _i: _one(args.url, t0), range(args.many)))
-    statuses = sorted({s for _t, s in results})
-    print(
-        f"{args.many} default runs at once: all {statuses} in {max(t for t, _s in results):.2f} s "
-        f"(first done after {min(t for t, _s in results):.2f} s)"
+    solutions.use_directory(None)  # this process's side: memory only, as a cold design needs
+    if args.url:
+        _warm_rows(args.url, args.repeats, args.analysis_samples)
+        for n_samples in args.samples:
+            _tuning(args.url, n_samples)
+        return
+    with _service(2) as url:
+        _warm_rows(url, args.repeats, args.analysis_samples)
+        for n_samples in args.samples:
+            _tuning(url, n_samples)
+    cold_one = _cold([DEFAULT_SPEC], 2, args.cold_repeats)
+    _row(
+        "one default run, cold (2 workers)",
+        cold_one,
+        _median(lambda: _in_process([DEFAULT_SPEC], cold=True), args.repeats),
     )
-    for n_samples in args.samples:
-        _tuning(args.url, n_samples)
+    cold_paper = _cold(PAPER_SET, 2, args.cold_repeats)
+    _row("paper set, cold (2 workers)", cold_paper, _median(lambda: _in_process(PAPER_SET, cold=True), args.repeats))
 
 
 if __name__ == "__main__":
