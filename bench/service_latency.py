@@ -144,7 +144,7 @@ def _analysis(url: str, n_samples: int, repeats: int) -> None:
 
         design_s = _median(lambda: timed("POST", "/designs", json={"spec": spec}), repeats)
         text = f"analysis at N = {n_samples}: POST /api/designs {design_s:.3f} s"
-        if "/api/runs/{run_id}/analysis" in api.get("/openapi.json").json()["paths"]:
+        if "/api/runs/{run_id}/analysis" in httpx.get(f"{url}/openapi.json").json()["paths"]:
             first_s = timed("GET", f"/runs/{run_id}/analysis")
             next_s = _median(lambda: timed("GET", f"/runs/{run_id}/analysis"), repeats)
             text += f"; GET /api/runs/{{id}}/analysis first {first_s:.3f} s, next {next_s:.3f} s"
