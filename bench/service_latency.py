@@ -86,20 +86,27 @@ def _wait_ready(url: str, proc: subprocess.Popen[bytes]) -> None:
 
 
 def _through_service(url: str, specs: list[dict[str, Any]]) -> tuple[float, list[int]]:
-    """Seconds from the first POST until the last run is done (each followed on its own stream), and the ids."""
-    t0 = time.perf_counter()
+    """Seconds from the first POST until the last run is done (each followed on its own stream), and the ids.
 
-    def one(spec: dict[str, Any]) -> int:
-        with Client(url) as api:
-            created = api.submit(spec, tags=["bench"])
-            status = api.wait(created["id"])["status"]
+    The clients (an HTTP connection pool and an SSL context each: about 10 ms) are made before the clock starts.
+    """
+    clients = [Client(url) for _ in specs]
+
+    def one(job: tuple[Client, dict[str, Any]]) -> int:
+        api, spec = job
+        created = api.submit(spec, tags=["bench"])
+        status = api.wait(created["id"])["status"]
         if status != "done":
             raise RuntimeError(f"run {created['id']} ended {status}")
         return int(created["id"])
 
     with ThreadPoolExecutor(len(specs)) as pool:
-        ids = list(pool.map(one, specs))
-    return time.perf_counter() - t0, ids
+        t0 = time.perf_counter()
+        ids = list(pool.map(one, zip(clients, specs, strict=True)))
+        elapsed = time.perf_counter() - t0
+    for api in clients:
+        api.close()
+    return elapsed, ids
 
 
 def _in_process(specs: list[dict[str, Any]], *, cold: bool) -> float:
