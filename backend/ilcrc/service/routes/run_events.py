@@ -52,12 +52,20 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
             except TimeoutError:
                 yield ": keep-alive\n\n"
                 continue
-            if event.kind == "progress":
-                if event.data["trial"] <= seen:
-                    continue
-                seen = event.data["trial"]
-            yield event.encode()
-            if event.final:
+            # the events already waiting go out with it, in one write: trials end faster than a write per trial
+            chunk = [event]
+            while not chunk[-1].final and not queue.empty():
+                chunk.append(queue.get_nowait())
+            fresh = []
+            for item in chunk:
+                if item.kind == "progress":
+                    if item.data["trial"] <= seen:  # queued while the stream opened: sent as the snapshot
+                        continue
+                    seen = item.data["trial"]
+                fresh.append(item)
+            if fresh:
+                yield "".join(item.encode() for item in fresh)
+            if chunk[-1].final:
                 return
 
 
