@@ -1,14 +1,15 @@
-"""GET /api/runs/{id}/analysis against a real service and its SQLite file: the design analysis of the
-run's spec, the same report as POST /api/designs, computed once and stored in `run_analyses`."""
+"""GET /api/runs/{id}/analysis against a real service and its database (SQLite, or PostgreSQL in the second
+pass): the design analysis of the run's spec, the same report as POST /api/designs, computed once and
+stored in `run_analyses`."""
 
 from __future__ import annotations
 
-import sqlite3
 from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 import numpy as np
 import pytest
+from sqlalchemy import create_engine, text
 
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, wait_status
 from tests.support.live_server import LiveService
@@ -17,8 +18,13 @@ QUICK_SPEC = {**DEFAULT_SPEC, "trials": 2, "axes": {"x": {}}}
 
 
 def _stored(service: LiveService, run_id: int) -> list[tuple[int, str]]:
-    with sqlite3.connect(service.db_path) as db:
-        return db.execute("SELECT run_id, engine_version FROM run_analyses WHERE run_id = ?", (run_id,)).fetchall()
+    engine = create_engine(service.database_url)
+    try:
+        with engine.connect() as db:
+            query = text("SELECT run_id, engine_version FROM run_analyses WHERE run_id = :run_id")
+            return [tuple(row) for row in db.execute(query, {"run_id": run_id})]
+    finally:
+        engine.dispose()
 
 
 def _leaves(report: object) -> list[object]:
