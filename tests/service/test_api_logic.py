@@ -193,3 +193,17 @@ def test_a_chunked_body_over_the_limit_is_413(client):
 
     response = client.post("/api/runs", content=chunks(), headers={"Content-Type": "application/json"})
     assert response.status_code == 413 and "larger than" in response.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    ("method", "path", "body"),
+    [
+        ("GET", "/api/runs?tag=a%00b", None),
+        ("POST", "/api/runs", {"spec": {}, "name": "a\x00b"}),
+        ("POST", "/api/runs", {"spec": {}, "tags": ["t\x00"]}),
+    ],
+)
+def test_a_nul_character_is_422_not_a_database_error(client, method, path, body):
+    """PostgreSQL cannot store a NUL in text; the API refuses one before the database sees it."""
+    response = client.request(method, path, json=body)
+    assert response.status_code == 422 and "NUL" in response.json()["detail"][0]["msg"]

@@ -1,18 +1,25 @@
-"""Request-body guard (ASGI middleware): a size limit and strict JSON, checked before any route runs.
+"""Request guard (ASGI middleware): a size limit, strict JSON and no NUL characters, checked before any
+route runs.
 
 The whole body is read here first (it is at most `max_bytes`), so a body over the limit gets 413 however
 it is sent (declared length or chunked), and a JSON body with NaN or Infinity, which Python's parser
-accepts but JSON does not have, gets 422 naming the body, before a handler could echo it back.
+accepts but JSON does not have, gets 422 naming the body, before a handler could echo it back. A NUL
+character in a JSON string or in the query is a 422 too: PostgreSQL cannot store one in a text column,
+and no name, tag, note or filter of this API needs it.
 """
 
 from __future__ import annotations
 
 import json
 from typing import Any
+from urllib.parse import parse_qsl
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 __all__ = ["BodyGuard"]
+
+
+_NUL = "text must not contain NUL (\\u0000) characters"
 
 
 def _refuse_constant(name: str) -> Any:
@@ -30,6 +37,12 @@ class BodyGuard:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        for name, value in parse_qsl(scope.get("query_string", b"").decode("latin-1"), keep_blank_values=True):
+            if "\x00" in name or "\x00" in value:
+                await _reply(
+                    send, 422, [{"loc": ["query", name.replace("\x00", "")], "msg": _NUL, "type": "value_error"}]
+                )
+                return
         headers = dict(scope["headers"])
         declared = headers.get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
@@ -58,14 +71,23 @@ class BodyGuard:
 
 
 def _not_strict_json(body: bytes) -> str | None:
-    """Why `body` is JSON that strict JSON refuses (NaN, Infinity), or None (malformed JSON is left to
-    FastAPI, which reports where it breaks)."""
+    """Why `body` is JSON that this API refuses (NaN, Infinity, a NUL in a string), or None (malformed JSON
+    is left to FastAPI, which reports where it breaks)."""
     try:
-        json.loads(body, parse_constant=_refuse_constant)
+        data = json.loads(body, parse_constant=_refuse_constant)
     except ValueError as exc:
-        if "is not a JSON number" in str(exc):
-            return f"{exc}: numbers must be finite"
-    return None
+        return f"{exc}: numbers must be finite" if "is not a JSON number" in str(exc) else None
+    return _NUL if _has_nul(data) else None
+
+
+def _has_nul(data: Any) -> bool:
+    if isinstance(data, str):
+        return "\x00" in data
+    if isinstance(data, dict):
+        return any(_has_nul(key) or _has_nul(value) for key, value in data.items())
+    if isinstance(data, list):
+        return any(_has_nul(item) for item in data)
+    return False
 
 
 def _replay(body: bytes, receive: Receive) -> Receive:
