@@ -23,7 +23,7 @@ from tests.support.postgres import PostgresServer, postgres_bin, postgres_server
 def postgres() -> Iterator[PostgresServer]:
     """A PostgreSQL server of this test session (Debian's `postgresql`, which scripts/test.sh installs)."""
     if postgres_bin() is None:
-        pytest.skip("PostgreSQL's server is not installed here: apt-get install postgresql (scripts/test.sh does)")
+        pytest.fail("PostgreSQL's server is not installed: apt-get install postgresql (scripts/test.sh does)")
     with postgres_server() as server:
         yield server
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
 import select
 import socket
 import sqlite3
@@ -391,20 +390,11 @@ def _under_a_file(tmp_path: Path) -> Path:
     return tmp_path / "plain-file" / "ilcrc.db"
 
 
-def _in_a_read_only_dir(tmp_path: Path) -> Path:
-    if os.geteuid() == 0:
-        pytest.skip("root writes into a read-only folder; the path under a regular file covers this case")
-    folder = tmp_path / "read-only"
-    folder.mkdir()
-    folder.chmod(0o500)
-    return folder / "ilcrc.db"
-
-
 @pytest.mark.sqlite_file
 @pytest.mark.parametrize(
     "make_path",
-    [_a_directory, _not_a_database, _under_a_file, _in_a_read_only_dir],
-    ids=["a-directory", "not-a-database", "under-a-file", "read-only-dir"],
+    [_a_directory, _not_a_database, _under_a_file],
+    ids=["a-directory", "not-a-database", "under-a-file"],
 )
 def test_a_service_that_cannot_start_says_why_in_one_line(tmp_path, make_path):
     db = make_path(tmp_path)
