@@ -24,65 +24,20 @@ Each run is followed on its SSE stream. The service and this process both use on
 from __future__ import annotations
 
 import argparse
-import os
-import socket
 import statistics
-import subprocess
-import sys
-import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
 import httpx
+from load import local_service  # bench/load.py, beside this script
 
 from ilcrc.client import Client
 from ilcrc.engine import VARIANTS, run, solutions
 
 DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 PAPER_SET: list[dict[str, Any]] = [{"scheme": v.scheme.model_dump(), "trials": 200} for v in VARIANTS]
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-@contextmanager
-def _service(workers: int) -> Iterator[str]:
-    """`ilcrc serve` on loopback with a fresh database and solution store; its URL once it answers."""
-    with tempfile.TemporaryDirectory(prefix="ilcrc-bench-") as tmp:
-        port = _free_port()
-        env = {k: v for k, v in os.environ.items() if not k.startswith("ILCRC_")}
-        cmd = [sys.executable, "-m", "ilcrc.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
-        cmd += ["--viewer-port", "0", "--db", str(Path(tmp) / "bench.db"), "--workers", str(workers)]
-        with (Path(tmp) / "serve.log").open("wb") as log:
-            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
-        url = f"http://127.0.0.1:{port}"
-        try:
-            _wait_ready(url, proc)
-            yield url
-        finally:
-            proc.terminate()
-            proc.wait(30)
-
-
-def _wait_ready(url: str, proc: subprocess.Popen[bytes]) -> None:
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            raise RuntimeError(f"ilcrc serve exited with {proc.returncode}")
-        try:
-            if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
-        time.sleep(0.05)
-    raise RuntimeError("ilcrc serve did not start")
 
 
 def _through_service(url: str, specs: list[dict[str, Any]]) -> tuple[float, list[int]]:
@@ -132,7 +87,7 @@ def _cold(specs: list[dict[str, Any]], workers: int, repeats: int) -> float:
     """Median over `repeats` fresh services of the first submission of `specs`."""
     times = []
     for _ in range(repeats):
-        with _service(workers) as url:
+        with local_service(workers=workers, ready_timeout_s=120) as url:
             times.append(_through_service(url, specs)[0])
     return statistics.median(times)
 
@@ -204,7 +159,7 @@ def main() -> None:
         for n_samples in args.samples:
             _tuning(args.url, n_samples)
         return
-    with _service(2) as url:
+    with local_service(workers=2, ready_timeout_s=120) as url:
         _warm_rows(url, args.repeats, args.analysis_samples)
         for n_samples in args.samples:
             _tuning(url, n_samples)
