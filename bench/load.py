@@ -48,7 +48,7 @@ from urllib.parse import urlsplit
 
 import httpx
 
-__all__ = ["LoadConfig", "LoadReport", "local_service", "main", "run_load"]
+__all__ = ["LoadConfig", "LoadReport", "LocalService", "local_service", "main", "run_load"]
 
 _REPO = Path(__file__).resolve().parents[1]
 _VARIANTS = [
@@ -358,10 +358,18 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
+@dataclass(frozen=True)
+class LocalService:
+    """A service `local_service` started: where it answers, and its process (for its CPU time)."""
+
+    url: str
+    pid: int
+
+
 @contextmanager
-def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterator[str]:
+def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterator[LocalService]:
     """`ilcrc serve` on a free loopback port with a temporary SQLite file (and solution store beside it); yields
-    its URL once it answers, stops it on exit. bench/service_latency.py starts its services with it too."""
+    it once it answers, stops it on exit. bench/service_latency.py and bench/read_cost.py use it too."""
     with tempfile.TemporaryDirectory(prefix="ilcrc-load-") as tmp:
         port = _free_port()
         env = {k: v for k, v in os.environ.items() if not k.startswith("ILCRC_")}  # a fresh database and store
@@ -398,7 +406,7 @@ def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterato
                 if time.monotonic() > deadline:
                     raise RuntimeError(f"ilcrc serve did not answer within {ready_timeout_s} s")
                 time.sleep(0.1)
-            yield url
+            yield LocalService(url, proc.pid)
         finally:
             proc.terminate()
             try:
@@ -467,8 +475,8 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"no ilcrc service answers at {args.url}: {exc}")
         report = asyncio.run(run_load(args.url, config))
     else:
-        with local_service(workers=args.workers) as url:
-            report = asyncio.run(run_load(url, config))
+        with local_service(workers=args.workers) as service:
+            report = asyncio.run(run_load(service.url, config))
     if args.json:
         print(json.dumps(asdict(report), indent=2))
     else:

@@ -87,8 +87,8 @@ def _cold(specs: list[dict[str, Any]], workers: int, repeats: int) -> float:
     """Median over `repeats` fresh services of the first submission of `specs`."""
     times = []
     for _ in range(repeats):
-        with local_service(workers=workers, ready_timeout_s=120) as url:
-            times.append(_through_service(url, specs)[0])
+        with local_service(workers=workers, ready_timeout_s=120) as service:
+            times.append(_through_service(service.url, specs)[0])
     return statistics.median(times)
 
 
@@ -159,10 +159,10 @@ def main() -> None:
         for n_samples in args.samples:
             _tuning(args.url, n_samples)
         return
-    with local_service(workers=2, ready_timeout_s=120) as url:
-        _warm_rows(url, args.repeats, args.analysis_samples)
+    with local_service(workers=2, ready_timeout_s=120) as service:
+        _warm_rows(service.url, args.repeats, args.analysis_samples)
         for n_samples in args.samples:
-            _tuning(url, n_samples)
+            _tuning(service.url, n_samples)
     cold_one = _cold([DEFAULT_SPEC], 2, args.cold_repeats)
     _row(
         "one default run, cold (2 workers)",

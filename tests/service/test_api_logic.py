@@ -88,6 +88,26 @@ def test_a_run_goes_queued_running_done_with_live_progress(client, executor):
     assert [kind for kind, _ in events] == ["done"]
 
 
+def test_reads_of_a_run_before_it_is_done_are_not_kept_and_a_deleted_run_is_gone(client, executor):
+    """Finished runs' bodies are encoded once (service/finished_reads.py): what was read while the run was
+    running must not be served after it is done, nor anything after the run is deleted."""
+    run_id = _submit(client)
+    executor.report(JobStarted(run_id))
+    _wait_status(client, run_id, "running")
+    assert client.get(f"/api/runs/{run_id}/metrics").json()["mse"] == []
+    assert client.get(f"/api/runs/{run_id}/trials/1").status_code == 404
+    executor.finish(run_id)
+    _wait_status(client, run_id, "done")
+    first = client.get(f"/api/runs/{run_id}/metrics")
+    assert len(first.json()["mse"]) == 3
+    assert client.get(f"/api/runs/{run_id}/metrics").content == first.content
+    trial = client.get(f"/api/runs/{run_id}/trials/3")
+    assert trial.status_code == 200 and trial.json()["trial"] == 3
+    assert client.delete(f"/api/runs/{run_id}").status_code == 204
+    assert client.get(f"/api/runs/{run_id}/metrics").status_code == 404
+    assert client.get(f"/api/runs/{run_id}/trials/3").status_code == 404
+
+
 def test_progress_reported_after_a_cancel_is_ignored(client, executor):
     run_id = _submit(client)
     executor.report(JobStarted(run_id))

@@ -18,6 +18,7 @@ from . import security
 from .db import is_busy, make_engine, make_sessions, upgrade_to_head
 from .errors import ServiceError, Unavailable
 from .events import EventHub
+from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
 from .routes import designs, meta, run_analysis, run_data, run_events, runs
@@ -44,6 +45,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
+    app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:

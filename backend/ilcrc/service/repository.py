@@ -216,16 +216,18 @@ def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
     trials = session.execute(
         select(Trial.mse, Trial.effort, Trial.peak).where(Trial.run_id == run.id).order_by(Trial.trial)
     ).all()
-    rows = session.scalars(
-        select(TrialAxis).where(TrialAxis.run_id == run.id).order_by(TrialAxis.axis, TrialAxis.trial)
+    rows = session.execute(  # columns, not entities: 600 ORM objects cost 5 ms of a 7 ms read
+        select(TrialAxis.axis, TrialAxis.mse, TrialAxis.mse_channels, TrialAxis.effort, TrialAxis.peak)
+        .where(TrialAxis.run_id == run.id)
+        .order_by(TrialAxis.axis, TrialAxis.trial)
     ).all()
     axes: dict[str, dict[str, list[Any]]] = {}
-    for row in rows:
-        axis = axes.setdefault(row.axis, {"mse": [], "mse_channels": [], "effort": [], "peak": []})
-        axis["mse"].append(row.mse)
-        axis["mse_channels"].append(row.mse_channels)
-        axis["effort"].append(row.effort)
-        axis["peak"].append(row.peak)
+    for name, mse, mse_channels, effort, peak in rows:
+        axis = axes.setdefault(name, {"mse": [], "mse_channels": [], "effort": [], "peak": []})
+        axis["mse"].append(mse)
+        axis["mse_channels"].append(mse_channels)
+        axis["effort"].append(effort)
+        axis["peak"].append(peak)
     for axis in axes.values():
         axis["mse_channels"] = [list(ch) for ch in zip(*axis["mse_channels"], strict=True)]
     return {
@@ -238,9 +240,9 @@ def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
     }
 
 
-def read_trial(session: Session, *, run_id: int, k: int) -> dict[str, Any]:
+def read_trial(session: Session, *, run: Run, k: int) -> dict[str, Any]:
     """Signals r, y, u, e of trial k (1-based) per axis, channel-major; NotFound if not stored."""
-    run = get_run(session, run_id=run_id)
+    run_id = run.id
     axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
     rows = session.scalars(
         select(TrialAxis)

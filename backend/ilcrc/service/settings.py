@@ -94,6 +94,8 @@ class Settings(BaseSettings):
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
     shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
     """Open requests (event streams) get this long when the service stops."""
+    read_cache_bytes: Annotated[int, Field(ge=0)] = 64 * 1024 * 1024
+    """Memory for the encoded metrics and trials of finished runs (`finished_reads`); 0 turns it off."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
     """How long a finished run's result waits for a locked database before the run fails with the reason."""
     solutions_dir: Path | None = Field(

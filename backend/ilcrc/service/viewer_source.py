@@ -25,4 +25,4 @@ class StoreSource:
     def trial(self, run_id: int, k: int) -> dict[str, Any]:
         """The body of `GET /api/runs/{run_id}/trials/{k}`; NotFound (a LookupError) if not stored."""
         with self._sessions() as session:
-            return repo.read_trial(session, run_id=run_id, k=k)
+            return repo.read_trial(session, run=repo.get_run(session, run_id=run_id), k=k)

@@ -10,7 +10,7 @@ from fastapi import APIRouter, Query, Response
 from fastapi.responses import JSONResponse
 
 from .. import repository as repo
-from ..deps import JobsDep, RunId, SessionDep, TrialNumber
+from ..deps import FinishedReadsDep, JobsDep, RunId, SessionDep, TrialNumber
 from .runs import public
 
 __all__ = ["router"]
@@ -18,16 +18,18 @@ __all__ = ["router"]
 router = APIRouter(prefix="/runs", tags=["runs"])
 
 
-@router.get("/{run_id}/metrics")
-def read_metrics(run_id: RunId, session: SessionDep) -> dict[str, Any]:
+@router.get("/{run_id}/metrics", response_model=dict[str, Any])
+def read_metrics(run_id: RunId, session: SessionDep, finished: FinishedReadsDep) -> Response:
     """Per-trial MSE, effort and peak |e|, overall and per axis (MSE per channel too)."""
-    return repo.read_metrics(session, run=repo.get_run(session, run_id=run_id))
+    run = repo.get_run(session, run_id=run_id)
+    return finished.response(run, "metrics", lambda: repo.read_metrics(session, run=run))
 
 
-@router.get("/{run_id}/trials/{k}")
-def read_trial(run_id: RunId, k: TrialNumber, session: SessionDep) -> dict[str, Any]:
+@router.get("/{run_id}/trials/{k}", response_model=dict[str, Any])
+def read_trial(run_id: RunId, k: TrialNumber, session: SessionDep, finished: FinishedReadsDep) -> Response:
     """Signals r, y, u, e of trial k (1-based) per axis, one list of N samples per channel."""
-    return repo.read_trial(session, run_id=run_id, k=k)
+    run = repo.get_run(session, run_id=run_id)
+    return finished.response(run, f"trial {k}", lambda: repo.read_trial(session, run=run, k=k))
 
 
 @router.get("/{run_id}/export")

@@ -11,7 +11,7 @@ from ilcrc.engine import RunSpec
 
 from ... import __version__
 from .. import repository as repo
-from ..deps import MAX_INT, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
+from ..deps import MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
 from ..errors import Conflict, TooBusy
 from ..models import Run, RunStatus
 from ..runner import JobManager
@@ -140,12 +140,13 @@ def cancel_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep) -> RunPub
 
 
 @router.delete("/{run_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep) -> Response:
+def delete_run(run_id: RunId, session: WriteSessionDep, jobs: JobsDep, finished: FinishedReadsDep) -> Response:
     """Delete a run (cancelling it first if it is still active) with its metrics and signals."""
     run = repo.get_run(session, run_id=run_id)
     if run.status in (RunStatus.queued, RunStatus.running):
         jobs.cancel(session=session, run_id=run.id)
     repo.delete_run(session, run=repo.get_run(session, run_id=run_id))
+    finished.forget(run_id)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
