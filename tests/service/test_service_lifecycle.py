@@ -132,3 +132,16 @@ def test_a_killed_worker_fails_its_run_with_the_reason_and_is_replaced(tmp_path)
         after = _submit(svc.url, QUICK_SPEC)
         assert wait_status(svc.url, after, {"done", "failed"}, timeout=60)["status"] == "done"
         assert _grandchildren(svc.proc.pid) not in ([], [worker])
+
+
+def _nice(pid: int) -> int:
+    with open(f"/proc/{pid}/stat") as stat:
+        return int(stat.read().rsplit(")", 1)[1].split()[16])  # field 19 of proc(5)
+
+
+def test_run_workers_yield_the_cpu_to_the_service(tmp_path):
+    """With every CPU busy computing runs the API must still answer: the workers run at a lower priority."""
+    with live_service(tmp_path, workers=2, env={"ILCRC_WORKER_NICE": "7"}) as svc:
+        workers = _grandchildren(svc.proc.pid)
+        assert len(workers) == 2
+        assert [_nice(pid) for pid in workers] == [min(_nice(svc.proc.pid) + 7, 19)] * 2

@@ -39,7 +39,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.sessions = make_sessions(engine)
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
     executor = app.state.executor or ProcessPool(
-        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store
+        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store, nice=settings.worker_nice
     )
     app.state.jobs = JobManager(
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s

@@ -91,6 +91,9 @@ class Settings(BaseSettings):
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
+    worker_nice: Annotated[int, Field(ge=0, le=19)] = 10
+    """How much lower the run workers' CPU priority is than the service's (Unix nice): with every CPU busy
+    computing runs, the API still answers at once; runs take the CPU the API leaves."""
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
     shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
     """Open requests (event streams) get this long when the service stops."""

@@ -13,6 +13,7 @@ import contextlib
 import ctypes
 import logging
 import multiprocessing as mp
+import os
 import signal
 import sys
 import threading
@@ -66,10 +67,13 @@ class _State:
 class ProcessPool:
     """`Executor` over local processes; see the module docstring."""
 
-    def __init__(self, workers: int, *, cancel_grace_s: float = 2.0, solutions_dir: Path | None = None) -> None:
+    def __init__(
+        self, workers: int, *, cancel_grace_s: float = 2.0, solutions_dir: Path | None = None, nice: int = 0
+    ) -> None:
         self.workers = workers
         self.cancel_grace_s = cancel_grace_s
         self.solutions_dir = solutions_dir
+        self.nice = nice
         self._ctx = mp.get_context("forkserver")
         self._ctx.set_forkserver_preload(["ilcrc.service.jobs.worker"])
         self._state = _State()
@@ -149,7 +153,7 @@ class ProcessPool:
         ours, theirs = self._ctx.Pipe(duplex=True)
         stop = self._ctx.Event()
         proc = self._ctx.Process(
-            target=_target, args=(theirs, stop, self.solutions_dir), name="ilcrc-worker", daemon=True
+            target=_target, args=(theirs, stop, self.solutions_dir, self.nice), name="ilcrc-worker", daemon=True
         )
         proc.start()
         theirs.close()
@@ -237,12 +241,14 @@ def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
     return JobCancelled(run_id)
 
 
-def _target(conn: Connection, stop: Any, solutions_dir: Path | None) -> None:
+def _target(conn: Connection, stop: Any, solutions_dir: Path | None, nice: int) -> None:
     from ilcrc.engine import solutions
 
     from .worker import serve
 
     _die_with_parent()
+    if nice and hasattr(os, "nice"):  # below the service: when runs fill every CPU, requests are answered first
+        os.nice(nice)
     solutions.use_directory(solutions_dir)
     serve(conn, stop)
 
