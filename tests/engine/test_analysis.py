@@ -9,7 +9,7 @@ import pytest
 from ilcrc.engine import analyse, design_axes
 from ilcrc.engine.analysis import LIFTED_STATES, equivalent_h
 from ilcrc.engine.closed_loop import close_loop
-from ilcrc.engine.freqresp import freqresp
+from ilcrc.engine.freqresp import closed_loop_freqresp, freqresp
 from ilcrc.engine.lifted import classical_update, lifted_plant
 from ilcrc.engine.plants import Plant, gantry_axis
 
@@ -117,3 +117,37 @@ def test_classical_update_distinguishes_convergence_from_monotonic_convergence()
     report = classical_update(g, 0.5 * np.eye(40))
     assert report["converges"] and report["spectral_radius"] == pytest.approx(0.5, abs=1e-9)
     assert report["norm"] > 1.0 and not report["monotonic"]
+
+
+@pytest.mark.parametrize("step", [-1, 1])
+def test_closed_loop_freqresp_matches_the_schur_form_of_f(step: int) -> None:
+    """The partial-fraction evaluation over a delay line's eigenvalues (engine/freqresp.py) against the
+    Schur form of the dense F = A - U Vt, for a shift and its transpose, with coupling into and out of the line."""
+    rng = np.random.default_rng(0)
+    big_n, off = 24, 3
+    n = big_n + off
+    a = np.zeros((n, n))
+    a[(np.arange(big_n) + step) % big_n, np.arange(big_n)] = 1.0
+    a[big_n:, big_n:] = 0.3 * rng.standard_normal((off, off))
+    a[big_n:, 5] = rng.standard_normal(off)  # the rest reads a tap
+    a[2, big_n] = 0.7  # and injects into one
+    u, vt = 0.1 * rng.standard_normal((n, 2)), 0.1 * rng.standard_normal((2, n))
+    b, c = rng.standard_normal((n, 1)), rng.standard_normal((1, n))
+    zs = np.exp(1j * np.pi * (np.arange(64) + 0.5) / 64)
+    expected = freqresp(a - u @ vt, b, c, np.zeros((1, 1)), zs)
+    np.testing.assert_allclose(closed_loop_freqresp(a, u, vt, b, c, zs), expected, rtol=1e-11, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["ilc", "rc"])
+def test_two_model_h_at_the_gantry_default_matches_the_schur_form(mode: str) -> None:
+    """At N = 200 (the default) H of Sections 3.1 and 3.2 through the delay line equals H from F's Schur form."""
+    des = _design({"mode": mode, "models": 2, "error_path": "current"}, samples=200)
+    k, lo, f = des.gains["K"], des.gains["Lo"], des.gains["F"]
+    zs = np.exp(1j * np.pi * (np.arange(32) + 0.5) / 32)
+    sign = 1.0 if mode == "ilc" else -1.0
+    through_f = freqresp(f, lo, sign * k, np.zeros((k.shape[0], lo.shape[1])), zs)
+    p = freqresp(des.plant.a, des.plant.b, des.plant.c, des.plant.d, zs)
+    t = through_f @ p if mode == "ilc" else p @ through_f
+    d_w = des.internal_model.d_w
+    eye = np.eye(t.shape[1])
+    np.testing.assert_allclose(equivalent_h(des, zs), eye - np.linalg.solve(eye + d_w * t, t), rtol=1e-8, atol=1e-10)

@@ -34,7 +34,7 @@ from scipy import linalg, sparse
 
 from .dare import Attempt, defect, gain, residual
 
-__all__ = ["REFINE_ABOVE", "DelayLineSystem", "solve"]
+__all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "solve"]
 
 _MIN_TAPS = 16
 """Shorter cyclic blocks are left to the SDA (too small for the structure to pay)."""
@@ -78,7 +78,7 @@ class DelayLineSystem:
     def of(cls, a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> DelayLineSystem | None:
         """The structure of (A, B, Q, R), or None when they do not have it."""
         n = a.shape[0]
-        line = _find_line(a)
+        line = find_line(a)
         if line is None:
             return None
         start, taps, step = line
@@ -225,7 +225,7 @@ def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt
     return Attempt(x, certified, poles) if x is not None else failed
 
 
-def _find_line(a: np.ndarray) -> tuple[int, int, int] | None:
+def find_line(a: np.ndarray) -> tuple[int, int, int] | None:
     """(start, N, step) of a block of A that is the cyclic shift (step -1) or its transpose (step +1)."""
     for offset, step in ((1, -1), (-1, 1)):
         ones = np.r_[False, np.diag(a, offset) == 1.0, False]

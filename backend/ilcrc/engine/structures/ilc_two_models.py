@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..controller import Controller, Design
-from ..freqresp import freqresp, loop_h, plant_response
+from ..freqresp import closed_loop_freqresp, loop_h, plant_response
 from ..internal_model import InternalModel
 from ..loops import TwoModelsLoop
 from .augmented import ilc_augmented
@@ -56,8 +56,10 @@ class IlcTwoModels(Structure):
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:
         """L(z) = K (zI - F)^-1 Lo (27) maps e to u~; T = L P; (28) for D_w = 0, (30) for D_w = 1."""
-        k, lo, f = des.gains["K"], des.gains["Lo"], des.gains["F"]
-        l_z = freqresp(f, lo, k, np.zeros((k.shape[0], lo.shape[1])), zs)
+        k, lo = des.gains["K"], des.gains["Lo"]
+        aa, ba, ca, da, *_ = ilc_augmented(des.plant, des.internal_model)
+        # F = Aa - (Ba - Lo Da) K - Lo Ca: the delay line of Aa and a rank-(p + m) update
+        l_z = closed_loop_freqresp(aa, np.hstack([ba - lo @ da, lo]), np.vstack([k, ca]), lo, k, zs)
         return loop_h(l_z @ plant_response(des.plant, zs), des.internal_model.d_w)
 
     def loop(self, des: Design) -> IlcTwoModelsLoop:

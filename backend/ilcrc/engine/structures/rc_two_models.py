@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..controller import Controller, Design
-from ..freqresp import freqresp, loop_h, plant_response
+from ..freqresp import closed_loop_freqresp, loop_h, plant_response
 from ..internal_model import InternalModel
 from ..loops import TwoModelsLoop
 from .augmented import rc_augmented
@@ -56,8 +56,10 @@ class RcTwoModels(Structure):
 
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:
         """R(z) = -K (zI - F)^-1 Lo (36) maps v to u; T = P R; (19) and its current-error form."""
-        k, lo, f = des.gains["K"], des.gains["Lo"], des.gains["F"]
-        r_z = freqresp(f, lo, -k, np.zeros((k.shape[0], lo.shape[1])), zs)
+        k, lo = des.gains["K"], des.gains["Lo"]
+        aa, ba, cv, _, _, _, dr = rc_augmented(des.plant, des.internal_model)
+        # F = Aa - (Ba + Lo D_r D) K - Lo Cv: the delay line of Aa and a rank-(p + m) update
+        r_z = closed_loop_freqresp(aa, np.hstack([ba + lo @ dr @ des.plant.d, lo]), np.vstack([k, cv]), lo, -k, zs)
         return loop_h(plant_response(des.plant, zs) @ r_z, des.internal_model.d_w)
 
     def loop(self, des: Design) -> RcTwoModelsLoop:
