@@ -11,6 +11,7 @@ from scipy.linalg import block_diag
 
 from .controller import Design
 from .errors import DesignError
+from .internal_model import max_harmonics
 from .plants import Plant
 from .riccati import LqrSolution, RiccatiError, Solver, dlqr
 from .spec import ObserverWeights, Scheme, Weights
@@ -20,30 +21,58 @@ __all__ = ["check_inputs", "design", "weight_sizes"]
 
 
 def design(
-    scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights, *, solver: Solver = dlqr
+    scheme: Scheme,
+    plant: Plant,
+    n_samples: int,
+    weights: Weights,
+    observer: ObserverWeights,
+    *,
+    solver: Solver = dlqr,
+    harmonics: int | None = None,
 ) -> Design:
     """Design `scheme` for `plant` with N = n_samples, every Riccati equation solved by `solver` (the
-    benchmark passes `riccati.scipy_dlqr`); raises DesignError when it cannot be done."""
-    check_inputs(scheme, plant, n_samples, weights, observer)
-    weighting = _weighting(scheme, plant, n_samples, weights, observer)
-    return structure_of(scheme.mode, scheme.models).design(scheme, plant, n_samples, weighting, _lqr(solver))
+    benchmark passes `riccati.scipy_dlqr`), the band-limited internal model when `harmonics` is given; raises
+    DesignError when it cannot be done."""
+    check_inputs(scheme, plant, n_samples, weights, observer, harmonics=harmonics)
+    weighting = _weighting(scheme, plant, n_samples, weights, observer, harmonics)
+    structure = structure_of(scheme.mode, scheme.models)
+    if harmonics is None:
+        return structure.design(scheme, plant, n_samples, weighting, _lqr(solver))
+    return structure.design(scheme, plant, n_samples, weighting, _lqr(solver), harmonics=harmonics)
 
 
-def check_inputs(scheme: Scheme, plant: Plant, n_samples: int, weights: Weights, observer: ObserverWeights) -> None:
-    """The design's checks that need no Riccati equation (microseconds): channel counts and weight list
-    lengths; DesignError names the field ("plant", "weights.q1", ...)."""
+def check_inputs(
+    scheme: Scheme,
+    plant: Plant,
+    n_samples: int,
+    weights: Weights,
+    observer: ObserverWeights,
+    *,
+    harmonics: int | None = None,
+) -> None:
+    """The design's checks that need no Riccati equation (microseconds): channel counts, weight list
+    lengths and the band-limited model's harmonics; DesignError names the field ("plant", "weights.q1", ...)."""
     if plant.p < plant.m:
         raise DesignError("plant", f"needs p >= m inputs (eq. (9)), got p = {plant.p}, m = {plant.m}")
     structure_of(scheme.mode, scheme.models).check(plant)
-    for name, size in weight_sizes(scheme, plant, n_samples).items():
+    if harmonics is not None and harmonics > max_harmonics(n_samples):
+        raise DesignError(
+            "internal_model.harmonics",
+            f"{harmonics} harmonics of a period of N = {n_samples} samples: at most {max_harmonics(n_samples)} "
+            "lie below the Nyquist frequency",
+        )
+    for name, size in weight_sizes(scheme, plant, n_samples, harmonics).items():
         value = _weight(weights, observer, name)
         if isinstance(value, list) and len(value) != size:
             raise DesignError(name, f"has {len(value)} entries; this design needs 1 or {size}")
 
 
-def weight_sizes(scheme: Scheme, plant: Plant, n_samples: int) -> dict[str, int]:
+def weight_sizes(scheme: Scheme, plant: Plant, n_samples: int, harmonics: int | None = None) -> dict[str, int]:
     """The entries each weight list must have (`structures.Structure.weight_sizes`)."""
-    return structure_of(scheme.mode, scheme.models).weight_sizes(plant, n_samples)
+    structure = structure_of(scheme.mode, scheme.models)
+    if harmonics is None:
+        return structure.weight_sizes(plant, n_samples)
+    return structure.weight_sizes(plant, n_samples, harmonics)
 
 
 def _weight(weights: Weights, observer: ObserverWeights, name: str) -> float | list[float]:
@@ -52,10 +81,15 @@ def _weight(weights: Weights, observer: ObserverWeights, name: str) -> float | l
     return value
 
 
-def _weighting(scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights) -> Weighting:
+def _weighting(
+    scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights, harmonics: int | None
+) -> Weighting:
     """The LQR weight matrices: q = diag(Q1, Q2) and r (cost (32)); qo and ro of the estimator, where
     there is one (Section 4.1's plant observer weighs the plant states alone)."""
-    d = {name: _diag(_weight(w, o, name), size) for name, size in weight_sizes(scheme, plant, n_samples).items()}
+    d = {
+        name: _diag(_weight(w, o, name), size)
+        for name, size in weight_sizes(scheme, plant, n_samples, harmonics).items()
+    }
     out = {"q": block_diag(d["weights.q1"], d["weights.q2"]), "r": d["weights.r"]}
     if "observer.qo1" in d:
         out["qo"] = block_diag(d["observer.qo1"], d["observer.qo2"])

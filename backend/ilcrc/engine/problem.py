@@ -6,34 +6,43 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .baselines.spec import LearningSpec
 from .defaults import default_observer, default_weights
 from .design import check_inputs
 from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
-from .spec import AXIS_FIELDS, LIMITS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
+from .spec import AXIS_FIELDS, LIMITS, AxisSpec, BaselineScheme, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
 __all__ = ["AxisProblem", "resolve"]
 
 
 @dataclass(frozen=True)
 class AxisProblem:
-    """Everything one axis needs: design plant, simulated (true) plant, r (N, m), d (N, p), weights."""
+    """Everything one axis needs: design plant, simulated (true) plant, r (N, m), d (N, p), weights (None for a
+    baseline family, which has none), the band-limited internal model's harmonics (None: the N-tap model)."""
 
     name: str
-    scheme: Scheme
+    scheme: Scheme | BaselineScheme
     plant: Plant
     true_plant: Plant
     reference: np.ndarray
     disturbance: np.ndarray
-    weights: Weights
-    observer: ObserverWeights
+    weights: Weights | None
+    observer: ObserverWeights | None
     noise_std: float
     noise_seed: int
+    harmonics: int | None = None
 
     @property
     def n_samples(self) -> int:
         return self.reference.shape[0]
+
+    def design_inputs(self) -> tuple[Scheme, Weights, ObserverWeights]:
+        """The scheme and weights of the paper's LQR design; SpecError for a baseline family."""
+        if isinstance(self.scheme, BaselineScheme) or self.weights is None or self.observer is None:
+            raise SpecError("scheme", f"{self.scheme.key} is a baseline family: it has no LQR design")
+        return self.scheme, self.weights, self.observer
 
 
 def resolve(spec: RunSpec) -> list[AxisProblem]:
@@ -51,17 +60,24 @@ def resolve(spec: RunSpec) -> list[AxisProblem]:
     problems = []
     for name, axis in axes.items():
         problems.append(_resolve_axis(spec, name, _merged(spec, axis), where[name]))
-        _check_design_inputs(problems[-1], axis, where[name])
+        _check_design_inputs(problems[-1], axis, where[name], spec.learning)
     lengths = {p.n_samples for p in problems}
     if len(lengths) > 1:
         raise SpecError("reference", f"all axes must have the same number of samples N, got {sorted(lengths)}")
     return problems
 
 
-def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str) -> None:
-    """`design.check_inputs`, its field named where the user set it (the axis's own, or the run's)."""
+def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str, learning: LearningSpec | None) -> None:
+    """`design.check_inputs` (for a baseline `baselines.check_inputs`), its field named where the user set it (the
+    axis's own, or the run's)."""
     try:
-        check_inputs(problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer)
+        if isinstance(problem.scheme, BaselineScheme):
+            from .baselines.checks import check_inputs as check_baseline
+
+            check_baseline(problem.scheme, problem.plant, problem.n_samples, learning)
+        else:
+            scheme, weights, observer = problem.design_inputs()
+            check_inputs(scheme, problem.plant, problem.n_samples, weights, observer, harmonics=problem.harmonics)
     except DesignError as exc:
         group = exc.field.split(".")[0]
         raise DesignError((where if getattr(own, group) is not None else "") + exc.field, exc.message) from None
@@ -83,6 +99,10 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
         else plant.perturbed(gain=axis.true_plant.gain, pole_scale=axis.true_plant.pole_scale)
     )
     noise = axis.noise
+    weights, observer = None, None
+    if isinstance(spec.scheme, Scheme):
+        weights = axis.weights or default_weights(spec.scheme)
+        observer = axis.observer or default_observer(spec.scheme)
     return AxisProblem(
         name=name,
         scheme=spec.scheme,
@@ -90,10 +110,11 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
         true_plant=true_plant,
         reference=reference,
         disturbance=_disturbance(axis, plant.p, n_samples, where + "disturbance"),
-        weights=axis.weights or default_weights(spec.scheme),
-        observer=axis.observer or default_observer(spec.scheme),
+        weights=weights,
+        observer=observer,
         noise_std=noise.std if noise else 0.0,
         noise_seed=(noise.seed if noise else 0),
+        harmonics=spec.internal_model.harmonics if spec.internal_model else None,
     )
 
 

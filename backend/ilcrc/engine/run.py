@@ -50,8 +50,9 @@ def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> lis
     for problem in problems:
         key = _design_key(problem)
         if key not in cache:
+            scheme, weights, observer = problem.design_inputs()
             cache[key] = design(
-                problem.scheme, problem.plant, problem.n_samples, problem.weights, problem.observer, solver=solver
+                scheme, problem.plant, problem.n_samples, weights, observer, solver=solver, harmonics=problem.harmonics
             )
         out.append((problem, cache[key]))
     return out
@@ -70,6 +71,10 @@ def run(
     every axis); should_stop() is polled before each trial and raises Cancelled when true.
     """
     spec = parse_spec(spec)
+    if spec.baseline:
+        from .baselines.run import run_baseline
+
+        return run_baseline(spec, progress=progress, should_stop=should_stop)
     t0 = time.perf_counter()
     designed = design_axes(spec)
     t1 = time.perf_counter()
@@ -138,7 +143,8 @@ def _plant_key(plant: Plant) -> bytes:
 
 
 def _design_key(problem: AxisProblem) -> bytes:
-    text = problem.scheme.key + problem.weights.model_dump_json() + problem.observer.model_dump_json()
+    scheme, weights, observer = problem.design_inputs()
+    text = scheme.key + weights.model_dump_json() + observer.model_dump_json() + f"H{problem.harmonics}"
     return text.encode() + b"%d" % problem.n_samples + _plant_key(problem.plant)
 
 

@@ -10,8 +10,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializeAsAny,
+    ValidationInfo,
+    ValidatorFunctionWrapHandler,
+    WrapValidator,
+    field_validator,
+    model_validator,
+)
 
+from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
 from .python_control import is_system
 from .structures import registered, structure_of
 
@@ -21,6 +32,7 @@ __all__ = [
     "AxisSpec",
     "DisturbanceSpec",
     "ErrorPath",
+    "InternalModelSpec",
     "NoiseSpec",
     "ObserverWeights",
     "PlantSpec",
@@ -103,6 +115,32 @@ def _models(mode: str | None) -> list[int]:
 
 def _either(values: Sequence[object]) -> str:
     return " or ".join(repr(v) for v in values)
+
+
+def _scheme_of_family(value: Any, _handler: ValidatorFunctionWrapHandler) -> Scheme | BaselineScheme:
+    """`"family"` picks the scheme's model: the paper's (`"internal-model"`, the default, dropped so that its
+    spec reads as before) or a baseline family (`baselines.spec`). Each model reports its own errors, under
+    "scheme" as before."""
+    if isinstance(value, BaselineScheme):
+        return value
+    if isinstance(value, dict) and "family" in value:
+        family = value["family"]
+        if family in FAMILIES:
+            return BaselineScheme.model_validate(value)
+        if family != "internal-model":
+            raise ValueError(f"family should be 'internal-model' or {_either(FAMILIES)}")
+        value = {k: v for k, v in value.items() if k != "family"}
+    return Scheme.model_validate(value)
+
+
+AnyScheme = Annotated[Scheme | BaselineScheme, WrapValidator(_scheme_of_family)]
+
+
+class InternalModelSpec(_Model):
+    """The band-limited internal model: the DC term and the first `harmonics` harmonics of the period instead of
+    the N-tap delay line (docs/design.md, section 2.1); 2 harmonics + 1 states per channel."""
+
+    harmonics: Annotated[int, Field(ge=0)]
 
 
 class Weights(_Model):
@@ -224,13 +262,46 @@ AXIS_FIELDS = tuple(AxisSpec.model_fields)
 class RunSpec(AxisSpec):
     """A run: a scheme, `trials` trials, and either one axis (short form) or `axes` x, y, z."""
 
-    scheme: Scheme
+    scheme: AnyScheme
     trials: Annotated[int, Field(ge=1, le=LIMITS["trials"])] = 200
     samples: Annotated[int, Field(ge=10, le=LIMITS["samples"])] | None = None
     axes: dict[Literal["x", "y", "z"], AxisSpec] | None = None
+    learning: SerializeAsAny[LearningSpec] | None = None
+    internal_model: InternalModelSpec | None = None
+
+    @field_validator("learning", mode="before")
+    @classmethod
+    def _family_parameters(cls, value: Any, info: ValidationInfo) -> Any:
+        scheme = info.data.get("scheme")
+        if value is None or scheme is None:
+            return value
+        if not isinstance(scheme, BaselineScheme):
+            raise ValueError("the parameters of a baseline family; this scheme is the internal-model family")
+        return learning_of(scheme.family, value)
+
+    @field_validator("internal_model")
+    @classmethod
+    def _paper_family(cls, value: InternalModelSpec | None, info: ValidationInfo) -> InternalModelSpec | None:
+        if value is not None and isinstance(info.data.get("scheme"), BaselineScheme):
+            raise ValueError("only the internal-model family has an internal model")
+        return value
 
     @model_validator(mode="after")
     def _axes_given(self) -> RunSpec:
         if self.axes is not None and not self.axes:
             raise ValueError("axes: give at least one of x, y, z (or leave axes out for the gantry)")
+        if isinstance(self.scheme, BaselineScheme):
+            given = [f for f in ("weights", "observer") if getattr(self, f) is not None]
+            given += [
+                f"axes.{n}.{f}" for n, a in (self.axes or {}).items() for f in ("weights", "observer") if getattr(a, f)
+            ]
+            if given:
+                raise ValueError(f"{given[0]}: a baseline family has no LQR weights; its parameters go in learning")
+            if self.learning is None:
+                object.__setattr__(self, "learning", learning_of(self.scheme.family, None))
         return self
+
+    @property
+    def baseline(self) -> bool:
+        """Whether the scheme is a classical baseline family (`baselines`) rather than the paper's."""
+        return isinstance(self.scheme, BaselineScheme)

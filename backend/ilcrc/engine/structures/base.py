@@ -55,11 +55,11 @@ class Structure(ABC):
         """Entries of r: the LQR problem's inputs (the plant inputs, unless overridden)."""
         return plant.p
 
-    def weight_sizes(self, plant: Plant, n_samples: int) -> dict[str, int]:
+    def weight_sizes(self, plant: Plant, n_samples: int, harmonics: int | None = None) -> dict[str, int]:
         """The entries each weight list must have (a scalar q stands for q I): q1 weighs the internal model
-        (N states per channel), q2 the plant states, r the inputs of the LQR problem; observer weights (qo1,
-        qo2, ro likewise) where the design reads them."""
-        order = n_samples * self.channels(plant)
+        (N states per channel, 2 harmonics + 1 when band-limited), q2 the plant states, r the inputs of the LQR
+        problem; observer weights (qo1, qo2, ro likewise) where the design reads them."""
+        order = (n_samples if harmonics is None else 2 * harmonics + 1) * self.channels(plant)
         observer = {"qo1": order, "qo2": plant.n, "ro": plant.m}
         sizes = {"weights.q1": order, "weights.q2": plant.n, "weights.r": self.input_weight_size(plant)}
         return sizes | {f"observer.{name}": observer[name] for name in self.observer_weights}
@@ -74,8 +74,18 @@ class Structure(ABC):
             )
 
     @abstractmethod
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
-        """The controller, gains and spectra for `plant` with N = n_samples."""
+    def design(
+        self,
+        scheme: Scheme,
+        plant: Plant,
+        n_samples: int,
+        weighting: Weighting,
+        lqr: Lqr,
+        *,
+        harmonics: int | None = None,
+    ) -> Design:
+        """The controller, gains and spectra for `plant` with N = n_samples; `harmonics` H makes its internal
+        model the band-limited one (`internal_model.InternalModel`)."""
 
     @abstractmethod
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

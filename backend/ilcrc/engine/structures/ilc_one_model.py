@@ -31,8 +31,17 @@ class IlcOneModel(Structure):
         """r weighs the outputs: the dual LQR's inputs are the m output channels."""
         return plant.m
 
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
-        im = InternalModel(n_samples, plant.p, scheme.error_path)
+    def design(
+        self,
+        scheme: Scheme,
+        plant: Plant,
+        n_samples: int,
+        weighting: Weighting,
+        lqr: Lqr,
+        *,
+        harmonics: int | None = None,
+    ) -> Design:
+        im = InternalModel(n_samples, plant.p, scheme.error_path, harmonics)
         aa, _, ca, _, al, _, cl, dl = ilc_augmented(plant, im)
         inj = lqr(aa.T, ca.T, weighting["q"], weighting["r"], "the output injection of Section 4.2")
         g = inj.k.T

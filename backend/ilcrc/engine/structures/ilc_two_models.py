@@ -25,8 +25,17 @@ class IlcTwoModels(Structure):
     mode, models, section = "ilc", 2, "3.1"
     title = "ILC with two internal models"
 
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
-        im = InternalModel(n_samples, plant.p, scheme.error_path)
+    def design(
+        self,
+        scheme: Scheme,
+        plant: Plant,
+        n_samples: int,
+        weighting: Weighting,
+        lqr: Lqr,
+        *,
+        harmonics: int | None = None,
+    ) -> Design:
+        im = InternalModel(n_samples, plant.p, scheme.error_path, harmonics)
         aa, ba, ca, da, al, bl, cl, dl = ilc_augmented(plant, im)
         fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.1")
         est = lqr(aa.T, ca.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.1")

@@ -27,8 +27,17 @@ class RcOneModel(Structure):
     error_paths = ("current",)
     observer_weights = ("qo2", "ro")  # the plant observer weighs the plant states alone
 
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
-        im = InternalModel(n_samples, plant.m, "current")
+    def design(
+        self,
+        scheme: Scheme,
+        plant: Plant,
+        n_samples: int,
+        weighting: Weighting,
+        lqr: Lqr,
+        *,
+        harmonics: int | None = None,
+    ) -> Design:
+        im = InternalModel(n_samples, plant.m, "current", harmonics)
         aa, ba, _, ar, br, _, _ = rc_augmented(plant, im)
         fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 4.1")
         est = lqr(plant.a.T, plant.c.T, weighting["qo"], weighting["ro"], "the plant observer of Section 4.1")

@@ -25,8 +25,17 @@ class RcTwoModels(Structure):
     mode, models, section = "rc", 2, "3.2"
     title = "RC with two internal models"
 
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
-        im = InternalModel(n_samples, plant.m, scheme.error_path)
+    def design(
+        self,
+        scheme: Scheme,
+        plant: Plant,
+        n_samples: int,
+        weighting: Weighting,
+        lqr: Lqr,
+        *,
+        harmonics: int | None = None,
+    ) -> Design:
+        im = InternalModel(n_samples, plant.m, scheme.error_path, harmonics)
         aa, ba, cv, ar, br, cr, dr = rc_augmented(plant, im)
         fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.2")
         est = lqr(aa.T, cv.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.2")

@@ -1,0 +1,81 @@
+"""The learning matrices L of the lifted ILC families (on the learnable block G_r of `lifted_ilc`) and their
+convergence condition.
+
+    p-type        L = gamma I                       u_{k+1}(i) = u_k(i) + gamma e_k(i + d)
+    phase-lead    L = gamma S^lead                  u_{k+1}(i) = u_k(i) + gamma e_k(i + d + lead)
+    gradient      L = beta G^T
+    norm-optimal  L = (q G^T G + r I)^-1 q G^T      minimises q ||e_{k+1}||^2 + r ||u_{k+1} - u_k||^2
+    inverse       L = beta (G^T G + delta I)^-1 G^T  beta G_r^-1 when delta = 0 (G_r is square and invertible when
+                                                    the first nonzero Markov parameter is); Tikhonov with delta > 0
+
+Without a Q-filter e_{k+1} = (I - G L) e_k, the error recursion (8): the iteration converges iff
+rho(I - G L) < 1 (9) and converges monotonically in the 2-norm when ||I - G L||_2 < 1. With a Q-filter the
+iterated map is u_{k+1} = Q (I - L G) u_k + Q L r, and its rho and norm decide.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy import linalg
+
+from ..errors import DesignError
+from .lifted_ilc import LiftedPlant
+from .spec import Gradient, Inverse, LearningSpec, NormOptimal, PhaseLead, PType
+
+__all__ = ["condition", "learning_matrix"]
+
+_SINGULAR = 1e12
+"""G_r with a condition number beyond this is treated as singular by the inverse family."""
+
+
+def learning_matrix(family: str, params: LearningSpec, lifted: LiftedPlant) -> np.ndarray:
+    """L ((N - d) p, (N - d) m) of `family` with its parameters, on the design model's G_r."""
+    g = lifted.g_r
+    size = g.shape[0]
+    if isinstance(params, PhaseLead):
+        return params.gamma * np.eye(size, k=params.lead * lifted.m)
+    if isinstance(params, PType):
+        return params.gamma * np.eye(size)
+    if isinstance(params, Gradient):
+        return params.beta * g.T
+    if isinstance(params, NormOptimal):
+        return linalg.solve(params.q * g.T @ g + params.r * np.eye(size), params.q * g.T, assume_a="pos")
+    if isinstance(params, Inverse):
+        if params.regularisation > 0:
+            return params.beta * linalg.solve(g.T @ g + params.regularisation * np.eye(size), g.T, assume_a="pos")
+        if np.linalg.cond(g) > _SINGULAR:
+            raise DesignError(
+                "learning.regularisation",
+                f"G_r is singular (condition number {np.linalg.cond(g):.1e}): give a regularisation > 0",
+            )
+        return params.beta * linalg.solve(g, np.eye(size))
+    raise DesignError("scheme.family", f"{family} is not a lifted ILC family")
+
+
+def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> dict[str, Any]:
+    """rho and 2-norm of the error map I - G L (8), and of Q (I - L G) when there is a Q-filter; whether the
+    iteration converges (rho < 1, (9)) and converges monotonically (norm < 1) by the map that is iterated."""
+    g = lifted.g_r
+    error_map = np.eye(g.shape[0]) - g @ learn
+    out: dict[str, Any] = {
+        "map": "I - GL",
+        "spectral_radius": _radius(error_map),
+        "norm": float(np.linalg.norm(error_map, 2)),
+        "relative_degree": lifted.degree,
+    }
+    iterated = error_map
+    if q is not None:
+        iterated = q @ (np.eye(g.shape[1]) - learn @ g)
+        out |= {
+            "map": "Q(I - LG)",
+            "q_spectral_radius": _radius(iterated),
+            "q_norm": float(np.linalg.norm(iterated, 2)),
+        }
+    rho, norm = (out["q_spectral_radius"], out["q_norm"]) if q is not None else (out["spectral_radius"], out["norm"])
+    return out | {"converges": bool(rho < 1.0), "monotonic": bool(norm < 1.0)}
+
+
+def _radius(matrix: np.ndarray) -> float:
+    return float(np.max(np.abs(np.linalg.eigvals(matrix))))

@@ -1,0 +1,85 @@
+"""Lifted ILC on the plant of (4)-(5): the plant reset to x = 0 before every trial, u_1 = 0, and
+
+    y_k = G (u_k + d),   e_k = r - y_k - noise_k,   u_{k+1} = Q (u_k + L e_k),
+
+with G the (N m, N p) lower block-triangular Toeplitz matrix of D, CB, CAB, ... (`lifted.lifted_plant`).
+
+The first d samples of e (d the relative degree: the index of the first nonzero Markov parameter) do not
+depend on u, and the last d samples of u reach no output of the trial. The learning therefore acts on the
+square block G_r = G[d m:, :(N - d) p] (input samples 0..N-d-1 to output samples d..N-1), invertible when the
+first nonzero Markov parameter is; u's last d samples stay 0. Each trial is two matrix-vector products.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import DesignError, SimulationError
+from ..lifted import lifted_plant
+from ..plants import Plant
+from ..simulate import check_bounded
+
+__all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
+
+_ZERO_MARKOV = 1e-12
+"""A Markov parameter is zero when its norm is below this fraction of the largest of the trial's."""
+
+
+@dataclass(frozen=True)
+class LiftedPlant:
+    """G (N m, N p), its learnable block G_r and the relative degree d of a plant over N samples."""
+
+    g: np.ndarray
+    g_r: np.ndarray
+    degree: int
+    m: int
+    p: int
+    n_samples: int
+
+
+def relative_degree(g: np.ndarray, m: int, p: int, n_samples: int) -> int:
+    """The index of the first Markov parameter (first block column of G) that is not zero."""
+    blocks = np.linalg.norm(g[:, :p].reshape(n_samples, m, p), axis=(1, 2))
+    nonzero = np.flatnonzero(blocks > _ZERO_MARKOV * max(blocks.max(), np.finfo(float).tiny))
+    if nonzero.size == 0:
+        raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
+    return int(nonzero[0])
+
+
+def lift(plant: Plant, n_samples: int) -> LiftedPlant:
+    """The lifted plant of (5) over N samples."""
+    g = lifted_plant(plant, n_samples)
+    m, p = plant.m, plant.p
+    d = relative_degree(g, m, p, n_samples)
+    return LiftedPlant(g=g, g_r=g[d * m :, : (n_samples - d) * p], degree=d, m=m, p=p, n_samples=n_samples)
+
+
+def trials(
+    true: np.ndarray,
+    model: LiftedPlant,
+    learn: np.ndarray,
+    q: np.ndarray | None,
+    r: np.ndarray,
+    d: np.ndarray,
+    noise: np.ndarray | None,
+    count: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`count` trials of u_{k+1,r} = Q (u_{k,r} + L e_{k,r}) on the simulated plant's G (`true`, (N m, N p)):
+    r (N, m), d (N p) input disturbance, noise (count, N, m) or None. Returns y, u, e: (count, N, m|p|m)."""
+    n, m, p, deg = model.n_samples, model.m, model.p, model.degree
+    free = true @ d.reshape(-1)  # the response to the disturbance, the same every trial
+    u = np.zeros(n * p)
+    ys, us, es = np.empty((count, n * m)), np.empty((count, n * p)), np.empty((count, n * m))
+    for k in range(count):
+        y = true @ u + free
+        e = r.reshape(-1) - y - (0.0 if noise is None else noise[k].reshape(-1))
+        ys[k], us[k], es[k] = y, u, e
+        step = u[: (n - deg) * p] + learn @ e[deg * m :]
+        u[: (n - deg) * p] = step if q is None else q @ step
+        try:
+            check_bounded(u)
+        except SimulationError as exc:
+            raise SimulationError("", f"trial {k + 1}: {exc.message}") from None
+    return ys.reshape(count, n, m), us.reshape(count, n, p), es.reshape(count, n, m)
