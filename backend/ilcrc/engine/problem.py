@@ -80,7 +80,7 @@ def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str, learni
             check_inputs(scheme, problem.plant, problem.n_samples, weights, observer, harmonics=problem.harmonics)
     except DesignError as exc:
         group = exc.field.split(".")[0]
-        raise DesignError((where if getattr(own, group) is not None else "") + exc.field, exc.message) from None
+        raise DesignError((where if getattr(own, group, None) is not None else "") + exc.field, exc.message) from None
 
 
 def _merged(spec: RunSpec, axis: AxisSpec) -> AxisSpec:
