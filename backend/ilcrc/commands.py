@@ -106,10 +106,11 @@ def design(args: argparse.Namespace) -> int:
 
 @_engine_verb
 def reproduce(args: argparse.Namespace) -> int:
-    """The seven variants of Figures 15-21 and their trends, into --out."""
+    """The seven variants of Figures 15-21 and their trends (with --baselines the classical families and the
+    band-limited models beside them), into --out."""
     from .engine.reproduce import reproduce as reproduce_figures
 
-    reproduce_figures(Path(args.out), trials=args.trials, log=print)
+    reproduce_figures(Path(args.out), trials=args.trials, log=print, baselines=args.baselines)
     return 0
 
 

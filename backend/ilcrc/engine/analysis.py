@@ -20,7 +20,7 @@ import numpy as np
 from .closed_loop import close_loop
 from .controller import Design
 from .lifted import trial_to_trial
-from .run import design_axes
+from .run import design_axes, parse_spec
 from .spec import RunSpec
 from .structures import structure_of
 from .threads import one_blas_thread
@@ -36,10 +36,16 @@ singular-value decompositions are O(n^3), about 15 s at 1600 states here and min
 
 @one_blas_thread
 def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
-    """Per axis: eigenvalues, slowest modes, ||H||_inf < 1 check, and for ILC the lifted map."""
+    """Per axis: eigenvalues, slowest modes, ||H||_inf < 1 check, and for ILC the lifted map; for a baseline
+    family its convergence condition (`baselines.run.design_baseline`)."""
+    parsed = parse_spec(spec)
+    if parsed.baseline:
+        from .baselines.run import analyse_baseline
+
+        return analyse_baseline(parsed)
     report: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
-    for problem, des in design_axes(spec):
+    for problem, des in design_axes(parsed):
         if id(des) not in done:
             done[id(des)] = _analyse_design(des)
         report[problem.name] = done[id(des)]
@@ -50,10 +56,6 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
-    omega = np.pi * (np.arange(H_POINTS) + 0.5) / H_POINTS
-    h = equivalent_h(des, np.exp(1j * omega))
-    gain = np.linalg.norm(h, ord=2, axis=(1, 2))
-    peak = int(np.argmax(gain))
     out: dict[str, Any] = {
         "scheme": des.scheme.model_dump(),
         "n_samples": des.n_samples,
@@ -65,13 +67,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
         "slowest_modes": slowest_modes(eigs, dt),
-        "h": {
-            "frequency_hz": (omega / (2 * np.pi * dt)).tolist(),
-            "gain": gain.tolist(),
-            "hinf": float(gain[peak]),
-            "at_hz": float(omega[peak] / (2 * np.pi * dt)),
-            "holds": bool(gain[peak] < 1.0),
-        },
+        "h": _h_report(des),
     }
     if des.scheme.mode == "ilc":
         carried = int(np.count_nonzero(~loop.reset))
@@ -84,6 +80,24 @@ def _analyse_design(des: Design) -> dict[str, Any]:
             }
         )
     return out
+
+
+def _h_report(des: Design) -> dict[str, Any]:
+    """||H(e^jw)|| on H_POINTS frequencies and its peak against 1 (18); the band-limited model has no N-sample
+    delay to cut the loop at, so it has no H."""
+    if des.internal_model.harmonics is not None:
+        return {"skipped": "H(z) is the loop cut at the N-sample delay of Phi; the band-limited model has none"}
+    dt = des.plant.dt
+    omega = np.pi * (np.arange(H_POINTS) + 0.5) / H_POINTS
+    gain = np.linalg.norm(equivalent_h(des, np.exp(1j * omega)), ord=2, axis=(1, 2))
+    peak = int(np.argmax(gain))
+    return {
+        "frequency_hz": (omega / (2 * np.pi * dt)).tolist(),
+        "gain": gain.tolist(),
+        "hinf": float(gain[peak]),
+        "at_hz": float(omega[peak] / (2 * np.pi * dt)),
+        "holds": bool(gain[peak] < 1.0),
+    }
 
 
 def _pairs(z: np.ndarray) -> list[list[float]]:

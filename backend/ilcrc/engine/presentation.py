@@ -171,23 +171,30 @@ def analysis_text(report: dict[str, Any], *, modes: int = 4) -> str:
 
 def _design_block(names: list[str], a: dict[str, Any], modes: int) -> str:
     s, n = a["scheme"], a["n_samples"]
+    if "family" in s:
+        return _baseline_block(names, a)
     unit = "trials" if s["mode"] == "ilc" else "periods"
     states = a["states"]
     axes = "axis " + names[0] if len(names) == 1 else f"axes {', '.join(names)} (one design)"
     solvers = ", ".join(f"{k} {v}" for k, v in a["solvers"].items())
     residual = max(a["dare_residuals"].values(), default=0.0)
     h = a["h"]
+    h_line = (
+        f"  ‖H‖∞           not analysed: {h['skipped']}"
+        if "skipped" in h
+        else f"  ‖H‖∞           {h['hinf']:.4f} at {h['at_hz']:.2f} Hz: "
+        + (
+            "< 1, the sufficient condition (18) holds"
+            if h["holds"]
+            else "≥ 1, the sufficient condition (18) is not met"
+        )
+    )
     lines = [
         f"{axes}: {s['mode']} models={s['models']} {s['error_path']}, N = {n}",
         f"  states         plant {states['plant']}, controller {states['controller']}, "
         f"closed loop {states['closed_loop']}",
         f"  solvers        {solvers} (largest DARE residual {residual:.1e})",
-        f"  ‖H‖∞           {h['hinf']:.4f} at {h['at_hz']:.2f} Hz: "
-        + (
-            "< 1, the sufficient condition (18) holds"
-            if h["holds"]
-            else "≥ 1, the sufficient condition (18) is not met"
-        ),
+        h_line,
     ]
     lifted = a.get("lifted")
     if lifted is not None and "skipped" in lifted:
@@ -209,3 +216,17 @@ def _design_block(names: list[str], a: dict[str, Any], modes: int) -> str:
         decay = mode["decay_samples"] / n
         lines.append(f"    {mode['abs']:>10.6f}  {mode['frequency_hz']:>8.2f}  {decay:>16.4g}")
     return "\n".join(lines)
+
+
+def _baseline_block(names: list[str], a: dict[str, Any]) -> str:
+    """A baseline family: the map it iterates, its spectral radius and 2-norm, and what they mean."""
+    c = a["condition"]
+    axes = "axis " + names[0] if len(names) == 1 else f"axes {', '.join(names)} (one design)"
+    verdict = ("converges" if c["converges"] else "does not converge") + (
+        ", monotonically" if c["monotonic"] else ", not monotonically"
+    )
+    return (
+        f"{axes}: {a['scheme']['family']} ({a['scheme']['mode']}), N = {a['n_samples']}\n"
+        f"  {c['map']:<14} ρ = {c.get('q_spectral_radius', c['spectral_radius']):.6f}, "
+        f"‖·‖₂ = {c.get('q_norm', c['norm']):.4f}: {verdict}"
+    )

@@ -32,9 +32,13 @@ CONDITIONS = {"nominal": {}, "lab": LAB_CONDITIONS}
 """Each variant runs on the design model ("nominal") and in lab conditions (model error and noise)."""
 
 
-def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
+def reproduce(
+    out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None, baselines: bool = False
+) -> dict[str, Any]:
     """Run the seven variants, write fig15..fig21.png, overlay.png, trends.json and trends.md to `out`.
-    matplotlib (the `plots` extra) is checked first, so that a missing one is said before minutes of runs."""
+    matplotlib (the `plots` extra) is checked first, so that a missing one is said before minutes of runs.
+    `baselines`: also the classical families and the band-limited variants (`baselines.reproduce`), in the
+    overlay and the tables."""
     if importlib.util.find_spec("matplotlib") is None:
         raise EngineError("", "ilcrc reproduce draws its figures with matplotlib: pip install 'ilcrc[plots]'")
     out.mkdir(parents=True, exist_ok=True)
@@ -52,13 +56,18 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
                 f"{result.mse[-1]:.2e}, design {result.timings['design_s']:.2f} s, "
                 f"simulation {result.timings['simulate_s']:.2f} s"
             )
-    summary = {
+    summary: dict[str, Any] = {
         "trials": trials,
         "conditions": CONDITIONS,
         "variants": runs,
         "trends": {name: trends(rows) for name, rows in runs.items()},
     }
-    _figures(out, runs)
+    if baselines:
+        from .baselines.reproduce import band_limited_rows, baseline_rows
+
+        summary["baselines"] = baseline_rows(CONDITIONS, trials, log)
+        summary["band_limited"] = band_limited_rows(CONDITIONS, trials, log, analyse)
+    _figures(out, runs, summary.get("baselines", {}).get("nominal", {}))
     (out / "trends.json").write_text(json.dumps(summary, indent=1))
     (out / "trends.md").write_text(_markdown(summary))
     log(f"wrote {out}/fig15.png .. fig21.png, overlay.png, trends.json, trends.md")
@@ -168,7 +177,7 @@ def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _figures(out: Path, runs: dict[str, dict[str, dict[str, Any]]]) -> None:
+def _figures(out: Path, runs: dict[str, dict[str, dict[str, Any]]], baselines: dict[str, dict[str, Any]]) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -187,8 +196,11 @@ def _figures(out: Path, runs: dict[str, dict[str, dict[str, Any]]]) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.8), dpi=110)
     for row in nominal.values():
         _plot(ax, row, label=f"Fig. {row['figure']}: {row['title']}")
-    ax.legend(fontsize=7)
-    ax.set_title("MSE per trial, all seven variants (gantry, default weights)", fontsize=9)
+    for family, row in baselines.items():
+        _plot(ax, row, label=f"baseline: {family}", style=":")
+    ax.legend(fontsize=6 if baselines else 7)
+    what = "all seven variants and the classical baselines" if baselines else "all seven variants"
+    ax.set_title(f"MSE per trial, {what} (gantry, default weights)", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "overlay.png")
     plt.close(fig)
@@ -221,6 +233,10 @@ def _markdown(summary: dict[str, Any]) -> str:
                 for e in t["evidence"]
             ]
             lines.append("")
+    if "baselines" in summary:
+        from .baselines.tables import band_limited_tables, baseline_tables
+
+        lines += [*baseline_tables(summary), *band_limited_tables(summary)]
     return "\n".join(lines)
 
 

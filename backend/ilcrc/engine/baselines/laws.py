@@ -58,24 +58,22 @@ def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> d
     """rho and 2-norm of the error map I - G L (8), and of Q (I - L G) when there is a Q-filter; whether the
     iteration converges (rho < 1, (9)) and converges monotonically (norm < 1) by the map that is iterated."""
     g = lifted.g_r
-    error_map = np.eye(g.shape[0]) - g @ learn
-    out: dict[str, Any] = {
-        "map": "I - GL",
-        "spectral_radius": _radius(error_map),
-        "norm": float(np.linalg.norm(error_map, 2)),
-        "relative_degree": lifted.degree,
-    }
-    iterated = error_map
+    rho, norm = _radius_and_norm(np.eye(g.shape[0]) - g @ learn)
+    out: dict[str, Any] = {"map": "I - GL", "spectral_radius": rho, "norm": norm, "relative_degree": lifted.degree}
     if q is not None:
-        iterated = q @ (np.eye(g.shape[1]) - learn @ g)
-        out |= {
-            "map": "Q(I - LG)",
-            "q_spectral_radius": _radius(iterated),
-            "q_norm": float(np.linalg.norm(iterated, 2)),
-        }
+        q_rho, q_norm = _radius_and_norm(q @ (np.eye(g.shape[1]) - learn @ g))
+        out |= {"map": "Q(I - LG)", "q_spectral_radius": q_rho, "q_norm": q_norm}
     rho, norm = (out["q_spectral_radius"], out["q_norm"]) if q is not None else (out["spectral_radius"], out["norm"])
     return out | {"converges": bool(rho < 1.0), "monotonic": bool(norm < 1.0)}
 
 
-def _radius(matrix: np.ndarray) -> float:
-    return float(np.max(np.abs(np.linalg.eigvals(matrix))))
+def _radius_and_norm(matrix: np.ndarray) -> tuple[float, float]:
+    """rho and the 2-norm, by the cheapest exact route: a symmetric map (gradient, norm-optimal, inverse) by
+    eigvalsh (its norm is its rho), a triangular one (p-type) by its diagonal, any other by eigvals and the SVD."""
+    if np.array_equal(matrix, matrix.T) or np.allclose(matrix, matrix.T, rtol=0, atol=1e-14 * np.abs(matrix).max()):
+        rho = float(np.max(np.abs(np.linalg.eigvalsh(matrix))))
+        return rho, rho
+    norm = float(np.linalg.norm(matrix, 2))
+    if not np.any(np.triu(matrix, 1)):
+        return float(np.max(np.abs(np.diag(matrix)))), norm
+    return float(np.max(np.abs(np.linalg.eigvals(matrix)))), norm

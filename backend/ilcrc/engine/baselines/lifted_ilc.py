@@ -19,12 +19,13 @@ import numpy as np
 from ..errors import DesignError, SimulationError
 from ..lifted import lifted_plant
 from ..plants import Plant
-from ..simulate import check_bounded
 
 __all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
 
 _ZERO_MARKOV = 1e-12
 """A Markov parameter is zero when its norm is below this fraction of the largest of the trial's."""
+_DIVERGED = 1e150
+"""As `simulate.check_bounded`: a run whose inputs pass this has diverged."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +79,6 @@ def trials(
         ys[k], us[k], es[k] = y, u, e
         step = u[: (n - deg) * p] + learn @ e[deg * m :]
         u[: (n - deg) * p] = step if q is None else q @ step
-        try:
-            check_bounded(u)
-        except SimulationError as exc:
-            raise SimulationError("", f"trial {k + 1}: {exc.message}") from None
+        if not np.abs(u).max() < _DIVERGED:  # also catches NaN
+            raise SimulationError("", f"trial {k + 1}: the learning diverged (inputs beyond {_DIVERGED:.0e})")
     return ys.reshape(count, n, m), us.reshape(count, n, p), es.reshape(count, n, m)

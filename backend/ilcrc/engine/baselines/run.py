@@ -21,7 +21,7 @@ from . import laws, lifted_ilc, plug_in_rc
 from .qfilter import fir, lifted_q
 from .spec import BaselineScheme, LearningSpec, PlugInRc, PType
 
-__all__ = ["design_baseline", "run_baseline"]
+__all__ = ["analyse_baseline", "design_baseline", "run_baseline"]
 
 Progress = Callable[[int, int, float], None]
 
@@ -49,6 +49,21 @@ def design_baseline(problem: AxisProblem, learning: LearningSpec) -> dict[str, A
     return out | {"design_s": time.perf_counter() - t0}
 
 
+def analyse_baseline(spec: RunSpec) -> dict[str, Any]:
+    """`analysis.analyse` for a baseline family: per axis its scheme, N and convergence condition."""
+    assert spec.learning is not None  # RunSpec fills in the family's defaults
+    return {
+        "axes": {
+            problem.name: {
+                "scheme": spec.scheme.model_dump(),
+                "n_samples": problem.n_samples,
+                "condition": design_baseline(problem, spec.learning)["condition"],
+            }
+            for problem in resolve(spec)
+        }
+    }
+
+
 def run_baseline(
     spec: RunSpec, *, progress: Progress | None = None, should_stop: Callable[[], bool] | None = None
 ) -> RunResult:
@@ -61,16 +76,18 @@ def run_baseline(
     problems = resolve(spec)
     designs: dict[bytes, dict[str, Any]] = {}
     for problem in problems:
-        designs.setdefault(_plant_key(problem.plant), design_baseline(problem, spec.learning))
+        if _plant_key(problem.plant) not in designs:
+            designs[_plant_key(problem.plant)] = design_baseline(problem, spec.learning)
     t1 = time.perf_counter()
     signals = []
+    maps: dict[bytes, Any] = {}  # axes with the same design and simulated plant share a trial map
     for problem in problems:
         des = designs[_plant_key(problem.plant)]
         noise = _noise(problem, spec.trials) if problem.noise_std > 0 else None
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before axis {problem.name}")
         try:
-            signals.append(_simulate(problem, des, noise, spec.trials))
+            signals.append(_simulate(problem, des, noise, spec.trials, maps))
         except SimulationError as exc:
             raise SimulationError(f"axes.{problem.name}", exc.message) from None
     t2 = time.perf_counter()
@@ -99,17 +116,23 @@ def run_baseline(
 
 
 def _simulate(
-    problem: AxisProblem, des: dict[str, Any], noise: np.ndarray | None, trials: int
+    problem: AxisProblem, des: dict[str, Any], noise: np.ndarray | None, trials: int, maps: dict[bytes, Any]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """y, u, e of every trial (ILC) or period (RC)."""
+    """y, u, e of every trial (ILC) or period (RC); `maps` caches the simulated plant's lifted G or loop map."""
+    from ..run import _plant_key
+
+    n = problem.n_samples
+    key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
     if "controller" not in des:
-        true = lifted_ilc.lift(problem.true_plant, problem.n_samples).g
+        if key not in maps:
+            maps[key] = lifted_ilc.lift(problem.true_plant, n).g
         return lifted_ilc.trials(
-            true, des["lifted"], des["learn"], des["q"], problem.reference, problem.disturbance, noise, trials
+            maps[key], des["lifted"], des["learn"], des["q"], problem.reference, problem.disturbance, noise, trials
         )
     loop = close_loop(problem.true_plant, des["controller"])
-    n = problem.n_samples
-    lifted = delay_line_map(loop, n, ilc=False) or loop_map(loop, n, ilc=False, noise=noise is not None)
+    if key not in maps:
+        maps[key] = delay_line_map(loop, n, ilc=False) or loop_map(loop, n, ilc=False, noise=noise is not None)
+    lifted = maps[key]
     tmap = lifted.with_input(np.hstack([problem.reference, problem.disturbance]))
     state = np.zeros(lifted.carried.size)
     out = np.empty((trials, n, lifted.q))
