@@ -66,6 +66,9 @@ class Run(Base):
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
     started_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    family: Mapped[str] = mapped_column(
+        String(16), index=True, default="internal-model", server_default="internal-model"
+    )
     mode: Mapped[str] = mapped_column(String(8), index=True)
     models: Mapped[int] = mapped_column(Integer, index=True)
     error_path: Mapped[str] = mapped_column(String(16), index=True)

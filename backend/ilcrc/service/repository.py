@@ -70,9 +70,10 @@ def create_run(
         trials=trials,
         trials_done=0,
         engine_version=engine_version,
+        family=scheme.get("family", "internal-model"),
         mode=scheme["mode"],
-        models=scheme["models"],
-        error_path=scheme["error_path"],
+        models=scheme.get("models", 0),  # a baseline family has no internal models or error path
+        error_path=scheme.get("error_path", ""),
         tag_rows=_tag_rows(tags),
     )
     session.add(run)

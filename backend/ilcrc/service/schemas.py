@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 __all__ = [
     "DesignRequest",
+    "FamilyView",
     "Progress",
     "RunClone",
     "RunCreate",
@@ -80,6 +81,13 @@ class SchemeView(BaseModel):
     error_path: str
 
 
+class FamilyView(BaseModel):
+    """The scheme of a run of a classical baseline family (engine.baselines)."""
+
+    family: str
+    mode: str
+
+
 class RunPublic(BaseModel):
     """A run as the API shows it (docs/api.md)."""
 
@@ -91,7 +99,7 @@ class RunPublic(BaseModel):
     created_at: datetime
     started_at: datetime | None
     finished_at: datetime | None
-    scheme: SchemeView
+    scheme: SchemeView | FamilyView
     spec: dict[str, Any]
     engine_version: str
     error: str | None

@@ -3,13 +3,15 @@ the gantry, in the conditions of `engine.reproduce`, as rows of its trends table
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from ..defaults import VARIANTS
-from ..run import run
+from ..riccati import solutions
+from ..run import design_axes, run
 from .spec import FAMILIES
 
 __all__ = ["HARMONICS", "band_limited_rows", "baseline_rows", "curve_summary"]
@@ -59,12 +61,19 @@ def baseline_rows(conditions: dict[str, dict[str, Any]], trials: int, log: Log) 
 def band_limited_rows(
     conditions: dict[str, dict[str, Any]], trials: int, log: Log, analyse: Callable[[dict], dict]
 ) -> dict[str, dict[str, Any]]:
-    """Per condition, per paper variant and H in HARMONICS (same weights as the full model): the curve summary,
-    the slowest closed-loop mode, for ILC the lifted trial map's spectral radius on the errors, and the timings."""
+    """Per condition, per paper variant, the N-tap model and H in HARMONICS (same weights): the curve summary, the
+    slowest closed-loop mode, for ILC the lifted trial map's spectral radius on the errors, the timings, and the
+    design time from no remembered Riccati solution (`cold_design_s`, one axis)."""
     rows: dict[str, dict[str, Any]] = {name: {} for name in conditions}
     for variant in VARIANTS:
-        for harmonics in HARMONICS:
-            spec = {"scheme": variant.scheme.model_dump(), "trials": trials, "internal_model": {"harmonics": harmonics}}
+        for harmonics in (None, *HARMONICS):
+            spec: dict[str, Any] = {"scheme": variant.scheme.model_dump(), "trials": trials}
+            if harmonics is not None:
+                spec["internal_model"] = {"harmonics": harmonics}
+            solutions.forget()
+            t0 = time.perf_counter()
+            design_axes({**spec, "axes": {"x": {}}})
+            cold = time.perf_counter() - t0
             report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]
             for name, extra in conditions.items():
                 result = run({**spec, **extra})
@@ -73,7 +82,8 @@ def band_limited_rows(
                 rows[name][f"{variant.scheme.key} H={harmonics}"] = curve_summary(result.mse, result.effort) | {
                     "variant": variant.scheme.key,
                     "harmonics": harmonics,
-                    "states_per_channel": 2 * harmonics + 1,
+                    "states_per_channel": result.axes["x"].r.shape[0] if harmonics is None else 2 * harmonics + 1,
+                    "cold_design_s": cold,
                     "slowest_mode": {"abs": slowest["abs"], "frequency_hz": slowest["frequency_hz"]},
                     "lifted_error_radius": None if lifted is None else lifted.get("error_spectral_radius"),
                     "timings": result.timings,

@@ -46,28 +46,25 @@ def baseline_tables(summary: dict[str, Any]) -> list[str]:
 
 
 def band_limited_tables(summary: dict[str, Any]) -> list[str]:
-    """Per condition: each variant with its full model and the band-limited ones (same weights): MSE at 1, 10,
-    50, last, mean effort, trials to 1e-2 of trial 1, slowest mode, ILC's lifted error map radius, design time."""
+    """Per condition: each variant with its N-tap model and the band-limited ones (same weights): MSE at 1, 10,
+    50, last, mean effort, trials to 1e-2 of trial 1, slowest mode, ILC's lifted error map radius, and the design
+    time without remembered Riccati solutions."""
     lines = [f"# Band-limited internal models ({summary['trials']} trials, gantry, the variants' weights)", ""]
     for name, rows in summary["band_limited"].items():
-        full = summary["variants"][name]
         lines += [
             f"## {name} conditions",
             "",
             "| variant | internal model | states per channel | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort "
-            "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design (s) |",
+            "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design, cold (s) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
-        for key, f in full.items():
-            band = [r for r in rows.values() if r["variant"] == key]
-            versions = [("N-tap", f, "N"), *[(f"H = {b['harmonics']}", b, b["states_per_channel"]) for b in band]]
-            for label, r, states in versions:
-                lifted = r.get("lifted_error_radius", (r.get("lifted") or {}).get("error_spectral_radius"))
-                mode = r["slowest_mode"]
-                lines.append(
-                    f"| {key} | {label} | {states} | {_mse(r)} | {r['mean_effort']:.3f} "
-                    f"| {r['trials_to_converge'] or '-'} | {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz "
-                    f"| {'-' if lifted is None else f'{lifted:.7f}'} | {r['timings']['design_s']:.3f} |"
-                )
+        for r in rows.values():
+            label = "N-tap" if r["harmonics"] is None else f"H = {r['harmonics']}"
+            lifted, mode = r["lifted_error_radius"], r["slowest_mode"]
+            lines.append(
+                f"| {r['variant']} | {label} | {r['states_per_channel']} | {_mse(r)} | {r['mean_effort']:.3f} "
+                f"| {r['trials_to_converge'] or '-'} | {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz "
+                f"| {'-' if lifted is None else f'{lifted:.7f}'} | {r['cold_design_s']:.3f} |"
+            )
         lines.append("")
     return lines

@@ -43,7 +43,11 @@ def public(run: Run, jobs: JobManager) -> RunPublic:
         "created_at": run.created_at,
         "started_at": run.started_at,
         "finished_at": run.finished_at,
-        "scheme": {"mode": run.mode, "models": run.models, "error_path": run.error_path},
+        "scheme": (
+            {"mode": run.mode, "models": run.models, "error_path": run.error_path}
+            if run.family == "internal-model"
+            else {"family": run.family, "mode": run.mode}
+        ),
         "spec": run.spec,
         "engine_version": run.engine_version,
         "error": run.error,
