@@ -54,6 +54,7 @@ def catalog() -> dict[str, Any]:
         "parameters": {
             name: {"description": text, "min_exclusive": 0.0, "scale": "log"} for name, text in _PARAMETERS.items()
         },
+        "families": _families(),
         "limits": dict(LIMITS),
         "defaults": {
             "trials": 200,
@@ -62,3 +63,45 @@ def catalog() -> dict[str, Any]:
             "true_plant": {"gain": 1.0, "pole_scale": 0.0},
         },
     }
+
+
+_FAMILY_TITLES = {
+    "p-type": "P-type ILC, u += gamma e(i + d)",
+    "phase-lead": "phase-lead ILC with a zero-phase Q-filter",
+    "gradient": "gradient ILC, L = beta G^T",
+    "norm-optimal": "norm-optimal ILC",
+    "inverse": "inverse-model ILC",
+    "plug-in-rc": "plug-in RC on the stabilising feedback loop",
+}
+
+
+_LEARNING_TEXT = {
+    "gamma": "learning gain",
+    "lead": "phase lead, samples (beyond the relative degree for ILC)",
+    "q_cutoff_hz": "cut-off of the zero-phase Q-filter, Hz (empty: no Q-filter)",
+    "beta": "learning gain (a step along L)",
+    "q": "weight on the next trial's error",
+    "r": "weight on the change of input",
+    "regularisation": "Tikhonov delta of the inverse (0: the exact inverse of G_r)",
+}
+
+
+def _families() -> list[dict[str, Any]]:
+    """The classical baseline families (docs/design.md, section 7): name, mode, title, and each parameter's
+    default and type (from its spec model) and meaning."""
+    from .baselines.spec import LEARNING, BaselineScheme
+
+    out = []
+    for family, model in LEARNING.items():
+        params = {
+            name: {
+                "default": info.default,
+                "integer": info.annotation is int,
+                "optional": info.default is None or "None" in str(info.annotation),
+                "description": _LEARNING_TEXT[name],
+            }
+            for name, info in model.model_fields.items()
+        }
+        mode = BaselineScheme(family=family).mode  # type: ignore[arg-type]
+        out.append({"family": family, "mode": mode, "title": _FAMILY_TITLES[family], "parameters": params})
+    return out

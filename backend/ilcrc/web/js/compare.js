@@ -10,6 +10,7 @@ const PRESETS = {
   models: { label: "One vs two models", dim: "models", values: { 1: "1 model", 2: "2 models" } },
   "error-path": { label: "Current vs previous error", dim: "error_path", values: { current: "current", previous: "previous" } },
   paper: { label: "All seven", dim: null },
+  classical: { label: "Paper vs classical", dim: null },
 };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"];
 const PAIR_COLORS = ["#1f5fb4", "#d0452a"];
@@ -79,7 +80,8 @@ const otherChoices = (run, dim) => ["mode", "models", "error_path"].filter((k) =
 /** Runs that come in pairs differing only in `dim` (all of them when dim is null). */
 function presetRuns(key, candidates) {
   const { dim } = PRESETS[key];
-  const runs = [...bestPerScheme(candidates).values()];
+  // the classical baselines (scheme.family) join the paper's runs in "Paper vs classical" only
+  const runs = [...bestPerScheme(candidates).values()].filter((r) => key === "classical" || !r.scheme.family);
   if (!dim) return runs;
   const groups = new Map();
   for (const r of runs) {
@@ -94,7 +96,7 @@ function presetRuns(key, candidates) {
 export function applyPreset(key, candidates = [...store.runs.values()]) {
   const runs = presetRuns(key, candidates);
   if (!runs.length) {
-    note.textContent = "No runs for this preset yet: press “Run the paper set” in the launch panel first.";
+    note.textContent = `No runs for this preset yet: press “Run the paper set”${key === "classical" ? " and “Run the classical set”" : ""} in the launch panel first.`;
     return;
   }
   runs.sort((a, b) => a.id - b.id);
@@ -133,7 +135,7 @@ async function render() {
 /** Colour and dash of a run's curve: by the preset's dimension, or one colour per run. */
 function styleOf(run, i) {
   const p = PRESETS[store.preset];
-  if (!p || !p.dim) return { color: PALETTE[i % PALETTE.length], dash: "solid" };
+  if (!p || !p.dim) return { color: PALETTE[i % PALETTE.length], dash: run.scheme.family ? "dot" : "solid" };
   const values = Object.keys(p.values);
   const others = [...new Set(selectedRuns().map((r) => otherChoices(r, p.dim)))];
   return {
@@ -268,7 +270,9 @@ function drawNote() {
   note.textContent = (p.dim
     ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}. Colour: ${Object.values(p.values)
       .map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`
-    : "All seven variants of Figures 15–21.") + waiting;
+    : store.preset === "classical"
+      ? "The paper's variants (solid) beside the classical ILC/RC baselines with their defaults (dotted)."
+      : "All seven variants of Figures 15–21.") + waiting;
 }
 
 /** A short line in the curve's colour and dash: the chips and the table are the plot's legend. */

@@ -274,10 +274,18 @@ function drawAxis(a) {
     margin: { l: 48, r: 8, t: 28, b: 66 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
   const lifted = a.lifted;
-  parts.facts.replaceChildren(
-    fact("spectral radius of the closed loop", a.spectral_radius.toFixed(7), a.spectral_radius < 1),
+  const cond = a.condition; // a classical baseline's convergence condition (docs/design.md §7)
+  const hFacts = h.skipped ? [fact("‖H‖∞", `not analysed: ${h.skipped}`)] : cond ? [] : [
     fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
-    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds),
+    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds)];
+  parts.facts.replaceChildren(
+    ...(cond ? [
+      fact(`iterated map ${cond.map}: ρ, ‖·‖`, `${fmt(cond.q_spectral_radius ?? cond.spectral_radius, 6)}, ${fmt(cond.q_norm ?? cond.norm, 4)}`, cond.converges),
+      fact("converges / monotonically", `${cond.converges ? "yes" : "no"} / ${cond.monotonic ? "yes" : "no"}`, cond.converges),
+    ] : []),
+    ...(a.spectral_radius === undefined ? [] : [
+      fact("spectral radius of the closed loop", a.spectral_radius.toFixed(7), a.spectral_radius < 1)]),
+    ...hFacts,
     ...(lifted && lifted.skipped ? [fact("lifted trial map", `not analysed: ${lifted.skipped}`)] : []),
     ...(lifted && !lifted.skipped ? [
       fact("lifted trial map: spectral radius (seen by e)", fmt(lifted.error_spectral_radius, 6), lifted.converges),

@@ -4,6 +4,7 @@ import { api, ApiError, fieldErrors } from "./api.js";
 import { el, fmt, schemeKey, toast } from "./ui.js";
 import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
+import { applyFamily, classicalSet, cloneFamily, familyFieldset } from "./family.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
 const CHOICE_TEXT = {
@@ -27,6 +28,7 @@ export function buildLaunch(cat) {
   form = document.getElementById("launch-form");
   form.replaceChildren(
     el("p.form-error", { id: "form-error", role: "alert", tabindex: "-1" }),
+    familyFieldset(catalog, register),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
@@ -38,7 +40,10 @@ export function buildLaunch(cat) {
       el("button.primary", { type: "submit", id: "launch-btn" }, "Launch run"),
       el("button", { type: "button", id: "paper-btn", onclick: launchPaperSet,
         title: "Launch the seven variants of Figures 15–21 with their default weights, then compare them" },
-      "Run the paper set (7)")),
+      "Run the paper set (7)"),
+      el("button", { type: "button", id: "classical-btn", onclick: launchClassicalSet,
+        title: "Launch the classical ILC/RC baselines with their defaults, then compare them with the paper's runs" },
+      "Run the classical set (6)")),
   );
   wireToggle();
   form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
@@ -234,7 +239,7 @@ function readSpec() {
   const axes = [...form.querySelectorAll('input[name="axes"]:checked')].map((x) => x.value);
   if (axes.length === 3 && !(cloneBase && cloneBase.axes)) delete spec.axes;
   else spec.axes = Object.fromEntries(axes.map((a) => [a, (cloneBase?.axes || {})[a] || {}]));
-  return spec;
+  return applyFamily(spec);
 }
 
 function readLabel() {
@@ -323,30 +328,38 @@ async function launchOne() {
   }
 }
 
-async function launchPaperSet() {
+/** Launch `bodies` one after the other, then show them (and the runs before them) with preset `preset`. */
+async function launchSet(buttonId, bodies, preset, what) {
   clearErrors();
-  const btn = document.getElementById("paper-btn");
+  const btn = document.getElementById(buttonId);
   btn.disabled = true;
-  const d = catalog.defaults;
   try {
     const runs = [];
-    for (const v of catalog.variants) {
-      const run = await api.launch({
-        spec: { scheme: v.scheme, weights: v.weights, observer: v.observer, trials: d.trials },
-        name: `fig${v.figure} ${v.key}`, tags: ["paper"], notes: `§${v.section}, Fig. ${v.figure}: ${v.title}`,
-      });
+    for (const body of bodies) {
+      const run = await api.launch(body);
       upsert(run);
       watch(run.id);
       runs.push(run);
     }
-    toast(`Launched the paper set: runs #${runs[0].id}–#${runs.at(-1).id}. Curves fill in live.`);
-    applyPreset("ilc-rc", runs);
+    toast(`Launched ${what}: runs #${runs[0].id}–#${runs.at(-1).id}. Curves fill in live.`);
+    applyPreset(preset, preset === "ilc-rc" ? runs : undefined);
   } catch (err) {
     showErrors(err);
   } finally {
     btn.disabled = false;
   }
 }
+
+function launchPaperSet() {
+  const bodies = catalog.variants.map((v) => ({
+    spec: { scheme: v.scheme, weights: v.weights, observer: v.observer, trials: catalog.defaults.trials },
+    name: `fig${v.figure} ${v.key}`, tags: ["paper"], notes: `§${v.section}, Fig. ${v.figure}: ${v.title}`,
+  }));
+  return launchSet("paper-btn", bodies, "ilc-rc", "the paper set");
+}
+
+const launchClassicalSet = () => launchSet("classical-btn", classicalSet(catalog.defaults.trials), "classical",
+  "the classical set");
 
 // ---- cloning ----
 
@@ -361,6 +374,7 @@ export function cloneIntoForm(run) {
     if (radio) radio.checked = true;
   }
   onSchemeChange(true);
+  cloneFamily(spec);
   for (const [k, val] of Object.entries(spec.weights || {})) if (typeof val === "number") setLog(`weights.${k}`, val);
   for (const [k, val] of Object.entries(spec.observer || {})) if (typeof val === "number") setLog(`observer.${k}`, val);
   const set = (path, val) => { if (val !== undefined && val !== null) fields.get(path).input.value = String(val); };

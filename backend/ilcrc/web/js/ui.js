@@ -23,12 +23,12 @@ export const fmt = (v, digits = 3) => {
   return a >= 1e4 || a < 1e-3 ? v.toExponential(digits - 1) : Number(v.toPrecision(digits)).toString();
 };
 
-export const schemeKey = (s) => `${s.mode}-${s.models}-${s.error_path}`;
+export const schemeKey = (s) => (s.family ? s.family : `${s.mode}-${s.models}-${s.error_path}`);
 
-export const schemeShort = (s) =>
-  `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`;
+export const schemeShort = (s) => (s.family ? `${s.mode.toUpperCase()} · classical · ${s.family}`
+  : `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`);
 
-export const schemeTiny = (s) => `${s.mode.toUpperCase()} ${s.models} ${s.error_path}`;
+export const schemeTiny = (s) => (s.family ? `${s.mode.toUpperCase()} ${s.family}` : `${s.mode.toUpperCase()} ${s.models} ${s.error_path}`);
 
 /** A launch time as [date, time] in the browser's locale ("15/12/2026", "00:17"): the date always, so that a
  * run from yesterday does not look like one from today. */

@@ -1,0 +1,78 @@
+// The scheme family in the launch panel: the paper's internal-model designs (the default) or a classical
+// baseline (docs/design.md §7) with its learning parameters, and the "classical set" button. launch.js calls
+// familyFieldset(), applyFamily(spec) and cloneFamily(spec); nothing else of the panel knows about families.
+
+import { el } from "./ui.js";
+
+const PAPER = "internal-model";
+const INNER_LOOP = "The plug-in RC runs on the documented stabilising feedback controller of each axis "
+  + "(observer-based LQ regulator, docs/design.md §7.3), the inner loop of every baseline that needs one; "
+  + "the lifted ILC families learn on the plant itself, reset every trial.";
+
+let families = [], register = null, select = null, params = null;
+
+/** The family selector and the selected family's parameters; `reg(path, input, container)` registers fields
+ * so that the service's 422 messages land beside them. */
+export function familyFieldset(catalog, reg) {
+  families = catalog.families || [];
+  register = reg;
+  select = el("select", { id: "f-family", name: "family", onchange: onFamilyChange },
+    el("option", { value: PAPER }, "internal model (the paper's)"),
+    ...families.map((f) => el("option", { value: f.family }, `${f.family}: ${f.title}`)));
+  params = el("div.family-params", { id: "family-params" });
+  const fs = el("fieldset.family", {}, el("legend", {}, "Family"),
+    el("div.row", {}, el("label", { for: "f-family" }, "family"), select),
+    params, el("p.help", { id: "family-note", hidden: true }, INNER_LOOP));
+  register("scheme.family", select, fs);
+  return fs;
+}
+
+const selected = () => families.find((f) => f.family === select?.value);
+
+function onFamilyChange() {
+  const f = selected();
+  params.replaceChildren();
+  for (const [name, meta] of Object.entries(f?.parameters || {})) {
+    const id = `f-learning-${name}`;
+    const input = el("input.num", { id, name: `learning.${name}`, type: "text", inputmode: "decimal",
+      autocomplete: "off", value: meta.default === null ? "" : String(meta.default) });
+    const row = el("div.row", { dataset: { field: `learning.${name}` } },
+      el("label", { for: id, title: meta.description }, name), input, el("span.help", {}, meta.description));
+    register(`learning.${name}`, input, row);
+    params.append(row);
+  }
+  document.getElementById("family-note").hidden = !f;
+  // the paper's scheme and LQR weights do not apply to a baseline
+  for (const fs of document.querySelectorAll("#launch-form fieldset.scheme, #fs-weights, #fs-observer")) {
+    fs.hidden = Boolean(f);
+  }
+}
+
+/** The spec for the selected family: unchanged for the paper's, else {scheme: {family}, learning} without weights. */
+export function applyFamily(spec) {
+  const f = selected();
+  if (!f) return spec;
+  const learning = {};
+  for (const name of Object.keys(f.parameters)) {
+    const text = document.getElementById(`f-learning-${name}`).value.trim();
+    if (text === "") continue; // an optional parameter left empty: the family's default (none for a Q-filter)
+    learning[name] = Number.isFinite(Number(text)) ? Number(text) : text;
+  }
+  const { weights, observer, ...rest } = spec;
+  return { ...rest, scheme: { family: f.family }, learning };
+}
+
+/** Select a cloned run's family and fill in its parameters. */
+export function cloneFamily(spec) {
+  select.value = spec.scheme?.family || PAPER;
+  onFamilyChange();
+  for (const [name, val] of Object.entries(spec.learning || {})) {
+    const input = document.getElementById(`f-learning-${name}`);
+    if (input) input.value = val === null ? "" : String(val);
+  }
+}
+
+/** Each baseline family with its defaults, as launch bodies tagged "classical". */
+export const classicalSet = (trials) => families.map((f) => ({
+  spec: { scheme: { family: f.family }, trials }, name: f.family, tags: ["classical"], notes: f.title,
+}));

@@ -1,0 +1,59 @@
+"""The classical baselines in the dashboard (Debian's Chromium, a real `ilcrc serve`): the family selector and
+its parameters in the launch panel, a 422 beside a learning parameter, and the "Paper vs classical" preset."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import httpx
+from playwright.sync_api import Page, expect
+
+from tests.browser.test_dashboard import open_dashboard, row, wait_finished
+from tests.support.live_server import LiveService
+
+
+def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_beside_them(
+    page: Page, service: LiveService, api: httpx.Client, watch
+) -> None:
+    watch.allowed.add(("POST", "/api/runs", 422))
+    open_dashboard(page, service)
+    page.select_option("#f-family", "phase-lead")
+    expect(page.locator("#fs-weights")).to_be_hidden()
+    expect(page.locator("#family-note")).to_contain_text("stabilising feedback controller")
+    expect(page.locator("#f-learning-lead")).to_have_value("3")
+    page.fill("#f-learning-gamma", "-1")
+    page.click("#launch-btn")
+    expect(page.locator("#err-learning-gamma")).to_contain_text("greater than 0")
+    page.fill("#f-learning-gamma", "30")
+    page.fill("#f-learning-lead", "2")
+    page.click("#launch-btn")
+    page.wait_for_function("() => document.querySelector('#runs-table tbody tr')")
+    (run,) = [r for r in api.get("/runs").json()["data"] if r["scheme"].get("family") == "phase-lead"]
+    assert run["spec"]["scheme"] == {"family": "phase-lead"} and "weights" not in run["spec"]
+    assert run["spec"]["learning"] == {"gamma": 30, "q_cutoff_hz": 10, "lead": 2}
+    (done,) = wait_finished(api, [run["id"]])
+    assert done["status"] == "done"
+    expect(row(page, run["id"])).to_contain_text("phase-lead")
+
+
+def test_paper_vs_classical_compares_the_seven_variants_with_the_six_baselines(
+    page: Page, service: LiveService, api: httpx.Client, artifacts: Path
+) -> None:
+    open_dashboard(page, service)
+    page.click("#paper-btn")
+    expect(page).to_have_url(re.compile(r"preset=ilc-rc"), timeout=60_000)
+    page.click("#classical-btn")
+    expect(page).to_have_url(re.compile(r"preset=classical"), timeout=60_000)
+    ids = [r["id"] for tag in ("paper", "classical") for r in api.get("/runs", params={"tag": tag}).json()["data"]]
+    assert len(ids) == 13
+    assert [r["status"] for r in wait_finished(api, ids)] == ["done"] * 13
+    page.click('button[data-preset="classical"]')
+    page.wait_for_function(
+        """() => { const p = document.getElementById('compare-mse');
+        return p.data && p.data.length === 13 && p.data.every(t => t.y.length === 200); }""",
+        timeout=60_000,
+    )
+    names = page.evaluate("() => document.getElementById('compare-mse').data.map(t => t.name)")
+    assert sum("classical" in n or any(f in n for f in ("p-type", "gradient", "plug-in-rc")) for n in names) >= 3
+    page.screenshot(path=str(artifacts / "dashboard-paper-vs-classical.png"))
