@@ -10,12 +10,17 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-__all__ = ["fir", "lifted_q", "response"]
+__all__ = ["fir", "half_width", "lifted_q", "response"]
+
+
+def half_width(cutoff_hz: float, dt: float) -> int:
+    """M = ceil(1 / (cut-off x dt)): one period of the cut-off, in samples."""
+    return int(np.ceil(1.0 / (cutoff_hz * dt)))
 
 
 def fir(cutoff_hz: float, dt: float) -> np.ndarray:
     """The taps q_-M .. q_M (2M + 1 of them) for a cut-off below the Nyquist frequency 1 / (2 dt)."""
-    half = int(np.ceil(1.0 / (cutoff_hz * dt)))
+    half = half_width(cutoff_hz, dt)
     return np.asarray(signal.firwin(2 * half + 1, cutoff_hz, fs=1.0 / dt), dtype=float)
 
 
