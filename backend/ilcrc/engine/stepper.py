@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import Design
+from .errors import DesignError
 from .structures import structure_of
 
 __all__ = ["Stepper"]
@@ -24,6 +25,12 @@ class Stepper:
     """Runs `design`'s controller sample by sample; e and u are 1-D arrays of m and p entries."""
 
     def __init__(self, design: Design) -> None:
+        if design.internal_model.harmonics is not None:
+            raise DesignError(
+                "internal_model",
+                "the Stepper keeps each internal model as a delay line; a band-limited model has none "
+                "(Design.controller_ss() steps its controller)",
+            )
         scheme = design.scheme
         self._loop = structure_of(scheme.mode, scheme.models).loop(design)
         self._ilc = scheme.mode == "ilc"

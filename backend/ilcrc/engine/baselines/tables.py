@@ -32,7 +32,7 @@ def baseline_tables(summary: dict[str, Any]) -> list[str]:
                 rho, norm = "-", "-"
                 iterated = f"{c['map']}: closed loop ρ {c['spectral_radius']:.6f}, ‖·‖∞ {c['norm']:.3f}"
             else:
-                rho, norm = f"{c['spectral_radius']:.6f}", f"{c['norm']:.3g}"
+                rho, norm = f"{c['spectral_radius']:.6f}", f"{c['norm']:.7g}"
                 iterated = f"{c['map']}: {c.get('q_spectral_radius', c['spectral_radius']):.6f}, " + (
                     f"{c.get('q_norm', c['norm']):.3g}"
                 )
