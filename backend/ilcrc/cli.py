@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run the seven variants of Figures 15-21 and compute the trends")
     p.add_argument("--out", required=True)
     p.add_argument("--trials", type=int, default=200)
+    p.add_argument(
+        "--rig", action="store_true", help="instead: the four trends under each rig effect alone and all together"
+    )
     p.set_defaults(func=commands.reproduce)
     p = sub.add_parser(
         "bench",

@@ -106,10 +106,15 @@ def design(args: argparse.Namespace) -> int:
 
 @_engine_verb
 def reproduce(args: argparse.Namespace) -> int:
-    """The seven variants of Figures 15-21 and their trends, into --out."""
+    """The seven variants of Figures 15-21 and their trends, into --out; with --rig, their trends under each rig
+    effect instead."""
     from .engine.reproduce import reproduce as reproduce_figures
+    from .engine.reproduce import reproduce_rig
 
-    reproduce_figures(Path(args.out), trials=args.trials, log=print)
+    if args.rig:
+        reproduce_rig(Path(args.out), trials=args.trials, log=print)
+    else:
+        reproduce_figures(Path(args.out), trials=args.trials, log=print)
     return 0
 
 

@@ -47,13 +47,21 @@ def shown_trials(trials: int) -> list[int]:
 
 
 def text(result: RunResult) -> str:
-    """One line: scheme, axes, trials, MSE of the first and final trial, minimum, time taken."""
+    """One line: scheme, axes, trials, MSE of the first and final trial, minimum, time taken; and a drive
+    that saturated for most of a trial."""
     mse = result.mse
+    saturated = result.saturated
+    warning = ""
+    if saturated is not None and saturated.max() > 0.5:
+        warning = (
+            f"; the drive saturated for {saturated.max():.0%} of trial {int(saturated.argmax()) + 1} "
+            f"(over half of {int(np.sum(saturated > 0.5))} trials)"
+        )
     return (
         f"<RunResult {scheme_key(result)}: axes {', '.join(result.axes)}, {result.trials} trials, "
         f"MSE {mse[0]:.3e} (trial 1) -> {mse[-1]:.3e} (trial {result.trials}), min {mse.min():.3e}; "
         f"design {result.timings.get('design_s', float('nan')):.2f} s, "
-        f"simulation {result.timings.get('simulate_s', float('nan')):.2f} s>"
+        f"simulation {result.timings.get('simulate_s', float('nan')):.2f} s{warning}>"
     )
 
 

@@ -11,6 +11,8 @@ from .design import check_inputs
 from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
+from .rig.checks import check_rig
+from .rig.spec import RigSpec
 from .spec import AXIS_FIELDS, LIMITS, AxisSpec, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
 __all__ = ["AxisProblem", "resolve"]
@@ -30,6 +32,7 @@ class AxisProblem:
     observer: ObserverWeights
     noise_std: float
     noise_seed: int
+    rig: RigSpec | None = None
 
     @property
     def n_samples(self) -> int:
@@ -52,6 +55,9 @@ def resolve(spec: RunSpec) -> list[AxisProblem]:
     for name, axis in axes.items():
         problems.append(_resolve_axis(spec, name, _merged(spec, axis), where[name]))
         _check_design_inputs(problems[-1], axis, where[name])
+        if problems[-1].rig is not None:
+            rig_where = where[name] if axis.rig is not None else ""
+            check_rig(problems[-1].rig, problems[-1].true_plant, problems[-1].reference, rig_where)
     lengths = {p.n_samples for p in problems}
     if len(lengths) > 1:
         raise SpecError("reference", f"all axes must have the same number of samples N, got {sorted(lengths)}")
@@ -94,6 +100,7 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
         observer=axis.observer or default_observer(spec.scheme),
         noise_std=noise.std if noise else 0.0,
         noise_seed=(noise.seed if noise else 0),
+        rig=axis.rig if axis.rig is not None and axis.rig.effects else None,
     )
 
 

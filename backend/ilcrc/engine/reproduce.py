@@ -13,10 +13,11 @@ import numpy as np
 
 from .analysis import analyse
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
-from .errors import EngineError
+from .errors import EngineError, SimulationError
+from .rig.spec import EFFECTS
 from .run import run
 
-__all__ = ["reproduce", "trends"]
+__all__ = ["RIG_CONDITIONS", "reproduce", "reproduce_rig", "trends"]
 
 TREND_STATEMENTS = {
     "i": "ILC attains lower error than RC (resetting between trials)",
@@ -30,6 +31,16 @@ CONVERGED = 1e-2
 
 CONDITIONS = {"nominal": {}, "lab": LAB_CONDITIONS}
 """Each variant runs on the design model ("nominal") and in lab conditions (model error and noise)."""
+
+
+RIG_CONDITIONS: dict[str, dict[str, Any]] = {
+    "none": {},
+    **{name: {"rig": {name: {}}} for name in EFFECTS},
+    "all": {"rig": {name: {} for name in EFFECTS}},
+    "all + lab": {**LAB_CONDITIONS, "rig": {name: {} for name in EFFECTS}},
+}
+"""`reproduce --rig`: the design model with no effect, each rig effect alone at its default magnitude
+(`rig.spec`), all of them, and all of them in lab conditions too."""
 
 
 def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
@@ -65,6 +76,50 @@ def reproduce(out: Path, *, trials: int = 200, log: Callable[[str], None] = lamb
     return summary
 
 
+def reproduce_rig(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
+    """The seven variants (default weights) under every condition of RIG_CONDITIONS; writes trends.json and
+    trends.md to `out`: the four trends of Section 5 per condition, as a table trend x condition, and per
+    trend the conditions under which it holds and fails. A run that diverges counts with an infinite MSE."""
+    out.mkdir(parents=True, exist_ok=True)
+    reports = {
+        v.scheme.key: analyse({"scheme": v.scheme.model_dump(), "trials": trials, "axes": {"x": {}}})["axes"]["x"]
+        for v in VARIANTS
+    }
+    runs: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, extra in RIG_CONDITIONS.items():
+        runs[name] = {}
+        for variant in VARIANTS:
+            key = variant.scheme.key
+            try:
+                result = run({"scheme": variant.scheme.model_dump(), "trials": trials, **extra})
+            except SimulationError as exc:
+                runs[name][key] = _diverged(variant, reports[key], trials, exc.message)
+                log(f"{name}: {key} diverged ({exc.message})")
+                continue
+            row = _row(variant, result.mse, result.effort, result.peak, reports[key], result.timings)
+            runs[name][key] = row | {"saturated_fraction": result.summary().get("saturated_fraction", 0.0)}
+            log(
+                f"{name}: {key} MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e}, "
+                f"simulation {result.timings['simulate_s']:.2f} s"
+            )
+    summary = {
+        "trials": trials,
+        "conditions": RIG_CONDITIONS,
+        "variants": runs,
+        "trends": {name: trends(rows) for name, rows in runs.items()},
+    }
+    (out / "trends.json").write_text(json.dumps(summary, indent=1))
+    (out / "trends.md").write_text(_rig_markdown(summary))
+    log(f"wrote {out}/trends.json, trends.md")
+    return summary
+
+
+def _diverged(variant: Variant, report: dict[str, Any], trials: int, message: str) -> dict[str, Any]:
+    """The row of a run that diverged: every error metric infinite."""
+    inf = np.full(trials, np.inf)
+    return _row(variant, inf, inf, inf, report, {"design_s": 0.0, "simulate_s": 0.0}) | {"diverged": message}
+
+
 def _row(
     variant: Variant,
     mse: np.ndarray,
@@ -73,7 +128,7 @@ def _row(
     report: dict[str, Any],
     timings: dict[str, float],
 ) -> dict[str, Any]:
-    below = np.flatnonzero(mse <= CONVERGED * mse[0])
+    below = np.flatnonzero(mse <= CONVERGED * mse[0]) if np.isfinite(mse[0]) else np.array([], int)
     slowest = report["slowest_modes"][0]
     return {
         "figure": variant.figure,
@@ -98,6 +153,8 @@ def _row(
 
 def _largest_rise(mse: np.ndarray) -> float:
     """Transient growth of an MSE curve: max over k of MSE_k / min_{j<k} MSE_j (1 when monotone)."""
+    if not np.all(np.isfinite(mse)):
+        return float("inf")
     running_min = np.minimum.accumulate(mse)
     return float(max(1.0, np.max(mse[1:] / running_min[:-1]))) if mse.size > 1 else 1.0
 
@@ -240,3 +297,56 @@ def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
             f"{r['timings']['design_s']:.2f} | {r['timings']['simulate_s']:.2f} |"
         )
     return lines
+
+
+def _cell(trend: dict[str, Any]) -> str:
+    """holds / does NOT hold, and per pair a / b of the trend's metric (for (ii): trials and rises)."""
+    ratios = ", ".join(_ratio(e["a_value"], e["b_value"]) for e in trend["evidence"])
+    return f"{'holds' if trend['holds'] else 'does NOT hold'} ({ratios})"
+
+
+def _ratio(a: float, b: float) -> str:
+    if np.isinf(a) or np.isinf(b):
+        return "diverged" if np.isinf(a) and np.isinf(b) else ("a diverged" if np.isinf(a) else "b diverged")
+    return f"{a / b:.2g}" if b else "inf"
+
+
+def _rig_markdown(summary: dict[str, Any]) -> str:
+    conditions = list(summary["conditions"])
+    by_trend = {
+        t["id"]: {c: next(x for x in summary["trends"][c] if x["id"] == t["id"]) for c in conditions}
+        for t in summary["trends"]["none"]
+    }
+    lines = [
+        f"# The four trends of Section 5 under each rig effect ({summary['trials']} trials, gantry, default weights)",
+        "",
+        "Each effect alone at its default magnitude on the design model (no gain error, no noise), all of them, "
+        "and all of them in lab conditions (30 % gain, 10 um noise). Weights are the defaults of docs/weights.md, "
+        "not re-tuned per condition. A cell: holds / does NOT hold, then per pair the ratio a / b of the trend's "
+        "metric (i: final MSE ILC / RC; ii: trials to converge previous / current for three pairs, then the "
+        "largest MSE rise previous / current for three pairs; iii: final MSE two / one models; iv: mean effort "
+        "two / one models).",
+        "",
+        "| condition | " + " | ".join(f"({t}) {TREND_STATEMENTS[t]}" for t in by_trend) + " |",
+        "|---|" + "---|" * len(by_trend),
+    ]
+    for c in conditions:
+        lines.append(f"| {c} | " + " | ".join(_cell(by_trend[t][c]) for t in by_trend) + " |")
+    lines.append("")
+    for t, cells in by_trend.items():
+        held = [c for c in conditions if cells[c]["holds"]]
+        failed = [c for c in conditions if not cells[c]["holds"]]
+        flips = [c for c in conditions if c != "none" and cells[c]["holds"] != cells["none"]["holds"]]
+        lines += [
+            f"## ({t}) {TREND_STATEMENTS[t]}",
+            "",
+            f"Holds under: {', '.join(held) or 'none of them'}. Does not hold under: {', '.join(failed) or 'none'}. "
+            f"Without any effect it {'holds' if cells['none']['holds'] else 'does not hold'}; "
+            + (f"the effects that change that: {', '.join(flips)}." if flips else "no effect alone changes that."),
+            "",
+        ]
+    lines += ["## The runs", ""]
+    for c in conditions:
+        lines += [f"### {c}: {json.dumps(summary['conditions'][c]) if summary['conditions'][c] else 'no effect'}", ""]
+        lines += [*_variant_table(summary["variants"][c]), ""]
+    return "\n".join(lines)

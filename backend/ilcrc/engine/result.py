@@ -35,6 +35,9 @@ class AxisResult:
     u: np.ndarray
     e: np.ndarray
     design: dict[str, Any] = field(default_factory=dict)
+    rig: dict[str, np.ndarray] | None = None
+    """With rig effects (`rig.simulate`): "applied" the drive's output and "acting" the disturbances and
+    friction on the axis (trials, N, p), "saturated" per trial the fraction of samples the drive clipped."""
 
     @property
     def mse_channels(self) -> np.ndarray:
@@ -92,14 +95,26 @@ class RunResult:
     def peak(self) -> np.ndarray:
         return np.max([a.peak for a in self.axes.values()], axis=0)
 
+    @property
+    def saturated(self) -> np.ndarray | None:
+        """Per trial the largest fraction of samples at which an axis's drive clipped (None: no rig)."""
+        rigs = [a.rig["saturated"] for a in self.axes.values() if a.rig is not None]
+        return np.max(rigs, axis=0) if rigs else None
+
     def summary(self) -> dict[str, float]:
+        """First, final and least MSE, mean effort; with a saturating drive also the largest fraction of a
+        trial it clipped ("saturated_fraction"), above one half a run that saturates most of a trial."""
         mse = self.mse
-        return {
+        out = {
             "final_mse": float(mse[-1]),
             "min_mse": float(mse.min()),
             "first_mse": float(mse[0]),
             "mean_effort": float(self.effort.mean()),
         }
+        saturated = self.saturated
+        if saturated is not None and saturated.max() > 0:
+            out["saturated_fraction"] = float(saturated.max())
+        return out
 
     def __repr__(self) -> str:
         from .presentation import text

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +21,9 @@ from .riccati import Solver, dlqr
 from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 from .threads import one_blas_thread
+
+if TYPE_CHECKING:
+    from .rig.simulate import RigSimulation
 
 __all__ = ["check_spec", "design_axes", "parse_spec", "run"]
 
@@ -74,33 +77,24 @@ def run(
     designed = design_axes(spec)
     t1 = time.perf_counter()
     ilc = spec.scheme.mode == "ilc"
-    maps, states, outs = [], [], []
-    noises: list[np.ndarray | None] = []
-    lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
-    for problem, des in designed:
-        noisy = problem.noise_std > 0
-        key = b"%d%d" % (id(des), noisy) + _plant_key(problem.true_plant)
-        if key not in lifted:
-            lifted[key] = _trial_map(close_loop(problem.true_plant, des.controller), problem.n_samples, ilc, noisy)
-        maps.append(lifted[key].with_input(np.hstack([problem.reference, problem.disturbance])))
-        noises.append(_noise(problem, spec.trials) if noisy else None)
-        states.append(np.zeros(lifted[key].carried.size))
-        outs.append(np.empty((spec.trials, problem.n_samples, lifted[key].q)))
+    noises = [_noise(problem, spec.trials) if problem.noise_std > 0 else None for problem, _ in designed]
+    sim: _LinearSimulation | RigSimulation
+    if any(problem.rig is not None for problem, _ in designed):
+        from .rig.simulate import RigSimulation
+
+        sim = RigSimulation(designed, spec.trials, noises, ilc=ilc)
+    else:
+        sim = _LinearSimulation(designed, spec.trials, noises, ilc=ilc)
     for k in range(spec.trials):
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before trial {k + 1}")
-        for j, tmap in enumerate(maps):
-            try:
-                noise = noises[j]
-                outs[j][k], states[j] = tmap.advance(states[j], None if noise is None else noise[k])
-            except SimulationError as exc:
-                raise SimulationError(f"axes.{designed[j][0].name}", f"trial {k + 1}: {exc.message}") from None
+        sim.advance(k)
         if progress is not None:
-            errors = [out[k, :, -problem.plant.m :] for (problem, _), out in zip(designed, outs, strict=True)]
+            errors = [out[k, :, -problem.plant.m :] for (problem, _), out in zip(designed, sim.outs, strict=True)]
             progress(k + 1, spec.trials, float(np.mean(np.concatenate(errors, axis=1) ** 2)))
     t2 = time.perf_counter()
     axes = {}
-    for (problem, des), out, tmap in zip(designed, outs, maps, strict=True):
+    for j, ((problem, des), out) in enumerate(zip(designed, sim.outs, strict=True)):
         m, p = problem.plant.m, problem.plant.p
         axes[problem.name] = AxisResult(
             name=problem.name,
@@ -109,7 +103,8 @@ def run(
             y=out[..., :m],
             u=out[..., m : m + p],
             e=out[..., m + p :],
-            design={**_design_info(des), "simulation": tmap.lifted.method},
+            design={**_design_info(des), "simulation": sim.method(j)},
+            rig=sim.rig_signals(j),
         )
     return RunResult(
         spec=spec.model_dump(mode="json", exclude_none=True),
@@ -117,6 +112,40 @@ def run(
         timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
         engine_version=__version__,
     )
+
+
+class _LinearSimulation:
+    """The linear loops by their trial maps (`delay_lines`, else `simulate`): `advance(k)` fills `outs`."""
+
+    def __init__(
+        self, designed: list[tuple[AxisProblem, Design]], trials: int, noises: list[np.ndarray | None], *, ilc: bool
+    ) -> None:
+        lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
+        self.maps, self.states, self.outs, self.names = [], [], [], []
+        self.noises = noises
+        for (problem, des), noise in zip(designed, noises, strict=True):
+            key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
+            if key not in lifted:
+                loop = close_loop(problem.true_plant, des.controller)
+                lifted[key] = _trial_map(loop, problem.n_samples, ilc, noise is not None)
+            self.maps.append(lifted[key].with_input(np.hstack([problem.reference, problem.disturbance])))
+            self.states.append(np.zeros(lifted[key].carried.size))
+            self.outs.append(np.empty((trials, problem.n_samples, lifted[key].q)))
+            self.names.append(problem.name)
+
+    def advance(self, k: int) -> None:
+        for j, tmap in enumerate(self.maps):
+            try:
+                noise = self.noises[j]
+                self.outs[j][k], self.states[j] = tmap.advance(self.states[j], None if noise is None else noise[k])
+            except SimulationError as exc:
+                raise SimulationError(f"axes.{self.names[j]}", f"trial {k + 1}: {exc.message}") from None
+
+    def method(self, j: int) -> str:
+        return self.maps[j].lifted.method
+
+    def rig_signals(self, j: int) -> None:
+        return None
 
 
 def _trial_map(loop: ClosedLoop, n_samples: int, ilc: bool, noise: bool) -> DelayLineMap | LoopMap:

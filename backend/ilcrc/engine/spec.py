@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from .python_control import is_system
+from .rig.spec import RigSpec
 from .structures import registered, structure_of
 
 __all__ = [
@@ -216,6 +217,7 @@ class AxisSpec(_Model):
     noise: NoiseSpec | None = None
     disturbance: DisturbanceSpec | None = None
     true_plant: TruePlantSpec | None = None
+    rig: RigSpec | None = None
 
 
 AXIS_FIELDS = tuple(AxisSpec.model_fields)

@@ -1,0 +1,45 @@
+"""The random signals of the rig effects, reproducible from the rig's seed, the axis and the effect:
+band-limited noise (Butterworth low-pass, scaled to its standard deviation) and ILC's reset error."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+from ..plants import Plant
+from .spec import EFFECTS, RigSpec
+
+__all__ = ["band_limited", "reset_states", "rng_for"]
+
+_SETTLE = 8.0
+"""Samples discarded before band-limited noise is used, in time constants 1 / (2 pi f dt): it starts stationary."""
+
+
+def rng_for(rig: RigSpec, axis: str, effect: str) -> np.random.Generator:
+    """The generator of one effect on one axis (independent streams for every pair)."""
+    return np.random.default_rng([rig.seed, "xyz".index(axis), EFFECTS.index(effect)])
+
+
+def band_limited(
+    rng: np.random.Generator, shape: tuple[int, int], *, std: float, bandwidth_hz: float, dt: float, order: int
+) -> np.ndarray:
+    """(samples, channels) of white Gaussian noise through butter(order, bandwidth_hz), scaled so that its
+    stationary standard deviation is `std`: std / ||h||_2 with h the filter's impulse response."""
+    b, a = signal.butter(order, 2.0 * bandwidth_hz * dt)
+    settle = int(np.ceil(_SETTLE / (2.0 * np.pi * bandwidth_hz * dt)))
+    impulse = signal.lfilter(b, a, np.r_[1.0, np.zeros(max(4 * settle, 256))])
+    white = rng.standard_normal((shape[0] + settle, shape[1]))
+    return std / np.linalg.norm(impulse) * signal.lfilter(b, a, white, axis=0)[settle:]
+
+
+def reset_states(
+    rng: np.random.Generator, plant: Plant, trials: int, *, position_std: float, velocity_std: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per trial the plant's initial state x0 (trials, n), least-norm with C x0 = p0 and C (A - I) x0 = v0 dt
+    (the free response starts at p0 moving at v0), and v0 (trials, m); p0, v0 Gaussian per output."""
+    m = plant.m
+    p0 = position_std * rng.standard_normal((trials, m))
+    v0 = velocity_std * rng.standard_normal((trials, m))
+    rows = np.vstack([plant.c, plant.c @ (plant.a - np.eye(plant.n))])
+    x0 = np.linalg.pinv(rows) @ np.hstack([p0, v0 * plant.dt]).T
+    return x0.T, v0
