@@ -8,8 +8,9 @@ import pytest
 from pydantic import ValidationError
 from scipy import signal
 
-from ilcrc.engine import design_axes, run
+from ilcrc.engine import catalog, design_axes, error_spectrum, run
 from ilcrc.engine.errors import SpecError
+from ilcrc.engine.rig.spec import EFFECT_MODELS, RigSpec
 from ilcrc.engine.run import check_spec
 from ilcrc.engine.stepper import Stepper
 
@@ -251,3 +252,33 @@ def test_a_rig_with_no_effect_keeps_the_linear_simulation() -> None:
     plain, empty = run(spec), run({**spec, "rig": {}})
     assert empty.axes["x"].design["simulation"] == "delay-lines"
     np.testing.assert_array_equal(empty.axes["x"].e, plain.axes["x"].e)
+
+
+def test_error_spectrum_separates_what_repeats_from_what_does_not() -> None:
+    n, dt = 200, 0.01
+    t = np.arange(n) * dt
+    rng = np.random.default_rng(0)
+    e = 1e-3 * np.sin(2 * np.pi * 5 * t)[None, :, None] + 1e-4 * rng.standard_normal((10, n, 1))
+    spectrum = error_spectrum(e, dt)
+    freqs = np.array(spectrum["frequency_hz"])
+    repeating, non_repeating = np.array(spectrum["repeating"][0]), np.array(spectrum["non_repeating"][0])
+    assert freqs[np.argmax(repeating)] == 5.0 and repeating.max() == pytest.approx(1e-3, rel=0.05)
+    assert np.median(non_repeating) == pytest.approx(1e-4 * 2 / np.sqrt(n) * np.sqrt(0.9), rel=0.3)
+    assert spectrum["repeating_share"][0] == pytest.approx(0.5e-6 / (0.5e-6 + 1e-8), rel=0.02)
+
+
+def test_a_rig_run_shows_a_non_repeating_error_a_nominal_one_does_not() -> None:
+    """Nominal, what changes over trials 21-30 is the learning still under way (under 10 %); with the random
+    disturbance most of the error no longer repeats."""
+    spec = {"scheme": ILC, "trials": 30, "axes": {"x": {}}}
+    nominal = error_spectrum(run(spec).axes["x"].e[-10:], 0.01)
+    disturbed = error_spectrum(run({**spec, "rig": {"random_disturbance": {}}}).axes["x"].e[-10:], 0.01)
+    assert nominal["repeating_share"][0] > 0.9
+    assert disturbed["repeating_share"][0] < 0.4
+
+
+def test_every_effect_has_a_model_and_the_catalog_offers_it() -> None:
+    assert set(EFFECT_MODELS) == set(RigSpec.model_fields) - {"seed"}
+    offered = catalog()["rig"]
+    assert list(offered) == list(EFFECT_MODELS)
+    assert offered["saturation"]["defaults"] == {"limit": 10.0}

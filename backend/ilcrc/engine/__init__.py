@@ -7,6 +7,7 @@ Public API (the service, the CLI and scripted users rely on these names):
     RunSpec, Scheme, LIMITS         the validated spec and its limits
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
+    error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
 
 A spec's plant may be a python-control system (`python_control`); a design gives `controller_ss()` and
 `closed_loop_ss()`; a RunResult prints as one line and draws itself (`plot()`, `plot_trial(k)`,
@@ -14,7 +15,7 @@ A spec's plant may be a python-control system (`python_control`); a design gives
 
 Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
 loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
-(`delay_lines`, `simulate`) and the spec (`spec`, `problem`, `defaults`).
+(`delay_lines`, `simulate`; `rig` for the rig effects, issue 18) and the spec (`spec`, `problem`, `defaults`).
 """
 
 from .analysis import analyse
@@ -25,6 +26,7 @@ from .result import AxisResult, RunResult
 from .riccati import solutions
 from .run import check_spec, design_axes, parse_spec, run
 from .spec import LIMITS, RunSpec, Scheme
+from .spectrum import error_spectrum
 
 __all__ = [
     "LIMITS",
@@ -45,6 +47,7 @@ __all__ = [
     "default_observer",
     "default_weights",
     "design_axes",
+    "error_spectrum",
     "parse_spec",
     "run",
     "solutions",

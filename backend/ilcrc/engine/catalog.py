@@ -6,6 +6,7 @@ from itertools import product
 from typing import Any
 
 from .defaults import VARIANTS
+from .rig.spec import EFFECT_MODELS
 from .spec import LIMITS
 from .structures import OBSERVER_WEIGHTS, registered, structure_of
 
@@ -55,6 +56,10 @@ def catalog() -> dict[str, Any]:
             name: {"description": text, "min_exclusive": 0.0, "scale": "log"} for name, text in _PARAMETERS.items()
         },
         "limits": dict(LIMITS),
+        "rig": {
+            name: {"description": " ".join((model.__doc__ or "").split()), "defaults": model().model_dump()}
+            for name, model in EFFECT_MODELS.items()
+        },
         "defaults": {
             "trials": 200,
             "axes": ["x", "y", "z"],

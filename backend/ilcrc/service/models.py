@@ -78,6 +78,7 @@ class Run(Base):
     final_mse: Mapped[float | None] = mapped_column(Float, index=True)
     min_mse: Mapped[float | None] = mapped_column(Float)
     mean_effort: Mapped[float | None] = mapped_column(Float)
+    saturated_fraction: Mapped[float | None] = mapped_column(Float)  # a rig's drive clipped this much of a trial
 
     tag_rows: Mapped[list[RunTag]] = relationship(
         cascade="all, delete-orphan", passive_deletes=True, lazy="selectin", order_by="RunTag.position"

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from datetime import UTC, datetime
 from typing import Any, cast
 
+import numpy as np
 from sqlalchemy import func, insert, select, update
 from sqlalchemy.engine import CursorResult, Result
 from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
@@ -262,6 +263,25 @@ def read_trial(session: Session, *, run_id: int, k: int) -> dict[str, Any]:
         }
     dt = next(iter(axes.values())).dt
     return {"trial": k, "trials": run.trials, "dt": dt, "axes": out}
+
+
+def read_errors(session: Session, *, run_id: int, first: int, last: int) -> tuple[float, dict[str, np.ndarray]]:
+    """dt and e of trials first..last (1-based) per axis, (K, N, m); NotFound if none is stored."""
+    get_run(session, run_id=run_id)
+    axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
+    rows = session.scalars(
+        select(TrialAxis)
+        .options(undefer(TrialAxis.e))
+        .where(TrialAxis.run_id == run_id, TrialAxis.trial >= first, TrialAxis.trial <= last)
+        .order_by(TrialAxis.axis, TrialAxis.trial)
+    ).all()
+    if not rows:
+        raise NotFound(f"trials {first}..{last} of run {run_id} not found")
+    errors: dict[str, list[np.ndarray]] = {}
+    for row in rows:
+        meta = axes[row.axis]
+        errors.setdefault(row.axis, []).append(unpack(row.e, (meta.samples, meta.outputs)))
+    return next(iter(axes.values())).dt, {axis: np.stack(e) for axis, e in errors.items()}
 
 
 def finished_runs(session: Session) -> list[dict[str, Any]]:

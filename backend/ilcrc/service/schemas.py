@@ -72,6 +72,8 @@ class Summary(BaseModel):
     final_mse: float
     min_mse: float
     mean_effort: float
+    saturated_fraction: float | None = None
+    """With rig saturation: the largest fraction of a trial at which the drive clipped (over 0.5: most of it)."""
 
 
 class SchemeView(BaseModel):

@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
     "EFFECTS",
+    "EFFECT_MODELS",
     "NONLINEAR",
     "ColouredNoise",
     "Delay",
@@ -128,5 +129,16 @@ class RigSpec(_Effect):
         return any(getattr(self, name) is not None for name in NONLINEAR)
 
 
-EFFECTS = tuple(name for name in RigSpec.model_fields if name != "seed")
-"""Every effect's name, in the order of the spec."""
+EFFECT_MODELS: dict[str, type[_Effect]] = {
+    "random_disturbance": RandomDisturbance,
+    "reset_error": ResetError,
+    "friction": Friction,
+    "saturation": Saturation,
+    "rate_limit": RateLimit,
+    "quantisation": Quantisation,
+    "delay": Delay,
+    "resonance": Resonance,
+    "coloured_noise": ColouredNoise,
+}
+"""Each effect's model, in the order of the spec."""
+EFFECTS = tuple(EFFECT_MODELS)

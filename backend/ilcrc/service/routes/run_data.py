@@ -1,4 +1,4 @@
-"""/api/runs/{id}/metrics, /trials/{k} and /export: what a run computed."""
+"""/api/runs/{id}/metrics, /trials/{k}, /spectrum and /export: what a run computed."""
 
 from __future__ import annotations
 
@@ -9,8 +9,11 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Query, Response
 from fastapi.responses import JSONResponse
 
+from ilcrc.engine import error_spectrum
+
 from .. import repository as repo
 from ..deps import JobsDep, RunId, SessionDep, TrialNumber
+from ..errors import NotFound
 from .runs import public
 
 __all__ = ["router"]
@@ -28,6 +31,21 @@ def read_metrics(run_id: RunId, session: SessionDep) -> dict[str, Any]:
 def read_trial(run_id: RunId, k: TrialNumber, session: SessionDep) -> dict[str, Any]:
     """Signals r, y, u, e of trial k (1-based) per axis, one list of N samples per channel."""
     return repo.read_trial(session, run_id=run_id, k=k)
+
+
+@router.get("/{run_id}/spectrum")
+def read_spectrum(
+    run_id: RunId, session: SessionDep, trials: Annotated[int, Query(ge=2, le=50)] = 10
+) -> dict[str, Any]:
+    """The error's amplitude spectrum over the last `trials` stored trials, per axis, split into the part
+    that repeats from trial to trial (learnable) and the part that does not (`engine.spectrum`)."""
+    run = repo.get_run(session, run_id=run_id)
+    last = run.trials_done
+    first = max(1, last - trials + 1)
+    if last - first < 1:
+        raise NotFound(f"run {run_id} has {last} stored trials; the spectrum needs two")
+    dt, errors = repo.read_errors(session, run_id=run_id, first=first, last=last)
+    return {"trials": [first, last], "dt": dt, "axes": {axis: error_spectrum(e, dt) for axis, e in errors.items()}}
 
 
 @router.get("/{run_id}/export")

@@ -33,6 +33,7 @@ def public(run: Run, jobs: JobManager) -> RunPublic:
             "final_mse": run.final_mse,
             "min_mse": run.min_mse,
             "mean_effort": run.mean_effort,
+            "saturated_fraction": run.saturated_fraction,
         }
     view: dict[str, Any] = {
         "id": run.id,

@@ -76,6 +76,7 @@ export const api = {
   run: (id) => request("GET", `/runs/${id}`),
   metrics: (id) => request("GET", `/runs/${id}/metrics`),
   trial: (id, k) => request("GET", `/runs/${id}/trials/${k}`),
+  spectrum: (id) => request("GET", `/runs/${id}/spectrum`),
   launch: (body) => request("POST", "/runs", body),
   patch: (id, body) => request("PATCH", `/runs/${id}`, body),
   cancel: (id) => request("POST", `/runs/${id}/cancel`),

@@ -5,6 +5,7 @@ import { api } from "./api.js";
 import { el, fmt, schemeShort, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
 import { store, on, setState, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
+import { spectrumPart } from "./spectrum.js";
 
 /** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
@@ -33,6 +34,7 @@ function skeleton(run) {
     mse: el("div.plot.short", { id: "detail-mse", role: "img", "aria-label": "MSE per trial of this run" }),
     viewer: el("div.viewer", { id: "viewer-3d", "aria-label": "3D view of the gantry" }),
     analysis: el("div.analysis", { id: "detail-analysis" }),
+    spectrum: spectrumPart(),
   };
   const s = run.summary || {};
   root.replaceChildren(
@@ -52,7 +54,7 @@ function skeleton(run) {
       step(1, "next trial"), parts.trialText),
     el("div.detail-grid", {},
       el("div.signals", {}, parts.tracking, parts.error, parts.input),
-      el("div.side", {}, parts.viewer, parts.mse)),
+      el("div.side", {}, parts.viewer, parts.mse, parts.spectrum.plot, parts.spectrum.caption)),
     el("h3", {}, "Design analysis"), parts.analysis);
 }
 
@@ -70,6 +72,7 @@ async function render() {
   shownRun = run;
   mountViewer();
   await refreshMetrics();
+  if (run.status === "done") parts.spectrum.show(run);
   renderAnalysis(run);
 }
 

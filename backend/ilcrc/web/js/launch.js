@@ -4,6 +4,7 @@ import { api, ApiError, fieldErrors } from "./api.js";
 import { el, fmt, schemeKey, toast } from "./ui.js";
 import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
+import { fillRig, readRig, rigFieldset } from "./rig.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
 const CHOICE_TEXT = {
@@ -31,6 +32,7 @@ export function buildLaunch(cat) {
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
+    rigFieldset(catalog.rig, register),
     labelFieldset(),
     el("p.clone-note", { id: "clone-note", hidden: true }),
     el("div.buttons",
@@ -231,6 +233,9 @@ function readSpec() {
   spec.trials = value("trials");
   spec.noise = { std: value("noise.std"), seed: value("noise.seed") };
   spec.true_plant = { gain: value("true_plant.gain"), pole_scale: value("true_plant.pole_scale") };
+  const rig = readRig();
+  if (rig) spec.rig = { ...(cloneBase?.rig?.seed !== undefined ? { seed: cloneBase.rig.seed } : {}), ...rig };
+  else delete spec.rig;
   const axes = [...form.querySelectorAll('input[name="axes"]:checked')].map((x) => x.value);
   if (axes.length === 3 && !(cloneBase && cloneBase.axes)) delete spec.axes;
   else spec.axes = Object.fromEntries(axes.map((a) => [a, (cloneBase?.axes || {})[a] || {}]));
@@ -369,6 +374,7 @@ export function cloneIntoForm(run) {
   set("noise.seed", spec.noise?.seed);
   set("true_plant.gain", spec.true_plant?.gain);
   set("true_plant.pole_scale", spec.true_plant?.pole_scale);
+  fillRig(spec.rig);
   set("name", `${run.name} (clone)`);
   set("tags", (run.tags || []).join(", "));
   const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
