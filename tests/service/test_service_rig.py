@@ -33,7 +33,7 @@ def test_a_run_with_every_effect_is_done_and_says_it_saturated(api, service: Liv
     assert created.status_code == 202, created.text
     done = wait_status(service.url, created.json()["id"], {"done", "failed"}, timeout=300)
     assert done["status"] == "done", done["error"]
-    assert done["spec"]["rig"]["friction"] == {"coulomb": 0.2, "viscous": 0.5}  # the defaults, as stored
+    assert done["spec"]["rig"] == EVERY_EFFECT  # as submitted: each effect at its default
     direct = engine_run(spec)
     summary = done["summary"]
     assert summary["saturated_fraction"] == pytest.approx(direct.summary()["saturated_fraction"])
