@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     """Design and simulate a spec; print its summary and MSE at trials 1, 10, 50 and the last, write the
     result with --out."""
     from .engine import run as run_spec
-    from .engine.presentation import mse_table
+    from .engine.presentation import mse_table, saturation_note
 
     result = run_spec(_load_spec(args.spec))
     s = result.summary()
@@ -78,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         f"mean effort {s['mean_effort']:.3e}, design {result.timings['design_s']:.2f} s, "
         f"simulation {result.timings['simulate_s']:.2f} s"
     )
+    if note := saturation_note(result):
+        print(f"warning: {note}")
     print(mse_table(result))
     if args.out:
         Path(args.out).write_text(json.dumps(result.to_json(signals=args.signals)))

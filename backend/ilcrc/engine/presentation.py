@@ -26,6 +26,7 @@ __all__ = [
     "mse_table",
     "plot_mse",
     "plot_trial",
+    "saturation_note",
     "scheme_key",
     "shown_trials",
     "text",
@@ -50,18 +51,25 @@ def text(result: RunResult) -> str:
     """One line: scheme, axes, trials, MSE of the first and final trial, minimum, time taken; and a drive
     that saturated for most of a trial."""
     mse = result.mse
-    saturated = result.saturated
-    warning = ""
-    if saturated is not None and saturated.max() > 0.5:
-        warning = (
-            f"; the drive saturated for {saturated.max():.0%} of trial {int(saturated.argmax()) + 1} "
-            f"(over half of {int(np.sum(saturated > 0.5))} trials)"
-        )
+    note = saturation_note(result)
+    warning = f"; {note}" if note else ""
     return (
         f"<RunResult {scheme_key(result)}: axes {', '.join(result.axes)}, {result.trials} trials, "
         f"MSE {mse[0]:.3e} (trial 1) -> {mse[-1]:.3e} (trial {result.trials}), min {mse.min():.3e}; "
         f"design {result.timings.get('design_s', float('nan')):.2f} s, "
         f"simulation {result.timings.get('simulate_s', float('nan')):.2f} s{warning}>"
+    )
+
+
+def saturation_note(result: RunResult) -> str:
+    """ "the drive saturated for 92 % of trial 180 (over half of 150 trials)" when a rig's drive clipped for
+    more than half of some trial; "" otherwise."""
+    saturated = result.saturated
+    if saturated is None or saturated.max() <= 0.5:
+        return ""
+    return (
+        f"the drive saturated for {saturated.max():.0%} of trial {int(saturated.argmax()) + 1} "
+        f"(over half of {int(np.sum(saturated > 0.5))} trials)"
     )
 
 

@@ -54,7 +54,8 @@ class ResetError(_Effect):
 
 class Friction(_Effect):
     """Input-referred friction force f = -(coulomb sign(v) + viscous v), v the axis velocity (backward
-    difference of y): coulomb in input units, viscous in input units per m/s."""
+    difference of y; at rest below 1e-9 m/s, no Coulomb force): coulomb in input units, viscous in input
+    units per m/s."""
 
     coulomb: NonNegative = 0.2
     viscous: NonNegative = 0.5

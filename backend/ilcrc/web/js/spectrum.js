@@ -28,6 +28,7 @@ export function spectrumPart() {
     Plotly.react(plot, traces, plotLayout({
       title: { text: `error spectrum, trials ${data.trials[0]}–${data.trials[1]}`, font: { size: 11 } },
       xaxis: { title: { text: "frequency (Hz)" } }, yaxis: { title: { text: "|E(f)| (m)" }, type: "log" },
+      legend: { orientation: "h", y: -0.45, font: { size: 10 } }, margin: { l: 58, r: 12, t: 28, b: 86 },
     }), PLOT_CONFIG);
     caption.textContent = `Share of the MSE that repeats (learnable): ${shares.join(", ")}.`;
   }
