@@ -35,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--baselines", action="store_true", help="also the classical ILC/RC baselines and the band-limited models"
     )
+    p.add_argument(
+        "--rig", action="store_true", help="instead: the four trends under each rig effect alone and all together"
+    )
     p.set_defaults(func=commands.reproduce)
     p = sub.add_parser(
         "bench",

@@ -24,6 +24,7 @@ from pydantic import (
 
 from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
 from .python_control import is_system
+from .rig.spec import RigSpec
 from .structures import registered, structure_of
 
 __all__ = [
@@ -254,6 +255,7 @@ class AxisSpec(_Model):
     noise: NoiseSpec | None = None
     disturbance: DisturbanceSpec | None = None
     true_plant: TruePlantSpec | None = None
+    rig: RigSpec | None = None
 
 
 AXIS_FIELDS = tuple(AxisSpec.model_fields)
