@@ -23,7 +23,7 @@ from ilcrc.service.settings import Settings
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
 REPO = Path(__file__).resolve().parents[2]
-TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses"}
+TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses", "sweeps", "sweep_runs"}
 
 
 def _tables(engine) -> set[str]:

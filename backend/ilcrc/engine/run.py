@@ -143,7 +143,10 @@ def _design_key(problem: AxisProblem) -> bytes:
 
 
 def _design_info(des: Design) -> dict[str, Any]:
+    """The design's solvers, their residuals, and |z| of its slowest closed-loop mode (from the poles the
+    design holds already)."""
     return {
+        "slowest_mode": float(np.max(np.abs(des.eigs))),
         "solvers": {name: sol.solver for name, sol in des.lqr.items()},
         "residuals": {name: sol.residual for name, sol in des.lqr.items()},
     }

@@ -1,5 +1,5 @@
-"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, and
-the design analysis of a run once it has been asked for."""
+"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, the
+design analysis of a run once it has been asked for, and sweeps with the runs of their points."""
 
 from __future__ import annotations
 
@@ -10,7 +10,20 @@ from typing import Any
 from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, MetaData, String, Text, TypeDecorator
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
-__all__ = ["FINISHED", "Base", "Run", "RunAnalysis", "RunAxis", "RunStatus", "RunTag", "Trial", "TrialAxis"]
+__all__ = [
+    "FINISHED",
+    "Base",
+    "Run",
+    "RunAnalysis",
+    "RunAxis",
+    "RunStatus",
+    "RunTag",
+    "Sweep",
+    "SweepRun",
+    "SweepStatus",
+    "Trial",
+    "TrialAxis",
+]
 
 _NAMING = {
     "ix": "ix_%(column_0_label)s",
@@ -78,6 +91,7 @@ class Run(Base):
     final_mse: Mapped[float | None] = mapped_column(Float, index=True)
     min_mse: Mapped[float | None] = mapped_column(Float)
     mean_effort: Mapped[float | None] = mapped_column(Float)
+    slowest_mode: Mapped[float | None] = mapped_column(Float)  # |z| of the design's slowest closed-loop mode
 
     tag_rows: Mapped[list[RunTag]] = relationship(
         cascade="all, delete-orphan", passive_deletes=True, lazy="selectin", order_by="RunTag.position"
@@ -150,3 +164,41 @@ class RunAnalysis(Base):
     engine_version: Mapped[str] = mapped_column(String(32))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime)
     report: Mapped[dict[str, Any]] = mapped_column(JSON)
+
+
+class SweepStatus(enum.StrEnum):
+    """A sweep's life: running (points being fed) -> done | cancelled."""
+
+    running = "running"
+    done = "done"
+    cancelled = "cancelled"
+
+
+class Sweep(Base):
+    """A sweep: the request as validated, its points (params), and how many of its runs exist yet.
+
+    Run `position` p of the sweep is point p // len(conditions) under condition p % len(conditions); runs
+    are created in order of position as slots free (`fed` of `total` so far)."""
+
+    __tablename__ = "sweeps"
+    __table_args__ = ({"sqlite_autoincrement": True},)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200), default="")
+    status: Mapped[str] = mapped_column(String(16), index=True, default=SweepStatus.running)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    points: Mapped[list[dict[str, Any]]] = mapped_column(JSON)
+    total: Mapped[int] = mapped_column(Integer)
+    fed: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class SweepRun(Base):
+    """The run at `position` of a sweep (the row goes with the run or the sweep)."""
+
+    __tablename__ = "sweep_runs"
+
+    sweep_id: Mapped[int] = mapped_column(ForeignKey("sweeps.id", ondelete="CASCADE"), primary_key=True)
+    position: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)

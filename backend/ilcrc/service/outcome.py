@@ -14,7 +14,8 @@ __all__ = ["Outcome", "outcome_of"]
 
 @dataclass(frozen=True)
 class Outcome:
-    """Rows for `run_axes`, `trials` and `trial_axes` (trial numbers 1-based), plus the summary."""
+    """Rows for `run_axes`, `trials` and `trial_axes` (trial numbers 1-based), plus the summary (the
+    engine's, and `slowest_mode`: the largest |z| of the designs' slowest closed-loop modes)."""
 
     engine_version: str
     summary: dict[str, float]
@@ -56,4 +57,5 @@ def outcome_of(result: RunResult) -> Outcome:
         {"trial": k + 1, "mse": float(m), "effort": float(f), "peak": float(p)}
         for k, (m, f, p) in enumerate(zip(result.mse, result.effort, result.peak, strict=True))
     ]
-    return Outcome(result.engine_version, result.summary(), axes, trials, trial_axes)
+    summary = result.summary() | {"slowest_mode": max(a.design["slowest_mode"] for a in result.axes.values())}
+    return Outcome(result.engine_version, summary, axes, trials, trial_axes)
