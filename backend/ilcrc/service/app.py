@@ -20,9 +20,10 @@ from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_analysis, run_data, run_events, runs
+from .routes import designs, meta, run_analysis, run_data, run_events, runs, sweeps
 from .runner import JobManager
 from .settings import Settings
+from .studies.feeder import SweepFeeder
 from .viewer_source import StoreSource
 
 __all__ = ["create_app"]
@@ -44,6 +45,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
+    app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
+    app.state.sweeps.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
@@ -52,6 +55,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
+        app.state.sweeps.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -104,7 +108,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, sweeps, designs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -1,4 +1,4 @@
-"""Data access for runs (keyword-only arguments); the only module that issues SQL."""
+"""Data access for runs (keyword-only arguments); with `studies.store` (sweeps), the only module that issues SQL."""
 
 from __future__ import annotations
 
@@ -16,7 +16,9 @@ from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, Trial, TrialAx
 from .outcome import Outcome
 
 __all__ = [
+    "ACTIVE",
     "SORT_KEYS",
+    "add_run",
     "count_active",
     "create_run",
     "delete_run",
@@ -42,14 +44,21 @@ SORT_KEYS: dict[str, InstrumentedAttribute[Any]] = {
     "final_mse": Run.final_mse,
     "status": Run.status,
 }
-_ACTIVE = (RunStatus.queued, RunStatus.running)
+ACTIVE = (RunStatus.queued, RunStatus.running)
 
 
 def _now() -> datetime:
     return datetime.now(UTC)
 
 
-def create_run(
+def create_run(session: Session, **fields: Any) -> Run:
+    """A new queued run (committed); `fields` as `add_run`'s."""
+    run = add_run(session, **fields)
+    session.commit()
+    return run
+
+
+def add_run(
     session: Session,
     *,
     spec: dict[str, Any],
@@ -60,7 +69,7 @@ def create_run(
     tags: Sequence[str],
     notes: str,
 ) -> Run:
-    """A new queued run (committed)."""
+    """A new queued run in the session's transaction (flushed, so it has its id; not committed)."""
     run = Run(
         name=name,
         notes=notes,
@@ -76,7 +85,7 @@ def create_run(
         tag_rows=_tag_rows(tags),
     )
     session.add(run)
-    session.commit()
+    session.flush()
     return run
 
 
@@ -146,7 +155,7 @@ def delete_run(session: Session, *, run: Run) -> None:
 
 def count_active(session: Session) -> int:
     """Runs queued or running."""
-    return session.scalar(select(func.count()).where(Run.status.in_(_ACTIVE))) or 0
+    return session.scalar(select(func.count()).where(Run.status.in_(ACTIVE))) or 0
 
 
 def _transition(session: Session, run_id: int, allowed: Sequence[str], **values: Any) -> bool:
@@ -163,12 +172,12 @@ def mark_started(session: Session, *, run_id: int) -> bool:
 
 def mark_failed(session: Session, *, run_id: int, error: str) -> bool:
     """queued | running -> failed with `error`."""
-    return _transition(session, run_id, _ACTIVE, status=RunStatus.failed, error=error, finished_at=_now())
+    return _transition(session, run_id, ACTIVE, status=RunStatus.failed, error=error, finished_at=_now())
 
 
 def mark_cancelled(session: Session, *, run_id: int) -> bool:
     """queued | running -> cancelled."""
-    return _transition(session, run_id, _ACTIVE, status=RunStatus.cancelled, finished_at=_now())
+    return _transition(session, run_id, ACTIVE, status=RunStatus.cancelled, finished_at=_now())
 
 
 def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:

@@ -49,6 +49,7 @@ class JobManager:
         self._writes: queue.Queue[Any] = queue.Queue()
         self._closing = threading.Event()
         self._writer = threading.Thread(target=self._write_loop, name="ilcrc-store", daemon=True)
+        self._listeners: list[Callable[[int], None]] = []
 
     def start(self) -> None:
         """Settle runs a previous service left behind (running: failed; queued: queued again), then start."""
@@ -88,6 +89,14 @@ class JobManager:
         self._writer.join(timeout=2 * drain_s)
         self._retrying(lambda session: repo.fail_running(session, error=INTERRUPTED), patience_s=drain_s)
 
+    def write(self, write: Callable[[Session], _T]) -> _T:
+        """`write` in a write session, retried while the database is busy (until the service closes)."""
+        return self._retrying(write, patience_s=None)
+
+    def on_finish(self, listener: Callable[[int], None]) -> None:
+        """Call `listener(run_id)` whenever a run ends (from the thread that recorded it: keep it short)."""
+        self._listeners.append(listener)
+
     def progress_of(self, run: Run) -> dict[str, Any]:
         """{trial, trials}: live for a running run, else what the store holds."""
         live = self.hub.progress(run.id) if run.status == RunStatus.running else None
@@ -110,6 +119,8 @@ class JobManager:
         with self._lock:
             self._in_flight.discard(run_id)
             self.hub.publish(run_id, event)
+        for listener in self._listeners:
+            listener(run_id)
 
     def _write_loop(self) -> None:
         while True:

@@ -1,4 +1,4 @@
-"""The API's wire format (pydantic): request bodies and public views of a run."""
+"""The API's wire format (pydantic): request bodies and public views of a run and of a sweep."""
 
 from __future__ import annotations
 
@@ -6,6 +6,9 @@ from datetime import datetime
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+
+from .studies.scores import TARGET, Metric, Objective
+from .studies.space import MAX_RUNS, Sampling, Space
 
 __all__ = [
     "DesignRequest",
@@ -18,6 +21,11 @@ __all__ = [
     "SchemeView",
     "SortKey",
     "Summary",
+    "SweepCreate",
+    "SweepPoint",
+    "SweepPublic",
+    "SweepRunScore",
+    "SweepsPublic",
 ]
 
 Name = Annotated[str, StringConstraints(max_length=200)]
@@ -101,4 +109,74 @@ class RunPublic(BaseModel):
 
 class RunsPublic(BaseModel):
     data: list[RunPublic]
+    count: int
+
+
+Condition = dict[str, Any]
+
+
+class SweepCreate(_Body):
+    """POST /api/sweeps: a base spec, the space of swept fields, how to sample it, and what to score."""
+
+    spec: dict[str, Any]
+    grid: Space
+    sampling: Sampling = "grid"
+    seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
+    max_points: Annotated[int, Field(ge=1, le=MAX_RUNS)] = 500
+    conditions: Annotated[list[Condition], Field(max_length=10)] = []
+    target: Annotated[float, Field(gt=0, lt=1)] = TARGET
+    objective: Objective = "final_mse"
+    budget: dict[Metric, Annotated[float, Field(allow_inf_nan=False)]] = {}
+    name: Name | None = None
+    tags: Tags = []
+
+
+class SweepRunScore(BaseModel):
+    """One run of a point: its condition (index into `conditions`), status and metrics."""
+
+    condition: int
+    run_id: int | None
+    status: str
+    final_mse: float | None
+    trials_to_target: int | None
+    mean_effort: float | None
+    slowest_mode: float | None
+    error: str | None
+
+
+class SweepPoint(BaseModel):
+    """A point: its params, and its score, the worst case over its runs (`runs`, one per condition)."""
+
+    index: int
+    params: dict[str, Any]
+    run_id: int | None
+    status: str
+    final_mse: float | None
+    trials_to_target: int | None
+    mean_effort: float | None
+    slowest_mode: float | None
+    stable: bool | None
+    diverged: bool | None
+    error: str | None
+    runs: list[SweepRunScore]
+
+
+class SweepPublic(BaseModel):
+    """A sweep as the API shows it (docs/api.md); `points` and `best` only from GET /api/sweeps/{id}."""
+
+    id: int
+    name: str
+    tags: list[str]
+    status: Literal["running", "done", "cancelled"]
+    created_at: datetime
+    finished_at: datetime | None
+    fields: list[str]
+    request: dict[str, Any]
+    progress: dict[str, int]
+    points: list[SweepPoint] | None = None
+    best: SweepPoint | None = None
+
+
+class SweepsPublic(BaseModel):
+    data: list[SweepPublic]
     count: int

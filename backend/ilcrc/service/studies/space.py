@@ -185,7 +185,7 @@ def check_space(spec: Mapping[str, Any], space: Mapping[str, Values], conditions
     for path, values in space.items():
         for value in _candidates(values):
             point = {**first, path: value}
-            _check(apply(spec, point), ("grid", path), {path: ("grid", path) for path in point})
+            _check(apply(spec, point), ("grid", path), {p: ("grid", p) for p in point}, value=point)
     for i, condition in enumerate(conditions):
         _check(apply_condition(apply(spec, first), condition), ("conditions", i), {})
 
@@ -199,22 +199,27 @@ def _candidates(values: Values) -> list[Any]:
     return values.ends() if isinstance(values, Range) else list(values)
 
 
-def _check(spec: dict[str, Any], where: Loc, owners: Mapping[str, Loc]) -> None:
-    """check_spec(spec); a failure is blamed on the swept field it lies under (`owners`), else on `where`."""
+def _check(
+    spec: dict[str, Any], where: Loc, owners: Mapping[str, Loc], *, value: Mapping[str, Any] | None = None
+) -> None:
+    """check_spec(spec); a failure is blamed on the swept field it lies under (`owners`, its value from
+    `value` quoted), else on `where`."""
     try:
         check_spec(spec)
     except EngineError as exc:
-        raise _blame(where, owners, tuple(p for p in exc.field.split(".") if p), exc.message) from None
+        raise _blame(where, owners, tuple(p for p in exc.field.split(".") if p), exc.message, value) from None
     except ValidationError as exc:
         err = exc.errors(include_url=False)[0]
-        raise _blame(where, owners, tuple(err["loc"]), err["msg"]) from None
+        raise _blame(where, owners, tuple(err["loc"]), err["msg"], value) from None
 
 
-def _blame(where: Loc, owners: Mapping[str, Loc], loc: Loc, message: str) -> SpaceError:
+def _blame(
+    where: Loc, owners: Mapping[str, Loc], loc: Loc, message: str, value: Mapping[str, Any] | None
+) -> SpaceError:
     text = ".".join(map(str, loc))
     for path, owner in owners.items():
-        if text == path or text.startswith(path + "."):
-            return SpaceError(owner, f"{text}: {message}" if text != path else message)
+        if text == path or text.startswith(path + "."):  # below it: a branch of a union (a list or a number)
+            return SpaceError(owner, f"{message} (value {(value or {}).get(path)!r})")
     if where[0] == "grid":  # the swept value broke another field (a consistency check): still this field's
         return SpaceError(where, f"{text}: {message}" if text else message)
     return SpaceError((*where, *loc), message)

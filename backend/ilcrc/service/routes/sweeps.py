@@ -1,0 +1,150 @@
+"""/api/sweeps: submit, list, read, cancel and delete sweeps (a sweep's points are normal runs)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Query, Request, Response, status
+from fastapi.exceptions import RequestValidationError
+from sqlalchemy.orm import Session
+
+from ..deps import MAX_ID, MAX_INT, SessionDep, SettingsDep, WriteSessionDep
+from ..errors import Conflict
+from ..models import Sweep, SweepStatus
+from ..schemas import SweepCreate, SweepPoint, SweepPublic, SweepRunScore, SweepsPublic
+from ..specs import validated_spec
+from ..studies import store
+from ..studies.feeder import SweepFeeder
+from ..studies.scores import FINAL, Score, best, worst_case
+from ..studies.space import SpaceError, check_space, points
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/sweeps", tags=["sweeps"])
+
+SweepId = Annotated[int, Path(ge=0, le=MAX_ID, description="a sweep's id")]
+
+
+def get_feeder(request: Request) -> SweepFeeder:
+    feeder: SweepFeeder = request.app.state.sweeps
+    return feeder
+
+
+FeederDep = Annotated[SweepFeeder, Depends(get_feeder)]
+
+
+def _view(session: Session, sweep: Sweep, *, with_points: bool) -> SweepPublic:
+    """The sweep with its progress in points, and (`with_points`) every point and the best one."""
+    request = sweep.request
+    conditions = len(request["conditions"]) or 1
+    scored = store.run_scores(session, sweep=sweep, target=request["target"])
+    unfed = Score("pending" if sweep.status == SweepStatus.running else "cancelled")
+    views, scores = [], []
+    for index, params in enumerate(sweep.points):
+        runs = []
+        for condition in range(conditions):
+            position = index * conditions + condition
+            missing = Score("deleted") if position < sweep.fed else unfed
+            run_id, score = scored.get(position, (None, missing))
+            runs.append((condition, run_id, score))
+        score = worst_case([s for _, _, s in runs])
+        views.append(_point(index, params, score, runs))
+        scores.append(score)
+    view = SweepPublic(
+        id=sweep.id,
+        name=sweep.name,
+        tags=request["tags"],
+        status=sweep.status,  # type: ignore[arg-type]  # a SweepStatus value
+        created_at=sweep.created_at,
+        finished_at=sweep.finished_at,
+        fields=list(request["grid"]),
+        request=request,
+        progress={"done": sum(s.status in FINAL for s in scores), "total": len(scores), "runs": sweep.total},
+    )
+    if with_points:
+        chosen = best(scores, objective=request["objective"], budget=request["budget"])
+        view.points = views
+        view.best = None if chosen is None else views[chosen]
+    return view
+
+
+def _metrics(score: Score) -> dict[str, Any]:
+    return {
+        "status": score.status,
+        "final_mse": score.final_mse,
+        "trials_to_target": score.trials_to_target,
+        "mean_effort": score.mean_effort,
+        "slowest_mode": score.slowest_mode,
+        "error": score.error,
+    }
+
+
+def _point(index: int, params: dict[str, Any], score: Score, runs: list[tuple[int, int | None, Score]]) -> SweepPoint:
+    return SweepPoint(
+        index=index,
+        params=params,
+        run_id=runs[0][1],
+        stable=score.stable,
+        diverged=score.diverged,
+        runs=[SweepRunScore(condition=c, run_id=run_id, **_metrics(s)) for c, run_id, s in runs],
+        **_metrics(score),
+    )
+
+
+@router.post("", status_code=status.HTTP_202_ACCEPTED)
+def submit_sweep(body: SweepCreate, session: WriteSessionDep, feeder: FeederDep) -> SweepPublic:
+    """Check every value of every field and every condition (422 naming it), store the sweep and start
+    feeding its points; never refused by the active-run limit (points wait for room)."""
+    parsed = validated_spec(body.spec)
+    conditions = body.conditions or [{}]
+    try:
+        check_space(body.spec, body.grid, conditions)
+        chosen = points(
+            body.grid, sampling=body.sampling, seed=body.seed, max_points=body.max_points, conditions=len(conditions)
+        )
+    except SpaceError as exc:
+        raise RequestValidationError([{"loc": ["body", *exc.loc], "msg": exc.message, "type": "SpaceError"}]) from None
+    request = body.model_dump(mode="json", exclude={"name"}) | {"scheme": parsed.scheme.model_dump()}
+    name = body.name or f"sweep {parsed.scheme.key} {' x '.join(body.grid)}"
+    total = len(chosen) * len(conditions)
+    sweep = store.create_sweep(session, name=name, request=request, points=chosen, total=total)
+    feeder.created()
+    return _view(session, sweep, with_points=False)
+
+
+@router.get("")
+def list_sweeps(
+    session: SessionDep,
+    settings: SettingsDep,
+    limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
+    offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
+) -> SweepsPublic:
+    """Sweeps, newest first, with their progress (no points)."""
+    rows, count = store.list_sweeps(session, limit=min(limit, settings.max_page_size), offset=offset)
+    return SweepsPublic(data=[_view(session, sweep, with_points=False) for sweep in rows], count=count)
+
+
+@router.get("/{sweep_id}")
+def read_sweep(sweep_id: SweepId, session: SessionDep) -> SweepPublic:
+    """The sweep with every point's params, status and scores, and the best point."""
+    return _view(session, store.get_sweep(session, sweep_id=sweep_id), with_points=True)
+
+
+@router.post("/{sweep_id}/cancel")
+def cancel_sweep(sweep_id: SweepId, session: SessionDep, feeder: FeederDep) -> SweepPublic:
+    """Stop feeding and cancel the queued and running points; 409 if the sweep has finished."""
+    sweep = store.get_sweep(session, sweep_id=sweep_id)
+    if not feeder.cancel(sweep.id):
+        raise Conflict(f"sweep {sweep_id} has already finished ({store.get_sweep(session, sweep_id=sweep_id).status})")
+    session.rollback()  # a new snapshot: the cancel happened in another session
+    return _view(session, store.get_sweep(session, sweep_id=sweep_id), with_points=False)
+
+
+@router.delete("/{sweep_id}", status_code=status.HTTP_204_NO_CONTENT)
+def delete_sweep(sweep_id: SweepId, session: SessionDep, feeder: FeederDep, keep_runs: bool = False) -> Response:
+    """Cancel the sweep if it is running, then delete it with its runs (`keep_runs=true`: the runs stay,
+    as ordinary runs with the sweep's tag)."""
+    store.get_sweep(session, sweep_id=sweep_id)
+    session.rollback()  # no snapshot held open while the feeder writes
+    feeder.delete(sweep_id, keep_runs=keep_runs)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
