@@ -1,0 +1,218 @@
+"""Sweeps in process: `TestClient(create_app(...))` on a real SQLite file and a real PostgreSQL database,
+with the scripted executor standing in for the workers, so that the test decides when each point runs,
+fails or ends (`studies.feeder`, `routes/sweeps.py`)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from ilcrc.service.jobs import JobFailed, JobStarted
+from ilcrc.service.studies.feeder import IN_FLIGHT, sweep_tag
+from tests.service.test_api_logic import _client, client, executor  # noqa: F401  (the fixtures)
+from tests.support.scripted_executor import ScriptedExecutor
+
+pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+
+BASE = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
+SWEEP = {
+    "spec": BASE,
+    "grid": {"weights.q1": {"log": [0.1, 10], "points": 3}, "weights.r": [1, 10]},
+    "conditions": [{}, {"true_plant": {"gain": 1.3}}],
+    "name": "q1 x r",
+    "tags": ["study"],
+}
+EVIL = {"Origin": "http://evil.example"}
+
+
+def _until(check, timeout_s: float = 20.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"not so after {timeout_s} s")
+
+
+def _run_all(executor: ScriptedExecutor, done: set[int], fail: dict[int, str] | None = None) -> None:
+    """Start and finish every submitted run not finished yet (failing those in `fail`)."""
+    for run_id, _spec in list(executor.submitted):
+        if run_id in done:
+            continue
+        done.add(run_id)
+        executor.report(JobStarted(run_id))
+        if fail and run_id in fail:
+            executor.report(JobFailed(run_id, fail[run_id]))
+        else:
+            executor.finish(run_id)
+
+
+def _sweep(client, body=SWEEP) -> dict:
+    response = client.post("/api/sweeps", json=body)
+    assert response.status_code == 202, response.text
+    return response.json()
+
+
+def test_a_sweep_runs_every_point_under_every_condition_and_scores_its_worst_case(client, executor):
+    sweep = _sweep(client)
+    assert sweep["progress"] == {"done": 0, "total": 6, "runs": 12}
+    assert sweep["fields"] == ["weights.q1", "weights.r"] and sweep["status"] == "running"
+    _until(lambda: len(executor.submitted) == 12)
+    nominal_spec = dict(executor.submitted)[executor.submitted[0][0]]
+    assert nominal_spec["weights"] == {"q1": 0.1, "q2": 0.01, "r": 1}  # the variant's q2, the point's q1 and r
+    assert dict(executor.submitted)[executor.submitted[1][0]]["true_plant"] == {"gain": 1.3}
+    done: set[int] = set()
+    _run_all(executor, done)
+    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    assert view["progress"] == {"done": 6, "total": 6, "runs": 12}
+    for point in view["points"]:
+        assert point["status"] == "done" and len(point["runs"]) == 2
+        nominal, lab = point["runs"]
+        assert point["final_mse"] == max(nominal["final_mse"], lab["final_mse"])
+        assert point["mean_effort"] == max(nominal["mean_effort"], lab["mean_effort"])
+        assert point["stable"] is True and point["slowest_mode"] > 0.9
+        run = client.get(f"/api/runs/{nominal['run_id']}").json()
+        assert run["summary"]["final_mse"] == nominal["final_mse"]
+        assert sweep_tag(sweep["id"]) in run["tags"] and "study" in run["tags"]
+    finals = [p["final_mse"] for p in view["points"]]
+    assert view["best"]["index"] == finals.index(min(finals))
+    tagged = client.get("/api/runs", params={"tag": sweep_tag(sweep["id"])}).json()
+    assert tagged["count"] == 12
+
+
+def test_trials_to_target_and_a_budget_choose_the_best_point(client, executor):
+    body = {**SWEEP, "conditions": [], "target": 0.5, "budget": {"mean_effort": 0.2}}
+    sweep = _sweep(client, body)
+    _until(lambda: len(executor.submitted) == 6)
+    _run_all(executor, set())
+    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    for point in view["points"]:
+        mse = client.get(f"/api/runs/{point['run_id']}/metrics").json()["mse"]
+        expected = next((k for k, m in enumerate(mse, 1) if m <= 0.5 * mse[0]), None)
+        assert point["trials_to_target"] == expected
+    within = [p for p in view["points"] if p["mean_effort"] <= 0.2]
+    assert within, "the budget should leave some point"
+    assert view["best"]["final_mse"] == min(p["final_mse"] for p in within)
+
+
+def test_a_failing_design_point_is_recorded_failed_with_its_reason_and_never_chosen(client, executor):
+    sweep = _sweep(client, {**SWEEP, "conditions": []})
+    _until(lambda: len(executor.submitted) == 6)
+    first = executor.submitted[0][0]
+    _run_all(executor, set(), fail={first: "weights.q1: has 2 entries; this design needs 1 or 200"})
+    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    failed = view["points"][0]
+    assert failed["status"] == "failed" and failed["final_mse"] is None
+    assert failed["error"] == "weights.q1: has 2 entries; this design needs 1 or 200"
+    assert view["best"]["index"] != 0 and view["progress"]["done"] == 6
+
+
+def test_a_large_sweep_waits_for_room_instead_of_being_refused(tmp_path: Path, executor):
+    body = {**SWEEP, "grid": {"weights.q1": {"log": [0.1, 10], "points": 30}}, "conditions": []}
+    with _client(tmp_path / "a.db", executor, max_active_runs=IN_FLIGHT + 4) as c:
+        other = c.post("/api/runs", json={"spec": BASE})
+        assert other.status_code == 202
+        sweep = _sweep(c, body)
+        _until(lambda: len(executor.submitted) == 1 + IN_FLIGHT)  # the sweep's share, not all 30 at once
+        time.sleep(0.2)
+        assert len(executor.submitted) == 1 + IN_FLIGHT
+        done: set[int] = {other.json()["id"]}
+        while c.get(f"/api/sweeps/{sweep['id']}").json()["status"] != "done":
+            _run_all(executor, done)
+            time.sleep(0.05)
+        view = c.get(f"/api/sweeps/{sweep['id']}").json()
+        assert [p["status"] for p in view["points"]] == ["done"] * 30
+
+
+def test_cancel_cancels_the_queued_points_and_the_ones_not_yet_fed(client, executor):
+    body = {**SWEEP, "grid": {"weights.q1": {"log": [0.1, 10], "points": 20}}, "conditions": []}
+    sweep = _sweep(client, body)
+    _until(lambda: len(executor.submitted) == IN_FLIGHT)
+    first, second = executor.submitted[0][0], executor.submitted[1][0]
+    executor.report(JobStarted(first))
+    executor.finish(first)
+    executor.report(JobStarted(second))
+    _until(lambda: client.get(f"/api/runs/{second}").json()["status"] == "running")
+    _until(lambda: len(executor.submitted) == IN_FLIGHT + 1)  # the finished point's slot refilled
+    response = client.post(f"/api/sweeps/{sweep['id']}/cancel")
+    assert response.status_code == 200 and response.json()["status"] == "cancelled"
+    view = client.get(f"/api/sweeps/{sweep['id']}").json()
+    statuses = [p["status"] for p in view["points"]]
+    assert statuses[0] == "done" and statuses[1:] == ["cancelled"] * 19
+    submitted = [run_id for run_id, _ in executor.submitted]
+    assert set(executor.cancelled) == set(submitted[1:])  # the running one and every queued one
+    assert client.post(f"/api/sweeps/{sweep['id']}/cancel").status_code == 409
+    time.sleep(0.2)
+    assert len(executor.submitted) == IN_FLIGHT + 1  # nothing fed after the cancel
+
+
+def test_delete_removes_the_sweep_with_its_runs_or_keeps_them(client, executor):
+    kept, gone = _sweep(client, {**SWEEP, "conditions": []}), _sweep(client, {**SWEEP, "conditions": []})
+    _until(lambda: len(executor.submitted) == 12)
+    _run_all(executor, set())
+    for sweep in (kept, gone):
+        _until(lambda s=sweep: client.get(f"/api/sweeps/{s['id']}").json()["status"] == "done")
+    assert client.delete(f"/api/sweeps/{kept['id']}", params={"keep_runs": True}).status_code == 204
+    assert client.delete(f"/api/sweeps/{gone['id']}").status_code == 204
+    assert client.get(f"/api/sweeps/{gone['id']}").status_code == 404
+    assert client.get("/api/runs", params={"tag": sweep_tag(kept["id"])}).json()["count"] == 6
+    assert client.get("/api/runs", params={"tag": sweep_tag(gone["id"])}).json()["count"] == 0
+    assert client.get("/api/sweeps").json()["count"] == 0
+
+
+def test_a_deleted_run_shows_as_a_deleted_point(client, executor):
+    sweep = _sweep(client, {**SWEEP, "conditions": []})
+    _until(lambda: len(executor.submitted) == 6)
+    _run_all(executor, set())
+    _until(lambda: client.get(f"/api/sweeps/{sweep['id']}").json()["status"] == "done")
+    assert client.delete(f"/api/runs/{executor.submitted[2][0]}").status_code == 204
+    point = client.get(f"/api/sweeps/{sweep['id']}").json()["points"][2]
+    assert point["status"] == "deleted" and point["run_id"] is None
+
+
+def test_a_restarted_service_goes_on_feeding_its_sweeps(tmp_path: Path):
+    body = {**SWEEP, "grid": {"weights.q1": {"log": [0.1, 10], "points": IN_FLIGHT + 4}}, "conditions": []}
+    first = ScriptedExecutor()
+    with _client(tmp_path / "a.db", first) as c:
+        sweep = _sweep(c, body)
+        _until(lambda: len(first.submitted) == IN_FLIGHT)
+    again = ScriptedExecutor()
+    with _client(tmp_path / "a.db", again) as c:
+        _until(lambda: len(again.submitted) == IN_FLIGHT)  # the queued ones again, then no more until room
+        assert [run_id for run_id, _ in again.submitted] == [run_id for run_id, _ in first.submitted]
+        done: set[int] = set()
+        while c.get(f"/api/sweeps/{sweep['id']}").json()["status"] != "done":
+            _run_all(again, done)
+            time.sleep(0.05)
+        assert c.get(f"/api/sweeps/{sweep['id']}").json()["progress"]["done"] == IN_FLIGHT + 4
+
+
+@pytest.mark.parametrize(
+    ("change", "loc", "words"),
+    [
+        ({"grid": {"weights.q9": [1.0]}}, ["body", "grid", "weights.q9"], "Extra inputs"),
+        ({"grid": {"weights.q1": {"linear": [-1, 1], "points": 3}}}, ["body", "grid", "weights.q1"], "greater than 0"),
+        ({"grid": {"trials.x": [1]}}, ["body", "grid", "trials.x"], "not an object"),
+        ({"max_points": 11}, ["body", "grid"], "12 runs, more than max_points = 11"),
+        ({"max_points": 5000}, ["body", "max_points"], "less than or equal to 1000"),
+        ({"conditions": [{}, {"noise": {"std": -1}}]}, ["body", "conditions", 1, "noise", "std"], "greater than"),
+        ({"spec": {"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}}, ["body", "spec"], ""),
+        ({"budget": {"peak": 1.0}}, ["body", "budget", "peak", "[key]"], ""),
+    ],
+)
+def test_a_bad_sweep_is_a_422_naming_its_field(client, executor, change, loc, words):
+    response = client.post("/api/sweeps", json={**SWEEP, **change})
+    assert response.status_code == 422, response.text
+    matching = [e for e in response.json()["detail"] if e["loc"][: len(loc)] == loc]
+    assert matching, response.text
+    assert words in matching[0]["msg"]
+    assert client.get("/api/sweeps").json()["count"] == 0 and executor.submitted == []
+
+
+def test_a_cross_origin_sweep_is_refused_before_it_is_stored(client, executor):
+    response = client.post("/api/sweeps", json=SWEEP, headers=EVIL)
+    assert response.status_code == 403
+    assert client.get("/api/sweeps").json()["count"] == 0
