@@ -11,7 +11,7 @@ import pytest
 
 from ilcrc.service.jobs import JobFailed, JobStarted
 from ilcrc.service.studies.feeder import IN_FLIGHT, sweep_tag
-from tests.service.test_api_logic import _client, client, executor  # noqa: F401  (the fixtures)
+from tests.service import test_api_logic as in_process
 from tests.support.scripted_executor import ScriptedExecutor
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
@@ -25,6 +25,10 @@ SWEEP = {
     "tags": ["study"],
 }
 EVIL = {"Origin": "http://evil.example"}
+
+client = in_process.client  # the fixtures: an app on a fresh SQLite file and on a fresh PostgreSQL database
+executor = in_process.executor
+_client = in_process._client
 
 
 def _until(check, timeout_s: float = 20.0):
