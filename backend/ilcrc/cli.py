@@ -1,4 +1,4 @@
-"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show`.
+"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep`.
 
 The argument parser; the verbs are in `commands`, and a verb imports the engine or the service only when it
 runs.
@@ -70,6 +70,13 @@ def _service_verbs(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--limit", type=int, default=50)
     p.add_argument("--url", help=url_help)
     p.set_defaults(func=commands.runs)
+
+    p = sub.add_parser("sweep", help="start a sweep (a JSON body of POST /api/sweeps) on a running service")
+    p.add_argument("spec", help="the sweep file: spec, grid, sampling, conditions, ... (docs/api.md)")
+    p.add_argument("--wait", action="store_true", help="follow it to its end and print every point and the best")
+    p.add_argument("--json", help="with --wait: write the finished sweep as JSON to this file")
+    p.add_argument("--url", help=url_help)
+    p.set_defaults(func=commands.sweep)
 
     p = sub.add_parser("show", help="print one run as JSON")
     p.add_argument("id", type=int)

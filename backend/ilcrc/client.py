@@ -1,4 +1,4 @@
-"""A small client of the ilcrc REST API (docs/api.md), used by `ilcrc submit | runs | show`.
+"""A small client of the ilcrc REST API (docs/api.md), used by `ilcrc submit | runs | show | sweep`.
 
 from ilcrc.client import Client
 with Client("http://127.0.0.1:8000") as api:
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from collections.abc import Iterable, Iterator
 from types import TracebackType
 from typing import Any
@@ -120,3 +121,34 @@ class Client:
         for _kind, _data in self.events(run_id):
             pass
         return self.run(run_id)
+
+    def submit_sweep(self, body: dict[str, Any]) -> dict[str, Any]:
+        """Start a sweep (202): `body` as POST /api/sweeps takes it (spec, grid, sampling, conditions, ...)."""
+        return self._call("POST", "/sweeps", json=body)
+
+    def sweep(self, sweep_id: int) -> dict[str, Any]:
+        """The sweep with every point and the best one."""
+        return self._call("GET", f"/sweeps/{sweep_id}")
+
+    def sweeps(self, *, limit: int = 50, offset: int = 0) -> dict[str, Any]:
+        return self._call("GET", "/sweeps", params={"limit": limit, "offset": offset})
+
+    def cancel_sweep(self, sweep_id: int) -> dict[str, Any]:
+        return self._call("POST", f"/sweeps/{sweep_id}/cancel")
+
+    def delete_sweep(self, sweep_id: int, *, keep_runs: bool = False) -> None:
+        self._call("DELETE", f"/sweeps/{sweep_id}", params={"keep_runs": keep_runs})
+
+    def wait_sweep(self, sweep_id: int, *, poll_s: float = 0.5, on_progress: Any = None) -> dict[str, Any]:
+        """Poll the sweep until it is no longer running (`on_progress(done, total)` on each change); the
+        finished sweep."""
+        seen = None
+        while True:
+            sweep = self.sweep(sweep_id)
+            progress = (sweep["progress"]["done"], sweep["progress"]["total"])
+            if on_progress is not None and progress != seen:
+                on_progress(*progress)
+                seen = progress
+            if sweep["status"] != "running":
+                return sweep
+            time.sleep(poll_s)

@@ -201,3 +201,50 @@ def runs(args: argparse.Namespace) -> int:
 
 def show(args: argparse.Namespace) -> int:
     return _call(args, lambda api: print(json.dumps(api.run(args.id), indent=1)))
+
+
+def sweep(args: argparse.Namespace) -> int:
+    """Start the sweep in `args.spec`; with --wait, a line per point and the best point at the end (exit
+    status 1 if the sweep was cancelled)."""
+    body = _json_file(args.spec)
+    finished: dict[str, Any] = {}
+
+    def action(api: Any) -> None:
+        started = api.submit_sweep(body)
+        total = started["progress"]["total"]
+        print(f"submitted sweep {started['id']}: {total} points, {started['progress']['runs']} runs", flush=True)
+        if not args.wait:
+            return
+        done = api.wait_sweep(started["id"], on_progress=lambda n, of: print(f"{n}/{of} points", flush=True))
+        for point in done["points"]:
+            print(_point_line(point))
+        best = done["best"]
+        print(f"best: {_point_line(best)}" if best else "best: no point is done, stable and within the budget")
+        print(f"sweep {done['id']} {done['status']}")
+        if args.json:
+            Path(args.json).write_text(json.dumps(done, indent=1))
+        finished.update(done)
+
+    status = _call(args, action)
+    return 1 if status == 0 and finished.get("status") == "cancelled" else status
+
+
+def _json_file(path: str) -> Any:
+    """The JSON in `path`; a message and exit status 2 if it is missing or not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise SystemExit(f"ilcrc: {path}: {exc}") from None
+
+
+def _point_line(point: dict[str, Any]) -> str:
+    params = " ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in point["params"].items())
+    if point["status"] != "done":
+        return f"{point['index']:>4}  {point['status']:<9}  {params}  {point['error'] or ''}".rstrip()
+    reached = point["trials_to_target"]
+    return (
+        f"{point['index']:>4}  {point['status']:<9}  {params}  final MSE {point['final_mse']:.3e}  "
+        f"effort {point['mean_effort']:.3g}  target at trial {reached if reached else '-'}  "
+        f"slowest mode {point['slowest_mode']:.6f}{'' if point['stable'] else ' (unstable)'}"
+        f"{'  diverged' if point['diverged'] else ''}  run {point['run_id']}"
+    )

@@ -84,6 +84,11 @@ export const api = {
   // The run's design analysis: stored after its first computation. onStage("busy") while the design
   // pool is full (429, retried), onStage("computing") when the request goes (again).
   analysis: (id, onStage) => whenFree(() => request("GET", `/runs/${id}/analysis`), onStage),
+  sweeps: (params = {}) => request("GET", `/sweeps${query(params)}`),
+  sweep: (id) => request("GET", `/sweeps/${id}`),
+  submitSweep: (body) => request("POST", "/sweeps", body),
+  cancelSweep: (id) => request("POST", `/sweeps/${id}/cancel`),
+  removeSweep: (id) => request("DELETE", `/sweeps/${id}`),
   exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };

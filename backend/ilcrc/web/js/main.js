@@ -7,9 +7,10 @@ import { buildLaunch } from "./launch.js";
 import { buildRuns } from "./runs.js";
 import { buildCompare } from "./compare.js";
 import { buildDetail } from "./detail.js";
+import { buildSweeps } from "./sweeps.js";
 import { toast } from "./ui.js";
 
-const VIEWS = ["runs", "compare", "run"];
+const VIEWS = ["runs", "compare", "run", "sweeps"];
 
 function showView() {
   for (const v of VIEWS) {
@@ -66,6 +67,7 @@ async function boot() {
   buildRuns();
   buildCompare();
   buildDetail();
+  buildSweeps();
   on("state", showView);
   on("runs", showView);
   try { await refreshRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }

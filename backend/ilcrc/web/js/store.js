@@ -21,6 +21,7 @@ export const store = {
   preset: "",
   runId: null,
   trial: null,
+  sweepId: null,
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
   /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
@@ -73,13 +74,14 @@ export const axesText = (run) => axesOf(run).map((a) => a.toUpperCase()).join(" 
 
 export function readUrl() {
   const q = new URLSearchParams(location.search);
-  store.view = ["runs", "compare", "run"].includes(q.get("view")) ? q.get("view") : "runs";
+  store.view = ["runs", "compare", "run", "sweeps"].includes(q.get("view")) ? q.get("view") : "runs";
   store.selected = (q.get("runs") || "").split(",").map(Number).filter((n) => n > 0);
   store.axis = ["all", "x", "y", "z"].includes(q.get("axis")) ? q.get("axis") : "all";
   store.scale = q.get("scale") === "linear" ? "linear" : "log";
   store.preset = q.get("preset") || "";
   store.runId = Number(q.get("run")) || null;
   store.trial = Number(q.get("trial")) || null;
+  store.sweepId = Number(q.get("sweep")) || null;
 }
 
 /** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
@@ -93,6 +95,7 @@ function writeUrl(push = false) {
   if (store.preset) q.set("preset", store.preset);
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
+  if (store.sweepId) q.set("sweep", store.sweepId);
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
   if (url === location.pathname + location.search) return;
   if (push) history.pushState(null, "", url);
@@ -110,8 +113,8 @@ export function setState(patch) {
 // Back and Forward: the URL of the entry is the state to show
 window.addEventListener("popstate", () => {
   readUrl();
-  const { view, selected, axis, scale, preset, runId, trial } = store;
-  emit("state", { view, selected, axis, scale, preset, runId, trial });
+  const { view, selected, axis, scale, preset, runId, trial, sweepId } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId });
 });
 
 // ---- runs list ----

@@ -1,0 +1,329 @@
+// The Sweeps tab: start a sweep (a variant, up to three swept fields, optional lab condition), list the
+// sweeps, and show one: a heat map over two fields (log axes, colour = final MSE or trials to target, the
+// best point marked, hatched cells for failed designs and diverged runs), MSE against effort with its
+// Pareto front, and parallel coordinates for three or more fields. Clicking a point opens its run.
+// Plotly's basic bundle has no heatmap or parcoords trace: cells are square scatter markers and the
+// coordinates are line traces over normalised axes. Live: polled while the sweep runs (docs/api.md).
+
+import { api, fieldErrors } from "./api.js";
+import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
+import { store, on, setState } from "./store.js";
+
+const FIELDS = ["weights.q1", "weights.q2", "weights.r", "observer.qo1", "observer.qo2", "observer.ro",
+  "true_plant.gain", "true_plant.pole_scale", "noise.std", "trials"];
+const LAB = { true_plant: { gain: 1.3, pole_scale: 0.0 }, noise: { std: 1e-5, seed: 1 } };
+const POLL_MS = 1000;
+const COLORSCALE = "Viridis";
+const BAD = { failed: "failed design", diverged: "diverged" };
+
+let root, list, detail, form, plots, summary, colorBy = "final_mse";
+let current = null; // the sweep shown, as GET /api/sweeps/{id} gives it
+let timer = null;
+
+export function buildSweeps() {
+  root = document.getElementById("view-sweeps");
+  form = buildForm();
+  list = el("div.table-wrap.sweep-list", { id: "sweep-list" });
+  summary = el("div.sweep-summary", { id: "sweep-summary" });
+  plots = {
+    heat: el("div.plot.sweep-plot", { id: "sweep-heat", role: "img", "aria-label": "heat map of the sweep" }),
+    front: el("div.plot.sweep-plot", { id: "sweep-front", role: "img", "aria-label": "final MSE against effort" }),
+    coords: el("div.plot.sweep-plot", { id: "sweep-coords", role: "img", "aria-label": "parallel coordinates" }),
+  };
+  const colour = el("div.group", { role: "radiogroup", "aria-label": "Colour" }, el("span.label", {}, "Colour"),
+    ...[["final_mse", "final MSE"], ["trials_to_target", "trials to target"]].map(([value, text]) =>
+      el("label.seg", {}, el("input", { type: "radio", name: "sweep-colour", value, checked: value === colorBy,
+        onchange: () => { colorBy = value; draw(); } }), el("span", {}, text))));
+  detail = el("div.sweep-detail", { id: "sweep-detail", hidden: true },
+    el("div.toolbar", {}, colour), summary,
+    el("div.sweep-grid", {}, plots.heat, plots.front, plots.coords));
+  root.replaceChildren(el("div.sweep-top", {}, form, list), detail);
+  on("state", () => { if (store.view === "sweeps") show(); else stop(); });
+}
+
+// ---- the form ----
+
+function buildForm() {
+  const variants = store.catalog.variants;
+  const scheme = el("select", { id: "sweep-scheme", "aria-label": "Variant" },
+    ...variants.map((v) => el("option", { value: v.key }, `${v.key} (${v.figure ? `Fig. ${v.figure}` : v.section})`)));
+  const rows = [["weights.q1", 0.1, 1000, 10], ["weights.r", 0.1, 10, 10], ["", 0.5, 2, 3]].map(fieldRow);
+  const trials = el("input", { id: "sweep-trials", type: "number", min: 1, max: 1000, value: 200, "aria-label": "Trials" });
+  const lab = el("input", { id: "sweep-lab", type: "checkbox" });
+  const name = el("input", { id: "sweep-name", placeholder: "name (optional)", "aria-label": "Sweep name" });
+  const error = el("p.field-error", { id: "sweep-error", role: "alert" });
+  const start = el("button.primary", { id: "sweep-start", type: "submit" }, "Start sweep");
+  const f = el("form.sweep-form", { id: "sweep-form", novalidate: true },
+    el("h3", {}, "New sweep"),
+    el("label", {}, "Variant ", scheme),
+    el("table.sweep-fields", {}, el("thead", {}, el("tr", {}, ...["field", "from", "to", "points", "log"].map((h) => el("th", {}, h)))),
+      el("tbody", {}, ...rows.map((r) => r.row))),
+    el("label", {}, "Trials ", trials),
+    el("label.check", {}, lab, " also under lab conditions (30 % gain error, 10 µm noise); score the worst case"),
+    name, error, start);
+  f.addEventListener("submit", async (ev) => {
+    ev.preventDefault();
+    error.textContent = "";
+    const variant = variants.find((v) => v.key === scheme.value);
+    const grid = {};
+    for (const r of rows) {
+      const path = r.path.value;
+      if (!path) continue;
+      const [lo, hi, n] = [Number(r.lo.value), Number(r.hi.value), Number(r.n.value)];
+      grid[path] = { [r.log.checked ? "log" : "linear"]: [lo, hi], points: n };
+    }
+    const body = { spec: { scheme: variant.scheme, trials: Number(trials.value) }, grid,
+      conditions: lab.checked ? [{}, LAB] : [], tags: ["sweep"] };
+    if (name.value.trim()) body.name = name.value.trim();
+    start.disabled = true;
+    try {
+      const sweep = await api.submitSweep(body);
+      toast(`Sweep #${sweep.id} started: ${sweep.progress.total} points`);
+      setState({ view: "sweeps", sweepId: sweep.id });
+    } catch (err) {
+      error.textContent = fieldErrors(err.detail).map(({ field, msg }) => (field ? `${field}: ${msg}` : msg)).join("; ");
+    } finally {
+      start.disabled = false;
+    }
+  });
+  return f;
+}
+
+function fieldRow([path, lo, hi, n]) {
+  const select = el("select", { "aria-label": "swept field" }, el("option", { value: "" }, "—"),
+    ...FIELDS.map((p) => el("option", { value: p, selected: p === path }, p)));
+  const num = (value, label, attrs = {}) => el("input", { type: "number", step: "any", value, "aria-label": label, ...attrs });
+  const r = { path: select, lo: num(lo, "from"), hi: num(hi, "to"), n: num(n, "points", { min: 1, max: 1000, step: 1 }),
+    log: el("input", { type: "checkbox", checked: true, "aria-label": "log spacing" }) };
+  r.row = el("tr", {}, el("td", {}, r.path), el("td", {}, r.lo), el("td", {}, r.hi), el("td", {}, r.n), el("td", {}, r.log));
+  return r;
+}
+
+// ---- the list and the chosen sweep ----
+
+async function show() {
+  stop();
+  let page;
+  try { page = await api.sweeps(); } catch (err) { toast(`Could not load the sweeps: ${err.message}`, "error"); return; }
+  renderList(page);
+  const id = store.sweepId || page.data[0]?.id;
+  if (!id) { detail.hidden = true; return; }
+  await load(id);
+}
+
+function renderList(page) {
+  const rows = page.data.map((s) => el("tr", { dataset: { sweep: s.id }, class: s.id === store.sweepId ? "selected" : "" },
+    el("td.num", {}, `#${s.id}`),
+    el("td", {}, el("button.link", { type: "button", onclick: () => setState({ sweepId: s.id }) }, s.name)),
+    el("td", {}, el("span", { class: `status ${s.status}` }, s.status)),
+    el("td.num", {}, `${s.progress.done}/${s.progress.total}`),
+    el("td", {}, s.status === "running"
+      ? el("button.small", { type: "button", onclick: () => act(() => api.cancelSweep(s.id), `Sweep #${s.id} cancelled`) }, "Cancel")
+      : null,
+    el("button.small.danger", { type: "button", onclick: () => remove(s) }, "Delete"))));
+  list.replaceChildren(el("table", {}, el("thead", {}, el("tr", {}, ...["", "sweep", "status", "points", ""].map((h) => el("th", {}, h)))),
+    el("tbody", {}, ...rows)),
+  page.data.length ? "" : el("p.empty", {}, "No sweeps yet: start one on the left."));
+}
+
+async function act(call, message) {
+  try { await call(); toast(message); } catch (err) { toast(err.message, "error"); }
+  show();
+}
+
+function remove(sweep) {
+  const dialog = document.getElementById("confirm-dialog");
+  const title = document.getElementById("confirm-title");
+  const runTitle = title.textContent;
+  title.textContent = "Delete sweep?";
+  document.getElementById("confirm-text").textContent =
+    `Sweep #${sweep.id} "${sweep.name}" and its ${sweep.progress.runs} runs will be deleted.`;
+  dialog.addEventListener("close", () => {
+    title.textContent = runTitle; // the dialog is the runs table's too
+    if (dialog.returnValue !== "ok") return;
+    if (store.sweepId === sweep.id) setState({ sweepId: null });
+    act(() => api.removeSweep(sweep.id), `Sweep #${sweep.id} deleted`);
+  }, { once: true });
+  dialog.showModal();
+}
+
+async function load(id) {
+  try {
+    current = await api.sweep(id);
+  } catch (err) {
+    toast(`Could not load sweep #${id}: ${err.message}`, "error");
+    return;
+  }
+  detail.hidden = false;
+  draw();
+  if (current.status === "running" && store.view === "sweeps") {
+    timer = setTimeout(async () => {
+      timer = null;
+      try { renderList(await api.sweeps()); } catch { /* the next poll retries */ }
+      load(id);
+    }, POLL_MS);
+  }
+}
+
+function stop() {
+  clearTimeout(timer);
+  timer = null;
+}
+
+// ---- the plots ----
+
+/** A point's kind: done and fine, a failed design, a diverged (or unstable) run, or not finished. */
+function kind(p) {
+  if (p.status === "failed") return "failed";
+  if (p.status === "done") return p.diverged || p.stable === false ? "diverged" : "ok";
+  return "open";
+}
+
+const valueOf = (p) => p[colorBy];
+const paramText = (p) => Object.entries(p.params).map(([k, v]) => `${k} = ${fmtExact(v)}`).join("<br>");
+const scaleOf = (field) => {
+  const values = current.request.grid[field];
+  return values && !Array.isArray(values) && values.log ? "log" : "linear";
+};
+
+function draw() {
+  if (!current) return;
+  const { fields, points, best, progress } = current;
+  summary.replaceChildren(
+    el("strong", {}, `#${current.id} ${current.name}`), ` · ${current.status} · ${progress.done}/${progress.total} points`,
+    ` (${progress.runs} runs) · `,
+    best
+      ? el("span", { id: "sweep-best" }, "best: ", el("button.link", { type: "button", onclick: () => openRun(best.run_id) },
+        Object.entries(best.params).map(([k, v]) => `${k}=${fmtExact(v)}`).join(" ")),
+      ` final MSE ${fmt(best.final_mse)}, effort ${fmt(best.mean_effort)}`)
+      : el("span", { id: "sweep-best" }, "best: none yet"));
+  drawHeat(fields, points, best);
+  drawFront(points, best);
+  drawCoords(fields, points, best);
+}
+
+function clickable(div) {
+  if (div.dataset.wired) return;
+  div.dataset.wired = "1";
+  div.on("plotly_click", (ev) => {
+    const id = ev.points[0]?.customdata;
+    if (id) openRun(id);
+  });
+}
+
+function openRun(id) {
+  if (id) setState({ view: "run", runId: id, trial: null });
+}
+
+function drawHeat(fields, points, best) {
+  const show = fields.length >= 2 && current.request.sampling === "grid";
+  plots.heat.hidden = !show;
+  if (!show) return;
+  const [fx, fy] = fields;
+  // one cell per (x, y): the best (lowest) value over the other fields, if there are any
+  const cells = new Map();
+  for (const p of points) {
+    const key = JSON.stringify([p.params[fx], p.params[fy]]);
+    const old = cells.get(key);
+    if (!old || kind(p) === "ok" && (kind(old) !== "ok" || valueOf(p) < valueOf(old))) cells.set(key, p);
+  }
+  const all = [...cells.values()];
+  const ok = all.filter((p) => kind(p) === "ok" && valueOf(p) !== null);
+  const z = ok.map((p) => (colorBy === "final_mse" ? Math.log10(valueOf(p)) : valueOf(p)));
+  const xs = [...new Set(points.map((p) => p.params[fx]))].length;
+  const ys = [...new Set(points.map((p) => p.params[fy]))].length;
+  const size = Math.max(6, Math.min(40, 300 / Math.max(xs, ys)));
+  const trace = (subset, marker, name, extra = {}) => ({
+    type: "scatter", mode: "markers", name, x: subset.map((p) => p.params[fx]), y: subset.map((p) => p.params[fy]),
+    customdata: subset.map((p) => p.run_id), text: subset.map((p) => `${paramText(p)}<br>${p.status}${p.error ? `: ${p.error}` : ""}`),
+    hovertemplate: "%{text}<extra></extra>", marker: { symbol: "square", size, ...marker }, ...extra });
+  const traces = [
+    trace(ok, { color: z, colorscale: COLORSCALE, showscale: true, line: { width: 0 },
+      colorbar: { title: { text: colorBy === "final_mse" ? "log10 MSE" : "trials", side: "right" }, thickness: 12 } },
+    colorBy === "final_mse" ? "final MSE" : "trials to target",
+    { text: ok.map((p) => `${paramText(p)}<br>final MSE ${fmt(p.final_mse)}<br>trials to target ${p.trials_to_target ?? "–"}`) }),
+    ...Object.entries(BAD).map(([k, label]) => trace(all.filter((p) => kind(p) === k),
+      { symbol: "square-x-open", color: k === "failed" ? "#b3261e" : "#a05a00", line: { width: 1.5 } }, label)),
+    trace(all.filter((p) => kind(p) === "ok" && valueOf(p) === null),
+      { symbol: "square-open", color: "#5d6b7a" }, "target not reached"),
+    trace(all.filter((p) => kind(p) === "open"), { symbol: "square-open", color: "#b9c3cf" }, "not finished"),
+  ];
+  if (best && cells.get(JSON.stringify([best.params[fx], best.params[fy]]))) {
+    traces.push(trace([best], { symbol: "star", size: Math.max(12, size * 0.6), color: "#fff", line: { color: "#d0452a", width: 2 } },
+      "best", { legendgroup: "best" }));
+  }
+  Plotly.react(plots.heat, traces, plotLayout({
+    title: { text: fields.length > 2 ? `${fy} against ${fx} (best over the other fields)` : `${fy} against ${fx}`, font: { size: 12 } },
+    xaxis: { title: { text: fx }, type: scaleOf(fx) }, yaxis: { title: { text: fy }, type: scaleOf(fy) },
+    legend: { orientation: "h", y: -0.25, font: { size: 10 } },
+  }), PLOT_CONFIG);
+  clickable(plots.heat);
+}
+
+/** The Pareto front of (effort, MSE), both to be small: the points no other point beats on both. */
+function pareto(points) {
+  const sorted = [...points].sort((a, b) => a.mean_effort - b.mean_effort || a.final_mse - b.final_mse);
+  const front = [];
+  for (const p of sorted) if (!front.length || p.final_mse < front.at(-1).final_mse) front.push(p);
+  return front;
+}
+
+function drawFront(points, best) {
+  const ok = points.filter((p) => kind(p) === "ok");
+  const diverged = points.filter((p) => kind(p) === "diverged");
+  const front = pareto(ok);
+  const pts = (subset, name, marker, mode = "markers") => ({
+    type: "scatter", mode, name, x: subset.map((p) => p.mean_effort), y: subset.map((p) => p.final_mse),
+    customdata: subset.map((p) => p.run_id), text: subset.map(paramText),
+    hovertemplate: "%{text}<br>effort %{x:.3g}, final MSE %{y:.3e}<extra></extra>", marker });
+  const traces = [pts(ok, "points", { color: "#1f5fb4", size: 7, opacity: 0.7 }),
+    pts(front, "Pareto front", { color: "#d0452a", size: 8 }, "lines+markers"),
+    pts(diverged, "diverged", { symbol: "x", color: "#a05a00", size: 8 })];
+  if (best) traces.push(pts([best], "best", { symbol: "star", size: 14, color: "#fff", line: { color: "#d0452a", width: 2 } }));
+  Plotly.react(plots.front, traces, plotLayout({
+    title: { text: "final MSE against mean effort", font: { size: 12 } },
+    xaxis: { title: { text: "mean effort (mean u²)" } }, yaxis: { title: { text: "final MSE" }, type: "log", exponentformat: "e" },
+  }), PLOT_CONFIG);
+  clickable(plots.front);
+}
+
+function drawCoords(fields, points, best) {
+  plots.coords.hidden = fields.length < 3;
+  if (fields.length < 3) return;
+  const ok = points.filter((p) => kind(p) === "ok" && p.final_mse > 0);
+  const axes = [...fields, "final_mse"];
+  const scale = (f) => (f === "final_mse" ? "log" : scaleOf(f));
+  const value = (p, f) => (f === "final_mse" ? p.final_mse : p.params[f]);
+  const ranges = axes.map((f) => {
+    const vs = ok.map((p) => value(p, f)).filter((v) => typeof v === "number").map((v) => (scale(f) === "log" ? Math.log10(v) : v));
+    return [Math.min(...vs), Math.max(...vs)];
+  });
+  const norm = (p, i) => {
+    let v = value(p, axes[i]);
+    if (scale(axes[i]) === "log") v = Math.log10(v);
+    const [lo, hi] = ranges[i];
+    return hi > lo ? (v - lo) / (hi - lo) : 0.5;
+  };
+  // lines in 6 colour bands of log10 MSE (a scatter line has one colour): a trace per band, points NaN-separated
+  const bands = 6, colors = ["#440154", "#414487", "#2a788e", "#22a884", "#7ad151", "#fde725"];
+  const [mlo, mhi] = ranges.at(-1);
+  const traces = [];
+  for (let b = 0; b < bands; b++) {
+    const members = ok.filter((p) => Math.min(bands - 1, Math.floor(((Math.log10(p.final_mse) - mlo) / ((mhi - mlo) || 1)) * bands)) === b);
+    traces.push({ type: "scatter", mode: "lines", name: `band ${b + 1}`, showlegend: false, hoverinfo: "skip",
+      x: members.flatMap(() => [...axes.keys(), null]), y: members.flatMap((p) => [...axes.map((_, i) => norm(p, i)), null]),
+      line: { color: colors[bands - 1 - b], width: 1.2 }, opacity: 0.6 });
+  }
+  if (best && kind(best) === "ok") {
+    traces.push({ type: "scatter", mode: "lines+markers", name: "best", x: [...axes.keys()], y: axes.map((_, i) => norm(best, i)),
+      customdata: axes.map(() => best.run_id), line: { color: "#d0452a", width: 3 }, hovertemplate: `${paramText(best)}<extra>best</extra>` });
+  }
+  const ticks = axes.map((f, i) => `${f}<br>${fmt(scale(f) === "log" ? 10 ** ranges[i][0] : ranges[i][0])}–${fmt(scale(f) === "log" ? 10 ** ranges[i][1] : ranges[i][1])}`);
+  Plotly.react(plots.coords, traces, plotLayout({
+    title: { text: "parallel coordinates (colour: final MSE, dark = low)", font: { size: 12 } },
+    xaxis: { tickvals: [...axes.keys()], ticktext: ticks, showgrid: true, zeroline: false },
+    yaxis: { showticklabels: false, range: [-0.05, 1.05], zeroline: false },
+    margin: { l: 20, r: 20, t: 28, b: 60 },
+  }), PLOT_CONFIG);
+  clickable(plots.coords);
+}
