@@ -1,57 +1,83 @@
-"""Sweep the LQR weights of each of the seven variants on the gantry and pick the documented defaults.
+"""Choose the default LQR weights of the seven variants from their sweeps on a running service.
 
-Rule (docs/weights.md): r = 1 (only q1/r and q2/r matter). Each grid point is run twice: on the
-nominal plant, and in "lab conditions": a true plant with 30 % more gain than the design model and
-10 um (1e-5 m) measurement noise. A point is admissible when its nominal run learns (MSE at trial
-200 below 1e-3 x trial 1 for ILC, below trial 1 for RC) and its lab run does not diverge (trial 200
-below trial 1). Among those, the lowest lab MSE at trial 200 wins (fast learning that does not
-amplify noise or lose stability under mismatch); within a factor 1.5 of it, the smallest q1.
+The sweeps are `examples/sweeps/choose_weights/<variant>.json`: q1 in {0.1, 1, 10, 100, 1000} x q2 in
+{0.01, 1}, r = 1, on the three-axis gantry for 200 trials, each point on the nominal plant (condition 0)
+and in "lab conditions" (condition 1: `LAB_CONDITIONS`, a true plant with 30 % more gain than the design
+model and 10 um measurement noise). The service runs them; this script applies the rule of
+docs/weights.md to the points: a point is admissible when its nominal run learns (MSE at the last trial
+below 1e-3 x trial 1 for ILC, below trial 1 for RC) and its lab run does not diverge (last trial below
+trial 1). Among those, the lowest lab MSE at the last trial wins; within a factor 1.5 of it, the smallest
+q1 (then q2). A sweep's own `best` is the lowest worst-case MSE without that tie rule.
 
-    .venv/bin/python scripts/choose_weights.py        # prints one line per grid point, then the choice
+    .venv/bin/ilcrc serve &                       # or any service: --url, else ILCRC_URL
+    .venv/bin/python scripts/choose_weights.py     # a line per point, then the choice per variant
 """
 
 from __future__ import annotations
 
-import itertools
+import argparse
+import json
+import os
+from pathlib import Path
+from typing import Any
 
-from ilcrc.engine import VARIANTS, EngineError, run
-from ilcrc.engine.defaults import LAB_CONDITIONS
+from ilcrc.client import Client
+from ilcrc.commands import DEFAULT_URL
 
-Q1 = (0.1, 1.0, 10.0, 100.0, 1000.0)
-Q2 = (0.01, 1.0)
+SWEEPS = Path(__file__).resolve().parents[1] / "examples" / "sweeps" / "choose_weights"
+TIE = 1.5
 
 
-def _final_over_first(spec: dict) -> tuple[float, float]:
-    try:
-        mse = run(spec).mse
-    except EngineError:
-        return float("inf"), float("inf")
-    return float(mse[-1]), float(mse[-1] / mse[0])
+def admissible(point: dict[str, Any], mode: str) -> bool:
+    """The rule's test of one point: the nominal run learns, the lab run does not diverge."""
+    nominal, lab = point["runs"]
+    if nominal["status"] != "done" or lab["status"] != "done":
+        return False
+    needed = 1e-3 if mode == "ilc" else 1.0
+    return nominal["final_mse"] < needed * nominal["first_mse"] and lab["final_mse"] < lab["first_mse"]
+
+
+def choose(points: list[dict[str, Any]], mode: str) -> dict[str, Any] | None:
+    """The admissible point of lowest lab MSE, or within `TIE` of it the one of smallest (q1, q2)."""
+    candidates = [p for p in points if admissible(p, mode)]
+    if not candidates:
+        return None
+    best = min(p["runs"][1]["final_mse"] for p in candidates)
+    near = [p for p in candidates if p["runs"][1]["final_mse"] <= TIE * best]
+    return min(near, key=lambda p: (p["params"]["weights.q1"], p["params"]["weights.q2"]))
+
+
+def _mse(run: dict[str, Any]) -> str:
+    return f"{run['final_mse']:.3e}" if run["final_mse"] is not None else run["status"]
 
 
 def main() -> None:
-    for variant in VARIANTS:
-        scheme = variant.scheme.model_dump()
-        candidates = []
-        for q1, q2 in itertools.product(Q1, Q2):
-            weights = {"q1": q1, "q2": q2, "r": 1.0}
-            final, ratio = _final_over_first({"scheme": scheme, "weights": weights})
-            lab, robust = _final_over_first({"scheme": scheme, "weights": weights, **LAB_CONDITIONS})
-            needed = 1e-3 if scheme["mode"] == "ilc" else 1.0
-            ok = ratio < needed and robust < 1.0
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--url", default=os.environ.get("ILCRC_URL") or DEFAULT_URL)
+    args = parser.parse_args()
+    with Client(args.url) as api:
+        for path in sorted(SWEEPS.glob("*.json")):
+            body = json.loads(path.read_text())
+            mode = body["spec"]["scheme"]["mode"]
+            sweep = api.wait_sweep(api.submit_sweep(body)["id"])
+            for p in sweep["points"]:
+                nominal, lab = p["runs"]
+                ok = "ok" if admissible(p, mode) else "-"
+                print(
+                    f"{path.stem:15s} q1={p['params']['weights.q1']:<7g} q2={p['params']['weights.q2']:<5g} "
+                    f"final={_mse(nominal)} lab final={_mse(lab)} {ok}",
+                    flush=True,
+                )
+            chosen = choose(sweep["points"], mode)
+            if chosen is None:
+                print(f"{path.stem}: no grid point meets the rule (sweep {sweep['id']})")
+                continue
+            q1, q2, lab = chosen["params"]["weights.q1"], chosen["params"]["weights.q2"], chosen["runs"][1]["final_mse"]
             print(
-                f"{variant.scheme.key:15s} q1={q1:<7g} q2={q2:<5g} final={final:.3e} "
-                f"final/first={ratio:.2e} lab final={lab:.3e} lab final/first={robust:.2e} {'ok' if ok else '-'}",
+                f"CHOICE {path.stem}: q1={q1:g} q2={q2:g} r=1 "
+                f"(lab MSE at the last trial {lab:.3e}; sweep {sweep['id']})",
                 flush=True,
             )
-            if ok:
-                candidates.append((lab, q1, q2))
-        if not candidates:
-            print(f"{variant.scheme.key}: no grid point meets the rule")
-            continue
-        best = min(c[0] for c in candidates)
-        lab, q1, q2 = min((c for c in candidates if c[0] <= 1.5 * best), key=lambda c: (c[1], c[2]))
-        print(f"CHOICE {variant.scheme.key}: q1={q1:g} q2={q2:g} r=1 (lab MSE at trial 200 {lab:.3e})", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""`ilcrc submit | runs | show` over ilcrc.client, and the viewer's source, against the live service."""
+"""`ilcrc submit | runs | show | sweep` over ilcrc.client, and the viewer's source, against the live service."""
 
 from __future__ import annotations
 
@@ -56,3 +56,23 @@ def test_viewer_source_reads_what_the_api_serves(service: LiveService):
         assert listed[run["id"]] == {"id": run["id"], "name": "for the viewer", "status": "done", "trials": 4}
         assert source.trial(run["id"], 2) == api.trial(run["id"], 2)
         engine.dispose()
+
+
+def test_sweep_wait_prints_every_point_and_the_best(service: LiveService, tmp_path):
+    body = {"spec": SPEC, "grid": {"weights.q1": [0.1, 10.0], "weights.r": [1.0]}, "name": "cli sweep"}
+    sweep_file, out = tmp_path / "sweep.json", tmp_path / "done.json"
+    sweep_file.write_text(json.dumps(body))
+    done = _ilcrc("sweep", str(sweep_file), "--wait", "--json", str(out), "--url", service.url)
+    assert done.returncode == 0, done.stderr
+    assert "2 points, 2 runs" in done.stdout and "2/2 points" in done.stdout
+    finished = json.loads(out.read_text())
+    assert finished["status"] == "done" and finished["name"] == "cli sweep"
+    best = finished["best"]
+    assert f"best: {best['index']:>4}  done" in done.stdout and f"run {best['run_id']}" in done.stdout
+    assert f"final MSE {best['final_mse']:.3e}" in done.stdout
+
+    sweep_file.write_text(json.dumps({**body, "grid": {"weights.q9": [1.0]}}))
+    refused = _ilcrc("sweep", str(sweep_file), "--url", service.url)
+    assert refused.returncode == 1 and "HTTP 422" in refused.stderr and "weights.q9" in refused.stderr
+    missing = _ilcrc("sweep", str(tmp_path / "nope.json"), "--url", service.url)
+    assert missing.returncode != 0 and "nope.json" in missing.stderr

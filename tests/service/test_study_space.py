@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 from pydantic import TypeAdapter, ValidationError
 
 from ilcrc.engine import VARIANTS, analyse, check_spec, run
+from ilcrc.engine.defaults import LAB_CONDITIONS
 from ilcrc.service.outcome import outcome_of
+from ilcrc.service.schemas import SweepCreate
 from ilcrc.service.studies.scores import Score, best, trials_to_target, worst_case
 from ilcrc.service.studies.space import Range, Space, SpaceError, apply, check_space, points
 
@@ -135,3 +138,19 @@ def test_the_stored_slowest_mode_is_the_analysis_spectral_radius():
     report = analyse(spec)
     expected = max(axis["spectral_radius"] for axis in report["axes"].values())
     assert outcome_of(run(spec)).summary["slowest_mode"] == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_choose_weights_sweeps_are_the_documented_grid_for_each_variant():
+    folder = Path(__file__).resolve().parents[2] / "examples" / "sweeps" / "choose_weights"
+    files = {path.stem: SweepCreate.model_validate_json(path.read_text()) for path in folder.glob("*.json")}
+    assert set(files) == {v.scheme.key for v in VARIANTS}
+    for variant in VARIANTS:
+        body = files[variant.scheme.key]
+        assert body.spec["scheme"] == variant.scheme.model_dump()
+        assert body.conditions == [{}, LAB_CONDITIONS]
+        check_space(body.spec, body.grid, body.conditions)
+        grid = points(body.grid, sampling=body.sampling, seed=body.seed, max_points=body.max_points, conditions=2)
+        assert [(p["weights.q1"], p["weights.q2"]) for p in grid] == [
+            (q1, q2) for q1 in (0.1, 1.0, 10.0, 100.0, 1000.0) for q2 in (0.01, 1.0)
+        ]
+        assert (variant.weights.q1, variant.weights.q2) in [(p["weights.q1"], p["weights.q2"]) for p in grid]

@@ -137,6 +137,7 @@ class SweepRunScore(BaseModel):
     condition: int
     run_id: int | None
     status: str
+    first_mse: float | None
     final_mse: float | None
     trials_to_target: int | None
     mean_effort: float | None
@@ -151,6 +152,7 @@ class SweepPoint(BaseModel):
     params: dict[str, Any]
     run_id: int | None
     status: str
+    first_mse: float | None
     final_mse: float | None
     trials_to_target: int | None
     mean_effort: float | None

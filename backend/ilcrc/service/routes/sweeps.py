@@ -71,6 +71,7 @@ def _view(session: Session, sweep: Sweep, *, with_points: bool) -> SweepPublic:
 def _metrics(score: Score) -> dict[str, Any]:
     return {
         "status": score.status,
+        "first_mse": score.first_mse,
         "final_mse": score.final_mse,
         "trials_to_target": score.trials_to_target,
         "mean_effort": score.mean_effort,
