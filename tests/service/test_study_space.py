@@ -91,6 +91,12 @@ def test_check_space_names_the_field_a_bad_value_belongs_to(space, conditions, l
     assert words in exc.value.message
 
 
+def test_check_space_refuses_long_lists_before_checking_them():
+    with pytest.raises(SpaceError) as exc:
+        check_space(ILC, _space({"weights.q1": [float(v) for v in range(1, 150)], "weights.r": list(range(1, 60))}), [])
+    assert exc.value.loc == ("grid",) and "208 values listed, more than 200" in exc.value.message
+
+
 def test_check_space_names_the_base_spec_when_it_is_the_spec_that_is_wrong():
     with pytest.raises(SpaceError) as exc:
         check_space({"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}, _space({"trials": [5]}), [])

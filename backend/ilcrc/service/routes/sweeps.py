@@ -99,10 +99,10 @@ def submit_sweep(body: SweepCreate, session: WriteSessionDep, feeder: FeederDep)
     parsed = validated_spec(body.spec)
     conditions = body.conditions or [{}]
     try:
-        check_space(body.spec, body.grid, conditions)
         chosen = points(
             body.grid, sampling=body.sampling, seed=body.seed, max_points=body.max_points, conditions=len(conditions)
         )
+        check_space(body.spec, body.grid, conditions)
     except SpaceError as exc:
         raise RequestValidationError([{"loc": ["body", *exc.loc], "msg": exc.message, "type": "SpaceError"}]) from None
     request = body.model_dump(mode="json", exclude={"name"}) | {"scheme": parsed.scheme.model_dump()}

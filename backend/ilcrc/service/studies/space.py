@@ -30,6 +30,7 @@ from ..specs import merged
 
 __all__ = [
     "MAX_FIELDS",
+    "MAX_LISTED",
     "MAX_RUNS",
     "Loc",
     "Range",
@@ -47,6 +48,9 @@ MAX_RUNS = 1000
 """The most runs one study may ask for: its points times its conditions (`max_points` is at most this)."""
 MAX_FIELDS = 8
 """The most fields one space may sweep."""
+MAX_LISTED = 200
+"""The most values a space may list over all its fields (a range counts its two ends): each is checked by
+the engine at submission (`check_space`, a few milliseconds apiece)."""
 _DIGITS = 12
 """Range values are rounded to this many significant digits, so that a log range over decades gives
 0.1, 1, 10 and not 9.999999999999998."""
@@ -178,8 +182,11 @@ def _default_object(spec: dict[str, Any], parts: Sequence[str]) -> dict[str, Any
 def check_space(spec: Mapping[str, Any], space: Mapping[str, Values], conditions: Sequence[Mapping[str, Any]]) -> None:
     """Check every value of every field, and every condition, against the engine's `check_spec`: each
     field's list values and range ends in turn, the other fields at their first value (so the cost is
-    the sum of the fields' values, not their product); SpaceError naming the field (`spec.*` for the
-    base spec, `grid.<path>`, `conditions.<i>.*`)."""
+    the sum of the fields' values, not their product, at most `MAX_LISTED`); SpaceError naming the field
+    (`spec.*` for the base spec, `grid.<path>`, `conditions.<i>.*`, `grid` for too many values)."""
+    listed = sum(len(_candidates(values)) for values in space.values())
+    if listed > MAX_LISTED:
+        raise SpaceError(("grid",), f"{listed} values listed, more than {MAX_LISTED}: give long series as ranges")
     _check(dict(spec), ("spec",), {})
     first = {path: _candidates(values)[0] for path, values in space.items()}
     for path, values in space.items():
