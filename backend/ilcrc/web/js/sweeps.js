@@ -282,7 +282,9 @@ function drawFront(points, best) {
   if (best) traces.push(pts([best], "best", { symbol: "star", size: 14, color: "#fff", line: { color: "#d0452a", width: 2 } }));
   Plotly.react(plots.front, traces, plotLayout({
     title: { text: "final MSE against mean effort", font: { size: 12 } },
-    xaxis: { title: { text: "mean effort (mean u²)" } }, yaxis: { title: { text: "final MSE" }, type: "log", exponentformat: "e" },
+    xaxis: { title: { text: "mean effort (mean u²)" } },
+    yaxis: { title: { text: "final MSE" }, type: "log", exponentformat: "power", automargin: true },
+    margin: { l: 80, r: 12, t: 28, b: 38 },
   }), PLOT_CONFIG);
   clickable(plots.front);
 }
