@@ -220,3 +220,24 @@ def test_a_cross_origin_sweep_is_refused_before_it_is_stored(client, executor):
     response = client.post("/api/sweeps", json=SWEEP, headers=EVIL)
     assert response.status_code == 403
     assert client.get("/api/sweeps").json()["count"] == 0
+
+
+def test_a_random_sweep_draws_its_seeded_points_inside_the_ranges(client, executor):
+    body = {
+        **SWEEP,
+        "sampling": "random",
+        "seed": 7,
+        "max_points": 10,
+        "grid": {"weights.q1": {"log": [0.1, 1000], "points": 2}, "true_plant.gain": [1.0, 1.3]},
+    }
+    first, again = _sweep(client, body), _sweep(client, body)
+    assert first["progress"] == {"done": 0, "total": 5, "runs": 10}  # 10 runs over two conditions
+    params = [p["params"] for p in client.get(f"/api/sweeps/{first['id']}").json()["points"]]
+    assert params == [p["params"] for p in client.get(f"/api/sweeps/{again['id']}").json()["points"]]
+    assert all(0.1 <= p["weights.q1"] <= 1000 and p["true_plant.gain"] in (1.0, 1.3) for p in params)
+    _until(lambda: len(executor.submitted) == 20)
+    specs = dict(executor.submitted)
+    nominal = specs[executor.submitted[0][0]]
+    assert nominal["weights"]["q1"] == params[0]["weights.q1"]
+    assert nominal["true_plant"] == {"gain": params[0]["true_plant.gain"]}
+    assert specs[executor.submitted[1][0]]["true_plant"] == {"gain": 1.3}  # the condition wins over the point
