@@ -15,10 +15,11 @@ __all__ = ["Outcome", "outcome_of"]
 @dataclass(frozen=True)
 class Outcome:
     """Rows for `run_axes`, `trials` and `trial_axes` (trial numbers 1-based), plus the summary (the
-    engine's, and `slowest_mode`: the largest |z| of the designs' slowest closed-loop modes)."""
+    engine's, and `slowest_mode`: the largest |z| of the designs' slowest closed-loop modes, None for a
+    result whose designs report none)."""
 
     engine_version: str
-    summary: dict[str, float]
+    summary: dict[str, float | None]
     axes: list[dict[str, Any]]
     trials: list[dict[str, Any]]
     trial_axes: list[dict[str, Any]]
@@ -57,5 +58,6 @@ def outcome_of(result: RunResult) -> Outcome:
         {"trial": k + 1, "mse": float(m), "effort": float(f), "peak": float(p)}
         for k, (m, f, p) in enumerate(zip(result.mse, result.effort, result.peak, strict=True))
     ]
-    summary = result.summary() | {"slowest_mode": max(a.design["slowest_mode"] for a in result.axes.values())}
+    modes = [a.design["slowest_mode"] for a in result.axes.values() if "slowest_mode" in a.design]
+    summary = result.summary() | {"slowest_mode": max(modes) if modes else None}
     return Outcome(result.engine_version, summary, axes, trials, trial_axes)
