@@ -21,9 +21,10 @@ from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_analysis, run_data, run_events, runs
+from .routes import designs, meta, run_analysis, run_data, run_events, runs, sweeps
 from .runner import JobManager
 from .settings import Settings
+from .studies.feeder import SweepFeeder
 from .viewer_source import StoreSource
 
 __all__ = ["create_app"]
@@ -46,6 +47,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     )
     app.state.jobs.start()
     app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
+    app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
+    app.state.sweeps.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
@@ -54,6 +57,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
+        app.state.sweeps.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -106,7 +110,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, sweeps, designs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():
