@@ -76,7 +76,7 @@ def test_metrics_are_the_engines_to_the_digit(api, default_run, direct):
         assert stored["mse"] == axis.mse.tolist() and stored["peak"] == axis.peak.tolist()
         assert stored["mse_channels"] == axis.mse_channels.T.tolist()
     summary = api.get(f"/runs/{run_id}").json()["summary"]
-    assert summary == direct.summary()
+    assert summary == {"saturated_fraction": None, **direct.summary()}  # null: no rig, so nothing saturated
 
 
 def _equation_files(spec: dict, store: Path, monkeypatch: pytest.MonkeyPatch) -> set[str]:
