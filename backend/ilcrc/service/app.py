@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -20,10 +21,12 @@ from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_analysis, run_data, run_events, runs, sweeps
+from .routes import designs, meta, run_analysis, run_data, run_events, runs, sweeps, tunings
 from .runner import JobManager
 from .settings import Settings
 from .studies.feeder import SweepFeeder
+from .studies.optuna_storage import optuna_storage
+from .studies.tuner import Tuner
 from .viewer_source import StoreSource
 
 __all__ = ["create_app"]
@@ -47,6 +50,13 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.jobs.start()
     app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
     app.state.sweeps.start()
+    app.state.tunings = Tuner(
+        jobs=app.state.jobs,
+        max_active=settings.max_active_runs,
+        workers=settings.workers,
+        storage=functools.partial(optuna_storage, settings.database_url),
+    )
+    app.state.tunings.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
@@ -55,6 +65,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
+        app.state.tunings.shutdown()
         app.state.sweeps.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
@@ -108,7 +119,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, sweeps, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

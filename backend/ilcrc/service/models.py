@@ -1,5 +1,6 @@
 """The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, the
-design analysis of a run once it has been asked for, and sweeps with the runs of their points."""
+design analysis of a run once it has been asked for, sweeps with the runs of their points, and tunings with
+the runs of their evaluations."""
 
 from __future__ import annotations
 
@@ -7,7 +8,19 @@ import enum
 from datetime import UTC, datetime
 from typing import Any
 
-from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, MetaData, String, Text, TypeDecorator
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    MetaData,
+    String,
+    Text,
+    TypeDecorator,
+)
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 __all__ = [
@@ -23,6 +36,10 @@ __all__ = [
     "SweepStatus",
     "Trial",
     "TrialAxis",
+    "Tuning",
+    "TuningEvaluation",
+    "TuningRun",
+    "TuningStatus",
 ]
 
 _NAMING = {
@@ -201,4 +218,58 @@ class SweepRun(Base):
 
     sweep_id: Mapped[int] = mapped_column(ForeignKey("sweeps.id", ondelete="CASCADE"), primary_key=True)
     position: Mapped[int] = mapped_column(Integer, primary_key=True)
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
+
+
+class TuningStatus(enum.StrEnum):
+    """A tuning's life: running (evaluations being asked and told) -> done | cancelled."""
+
+    running = "running"
+    done = "done"
+    cancelled = "cancelled"
+
+
+class Tuning(Base):
+    """A tuning: the request as validated, the name of its Optuna study (`studies.optuna_storage`), and how
+    many of its `total` evaluations have been asked so far."""
+
+    __tablename__ = "tunings"
+    __table_args__ = ({"sqlite_autoincrement": True},)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200), default="")
+    status: Mapped[str] = mapped_column(String(16), index=True, default=TuningStatus.running)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    study: Mapped[str] = mapped_column(String(64))
+    total: Mapped[int] = mapped_column(Integer)
+    asked: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class TuningEvaluation(Base):
+    """Evaluation `number` of a tuning: Optuna's trial `trial`, its params, and once told its `state`
+    (complete | fail), `value`, whether it met the constraints (`feasible`) and why it failed (`error`)."""
+
+    __tablename__ = "tuning_evaluations"
+
+    tuning_id: Mapped[int] = mapped_column(ForeignKey("tunings.id", ondelete="CASCADE"), primary_key=True)
+    number: Mapped[int] = mapped_column(Integer, primary_key=True)
+    trial: Mapped[int] = mapped_column(Integer)
+    params: Mapped[dict[str, Any]] = mapped_column(JSON)
+    state: Mapped[str | None] = mapped_column(String(16))
+    value: Mapped[float | None] = mapped_column(Float)
+    feasible: Mapped[bool | None] = mapped_column(Boolean)
+    error: Mapped[str | None] = mapped_column(Text)
+
+
+class TuningRun(Base):
+    """The run of evaluation `number` of a tuning under condition `condition` (the row goes with the run
+    or the tuning)."""
+
+    __tablename__ = "tuning_runs"
+
+    tuning_id: Mapped[int] = mapped_column(ForeignKey("tunings.id", ondelete="CASCADE"), primary_key=True)
+    number: Mapped[int] = mapped_column(Integer, primary_key=True)
+    condition: Mapped[int] = mapped_column(Integer, primary_key=True)
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)

@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 from .studies.scores import TARGET, Metric, Objective
 from .studies.space import MAX_RUNS, Sampling, Space
+from .studies.tuner import TuningSpace
 
 __all__ = [
     "DesignRequest",
@@ -26,6 +27,11 @@ __all__ = [
     "SweepPublic",
     "SweepRunScore",
     "SweepsPublic",
+    "TuningCreate",
+    "TuningEvaluationView",
+    "TuningPublic",
+    "TuningRunScore",
+    "TuningsPublic",
 ]
 
 Name = Annotated[str, StringConstraints(max_length=200)]
@@ -179,4 +185,78 @@ class SweepPublic(BaseModel):
 
 class SweepsPublic(BaseModel):
     data: list[SweepPublic]
+    count: int
+
+
+MAX_EVALUATIONS = 200
+"""The most evaluations one tuning may ask for (and evaluations x conditions at most `MAX_RUNS` runs)."""
+_Weight = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class TuningCreate(_Body):
+    """POST /api/tunings: a base spec, the space to search, what to minimise and under which constraints
+    (`studies.objective`), how many evaluations, and the sampler's seed."""
+
+    spec: dict[str, Any]
+    space: TuningSpace
+    objective: Objective | Annotated[dict[Metric, _Weight], Field(min_length=1)] = "final_mse"
+    scored_on: Annotated[int, Field(ge=0)] | None = None
+    budget: dict[Metric, _Weight] = {}
+    conditions: Annotated[list[Condition], Field(max_length=10)] = []
+    target: Annotated[float, Field(gt=0, lt=1)] = TARGET
+    evaluations: Annotated[int, Field(ge=1, le=MAX_EVALUATIONS)] = 40
+    startup: Annotated[int, Field(ge=1, le=MAX_EVALUATIONS)] = 10
+    seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
+    name: Name | None = None
+    tags: Tags = []
+
+
+class TuningRunScore(SweepRunScore):
+    """One run of an evaluation (its condition, status and metrics, and its first trial's MSE)."""
+
+    first_mse: float | None
+
+
+class TuningEvaluationView(BaseModel):
+    """An evaluation: its params, runs (one per condition), worst-case metrics, and what Optuna was told
+    (`state` complete | fail, None while open; `value`, `feasible`, `error`)."""
+
+    number: int
+    params: dict[str, Any]
+    run_ids: list[int | None]
+    status: str
+    state: str | None
+    value: float | None
+    feasible: bool | None
+    error: str | None
+    final_mse: float | None
+    trials_to_target: int | None
+    mean_effort: float | None
+    slowest_mode: float | None
+    stable: bool | None
+    diverged: bool | None
+    runs: list[TuningRunScore]
+
+
+class TuningPublic(BaseModel):
+    """A tuning as the API shows it (docs/api.md); `evaluations`, `best` and `best_so_far` only from
+    GET /api/tunings/{id}."""
+
+    id: int
+    name: str
+    tags: list[str]
+    status: Literal["running", "done", "cancelled"]
+    created_at: datetime
+    finished_at: datetime | None
+    fields: list[str]
+    request: dict[str, Any]
+    progress: dict[str, int]
+    parallel: int
+    evaluations: list[TuningEvaluationView] | None = None
+    best: TuningEvaluationView | None = None
+    best_so_far: list[float | None] | None = None
+
+
+class TuningsPublic(BaseModel):
+    data: list[TuningPublic]
     count: int

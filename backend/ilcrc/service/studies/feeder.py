@@ -30,7 +30,7 @@ from ..runner import JobManager
 from . import store
 from .space import apply, apply_condition
 
-__all__ = ["IN_FLIGHT", "SweepFeeder", "sweep_tag"]
+__all__ = ["IN_FLIGHT", "SweepFeeder", "add_study_run", "run_name", "sweep_tag"]
 
 log = logging.getLogger(__name__)
 
@@ -131,35 +131,41 @@ class SweepFeeder:
         conditions = request["conditions"] or [{}]
         point, condition = divmod(sweep.fed, len(conditions))
         params = sweep.points[point]
-        spec = apply_condition(apply(request["spec"], params), conditions[condition])
-        error = None
-        try:
-            parsed = check_spec(spec)
-            scheme = parsed.scheme.model_dump()
-            trials = parsed.trials
-        except (EngineError, ValidationError) as exc:
-            error = _reason(exc)
-            scheme, trials = request["scheme"], 1
-        run = repo.add_run(
+        run = add_study_run(
             session,
-            spec=spec,
-            scheme=scheme,
-            trials=trials,
-            engine_version=__version__,
-            name=_name(sweep, params, condition if len(conditions) > 1 else None),
+            spec=apply_condition(apply(request["spec"], params), conditions[condition]),
+            scheme=request["scheme"],
+            name=run_name(sweep.name, params, condition if len(conditions) > 1 else None),
             tags=[*request["tags"], sweep_tag(sweep.id)],
-            notes="",
         )
-        if error is not None:
-            run.status, run.error, run.finished_at = RunStatus.failed, error, run.created_at
         store.link_run(session, sweep=sweep, run=run)
         return run
 
 
-def _name(sweep: Sweep, params: dict[str, Any], condition: int | None) -> str:
+def add_study_run(session: Session, *, spec: dict[str, Any], scheme: dict[str, Any], name: str, tags: list[str]) -> Run:
+    """A study's run of `spec` (not committed): queued, or failed at once with the engine's message if it
+    refuses the spec (`scheme`, the study's, stands in for the one it could not read)."""
+    error = None
+    try:
+        parsed = check_spec(spec)
+        scheme = parsed.scheme.model_dump()
+        trials = parsed.trials
+    except (EngineError, ValidationError) as exc:
+        error = _reason(exc)
+        trials = 1
+    run = repo.add_run(
+        session, spec=spec, scheme=scheme, trials=trials, engine_version=__version__, name=name, tags=tags, notes=""
+    )
+    if error is not None:
+        run.status, run.error, run.finished_at = RunStatus.failed, error, run.created_at
+    return run
+
+
+def run_name(study: str, params: dict[str, Any], condition: int | None) -> str:
+    """A study run's name: the study's, the point's values, and its condition if there are several."""
     values = " ".join(f"{path.rsplit('.', 1)[-1]}={_short(value)}" for path, value in params.items())
     where = "" if condition is None else f" [condition {condition}]"
-    return f"{sweep.name} {values}{where}"[:200]
+    return f"{study} {values}{where}"[:200]
 
 
 def _short(value: Any) -> str:
