@@ -252,6 +252,7 @@ class TuningPublic(BaseModel):
     request: dict[str, Any]
     progress: dict[str, int]
     parallel: int
+    study: str
     evaluations: list[TuningEvaluationView] | None = None
     best: TuningEvaluationView | None = None
     best_so_far: list[float | None] | None = None

@@ -55,6 +55,7 @@ def _view(session: Session, tuning: Tuning, tuner: Tuner, *, with_evaluations: b
         request=request,
         progress={"done": sum(e.state is not None for e in rows), "total": tuning.total},
         parallel=tuner.parallel(conditions),
+        study=tuning.study,
     )
     if not with_evaluations:
         return view
