@@ -7,7 +7,8 @@ below 1e-3 x trial 1; RC: below trial 1) and the lab run does not diverge (below
 the lab MSE at trial 200. The tuning searches q1 in [0.1, 1000] (`--q1 LO HI`: another range) and q2 in
 [0.01, 1] (log-uniform, the grid's ends) for `--evaluations` evaluations minimising log10 of the lab MSE
 (`scored_on: 1`), with the admissibility as constraints (the built-in stable and not-diverged ones, and
-for ILC `trials_to_target` <= 200 at target 1e-3). Its tuned weights are the admissible evaluation with the lowest lab MSE.
+for ILC `trials_to_target` <= 200 at target 1e-3). Its tuned weights are the admissible evaluation with
+the lowest lab MSE.
 
     .venv/bin/python scripts/tune_weights.py                    # all seven, on a local service it starts
     .venv/bin/python scripts/tune_weights.py --url http://127.0.0.1:8000 ilc-2-previous
