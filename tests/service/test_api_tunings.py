@@ -254,6 +254,7 @@ def test_on_postgresql_the_study_is_in_its_own_schema_of_the_services_database(p
         ({"space": {"weights.q9": [1.0]}}, ["body", "space", "weights.q9"], "Extra inputs"),
         ({"space": {"weights.q1": {"log": [-1, 1]}}}, ["body", "space", "weights.q1"], "greater than 0"),
         ({"space": {"weights.q1": [{"a": 1}]}}, ["body", "space", "weights.q1"], ""),
+        ({"space": {"weights.q1": {"log": [10, 1]}}}, ["body", "space", "weights.q1"], "lo <= hi"),
         ({"objective": {"peak": 1}}, ["body", "objective"], ""),
         ({"objective": "fastest"}, ["body", "objective"], ""),
         ({"budget": {"peak": 1.0}}, ["body", "budget", "peak", "[key]"], ""),

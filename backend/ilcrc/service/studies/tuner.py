@@ -27,7 +27,7 @@ from typing import Annotated
 import optuna
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
 from optuna.trial import FrozenTrial, TrialState
-from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, TypeAdapter
+from pydantic import Field, StrictBool, StrictFloat, StrictInt, StrictStr, TypeAdapter, model_validator
 from sqlalchemy.orm import Session
 
 from .. import repository as repo
@@ -51,6 +51,13 @@ class TuningRange(Range):
     """A sweep's range (`space.Range`); without `points` the whole interval, log-uniform or uniform."""
 
     points: Annotated[int, Field(ge=1, le=MAX_RUNS)] | None = None  # type: ignore[assignment]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TuningRange:
+        lo, hi = self.ends()
+        if lo > hi:
+            raise ValueError(f"give [lo, hi] with lo <= hi, not [{lo:g}, {hi:g}]")
+        return self
 
 
 Choice = StrictBool | StrictInt | StrictFloat | StrictStr | None
