@@ -173,6 +173,7 @@ class Tuner:
         for evaluation in store.evaluations(session, tuning_id=tuning_id, told=False):
             self._tell(tuning, evaluation, Outcome(None, (), "cancelled with the tuning"))
         session.commit()
+        self._studies.pop(tuning_id, None)
         return True
 
     def _loop(self) -> None:
@@ -263,6 +264,7 @@ class Tuner:
         open_ = sum(e.state is None for e in evaluations)
         if tuning.asked >= tuning.total and open_ == 0:
             store.finish_tuning(session, tuning_id=tuning_id, status=TuningStatus.done)
+            self._studies.pop(tuning_id, None)
             return []
         room = min(
             self.parallel(len(conditions)) - open_,
