@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Refresh the hashed lock files from pyproject.toml (after a dependency change, or to take new releases):
-#   requirements.lock        what the service image installs: the runtime deps and the postgres extra
+#   requirements.lock        what the service image installs: the runtime deps, the postgres and dask extras
 #   requirements-test.lock   what CI installs: the same plus the test extra
 #   requirements-build.lock  the build backend ([build-system] requires), to build the wheel offline
 # Locked for Python 3.11 on every platform (--universal); uv comes from PyPI into build/lock-tools.
@@ -20,8 +20,8 @@ compile() {  # output, then inputs
     --no-header --custom-compile-command "bash scripts/lock.sh" "$@" -o "$out"
 }
 # a header that says how to refresh, since uv's own header would name this machine's paths
-compile requirements.lock pyproject.toml --extra postgres "${@}"
-compile requirements-test.lock pyproject.toml --extra postgres --extra test "${@}"
+compile requirements.lock pyproject.toml --extra postgres --extra dask "${@}"
+compile requirements-test.lock pyproject.toml --extra postgres --extra dask --extra test "${@}"
 "$tools/bin/python" -c 'import tomllib; print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))' \
   >build/build-requirements.in
 compile requirements-build.lock build/build-requirements.in "${@}"

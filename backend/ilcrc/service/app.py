@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter, FastAPI, Request
@@ -37,9 +38,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
-    executor = app.state.executor or ProcessPool(
-        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store
-    )
+    executor = app.state.executor or _executor(settings, store)
     app.state.jobs = JobManager(
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
@@ -54,6 +53,15 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.analyses.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
+
+
+def _executor(settings: Settings, store: Path) -> Executor:
+    """The Dask cluster's workers when `dask_scheduler` is set, else the local process pool."""
+    if settings.dask_scheduler is not None:
+        from .jobs.dask_executor import DaskExecutor  # distributed is an extra: imported only when used
+
+        return DaskExecutor(settings.dask_scheduler, cancel_grace_s=settings.cancel_grace_s)
+    return ProcessPool(settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store)
 
 
 def _start_viewer(app: FastAPI, settings: Settings) -> Any:
@@ -89,7 +97,8 @@ async def _database_error(request: Request, exc: Exception) -> JSONResponse:
 
 def create_app(settings: Settings, *, executor: Executor | None = None) -> FastAPI:
     """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
-    to `executor` if given (tests), else to a local process pool of `settings.workers`."""
+    to `executor` if given (tests), else to the Dask cluster of `settings.dask_scheduler` if set, else to
+    a local process pool of `settings.workers`."""
     app = FastAPI(
         title="ilcrc",
         version=__version__,

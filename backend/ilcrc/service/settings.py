@@ -11,6 +11,7 @@ command line's flags, which override it (`ilcrc serve --print-config` shows the 
 | api_token | ILCRC_API_TOKEN | none (required off loopback) |
 | allowed_hosts, allowed_origins | ILCRC_ALLOWED_HOSTS, ILCRC_ALLOWED_ORIGINS | none (comma-separated) |
 | solutions_dir | ILCRC_SOLUTIONS_DIR (or ILCRC_SOLUTIONS) | `solutions/` beside the SQLite file |
+| dask_scheduler | ILCRC_DASK_SCHEDULER | none: runs go to the local process pool of `workers` |
 
 and the limits below, each `ILCRC_<NAME>`.
 """
@@ -105,6 +106,9 @@ class Settings(BaseSettings):
     """Origins (`https://lab.example:8443`) accepted besides the request's own, also by the 3D view."""
     api_token: SecretStr | None = None
     """When set, every mutating request needs `Authorization: Bearer <token>`; required off loopback."""
+    dask_scheduler: Annotated[str, Field(pattern=r"^(tcp|tls)://[^\s/]+:\d{1,5}$")] | None = None
+    """A Dask scheduler (`tcp://HOST:8786`): runs execute on its workers instead of the local pool
+    (`jobs/dask_executor.py`; needs the `dask` extra)."""
 
     @field_validator("allowed_hosts", "allowed_origins", mode="before")
     @classmethod
@@ -113,7 +117,7 @@ class Settings(BaseSettings):
             return tuple(item.strip() for item in value.split(",") if item.strip())
         return value
 
-    @field_validator("api_token", "viewer_url", mode="before")
+    @field_validator("api_token", "viewer_url", "dask_scheduler", mode="before")
     @classmethod
     def _empty_is_none(cls, value: Any) -> Any:
         return None if isinstance(value, str) and not value.strip() else value

@@ -25,7 +25,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from .executor import JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted
+from .worker import event_of
 
 __all__ = ["ProcessPool"]
 
@@ -224,17 +225,8 @@ class ProcessPool:
                 for trial, trials, mse in message[1]:
                     self._emit(JobProgress(job.run_id, trial, trials, mse))
                 continue
-            self._emit(_event_of(job.run_id, message))
+            self._emit(event_of(job.run_id, message))
             job.ended = True
-
-
-def _event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
-    kind = message[0]
-    if kind == "done":
-        return JobDone(run_id, message[1])
-    if kind == "failed":
-        return JobFailed(run_id, message[1])
-    return JobCancelled(run_id)
 
 
 def _target(conn: Connection, stop: Any, solutions_dir: Path | None) -> None:

@@ -9,23 +9,35 @@ from __future__ import annotations
 
 import time
 from multiprocessing.connection import Connection
-from multiprocessing.synchronize import Event
-from typing import Any
+from typing import Any, Protocol
 
 from pydantic import ValidationError
 
 from ilcrc.engine import Cancelled, EngineError, run
 
 from ..outcome import outcome_of
+from .executor import JobCancelled, JobDone, JobEvent, JobFailed
 
-__all__ = ["PROGRESS_EVERY_S", "run_job", "serve"]
+__all__ = ["PROGRESS_EVERY_S", "Sink", "StopFlag", "event_of", "run_job", "serve"]
 
 PROGRESS_EVERY_S = 0.02
 """Trials that end within this time of the last report go to the service in one message (every trial
 is still reported, in order): a message per trial of a 0.3 ms trial costs the service more than the trial."""
 
 
-def serve(conn: Connection, stop: Event) -> None:
+class Sink(Protocol):
+    """Where a job's messages go: the pool's pipe, or a Dask task's events and result (`dask_worker`)."""
+
+    def send(self, obj: Any) -> None: ...
+
+
+class StopFlag(Protocol):
+    """Set when the service asks the job to stop (a multiprocessing or threading Event)."""
+
+    def is_set(self) -> bool: ...
+
+
+def serve(conn: Connection, stop: StopFlag) -> None:
     """Run each spec that arrives on `conn` (see `run_job`) until the service closes its end."""
     while True:
         try:
@@ -35,7 +47,7 @@ def serve(conn: Connection, stop: Event) -> None:
         run_job(conn, spec, stop)
 
 
-def run_job(conn: Connection, spec: dict[str, Any], stop: Event) -> None:
+def run_job(conn: Sink, spec: dict[str, Any], stop: StopFlag) -> None:
     """Run `spec`; send ("progress", [(k, trials, mse), ...]) as trials end, then one of ("done",
     Outcome), ("failed", msg) or ("cancelled",).
 
@@ -60,7 +72,7 @@ def run_job(conn: Connection, spec: dict[str, Any], stop: Event) -> None:
 class _Progress:
     """Trial reports gathered for at most `PROGRESS_EVERY_S` (the first one goes at once)."""
 
-    def __init__(self, conn: Connection) -> None:
+    def __init__(self, conn: Sink) -> None:
         self.conn = conn
         self.pending: list[tuple[int, int, float]] = []
         self.sent_at = 0.0
@@ -76,3 +88,13 @@ class _Progress:
         if self.pending:
             self.conn.send(("progress", self.pending))
             self.pending = []
+
+
+def event_of(run_id: int, message: tuple[Any, ...]) -> JobEvent:
+    """The executor's event for `run_job`'s last message."""
+    kind = message[0]
+    if kind == "done":
+        return JobDone(run_id, message[1])
+    if kind == "failed":
+        return JobFailed(run_id, message[1])
+    return JobCancelled(run_id)

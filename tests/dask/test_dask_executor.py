@@ -1,0 +1,144 @@
+"""Runs on a real Dask cluster (tests/dask/conftest.py) through a real `ilcrc serve` started with
+ILCRC_DASK_SCHEDULER: they finish, survive a killed worker exactly once, give the local pool's numbers to
+the bit, and can be cancelled queued or running."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from distributed import Client, LocalCluster
+
+from ilcrc.service.settings import Settings
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
+from tests.support.live_server import LiveService, live_service
+
+ENDED = {"done", "failed", "cancelled"}
+# Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
+POINT = {**DEFAULT_SPEC, "trials": 30}
+# Many cheap trials (noise makes each one new): still running when it is cancelled.
+MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
+
+
+def _point(i: int) -> dict:
+    return {**POINT, "weights": {"q1": 0.01 * 1.1**i, "q2": 0.01, "r": 1.0}}
+
+
+@pytest.fixture(scope="module")
+def service(cluster: LocalCluster, tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
+    env = {"ILCRC_DASK_SCHEDULER": cluster.scheduler_address}
+    with live_service(tmp_path_factory.mktemp("dask-service"), env=env) as svc:
+        yield svc
+
+
+def _submit(url: str, spec: dict) -> int:
+    response = httpx.post(f"{url}/api/runs", json={"spec": spec}, timeout=30)
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
+
+def _worker_pids(client: Client) -> dict[str, int]:
+    return client.run(os.getpid)
+
+
+def _wait_workers(client: Client, n: int, timeout: float = 60.0) -> None:
+    client.wait_for_workers(n, timeout=timeout)
+
+
+def test_the_setting_must_name_a_scheduler_address():
+    assert Settings(dask_scheduler="tcp://10.0.0.5:8786").dask_scheduler == "tcp://10.0.0.5:8786"
+    assert Settings(dask_scheduler=" ").dask_scheduler is None
+    with pytest.raises(ValueError, match="dask_scheduler"):
+        Settings(dask_scheduler="10.0.0.5:8786")
+
+
+@pytest.mark.slow
+def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service, client):
+    started = time.monotonic()
+    ids = [_submit(service.url, _point(i)) for i in range(50)]
+    # kill -9 a worker process while it computes a run, once a few runs have been stored
+    deadline = time.monotonic() + 120
+    victim = None
+    while victim is None and time.monotonic() < deadline:
+        done = httpx.get(f"{service.url}/api/runs", params={"status": "done", "limit": 1}).json()["count"]
+        busy = {addr: keys for addr, keys in client.processing().items() if keys}
+        if done >= 5 and busy:
+            address, keys = next(iter(busy.items()))
+            victim = int(str(keys[0]).split("-")[2])  # ilcrc-run-<run id>-<nonce>
+            os.kill(_worker_pids(client)[address], signal.SIGKILL)
+        time.sleep(0.05)
+    assert victim is not None, "no worker was seen computing a run"
+
+    runs = [wait_status(service.url, run_id, ENDED, timeout=180) for run_id in ids]
+    statuses = [run["status"] for run in runs]
+    assert all(run["status"] == "done" or (run["status"] == "failed" and run["error"]) for run in runs), statuses
+    assert statuses.count("done") >= 49, [(r["id"], r["status"], r["error"]) for r in runs if r["status"] != "done"]
+    assert runs[ids.index(victim)]["status"] == "done", "the killed worker's run was run again elsewhere"
+    with sqlite3.connect(service.db_path) as db:
+        assert db.execute("SELECT COUNT(*) FROM runs WHERE status IN ('queued', 'running')").fetchone() == (0,)
+        stored = dict(db.execute("SELECT run_id, COUNT(*) FROM trials GROUP BY run_id").fetchall())
+    assert all(stored[run["id"]] == 30 for run in runs if run["status"] == "done"), "one result stored per run"
+    assert events(service.url, victim) == [("done", {"status": "done"})]
+    assert time.monotonic() - started < 240
+    _wait_workers(client, 2)  # the nanny replaced the killed process
+
+
+def test_a_run_gives_the_local_pools_numbers_to_the_bit(service, tmp_path):
+    specs = [
+        _point(3),
+        {"scheme": {"mode": "rc", "models": 1, "error_path": "current"}, "trials": 12, "noise": {"std": 1e-5}},
+    ]
+    dask_ids = [_submit(service.url, spec) for spec in specs]
+    with live_service(tmp_path) as local:
+        local_ids = [_submit(local.url, spec) for spec in specs]
+        for ids, url in ((dask_ids, service.url), (local_ids, local.url)):
+            assert [wait_status(url, run_id, ENDED)["status"] for run_id in ids] == ["done", "done"]
+        for here, there in zip(dask_ids, local_ids, strict=True):
+            for path in ("metrics", "trials/1", "trials/12"):
+                ours = httpx.get(f"{service.url}/api/runs/{here}/{path}", timeout=30).json()
+                theirs = httpx.get(f"{local.url}/api/runs/{there}/{path}", timeout=30).json()
+                assert ours == theirs, path  # JSON floats round-trip exactly: equal means the same bits
+            assert (
+                httpx.get(f"{service.url}/api/runs/{here}").json()["summary"]
+                == (httpx.get(f"{local.url}/api/runs/{there}").json()["summary"])
+            )
+
+
+def test_cancel_a_queued_and_a_running_run(service, client):
+    _wait_workers(client, 2)
+    running = [_submit(service.url, MANY_TRIALS_SPEC) for _ in range(2)]
+    for run_id in running:
+        wait_status(service.url, run_id, {"running"}, timeout=60)
+    queued = _submit(service.url, MANY_TRIALS_SPEC)
+    answer = httpx.post(f"{service.url}/api/runs/{queued}/cancel", headers=CLIENT_HEADERS, timeout=30)
+    assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
+    assert events(service.url, queued) == [("cancelled", {"status": "cancelled"})]
+
+    stopped_at = time.monotonic()
+    for run_id in running:
+        answer = httpx.post(f"{service.url}/api/runs/{run_id}/cancel", headers=CLIENT_HEADERS, timeout=30)
+        assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
+    # both workers are free again: the next run starts and finishes while the cancelled ones would still run
+    quick = _submit(service.url, {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}})
+    assert wait_status(service.url, quick, ENDED, timeout=60)["status"] == "done"
+    assert time.monotonic() - stopped_at < 30
+    assert not any(client.processing().values()), "no cancelled run is still computing"
+    for run_id in [*running, queued]:
+        assert httpx.get(f"{service.url}/api/runs/{run_id}/metrics").json()["trials_done"] == 0
+
+
+def test_an_unreachable_scheduler_stops_the_service_with_the_reason(tmp_path: Path):
+    from tests.support.live_server import free_port, start_service
+
+    address = f"tcp://127.0.0.1:{free_port()}"
+    with pytest.raises(RuntimeError) as failed:
+        start_service(
+            tmp_path, env={"ILCRC_DASK_SCHEDULER": address, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+        )
+    assert f"cannot reach the Dask scheduler {address} (ILCRC_DASK_SCHEDULER)" in str(failed.value)
