@@ -69,7 +69,9 @@ class DaskExecutor:
         try:
             client = Client(self.scheduler, set_as_default=False)
         except OSError as exc:
-            raise RuntimeError(f"cannot reach the Dask scheduler {self.scheduler} (ILCRC_DASK_SCHEDULER): {exc}") from exc
+            raise RuntimeError(
+                f"cannot reach the Dask scheduler {self.scheduler} (ILCRC_DASK_SCHEDULER): {exc}"
+            ) from exc
         client.register_plugin(WarmEngine())
         client.subscribe_topic(TOPIC, lambda event: self._inbox.put(("event", event[1])))
         self._client = client
