@@ -359,12 +359,16 @@ def _free_port() -> int:
 
 
 @contextmanager
-def local_service(*, workers: int = 2, ready_timeout_s: float = 60.0) -> Iterator[str]:
+def local_service(
+    *, workers: int = 2, ready_timeout_s: float = 60.0, settings: dict[str, str] | None = None
+) -> Iterator[str]:
     """`ilcrc serve` on a free loopback port with a temporary SQLite file (and solution store beside it); yields
-    its URL once it answers, stops it on exit. bench/service_latency.py starts its services with it too."""
+    its URL once it answers, stops it on exit. `settings` adds ILCRC_* variables (bench/sweep.py's
+    ILCRC_DASK_SCHEDULER). bench/service_latency.py starts its services with it too."""
     with tempfile.TemporaryDirectory(prefix="ilcrc-load-") as tmp:
         port = _free_port()
         env = {k: v for k, v in os.environ.items() if not k.startswith("ILCRC_")}  # a fresh database and store
+        env |= settings or {}
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(_REPO / "backend"), env.get("PYTHONPATH")]))
         cmd = [
             sys.executable,
