@@ -2,6 +2,8 @@
 #   cp .env.example .env    # then set ILCRC_API_TOKEN in it
 #   podman-compose --env-file .env -f docker/compose.yml up -d          (or docker compose ...)
 #   ... --profile postgres up -d                                        (PostgreSQL instead of SQLite)
+#   ... --profile dask up -d --scale worker=4                           (runs on a Dask cluster: set
+#                                                    ILCRC_DASK_SCHEDULER=tcp://scheduler:8786 in .env)
 # Both ports are published on 127.0.0.1 unless ILCRC_PUBLISH says otherwise (README "Who may use the service").
 name: ilcrc
 
@@ -12,7 +14,7 @@ x-base: &base
 services:
   ilcrc:
     image: ${ILCRC_IMAGE:-localhost/ilcrc:latest}
-    build:
+    build: &build
       context: ..
       dockerfile: docker/Dockerfile
       args: *base
@@ -31,6 +33,8 @@ services:
       ILCRC_DATABASE_URL: ${ILCRC_DATABASE_URL:-sqlite:////data/ilcrc.db}
       ILCRC_ALLOWED_HOSTS: ${ILCRC_ALLOWED_HOSTS:-}
       ILCRC_ALLOWED_ORIGINS: ${ILCRC_ALLOWED_ORIGINS:-}
+      # empty: runs on the local process pool; tcp://scheduler:8786 with --profile dask: on the workers below
+      ILCRC_DASK_SCHEDULER: ${ILCRC_DASK_SCHEDULER:-}
     restart: unless-stopped
     # longer than the service's own stop: event streams are closed after shutdown_grace_s (3 s)
     stop_grace_period: 15s
@@ -51,6 +55,46 @@ services:
     restart: unless-stopped
     stop_grace_period: 30s
 
+  # Dask: the scheduler and its workers, from the service's image. Neither is published: Dask's protocol
+  # carries pickled code, so only the compose network reaches them (the service and the workers).
+  scheduler:
+    profiles: [dask]
+    image: ${ILCRC_IMAGE:-localhost/ilcrc:latest}
+    build: *build
+    command: ["dask", "scheduler", "--host", "0.0.0.0", "--port", "8786", "--dashboard-address", "127.0.0.1:8787"]
+    healthcheck:
+      test: ["CMD", "python3", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8787/health', timeout=4)"]
+      interval: 30s
+      timeout: 5s
+      start_period: 30s
+      retries: 3
+    restart: unless-stopped
+    stop_grace_period: 15s
+
+  # one run at a time per worker container, warm between runs: `--scale worker=N`; they compute and return
+  # results, the service alone stores them (no database volume here)
+  worker:
+    profiles: [dask]
+    image: ${ILCRC_IMAGE:-localhost/ilcrc:latest}
+    build: *build
+    command: ["dask", "worker", "tcp://scheduler:8786", "--nthreads", "1", "--dashboard-address", "127.0.0.1:8788"]
+    depends_on:
+      scheduler:
+        condition: service_healthy
+    volumes:
+      - ilcrc-solutions:/data
+    environment:
+      ILCRC_SOLUTIONS: /data/solutions  # Riccati solutions shared by the workers (engine/riccati/solutions.py)
+    healthcheck:
+      test: ["CMD", "python3", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8788/health', timeout=4)"]
+      interval: 30s
+      timeout: 5s
+      start_period: 30s
+      retries: 3
+    restart: unless-stopped
+    stop_grace_period: 15s
+
 volumes:
   ilcrc-data:
   ilcrc-postgres:
+  ilcrc-solutions:

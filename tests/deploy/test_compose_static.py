@@ -132,7 +132,7 @@ def test_the_locks_cover_pyproject():
     """A dependency added to pyproject.toml without `bash scripts/lock.sh` would be missing in the image."""
     project = tomllib.loads((REPO / "pyproject.toml").read_text())
     deps, extras = project["project"]["dependencies"], project["project"]["optional-dependencies"]
-    runtime = _names(deps + extras["postgres"])
+    runtime = _names(deps + extras["postgres"] + extras["dask"])  # the image runs the Dask workers too
     assert runtime <= _locked(REPO / "requirements.lock"), runtime - _locked(REPO / "requirements.lock")
     test = runtime | _names(extras["test"])
     assert test <= _locked(REPO / "requirements-test.lock"), test - _locked(REPO / "requirements-test.lock")
@@ -143,3 +143,29 @@ def test_the_locks_cover_pyproject():
         pins = re.findall(r"^[A-Za-z0-9].*==.*$", text, re.MULTILINE)
         hashed = re.findall(r"^[A-Za-z0-9].*==.*\\\n\s+--hash=sha256:", text, re.MULTILINE)
         assert pins and len(pins) == len(hashed), f"{lock}: every pin has its hashes (pip --require-hashes)"
+
+
+def test_the_dask_scheduler_and_workers_run_the_service_image_unpublished(compose):
+    services = compose["services"]
+    for name in ("scheduler", "worker"):
+        service = services[name]
+        assert service["profiles"] == ["dask"], f"{name}: only with --profile dask"
+        assert service["image"] == services["ilcrc"]["image"] and service["build"] == services["ilcrc"]["build"]
+        assert "ports" not in service, f"{name}: Dask's protocol carries pickled code: the compose network only"
+        assert "container_name" not in service, f"{name}: a fixed name would break --scale"
+        check = " ".join(service["healthcheck"]["test"])
+        port = re.search(r"--dashboard-address 127\.0\.0\.1:(\d+)", " ".join(service["command"])).group(1)
+        assert f"http://127.0.0.1:{port}/health" in check, f"{name}: the image's own check is the API's"
+    scheduler, worker = services["scheduler"]["command"], services["worker"]["command"]
+    assert scheduler[:2] == ["dask", "scheduler"] and scheduler[scheduler.index("--port") + 1] == "8786"
+    assert worker[:3] == ["dask", "worker", "tcp://scheduler:8786"]
+    assert worker[worker.index("--nthreads") + 1] == "1", "one run at a time per worker: scale with --scale"
+    assert services["worker"]["depends_on"]["scheduler"]["condition"] == "service_healthy"
+    assert not any("ilcrc-data" in volume for volume in services["worker"]["volumes"]), "workers never see the database"
+    assert "depends_on" not in services["ilcrc"], "the service starts without the dask profile too"
+
+
+def test_the_service_is_pointed_at_the_scheduler_by_its_setting(compose):
+    assert compose["services"]["ilcrc"]["environment"]["ILCRC_DASK_SCHEDULER"] == "${ILCRC_DASK_SCHEDULER:-}"
+    assert env_example()["ILCRC_DASK_SCHEDULER"] == "tcp://scheduler:8786"
+    assert Settings(dask_scheduler=env_example()["ILCRC_DASK_SCHEDULER"]).dask_scheduler == "tcp://scheduler:8786"
