@@ -110,6 +110,16 @@ def test_a_run_gives_the_local_pools_numbers_to_the_bit(service, tmp_path):
             )
 
 
+def test_every_trial_is_reported_live_with_its_mse_then_done(service):
+    run_id = _submit(service.url, MANY_TRIALS_SPEC)
+    stream = events(service.url, run_id)
+    assert stream[-1] == ("done", {"status": "done"})
+    live = {data["trial"]: data["mse"] for kind, data in stream if kind == "progress"}
+    assert list(live) == list(range(min(live), 1001)), "every trial from the one current when the stream opened"
+    stored = httpx.get(f"{service.url}/api/runs/{run_id}/metrics", timeout=30).json()["mse"]
+    assert all(mse == stored[k - 1] for k, mse in live.items()), "the live MSE is the stored one"
+
+
 def test_cancel_a_queued_and_a_running_run(service, client):
     _wait_workers(client, 2)
     running = [_submit(service.url, MANY_TRIALS_SPEC) for _ in range(2)]
