@@ -9,8 +9,8 @@ log-spaced over `--q1` (so no two designs are alike and none is remembered); the
 services. Each service is started, warmed with two runs, then timed from the first submission to the last
 point stored (polling GET /api/runs by the sweep's tag). Printed per executor: points per second, and where
 a point's time went, as medians over the points: waiting in the queue (created -> started), on a worker
-until stored (started -> finished), and, in this process, the engine alone (`ilcrc.engine.run` of a
-point, a cold design) and the making of its `Outcome` (metrics and compressed signals). Then the ratio of
+until stored (started -> finished), and, in this process, a point's design, its trials and the making of
+its `Outcome` (metrics and compressed signals), as a warm worker pays them. Then the ratio of
 the two rates, whether every point's final MSE is the same to the bit on both, and the load average (the
 machine may be shared).
 """
@@ -104,22 +104,31 @@ def time_sweep(
 
 
 def point_costs(specs: list[dict[str, Any]], repeats: int = 5) -> dict[str, float]:
-    """Median seconds, in this process, of the two parts of a point that a worker pays: `ilcrc.engine.run`
-    (a cold design: nothing remembered) and `outcome_of` (metrics and compressed signals for the store)."""
-    from ilcrc.engine import run, solutions
+    """Median seconds, in this process, of what a worker pays for a point: its design (`design_axes`: the
+    state-feedback Riccati equation of its own q1, solved cold; the estimator's, which q1 does not touch,
+    remembered from the first point, as in a warm worker), its trials (`ilcrc.engine.run` once the design
+    is remembered) and `outcome_of` (metrics and compressed signals for the store)."""
+    from ilcrc.engine import design_axes, run, solutions
     from ilcrc.service.outcome import outcome_of
 
     solutions.use_directory(None)
-    engine, outcome = [], []
+    run(specs[-1])
+    design, trials, outcome = [], [], []
     for spec in specs[:repeats]:
-        solutions.forget()
         t0 = time.perf_counter()
-        result = run(spec)
+        design_axes(spec)
         t1 = time.perf_counter()
+        result = run(spec)
+        t2 = time.perf_counter()
         outcome_of(result)
-        engine.append(t1 - t0)
-        outcome.append(time.perf_counter() - t1)
-    return {"engine_s": statistics.median(engine), "outcome_s": statistics.median(outcome)}
+        design.append(t1 - t0)
+        trials.append(t2 - t1)
+        outcome.append(time.perf_counter() - t2)
+    return {
+        "design_s": statistics.median(design),
+        "trials_s": statistics.median(trials),
+        "outcome_s": statistics.median(outcome),
+    }
 
 
 def main() -> None:
@@ -164,7 +173,7 @@ def main() -> None:
     print(f"dask / local: {report['ratio_dask_to_local']:.2f}; same final MSE to the bit: {report['same_final_mse']}")
     costs = report["point_costs_median"]
     print(
-        f"a point in this process ({args.trials} trials, cold design): engine {costs['engine_s']:.3f} s, "
+        f"a point in this process: design {costs['design_s']:.3f} s, {args.trials} trials {costs['trials_s']:.3f} s, "
         f"outcome for the store {costs['outcome_s']:.3f} s"
     )
     print(

@@ -71,22 +71,23 @@ def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service
         if done >= 5 and busy:
             address, keys = next(iter(busy.items()))
             victim = int(str(keys[0]).split("-")[2])  # ilcrc-run-<run id>-<nonce>
-            os.kill(_worker_pids(client)[address], signal.SIGKILL)
+            killed = _worker_pids(client)[address]
+            os.kill(killed, signal.SIGKILL)
         time.sleep(0.05)
     assert victim is not None, "no worker was seen computing a run"
 
     runs = [wait_status(service.url, run_id, ENDED, timeout=180) for run_id in ids]
-    statuses = [run["status"] for run in runs]
-    assert all(run["status"] == "done" or (run["status"] == "failed" and run["error"]) for run in runs), statuses
-    assert statuses.count("done") >= 49, [(r["id"], r["status"], r["error"]) for r in runs if r["status"] != "done"]
-    assert runs[ids.index(victim)]["status"] == "done", "the killed worker's run was run again elsewhere"
+    # Dask runs a killed worker's task again elsewhere (it would fail it, with the reason, after 3 deaths)
+    not_done = [(run["id"], run["status"], run["error"]) for run in runs if run["status"] != "done"]
+    assert not not_done, not_done
     with sqlite3.connect(service.db_path) as db:
         assert db.execute("SELECT COUNT(*) FROM runs WHERE status IN ('queued', 'running')").fetchone() == (0,)
         stored = dict(db.execute("SELECT run_id, COUNT(*) FROM trials GROUP BY run_id").fetchall())
     assert all(stored[run["id"]] == 30 for run in runs if run["status"] == "done"), "one result stored per run"
     assert events(service.url, victim) == [("done", {"status": "done"})]
     assert time.monotonic() - started < 240
-    _wait_workers(client, 2)  # the nanny replaced the killed process
+    _wait_workers(client, 2)
+    assert killed not in _worker_pids(client).values(), "the nanny replaced the killed process"
 
 
 def test_a_run_gives_the_local_pools_numbers_to_the_bit(service, tmp_path):
