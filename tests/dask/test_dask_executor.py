@@ -118,7 +118,8 @@ def test_every_trial_is_reported_live_with_its_mse_then_done(service):
     live = {data["trial"]: data["mse"] for kind, data in stream if kind == "progress"}
     assert list(live) == list(range(min(live), 1001)), "every trial from the one current when the stream opened"
     stored = httpx.get(f"{service.url}/api/runs/{run_id}/metrics", timeout=30).json()["mse"]
-    assert all(mse == stored[k - 1] for k, mse in live.items()), "the live MSE is the stored one"
+    # as from the local pool: the live MSE is summed in another order than the stored one (last digits)
+    assert [live[k] for k in live] == pytest.approx([stored[k - 1] for k in live], rel=1e-12)
 
 
 def test_cancel_a_queued_and_a_running_run(service, client):
