@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
+import psutil
 import pytest
 from distributed import Client, LocalCluster
 
@@ -22,6 +23,8 @@ from tests.support.live_server import LiveService, live_service
 ENDED = {"done", "failed", "cancelled"}
 # Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
 POINT = {**DEFAULT_SPEC, "trials": 30}
+# A long design (it does not poll for a stop): still designing when its cancel's grace time is over.
+LONG_DESIGN_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 1500, "axes": {"x": {}}}
 # Many cheap trials (noise makes each one new): still running when it is cancelled.
 MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
 
@@ -143,6 +146,32 @@ def test_cancel_a_queued_and_a_running_run(service, client):
     assert not any(client.processing().values()), "no cancelled run is still computing"
     for run_id in [*running, queued]:
         assert httpx.get(f"{service.url}/api/runs/{run_id}/metrics").json()["trials_done"] == 0
+
+
+@pytest.mark.slow
+def test_a_run_that_does_not_stop_in_time_is_cancelled_and_its_worker_restarted(service, client):
+    _wait_workers(client, 2)
+    slow = _submit(service.url, LONG_DESIGN_SPEC)
+    wait_status(service.url, slow, {"running"}, timeout=60)
+    (address,) = [addr for addr, keys in client.processing().items() if any(f"-{slow}-" in str(k) for k in keys)]
+    designing = _worker_pids(client)[address]
+    answer = httpx.post(f"{service.url}/api/runs/{slow}/cancel", headers=CLIENT_HEADERS, timeout=30)
+    assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
+    deadline = time.monotonic() + 90
+    while _alive(designing):
+        assert time.monotonic() < deadline, "the worker still designing the cancelled run was not restarted"
+        time.sleep(0.2)
+    _wait_workers(client, 2)
+    quick = _submit(service.url, {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}})
+    assert wait_status(service.url, quick, ENDED, timeout=60)["status"] == "done"
+    assert httpx.get(f"{service.url}/api/runs/{slow}").json()["status"] == "cancelled"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
 
 
 def test_an_unreachable_scheduler_stops_the_service_with_the_reason(tmp_path: Path):

@@ -72,11 +72,19 @@ class DaskExecutor:
             raise RuntimeError(
                 f"cannot reach the Dask scheduler {self.scheduler} (ILCRC_DASK_SCHEDULER): {exc}"
             ) from exc
-        client.register_plugin(WarmEngine())
         client.subscribe_topic(TOPIC, lambda event: self._inbox.put(("event", event[1])))
         self._client = client
+        # not waited for: the service answers while the workers import the engine (seconds on a busy machine)
+        threading.Thread(target=self._warm, name="ilcrc-dask-warm", daemon=True).start()
         self._thread = threading.Thread(target=self._loop, name="ilcrc-dask-jobs", daemon=True)
         self._thread.start()
+
+    def _warm(self) -> None:
+        assert self._client is not None
+        try:
+            self._client.register_plugin(WarmEngine())
+        except Exception as exc:  # the first run on each worker imports the engine instead
+            log.warning("the Dask workers could not import the engine ahead of the first runs: %s", _reason(exc))
 
     def submit(self, run_id: int, spec: dict[str, Any]) -> None:
         assert self._client is not None, "start() first"
