@@ -31,7 +31,7 @@ from typing import Any
 from distributed import Client, Future
 
 from .dask_worker import TOPIC, WarmEngine, request_stop, run_task
-from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted
+from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
 from .worker import event_of
 
 __all__ = ["DaskExecutor"]
@@ -115,10 +115,7 @@ class DaskExecutor:
         self._client.close(timeout=10)
 
     def _emit(self, event: JobEvent) -> None:
-        try:
-            self._on_event(event)
-        except Exception:  # a failing handler must not stop the other jobs
-            log.exception("job event handler failed for %s", event)
+        deliver(self._on_event, event)
 
     def _loop(self) -> None:
         while not self._closing.is_set():

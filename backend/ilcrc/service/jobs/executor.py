@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from ..outcome import Outcome
 
-__all__ = ["Executor", "JobCancelled", "JobDone", "JobEvent", "JobFailed", "JobProgress", "JobStarted"]
+__all__ = ["Executor", "JobCancelled", "JobDone", "JobEvent", "JobFailed", "JobProgress", "JobStarted", "deliver"]
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -59,3 +62,11 @@ class Executor(Protocol):
 
     def shutdown(self) -> None:
         """Stop every job and the background thread."""
+
+
+def deliver(on_event: Callable[[JobEvent], None], event: JobEvent) -> None:
+    """`on_event(event)`, for an executor's thread: a failing handler is logged and must not stop the other jobs."""
+    try:
+        on_event(event)
+    except Exception:
+        log.exception("job event handler failed for %s", event)

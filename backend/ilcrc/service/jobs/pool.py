@@ -25,7 +25,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted
+from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
 from .worker import event_of
 
 __all__ = ["ProcessPool"]
@@ -123,10 +123,7 @@ class ProcessPool:
         self._wake_w.send_bytes(b"")
 
     def _emit(self, event: JobEvent) -> None:
-        try:
-            self._on_event(event)
-        except Exception:  # a failing handler must not stop the other jobs
-            log.exception("job event handler failed for %s", event)
+        deliver(self._on_event, event)
 
     def _loop(self) -> None:
         while not self._closing.is_set():
