@@ -2,8 +2,10 @@
 
 Each job is one task (`dask_worker.run_task`) under a key unique to that submission; its start and trials
 come back as events, its outcome as the task's result, which this executor turns into the job's one
-JobDone, JobFailed or JobCancelled; the service stores it (workers never touch the database). One thread
-handles everything the cluster reports, in order, so `on_event` sees each job's events in order.
+JobDone, JobFailed or JobCancelled; the service stores it (workers never touch the database). Results
+are fetched straight from the workers (`direct_to_workers`: a run's megabytes of signals need not pass
+through the scheduler), so the service must reach the workers' addresses, as on the compose network. One
+thread handles everything the cluster reports, in order, so `on_event` sees each job's events in order.
 
 A worker that dies during a run makes the scheduler run the task again on another worker (up to
 `distributed.scheduler.allowed-failures` times, 3 by default; then the run fails with Dask's reason,
@@ -67,7 +69,7 @@ class DaskExecutor:
         (`distributed.comm.timeouts.connect`, 30 s; DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT)."""
         self._on_event = on_event
         try:
-            client = Client(self.scheduler, set_as_default=False)
+            client = Client(self.scheduler, set_as_default=False, direct_to_workers=True)
         except OSError as exc:
             raise RuntimeError(
                 f"cannot reach the Dask scheduler {self.scheduler} (ILCRC_DASK_SCHEDULER): {exc}"
