@@ -6,6 +6,7 @@ import functools
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 from typing import Any
 
 from fastapi import APIRouter, FastAPI, Request
@@ -42,9 +43,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
-    executor = app.state.executor or ProcessPool(
-        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store, nice=settings.worker_nice
-    )
+    executor = app.state.executor or _executor(settings, store)
     app.state.jobs = JobManager(
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
@@ -71,6 +70,17 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.sweeps.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
+
+
+def _executor(settings: Settings, store: Path) -> Executor:
+    """The Dask cluster's workers when `dask_scheduler` is set, else the local process pool."""
+    if settings.dask_scheduler is not None:
+        from .jobs.dask_executor import DaskExecutor  # distributed is an extra: imported only when used
+
+        return DaskExecutor(settings.dask_scheduler, cancel_grace_s=settings.cancel_grace_s)
+    return ProcessPool(
+        settings.workers, cancel_grace_s=settings.cancel_grace_s, solutions_dir=store, nice=settings.worker_nice
+    )
 
 
 def _start_viewer(app: FastAPI, settings: Settings) -> Any:
@@ -106,7 +116,8 @@ async def _database_error(request: Request, exc: Exception) -> JSONResponse:
 
 def create_app(settings: Settings, *, executor: Executor | None = None) -> FastAPI:
     """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
-    to `executor` if given (tests), else to a local process pool of `settings.workers`."""
+    to `executor` if given (tests), else to the Dask cluster of `settings.dask_scheduler` if set, else to
+    a local process pool of `settings.workers`."""
     app = FastAPI(
         title="ilcrc",
         version=__version__,
