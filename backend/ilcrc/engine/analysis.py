@@ -25,7 +25,7 @@ from .spec import RunSpec
 from .structures import structure_of
 from .threads import one_blas_thread
 
-__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "slowest_modes"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check", "slowest_modes"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
@@ -50,10 +50,6 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
-    omega = np.pi * (np.arange(H_POINTS) + 0.5) / H_POINTS
-    h = equivalent_h(des, np.exp(1j * omega))
-    gain = np.linalg.norm(h, ord=2, axis=(1, 2))
-    peak = int(np.argmax(gain))
     out: dict[str, Any] = {
         "scheme": des.scheme.model_dump(),
         "n_samples": des.n_samples,
@@ -65,13 +61,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
         "slowest_modes": slowest_modes(eigs, dt),
-        "h": {
-            "frequency_hz": (omega / (2 * np.pi * dt)).tolist(),
-            "gain": gain.tolist(),
-            "hinf": float(gain[peak]),
-            "at_hz": float(omega[peak] / (2 * np.pi * dt)),
-            "holds": bool(gain[peak] < 1.0),
-        },
+        "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
         carried = int(np.count_nonzero(~loop.reset))
@@ -84,6 +74,21 @@ def _analyse_design(des: Design) -> dict[str, Any]:
             }
         )
     return out
+
+
+def h_check(des: Design) -> dict[str, Any]:
+    """||H(e^jw)|| on `H_POINTS` frequencies, its peak ||H||_inf and whether it is below 1 (condition (18))."""
+    dt = des.plant.dt
+    omega = np.pi * (np.arange(H_POINTS) + 0.5) / H_POINTS
+    gain = np.linalg.norm(equivalent_h(des, np.exp(1j * omega)), ord=2, axis=(1, 2))
+    peak = int(np.argmax(gain))
+    return {
+        "frequency_hz": (omega / (2 * np.pi * dt)).tolist(),
+        "gain": gain.tolist(),
+        "hinf": float(gain[peak]),
+        "at_hz": float(omega[peak] / (2 * np.pi * dt)),
+        "holds": bool(gain[peak] < 1.0),
+    }
 
 
 def _pairs(z: np.ndarray) -> list[list[float]]:

@@ -22,7 +22,7 @@ from .simulate import LoopMap, loop_map
 from .spec import RunSpec
 from .threads import one_blas_thread
 
-__all__ = ["check_spec", "design_axes", "parse_spec", "run"]
+__all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
 
@@ -72,7 +72,21 @@ def run(
     spec = parse_spec(spec)
     t0 = time.perf_counter()
     designed = design_axes(spec)
+    return simulate_designs(spec, designed, progress=progress, should_stop=should_stop, started=t0)
+
+
+def simulate_designs(
+    spec: RunSpec,
+    designed: list[tuple[AxisProblem, Design]],
+    *,
+    progress: Progress | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    started: float | None = None,
+) -> RunResult:
+    """Simulate the trials of `spec` with the designs `design_axes(spec)` gave (run's second half);
+    `started` is when the design began (its time goes in the result's timings)."""
     t1 = time.perf_counter()
+    t0 = t1 if started is None else started
     ilc = spec.scheme.mode == "ilc"
     maps, states, outs = [], [], []
     noises: list[np.ndarray | None] = []

@@ -20,7 +20,7 @@ from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_analysis, run_data, run_events, runs
+from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs
 from .runner import JobManager
 from .settings import Settings
 from .viewer_source import StoreSource
@@ -45,6 +45,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     )
     app.state.jobs.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
+    app.state.previews = AnalysisPool(settings.preview_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
         yield
@@ -52,6 +53,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
+        app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -104,7 +106,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, designs, preview, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -92,6 +92,8 @@ class Settings(BaseSettings):
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    preview_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    """Launch previews computed at a time (`POST /api/designs/preview`, 429 beyond), apart from the designs."""
     shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
     """Open requests (event streams) get this long when the service stops."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
@@ -147,4 +149,5 @@ class Settings(BaseSettings):
             "max_page_size": self.max_page_size,
             "workers": self.workers,
             "design_concurrency": self.design_concurrency,
+            "preview_concurrency": self.preview_concurrency,
         }

@@ -1,4 +1,5 @@
-"""Designs (`POST /api/designs`) off the event loop: worker processes under their own concurrency limit.
+"""Designs (`POST /api/designs`; `/api/designs/preview` in a pool of its own) off the event loop: worker
+processes under their own concurrency limit.
 
 A design at N = 2000 takes tens of seconds of CPU; in the service's own process it would hold the GIL
 between numpy calls and slow every other request. Here it runs in a warm process of the same forkserver
@@ -11,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import multiprocessing as mp
 import threading
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,12 @@ def _analyse(spec: dict[str, Any]) -> dict[str, Any]:
     from ilcrc.engine import analyse
 
     return analyse(spec)
+
+
+def _preview(spec: dict[str, Any]) -> dict[str, Any]:
+    from ilcrc.engine.preview import preview
+
+    return preview(spec)
 
 
 class AnalysisPool:
@@ -45,12 +53,19 @@ class AnalysisPool:
 
     async def analyse(self, spec: dict[str, Any]) -> dict[str, Any]:
         """The engine's `analyse(spec)`, computed in a worker process; its exceptions are re-raised here."""
+        return await self._submit(_analyse, spec)
+
+    async def preview(self, spec: dict[str, Any]) -> dict[str, Any]:
+        """The engine's launch `preview(spec)` (no lifted map; the MSE curve when cheap), likewise."""
+        return await self._submit(_preview, spec)
+
+    async def _submit(self, work: Callable[[dict[str, Any]], dict[str, Any]], spec: dict[str, Any]) -> dict[str, Any]:
         with self._lock:
             if self._in_flight >= self.limit:
                 raise TooBusy(f"{self.limit} design(s) are being computed already; try again shortly")
             self._in_flight += 1
         try:
-            return await asyncio.get_running_loop().run_in_executor(self._pool, _analyse, spec)
+            return await asyncio.get_running_loop().run_in_executor(self._pool, work, spec)
         finally:
             with self._lock:
                 self._in_flight -= 1
