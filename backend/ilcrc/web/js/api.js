@@ -20,8 +20,8 @@ export class ApiError extends Error {
   }
 }
 
-function send(method, path, body) {
-  const init = { method, headers: { "X-Requested-With": "ilcrc" } };
+function send(method, path, body, signal) {
+  const init = { method, headers: { "X-Requested-With": "ilcrc" }, signal };
   const token = storedToken();
   if (token) init.headers.Authorization = `Bearer ${token}`;
   if (body !== undefined) {
@@ -31,9 +31,9 @@ function send(method, path, body) {
   return fetch(`/api${path}`, init);
 }
 
-async function request(method, path, body) {
+async function request(method, path, body, signal) {
   for (let prompts = 0; ; prompts++) {
-    const res = await send(method, path, body);
+    const res = await send(method, path, body, signal);
     if (res.status === 204) return null;
     const text = await res.text();
     let data = null;
@@ -81,6 +81,8 @@ export const api = {
   cancel: (id) => request("POST", `/runs/${id}/cancel`),
   remove: (id) => request("DELETE", `/runs/${id}`),
   design: (spec) => whenFree(() => request("POST", "/designs", { spec })),
+  // The launch preview; `signal` aborts it (a newer edit). A 429 is the caller's to retry.
+  preview: (spec, signal) => request("POST", "/designs/preview", { spec }, signal),
   // The run's design analysis: stored after its first computation. onStage("busy") while the design
   // pool is full (429, retried), onStage("computing") when the request goes (again).
   analysis: (id, onStage) => whenFree(() => request("GET", `/runs/${id}/analysis`), onStage),

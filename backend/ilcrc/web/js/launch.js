@@ -4,6 +4,7 @@ import { api, ApiError, fieldErrors } from "./api.js";
 import { el, fmt, schemeKey, toast } from "./ui.js";
 import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
+import { buildPreview, schedulePreview } from "./preview.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
 const CHOICE_TEXT = {
@@ -29,6 +30,7 @@ export function buildLaunch(cat) {
     el("p.form-error", { id: "form-error", role: "alert", tabindex: "-1" }),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
+    buildPreview(readSpec),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     labelFieldset(),
@@ -43,7 +45,10 @@ export function buildLaunch(cat) {
   wireToggle();
   form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
   form.addEventListener("change", (ev) => { if (ev.target.name in CHOICE_TEXT) onSchemeChange(true); });
+  form.addEventListener("input", schedulePreview);
+  form.addEventListener("change", schedulePreview);
   onSchemeChange(true);
+  schedulePreview();
 }
 
 // ---- collapsing (remembered in this browser) ----
@@ -212,6 +217,7 @@ function applyDefaults() {
   if (!v) return;
   for (const [k, val] of Object.entries(v.weights)) setLog(`weights.${k}`, val);
   for (const [k, val] of Object.entries(v.observer)) setLog(`observer.${k}`, val);
+  schedulePreview();
 }
 
 // ---- reading the form ----
@@ -378,6 +384,7 @@ export function cloneIntoForm(run) {
   note.replaceChildren(`Cloned from run #${run.id}; its other settings are kept. `,
     el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
   fields.get("weights.q1").input.focus();
+  schedulePreview();
   toast(`Run #${run.id} copied into the launch panel: edit and launch`);
 }
 

@@ -1,0 +1,141 @@
+// The launch preview: what the design in the form predicts before anything runs (POST /api/designs/preview,
+// docs/design.md 4.5). One request at a time, DEBOUNCE_MS after the last edit; an edit aborts the request in
+// flight (AbortController), and the form is never blocked.
+
+import { api, ApiError, fieldErrors } from "./api.js";
+import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG } from "./ui.js";
+
+const DEBOUNCE_MS = 350;
+const BUSY_RETRY_MS = 1000;
+
+let box, body, status, plot, readSpec;
+let timer = null;
+let inFlight = null; // AbortController of the request on its way
+let inFlightKey = ""; // the spec (JSON) it asks about
+let shownFor = ""; // the spec (JSON) whose preview is shown
+/** Previews answered (read by the tests) and the last answer. */
+export const previewState = { answered: 0, aborted: 0, last: null };
+
+/** The preview box, to be placed in the launch form; `read` gives the form's spec. */
+export function buildPreview(read) {
+  readSpec = read;
+  status = el("span.preview-status", { id: "preview-status", role: "status" });
+  body = el("div.preview-body", { id: "preview-body" });
+  plot = el("div.preview-plot", { id: "preview-mse", role: "img", "aria-label": "predicted MSE per trial" });
+  box = el("fieldset.preview", { id: "launch-preview", "aria-live": "polite" },
+    el("legend", {}, "Preview ", el("span.help", {}, "the design, before anything runs")), status, body, plot);
+  return box;
+}
+
+/** Ask again DEBOUNCE_MS after the latest edit; an answer for an older spec is no longer wanted. */
+export function schedulePreview() {
+  const key = JSON.stringify(readSpec());
+  if (key === (inFlight ? inFlightKey : shownFor)) return; // a label edit: the spec is the same
+  clearTimeout(timer);
+  timer = setTimeout(send, DEBOUNCE_MS);
+  if (inFlight) { inFlight.abort(); inFlight = null; previewState.aborted += 1; }
+  setStatus("waiting", "");
+}
+
+function setStatus(kind, text) {
+  status.className = `preview-status ${kind}`;
+  status.replaceChildren(...(kind === "computing" ? [el("span.spinner", { "aria-hidden": "true" })] : []), text);
+  box.dataset.state = kind;
+}
+
+async function send() {
+  const spec = readSpec();
+  const key = JSON.stringify(spec);
+  if (key === shownFor) { setStatus("done", ""); return; }
+  const controller = new AbortController();
+  inFlight = controller;
+  inFlightKey = key;
+  setStatus("computing", "designing…");
+  try {
+    const answer = await api.preview(spec, controller.signal);
+    if (inFlight !== controller) return;
+    inFlight = null;
+    shownFor = key;
+    previewState.answered += 1;
+    previewState.last = answer;
+    setStatus("done", "");
+    show(answer, spec);
+  } catch (err) {
+    if (inFlight !== controller) return; // aborted by a newer edit
+    inFlight = null;
+    if (err instanceof ApiError && err.status === 429) {
+      setStatus("busy", "the service is busy with other previews; trying again…");
+      timer = setTimeout(send, BUSY_RETRY_MS);
+      return;
+    }
+    shownFor = "";
+    body.replaceChildren();
+    Plotly.purge(plot);
+    plot.hidden = true;
+    const said = err instanceof ApiError && err.status === 422
+      ? fieldErrors(err.detail).slice(0, 2).map(({ field, msg }) => `${field}: ${msg.replace(/^Value error, /, "")}`).join("; ")
+      : err.message;
+    setStatus("error", `No preview: ${said}`);
+  }
+}
+
+/** Axes with the same design read as one group ("X Y Z"). */
+function groups(axes) {
+  const out = new Map();
+  for (const [name, a] of Object.entries(axes)) {
+    const key = JSON.stringify(a);
+    if (!out.has(key)) out.set(key, { names: [], a });
+    out.get(key).names.push(name.toUpperCase());
+  }
+  return [...out.values()];
+}
+
+const hz = (f) => (f < 1e-6 ? "0 Hz" : `${fmt(f)} Hz`);
+const pct = (x) => `${Math.round(100 * x)} %`;
+
+function ruleLine({ rule, n_samples: n }) {
+  if (rule.contraction === null || rule.why_not) {
+    return el("li", { dataset: { line: "rule" } },
+      `Learning modes: median ×${fmt(rule.measured)} per trial (computed poles). `,
+      el("span.help", {}, `The q1·N/r rule does not apply: ${rule.why_not}.`));
+  }
+  const agree = rule.share_on_circle >= 0.5;
+  return el("li", { dataset: { line: "rule" } },
+    `Learning modes contract ×${fmt(rule.contraction)} per trial: w₋ at c = q1·N/r = ${fmtExact(rule.c)} (N = ${n}); `,
+    `computed median ×${fmt(rule.measured)}, ${pct(rule.share_on_circle)} of the poles on that circle`,
+    agree ? "." : el("span.warn", {}, " (q2 is not small beside q1: read the computed value)."));
+}
+
+function slowestLine({ slowest: s }) {
+  const trials = Number.isFinite(s.decay_trials) ? `${fmt(s.decay_trials)} trials to decay by 1/e` : "it does not decay";
+  return el("li", { dataset: { line: "slowest" } },
+    `Slowest learning mode: |z| = ${s.abs.toFixed(7)} at ${hz(s.frequency_hz)}, ×${fmt(s.per_trial)} per trial: ${trials}.`);
+}
+
+function hLine({ h }) {
+  return el("li", { dataset: { line: "hinf" }, class: h.holds ? "ok" : "warn" },
+    `‖H‖∞ = ${fmt(h.hinf)} at ${hz(h.at_hz)}: `,
+    h.holds ? "< 1, the sufficient condition (18) holds." : "≥ 1, condition (18) does not hold (convergence not guaranteed).");
+}
+
+function show(answer, spec) {
+  body.replaceChildren(...groups(answer.axes).map(({ names, a }) => el("div.preview-axis", {},
+    el("strong", {}, names.length === 3 ? "Axes X Y Z" : `Axis ${names.join(" ")}`),
+    el("ul", {}, ruleLine(a), slowestLine(a), hLine(a)))));
+  if (!answer.mse) {
+    Plotly.purge(plot);
+    plot.hidden = true;
+    body.append(el("p.help", {}, `No predicted MSE curve: ${answer.mse_skipped}.`));
+    return;
+  }
+  plot.hidden = false;
+  const y = answer.mse;
+  Plotly.react(plot, [{ x: y.map((_, k) => k + 1), y, type: "scatter", mode: "lines", name: "predicted MSE",
+    line: { color: "#1f5fb4", width: 1.5 }, hovertemplate: "trial %{x}: %{y:.3e} m²<extra></extra>" }],
+  plotLayout({
+    title: { text: `Predicted MSE (${spec.trials} trials, the run as set)`, font: { size: 11 } },
+    xaxis: { title: { text: "trial" } },
+    yaxis: { title: { text: "MSE (m²)" }, type: "log", exponentformat: "power" },
+    margin: { l: 50, r: 6, t: 22, b: 32 }, showlegend: false,
+  }), { ...PLOT_CONFIG, displayModeBar: false });
+}
