@@ -24,12 +24,14 @@ class Watch:
 
     Failed HTTP responses are checked against `allowed` ((method, path prefix, status)) instead of
     through Chromium's "Failed to load resource" console line, which does not say which request failed.
-    Messages from the embedded 3D view (another origin) are the viewer's and are not counted here.
+    Messages from the embedded 3D view (another origin) are the viewer's and are not counted here. A launch
+    preview refused with 429 (its one slot still busy with the preview of a page just reloaded or closed) is
+    the protocol, not an error: the panel says "busy" and asks again (tests/browser/test_preview.py).
     """
 
     origin: str
     errors: list[str] = field(default_factory=list)
-    allowed: set[tuple[str, str, int]] = field(default_factory=set)
+    allowed: set[tuple[str, str, int]] = field(default_factory=lambda: {("POST", "/api/designs/preview", 429)})
 
     def console(self, msg: ConsoleMessage) -> None:
         source = (msg.location or {}).get("url", "")

@@ -15,6 +15,8 @@ const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf
 const PAIR_COLORS = ["#1f5fb4", "#d0452a"];
 const DASHES = ["solid", "dash", "dot", "dashdot"];
 const PREFERRED = { done: 0, running: 1, queued: 2 };
+// the modebar's own image button would save a plot without its legend (the chips): Export does it instead
+const COMPARE_CONFIG = { ...PLOT_CONFIG, modeBarButtonsToRemove: [...PLOT_CONFIG.modeBarButtonsToRemove, "toImage"] };
 
 const metrics = new Map(); // run id -> metrics body
 const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
@@ -38,10 +40,22 @@ export function buildCompare() {
     effort: el("div.plot", { id: "compare-effort", role: "img", "aria-label": "control effort per trial" }),
   };
   table = el("div.table-wrap.params", { id: "compare-params" });
+  const smooth = el("select", { id: "compare-smooth", onchange: (e) => setState({ smooth: Number(e.target.value) }),
+    title: "exponential moving average of log10 MSE: s_k = α s_(k-1) + (1 - α) log10 MSE_k (the table keeps the raw values)" },
+  el("option", { value: "0" }, "off"), el("option", { value: "0.6" }, "EMA α = 0.6"), el("option", { value: "0.9" }, "EMA α = 0.9"));
+  const target = el("select", { id: "compare-target", onchange: (e) => setState({ target: Number(e.target.value) }),
+    title: "mark the first trial whose MSE is below this fraction of trial 1's" },
+  el("option", { value: "0" }, "off"), ...[0.1, 0.01, 0.001, 1e-4].map((f) => el("option", { value: String(f) }, `< ${f} × trial 1`)));
+  const exportBar = el("div.group", { role: "group", "aria-label": "Export" }, el("span.label", {}, "Export"),
+    el("button", { type: "button", id: "export-png", onclick: () => exportPlots("png"), title: "both plots as PNG, with legend and title" }, "PNG"),
+    el("button", { type: "button", id: "export-svg", onclick: () => exportPlots("svg"), title: "both plots as SVG, with legend and title" }, "SVG"),
+    el("button", { type: "button", id: "export-csv", onclick: exportCsv, title: "every curve of the comparison, one row per trial" }, "CSV"));
   root.replaceChildren(
     el("div.toolbar", {}, presetBar,
       radios("axis", [["all", "Overall"], ["x", "X"], ["y", "Y"], ["z", "Z"]], "Axis"),
       radios("scale", [["log", "log"], ["linear", "linear"]], "MSE scale")),
+    el("div.toolbar", {}, el("label", {}, "Smoothing ", smooth), el("label", {}, "Trials to target ", target),
+      el("span.spacer"), exportBar),
     note, chips,
     el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort), pairs,
       el("h3", {}, "What differs"), table),
@@ -122,6 +136,8 @@ async function render() {
   for (const input of root.querySelectorAll('input[name="axis"], input[name="scale"]')) {
     input.checked = store[input.name] === input.value;
   }
+  document.getElementById("compare-smooth").value = String(store.smooth);
+  document.getElementById("compare-target").value = String(store.target);
   for (const b of root.querySelectorAll("button[data-preset]")) {
     b.setAttribute("aria-pressed", String(b.dataset.preset === store.preset));
   }
@@ -153,21 +169,44 @@ function series(m, what) {
 /** The SSE series that stands in for a run's overall MSE curve until its metrics are stored. */
 const liveOf = (run) => (store.axis === "all" && !metrics.get(run.id)?.mse?.length ? store.live[run.id] : undefined);
 
+/** Exponential moving average of log10 y (alpha = store.smooth), back in y's units. */
+function smoothed(y) {
+  const a = store.smooth;
+  if (!a) return y;
+  let s = Math.log10(y[0]);
+  return y.map((v, k) => { s = k ? a * s + (1 - a) * Math.log10(v) : s; return 10 ** s; });
+}
+
+/** The first trial (1-based) whose MSE is below `fraction` of trial 1's, or null. */
+export function trialsToTarget(mse, fraction) {
+  const k = mse.findIndex((v) => v < fraction * mse[0]);
+  return k < 0 ? null : k + 1;
+}
+
 function traces(what) {
-  const out = [];
+  const out = [], marks = [];
+  const unit = what === "mse" ? "m²" : "mean u²";
   selectedRuns().forEach((run, i) => {
     const live = what === "mse" ? liveOf(run) : undefined;
-    const y = live ? [...live.y] : series(metrics.get(run.id), what);
-    if (!y || !y.length) return;
-    if (live) liveDrawn.set(run.id, { index: out.length, n: y.length });
+    const raw = live ? [...live.y] : series(metrics.get(run.id), what);
+    if (!raw || !raw.length) return;
+    const x = live ? [...live.x] : raw.map((_, k) => k + 1);
+    const y = what === "mse" ? smoothed(raw) : raw;
+    // a smoothed curve is redrawn whole: only the raw live curve grows in place
+    if (live && !store.smooth) liveDrawn.set(run.id, { index: out.length, n: raw.length });
     const { color, dash } = styleOf(run, i);
+    const name = `#${run.id} ${run.name}`;
     out.push({
-      x: live ? [...live.x] : y.map((_, k) => k + 1), y, type: "scatter", mode: "lines", name: `#${run.id} ${run.name}`,
-      line: { color, dash, width: 1.6 },
-      hovertemplate: `#${run.id} ${run.name}<br>trial %{x}: %{y:.3e}<extra></extra>`,
+      x, y, type: "scatter", mode: "lines", name, line: { color, dash, width: 1.6 },
+      hovertemplate: `${name}: %{y:.3e} ${unit}<extra></extra>`,
     });
+    const hit = what === "mse" && store.target && !live ? trialsToTarget(raw, store.target) : null;
+    if (hit) {
+      marks.push({ x: [hit], y: [y[hit - 1]], type: "scatter", mode: "markers", showlegend: false, hoverinfo: "skip",
+        name: `${name}: target at trial ${hit}`, marker: { symbol: "diamond", size: 9, color, line: { color: "#fff", width: 1 } } });
+    }
   });
-  return out;
+  return [...out, ...marks];
 }
 
 /** Append the trials reported since the last redraw to the live MSE curves (a new live curve redraws all). */
@@ -199,20 +238,23 @@ function draw() {
   const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
   const annotations = absenceNotes(runs);
   liveDrawn.clear();
+  const extra = [store.smooth && `EMA α = ${store.smooth} on log MSE`, store.target && `◆ first MSE < ${store.target} × trial 1`]
+    .filter(Boolean).join(" · ");
   Plotly.react(plots.mse, traces("mse"), plotLayout({
-    title: { text: `MSE per trial (${axisText})`, font: { size: 12 } },
+    title: { text: `MSE per trial (${axisText})${extra ? `<br><span style="font-size:10px">${extra}</span>` : ""}`,
+      font: { size: 12 } }, hovermode: "x unified",
     xaxis: { title: { text: "trial" }, zeroline: false },
     yaxis: { title: { text: "MSE (m²)" }, type: store.scale, exponentformat: "power" },
     showlegend: false, annotations,
-    margin: { l: 62, r: 8, t: 28, b: 38 },
-  }), PLOT_CONFIG);
+    margin: { l: 62, r: 8, t: extra ? 40 : 28, b: 38 },
+  }), COMPARE_CONFIG);
   Plotly.react(plots.effort, traces("effort"), plotLayout({
-    title: { text: `Control effort per trial (${axisText})`, font: { size: 12 } },
+    title: { text: `Control effort per trial (${axisText})`, font: { size: 12 } }, hovermode: "x unified",
     xaxis: { title: { text: "trial" }, zeroline: false },
     yaxis: { title: { text: "effort (mean u²)" }, exponentformat: "power" },
     showlegend: false, annotations,
     margin: { l: 62, r: 8, t: 28, b: 38 },
-  }), PLOT_CONFIG);
+  }), COMPARE_CONFIG);
   drawPairs(runs);
   drawTable(runs);
 }
@@ -396,6 +438,15 @@ function drawTable(runs) {
         ? el("td.num.absent", { dataset: { run: r.id } }, `no ${store.axis.toUpperCase()} axis`)
         : el(`td.num${values[i] === best && ranked.includes(r) ? ".best" : ""}`, { dataset: { run: r.id } }, fmt(values[i]))));
   });
+  const targetRow = store.target ? el("tr.metric", {},
+    el("th", { scope: "row", title: "first trial k with MSE_k < target × MSE_1 (raw, not smoothed)" },
+      `trials to MSE < ${store.target} × trial 1 (${axisText})`),
+    ...runs.map((r) => {
+      const mse = series(metrics.get(r.id), "mse");
+      if (store.axis !== "all" && !axesOf(r).includes(store.axis)) return el("td.num.absent", {}, `no ${store.axis.toUpperCase()} axis`);
+      const hit = mse?.length ? trialsToTarget(mse, store.target) : undefined;
+      return el("td.num", { dataset: { run: r.id, target: hit ?? "" } }, hit ? String(hit) : mse?.length ? `not in ${mse.length}` : "–");
+    })) : null;
   const statusRow = showStatus ? el("tr", {}, el("th", { scope: "row" }, "status"),
     ...runs.map((r) => el("td", {}, el("span", { class: `status ${r.status}` }, r.status)))) : null;
   const said = differ.length
@@ -403,6 +454,46 @@ function drawTable(runs) {
     : "The ticked runs have identical settings.";
   const bestNote = ranked.length > 1 && !why ? " Lowest final MSE in green." : ranked.length > 1 ? ` Lowest final MSE in green among the others.` : "";
   table.replaceChildren(
-    el("table.params.diff-table", {}, el("thead", {}, head), el("tbody", {}, statusRow, settingRows, metricRows)),
+    el("table.params.diff-table", {}, el("thead", {}, head), el("tbody", {}, statusRow, settingRows, metricRows, targetRow)),
     el("p.help", {}, `${said}${bestNote} ${why}`.trim()));
+}
+
+// ---- export ----
+
+const stamp = () => new Date().toISOString().slice(0, 16).replace(":", "");
+const axisName = () => (store.axis === "all" ? "all-axes" : `axis-${store.axis}`);
+
+function download(blob, filename) {
+  const a = el("a", { href: URL.createObjectURL(blob), download: filename });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+/** Each plot as an image file that carries its legend (the run names, in the curves' colours) and title. */
+async function exportPlots(format) {
+  for (const [what, gd] of Object.entries(plots)) {
+    if (!gd.data?.length) continue;
+    const layout = { ...gd.layout, showlegend: true, annotations: gd.layout.annotations || [],
+      legend: { orientation: "h", x: 0, y: -0.2, yanchor: "top", font: { size: 11 } },
+      margin: { l: 70, r: 20, t: 50, b: 60 + 22 * Math.ceil(gd.data.length / 3) },
+      title: { ...gd.layout.title, text: `${gd.layout.title.text} · ilcrc ${stamp()}` } };
+    await Plotly.downloadImage({ data: gd.data, layout }, { format, width: 1100, height: 560 + 22 * Math.ceil(gd.data.length / 3),
+      filename: `compare-${what}-${axisName()}` });
+  }
+}
+
+const csvCell = (v) => (/[",\n]/.test(v) ? `"${v.replace(/"/g, '""')}"` : v);
+
+/** Every curve of the comparison on the chosen axis, raw (not smoothed): one row per trial, a column per run
+ * and metric, empty where a run has no such trial or axis. */
+function exportCsv() {
+  const runs = selectedRuns();
+  const cols = runs.flatMap((r) => ["mse", "effort"].map((what) => ({ head: `${what} #${r.id} ${r.name}`,
+    y: series(metrics.get(r.id), what) || (what === "mse" ? liveOf(r)?.y : null) || [] })));
+  const n = Math.max(0, ...cols.map((c) => c.y.length));
+  const lines = [["trial", ...cols.map((c) => c.head)].map(csvCell).join(",")];
+  for (let k = 0; k < n; k++) lines.push([k + 1, ...cols.map((c) => (k < c.y.length ? String(c.y[k]) : ""))].join(","));
+  download(new Blob([lines.join("\n") + "\n"], { type: "text/csv" }), `compare-${axisName()}-${stamp()}.csv`);
 }

@@ -35,7 +35,11 @@ export function buildRuns() {
     el("option", { value: "" }, "any status"),
     ...["queued", "running", "done", "failed", "cancelled"].map((s) => el("option", { value: s }, s)));
   summary = el("span.summary", { "aria-live": "polite" });
+  const search = el("input", { type: "search", id: "runs-search", value: store.search, placeholder: "name, tags, notes",
+    "aria-label": "search the runs by name, tags and notes", oninput: (e) => setState({ search: e.target.value }) });
+  on("state", () => { if (search.value !== store.search) search.value = store.search; });
   const toolbar = el("div.toolbar", {},
+    el("label", {}, "Search ", search),
     el("label", {}, "Scheme ", schemeSelect),
     el("label", {}, "Tag ", tagSelect),
     el("label", {}, "Status ", statusSelect),
@@ -43,7 +47,8 @@ export function buildRuns() {
     el("span.spacer"),
     el("button", { type: "button", id: "compare-selected", onclick: () => setState({ view: "compare", preset: "" }) },
       "Compare ticked"),
-    el("button", { type: "button", onclick: () => setState({ selected: [] }) }, "Untick all"));
+    el("button", { type: "button", onclick: () => setState({ selected: [] }) }, "Untick all"),
+    columnChooser());
   const head = el("tr", {}, el("th.sel", { scope: "col" }, el("span.sr", {}, "Compare")),
     ...COLUMNS.map((c) => el("th", { scope: "col", class: `${c.num ? "num " : ""}col-${c.key}`, "aria-sort": "none",
       title: `${c.wire}: ${c.title}`, dataset: { key: c.key } },
@@ -67,7 +72,15 @@ function sortBy(key) {
   render();
 }
 
+/** Every word of the search appears in the run's name, tags or notes (case-insensitive). */
+function found(run) {
+  const words = store.search.toLowerCase().split(/\s+/).filter(Boolean);
+  const text = [run.name, ...(run.tags || []), run.notes || ""].join(" ").toLowerCase();
+  return words.every((w) => text.includes(w));
+}
+
 function matches(run) {
+  if (!found(run)) return false;
   if (ui.status && run.status !== ui.status) return false;
   if (ui.tag && !(run.tags || []).includes(ui.tag)) return false;
   if (ui.scheme.startsWith("mode:")) return run.scheme.mode === ui.scheme.slice(5);
@@ -156,7 +169,7 @@ function row(run) {
   const name = el("td.name", {},
     el("button.link", { type: "button", title: run.notes || "open the run detail", onclick: () => openRun(run.id) }, run.name),
     ...(run.tags || []).map((t) => el("span.tag", {}, t)));
-  return el("tr", { dataset: { id: run.id }, class: selected ? "selected" : "" },
+  const tr = el("tr", { dataset: { id: run.id }, class: selected ? "selected" : "" },
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),
     name,
@@ -169,6 +182,37 @@ function row(run) {
     el("td.num", {}, fmt(s.mean_effort)),
     el("td.time", { title: run.created_at }, ...timeText(run.created_at).flatMap((t, i) => (i ? [" ", el("span", {}, t)] : [el("span", {}, t)]))),
     el("td", {}, el("div.actions", {}, actions(run))));
+  COLUMNS.forEach((c, i) => tr.children[i + 1].classList.add(`col-${c.key}`));
+  return tr;
+}
+
+// ---- the column chooser (remembered in this browser) ----
+
+const COLUMNS_KEY = "ilcrc.runs-hidden-columns";
+const ALWAYS = new Set(["id", "name"]);
+
+function hiddenColumns() {
+  try { return new Set(JSON.parse(localStorage.getItem(COLUMNS_KEY) || "[]")); } catch { return new Set(); }
+}
+
+/** Hide the columns in `hidden` (one style rule each) and remember them. */
+function showColumns(hidden) {
+  const style = document.getElementById("runs-columns-style") || document.head.appendChild(el("style", { id: "runs-columns-style" }));
+  style.textContent = [...hidden].map((k) => `#runs-table .col-${k} { display: none; }`).join("\n");
+  try { localStorage.setItem(COLUMNS_KEY, JSON.stringify([...hidden])); } catch { /* storage off: not remembered */ }
+}
+
+function columnChooser() {
+  const hidden = hiddenColumns();
+  showColumns(hidden);
+  const boxes = COLUMNS.filter((c) => !ALWAYS.has(c.key)).map((c) => el("label.check", {},
+    el("input", { type: "checkbox", name: "column", value: c.key, checked: !hidden.has(c.key), onchange: (e) => {
+      if (e.target.checked) hidden.delete(c.key); else hidden.add(c.key);
+      showColumns(hidden);
+    } }), c.label));
+  return el("details.menu.columns", { id: "runs-columns" },
+    el("summary", { title: "choose the columns of the table (remembered in this browser)" }, "Columns"),
+    el("div.menu-items", {}, boxes));
 }
 
 function actions(run) {

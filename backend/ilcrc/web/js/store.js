@@ -21,6 +21,9 @@ export const store = {
   preset: "",
   runId: null,
   trial: null,
+  search: "",
+  smooth: 0,
+  target: 0,
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
   /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
@@ -80,10 +83,14 @@ export function readUrl() {
   store.preset = q.get("preset") || "";
   store.runId = Number(q.get("run")) || null;
   store.trial = Number(q.get("trial")) || null;
+  store.search = q.get("q") || "";
+  store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
+  store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
 }
 
 /** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
- * Back returns to the previous view; anything else (selection, axis, scale, trial) replaces the current one. */
+ * Back returns to the previous view; anything else (selection, axis, scale, trial, the runs search, the compare
+ * view's smoothing and target) replaces the current one. */
 function writeUrl(push = false) {
   const q = new URLSearchParams();
   q.set("view", store.view);
@@ -93,6 +100,9 @@ function writeUrl(push = false) {
   if (store.preset) q.set("preset", store.preset);
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
+  if (store.search) q.set("q", store.search);
+  if (store.smooth) q.set("smooth", store.smooth);
+  if (store.target) q.set("target", store.target);
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
   if (url === location.pathname + location.search) return;
   if (push) history.pushState(null, "", url);
@@ -110,8 +120,8 @@ export function setState(patch) {
 // Back and Forward: the URL of the entry is the state to show
 window.addEventListener("popstate", () => {
   readUrl();
-  const { view, selected, axis, scale, preset, runId, trial } = store;
-  emit("state", { view, selected, axis, scale, preset, runId, trial });
+  const { view, selected, axis, scale, preset, runId, trial, search, smooth, target } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial, search, smooth, target });
 });
 
 // ---- runs list ----

@@ -79,15 +79,23 @@ export const PLOT_CONFIG = {
   modeBarButtonsToRemove: ["sendChartToCloud", "sendDataToCloud", "editInChartStudio", "lasso2d", "select2d"],
 };
 
+/** Whether the system asks for dark colours (prefers-color-scheme); the CSS follows the same query. */
+export const isDark = () => window.matchMedia("(prefers-color-scheme: dark)").matches;
+
 export function plotLayout(extra = {}) {
+  const dark = isDark();
+  const grid = dark ? "#34404c" : "#e6eaef";
   return {
     margin: { l: 58, r: 12, t: 28, b: 38 },
-    font: { family: "system-ui, sans-serif", size: 11, color: "#1d2733" },
-    paper_bgcolor: "#fff",
-    plot_bgcolor: "#fff",
+    font: { family: "system-ui, sans-serif", size: 11, color: dark ? "#dbe3ec" : "#1d2733" },
+    paper_bgcolor: dark ? "#1c242d" : "#fff",
+    plot_bgcolor: dark ? "#1c242d" : "#fff",
     legend: { orientation: "h", y: -0.22, font: { size: 10 } },
     hovermode: "closest",
+    hoverlabel: dark ? { bgcolor: "#222c37", font: { color: "#dbe3ec" } } : {},
     ...extra,
+    xaxis: { gridcolor: grid, zerolinecolor: grid, ...extra.xaxis },
+    yaxis: { gridcolor: grid, zerolinecolor: grid, ...extra.yaxis },
   };
 }
 
