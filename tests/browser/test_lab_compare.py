@@ -37,7 +37,12 @@ def client(service: LiveService) -> Iterator[httpx.Client]:
 def trio(client: httpx.Client) -> list[dict]:
     """Three finished runs with names, tags and notes to search: ILC current, ILC previous, RC current."""
     made = [
-        ("alpha ilc current", ["sweep-a"], "baseline for the lab", {"mode": "ilc", "models": 2, "error_path": "current"}),
+        (
+            "alpha ilc current",
+            ["sweep-a"],
+            "baseline for the lab",
+            {"mode": "ilc", "models": 2, "error_path": "current"},
+        ),
         ("beta ilc previous", ["sweep-a", "paper"], "", {"mode": "ilc", "models": 2, "error_path": "previous"}),
         ("gamma rc", ["sweep-b"], "slow at 17 Hz", {"mode": "rc", "models": 2, "error_path": "current"}),
     ]
@@ -146,8 +151,12 @@ def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, 
         first = next((k + 1 for k, v in enumerate(mse) if v < 0.01 * mse[0]), None)
         cell = page.locator(f'#compare-params td[data-run="{run_id}"][data-target]')
         expect(cell).to_have_text(str(first) if first else f"not in {TRIALS}")
-    markers = page.evaluate("document.getElementById('compare-mse').data.filter(t => t.mode === 'markers').map(t => t.x[0])")
-    reached = [k for k in (page.locator(f'#compare-params td[data-run="{i}"][data-target]').text_content() for i in ids)]
+    markers = page.evaluate(
+        "document.getElementById('compare-mse').data.filter(t => t.mode === 'markers').map(t => t.x[0])"
+    )
+    reached = [
+        k for k in (page.locator(f'#compare-params td[data-run="{i}"][data-target]').text_content() for i in ids)
+    ]
     assert sorted(markers) == sorted(int(k) for k in reached if k.isdigit())
     # the view comes back from its URL
     page.reload()

@@ -42,9 +42,15 @@ def check_dashboard(browser: Browser, url: str, run_id: int) -> None:
     page.wait_for_timeout(2_500)
     page.locator("#viewer-3d iframe").screenshot(path=str(ARTIFACTS / "viewer-dashboard.png"))
 
-    page.evaluate(f"() => window.ilcrcViewer.show({run_id}, 3)")
-    page.wait_for_function(f"() => {src}.includes('trial%2F3')")
-    wait_connected(frame)
+    # another trial of the same run moves the open view through the service: no reload
+    assert page.evaluate(f"() => window.ilcrcViewer.show({run_id}, 3)") is False
+    page.locator("#trial-slider").fill("3")
+    tab = page.evaluate("window.ilcrcViewer.tab")
+    deadline = time.monotonic() + 10
+    while httpx.get(f"{url}/api/viewer/tabs/{tab}").json().get("trial") != 3 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert httpx.get(f"{url}/api/viewer/tabs/{tab}").json()["trial"] == 3
+    assert "trial%2F2" in page.evaluate(f"() => {src}")
     page.close()
 
 

@@ -20,7 +20,7 @@ from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs
+from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, viewer_tabs
 from .runner import JobManager
 from .settings import Settings
 from .viewer_source import StoreSource
@@ -61,6 +61,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
 def _start_viewer(app: FastAPI, settings: Settings) -> Any:
     """The viser view on its own port (None when `viewer_port` is None)."""
     app.state.viewer_port = settings.viewer_port
+    app.state.viewer = None
     if settings.viewer_port is None:
         return None
     from ..viewer import start_viewer
@@ -72,6 +73,7 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         origins=security.viewer_policy(settings),
     )
     app.state.viewer_port = handle.port
+    app.state.viewer = handle
     return handle
 
 
@@ -106,7 +108,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, designs, preview, meta):
+    for module in (runs, run_data, run_analysis, run_events, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -3,7 +3,7 @@
 viser's client connects to the URL given by its `?websocket=` page parameter, so an embedding
 page opens
 
-    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN]>
+    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN][/embed/1]>
 
 and the server reads run ID and trial K from that client's websocket handshake. TOKEN (optional,
 1-32 letters, digits, `-` or `_`) names the embedding page: when a page reloads its view with a new
@@ -31,6 +31,8 @@ class ViewRequest:
     run: int | None = None
     trial: int | None = None
     tab: str | None = None
+    embed: bool = False
+    """The view is embedded in a page (`/embed/1`): its controls start folded away, whatever its size."""
 
     @classmethod
     def parse(cls, path: str) -> ViewRequest:
@@ -43,14 +45,21 @@ class ViewRequest:
             return int(value) if value.isdigit() and int(value) > 0 else None
 
         tab = fields.get("tab", "")
-        return cls(run=positive("run"), trial=positive("trial"), tab=tab if TOKEN.fullmatch(tab) else None)
+        return cls(
+            run=positive("run"),
+            trial=positive("trial"),
+            tab=tab if TOKEN.fullmatch(tab) else None,
+            embed=fields.get("embed") == "1",
+        )
 
 
-def page_url(host: str, port: int, run: int, trial: int, tab: str | None = None) -> str:
-    """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds)."""
+def page_url(host: str, port: int, run: int, trial: int, tab: str | None = None, *, embed: bool = False) -> str:
+    """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds, with embed)."""
     if tab is not None and not TOKEN.fullmatch(tab):
         raise ValueError(f"tab must be 1-32 letters, digits, '-' or '_'; got {tab!r}")
-    socket = f"ws://{host}:{port}/run/{run}/trial/{trial}" + (f"/tab/{tab}" if tab else "")
+    socket = (
+        f"ws://{host}:{port}/run/{run}/trial/{trial}" + (f"/tab/{tab}" if tab else "") + ("/embed/1" if embed else "")
+    )
     return f"http://{host}:{port}/?websocket={urllib.parse.quote(socket, safe='')}"
 
 

@@ -94,8 +94,11 @@ def _conveyor_bed(scene: viser.SceneApi) -> None:
 def _axis_labels(scene: viser.SceneApi) -> None:
     """A small triad at the back corner with the gantry's axis names, and station names."""
     corner = (-L.RAIL_LENGTH / 2 - 0.08, -L.RAIL_Y - 0.08, 0.0)
-    scene.add_frame("/labels/triad", axes_length=0.15, axes_radius=0.006, position=corner)
-    tips = {"x": (0.19, 0.0, 0.0), "y": (0.0, 0.19, 0.0), "z": (0.0, 0.0, 0.19)}
+    scene.add_frame("/labels/triad", axes_length=0.24, axes_radius=0.006, position=corner)
+    # tips 0.3 m out, and the conveyor's name beside its near end, written away from the triad: from the
+    # initial camera, at the embedded view's size too, no two labels share pixels (at 0.19 m and centred on
+    # the belt, "X axis" sat on "conveyor"; at the belt's far end the moving error label crossed it)
+    tips = {"x": (0.3, 0.0, 0.0), "y": (0.0, 0.3, 0.0), "z": (0.0, 0.0, 0.3)}
     for axis, (dx, dy, dz) in tips.items():
         scene.add_label(
             f"/labels/{axis}",
@@ -107,6 +110,6 @@ def _axis_labels(scene: viser.SceneApi) -> None:
     scene.add_label(
         "/labels/conveyor",
         "conveyor",
-        position=(L.PLACE_XY[0], -0.62, L.WORK_HEIGHT + 0.05),
-        anchor="center-center",
+        position=(L.PLACE_XY[0] + L.CONVEYOR_WIDTH, -0.55, L.WORK_HEIGHT),
+        anchor="center-left",
     )

@@ -23,7 +23,7 @@ FPS = 30.0
 CAMERA_POSITION = (0.62, -1.22, 0.88)
 CAMERA_LOOK_AT = (0.0, 0.0, 0.36)
 SMALL_VIEW_PX = 760
-"""Below this width (an embedded view) the controls start folded away."""
+"""Below this width (in the client's pixels), as in an embedded view (`/embed/1`), the controls start folded."""
 
 
 def camera_position(aspect: float) -> tuple[float, float, float]:
@@ -70,7 +70,7 @@ class ViewerHandle:
         elif camera.image_height > 0:
             camera.position = camera_position(camera.image_width / camera.image_height)
             camera.look_at = CAMERA_LOOK_AT
-        compact = 0 < camera.image_width < SMALL_VIEW_PX
+        compact = request.embed or 0 < camera.image_width < SMALL_VIEW_PX
         session = Session(client, self._cache, request, compact=compact, memory=memory)
         with self._lock:
             self._sessions[client.client_id] = session
@@ -107,6 +107,12 @@ class ViewerHandle:
                     logging.getLogger(__name__).exception("viewer tick failed")
             self._ticks.append(now)
             last = now
+
+    def tab(self, tab: str) -> Session | None:
+        """The newest open view of the page whose token is `tab` (None if that page has none open)."""
+        with self._lock:
+            live = [session for session in self._sessions.values() if session.tab == tab]
+        return live[-1] if live else None
 
     def sessions(self) -> dict[int, Session]:
         """The connected tabs' sessions by viser client id."""

@@ -40,6 +40,8 @@ class Session:
         self._shown: int | None = None
         self._loaded_run: int | None = None
         self.frames_sent = 0
+        self.moves = 0
+        """How often the view's own Trial slider chose a trial (the page follows when this grows)."""
         with client.atomic():
             self.parts = MovingParts(client.scene)
             self._build_gui(compact, memory or TabMemory.DEFAULT)
@@ -110,6 +112,12 @@ class Session:
     def _on_trial(self) -> None:
         if self.run_id is not None and self.frames is not None and self.frames.signals.trial != self.trial_slider.value:
             self.show(self.run_id, int(self.trial_slider.value))
+            self.moves += 1
+
+    def shown(self) -> tuple[int, int] | None:
+        """(run id, 1-based trial) on screen, or None before the first trial is loaded."""
+        frames = self.frames
+        return None if frames is None or self._loaded_run is None else (self._loaded_run, frames.signals.trial)
 
     def _on_ghost(self) -> None:
         with self._lock:

@@ -2,13 +2,17 @@
 //
 //   window.ilcrcViewer.mount(container, {port, url})   put the view in `container` (/api/health's viewer.port
 //                                                      and viewer.url: the public address behind a proxy, if set)
-//   window.ilcrcViewer.show(runId, trial)         show trial `trial` (1-based) of run `runId` in this tab
+//   window.ilcrcViewer.show(runId, trial)         show trial `trial` (1-based) of run `runId` in this tab: true if
+//                                                 that (re)loads the view, false if the view has this run already
+//                                                 (the page then moves it through /api/viewer/tabs/{tab}, no reload)
+//   window.ilcrcViewer.tab                        this page's token, which names its view to the service
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
 // `?websocket=` parameter, and the viewer reads the run and trial from that URL's path,
-// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN. Each tab gets its own viewer session. show() reloads the
-// iframe (about a second); TOKEN (one per page) lets the view keep the camera and the playback
-// settings across reloads. Calls that follow each other quickly (a dragged slider) are coalesced.
+// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN/embed/1. Each tab gets its own viewer session (embed: its
+// controls start folded). Another run reloads the iframe (about a second); TOKEN (one per page) lets the
+// view keep the camera and the playback settings across reloads, and lets the page move the open view to
+// another trial without a reload. Calls that follow each other quickly (a dragged slider) are coalesced.
 
 const SETTLE_MS = 150;
 
@@ -29,7 +33,7 @@ function pageUrl(runId, trial) {
   page.hash = "";
   const socket = new URL(page.href);
   socket.protocol = page.protocol === "https:" ? "wss:" : "ws:";
-  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}`;
+  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}/embed/1`;
   page.search = `?websocket=${encodeURIComponent(socket.href)}`;
   return page.href;
 }
@@ -40,6 +44,7 @@ function apply() {
   const url = pageUrl(state.wanted.runId, state.wanted.trial);
   if (state.frame.dataset.src !== url) {
     state.frame.dataset.src = url;
+    state.frame.dataset.run = String(state.wanted.runId);
     state.frame.src = url;
   }
 }
@@ -56,7 +61,7 @@ function mount(container, { port, url = null } = {}) {
     state.frame.allow = "fullscreen";
     Object.assign(state.frame.style, { width: "100%", height: "100%", minHeight: "420px", border: "0", display: "block" });
   }
-  if (state.port !== port || state.url !== url) delete state.frame.dataset.src;
+  if (state.port !== port || state.url !== url) { delete state.frame.dataset.src; delete state.frame.dataset.run; }
   state.port = port;
   state.url = url;
   container.replaceChildren(state.frame);
@@ -70,8 +75,10 @@ function show(runId, trial) {
     throw new Error(`ilcrcViewer.show: run and trial must be positive integers; got ${runId}, ${trial}`);
   }
   state.wanted = { runId: run, trial: k };
+  if (state.frame && state.frame.isConnected && state.frame.dataset.run === String(run)) return false;
   clearTimeout(state.timer);
   state.timer = setTimeout(apply, state.frame && state.frame.dataset.src ? SETTLE_MS : 0);
+  return true;
 }
 
-window.ilcrcViewer = { mount, show };
+window.ilcrcViewer = { mount, show, tab: state.token };

@@ -86,6 +86,9 @@ export const api = {
   // The run's design analysis: stored after its first computation. onStage("busy") while the design
   // pool is full (429, retried), onStage("computing") when the request goes (again).
   analysis: (id, onStage) => whenFree(() => request("GET", `/runs/${id}/analysis`), onStage),
+  // The page's embedded 3D view, named by its token: what it shows, and moving it without a reload.
+  viewerTab: (tab) => request("GET", `/viewer/tabs/${tab}`),
+  moveViewer: (tab, run, trial) => request("PUT", `/viewer/tabs/${tab}`, { run, trial }),
   exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };

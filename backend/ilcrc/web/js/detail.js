@@ -17,6 +17,7 @@ export function buildDetail() {
   on("run", (id) => { if (store.view === "run" && id === store.runId) render(); });
   const refresh = throttle(() => refreshMetrics(), 1000);
   on("progress", ({ id }) => { if (store.view === "run" && id === store.runId) refresh(); });
+  setInterval(syncViewer, VIEW_POLL_MS);
 }
 
 function skeleton(run) {
@@ -32,6 +33,13 @@ function skeleton(run) {
     input: el("div.plot.short", { id: "detail-input", role: "img", "aria-label": "input of the trial" }),
     mse: el("div.plot.short", { id: "detail-mse", role: "img", "aria-label": "MSE per trial of this run" }),
     viewer: el("div.viewer", { id: "viewer-3d", "aria-label": "3D view of the gantry" }),
+    viewerBar: el("div.viewer-bar", {},
+      el("span.help", {}, "3D view · its Trial slider and this one move together"),
+      el("span.spacer"),
+      el("button.small", { type: "button", id: "viewer-larger", "aria-pressed": "false", title: "the 3D view across the page",
+        onclick: (e) => setLarge(e.currentTarget.getAttribute("aria-pressed") !== "true") }, "Larger"),
+      el("button.small", { type: "button", id: "viewer-fullscreen", title: "the 3D view on the whole screen (Esc to leave)",
+        onclick: () => parts.viewer.requestFullscreen?.() }, "Full screen")),
     analysis: el("div.analysis", { id: "detail-analysis" }),
   };
   const s = run.summary || {};
@@ -52,7 +60,7 @@ function skeleton(run) {
       step(1, "next trial"), parts.trialText),
     el("div.detail-grid", {},
       el("div.signals", {}, parts.tracking, parts.error, parts.input),
-      el("div.side", {}, parts.viewer, parts.mse)),
+      el("div.side", {}, parts.viewerBar, parts.viewer, parts.mse)),
     el("h3", {}, "Design analysis"), parts.analysis);
 }
 
@@ -87,16 +95,17 @@ async function refreshMetrics() {
   else if (done === 0) parts.trialText.textContent = isActive(run) ? "waiting for the first trial…" : "no trials";
 }
 
-const loadTrial = throttle(async (k) => {
+const loadTrial = throttle(async (k, toViewer) => {
   const run = shownRun;
   let data;
   try { data = await api.trial(run.id, k); } catch (err) { parts.trialText.textContent = err.message; return; }
   if (run !== shownRun) return;
   drawSignals(data);
-  showInViewer(run, k);
+  if (toViewer) showInViewer(run, k);
 }, 150);
 
-function pickTrial(k, moveSlider) {
+/** Show trial k; `toViewer` false when the view chose it (it shows it already). */
+function pickTrial(k, moveSlider, toViewer = true) {
   const max = Number(parts.slider.max);
   k = Math.min(Math.max(1, k), max);
   if (moveSlider) parts.slider.value = String(k);
@@ -104,7 +113,7 @@ function pickTrial(k, moveSlider) {
   parts.trialText.textContent = `${k} of ${max}${mse !== undefined ? ` · MSE ${fmt(mse)}` : ""}`;
   if (store.trial !== k) setState({ trial: k });
   drawMse();
-  loadTrial(k);
+  loadTrial(k, toViewer);
 }
 
 function signalTraces(data, key, withRef) {
@@ -177,9 +186,45 @@ function mountViewer() {
   }
 }
 
+/** Show trial k in the view: a new run (re)loads it; the same run moves it through the service, no reload. */
 function showInViewer(run, k) {
   if (!viewer || run.status !== "done") return;
-  try { window.ilcrcViewer.show(run.id, k); } catch { /* the viewer reports its own state */ }
+  let reloads = true;
+  try { reloads = window.ilcrcViewer.show(run.id, k); } catch { return; /* the viewer reports its own state */ }
+  if (!reloads && viewTab.open && viewTab.run === run.id && viewTab.trial !== k) moveViewer(run.id, k);
+}
+
+// One trial control: the view's Trial slider and this page's move together. Every VIEW_POLL_MS the page asks
+// the service what its view shows (GET /api/viewer/tabs/{tab}); when the view's own slider moved (`moves`
+// grew) the page follows it, otherwise the page's trial is the one the view is moved to.
+const VIEW_POLL_MS = 500;
+const viewTab = { open: false, view: null, run: null, trial: null, moves: 0 };
+const moveViewer = throttle(async (run, k) => {
+  try {
+    Object.assign(viewTab, await api.moveViewer(window.ilcrcViewer.tab, run, k));
+  } catch { viewTab.open = false; /* the view closed meanwhile: the next poll says so */ }
+}, 150);
+
+async function syncViewer() {
+  const run = shownRun;
+  if (store.view !== "run" || !viewer || !run || run.status !== "done" || document.hidden) return;
+  let now;
+  try { now = await api.viewerTab(window.ilcrcViewer.tab); } catch { return; }
+  if (run !== shownRun) return;
+  const moved = now.view === viewTab.view && now.moves > viewTab.moves;
+  Object.assign(viewTab, now);
+  if (!now.open || now.run !== run.id) return;
+  const mine = Number(parts.slider.value);
+  parts.viewer.dataset.trial = String(now.trial);
+  if (moved && now.trial !== mine) pickTrial(now.trial, true, false);
+  else if (!moved && now.trial !== mine) moveViewer(run.id, mine);
+}
+
+function setLarge(large) {
+  root.querySelector(".detail-grid").classList.toggle("viewer-large", large);
+  document.getElementById("viewer-larger").setAttribute("aria-pressed", String(large));
+  document.getElementById("viewer-larger").textContent = large ? "Smaller" : "Larger";
+  window.dispatchEvent(new Event("resize")); // the plots take their new widths
 }
 
 // ---- design analysis ----
