@@ -87,6 +87,7 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
 
 def test_a_bad_weight_shows_the_services_message_beside_the_field(page: Page, service, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
+    watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
     open_dashboard(page, service)
     page.fill("#f-weights-q1", "-1")
     page.fill("#f-trials", "5000")
@@ -213,8 +214,13 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     page.wait_for_function("() => document.getElementById('detail-tracking').layout?.title.text.startsWith('Trial 2')")
     for plot in ("detail-error", "detail-input", "detail-mse"):
         assert page.evaluate(f"document.getElementById('{plot}').data.length") > 0
+    # the view was loaded once, at the run's last trial, and is moved to trial 2 without a reload
     frame = page.locator("#viewer-3d iframe")
-    expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F2"))
+    expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
+    tab = page.evaluate("window.ilcrcViewer.tab")
+    page.wait_for_function(
+        f"""async () => (await (await fetch('/api/viewer/tabs/{tab}')).json()).trial === 2""", polling=250
+    )
 
     page.wait_for_selector("#analysis-eigs .main-svg", timeout=120_000)
     eigs = page.evaluate("document.getElementById('analysis-eigs').data.map(t => t.x.length)")

@@ -152,6 +152,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
 @at_both_sizes
 def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, service, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
+    watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
     open_dashboard(page, service)
     for box in page.locator('input[name="axes"]').all():
         box.uncheck()
@@ -173,6 +174,7 @@ def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, se
 @at_both_sizes
 def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Page, service, client, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
+    watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
     # a Y axis with its own 150-sample reference: adding the X axis (200 samples) is refused for the spec's
     # `reference`, which the panel does not show
     reference = [0.05 * math.sin(math.pi * i / 150) ** 2 for i in range(150)]
