@@ -27,13 +27,15 @@ def test_a_launch_asks_for_the_token_retries_and_the_token_can_be_forgotten(
     page: Page, service: LiveService, watch: Watch
 ) -> None:
     watch.allowed.add(("POST", "/api/runs", 401))
+    watch.allowed.add(("POST", "/api/designs/preview", 401))  # the preview waits for the token, without asking
     page.goto(f"{service.url}/")
     expect(page.locator("#health")).to_contain_text("connected")  # reading needs no token
     expect(page.locator("#forget-token")).to_be_hidden()
+    expect(page.locator("#preview-status")).to_contain_text("API token", timeout=30_000)  # not asked for yet
+    expect(dialog := page.locator("#token-dialog")).to_be_hidden()
     page.fill("#f-name", "with a token")
     page.press("#f-name", "Enter")
 
-    dialog = page.locator("#token-dialog")
     expect(dialog).to_be_visible()
     expect(page.locator("#token-reason")).to_contain_text("API token")
     page.fill("#token-input", "not-the-token")
@@ -43,6 +45,7 @@ def test_a_launch_asks_for_the_token_retries_and_the_token_can_be_forgotten(
     page.fill("#token-input", TOKEN)
     page.click("#token-use")
     expect(dialog).to_be_hidden()
+    expect(page.locator("#launch-preview")).to_have_attribute("data-state", "done", timeout=60_000)
 
     created = page.locator("#runs-table tbody tr", has=page.get_by_role("button", name="with a token"))
     expect(created).to_have_count(1)

@@ -2,9 +2,10 @@
 //
 //   window.ilcrcViewer.mount(container, {port, url})   put the view in `container` (/api/health's viewer.port
 //                                                      and viewer.url: the public address behind a proxy, if set)
-//   window.ilcrcViewer.show(runId, trial)         show trial `trial` (1-based) of run `runId` in this tab: true if
-//                                                 that (re)loads the view, false if the view has this run already
-//                                                 (the page then moves it through /api/viewer/tabs/{tab}, no reload)
+//   window.ilcrcViewer.show(runId, trial[, reload])  show trial `trial` (1-based) of run `runId` in this tab: true
+//                                                 if that (re)loads the view, false if the view has this run already
+//                                                 (the page then moves it through /api/viewer/tabs/{tab}, no reload);
+//                                                 reload: load it anyway
 //   window.ilcrcViewer.tab                        this page's token, which names its view to the service
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
@@ -68,14 +69,15 @@ function mount(container, { port, url = null } = {}) {
   apply();
 }
 
-function show(runId, trial) {
+function show(runId, trial, reload = false) {
   const run = Number(runId);
   const k = Number(trial);
   if (!Number.isInteger(run) || run <= 0 || !Number.isInteger(k) || k <= 0) {
     throw new Error(`ilcrcViewer.show: run and trial must be positive integers; got ${runId}, ${trial}`);
   }
   state.wanted = { runId: run, trial: k };
-  if (state.frame && state.frame.isConnected && state.frame.dataset.run === String(run)) return false;
+  if (!reload && state.frame && state.frame.isConnected && state.frame.dataset.run === String(run)) return false;
+  if (reload && state.frame) delete state.frame.dataset.src;
   clearTimeout(state.timer);
   state.timer = setTimeout(apply, state.frame && state.frame.dataset.src ? SETTLE_MS : 0);
   return true;

@@ -31,7 +31,8 @@ function send(method, path, body, signal) {
   return fetch(`/api${path}`, init);
 }
 
-async function request(method, path, body, signal) {
+/** `ask: false`: a 401 is thrown, not asked about (requests the user did not make: previews, the view's sync). */
+async function request(method, path, body, { signal, ask = true } = {}) {
   for (let prompts = 0; ; prompts++) {
     const res = await send(method, path, body, signal);
     if (res.status === 204) return null;
@@ -39,7 +40,7 @@ async function request(method, path, body, signal) {
     let data = null;
     try { data = text ? JSON.parse(text) : null; } catch { data = text; }
     const detail = data && data.detail !== undefined ? data.detail : data;
-    if (res.status === 401 && prompts < MAX_TOKEN_PROMPTS && (await askToken(describe(401, detail)))) continue;
+    if (res.status === 401 && ask && prompts < MAX_TOKEN_PROMPTS && (await askToken(describe(401, detail)))) continue;
     if (!res.ok) throw new ApiError(res.status, detail);
     return data;
   }
@@ -81,14 +82,15 @@ export const api = {
   cancel: (id) => request("POST", `/runs/${id}/cancel`),
   remove: (id) => request("DELETE", `/runs/${id}`),
   design: (spec) => whenFree(() => request("POST", "/designs", { spec })),
-  // The launch preview; `signal` aborts it (a newer edit). A 429 is the caller's to retry.
-  preview: (spec, signal) => request("POST", "/designs/preview", { spec }, signal),
+  // The launch preview; `signal` aborts it (a newer edit). A 429 is the caller's to retry; a 401 does not ask
+  // for the token (the user did not ask for anything): the preview says so and waits for a token.
+  preview: (spec, signal) => request("POST", "/designs/preview", { spec }, { signal, ask: false }),
   // The run's design analysis: stored after its first computation. onStage("busy") while the design
   // pool is full (429, retried), onStage("computing") when the request goes (again).
   analysis: (id, onStage) => whenFree(() => request("GET", `/runs/${id}/analysis`), onStage),
   // The page's embedded 3D view, named by its token: what it shows, and moving it without a reload.
   viewerTab: (tab) => request("GET", `/viewer/tabs/${tab}`),
-  moveViewer: (tab, run, trial) => request("PUT", `/viewer/tabs/${tab}`, { run, trial }),
+  moveViewer: (tab, run, trial) => request("PUT", `/viewer/tabs/${tab}`, { run, trial }, { ask: false }),
   exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };

@@ -202,7 +202,11 @@ const viewTab = { open: false, view: null, run: null, trial: null, moves: 0 };
 const moveViewer = throttle(async (run, k) => {
   try {
     Object.assign(viewTab, await api.moveViewer(window.ilcrcViewer.tab, run, k));
-  } catch { viewTab.open = false; /* the view closed meanwhile: the next poll says so */ }
+  } catch {
+    // the view closed meanwhile, or this service wants its API token for the move: load the trial instead
+    viewTab.open = false;
+    if (shownRun?.id === run) window.ilcrcViewer.show(run, k, true);
+  }
 }, 150);
 
 async function syncViewer() {

@@ -69,10 +69,15 @@ async function send() {
       return;
     }
     shownFor = "";
+    if (err instanceof ApiError && err.status === 401) {
+      document.addEventListener("ilcrc:token", schedulePreview, { once: true });
+    }
     body.replaceChildren();
     Plotly.purge(plot);
     plot.hidden = true;
-    const said = err instanceof ApiError && err.status === 422
+    const said = err instanceof ApiError && err.status === 401
+      ? "this service asks for its API token; the preview follows once it is given (at the first launch)"
+      : err instanceof ApiError && err.status === 422
       ? fieldErrors(err.detail).slice(0, 2).map(({ field, msg }) => `${field}: ${msg.replace(/^Value error, /, "")}`).join("; ")
       : err.message;
     setStatus("error", `No preview: ${said}`);
