@@ -25,7 +25,7 @@ from .spec import RunSpec
 from .structures import structure_of
 from .threads import one_blas_thread
 
-__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "slowest_modes"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check", "slowest_modes"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
@@ -67,7 +67,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
         "slowest_modes": slowest_modes(eigs, dt),
-        "h": _h_report(des),
+        "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
         carried = int(np.count_nonzero(~loop.reset))
@@ -82,9 +82,9 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     return out
 
 
-def _h_report(des: Design) -> dict[str, Any]:
-    """||H(e^jw)|| on H_POINTS frequencies and its peak against 1 (18); the band-limited model has no N-sample
-    delay to cut the loop at, so it has no H."""
+def h_check(des: Design) -> dict[str, Any]:
+    """||H(e^jw)|| on `H_POINTS` frequencies, its peak ||H||_inf and whether it is below 1 (condition (18)); the
+    band-limited model has no N-sample delay to cut the loop at, so it has no H."""
     if des.internal_model.harmonics is not None:
         return {"skipped": "H(z) is the loop cut at the N-sample delay of Phi; the band-limited model has none"}
     dt = des.plant.dt

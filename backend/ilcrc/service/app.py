@@ -23,7 +23,7 @@ from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, run_analysis, run_data, run_events, runs, sweeps, tunings
+from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
 from .runner import JobManager
 from .settings import Settings
 from .studies.feeder import SweepFeeder
@@ -59,6 +59,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     )
     app.state.tunings.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
+    app.state.previews = AnalysisPool(settings.preview_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
     try:
         yield
@@ -68,6 +69,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.analyses.shutdown()
         app.state.tunings.shutdown()
         app.state.sweeps.shutdown()
+        app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -86,6 +88,7 @@ def _executor(settings: Settings, store: Path) -> Executor:
 def _start_viewer(app: FastAPI, settings: Settings) -> Any:
     """The viser view on its own port (None when `viewer_port` is None)."""
     app.state.viewer_port = settings.viewer_port
+    app.state.viewer = None
     if settings.viewer_port is None:
         return None
     from ..viewer import start_viewer
@@ -97,6 +100,7 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
         origins=security.viewer_policy(settings),
     )
     app.state.viewer_port = handle.port
+    app.state.viewer = handle
     return handle
 
 
@@ -132,7 +136,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, meta):
+    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -96,6 +96,8 @@ class Settings(BaseSettings):
     """How much lower the run workers' CPU priority is than the service's (Unix nice): with every CPU busy
     computing runs, the API still answers at once; runs take the CPU the API leaves."""
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    preview_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    """Launch previews computed at a time (`POST /api/designs/preview`, 429 beyond), apart from the designs."""
     shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
     """Open requests (event streams) get this long when the service stops."""
     read_cache_bytes: Annotated[int, Field(ge=0)] = 64 * 1024 * 1024
@@ -156,4 +158,5 @@ class Settings(BaseSettings):
             "max_page_size": self.max_page_size,
             "workers": self.workers,
             "design_concurrency": self.design_concurrency,
+            "preview_concurrency": self.preview_concurrency,
         }

@@ -6,6 +6,7 @@ import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
 import { applyFamily, classicalSet, cloneFamily, familyFieldset } from "./family.js";
 import { fillRig, readRig, rigFieldset } from "./rig.js";
+import { buildPreview, schedulePreview } from "./preview.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
 const CHOICE_TEXT = {
@@ -32,6 +33,7 @@ export function buildLaunch(cat) {
     familyFieldset(catalog, register),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
+    buildPreview(readSpec),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     rigFieldset(catalog.rig, register),
@@ -50,7 +52,10 @@ export function buildLaunch(cat) {
   wireToggle();
   form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
   form.addEventListener("change", (ev) => { if (ev.target.name in CHOICE_TEXT) onSchemeChange(true); });
+  form.addEventListener("input", schedulePreview);
+  form.addEventListener("change", schedulePreview);
   onSchemeChange(true);
+  schedulePreview();
 }
 
 // ---- collapsing (remembered in this browser) ----
@@ -219,6 +224,7 @@ function applyDefaults() {
   if (!v) return;
   for (const [k, val] of Object.entries(v.weights)) setLog(`weights.${k}`, val);
   for (const [k, val] of Object.entries(v.observer)) setLog(`observer.${k}`, val);
+  schedulePreview();
 }
 
 // ---- reading the form ----
@@ -398,6 +404,7 @@ export function cloneIntoForm(run) {
   note.replaceChildren(`Cloned from run #${run.id}; its other settings are kept. `,
     el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
   fields.get("weights.q1").input.focus();
+  schedulePreview();
   toast(`Run #${run.id} copied into the launch panel: edit and launch`);
 }
 
