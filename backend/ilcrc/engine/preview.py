@@ -57,7 +57,8 @@ def _rule(problem: AxisProblem, des: Design) -> dict[str, Any]:
     """The w_minus rule for this design beside the computed state-feedback poles."""
     n = des.n_samples
     radii = np.abs(des.feedback_eigs) ** n
-    q1, r = _scalar(problem.weights.q1), _scalar(problem.weights.r)
+    _, weights, _ = problem.design_inputs()  # design_axes has refused a baseline family already
+    q1, r = _scalar(weights.q1), _scalar(weights.r)
     out: dict[str, Any] = {
         "measured": float(np.median(radii)),
         "c": None,
