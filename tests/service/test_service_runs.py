@@ -162,7 +162,8 @@ def test_patch_list_filter_sort_clone_and_delete(api, default_run):
     page = api.get("/runs", params={"tag": "paper"}).json()
     assert run_id in [r["id"] for r in page["data"]] and clone_run["id"] not in [r["id"] for r in page["data"]]
     previous = api.get("/runs", params={"error_path": "previous", "status": "done"}).json()["data"]
-    assert [r["id"] for r in previous] == [clone_run["id"]]
+    assert clone_run["id"] in [r["id"] for r in previous] and run_id not in [r["id"] for r in previous]
+    assert all(r["scheme"]["error_path"] == "previous" for r in previous)  # the module's other runs may match too
     by_mse = [
         r["final_mse"]
         for r in (x["summary"] for x in api.get("/runs", params={"sort": "final_mse", "status": "done"}).json()["data"])

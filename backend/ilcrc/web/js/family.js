@@ -54,7 +54,8 @@ export function applyFamily(spec) {
   if (!f) return spec;
   const learning = {};
   for (const name of Object.keys(f.parameters)) {
-    const text = document.getElementById(`f-learning-${name}`).value.trim();
+    // a select's "input" event comes before its "change", which builds the new family's fields
+    const text = document.getElementById(`f-learning-${name}`)?.value.trim() ?? "";
     if (text === "") continue; // an optional parameter left empty: the family's default (none for a Q-filter)
     learning[name] = Number.isFinite(Number(text)) ? Number(text) : text;
   }

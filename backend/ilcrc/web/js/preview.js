@@ -47,6 +47,15 @@ async function send() {
   const spec = readSpec();
   const key = JSON.stringify(spec);
   if (key === shownFor) { setStatus("done", ""); return; }
+  if (spec.scheme?.family) { // a classical baseline: no LQR design to preview
+    shownFor = key;
+    body.replaceChildren();
+    Plotly.purge(plot);
+    plot.hidden = true;
+    setStatus("done", "No preview for a classical family: its convergence condition (ρ and ‖I − GL‖₂, or Hara's "
+      + "norm) is in the run detail's analysis.");
+    return;
+  }
   const controller = new AbortController();
   inFlight = controller;
   inFlightKey = key;
