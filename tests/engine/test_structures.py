@@ -34,7 +34,7 @@ class Idle(Structure):
     error_paths = ("current",)
     observer_weights = ()
 
-    def design(self, scheme: Scheme, plant: Plant, n_samples: int, weighting: Weighting, lqr: Lqr) -> Design:
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
         controller = Controller(
             a=np.zeros((1, 1)),
             b=np.zeros((1, plant.m)),
@@ -46,9 +46,9 @@ class Idle(Structure):
         return Design(
             scheme=scheme,
             plant=plant,
-            n_samples=n_samples,
+            n_samples=im.n_samples,
             controller=controller,
-            internal_model=InternalModel(n_samples, plant.p, scheme.error_path),
+            internal_model=im,
             gains={},
             feedback=np.zeros((0, 0)),
             estimator=plant.a,

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from ..errors import DesignError
+from ..internal_model import InternalModel
 
 if TYPE_CHECKING:
     from ..controller import Design
@@ -30,7 +31,7 @@ OBSERVER_WEIGHTS = ("qo1", "qo2", "ro")
 class Structure(ABC):
     """One controller structure of the paper (a mode and a number of internal models), or a later family.
 
-    Subclasses set the class attributes and implement `design`, `equivalent_h` and `loop`.
+    Subclasses set the class attributes and implement `design_around`, `equivalent_h` and `loop`.
     """
 
     mode: ClassVar[str]
@@ -73,7 +74,6 @@ class Structure(ABC):
                 f"p = {plant.p} > m = {plant.m} its modes are not detectable, so ILC needs p = m",
             )
 
-    @abstractmethod
     def design(
         self,
         scheme: Scheme,
@@ -86,6 +86,22 @@ class Structure(ABC):
     ) -> Design:
         """The controller, gains and spectra for `plant` with N = n_samples; `harmonics` H makes its internal
         model the band-limited one (`internal_model.InternalModel`)."""
+        im = InternalModel(n_samples, self.channels(plant), scheme.error_path, harmonics)
+        return self.design_around(scheme, plant, im, weighting, lqr)
+
+    @abstractmethod
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
+        """The design of this structure around its internal model `im` (I_c (x) Phi on the mode's channels)."""
+
+    def state_feedback(self, lqr: Lqr, a: np.ndarray, b: np.ndarray, weighting: Weighting) -> LqrSolution:
+        """The state feedback of cost (32): dlqr(a, b, diag(Q1, Q2), R); its K is the solution's k."""
+        return lqr(a, b, weighting["q"], weighting["r"], f"the state feedback of Section {self.section}")
+
+    def estimator(
+        self, lqr: Lqr, a: np.ndarray, c: np.ndarray, weighting: Weighting, what: str = "the estimator"
+    ) -> LqrSolution:
+        """The estimator of (a, c) by the dual LQR dlqr(a^T, c^T, Qo, Ro); its gain is the solution's k^T."""
+        return lqr(a.T, c.T, weighting["qo"], weighting["ro"], f"{what} of Section {self.section}")
 
     @abstractmethod
     def equivalent_h(self, des: Design, zs: np.ndarray) -> np.ndarray:

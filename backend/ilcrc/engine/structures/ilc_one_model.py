@@ -10,12 +10,12 @@ import numpy as np
 from ..controller import Controller, Design
 from ..errors import DesignError
 from ..freqresp import freqresp, plant_response, tap_sum
-from ..internal_model import InternalModel
 from ..loops import Loop, Ring
 from .augmented import ilc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
+    from ..internal_model import InternalModel
     from ..plants import Plant
     from ..spec import Scheme
 
@@ -31,19 +31,9 @@ class IlcOneModel(Structure):
         """r weighs the outputs: the dual LQR's inputs are the m output channels."""
         return plant.m
 
-    def design(
-        self,
-        scheme: Scheme,
-        plant: Plant,
-        n_samples: int,
-        weighting: Weighting,
-        lqr: Lqr,
-        *,
-        harmonics: int | None = None,
-    ) -> Design:
-        im = InternalModel(n_samples, plant.p, scheme.error_path, harmonics)
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
         aa, _, ca, _, al, _, cl, dl = ilc_augmented(plant, im)
-        inj = lqr(aa.T, ca.T, weighting["q"], weighting["r"], "the output injection of Section 4.2")
+        inj = lqr(aa.T, ca.T, weighting["q"], weighting["r"], f"the output injection of Section {self.section}")
         g = inj.k.T
         ll, llp = g[: im.order], g[im.order :]
         a, b, c, d = plant.a, plant.b, plant.c, plant.d
@@ -63,7 +53,7 @@ class IlcOneModel(Structure):
         return Design(
             scheme=scheme,
             plant=plant,
-            n_samples=n_samples,
+            n_samples=im.n_samples,
             controller=controller,
             internal_model=im,
             gains={"L_l": ll, "L'_l": llp, "G": g},

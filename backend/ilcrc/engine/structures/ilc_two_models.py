@@ -9,12 +9,12 @@ import numpy as np
 
 from ..controller import Controller, Design
 from ..freqresp import closed_loop_freqresp, loop_h, plant_response
-from ..internal_model import InternalModel
 from ..loops import TwoModelsLoop
 from .augmented import ilc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
+    from ..internal_model import InternalModel
     from ..plants import Plant
     from ..spec import Scheme
 
@@ -25,20 +25,10 @@ class IlcTwoModels(Structure):
     mode, models, section = "ilc", 2, "3.1"
     title = "ILC with two internal models"
 
-    def design(
-        self,
-        scheme: Scheme,
-        plant: Plant,
-        n_samples: int,
-        weighting: Weighting,
-        lqr: Lqr,
-        *,
-        harmonics: int | None = None,
-    ) -> Design:
-        im = InternalModel(n_samples, plant.p, scheme.error_path, harmonics)
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
         aa, ba, ca, da, al, bl, cl, dl = ilc_augmented(plant, im)
-        fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.1")
-        est = lqr(aa.T, ca.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.1")
+        fb = self.state_feedback(lqr, aa, ba, weighting)
+        est = self.estimator(lqr, aa, ca, weighting)
         k, lo = fb.k, est.k.T
         f = aa - ba @ k - lo @ (ca - da @ k)
         nx = im.order + plant.n
@@ -53,7 +43,7 @@ class IlcTwoModels(Structure):
         return Design(
             scheme=scheme,
             plant=plant,
-            n_samples=n_samples,
+            n_samples=im.n_samples,
             controller=controller,
             internal_model=im,
             gains={"K": k, "Lo": lo, "F": f},

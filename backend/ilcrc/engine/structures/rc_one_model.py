@@ -9,12 +9,12 @@ import numpy as np
 
 from ..controller import Controller, Design
 from ..freqresp import freqresp, plant_response, tap_sum
-from ..internal_model import InternalModel
 from ..loops import Loop, Ring
 from .augmented import rc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
+    from ..internal_model import InternalModel
     from ..plants import Plant
     from ..spec import Scheme
 
@@ -27,20 +27,10 @@ class RcOneModel(Structure):
     error_paths = ("current",)
     observer_weights = ("qo2", "ro")  # the plant observer weighs the plant states alone
 
-    def design(
-        self,
-        scheme: Scheme,
-        plant: Plant,
-        n_samples: int,
-        weighting: Weighting,
-        lqr: Lqr,
-        *,
-        harmonics: int | None = None,
-    ) -> Design:
-        im = InternalModel(n_samples, plant.m, "current", harmonics)
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
         aa, ba, _, ar, br, _, _ = rc_augmented(plant, im)
-        fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 4.1")
-        est = lqr(plant.a.T, plant.c.T, weighting["qo"], weighting["ro"], "the plant observer of Section 4.1")
+        fb = self.state_feedback(lqr, aa, ba, weighting)
+        est = self.estimator(lqr, plant.a, plant.c, weighting, "the plant observer")
         kr, kp = -fb.k[:, : im.order], -fb.k[:, im.order :]
         lp = est.k.T
         a, b, c, d = plant.a, plant.b, plant.c, plant.d
@@ -56,7 +46,7 @@ class RcOneModel(Structure):
         return Design(
             scheme=scheme,
             plant=plant,
-            n_samples=n_samples,
+            n_samples=im.n_samples,
             controller=controller,
             internal_model=im,
             gains={"Kr": kr, "K": kp, "Lp": lp},

@@ -9,12 +9,12 @@ import numpy as np
 
 from ..controller import Controller, Design
 from ..freqresp import closed_loop_freqresp, loop_h, plant_response
-from ..internal_model import InternalModel
 from ..loops import TwoModelsLoop
 from .augmented import rc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
+    from ..internal_model import InternalModel
     from ..plants import Plant
     from ..spec import Scheme
 
@@ -25,20 +25,10 @@ class RcTwoModels(Structure):
     mode, models, section = "rc", 2, "3.2"
     title = "RC with two internal models"
 
-    def design(
-        self,
-        scheme: Scheme,
-        plant: Plant,
-        n_samples: int,
-        weighting: Weighting,
-        lqr: Lqr,
-        *,
-        harmonics: int | None = None,
-    ) -> Design:
-        im = InternalModel(n_samples, plant.m, scheme.error_path, harmonics)
+    def design_around(self, scheme: Scheme, plant: Plant, im: InternalModel, weighting: Weighting, lqr: Lqr) -> Design:
         aa, ba, cv, ar, br, cr, dr = rc_augmented(plant, im)
-        fb = lqr(aa, ba, weighting["q"], weighting["r"], "the state feedback of Section 3.2")
-        est = lqr(aa.T, cv.T, weighting["qo"], weighting["ro"], "the estimator of Section 3.2")
+        fb = self.state_feedback(lqr, aa, ba, weighting)
+        est = self.estimator(lqr, aa, cv, weighting)
         k, lo = fb.k, est.k.T
         f = aa - ba @ k - lo @ (cv + dr @ plant.d @ k)
         nx = im.order + plant.n
@@ -53,7 +43,7 @@ class RcTwoModels(Structure):
         return Design(
             scheme=scheme,
             plant=plant,
-            n_samples=n_samples,
+            n_samples=im.n_samples,
             controller=controller,
             internal_model=im,
             gains={"K": k, "Lo": lo, "F": f},
