@@ -36,8 +36,6 @@ def design(
     check_inputs(scheme, plant, n_samples, weights, observer, harmonics=harmonics)
     weighting = _weighting(scheme, plant, n_samples, weights, observer, harmonics)
     structure = structure_of(scheme.mode, scheme.models)
-    if harmonics is None:
-        return structure.design(scheme, plant, n_samples, weighting, _lqr(solver))
     return structure.design(scheme, plant, n_samples, weighting, _lqr(solver), harmonics=harmonics)
 
 
