@@ -14,18 +14,21 @@ def _mse(row: dict[str, Any]) -> str:
     return " | ".join(f"{at[k]:.2e}" if k in at else "-" for k in ("1", "10", "50")) + f" | {row['final_mse']:.2e}"
 
 
+def _table_head(name: str, columns: str) -> list[str]:
+    """A condition's heading and the head of its markdown table; `columns` the header cells joined by " | "."""
+    return [f"## {name} conditions", "", f"| {columns} |", "|" + "---|" * len(columns.split(" | "))]
+
+
 def baseline_tables(summary: dict[str, Any]) -> list[str]:
     """Per condition: family, parameters, MSE at 1, 10, 50, last, mean effort, rho and 2-norm of I - GL (ILC) or
     Hara's norm (plug-in RC), the iterated map's verdict, and the timings."""
     lines = [f"# Classical baselines ({summary['trials']} trials, gantry, default parameters)", ""]
     for name, rows in summary["baselines"].items():
-        lines += [
-            f"## {name} conditions",
-            "",
-            "| family | learning | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | ρ(I−GL) | ‖I−GL‖₂ "
-            "| iterated map: ρ, ‖·‖₂ | converges | monotonic | design (s) | simulation (s) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
+        lines += _table_head(
+            name,
+            "family | learning | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | ρ(I−GL) | ‖I−GL‖₂ "
+            "| iterated map: ρ, ‖·‖₂ | converges | monotonic | design (s) | simulation (s)",
+        )
         for family, r in rows.items():
             c = r["condition"]
             if family == "plug-in-rc":
@@ -51,13 +54,11 @@ def band_limited_tables(summary: dict[str, Any]) -> list[str]:
     time without remembered Riccati solutions."""
     lines = [f"# Band-limited internal models ({summary['trials']} trials, gantry, the variants' weights)", ""]
     for name, rows in summary["band_limited"].items():
-        lines += [
-            f"## {name} conditions",
-            "",
-            "| variant | internal model | states per channel | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort "
-            "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design, cold (s) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
+        lines += _table_head(
+            name,
+            "variant | internal model | states per channel | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort "
+            "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design, cold (s)",
+        )
         for r in rows.values():
             label = "N-tap" if r["harmonics"] is None else f"H = {r['harmonics']}"
             lifted, mode = r["lifted_error_radius"], r["slowest_mode"]
