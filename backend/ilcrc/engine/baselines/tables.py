@@ -8,6 +8,15 @@ from typing import Any
 
 __all__ = ["band_limited_tables", "baseline_tables"]
 
+_BASELINE_COLUMNS = (
+    "family | learning | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | ρ(I−GL) | ‖I−GL‖₂ "
+    "| iterated map: ρ, ‖·‖₂ | converges | monotonic | design (s) | simulation (s)"
+)
+_BAND_LIMITED_COLUMNS = (
+    "variant | internal model | states per channel | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort "
+    "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design, cold (s)"
+)
+
 
 def _mse(row: dict[str, Any]) -> str:
     at = row["mse_at"]
@@ -24,11 +33,7 @@ def baseline_tables(summary: dict[str, Any]) -> list[str]:
     Hara's norm (plug-in RC), the iterated map's verdict, and the timings."""
     lines = [f"# Classical baselines ({summary['trials']} trials, gantry, default parameters)", ""]
     for name, rows in summary["baselines"].items():
-        lines += _table_head(
-            name,
-            "family | learning | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | ρ(I−GL) | ‖I−GL‖₂ "
-            "| iterated map: ρ, ‖·‖₂ | converges | monotonic | design (s) | simulation (s)",
-        )
+        lines += _table_head(name, _BASELINE_COLUMNS)
         for family, r in rows.items():
             c = r["condition"]
             if family == "plug-in-rc":
@@ -54,11 +59,7 @@ def band_limited_tables(summary: dict[str, Any]) -> list[str]:
     time without remembered Riccati solutions."""
     lines = [f"# Band-limited internal models ({summary['trials']} trials, gantry, the variants' weights)", ""]
     for name, rows in summary["band_limited"].items():
-        lines += _table_head(
-            name,
-            "variant | internal model | states per channel | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort "
-            "| trials to 1e-2 | slowest mode | ILC lifted ρ (errors) | design, cold (s)",
-        )
+        lines += _table_head(name, _BAND_LIMITED_COLUMNS)
         for r in rows.values():
             label = "N-tap" if r["harmonics"] is None else f"H = {r['harmonics']}"
             lifted, mode = r["lifted_error_radius"], r["slowest_mode"]
