@@ -31,6 +31,7 @@ __all__ = [
     "RunAxis",
     "RunStatus",
     "RunTag",
+    "StudyStatus",
     "Sweep",
     "SweepRun",
     "SweepStatus",
@@ -187,31 +188,43 @@ class RunAnalysis(Base):
     report: Mapped[dict[str, Any]] = mapped_column(JSON)
 
 
-class SweepStatus(enum.StrEnum):
-    """A sweep's life: running (points being fed) -> done | cancelled."""
+class StudyStatus(enum.StrEnum):
+    """A study's life: running (a sweep's points being fed, a tuning's evaluations asked and told) ->
+    done | cancelled."""
 
     running = "running"
     done = "done"
     cancelled = "cancelled"
 
 
-class Sweep(Base):
+SweepStatus = StudyStatus
+TuningStatus = StudyStatus
+
+
+class _Study:
+    """The columns a sweep and a tuning share: who, when, the request as validated, and how many of its
+    `total` it holds."""
+
+    __table_args__ = ({"sqlite_autoincrement": True},)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200), default="")
+    status: Mapped[str] = mapped_column(String(16), index=True, default=StudyStatus.running)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    total: Mapped[int] = mapped_column(Integer)
+
+
+class Sweep(_Study, Base):
     """A sweep: the request as validated, its points (params), and how many of its runs exist yet.
 
     Run `position` p of the sweep is point p // len(conditions) under condition p % len(conditions); runs
     are created in order of position as slots free (`fed` of `total` so far)."""
 
     __tablename__ = "sweeps"
-    __table_args__ = ({"sqlite_autoincrement": True},)
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    name: Mapped[str] = mapped_column(String(200), default="")
-    status: Mapped[str] = mapped_column(String(16), index=True, default=SweepStatus.running)
-    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
-    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
-    request: Mapped[dict[str, Any]] = mapped_column(JSON)
     points: Mapped[list[dict[str, Any]]] = mapped_column(JSON)
-    total: Mapped[int] = mapped_column(Integer)
     fed: Mapped[int] = mapped_column(Integer, default=0)
 
 
@@ -225,29 +238,13 @@ class SweepRun(Base):
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
 
 
-class TuningStatus(enum.StrEnum):
-    """A tuning's life: running (evaluations being asked and told) -> done | cancelled."""
-
-    running = "running"
-    done = "done"
-    cancelled = "cancelled"
-
-
-class Tuning(Base):
+class Tuning(_Study, Base):
     """A tuning: the request as validated, the name of its Optuna study (`studies.optuna_storage`), and how
     many of its `total` evaluations have been asked so far."""
 
     __tablename__ = "tunings"
-    __table_args__ = ({"sqlite_autoincrement": True},)
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    name: Mapped[str] = mapped_column(String(200), default="")
-    status: Mapped[str] = mapped_column(String(16), index=True, default=TuningStatus.running)
-    created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
-    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
-    request: Mapped[dict[str, Any]] = mapped_column(JSON)
     study: Mapped[str] = mapped_column(String(64))
-    total: Mapped[int] = mapped_column(Integer)
     asked: Mapped[int] = mapped_column(Integer, default=0)
 
 
