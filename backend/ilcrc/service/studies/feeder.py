@@ -14,8 +14,6 @@ failed run with the engine's message, never dropped; a design that fails fails i
 from __future__ import annotations
 
 import functools
-import logging
-import threading
 from typing import Any
 
 from pydantic import ValidationError
@@ -28,11 +26,10 @@ from .. import repository as repo
 from ..models import Run, RunStatus, Sweep, SweepStatus
 from ..runner import JobManager
 from . import store
+from .driver import StudyDriver
 from .space import apply, apply_condition
 
 __all__ = ["IN_FLIGHT", "SweepFeeder", "add_study_run", "run_name", "sweep_tag"]
-
-log = logging.getLogger(__name__)
 
 IN_FLIGHT = 16
 """Runs of one sweep queued or running at a time: enough to keep a pool's workers busy between two
@@ -44,39 +41,15 @@ def sweep_tag(sweep_id: int) -> str:
     return f"sweep-{sweep_id}"
 
 
-class SweepFeeder:
+class SweepFeeder(StudyDriver):
     """Feeds the running sweeps' points to the job manager; see the module docstring."""
 
+    thread_name = "ilcrc-sweeps"
+    failure = "feeding the sweeps failed"
+
     def __init__(self, *, jobs: JobManager, max_active: int, in_flight: int = IN_FLIGHT) -> None:
-        self.jobs = jobs
-        self.max_active = max_active
+        super().__init__(jobs=jobs, max_active=max_active)
         self.in_flight = in_flight
-        self._lock = threading.Lock()  # one feeder or cancel at a time: a cancel never misses a fed run
-        self._wake = threading.Event()
-        self._closing = threading.Event()
-        self._thread = threading.Thread(target=self._loop, name="ilcrc-sweeps", daemon=True)
-
-    def start(self) -> None:
-        """Listen for ended runs and feed the sweeps a previous service left running."""
-        self.jobs.on_finish(lambda _run_id: self._wake.set())
-        self._thread.start()
-        self._wake.set()
-
-    def shutdown(self) -> None:
-        self._closing.set()
-        self._wake.set()
-        self._thread.join(timeout=5)
-
-    def created(self) -> None:
-        """A sweep was stored: feed it."""
-        self._wake.set()
-
-    def cancel(self, sweep_id: int) -> bool:
-        """Stop feeding the sweep and cancel its queued and running runs; False if it had already finished.
-        (It opens its own write session inside the feeder's lock: a caller holding the database's write
-        lock while waiting for the feeder's would deadlock with a feeder waiting for the database.)"""
-        with self._lock:
-            return self.jobs.write(lambda session: self._cancel(session, sweep_id))
 
     def delete(self, sweep_id: int, *, keep_runs: bool) -> None:
         """Cancel the sweep if it is running, then delete it, and its runs unless `keep_runs`."""
@@ -95,18 +68,7 @@ class SweepFeeder:
             self.jobs.cancel(session=session, run_id=run_id)
         return True
 
-    def _loop(self) -> None:
-        while not self._closing.is_set():
-            self._wake.wait(timeout=5.0)
-            self._wake.clear()
-            if self._closing.is_set():
-                return
-            try:
-                self._feed_all()
-            except Exception:  # a bug in one round must not stop the sweeps: the next wake retries
-                log.exception("feeding the sweeps failed")
-
-    def _feed_all(self) -> None:
+    def _round(self) -> None:
         with self._lock:
             for sweep_id in self.jobs.write(store.running_sweeps):
                 runs = self.jobs.write(functools.partial(self._feed, sweep_id=sweep_id))

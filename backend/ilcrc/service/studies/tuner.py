@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import logging
-import threading
 import uuid
 import warnings
 from collections.abc import Callable
@@ -34,6 +32,7 @@ from .. import repository as repo
 from ..models import Run, RunStatus, Tuning, TuningEvaluation, TuningStatus
 from ..runner import JobManager
 from . import tuning_store as store
+from .driver import StudyDriver
 from .feeder import add_study_run, run_name
 from .objective import Outcome, outcome
 from .scores import FINAL, Score
@@ -41,8 +40,6 @@ from .space import MAX_FIELDS, MAX_RUNS, Range, apply, apply_condition
 from .space import Path as FieldPath
 
 __all__ = ["SPACE", "Tuner", "TuningRange", "TuningSpace", "distributions", "study_name", "tuning_tag"]
-
-log = logging.getLogger(__name__)
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -92,8 +89,13 @@ def distributions(space: dict[str, TuningValues]) -> dict[str, BaseDistribution]
     return out
 
 
-class Tuner:
-    """Drives the running tunings; see the module docstring."""
+class Tuner(StudyDriver):
+    """Drives the running tunings; see the module docstring. A cancel also tells the tuning's open
+    evaluations FAIL."""
+
+    thread_name = "ilcrc-tunings"
+    failure = "driving the tunings failed"
+    join_timeout = 10.0
 
     def __init__(
         self,
@@ -103,42 +105,16 @@ class Tuner:
         workers: int,
         storage: Callable[[], optuna.storages.BaseStorage],
     ) -> None:
-        self.jobs = jobs
-        self.max_active = max_active
+        super().__init__(jobs=jobs, max_active=max_active)
         self.workers = workers
         self._make_storage = storage
         self._storage: optuna.storages.BaseStorage | None = None
         self._studies: dict[int, optuna.Study] = {}
         self._constraints: dict[tuple[int, int], tuple[float, ...]] = {}  # (tuning, trial) -> told constraints
-        self._lock = threading.RLock()  # one round, cancel or delete at a time
-        self._wake = threading.Event()
-        self._closing = threading.Event()
-        self._thread = threading.Thread(target=self._loop, name="ilcrc-tunings", daemon=True)
-
-    def start(self) -> None:
-        """Listen for ended runs and go on with the tunings a previous service left running."""
-        self.jobs.on_finish(lambda _run_id: self._wake.set())
-        self._thread.start()
-        self._wake.set()
-
-    def shutdown(self) -> None:
-        self._closing.set()
-        self._wake.set()
-        self._thread.join(timeout=10)
-
-    def created(self) -> None:
-        """A tuning was stored: start it."""
-        self._wake.set()
 
     def parallel(self, conditions: int) -> int:
         """Evaluations of one tuning open at a time: the workers over the runs per evaluation, at least 1."""
         return max(1, self.workers // max(conditions, 1))
-
-    def cancel(self, tuning_id: int) -> bool:
-        """Stop the tuning, cancel its queued and running runs, and tell its open evaluations FAIL; False
-        if it had already finished."""
-        with self._lock:
-            return self.jobs.write(lambda session: self._cancel(session, tuning_id))
 
     def delete(self, tuning_id: int, *, keep_runs: bool) -> None:
         """Cancel the tuning if it is running, then delete it and its Optuna study, and its runs unless
@@ -175,17 +151,6 @@ class Tuner:
         session.commit()
         self._studies.pop(tuning_id, None)
         return True
-
-    def _loop(self) -> None:
-        while not self._closing.is_set():
-            self._wake.wait(timeout=5.0)
-            self._wake.clear()
-            if self._closing.is_set():
-                return
-            try:
-                self._round()
-            except Exception:  # a bug in one round must not stop the tunings: the next wake retries
-                log.exception("driving the tunings failed")
 
     def _round(self) -> None:
         with self._lock:
