@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
@@ -14,6 +14,7 @@ from .studies.tuner import TuningSpace
 __all__ = [
     "DesignRequest",
     "FamilyView",
+    "Page",
     "Progress",
     "RunClone",
     "RunCreate",
@@ -22,6 +23,7 @@ __all__ = [
     "RunsPublic",
     "SchemeView",
     "SortKey",
+    "StudyPublic",
     "Summary",
     "SweepCreate",
     "SweepPoint",
@@ -123,9 +125,18 @@ class RunPublic(BaseModel):
     summary: Summary | None
 
 
-class RunsPublic(BaseModel):
-    data: list[RunPublic]
+Item = TypeVar("Item", bound=BaseModel)
+
+
+class Page(BaseModel, Generic[Item]):
+    """A page of a list, newest first, and how many there are in all."""
+
+    data: list[Item]
     count: int
+
+
+class RunsPublic(Page[RunPublic]):
+    pass  # the API's own name for the page
 
 
 Condition = dict[str, Any]
@@ -179,8 +190,8 @@ class SweepPoint(BaseModel):
     runs: list[SweepRunScore]
 
 
-class SweepPublic(BaseModel):
-    """A sweep as the API shows it (docs/api.md); `points` and `best` only from GET /api/sweeps/{id}."""
+class StudyPublic(BaseModel):
+    """What a sweep and a tuning show alike: who, when, the fields studied, the request and the progress."""
 
     id: int
     name: str
@@ -191,13 +202,17 @@ class SweepPublic(BaseModel):
     fields: list[str]
     request: dict[str, Any]
     progress: dict[str, int]
+
+
+class SweepPublic(StudyPublic):
+    """A sweep as the API shows it (docs/api.md); `points` and `best` only from GET /api/sweeps/{id}."""
+
     points: list[SweepPoint] | None = None
     best: SweepPoint | None = None
 
 
-class SweepsPublic(BaseModel):
-    data: list[SweepPublic]
-    count: int
+class SweepsPublic(Page[SweepPublic]):
+    pass  # the API's own name for the page
 
 
 MAX_EVALUATIONS = 200
@@ -250,19 +265,10 @@ class TuningEvaluationView(BaseModel):
     runs: list[TuningRunScore]
 
 
-class TuningPublic(BaseModel):
+class TuningPublic(StudyPublic):
     """A tuning as the API shows it (docs/api.md); `evaluations`, `best` and `best_so_far` only from
     GET /api/tunings/{id}."""
 
-    id: int
-    name: str
-    tags: list[str]
-    status: Literal["running", "done", "cancelled"]
-    created_at: datetime
-    finished_at: datetime | None
-    fields: list[str]
-    request: dict[str, Any]
-    progress: dict[str, int]
     parallel: int
     study: str
     evaluations: list[TuningEvaluationView] | None = None
@@ -270,6 +276,5 @@ class TuningPublic(BaseModel):
     best_so_far: list[float | None] | None = None
 
 
-class TuningsPublic(BaseModel):
-    data: list[TuningPublic]
-    count: int
+class TuningsPublic(Page[TuningPublic]):
+    pass  # the API's own name for the page
