@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response, status
+from fastapi import APIRouter, Depends, Path, Request, Response, status
 from fastapi.exceptions import RequestValidationError
 from sqlalchemy.orm import Session
 
-from ..deps import MAX_ID, MAX_INT, SessionDep, SettingsDep, WriteSessionDep
-from ..errors import Conflict
+from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import Sweep, SweepStatus
 from ..schemas import SweepCreate, SweepPoint, SweepPublic, SweepRunScore, SweepsPublic
 from ..specs import validated_spec
@@ -17,6 +16,7 @@ from ..studies import store
 from ..studies.feeder import SweepFeeder
 from ..studies.scores import FINAL, Score, best, worst_case
 from ..studies.space import SpaceError, check_space, points
+from .studies import Limit, Offset, cancel_study, delete_study, metrics
 
 __all__ = ["router"]
 
@@ -68,18 +68,6 @@ def _view(session: Session, sweep: Sweep, *, with_points: bool) -> SweepPublic:
     return view
 
 
-def _metrics(score: Score) -> dict[str, Any]:
-    return {
-        "status": score.status,
-        "first_mse": score.first_mse,
-        "final_mse": score.final_mse,
-        "trials_to_target": score.trials_to_target,
-        "mean_effort": score.mean_effort,
-        "slowest_mode": score.slowest_mode,
-        "error": score.error,
-    }
-
-
 def _point(index: int, params: dict[str, Any], score: Score, runs: list[tuple[int, int | None, Score]]) -> SweepPoint:
     return SweepPoint(
         index=index,
@@ -87,8 +75,8 @@ def _point(index: int, params: dict[str, Any], score: Score, runs: list[tuple[in
         run_id=runs[0][1],
         stable=score.stable,
         diverged=score.diverged,
-        runs=[SweepRunScore(condition=c, run_id=run_id, **_metrics(s)) for c, run_id, s in runs],
-        **_metrics(score),
+        runs=[SweepRunScore(condition=c, run_id=run_id, **metrics(s)) for c, run_id, s in runs],
+        **metrics(score),
     )
 
 
@@ -117,8 +105,8 @@ def submit_sweep(body: SweepCreate, session: WriteSessionDep, feeder: FeederDep)
 def list_sweeps(
     session: SessionDep,
     settings: SettingsDep,
-    limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
-    offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
+    limit: Limit = 50,
+    offset: Offset = 0,
 ) -> SweepsPublic:
     """Sweeps, newest first, with their progress (no points)."""
     rows, count = store.list_sweeps(session, limit=min(limit, settings.max_page_size), offset=offset)
@@ -134,18 +122,11 @@ def read_sweep(sweep_id: SweepId, session: SessionDep) -> SweepPublic:
 @router.post("/{sweep_id}/cancel")
 def cancel_sweep(sweep_id: SweepId, session: SessionDep, feeder: FeederDep) -> SweepPublic:
     """Stop feeding and cancel the queued and running points; 409 if the sweep has finished."""
-    sweep = store.get_sweep(session, sweep_id=sweep_id)
-    if not feeder.cancel(sweep.id):
-        raise Conflict(f"sweep {sweep_id} has already finished ({store.get_sweep(session, sweep_id=sweep_id).status})")
-    session.rollback()  # a new snapshot: the cancel happened in another session
-    return _view(session, store.get_sweep(session, sweep_id=sweep_id), with_points=False)
+    return _view(session, cancel_study(session, feeder, Sweep, sweep_id), with_points=False)
 
 
 @router.delete("/{sweep_id}", status_code=status.HTTP_204_NO_CONTENT)
 def delete_sweep(sweep_id: SweepId, session: SessionDep, feeder: FeederDep, keep_runs: bool = False) -> Response:
     """Cancel the sweep if it is running, then delete it with its runs (`keep_runs=true`: the runs stay,
     as ordinary runs with the sweep's tag)."""
-    store.get_sweep(session, sweep_id=sweep_id)
-    session.rollback()  # no snapshot held open while the feeder writes
-    feeder.delete(sweep_id, keep_runs=keep_runs)
-    return Response(status_code=status.HTTP_204_NO_CONTENT)
+    return delete_study(session, feeder, Sweep, sweep_id, keep_runs=keep_runs)

@@ -3,14 +3,13 @@ condition; `studies.tuner` drives Optuna)."""
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response, status
+from fastapi import APIRouter, Depends, Path, Request, Response, status
 from fastapi.exceptions import RequestValidationError
 from sqlalchemy.orm import Session
 
-from ..deps import MAX_ID, MAX_INT, SessionDep, SettingsDep, WriteSessionDep
-from ..errors import Conflict
+from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import Tuning
 from ..schemas import TuningCreate, TuningEvaluationView, TuningPublic, TuningRunScore, TuningsPublic
 from ..specs import validated_spec
@@ -18,6 +17,7 @@ from ..studies import tuning_store as store
 from ..studies.scores import Score, worst_case
 from ..studies.space import MAX_RUNS, SpaceError, check_space
 from ..studies.tuner import Tuner, study_name
+from .studies import Limit, Offset, cancel_study, delete_study, metrics
 
 __all__ = ["router"]
 
@@ -76,11 +76,8 @@ def _view(session: Session, tuning: Tuning, tuner: Tuner, *, with_evaluations: b
                 error=evaluation.error,
                 stable=score.stable,
                 diverged=score.diverged,
-                runs=[
-                    TuningRunScore(condition=c, run_id=run_id, first_mse=s.first_mse, **_metrics(s))
-                    for c, (run_id, s) in enumerate(runs)
-                ],
-                **{k: v for k, v in _metrics(score).items() if k not in ("status", "error")},
+                runs=[TuningRunScore(condition=c, run_id=run_id, **metrics(s)) for c, (run_id, s) in enumerate(runs)],
+                **{k: v for k, v in metrics(score).items() if k not in ("status", "first_mse", "error")},
             )
         )
     view.evaluations = views
@@ -92,17 +89,6 @@ def _view(session: Session, tuning: Tuning, tuner: Tuner, *, with_evaluations: b
         view.best_so_far.append(None if best is None else best.value)
     view.best = best
     return view
-
-
-def _metrics(score: Score) -> dict[str, Any]:
-    return {
-        "status": score.status,
-        "final_mse": score.final_mse,
-        "trials_to_target": score.trials_to_target,
-        "mean_effort": score.mean_effort,
-        "slowest_mode": score.slowest_mode,
-        "error": score.error,
-    }
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
@@ -136,8 +122,8 @@ def list_tunings(
     session: SessionDep,
     settings: SettingsDep,
     tuner: TunerDep,
-    limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
-    offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
+    limit: Limit = 50,
+    offset: Offset = 0,
 ) -> TuningsPublic:
     """Tunings, newest first, with their progress (no evaluations)."""
     rows, count = store.list_tunings(session, limit=min(limit, settings.max_page_size), offset=offset)
@@ -153,21 +139,11 @@ def read_tuning(tuning_id: TuningId, session: SessionDep, tuner: TunerDep) -> Tu
 @router.post("/{tuning_id}/cancel")
 def cancel_tuning(tuning_id: TuningId, session: SessionDep, tuner: TunerDep) -> TuningPublic:
     """Stop asking, cancel the queued and running runs and tell their evaluations FAIL; 409 if finished."""
-    tuning = store.get_tuning(session, tuning_id=tuning_id)
-    session.rollback()  # no snapshot held open while the tuner writes
-    if not tuner.cancel(tuning.id):
-        raise Conflict(
-            f"tuning {tuning_id} has already finished ({store.get_tuning(session, tuning_id=tuning_id).status})"
-        )
-    session.rollback()  # a new snapshot: the cancel happened in another session
-    return _view(session, store.get_tuning(session, tuning_id=tuning_id), tuner, with_evaluations=False)
+    return _view(session, cancel_study(session, tuner, Tuning, tuning_id), tuner, with_evaluations=False)
 
 
 @router.delete("/{tuning_id}", status_code=status.HTTP_204_NO_CONTENT)
 def delete_tuning(tuning_id: TuningId, session: SessionDep, tuner: TunerDep, keep_runs: bool = False) -> Response:
     """Cancel the tuning if it is running, then delete it, its Optuna study and its runs (`keep_runs=true`:
     the runs stay, as ordinary runs with the tuning's tag)."""
-    store.get_tuning(session, tuning_id=tuning_id)
-    session.rollback()
-    tuner.delete(tuning_id, keep_runs=keep_runs)
-    return Response(status_code=status.HTTP_204_NO_CONTENT)
+    return delete_study(session, tuner, Tuning, tuning_id, keep_runs=keep_runs)
