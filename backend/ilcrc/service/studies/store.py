@@ -30,18 +30,8 @@ def create_sweep(
     session: Session, *, name: str, request: dict[str, Any], points: list[dict[str, Any]], total: int
 ) -> Sweep:
     """A new running sweep with no runs yet (committed)."""
-    sweep = Sweep(
-        name=name,
-        status=SweepStatus.running,
-        created_at=study_store.now(),
-        request=request,
-        points=points,
-        total=total,
-        fed=0,
-    )
-    session.add(sweep)
-    session.commit()
-    return sweep
+    sweep = Sweep(name=name, request=request, points=points, total=total, fed=0)
+    return study_store.add_study(session, sweep)
 
 
 def get_sweep(session: Session, *, sweep_id: int) -> Sweep:

@@ -19,6 +19,7 @@ from .scores import Score
 
 __all__ = [
     "active_runs",
+    "add_study",
     "count_active",
     "delete_study",
     "finish_study",
@@ -36,6 +37,14 @@ Link = type[SweepRun] | type[TuningRun]
 def now() -> datetime:
     """The time a study is created or finished at."""
     return datetime.now(UTC)
+
+
+def add_study(session: Session, study: StudyT) -> StudyT:
+    """Store `study` as running, created now (committed)."""
+    study.status, study.created_at = StudyStatus.running, now()
+    session.add(study)
+    session.commit()
+    return study
 
 
 def get_study(session: Session, model: type[StudyT], *, study_id: int) -> StudyT:

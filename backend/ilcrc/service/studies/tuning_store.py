@@ -29,18 +29,8 @@ __all__ = [
 
 def create_tuning(session: Session, *, name: str, request: dict[str, Any], study: str, total: int) -> Tuning:
     """A new running tuning with no evaluations yet (committed)."""
-    tuning = Tuning(
-        name=name,
-        status=TuningStatus.running,
-        created_at=study_store.now(),
-        request=request,
-        study=study,
-        total=total,
-        asked=0,
-    )
-    session.add(tuning)
-    session.commit()
-    return tuning
+    tuning = Tuning(name=name, request=request, study=study, total=total, asked=0)
+    return study_store.add_study(session, tuning)
 
 
 def get_tuning(session: Session, *, tuning_id: int) -> Tuning:
