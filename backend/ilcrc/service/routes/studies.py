@@ -3,22 +3,47 @@ the study's driver (`studies.driver`)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated, Any
 
-from fastapi import Query, Response, status
+from fastapi import Query, Request, Response, status
 from sqlalchemy.orm import Session
 
 from ..deps import MAX_INT
 from ..errors import Conflict
+from ..models import Sweep, Tuning
 from ..studies import study_store
 from ..studies.driver import StudyDriver
 from ..studies.scores import Score
 from ..studies.study_store import StudyT
 
-__all__ = ["Limit", "Offset", "cancel_study", "delete_study", "metrics"]
+__all__ = ["Limit", "Offset", "app_state", "cancel_study", "delete_study", "metrics", "study_fields"]
 
 Limit = Annotated[int, Query(ge=1, le=MAX_INT)]
 Offset = Annotated[int, Query(ge=0, le=MAX_INT)]
+
+
+def app_state(name: str) -> Callable[[Request], Any]:
+    """A dependency: what the app keeps as `app.state.<name>` (a study's driver)."""
+
+    def get(request: Request) -> Any:
+        return getattr(request.app.state, name)
+
+    return get
+
+
+def study_fields(study: Sweep | Tuning, *, fields: list[str]) -> dict[str, Any]:
+    """The fields of `schemas.StudyPublic` but `progress`: who, when, the fields studied and the request."""
+    return {
+        "id": study.id,
+        "name": study.name,
+        "tags": study.request["tags"],
+        "status": study.status,
+        "created_at": study.created_at,
+        "finished_at": study.finished_at,
+        "fields": fields,
+        "request": study.request,
+    }
 
 
 def metrics(score: Score) -> dict[str, Any]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Path, Request, Response, status
+from fastapi import APIRouter, Depends, Path, Response, status
 from fastapi.exceptions import RequestValidationError
 from sqlalchemy.orm import Session
 
@@ -16,7 +16,7 @@ from ..studies import store
 from ..studies.feeder import SweepFeeder
 from ..studies.scores import FINAL, Score, best, worst_case
 from ..studies.space import SpaceError, check_space, points
-from .studies import Limit, Offset, cancel_study, delete_study, metrics
+from .studies import Limit, Offset, app_state, cancel_study, delete_study, metrics, study_fields
 
 __all__ = ["router"]
 
@@ -25,12 +25,7 @@ router = APIRouter(prefix="/sweeps", tags=["sweeps"])
 SweepId = Annotated[int, Path(ge=0, le=MAX_ID, description="a sweep's id")]
 
 
-def get_feeder(request: Request) -> SweepFeeder:
-    feeder: SweepFeeder = request.app.state.sweeps
-    return feeder
-
-
-FeederDep = Annotated[SweepFeeder, Depends(get_feeder)]
+FeederDep = Annotated[SweepFeeder, Depends(app_state("sweeps"))]
 
 
 def _view(session: Session, sweep: Sweep, *, with_points: bool) -> SweepPublic:
@@ -51,14 +46,7 @@ def _view(session: Session, sweep: Sweep, *, with_points: bool) -> SweepPublic:
         views.append(_point(index, params, score, runs))
         scores.append(score)
     view = SweepPublic(
-        id=sweep.id,
-        name=sweep.name,
-        tags=request["tags"],
-        status=sweep.status,  # type: ignore[arg-type]  # a SweepStatus value
-        created_at=sweep.created_at,
-        finished_at=sweep.finished_at,
-        fields=list(request["grid"]),
-        request=request,
+        **study_fields(sweep, fields=list(request["grid"])),
         progress={"done": sum(s.status in FINAL for s in scores), "total": len(scores), "runs": sweep.total},
     )
     if with_points:

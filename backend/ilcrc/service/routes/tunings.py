@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Request, Response, status
+from fastapi import APIRouter, Depends, Path, Response, status
 from fastapi.exceptions import RequestValidationError
 from sqlalchemy.orm import Session
 
@@ -17,7 +17,7 @@ from ..studies import tuning_store as store
 from ..studies.scores import Score, worst_case
 from ..studies.space import MAX_RUNS, SpaceError, check_space
 from ..studies.tuner import Tuner, study_name
-from .studies import Limit, Offset, cancel_study, delete_study, metrics
+from .studies import Limit, Offset, app_state, cancel_study, delete_study, metrics, study_fields
 
 __all__ = ["router"]
 
@@ -26,12 +26,7 @@ router = APIRouter(prefix="/tunings", tags=["tunings"])
 TuningId = Annotated[int, Path(ge=0, le=MAX_ID, description="a tuning's id")]
 
 
-def get_tuner(request: Request) -> Tuner:
-    tuner: Tuner = request.app.state.tunings
-    return tuner
-
-
-TunerDep = Annotated[Tuner, Depends(get_tuner)]
+TunerDep = Annotated[Tuner, Depends(app_state("tunings"))]
 
 
 def _invalid(loc: tuple[str | int, ...], message: str) -> RequestValidationError:
@@ -45,14 +40,7 @@ def _view(session: Session, tuning: Tuning, tuner: Tuner, *, with_evaluations: b
     conditions = len(request["conditions"]) or 1
     rows = store.evaluations(session, tuning_id=tuning.id)
     view = TuningPublic(
-        id=tuning.id,
-        name=tuning.name,
-        tags=request["tags"],
-        status=tuning.status,  # type: ignore[arg-type]  # a TuningStatus value
-        created_at=tuning.created_at,
-        finished_at=tuning.finished_at,
-        fields=list(request["space"]),
-        request=request,
+        **study_fields(tuning, fields=list(request["space"])),
         progress={"done": sum(e.state is not None for e in rows), "total": tuning.total},
         parallel=tuner.parallel(conditions),
         study=tuning.study,
