@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from ilcrc.service.jobs import JobFailed, JobStarted
+from ilcrc.service.jobs import JobStarted
 from ilcrc.service.studies.feeder import IN_FLIGHT, sweep_tag
 from tests.service import test_api_logic as in_process
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.studies import run_submitted, submit, until
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
@@ -31,46 +32,21 @@ executor = in_process.executor
 _client = in_process._client
 
 
-def _until(check, timeout_s: float = 20.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(0.02)
-    raise AssertionError(f"not so after {timeout_s} s")
-
-
-def _run_all(executor: ScriptedExecutor, done: set[int], fail: dict[int, str] | None = None) -> None:
-    """Start and finish every submitted run not finished yet (failing those in `fail`)."""
-    for run_id, _spec in list(executor.submitted):
-        if run_id in done:
-            continue
-        done.add(run_id)
-        executor.report(JobStarted(run_id))
-        if fail and run_id in fail:
-            executor.report(JobFailed(run_id, fail[run_id]))
-        else:
-            executor.finish(run_id)
-
-
 def _sweep(client, body=SWEEP) -> dict:
-    response = client.post("/api/sweeps", json=body)
-    assert response.status_code == 202, response.text
-    return response.json()
+    return submit(client, "/api/sweeps", body)
 
 
 def test_a_sweep_runs_every_point_under_every_condition_and_scores_its_worst_case(client, executor):
     sweep = _sweep(client)
     assert sweep["progress"] == {"done": 0, "total": 6, "runs": 12}
     assert sweep["fields"] == ["weights.q1", "weights.r"] and sweep["status"] == "running"
-    _until(lambda: len(executor.submitted) == 12)
+    until(lambda: len(executor.submitted) == 12)
     nominal_spec = dict(executor.submitted)[executor.submitted[0][0]]
     assert nominal_spec["weights"] == {"q1": 0.1, "q2": 0.01, "r": 1}  # the variant's q2, the point's q1 and r
     assert dict(executor.submitted)[executor.submitted[1][0]]["true_plant"] == {"gain": 1.3}
     done: set[int] = set()
-    _run_all(executor, done)
-    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    run_submitted(executor, done)
+    view = until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
     assert view["progress"] == {"done": 6, "total": 6, "runs": 12}
     for point in view["points"]:
         assert point["status"] == "done" and len(point["runs"]) == 2
@@ -90,9 +66,9 @@ def test_a_sweep_runs_every_point_under_every_condition_and_scores_its_worst_cas
 def test_trials_to_target_and_a_budget_choose_the_best_point(client, executor):
     body = {**SWEEP, "conditions": [], "target": 0.5, "budget": {"mean_effort": 0.2}}
     sweep = _sweep(client, body)
-    _until(lambda: len(executor.submitted) == 6)
-    _run_all(executor, set())
-    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    until(lambda: len(executor.submitted) == 6)
+    run_submitted(executor, set())
+    view = until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
     for point in view["points"]:
         mse = client.get(f"/api/runs/{point['run_id']}/metrics").json()["mse"]
         expected = next((k for k, m in enumerate(mse, 1) if m <= 0.5 * mse[0]), None)
@@ -104,10 +80,10 @@ def test_trials_to_target_and_a_budget_choose_the_best_point(client, executor):
 
 def test_a_failing_design_point_is_recorded_failed_with_its_reason_and_never_chosen(client, executor):
     sweep = _sweep(client, {**SWEEP, "conditions": []})
-    _until(lambda: len(executor.submitted) == 6)
+    until(lambda: len(executor.submitted) == 6)
     first = executor.submitted[0][0]
-    _run_all(executor, set(), fail={first: "weights.q1: has 2 entries; this design needs 1 or 200"})
-    view = _until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
+    run_submitted(executor, set(), fail={first: "weights.q1: has 2 entries; this design needs 1 or 200"})
+    view = until(lambda: (v := client.get(f"/api/sweeps/{sweep['id']}").json())["status"] == "done" and v)
     failed = view["points"][0]
     assert failed["status"] == "failed" and failed["final_mse"] is None
     assert failed["error"] == "weights.q1: has 2 entries; this design needs 1 or 200"
@@ -120,12 +96,12 @@ def test_a_large_sweep_waits_for_room_instead_of_being_refused(tmp_path: Path, e
         other = c.post("/api/runs", json={"spec": BASE})
         assert other.status_code == 202
         sweep = _sweep(c, body)
-        _until(lambda: len(executor.submitted) == 1 + IN_FLIGHT)  # the sweep's share, not all 30 at once
+        until(lambda: len(executor.submitted) == 1 + IN_FLIGHT)  # the sweep's share, not all 30 at once
         time.sleep(0.2)
         assert len(executor.submitted) == 1 + IN_FLIGHT
         done: set[int] = {other.json()["id"]}
         while c.get(f"/api/sweeps/{sweep['id']}").json()["status"] != "done":
-            _run_all(executor, done)
+            run_submitted(executor, done)
             time.sleep(0.05)
         view = c.get(f"/api/sweeps/{sweep['id']}").json()
         assert [p["status"] for p in view["points"]] == ["done"] * 30
@@ -134,13 +110,13 @@ def test_a_large_sweep_waits_for_room_instead_of_being_refused(tmp_path: Path, e
 def test_cancel_cancels_the_queued_points_and_the_ones_not_yet_fed(client, executor):
     body = {**SWEEP, "grid": {"weights.q1": {"log": [0.1, 10], "points": 20}}, "conditions": []}
     sweep = _sweep(client, body)
-    _until(lambda: len(executor.submitted) == IN_FLIGHT)
+    until(lambda: len(executor.submitted) == IN_FLIGHT)
     first, second = executor.submitted[0][0], executor.submitted[1][0]
     executor.report(JobStarted(first))
     executor.finish(first)
     executor.report(JobStarted(second))
-    _until(lambda: client.get(f"/api/runs/{second}").json()["status"] == "running")
-    _until(lambda: len(executor.submitted) == IN_FLIGHT + 1)  # the finished point's slot refilled
+    until(lambda: client.get(f"/api/runs/{second}").json()["status"] == "running")
+    until(lambda: len(executor.submitted) == IN_FLIGHT + 1)  # the finished point's slot refilled
     response = client.post(f"/api/sweeps/{sweep['id']}/cancel")
     assert response.status_code == 200 and response.json()["status"] == "cancelled"
     view = client.get(f"/api/sweeps/{sweep['id']}").json()
@@ -155,10 +131,10 @@ def test_cancel_cancels_the_queued_points_and_the_ones_not_yet_fed(client, execu
 
 def test_delete_removes_the_sweep_with_its_runs_or_keeps_them(client, executor):
     kept, gone = _sweep(client, {**SWEEP, "conditions": []}), _sweep(client, {**SWEEP, "conditions": []})
-    _until(lambda: len(executor.submitted) == 12)
-    _run_all(executor, set())
+    until(lambda: len(executor.submitted) == 12)
+    run_submitted(executor, set())
     for sweep in (kept, gone):
-        _until(lambda s=sweep: client.get(f"/api/sweeps/{s['id']}").json()["status"] == "done")
+        until(lambda s=sweep: client.get(f"/api/sweeps/{s['id']}").json()["status"] == "done")
     assert client.delete(f"/api/sweeps/{kept['id']}", params={"keep_runs": True}).status_code == 204
     assert client.delete(f"/api/sweeps/{gone['id']}").status_code == 204
     assert client.get(f"/api/sweeps/{gone['id']}").status_code == 404
@@ -169,9 +145,9 @@ def test_delete_removes_the_sweep_with_its_runs_or_keeps_them(client, executor):
 
 def test_a_deleted_run_shows_as_a_deleted_point(client, executor):
     sweep = _sweep(client, {**SWEEP, "conditions": []})
-    _until(lambda: len(executor.submitted) == 6)
-    _run_all(executor, set())
-    _until(lambda: client.get(f"/api/sweeps/{sweep['id']}").json()["status"] == "done")
+    until(lambda: len(executor.submitted) == 6)
+    run_submitted(executor, set())
+    until(lambda: client.get(f"/api/sweeps/{sweep['id']}").json()["status"] == "done")
     assert client.delete(f"/api/runs/{executor.submitted[2][0]}").status_code == 204
     point = client.get(f"/api/sweeps/{sweep['id']}").json()["points"][2]
     assert point["status"] == "deleted" and point["run_id"] is None
@@ -182,14 +158,14 @@ def test_a_restarted_service_goes_on_feeding_its_sweeps(tmp_path: Path):
     first = ScriptedExecutor()
     with _client(tmp_path / "a.db", first) as c:
         sweep = _sweep(c, body)
-        _until(lambda: len(first.submitted) == IN_FLIGHT)
+        until(lambda: len(first.submitted) == IN_FLIGHT)
     again = ScriptedExecutor()
     with _client(tmp_path / "a.db", again) as c:
-        _until(lambda: len(again.submitted) == IN_FLIGHT)  # the queued ones again, then no more until room
+        until(lambda: len(again.submitted) == IN_FLIGHT)  # the queued ones again, then no more until room
         assert [run_id for run_id, _ in again.submitted] == [run_id for run_id, _ in first.submitted]
         done: set[int] = set()
         while c.get(f"/api/sweeps/{sweep['id']}").json()["status"] != "done":
-            _run_all(again, done)
+            run_submitted(again, done)
             time.sleep(0.05)
         assert c.get(f"/api/sweeps/{sweep['id']}").json()["progress"]["done"] == IN_FLIGHT + 4
 
@@ -235,7 +211,7 @@ def test_a_random_sweep_draws_its_seeded_points_inside_the_ranges(client, execut
     params = [p["params"] for p in client.get(f"/api/sweeps/{first['id']}").json()["points"]]
     assert params == [p["params"] for p in client.get(f"/api/sweeps/{again['id']}").json()["points"]]
     assert all(0.1 <= p["weights.q1"] <= 1000 and p["true_plant.gain"] in (1.0, 1.3) for p in params)
-    _until(lambda: len(executor.submitted) == 20)
+    until(lambda: len(executor.submitted) == 20)
     specs = dict(executor.submitted)
     nominal = specs[executor.submitted[0][0]]
     assert nominal["weights"]["q1"] == params[0]["weights.q1"]

@@ -15,12 +15,13 @@ from alembic.script import ScriptDirectory
 from sqlalchemy import create_engine, text
 
 from ilcrc.service.db import alembic_config
-from ilcrc.service.jobs import JobFailed, JobStarted
+from ilcrc.service.jobs import JobStarted
 from ilcrc.service.settings import Settings
 from ilcrc.service.studies.optuna_storage import SCHEMA, optuna_storage
 from ilcrc.service.studies.tuner import tuning_tag
 from tests.service import test_api_logic as in_process
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.studies import run_submitted, submit, until
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
@@ -42,20 +43,8 @@ executor = in_process.executor
 _client = in_process._client
 
 
-def _until(check, timeout_s: float = 30.0):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(0.02)
-    raise AssertionError(f"not so after {timeout_s} s")
-
-
 def _tuning(client, body=TUNING) -> dict:
-    response = client.post("/api/tunings", json=body)
-    assert response.status_code == 202, response.text
-    return response.json()
+    return submit(client, "/api/tunings", body)
 
 
 def _finish_all(client, executor: ScriptedExecutor, tuning_id: int, fail: dict[int, str] | None = None) -> dict:
@@ -63,15 +52,9 @@ def _finish_all(client, executor: ScriptedExecutor, tuning_id: int, fail: dict[i
     done: set[int] = set()
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
-        for index, (run_id, _spec) in enumerate(list(executor.submitted)):
-            if run_id in done:
-                continue
-            done.add(run_id)
-            executor.report(JobStarted(run_id))
-            if fail and index in fail:
-                executor.report(JobFailed(run_id, fail[index]))
-            else:
-                executor.finish(run_id)
+        submitted = list(executor.submitted)
+        by_id = {run_id: fail[index] for index, (run_id, _spec) in enumerate(submitted) if fail and index in fail}
+        run_submitted(executor, done, by_id)
         view = client.get(f"/api/tunings/{tuning_id}").json()
         if view["status"] != "running":
             return view
@@ -89,7 +72,7 @@ def test_a_tuning_evaluates_each_point_under_every_condition_and_tells_optuna_th
     tuning = _tuning(client)
     assert tuning["progress"] == {"done": 0, "total": 5} and tuning["status"] == "running"
     assert tuning["parallel"] == 1  # one worker, two runs per evaluation
-    _until(lambda: len(executor.submitted) == 2)
+    until(lambda: len(executor.submitted) == 2)
     time.sleep(0.2)
     assert len(executor.submitted) == 2  # the next evaluation waits for this one's outcome
     nominal, lab = (spec for _, spec in executor.submitted)
@@ -160,7 +143,7 @@ def test_parallel_evaluations_are_at_most_the_services_workers(tmp_path: Path, e
     with _client(tmp_path / "a.db", executor, workers=2) as c:
         tuning = _tuning(c, {**TUNING, "conditions": []})
         assert tuning["parallel"] == 2
-        _until(lambda: len(executor.submitted) == 2)
+        until(lambda: len(executor.submitted) == 2)
         time.sleep(0.2)
         assert len(executor.submitted) == 2
         view = _finish_all(c, executor, tuning["id"])
@@ -169,7 +152,7 @@ def test_parallel_evaluations_are_at_most_the_services_workers(tmp_path: Path, e
 
 def test_cancel_cancels_the_open_evaluation_and_asks_no_more(client, executor):
     tuning = _tuning(client)
-    _until(lambda: len(executor.submitted) == 2)
+    until(lambda: len(executor.submitted) == 2)
     executor.report(JobStarted(executor.submitted[0][0]))
     response = client.post(f"/api/tunings/{tuning['id']}/cancel")
     assert response.status_code == 200 and response.json()["status"] == "cancelled"
@@ -201,12 +184,12 @@ def test_a_restarted_service_goes_on_with_its_tunings(tmp_path: Path):
     first = ScriptedExecutor()
     with _client(tmp_path / "a.db", first) as c:
         tuning = _tuning(c)
-        _until(lambda: len(first.submitted) == 2)
+        until(lambda: len(first.submitted) == 2)
         first.report(JobStarted(first.submitted[0][0]))
         first.finish(first.submitted[0][0])
     again = ScriptedExecutor()
     with _client(tmp_path / "a.db", again) as c:
-        _until(lambda: len(again.submitted) == 1)  # the queued run of the open evaluation, submitted again
+        until(lambda: len(again.submitted) == 1)  # the queued run of the open evaluation, submitted again
         assert again.submitted[0][0] == first.submitted[1][0]
         view = _finish_all(c, again, tuning["id"])
         assert view["progress"] == {"done": 5, "total": 5}

@@ -1,0 +1,50 @@
+"""Helpers for the sweep and tuning tests on the scripted executor: wait for a condition, and play the
+workers for every run submitted so far."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+from fastapi.testclient import TestClient
+
+from ilcrc.service.jobs import JobFailed, JobStarted
+from tests.support.scripted_executor import ScriptedExecutor
+
+__all__ = ["run_submitted", "submit", "until"]
+
+T = TypeVar("T")
+
+
+def until(check: Callable[[], T], timeout_s: float = 30.0) -> T:
+    """The first truthy value of `check()`, polled every 20 ms; AssertionError after `timeout_s`."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"not so after {timeout_s} s")
+
+
+def run_submitted(executor: ScriptedExecutor, done: set[int], fail: dict[int, str] | None = None) -> None:
+    """Start and finish every submitted run not in `done` (failing those whose run id is in `fail` with its
+    message), adding each to `done`."""
+    for run_id, _spec in list(executor.submitted):
+        if run_id in done:
+            continue
+        done.add(run_id)
+        executor.report(JobStarted(run_id))
+        if fail and run_id in fail:
+            executor.report(JobFailed(run_id, fail[run_id]))
+        else:
+            executor.finish(run_id)
+
+
+def submit(client: TestClient, path: str, body: dict[str, Any]) -> dict[str, Any]:
+    """POST a study to `path` (/api/sweeps, /api/tunings), checked accepted (202); its view."""
+    response = client.post(path, json=body)
+    assert response.status_code == 202, response.text
+    view: dict[str, Any] = response.json()
+    return view
