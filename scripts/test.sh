@@ -13,7 +13,8 @@ if [ "${#missing[@]}" -gt 0 ]; then
     || { echo "could not install Debian's ${missing[*]} (needed by the browser and PostgreSQL tests)" >&2; exit 1; }
 fi
 bash scripts/lint.sh || { echo "the lint and type gate failed (scripts/lint.sh)" >&2; exit 1; }
-.venv/bin/python -m pytest "$@"
+# On every CPU (pytest-xdist); --dist loadfile keeps a module's tests, and the service they share, on one worker.
+.venv/bin/python -m pytest -n auto --dist loadfile "$@"
 rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "pytest collected no tests: the suite is missing or every test was deselected" >&2
@@ -23,7 +24,8 @@ fi
 if [ "$#" -eq 0 ]; then
   # The service's tests once more with every live service on PostgreSQL (tests/service/conftest.py).
   echo "== the service tests on PostgreSQL"
-  ILCRC_TEST_DATABASE=postgresql .venv/bin/python -m pytest tests/service -m "not sqlite_file" -q -p no:cacheprovider
+  ILCRC_TEST_DATABASE=postgresql .venv/bin/python -m pytest -n auto --dist loadfile tests/service -m "not sqlite_file" -q \
+    -p no:cacheprovider
   rc=$?
   [ "$rc" -eq 5 ] && { echo "the PostgreSQL pass collected no tests" >&2; exit 1; }
 fi
