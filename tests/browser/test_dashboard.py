@@ -205,6 +205,8 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     row(page, run["id"]).get_by_role("button", name="detail", exact=True).click()
     expect(page).to_have_url(re.compile(rf"view=run.*run={run['id']}"))
     expect(page.locator("#trial-text")).to_contain_text("30 of 30")
+    frame = page.locator("#viewer-3d iframe")  # the view is loaded once, at the run's last trial
+    expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
     slider = page.locator("#trial-slider")
     slider.focus()
     page.keyboard.press("Home")
@@ -214,8 +216,7 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     page.wait_for_function("() => document.getElementById('detail-tracking').layout?.title.text.startsWith('Trial 2')")
     for plot in ("detail-error", "detail-input", "detail-mse"):
         assert page.evaluate(f"document.getElementById('{plot}').data.length") > 0
-    # the view was loaded once, at the run's last trial, and is moved to trial 2 without a reload
-    frame = page.locator("#viewer-3d iframe")
+    # ... and is moved to trial 2 without a reload
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
     tab = page.evaluate("window.ilcrcViewer.tab")
     page.wait_for_function(
