@@ -20,10 +20,11 @@ from playwright.sync_api import Download, Page, expect
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
+from tests.viewer.browser import ARTIFACTS
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
-SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
+SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 TRIALS = 40
 
 

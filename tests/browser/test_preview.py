@@ -6,18 +6,17 @@ against the poles)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 from playwright.sync_api import Page, Request, Route, expect
 
 from tests.browser.conftest import Watch
 from tests.browser.test_dashboard import open_dashboard
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
+from tests.viewer.browser import ARTIFACTS
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
-SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
+SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 PREVIEW = "/api/designs/preview"
 
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from pathlib import Path
 
 import httpx
 import pytest
@@ -17,11 +16,11 @@ from playwright.sync_api import Browser, FrameLocator, Page, expect
 from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
-from tests.viewer.browser import wait_connected
+from tests.viewer.browser import ARTIFACTS, wait_connected
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
-SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
+SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 TRIALS = 12
 
 
@@ -86,6 +85,7 @@ def test_one_trial_control_for_the_dashboard_and_the_view(page: Page, service, d
     assert view_state(service, page)["moves"] >= 1
     assert len(loads) == first_loads, loads
     page.locator("#viewer-3d").scroll_into_view_if_needed()
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / f"run-detail-{size_of(page)}.png"))
 
 
