@@ -64,7 +64,9 @@ def closed_loop_freqresp(
         coupled = np.flatnonzero(rest.any(axis=0))
         if len(coupled) + u.shape[1] <= _MAX_COUPLING:
             w = np.hstack([-rest[:, coupled], u])
-            zt = np.vstack([np.eye(a.shape[0])[coupled], vt])
+            pick = np.zeros((len(coupled), a.shape[0]))  # I[coupled, :] without the n x n identity
+            pick[np.arange(len(coupled)), coupled] = 1.0
+            zt = np.vstack([pick, vt])
             g = _shift_resolvent(np.vstack([c, zt]), np.hstack([b, w]), line, zs)
             nc, nb = c.shape[0], b.shape[1]
             inner = np.eye(w.shape[1]) + g[:, nc:, nb:]
