@@ -4,8 +4,10 @@ and compare with the documented default weights scored the same way in the same 
 The rule is `scripts/choose_weights.py`'s (docs/weights.md): each point runs on the nominal plant and in
 lab conditions (`LAB_CONDITIONS`); it is admissible when the nominal run learns (ILC: MSE at trial 200
 below 1e-3 x trial 1; RC: below trial 1) and the lab run does not diverge (below trial 1); its score is
-the lab MSE at trial 200. The tuning searches q1 in [0.1, 1000] (`--q1 LO HI`: another range) and q2 in
-[0.01, 1] (log-uniform, the grid's ends) for `--evaluations` evaluations minimising log10 of the lab MSE
+the lab MSE at trial 200. The tuning searches q1 in [0.01, 10000] (`--q1 LO HI`: another range) and q2 in
+[0.001, 1] (`--q2 LO HI`), both log-uniform: a space whose interior holds every documented default (the grid's
+q1 = 0.1 and 1000 and q2 = 0.01 are its edges, where a continuous search can approach a default but not reach it),
+for `--evaluations` evaluations minimising log10 of the lab MSE
 (`scored_on: 1`), with the admissibility as constraints (the built-in stable and not-diverged ones, and
 for ILC `trials_to_target` <= 200 at target 1e-3). Its tuned weights are the admissible evaluation with
 the lowest lab MSE.
@@ -32,8 +34,8 @@ from bench.load import local_service
 from ilcrc.engine import VARIANTS, default_weights
 from ilcrc.engine.defaults import LAB_CONDITIONS, Variant
 
-Q1 = (0.1, 1000.0)
-Q2 = (0.01, 1.0)
+Q1 = (0.01, 10000.0)
+Q2 = (0.001, 1.0)
 CONDITIONS = [{}, LAB_CONDITIONS]
 HEADERS = {"X-Requested-With": "ilcrc"}
 
@@ -49,12 +51,19 @@ def admissible_score(mode: str, nominal: dict[str, Any], lab: dict[str, Any]) ->
     return float(lab["final_mse"]) if learns and holds else None
 
 
-def tuning_body(scheme: dict[str, Any], *, evaluations: int, seed: int, q1: tuple[float, float] = Q1) -> dict[str, Any]:
+def tuning_body(
+    scheme: dict[str, Any],
+    *,
+    evaluations: int,
+    seed: int,
+    q1: tuple[float, float] = Q1,
+    q2: tuple[float, float] = Q2,
+) -> dict[str, Any]:
     """The POST /api/tunings body for one variant."""
     budget = {"trials_to_target": 200} if scheme["mode"] == "ilc" else {}
     return {
         "spec": {"scheme": scheme},
-        "space": {"weights.q1": {"log": list(q1)}, "weights.q2": {"log": list(Q2)}},
+        "space": {"weights.q1": {"log": list(q1)}, "weights.q2": {"log": list(q2)}},
         "conditions": CONDITIONS,
         "objective": "final_mse",
         "scored_on": 1,
@@ -96,7 +105,7 @@ def _service(url: str | None, workers: int) -> Iterator[str]:
         yield url
         return
     with local_service(workers=workers, ready_timeout_s=600.0) as started:  # a loaded machine starts slowly
-        yield started
+        yield started.url
 
 
 def main() -> None:
@@ -107,6 +116,7 @@ def main() -> None:
     parser.add_argument("--evaluations", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--q1", type=float, nargs=2, default=Q1, metavar=("LO", "HI"), help="q1's log range")
+    parser.add_argument("--q2", type=float, nargs=2, default=Q2, metavar=("LO", "HI"), help="q2's log range")
     args = parser.parse_args()
     chosen = [v for v in VARIANTS if not args.variants or v.scheme.key in args.variants]
     with _service(args.url, args.workers) as url, httpx.Client(base_url=f"{url}/api", timeout=60, headers=HEADERS) as c:
@@ -116,14 +126,18 @@ def main() -> None:
             response = c.post(
                 "/tunings",
                 json=tuning_body(
-                    variant.scheme.model_dump(), evaluations=args.evaluations, seed=args.seed, q1=tuple(args.q1)
+                    variant.scheme.model_dump(),
+                    evaluations=args.evaluations,
+                    seed=args.seed,
+                    q1=tuple(args.q1),
+                    q2=tuple(args.q2),
                 ),
             )
             response.raise_for_status()
             tunings[variant.scheme.key] = response.json()["id"]
         defaults = {v.scheme.key: _default_score(c, v) for v in chosen}
         columns = ["variant", "default q1, q2", "default lab MSE", "tuned q1, q2", "tuned lab MSE"]
-        columns += ["tuned / default", "best at evaluation", "evaluations"]
+        columns += ["tuned / default", "tuned <= default", "best at evaluation", "evaluations"]
         print(_row(columns))
         print(_row(["---"] * len(columns)))
         for variant in chosen:
@@ -138,9 +152,10 @@ def main() -> None:
                 score, best = min(scored, key=lambda s: s[0])
                 q1, q2 = best["params"]["weights.q1"], best["params"]["weights.q2"]
                 tuned, at = f"{q1:.4g}, {q2:.4g}", str(best["number"] + 1)
-                ratio = "" if default is None else f"{score / default:.3f}"
+                ratio = "" if default is None else f"{score / default:.4f}"
+                as_good = "yes" if default is None or score <= default else "no"
             else:
-                score, tuned, at, ratio = None, "none admissible", "-", ""
+                score, tuned, at, ratio, as_good = None, "none admissible", "-", "", "no"
             used = view["progress"]["done"]
             print(
                 _row(
@@ -151,6 +166,7 @@ def main() -> None:
                         tuned,
                         fmt(score),
                         ratio,
+                        as_good,
                         at,
                         str(used),
                     ]
