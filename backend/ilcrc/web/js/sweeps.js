@@ -5,20 +5,17 @@
 // Plotly's basic bundle has no heatmap or parcoords trace: cells are square scatter markers and the
 // coordinates are line traces over normalised axes. Live: polled while the sweep runs (docs/api.md).
 
-import { api, fieldErrors } from "./api.js";
+import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
-import { store, on, setState } from "./store.js";
+import { setState } from "./store.js";
+import { LAB, LAB_TEXT, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
+  variantSelect } from "./studies.js";
 
-const FIELDS = ["weights.q1", "weights.q2", "weights.r", "observer.qo1", "observer.qo2", "observer.ro",
-  "true_plant.gain", "true_plant.pole_scale", "noise.std", "trials"];
-const LAB = { true_plant: { gain: 1.3, pole_scale: 0.0 }, noise: { std: 1e-5, seed: 1 } };
-const POLL_MS = 1000;
 const COLORSCALE = "Viridis";
 const BAD = { failed: "failed design", diverged: "diverged" };
 
 let root, list, detail, form, plots, summary, colorBy = "final_mse";
 let current = null; // the sweep shown, as GET /api/sweeps/{id} gives it
-let timer = null;
 
 export function buildSweeps() {
   root = document.getElementById("view-sweeps");
@@ -38,16 +35,19 @@ export function buildSweeps() {
     el("div.toolbar", {}, colour), summary,
     el("div.sweep-grid", {}, plots.heat, plots.front, plots.coords));
   root.replaceChildren(el("div.sweep-top", {}, form, list), detail);
-  on("state", () => { if (store.view === "sweeps") show(); else stop(); });
+  studyTab({
+    view: "sweeps", noun: "sweep", key: "sweepId", unit: "points", list, detail,
+    api: { list: api.sweeps, get: api.sweep, cancel: api.cancelSweep, remove: api.removeSweep },
+    removal: (s) => `its ${s.progress.runs} runs`,
+    draw: (sweep) => { current = sweep; draw(); },
+  });
 }
 
 // ---- the form ----
 
 function buildForm() {
-  const variants = store.catalog.variants;
-  const scheme = el("select", { id: "sweep-scheme", "aria-label": "Variant" },
-    ...variants.map((v) => el("option", { value: v.key }, `${v.key} (${v.figure ? `Fig. ${v.figure}` : v.section})`)));
-  const rows = [["weights.q1", 0.1, 1000, 10], ["weights.r", 0.1, 10, 10], ["", 0.5, 2, 3]].map(fieldRow);
+  const scheme = variantSelect("sweep-scheme");
+  const rows = [["weights.q1", 0.1, 1000, 10], ["weights.r", 0.1, 10, 10], ["", 0.5, 2, 3]].map((r) => fieldRow(r));
   const trials = el("input", { id: "sweep-trials", type: "number", min: 1, max: 1000, value: 200, "aria-label": "Trials" });
   const lab = el("input", { id: "sweep-lab", type: "checkbox" });
   const name = el("input", { id: "sweep-name", placeholder: "name (optional)", "aria-label": "Sweep name" });
@@ -56,23 +56,14 @@ function buildForm() {
   const f = el("form.sweep-form", { id: "sweep-form", novalidate: true },
     el("h3", {}, "New sweep"),
     el("label", {}, "Variant ", scheme),
-    el("table.sweep-fields", {}, el("thead", {}, el("tr", {}, ...["field", "from", "to", "points", "log"].map((h) => el("th", {}, h)))),
-      el("tbody", {}, ...rows.map((r) => r.row))),
+    fieldsTable(rows),
     el("label", {}, "Trials ", trials),
-    el("label.check", {}, lab, " also under lab conditions (30 % gain error, 10 µm noise); score the worst case"),
+    el("label.check", {}, lab, ` ${LAB_TEXT}`),
     name, error, start);
   f.addEventListener("submit", async (ev) => {
     ev.preventDefault();
     error.textContent = "";
-    const variant = variants.find((v) => v.key === scheme.value);
-    const grid = {};
-    for (const r of rows) {
-      const path = r.path.value;
-      if (!path) continue;
-      const [lo, hi, n] = [Number(r.lo.value), Number(r.hi.value), Number(r.n.value)];
-      grid[path] = { [r.log.checked ? "log" : "linear"]: [lo, hi], points: n };
-    }
-    const body = { spec: { scheme: variant.scheme, trials: Number(trials.value) }, grid,
+    const body = { spec: { scheme: scheme.variant().scheme, trials: Number(trials.value) }, grid: readFields(rows),
       conditions: lab.checked ? [{}, LAB] : [], tags: ["sweep"] };
     if (name.value.trim()) body.name = name.value.trim();
     start.disabled = true;
@@ -81,93 +72,12 @@ function buildForm() {
       toast(`Sweep #${sweep.id} started: ${sweep.progress.total} points`);
       setState({ view: "sweeps", sweepId: sweep.id });
     } catch (err) {
-      error.textContent = fieldErrors(err.detail).map(({ field, msg }) => (field ? `${field}: ${msg}` : msg)).join("; ");
+      error.textContent = errorText(err);
     } finally {
       start.disabled = false;
     }
   });
   return f;
-}
-
-function fieldRow([path, lo, hi, n]) {
-  const select = el("select", { "aria-label": "swept field" }, el("option", { value: "" }, "—"),
-    ...FIELDS.map((p) => el("option", { value: p, selected: p === path }, p)));
-  const num = (value, label, attrs = {}) => el("input", { type: "number", step: "any", value, "aria-label": label, ...attrs });
-  const r = { path: select, lo: num(lo, "from"), hi: num(hi, "to"), n: num(n, "points", { min: 1, max: 1000, step: 1 }),
-    log: el("input", { type: "checkbox", checked: true, "aria-label": "log spacing" }) };
-  r.row = el("tr", {}, el("td", {}, r.path), el("td", {}, r.lo), el("td", {}, r.hi), el("td", {}, r.n), el("td", {}, r.log));
-  return r;
-}
-
-// ---- the list and the chosen sweep ----
-
-async function show() {
-  stop();
-  let page;
-  try { page = await api.sweeps(); } catch (err) { toast(`Could not load the sweeps: ${err.message}`, "error"); return; }
-  renderList(page);
-  const id = store.sweepId || page.data[0]?.id;
-  if (!id) { detail.hidden = true; return; }
-  await load(id);
-}
-
-function renderList(page) {
-  const rows = page.data.map((s) => el("tr", { dataset: { sweep: s.id }, class: s.id === store.sweepId ? "selected" : "" },
-    el("td.num", {}, `#${s.id}`),
-    el("td", {}, el("button.link", { type: "button", onclick: () => setState({ sweepId: s.id }) }, s.name)),
-    el("td", {}, el("span", { class: `status ${s.status}` }, s.status)),
-    el("td.num", {}, `${s.progress.done}/${s.progress.total}`),
-    el("td", {}, s.status === "running"
-      ? el("button.small", { type: "button", onclick: () => act(() => api.cancelSweep(s.id), `Sweep #${s.id} cancelled`) }, "Cancel")
-      : null,
-    el("button.small.danger", { type: "button", onclick: () => remove(s) }, "Delete"))));
-  list.replaceChildren(el("table", {}, el("thead", {}, el("tr", {}, ...["", "sweep", "status", "points", ""].map((h) => el("th", {}, h)))),
-    el("tbody", {}, ...rows)),
-  page.data.length ? "" : el("p.empty", {}, "No sweeps yet: start one on the left."));
-}
-
-async function act(call, message) {
-  try { await call(); toast(message); } catch (err) { toast(err.message, "error"); }
-  show();
-}
-
-function remove(sweep) {
-  const dialog = document.getElementById("confirm-dialog");
-  const title = document.getElementById("confirm-title");
-  const runTitle = title.textContent;
-  title.textContent = "Delete sweep?";
-  document.getElementById("confirm-text").textContent =
-    `Sweep #${sweep.id} "${sweep.name}" and its ${sweep.progress.runs} runs will be deleted.`;
-  dialog.addEventListener("close", () => {
-    title.textContent = runTitle; // the dialog is the runs table's too
-    if (dialog.returnValue !== "ok") return;
-    if (store.sweepId === sweep.id) setState({ sweepId: null });
-    act(() => api.removeSweep(sweep.id), `Sweep #${sweep.id} deleted`);
-  }, { once: true });
-  dialog.showModal();
-}
-
-async function load(id) {
-  try {
-    current = await api.sweep(id);
-  } catch (err) {
-    toast(`Could not load sweep #${id}: ${err.message}`, "error");
-    return;
-  }
-  detail.hidden = false;
-  draw();
-  if (current.status === "running" && store.view === "sweeps") {
-    timer = setTimeout(async () => {
-      timer = null;
-      try { renderList(await api.sweeps()); } catch { /* the next poll retries */ }
-      load(id);
-    }, POLL_MS);
-  }
-}
-
-function stop() {
-  clearTimeout(timer);
-  timer = null;
 }
 
 // ---- the plots ----
@@ -180,7 +90,6 @@ function kind(p) {
 }
 
 const valueOf = (p) => p[colorBy];
-const paramText = (p) => Object.entries(p.params).map(([k, v]) => `${k} = ${fmtExact(v)}`).join("<br>");
 const scaleOf = (field) => {
   const values = current.request.grid[field];
   return values && !Array.isArray(values) && values.log ? "log" : "linear";
@@ -200,19 +109,6 @@ function draw() {
   drawHeat(fields, points, best);
   drawFront(points, best);
   drawCoords(fields, points, best);
-}
-
-function clickable(div) {
-  if (div.dataset.wired) return;
-  div.dataset.wired = "1";
-  div.on("plotly_click", (ev) => {
-    const id = ev.points[0]?.customdata;
-    if (id) openRun(id);
-  });
-}
-
-function openRun(id) {
-  if (id) setState({ view: "run", runId: id, trial: null });
 }
 
 function drawHeat(fields, points, best) {
