@@ -1,5 +1,6 @@
-"""The classical baselines in the dashboard (Debian's Chromium, a real `ilcrc serve`): the family selector and
-its parameters in the launch panel, a 422 beside a learning parameter, and the "Paper vs classical" preset."""
+"""The classical baselines in the dashboard (Debian's Chromium, a real `ilcrc serve`): the family selector (inside
+its field at 1280 px) and its parameters in the launch panel, a 422 beside a learning parameter, and the "Paper vs
+classical" preset, whose "What differs" shows the settings that do not apply to a family as such."""
 
 from __future__ import annotations
 
@@ -18,6 +19,14 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
 ) -> None:
     watch.allowed.add(("POST", "/api/runs", 422))
     open_dashboard(page, service)
+    assert page.viewport_size == {"width": 1280, "height": 800}
+    inside = """() => { const s = document.getElementById('f-family').getBoundingClientRect();
+        const f = document.querySelector('#launch-form fieldset.family').getBoundingClientRect();
+        const panel = document.getElementById('launch-form').getBoundingClientRect();
+        return [s.right <= f.right, f.right <= panel.right]; }"""
+    for family in ("internal-model", "phase-lead", "plug-in-rc"):  # the select's width is its longest option's
+        page.select_option("#f-family", family)
+        assert page.evaluate(inside) == [True, True], f"the family select overflows its field ({family})"
     page.select_option("#f-family", "phase-lead")
     expect(page.locator("#fs-weights")).to_be_hidden()
     expect(page.locator("#family-note")).to_contain_text("stabilising feedback controller")
@@ -56,4 +65,17 @@ def test_paper_vs_classical_compares_the_seven_variants_with_the_six_baselines(
     )
     names = page.evaluate("() => document.getElementById('compare-mse').data.map(t => t.name)")
     assert sum("classical" in n or any(f in n for f in ("p-type", "gradient", "plug-in-rc")) for n in names) >= 3
+    # What differs: a family's mode is its own, its internal models and LQR weights do not apply (an em dash that
+    # says why on hover); nothing is claimed to be a "default"
+    runs = {r["id"]: r for r in api.get("/runs", params={"limit": 50}).json()["data"] if r["id"] in ids}
+    cell = lambda key, run_id: page.locator(f'#compare-params td[data-key="{key}"][data-run="{run_id}"]')  # noqa: E731
+    for run_id, run in runs.items():
+        family = run["scheme"].get("family")
+        expect(cell("scheme.family", run_id)).to_have_text(family or "internal-model")
+        expect(cell("scheme.mode", run_id)).to_have_text(run["scheme"]["mode"])
+        for key in ["scheme.models", "scheme.error_path", "weights.q1"] if family else []:
+            expect(cell(key, run_id)).to_have_text("—")
+            expect(cell(key, run_id)).to_have_attribute("title", re.compile("^does not apply"))
+    for key in ("scheme.mode", "scheme.models", "scheme.error_path", "weights.q1", "weights.q2"):
+        expect(page.locator(f'#compare-params td[data-key="{key}"]', has_text="default")).to_have_count(0)
     page.screenshot(path=str(artifacts / "dashboard-paper-vs-classical.png"))

@@ -342,7 +342,7 @@ function drawChips(runs) {
 /** Readable names of the spec's settings (the wire name is the row's tooltip). */
 const LABELS = {
   axes: "Axes", trials: "Trials", samples: "Samples per trial (N)",
-  "scheme.mode": "Mode", "scheme.models": "Internal models", "scheme.error_path": "Error path",
+  "scheme.family": "Family", "scheme.mode": "Mode", "scheme.models": "Internal models", "scheme.error_path": "Error path",
   "weights.q1": "q1: internal-model weight", "weights.q2": "q2: plant weight", "weights.r": "r: input weight",
   "observer.qo1": "Observer qo1", "observer.qo2": "Observer qo2", "observer.ro": "Observer ro",
   "noise.std": "Noise σ (m)", "noise.seed": "Noise seed",
@@ -360,7 +360,7 @@ function settingLabel(key) {
 }
 
 /** Rows in the launch panel's order: axes and scheme first, per-axis overrides last. */
-const ORDER = ["axes", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples", "weights.q1", "weights.q2",
+const ORDER = ["axes", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples", "weights.q1", "weights.q2",
   "weights.r", "observer", "noise", "true_plant", "disturbance", "plant", "reference", "axes."];
 const settingRank = (key) => {
   const i = ORDER.findLastIndex((p) => key === p || key.startsWith(p.endsWith(".") ? p : `${p}.`));
@@ -383,8 +383,29 @@ function settingsOf(run) {
   const { axes, ...rest } = effectiveSpec(run);
   const out = flatten(rest);
   out.axes = axesText(run);
+  const family = run.scheme.family;
+  out["scheme.family"] = family || "internal-model";
+  if (family) out["scheme.mode"] = run.scheme.mode; // the family's, which the spec leaves out
   for (const [name, own] of Object.entries(axes || {})) flatten(own, `axes.${name}`, out);
   return out;
+}
+
+/** Why setting `key` does not apply to `run` (a classical baseline has no internal models and no LQR design,
+ * the paper's designs no learning law), or "" if it does. */
+function notApplicable(run, key) {
+  const family = run.scheme.family;
+  const [group, name] = key.split(".");
+  if (family && (key === "scheme.models" || key === "scheme.error_path" || group === "internal_model")) {
+    return `does not apply: the classical baseline ${family} learns by its own law, with no internal models`
+      + " and so no current or previous error path (docs/design.md §7)";
+  }
+  if (family && (group === "weights" || group === "observer")) {
+    return `does not apply: the classical baseline ${family} is not designed by LQR; its parameters are the learning rows`;
+  }
+  if (!family && group === "learning") {
+    return `does not apply: the paper's internal-model design has no learning parameter ${name ?? ""}; it is designed by LQR (the weights)`;
+  }
+  return "";
 }
 
 const METRICS = [
@@ -420,17 +441,23 @@ function comparability(runs) {
 function drawTable(runs) {
   const flat = runs.map(settingsOf);
   const keys = [...new Set(flat.flatMap(Object.keys))].sort((a, b) => settingRank(a) - settingRank(b) || a.localeCompare(b));
-  const differ = keys.filter((k) => new Set(flat.map((f) => f[k] ?? "default")).size > 1);
+  const text = (v) => (v ?? "default").replace(/^"|"$/g, "");
+  // a setting the run has no use for is an em dash, its reason on hover; one it left out has its default
+  const cells = runs.map((r, i) => Object.fromEntries(keys.map((k) => {
+    const why = flat[i][k] === undefined ? notApplicable(r, k) : "";
+    return [k, why ? { text: "—", why } : { text: text(flat[i][k]), why: "" }];
+  })));
+  const differ = keys.filter((k) => new Set(cells.map((c) => c[k].text)).size > 1);
   const { ranked, why } = comparability(runs);
   const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
   const showStatus = runs.some((r) => r.status !== "done");
   const head = el("tr", {}, el("th.corner", { scope: "col" }, "setting"),
     ...runs.map((r, i) => el("th.run", { scope: "col", dataset: { run: r.id } },
       el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} `, el("span.run-name", {}, r.name))));
-  const text = (v) => (v ?? "default").replace(/^"|"$/g, "");
   const settingRows = differ.map((k) => el("tr", {},
     el("th.diff", { scope: "row", title: k, dataset: { key: k } }, settingLabel(k)),
-    ...runs.map((r, i) => el("td.mono.diff", { dataset: { key: k, run: r.id } }, text(flat[i][k])))));
+    ...runs.map((r, i) => el(`td.mono.diff${cells[i][k].why ? ".na" : ""}`, { dataset: { key: k, run: r.id }, title: cells[i][k].why || null },
+      cells[i][k].text))));
   const metricRows = METRICS.map((m) => {
     const values = runs.map((r) => metricOf(r, m));
     const pool = ranked.map((r) => values[runs.indexOf(r)]).filter((v) => typeof v === "number");
