@@ -94,6 +94,11 @@ export const api = {
   submitSweep: (body) => request("POST", "/sweeps", body),
   cancelSweep: (id) => request("POST", `/sweeps/${id}/cancel`),
   removeSweep: (id) => request("DELETE", `/sweeps/${id}`),
+  tunings: (params = {}) => request("GET", `/tunings${query(params)}`),
+  tuning: (id) => request("GET", `/tunings/${id}`),
+  submitTuning: (body) => request("POST", "/tunings", body),
+  cancelTuning: (id) => request("POST", `/tunings/${id}/cancel`),
+  removeTuning: (id) => request("DELETE", `/tunings/${id}`),
   // The page's embedded 3D view, named by its token: what it shows, and moving it without a reload.
   viewerTab: (tab) => request("GET", `/viewer/tabs/${tab}`),
   moveViewer: (tab, run, trial) => request("PUT", `/viewer/tabs/${tab}`, { run, trial }, { ask: false }),

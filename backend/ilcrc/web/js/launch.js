@@ -376,12 +376,20 @@ const launchClassicalSet = () => launchSet("classical-btn", classicalSet(catalog
 
 /** Fill the panel from a run; fields the panel does not show (plant, reference…) are kept as they were. */
 export function cloneIntoForm(run) {
+  fillForm(run.spec || {}, { scheme: run.scheme, name: `${run.name} (clone)`, tags: run.tags || [],
+    note: `Cloned from run #${run.id}; its other settings are kept. ` });
+  toast(`Run #${run.id} copied into the launch panel: edit and launch`);
+}
+
+/** Open the panel and fill it from `spec` (its scheme, else `scheme`), named `name` and tagged `tags`, with
+ * `note` above the buttons; what the panel does not show is kept and sent with the launch. */
+export function fillForm(spec, { scheme, name, tags, note }) {
   clearErrors();
-  const spec = run.spec || {};
+  setCollapsed(false);
   cloneBase = structuredClone(spec);
-  const s = spec.scheme || run.scheme;
-  for (const name of Object.keys(CHOICE_TEXT)) {
-    const radio = form.querySelector(`#f-${name}-${s[name]}`);
+  const s = spec.scheme || scheme;
+  for (const choice of Object.keys(CHOICE_TEXT)) {
+    const radio = form.querySelector(`#f-${choice}-${s[choice]}`);
     if (radio) radio.checked = true;
   }
   onSchemeChange(true);
@@ -395,17 +403,15 @@ export function cloneIntoForm(run) {
   set("true_plant.gain", spec.true_plant?.gain);
   set("true_plant.pole_scale", spec.true_plant?.pole_scale);
   fillRig(spec.rig);
-  set("name", `${run.name} (clone)`);
-  set("tags", (run.tags || []).join(", "));
+  set("name", name);
+  set("tags", tags.join(", "));
   const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
   for (const box of form.querySelectorAll('input[name="axes"]')) box.checked = axes.includes(box.value);
-  const note = document.getElementById("clone-note");
-  note.hidden = false;
-  note.replaceChildren(`Cloned from run #${run.id}; its other settings are kept. `,
-    el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
+  const noteLine = document.getElementById("clone-note");
+  noteLine.hidden = false;
+  noteLine.replaceChildren(note, el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
   fields.get("weights.q1").input.focus();
   schedulePreview();
-  toast(`Run #${run.id} copied into the launch panel: edit and launch`);
 }
 
 function clearClone() {

@@ -8,9 +8,10 @@ import { buildRuns } from "./runs.js";
 import { buildCompare } from "./compare.js";
 import { buildDetail } from "./detail.js";
 import { buildSweeps } from "./sweeps.js";
+import { buildTunings } from "./tunings.js";
 import { toast } from "./ui.js";
 
-const VIEWS = ["runs", "compare", "run", "sweeps"];
+const VIEWS = ["runs", "compare", "run", "sweeps", "tunings"];
 
 function showView() {
   for (const v of VIEWS) {
@@ -68,6 +69,7 @@ async function boot() {
   buildCompare();
   buildDetail();
   buildSweeps();
+  buildTunings();
   on("state", showView);
   on("runs", showView);
   try { await refreshRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }

@@ -22,6 +22,7 @@ export const store = {
   runId: null,
   trial: null,
   sweepId: null,
+  tuningId: null,
   search: "",
   smooth: 0,
   target: 0,
@@ -77,7 +78,7 @@ export const axesText = (run) => axesOf(run).map((a) => a.toUpperCase()).join(" 
 
 export function readUrl() {
   const q = new URLSearchParams(location.search);
-  store.view = ["runs", "compare", "run", "sweeps"].includes(q.get("view")) ? q.get("view") : "runs";
+  store.view = ["runs", "compare", "run", "sweeps", "tunings"].includes(q.get("view")) ? q.get("view") : "runs";
   store.selected = (q.get("runs") || "").split(",").map(Number).filter((n) => n > 0);
   store.axis = ["all", "x", "y", "z"].includes(q.get("axis")) ? q.get("axis") : "all";
   store.scale = q.get("scale") === "linear" ? "linear" : "log";
@@ -85,6 +86,7 @@ export function readUrl() {
   store.runId = Number(q.get("run")) || null;
   store.trial = Number(q.get("trial")) || null;
   store.sweepId = Number(q.get("sweep")) || null;
+  store.tuningId = Number(q.get("tuning")) || null;
   store.search = q.get("q") || "";
   store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
   store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
@@ -103,6 +105,7 @@ function writeUrl(push = false) {
   if (store.runId) q.set("run", store.runId);
   if (store.trial) q.set("trial", store.trial);
   if (store.sweepId) q.set("sweep", store.sweepId);
+  if (store.tuningId) q.set("tuning", store.tuningId);
   if (store.search) q.set("q", store.search);
   if (store.smooth) q.set("smooth", store.smooth);
   if (store.target) q.set("target", store.target);
@@ -123,8 +126,8 @@ export function setState(patch) {
 // Back and Forward: the URL of the entry is the state to show
 window.addEventListener("popstate", () => {
   readUrl();
-  const { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target } = store;
-  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target });
+  const { view, selected, axis, scale, preset, runId, trial, sweepId, tuningId, search, smooth, target } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId, tuningId, search, smooth, target });
 });
 
 // ---- runs list ----
