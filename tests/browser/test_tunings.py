@@ -73,13 +73,17 @@ def _assert_curve_is(page: Page, tuning: dict) -> None:
 
 @at_both_sizes
 def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
-    page: Page, service: LiveService, api: httpx.Client, artifacts: Path
+    page: Page, service: LiveService, api: httpx.Client, watch, artifacts: Path
 ) -> None:
     size = size_of(page)
     open_dashboard(page, service, "?view=tunings")
     page.select_option("#tuning-scheme", "ilc-2-current")
     fields = page.locator("#tuning-form .sweep-fields tbody tr")
     assert [fields.nth(i).locator("select").input_value() for i in range(2)] == ["weights.q1", "weights.q2"]
+    watch.allowed.add(("POST", "/api/tunings", 422))
+    page.fill("#tuning-evaluations", "0")
+    page.click("#tuning-start")
+    expect(page.locator("#tuning-error")).to_contain_text("evaluations: Input should be greater than or equal to 1")
     page.fill("#tuning-evaluations", "6")
     page.fill("#tuning-seed", "3")
     page.fill("#tuning-name", f"form tuning {size}")
@@ -175,3 +179,38 @@ def test_failed_and_infeasible_evaluations_are_marked_and_a_dot_opens_its_run(
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     expect(page).to_have_url(re.compile(rf"view=run.*run={best['run_ids'][0]}\b"))
     expect(page.locator("#tab-run")).to_have_text(f"Run #{best['run_ids'][0]}")
+
+
+def test_the_form_sends_a_weighted_objective_an_effort_budget_and_the_lab_condition(
+    page: Page, service: LiveService, api: httpx.Client
+) -> None:
+    open_dashboard(page, service, "?view=tunings")
+    page.select_option("#tuning-scheme", "rc-1-current")
+    expect(page.locator("#tuning-weighted")).to_be_hidden()
+    page.select_option("#tuning-objective", "weighted")
+    page.fill("#tuning-w-mean_effort", "0.5")
+    page.fill("#tuning-budget", "5")
+    page.check("#tuning-lab")
+    page.fill("#tuning-evaluations", "2")
+    page.fill("#tuning-trials", "20")
+    page.click("#tuning-start")
+    expect(page).to_have_url(re.compile(r"tuning=\d+"))
+    tuning = _wait_done(api, int(re.search(r"tuning=(\d+)", page.url).group(1)))
+    request = tuning["request"]
+    assert request["objective"] == {"final_mse": 1, "mean_effort": 0.5}  # c = 0: not sent
+    assert request["budget"] == {"mean_effort": 5}
+    assert request["conditions"][0] == {} and request["conditions"][1]["true_plant"]["gain"] == 1.3
+    assert request["scheme"] == {"mode": "rc", "models": 1, "error_path": "current"} and request["trials"] == 20
+    expect(page.locator("#tuning-summary")).to_contain_text("2/2 evaluations")
+    layout = page.evaluate("() => document.getElementById('tuning-curve').layout")
+    assert layout["yaxis"]["type"] == "linear"  # a weighted sum can be negative
+    assert "worst case over the conditions" in layout["title"]["text"]
+    for e in tuning["evaluations"]:  # an evaluation's nominal and lab runs
+        links = page.locator(f'#tuning-evals tr[data-evaluation="{e["number"]}"] button[data-run]')
+        expect(links).to_have_count(2)
+        assert [int(b.get_attribute("data-run")) for b in links.all()] == e["run_ids"]
+    curve = _curve(page)
+    values = {e["number"] + 1: e["value"] for e in tuning["evaluations"] if e["value"] is not None}
+    for name in ("evaluations", "infeasible"):
+        for x, y in zip(curve[name]["x"], curve[name]["y"], strict=True):
+            assert y == pytest.approx(values[x], rel=1e-12)
