@@ -189,8 +189,10 @@ function drawTable(objective) {
       el("span", { class: `status ${kind(e) === "ok" ? "done" : kind(e) === "open" ? "running" : kind(e) === "failed" ? "failed" : "cancelled"}` },
         KINDS[kind(e)])),
     el("td", {}, ...runLinks(e))));
+  const scrolled = table.scrollTop; // redrawn on every poll: the reader keeps their place
   table.replaceChildren(el("table", {}, el("thead", {}, el("tr", {}, ...head.map((h) => el("th", {}, h)))), el("tbody", {}, ...rows)),
     evaluations.length ? "" : el("p.empty", {}, "No evaluations yet."));
+  table.scrollTop = scrolled;
 }
 
 // ---- launch with these weights ----
