@@ -1,5 +1,6 @@
 """Rig effects through a real `ilcrc serve`: a run with every effect on is done with the engine's numbers
-and a summary that says the drive saturated; a rig the axis cannot have is a 422 naming the field."""
+and a summary that says the drive saturated; a rig the axis cannot have is a 422 naming the field; a
+trial's rig signals (GET /runs/{id}/rig/{k}) are the ones its simulation drew and met."""
 
 from __future__ import annotations
 
@@ -7,6 +8,9 @@ import numpy as np
 import pytest
 
 from ilcrc.engine import run as engine_run
+from ilcrc.engine.plants import gantry_axis
+from ilcrc.engine.rig.signals import band_limited, reset_states, rng_for
+from ilcrc.engine.rig.spec import RigSpec
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService
 
@@ -78,3 +82,62 @@ def test_the_spectrum_of_a_disturbed_run_shows_error_that_does_not_repeat(api, s
         shares.append(x["repeating_share"][0])
     assert shares[0] > 0.9 and shares[1] < 0.4
     assert api.get(f"/runs/{nominal['id']}/spectrum", params={"trials": 1}).status_code == 422
+
+
+REPLAYED = {
+    "random_disturbance": {},
+    "reset_error": {},
+    "friction": {},
+    "saturation": {"limit": 4.6},  # just above the Y reference's 4.49: the learned input crosses it
+    "quantisation": {},
+    "delay": {"samples": 2},
+    "coloured_noise": {},
+    "seed": 5,
+}
+
+
+@pytest.mark.parametrize("scheme", [RC, {"mode": "ilc", "models": 2, "error_path": "current"}], ids=["rc", "ilc"])
+def test_a_trials_rig_signals_are_the_ones_its_simulation_used(api, service: LiveService, scheme):
+    trials = 8
+    spec = {"scheme": scheme, "trials": trials, "axes": {"y": {}}, "noise": {"std": 1e-5, "seed": 3}, "rig": REPLAYED}
+    created = api.post("/runs", json={"spec": spec}).json()
+    assert wait_status(service.url, created["id"], {"done", "failed"}, timeout=300)["status"] == "done"
+    direct = engine_run(spec).axes["y"]
+    rig = RigSpec.model_validate(REPLAYED)
+    stream = band_limited(
+        rng_for(rig, "y", "random_disturbance"), (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2
+    ).reshape(trials, 200)
+    x0, v0 = reset_states(rng_for(rig, "y", "reset_error"), gantry_axis(), trials, position_std=1e-5, velocity_std=1e-4)
+    saturated = []
+    for k in range(1, trials + 1):
+        body = api.get(f"/runs/{created['id']}/rig/{k}").json()
+        assert body["trial"] == k and body["dt"] == 0.01
+        y = {name: np.array(v) for name, v in body["axes"]["y"].items() if name != "reset_error"}
+        # the engine's own signal functions, same seed: the random disturbance and (ILC) the reset error
+        np.testing.assert_array_equal(y["random_disturbance"][0], stream[k - 1])
+        if scheme["mode"] == "ilc":
+            reset = body["axes"]["y"]["reset_error"]
+            np.testing.assert_allclose(reset["position"], gantry_axis().c @ x0[k - 1], rtol=1e-12)
+            np.testing.assert_array_equal(reset["velocity"], v0[k - 1])
+        else:
+            assert "reset_error" not in body["axes"]["y"]  # RC never resets
+        # what acted on the axis beside the drive, as the simulation had it
+        acting = y["disturbance"] + y["random_disturbance"] + y["friction"]
+        np.testing.assert_allclose(acting[0], direct.rig["acting"][k - 1, :, 0], rtol=0, atol=1e-11)
+        # the stored error, reproduced from the stored y and the regenerated measurement noise
+        trial = api.get(f"/runs/{created['id']}/trials/{k}").json()["axes"]["y"]
+        noise = y["noise"] + y["coloured_noise"] + y["quantisation"]
+        np.testing.assert_allclose(np.array(trial["r"]) - trial["y"] - noise, trial["e"], rtol=0, atol=1e-13)
+        saturated.append(float(np.mean(y["saturated"][0])))
+    np.testing.assert_allclose(saturated, direct.rig["saturated"], rtol=0, atol=1e-12)
+    if scheme["mode"] == "rc":
+        assert max(saturated) > 0  # the saturation mask was exercised, not only its all-false case
+
+
+def test_a_run_without_rig_effects_has_no_rig_signals(api, service: LiveService):
+    created = api.post("/runs", json={"spec": {"scheme": RC, "trials": 2, "axes": {"x": {}}}}).json()
+    assert wait_status(service.url, created["id"], {"done", "failed"})["status"] == "done"
+    body = api.get(f"/runs/{created['id']}/rig/1").json()
+    assert body["axes"] == {} and body["trials"] == 2
+    missing = api.get(f"/runs/{created['id']}/rig/3")
+    assert missing.status_code == 404 and "trial 3" in missing.json()["detail"]

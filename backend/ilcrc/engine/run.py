@@ -25,7 +25,7 @@ from .threads import one_blas_thread
 if TYPE_CHECKING:
     from .rig.simulate import RigSimulation
 
-__all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs"]
+__all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs", "white_noise"]
 
 Progress = Callable[[int, int, float], None]
 
@@ -96,7 +96,7 @@ def simulate_designs(
     t1 = time.perf_counter()
     t0 = t1 if started is None else started
     ilc = spec.scheme.mode == "ilc"
-    noises = [_noise(problem, spec.trials) if problem.noise_std > 0 else None for problem, _ in designed]
+    noises = [white_noise(problem, spec.trials) if problem.noise_std > 0 else None for problem, _ in designed]
     sim: _LinearSimulation | RigSimulation
     if any(problem.rig is not None for problem, _ in designed):
         from .rig.simulate import RigSimulation
@@ -173,7 +173,7 @@ def _trial_map(loop: ClosedLoop, n_samples: int, ilc: bool, noise: bool) -> Dela
     return delay_line_map(loop, n_samples, ilc=ilc) or loop_map(loop, n_samples, ilc=ilc, noise=noise)
 
 
-def _noise(problem: AxisProblem, trials: int) -> np.ndarray:
+def white_noise(problem: AxisProblem, trials: int) -> np.ndarray:
     """Measurement noise (trials, N, m), reproducible from the seed and the axis name."""
     axis_index = "xyz".index(problem.name)
     rng = np.random.default_rng([problem.noise_seed, axis_index])

@@ -33,6 +33,7 @@ __all__ = [
     "queued_runs",
     "read_analysis",
     "read_metrics",
+    "read_signals",
     "read_trial",
     "store_analysis",
     "store_outcome",
@@ -253,6 +254,13 @@ def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
 
 def read_trial(session: Session, *, run: Run, k: int) -> dict[str, Any]:
     """Signals r, y, u, e of trial k (1-based) per axis, channel-major; NotFound if not stored."""
+    dt, signals = read_signals(session, run=run, k=k)
+    out = {axis: {name: x.T.tolist() for name, x in sig.items()} for axis, sig in signals.items()}
+    return {"trial": k, "trials": run.trials, "dt": dt, "axes": out}
+
+
+def read_signals(session: Session, *, run: Run, k: int) -> tuple[float, dict[str, dict[str, np.ndarray]]]:
+    """dt and per axis r, y, u, e of trial k (1-based) as arrays (N, channels); NotFound if not stored."""
     run_id = run.id
     axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
     rows = session.scalars(
@@ -263,18 +271,17 @@ def read_trial(session: Session, *, run: Run, k: int) -> dict[str, Any]:
     ).all()
     if not rows:
         raise NotFound(f"trial {k} of run {run_id} not found (the run has {run.trials_done} stored trials)")
-    out: dict[str, Any] = {}
+    out: dict[str, dict[str, np.ndarray]] = {}
     for row in rows:
         meta = axes[row.axis]
         out_shape, in_shape = (meta.samples, meta.outputs), (meta.samples, meta.inputs)
         out[row.axis] = {
-            "r": unpack(meta.r, out_shape).T.tolist(),
-            "y": unpack(row.y, out_shape).T.tolist(),
-            "u": unpack(row.u, in_shape).T.tolist(),
-            "e": unpack(row.e, out_shape).T.tolist(),
+            "r": unpack(meta.r, out_shape),
+            "y": unpack(row.y, out_shape),
+            "u": unpack(row.u, in_shape),
+            "e": unpack(row.e, out_shape),
         }
-    dt = next(iter(axes.values())).dt
-    return {"trial": k, "trials": run.trials, "dt": dt, "axes": out}
+    return next(iter(axes.values())).dt, out
 
 
 def read_errors(session: Session, *, run_id: int, first: int, last: int) -> tuple[float, dict[str, np.ndarray]]:

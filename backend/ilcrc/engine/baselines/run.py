@@ -70,7 +70,7 @@ def run_baseline(
     """Design and simulate a baseline spec: lifted ILC trials with reset, or the plug-in RC's periods without.
     Axes with the same plant share a design. progress and should_stop as for `engine.run.run`."""
     assert spec.learning is not None  # RunSpec fills in the family's defaults
-    from ..run import _noise, _plant_key
+    from ..run import _plant_key, white_noise
 
     t0 = time.perf_counter()
     problems = resolve(spec)
@@ -83,7 +83,7 @@ def run_baseline(
     maps: dict[bytes, Any] = {}  # axes with the same design and simulated plant share a trial map
     for problem in problems:
         des = designs[_plant_key(problem.plant)]
-        noise = _noise(problem, spec.trials) if problem.noise_std > 0 else None
+        noise = white_noise(problem, spec.trials) if problem.noise_std > 0 else None
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before axis {problem.name}")
         try:

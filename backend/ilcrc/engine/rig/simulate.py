@@ -29,7 +29,7 @@ from .kernel import step_trial
 from .signals import band_limited, reset_states, rng_for
 from .spec import RigSpec
 
-__all__ = ["RigSimulation"]
+__all__ = ["RigSimulation", "known_parts", "reset_errors"]
 
 
 @dataclass
@@ -79,7 +79,7 @@ class RigSimulation:
             if rig.nonlinear and loop.h is None:
                 loop = loops[key] = _rig_loop(problem, rig, des, stepped=True)
             tmap = loop.lmap.with_input(np.hstack([problem.reference, np.zeros_like(problem.disturbance)]))
-            x0, v0 = _reset(problem, rig, trials, ilc)
+            x0, v0 = reset_errors(problem, rig, trials, ilc)
             m, p = problem.plant.m, problem.plant.p
             self.axes.append(
                 _Axis(
@@ -200,28 +200,42 @@ def _loop_key(problem: AxisProblem, rig: RigSpec) -> bytes:
     return chain + b"".join(np.ascontiguousarray(x).tobytes() for x in (plant.a, plant.b, plant.c, plant.d))
 
 
-def _known(problem: AxisProblem, rig: RigSpec, trials: int, noise: np.ndarray | None) -> np.ndarray:
-    """The inputs known before the run, per trial (trials, N, m + p): b = white + coloured noise, a = the
-    repeating plus the random input disturbance."""
+def known_parts(problem: AxisProblem, rig: RigSpec, trials: int, noise: np.ndarray | None) -> dict[str, np.ndarray]:
+    """The inputs known before the run, per trial, by source: on the measurement (trials, N, m) the white
+    `noise` and the rig's coloured noise, after the drive (trials, N, p) the spec's repeating disturbance and
+    the rig's random one (zeros where off), from the same streams every time (`signals.rng_for`)."""
     n, m, p, dt = problem.n_samples, problem.plant.m, problem.plant.p, problem.plant.dt
-    b = np.zeros((trials, n, m)) if noise is None else noise.copy()
-    a = np.broadcast_to(problem.disturbance, (trials, n, p)).copy()
-    for name, target, order in (("coloured_noise", b, 1), ("random_disturbance", a, 2)):
+    parts = {
+        "noise": np.zeros((trials, n, m)) if noise is None else noise,
+        "coloured_noise": np.zeros((trials, n, m)),
+        "disturbance": np.broadcast_to(problem.disturbance, (trials, n, p)),
+        "random_disturbance": np.zeros((trials, n, p)),
+    }
+    for name, order in (("coloured_noise", 1), ("random_disturbance", 2)):
         effect = getattr(rig, name)
         if effect is not None:
             stream = band_limited(
                 rng_for(rig, problem.name, name),
-                (trials * n, target.shape[2]),
+                (trials * n, parts[name].shape[2]),
                 std=effect.std,
                 bandwidth_hz=effect.bandwidth_hz,
                 dt=dt,
                 order=order,
             )
-            target += stream.reshape(trials, n, -1)
+            parts[name] = stream.reshape(trials, n, -1)
+    return parts
+
+
+def _known(problem: AxisProblem, rig: RigSpec, trials: int, noise: np.ndarray | None) -> np.ndarray:
+    """The known inputs [b, a] per trial (trials, N, m + p): b = white + coloured noise, a = the repeating
+    plus the random input disturbance (`known_parts`)."""
+    parts = known_parts(problem, rig, trials, noise)
+    b = parts["noise"] + parts["coloured_noise"]
+    a = parts["disturbance"] + parts["random_disturbance"]
     return np.concatenate([b, a], axis=2)
 
 
-def _reset(problem: AxisProblem, rig: RigSpec, trials: int, ilc: bool) -> tuple[np.ndarray | None, np.ndarray]:
+def reset_errors(problem: AxisProblem, rig: RigSpec, trials: int, ilc: bool) -> tuple[np.ndarray | None, np.ndarray]:
     """ILC's reset error per trial (x0, v0), or None and zero velocities (RC, or no reset error)."""
     effect = rig.reset_error
     if not ilc or effect is None:

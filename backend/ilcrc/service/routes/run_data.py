@@ -1,4 +1,4 @@
-"""/api/runs/{id}/metrics, /trials/{k}, /spectrum and /export: what a run computed."""
+"""/api/runs/{id}/metrics, /trials/{k}, /spectrum, /rig/{k} and /export: what a run computed."""
 
 from __future__ import annotations
 
@@ -6,14 +6,18 @@ import csv
 import io
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from fastapi import APIRouter, Query, Response
 from fastapi.responses import JSONResponse
+from sqlalchemy.orm import Session
 
 from ilcrc.engine import error_spectrum
+from ilcrc.engine.rig.replay import trial_signals
 
 from .. import repository as repo
 from ..deps import FinishedReadsDep, JobsDep, RunId, SessionDep, TrialNumber
 from ..errors import NotFound
+from ..models import Run
 from .runs import public
 
 __all__ = ["router"]
@@ -48,6 +52,34 @@ def read_spectrum(
         raise NotFound(f"run {run_id} has {last} stored trials; the spectrum needs two")
     dt, errors = repo.read_errors(session, run_id=run_id, first=first, last=last)
     return {"trials": [first, last], "dt": dt, "axes": {axis: error_spectrum(e, dt) for axis, e in errors.items()}}
+
+
+@router.get("/{run_id}/rig/{k}", response_model=dict[str, Any])
+def read_rig(run_id: RunId, k: TrialNumber, session: SessionDep, finished: FinishedReadsDep) -> Response:
+    """Trial k's rig signals per axis with rig effects, regenerated from the run's spec and its stored y and u
+    (`engine.rig.replay`): the input disturbances, the measurement noise, the reset error, and where on the
+    encoder's rounding, the friction force and the samples at which the drive saturated; `axes` is empty
+    for a run without rig effects."""
+    run = repo.get_run(session, run_id=run_id)
+    return finished.response(run, f"rig {k}", lambda: _rig(session, run, k))
+
+
+def _rig(session: Session, run: Run, k: int) -> dict[str, Any]:
+    dt, signals = repo.read_signals(session, run=run, k=k)
+    stored = {axis: (sig["y"], sig["u"]) for axis, sig in signals.items()}
+    before = None
+    if run.spec["scheme"].get("mode") == "rc" and k > 1:
+        before = {axis: (sig["y"], sig["u"]) for axis, sig in repo.read_signals(session, run=run, k=k - 1)[1].items()}
+    axes = trial_signals(run.spec, k, stored, before)
+    return {"trial": k, "trials": run.trials, "dt": dt, "axes": {axis: _lists(sig) for axis, sig in axes.items()}}
+
+
+def _lists(signals: dict[str, Any]) -> dict[str, Any]:
+    """Arrays (N, channels) channel-major as lists; the reset error's vectors as lists."""
+    return {
+        name: {key: v.tolist() for key, v in x.items()} if isinstance(x, dict) else np.asarray(x).T.tolist()
+        for name, x in signals.items()
+    }
 
 
 @router.get("/{run_id}/export")

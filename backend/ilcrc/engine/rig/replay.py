@@ -1,0 +1,83 @@
+"""A trial's rig signals again, from the run's spec and its stored y and u (issue 18's run detail): nothing
+more is stored for them.
+
+The random ones come from the spec's seeds (`simulate.known_parts`, `simulate.reset_errors`: the streams
+the simulation drew): the spec's repeating input disturbance d and the rig's random one, the white and
+coloured measurement noise, ILC's reset error. The nonlinear elements' share follows from the stored true
+y and controller output u by the kernel's formulas (`kernel.step_trial`):
+  quantisation  q round(y / q) - y, added to the measurement;
+  friction      f = -(coulomb sign(v) + viscous v), v = (y(i) - y(i-1)) / dt, with y(-1) = y(0) - v0 dt for
+                ILC (v0 the reset error's velocity) and the previous trial's last y for RC (0 before trial 1);
+  saturation    the samples at which the drive's input u_pre(i) = u(i - delay) exceeds the limit (before
+                the first `delay` samples: 0 for ILC, whose reset empties the delay, the previous trial's u
+                for RC).
+So the measured error is e = r - y - (noise + coloured noise + quantisation) and what acts on the axis
+beside the drive is d + random disturbance + f (the simulation's `acting`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..problem import AxisProblem, resolve
+from ..run import parse_spec, white_noise
+from ..spec import RunSpec
+from .kernel import AT_REST
+from .simulate import known_parts, reset_errors
+from .spec import RigSpec
+
+__all__ = ["Stored", "trial_signals"]
+
+Stored = dict[str, tuple[np.ndarray, np.ndarray]]
+"""Per axis the stored (y (N, m), u (N, p)) of one trial."""
+
+
+def trial_signals(spec: RunSpec | dict[str, Any], k: int, stored: Stored, before: Stored | None) -> dict[str, Any]:
+    """Trial k's (1-based) rig signals per axis with rig effects, arrays (N, channels): `disturbance`,
+    `random_disturbance`, `noise`, `coloured_noise`, and where on `quantisation`, `friction`, `saturated`
+    (bool) and `reset_error` ({position, velocity} per output, ILC). `stored` holds trial k's y and u,
+    `before` trial k - 1's (RC only; None for its first trial and for ILC)."""
+    parsed = parse_spec(spec)
+    ilc = parsed.scheme.mode == "ilc"
+    axes: dict[str, Any] = {}
+    for problem in resolve(parsed):
+        if problem.rig is None:
+            continue
+        y, u = stored[problem.name]
+        last = None if ilc or before is None else before[problem.name]
+        axes[problem.name] = _axis(problem, problem.rig, parsed.trials, k, ilc, y, u, last)
+    return axes
+
+
+def _axis(
+    problem: AxisProblem,
+    rig: RigSpec,
+    trials: int,
+    k: int,
+    ilc: bool,
+    y: np.ndarray,
+    u: np.ndarray,
+    last: tuple[np.ndarray, np.ndarray] | None,
+) -> dict[str, Any]:
+    noise = white_noise(problem, trials) if problem.noise_std > 0 else None
+    out: dict[str, Any] = {name: part[k - 1] for name, part in known_parts(problem, rig, trials, noise).items()}
+    dt = problem.plant.dt
+    x0, v0 = reset_errors(problem, rig, trials, ilc)
+    if x0 is not None:
+        out["reset_error"] = {"position": problem.true_plant.c @ x0[k - 1], "velocity": v0[k - 1]}
+    if rig.quantisation is not None:
+        step = rig.quantisation.step
+        out["quantisation"] = step * np.round(y / step) - y
+    if rig.friction is not None:
+        y_before = y[:1] - v0[k - 1] * dt if ilc else (np.zeros_like(y[:1]) if last is None else last[0][-1:])
+        v = np.diff(np.vstack([y_before, y]), axis=0) / dt
+        sliding = np.where(np.abs(v) > AT_REST, np.sign(v), 0.0)
+        out["friction"] = -(rig.friction.coulomb * sliding + rig.friction.viscous * v)
+    if rig.saturation is not None:
+        delay = rig.delay.samples if rig.delay is not None else 0
+        head = np.zeros((delay, u.shape[1])) if last is None else last[1][u.shape[0] - delay :]
+        u_pre = np.vstack([head, u])[: u.shape[0]]
+        out["saturated"] = np.abs(u_pre) > rig.saturation.limit
+    return out
