@@ -38,6 +38,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--rig", action="store_true", help="instead: the four trends under each rig effect alone and all together"
     )
+    p.add_argument(
+        "--tuned",
+        type=int,
+        metavar="EVALS",
+        help="with --rig: also re-tune q1, q2 per condition and variant (Optuna TPE, EVALS runs each)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="with --tuned: the sampler's seed")
+    p.add_argument(
+        "--conditions", metavar="NAMES", help="with --rig: only these conditions, comma-separated (default: all)"
+    )
     p.set_defaults(func=commands.reproduce)
     p = sub.add_parser(
         "bench",

@@ -8,6 +8,7 @@ start without the engine (numpy, scipy, python-control) or the service (FastAPI,
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.util
 import json
 import os
@@ -110,11 +111,22 @@ def design(args: argparse.Namespace) -> int:
 def reproduce(args: argparse.Namespace) -> int:
     """The seven variants of Figures 15-21 and their trends (with --baselines the classical families and the
     band-limited models beside them), into --out; with --rig, their trends under each rig effect instead."""
+    from .engine import EngineError
     from .engine.reproduce import reproduce as reproduce_figures
     from .engine.reproduce import reproduce_rig
 
+    if not args.rig and (args.tuned is not None or args.conditions is not None):
+        raise EngineError("--tuned" if args.tuned is not None else "--conditions", "needs --rig")
+    if args.tuned is not None and args.tuned < 1:
+        raise EngineError("--tuned", f"{args.tuned} evaluations: give at least 1")
     if args.rig:
-        reproduce_rig(Path(args.out), trials=args.trials, log=print)
+        tune = None
+        if args.tuned is not None:
+            from .service.studies.in_process import tune_weights
+
+            tune = functools.partial(tune_weights, evaluations=args.tuned, seed=args.seed)
+        conditions = None if args.conditions is None else [c.strip() for c in args.conditions.split(",")]
+        reproduce_rig(Path(args.out), trials=args.trials, log=print, conditions=conditions, tune=tune)
     else:
         reproduce_figures(Path(args.out), trials=args.trials, log=print, baselines=args.baselines)
     return 0

@@ -3,9 +3,10 @@ trends of Section 5 computed from the runs (not asserted): whether each holds in
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +15,11 @@ import numpy as np
 from .analysis import analyse
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
+from .result import RunResult
 from .rig.spec import EFFECTS
 from .run import run
 
-__all__ = ["RIG_CONDITIONS", "reproduce", "reproduce_rig", "trends"]
+__all__ = ["RIG_CONDITIONS", "Tune", "reproduce", "reproduce_rig", "trends"]
 
 TREND_STATEMENTS = {
     "i": "ILC attains lower error than RC (resetting between trials)",
@@ -85,42 +87,83 @@ def reproduce(
     return summary
 
 
-def reproduce_rig(out: Path, *, trials: int = 200, log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
-    """The seven variants (default weights) under every condition of RIG_CONDITIONS; writes trends.json and
-    trends.md to `out`: the four trends of Section 5 per condition, as a table trend x condition, and per
-    trend the conditions under which it holds and fails. A run that diverges counts with an infinite MSE."""
+Tune = Callable[[dict[str, Any]], tuple[dict[str, float] | None, RunResult | None]]
+"""Weights re-tuned for a spec and the run with them, or (None, None) if none was found
+(`service.studies.in_process.tune_weights`: the engine does not import the service)."""
+
+
+def reproduce_rig(
+    out: Path,
+    *,
+    trials: int = 200,
+    log: Callable[[str], None] = lambda _: None,
+    conditions: Sequence[str] | None = None,
+    tune: Tune | None = None,
+) -> dict[str, Any]:
+    """The seven variants (default weights) under every condition of RIG_CONDITIONS (or the named
+    `conditions`); writes trends.json and trends.md to `out`: the four trends of Section 5 per condition, as
+    a table trend x condition, and per trend the conditions under which it holds and fails. A run that
+    diverges counts with an infinite MSE. With `tune`, every variant also runs under every condition with
+    the weights `tune` gives for it, and the trends of those runs are tabled beside (the "tuned" key)."""
+    names = list(RIG_CONDITIONS) if conditions is None else list(conditions)
+    unknown = [c for c in names if c not in RIG_CONDITIONS]
+    if unknown:
+        raise EngineError("conditions", f"unknown {unknown}: the conditions are {list(RIG_CONDITIONS)}")
     out.mkdir(parents=True, exist_ok=True)
-    reports = {
-        v.scheme.key: analyse({"scheme": v.scheme.model_dump(), "trials": trials, "axes": {"x": {}}})["axes"]["x"]
-        for v in VARIANTS
-    }
-    runs: dict[str, dict[str, dict[str, Any]]] = {}
-    for name, extra in RIG_CONDITIONS.items():
-        runs[name] = {}
+    runs: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in names}
+    tuned: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in names}
+    for name in names:
         for variant in VARIANTS:
-            key = variant.scheme.key
-            try:
-                result = run({"scheme": variant.scheme.model_dump(), "trials": trials, **extra})
-            except SimulationError as exc:
-                runs[name][key] = _diverged(variant, reports[key], trials, exc.message)
-                log(f"{name}: {key} diverged ({exc.message})")
-                continue
-            row = _row(variant, result.mse, result.effort, result.peak, reports[key], result.timings)
-            runs[name][key] = row | {"saturated_fraction": result.summary().get("saturated_fraction", 0.0)}
-            log(
-                f"{name}: {key} MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e}, "
-                f"simulation {result.timings['simulate_s']:.2f} s"
-            )
-    summary = {
+            spec = {"scheme": variant.scheme.model_dump(), "trials": trials, **RIG_CONDITIONS[name]}
+            runs[name][variant.scheme.key] = _rig_row(variant, spec, None, f"{name}: {variant.scheme.key}", log)
+            if tune is not None:
+                weights, result = tune(spec)
+                label = f"{name}: {variant.scheme.key} tuned"
+                if weights is None or result is None:
+                    tuned[name][variant.scheme.key] = _diverged(
+                        variant, _report(spec), trials, "no feasible weights found"
+                    )
+                    log(f"{label}: no feasible weights found")
+                    continue
+                tuned[name][variant.scheme.key] = _rig_row(variant, {**spec, "weights": weights}, result, label, log)
+    summary: dict[str, Any] = {
         "trials": trials,
-        "conditions": RIG_CONDITIONS,
+        "conditions": {name: RIG_CONDITIONS[name] for name in names},
         "variants": runs,
         "trends": {name: trends(rows) for name, rows in runs.items()},
     }
+    if tune is not None:
+        summary["tuned"] = {"variants": tuned, "trends": {name: trends(rows) for name, rows in tuned.items()}}
     (out / "trends.json").write_text(json.dumps(summary, indent=1))
     (out / "trends.md").write_text(_rig_markdown(summary))
     log(f"wrote {out}/trends.json, trends.md")
     return summary
+
+
+def _report(spec: dict[str, Any]) -> dict[str, Any]:
+    """The analysis of the spec's design (the three axes share one: the x axis's), once per design."""
+    return _analysed(json.dumps({key: spec[key] for key in ("scheme", "trials", "weights") if key in spec}))
+
+
+@functools.lru_cache(maxsize=64)
+def _analysed(design: str) -> dict[str, Any]:
+    return analyse({**json.loads(design), "axes": {"x": {}}})["axes"]["x"]
+
+
+def _rig_row(
+    variant: Variant, spec: dict[str, Any], result: RunResult | None, label: str, log: Callable[[str], None]
+) -> dict[str, Any]:
+    """The row of `spec` (run now unless its `result` is given), with its weights and analysis."""
+    report = _report(spec)
+    try:
+        result = run(spec) if result is None else result
+    except SimulationError as exc:
+        log(f"{label} diverged ({exc.message})")
+        return _diverged(variant, report, spec["trials"], exc.message)
+    row = _row(variant, result.mse, result.effort, result.peak, report, result.timings)
+    log(f"{label} MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e}, simulation {result.timings['simulate_s']:.2f} s")
+    weights = spec.get("weights", row["weights"])
+    return row | {"weights": weights, "saturated_fraction": result.summary().get("saturated_fraction", 0.0)}
 
 
 def _diverged(variant: Variant, report: dict[str, Any], trials: int, message: str) -> dict[str, Any]:
@@ -329,40 +372,59 @@ def _ratio(a: float, b: float) -> str:
 
 def _rig_markdown(summary: dict[str, Any]) -> str:
     conditions = list(summary["conditions"])
-    by_trend = {
-        t["id"]: {c: next(x for x in summary["trends"][c] if x["id"] == t["id"]) for c in conditions}
-        for t in summary["trends"]["none"]
-    }
+    tuned = summary.get("tuned")
+    ids = [t["id"] for t in summary["trends"][conditions[0]]]
+
+    def trend(trends: dict[str, list[dict[str, Any]]], c: str, t: str) -> dict[str, Any]:
+        return next(x for x in trends[c] if x["id"] == t)
+
     lines = [
-        f"# The four trends of Section 5 under each rig effect ({summary['trials']} trials, gantry, default weights)",
+        f"# The four trends of Section 5 under each rig effect ({summary['trials']} trials, gantry)",
         "",
         "Each effect alone at its default magnitude on the design model (no gain error, no noise), all of them, "
-        "and all of them in lab conditions (30 % gain, 10 um noise). Weights are the defaults of docs/weights.md, "
-        "not re-tuned per condition. A cell: holds / does NOT hold, then per pair the ratio a / b of the trend's "
+        "and all of them in lab conditions (30 % gain, 10 um noise). Weights are the defaults of docs/weights.md"
+        + (
+            "; a row 'tuned' has q1 and q2 re-tuned for that condition and variant (the runs' tables below)"
+            if tuned
+            else ", not re-tuned per condition"
+        )
+        + ". A cell: holds / does NOT hold, then per pair the ratio a / b of the trend's "
         "metric (i: final MSE ILC / RC; ii: trials to converge previous / current for three pairs, then the "
         "largest MSE rise previous / current for three pairs; iii: final MSE two / one models; iv: mean effort "
         "two / one models).",
         "",
-        "| condition | " + " | ".join(f"({t}) {TREND_STATEMENTS[t]}" for t in by_trend) + " |",
-        "|---|" + "---|" * len(by_trend),
+        "| condition | " + " | ".join(f"({t}) {TREND_STATEMENTS[t]}" for t in ids) + " |",
+        "|---|" + "---|" * len(ids),
     ]
     for c in conditions:
-        lines.append(f"| {c} | " + " | ".join(_cell(by_trend[t][c]) for t in by_trend) + " |")
+        lines.append(f"| {c} | " + " | ".join(_cell(trend(summary["trends"], c, t)) for t in ids) + " |")
+        if tuned:
+            lines.append(f"| {c}, tuned | " + " | ".join(_cell(trend(tuned["trends"], c, t)) for t in ids) + " |")
     lines.append("")
-    for t, cells in by_trend.items():
+    for t in ids:
+        cells = {c: trend(summary["trends"], c, t) for c in conditions}
         held = [c for c in conditions if cells[c]["holds"]]
         failed = [c for c in conditions if not cells[c]["holds"]]
-        flips = [c for c in conditions if c != "none" and cells[c]["holds"] != cells["none"]["holds"]]
         lines += [
             f"## ({t}) {TREND_STATEMENTS[t]}",
             "",
-            f"Holds under: {', '.join(held) or 'none of them'}. Does not hold under: {', '.join(failed) or 'none'}. "
-            f"Without any effect it {'holds' if cells['none']['holds'] else 'does not hold'}; "
-            + (f"the effects that change that: {', '.join(flips)}." if flips else "no effect alone changes that."),
-            "",
+            f"Holds under: {', '.join(held) or 'none of them'}. Does not hold under: {', '.join(failed) or 'none'}.",
         ]
+        if "none" in cells:
+            flips = [c for c in conditions if c != "none" and cells[c]["holds"] != cells["none"]["holds"]]
+            lines[-1] += f" Without any effect it {'holds' if cells['none']['holds'] else 'does not hold'}; " + (
+                f"the effects that change that: {', '.join(flips)}." if flips else "no effect alone changes that."
+            )
+        if tuned:
+            changed = [c for c in conditions if trend(tuned["trends"], c, t)["holds"] != cells[c]["holds"]]
+            lines[-1] += " With re-tuned weights " + (
+                f"the verdict changes under: {', '.join(changed)}." if changed else "no verdict changes."
+            )
+        lines.append("")
     lines += ["## The runs", ""]
     for c in conditions:
         lines += [f"### {c}: {json.dumps(summary['conditions'][c]) if summary['conditions'][c] else 'no effect'}", ""]
         lines += [*_variant_table(summary["variants"][c]), ""]
+        if tuned:
+            lines += [f"#### {c}, weights re-tuned", "", *_variant_table(tuned["variants"][c]), ""]
     return "\n".join(lines)

@@ -39,7 +39,16 @@ from .scores import FINAL, Score
 from .space import MAX_FIELDS, MAX_RUNS, Range, apply, apply_condition
 from .space import Path as FieldPath
 
-__all__ = ["SPACE", "Tuner", "TuningRange", "TuningSpace", "distributions", "study_name", "tuning_tag"]
+__all__ = [
+    "SPACE",
+    "Tuner",
+    "TuningRange",
+    "TuningSpace",
+    "distributions",
+    "study_name",
+    "tpe_sampler",
+    "tuning_tag",
+]
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -87,6 +96,18 @@ def distributions(space: dict[str, TuningValues]) -> dict[str, BaseDistribution]
             choices = values.values() if isinstance(values, Range) else values
             out[path] = CategoricalDistribution(list(dict.fromkeys(choices)))
     return out
+
+
+def tpe_sampler(
+    *, seed: int, startup: int, constant_liar: bool, constraints: Callable[[FrozenTrial], tuple[float, ...]]
+) -> optuna.samplers.TPESampler:
+    """A tuning's sampler: TPE seeded with `seed`, `startup` random trials first, `constraints(trial)` the
+    constraints told with the trial's value (feasible when all <= 0)."""
+    with warnings.catch_warnings():  # deprecated in 5.0 for Trial.set_constraint, which needs a live Trial
+        warnings.simplefilter("ignore", FutureWarning)
+        return optuna.samplers.TPESampler(
+            seed=seed, n_startup_trials=startup, constant_liar=constant_liar, constraints_func=constraints
+        )
 
 
 class Tuner(StudyDriver):
@@ -169,14 +190,12 @@ class Tuner(StudyDriver):
         if study is None:
             request = tuning.request
             conditions = len(request["conditions"]) or 1
-            with warnings.catch_warnings():  # deprecated in 5.0 for Trial.set_constraint, which needs a live Trial
-                warnings.simplefilter("ignore", FutureWarning)
-                sampler = optuna.samplers.TPESampler(
-                    seed=(request["seed"] + 1_000_003 * tuning.asked) % 2**32,
-                    n_startup_trials=request["startup"],
-                    constant_liar=self.parallel(conditions) > 1,
-                    constraints_func=functools.partial(self._told_constraints, tuning.id),
-                )
+            sampler = tpe_sampler(
+                seed=(request["seed"] + 1_000_003 * tuning.asked) % 2**32,
+                startup=request["startup"],
+                constant_liar=self.parallel(conditions) > 1,
+                constraints=functools.partial(self._told_constraints, tuning.id),
+            )
             study = optuna.create_study(
                 study_name=tuning.study, storage=self.storage(), sampler=sampler, load_if_exists=True
             )
