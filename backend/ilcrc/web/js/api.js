@@ -78,6 +78,7 @@ export const api = {
   metrics: (id) => request("GET", `/runs/${id}/metrics`),
   trial: (id, k) => request("GET", `/runs/${id}/trials/${k}`),
   spectrum: (id) => request("GET", `/runs/${id}/spectrum`),
+  rig: (id, k) => request("GET", `/runs/${id}/rig/${k}`),
   launch: (body) => request("POST", "/runs", body),
   patch: (id, body) => request("PATCH", `/runs/${id}`, body),
   cancel: (id) => request("POST", `/runs/${id}/cancel`),

@@ -1,4 +1,5 @@
-// Run detail: r and y, error and input of any trial (slider), MSE per trial, the design analysis
+// Run detail: r and y, error and input of any trial (slider), MSE per trial, the error spectrum and the
+// trial's rig signals (disturbance.js), the design analysis
 // (closed-loop eigenvalues against the unit circle, slowest modes, ||H(e^jw)|| against 1), and the 3D view.
 
 import { api } from "./api.js";
@@ -6,6 +7,7 @@ import { el, fmt, schemeShort, throttle, plotLayout, PLOT_CONFIG, AXIS_COLORS } 
 import { store, on, setState, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 import { spectrumPart } from "./spectrum.js";
+import { disturbancePart } from "./disturbance.js";
 
 /** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
@@ -43,6 +45,7 @@ function skeleton(run) {
         onclick: () => parts.viewer.requestFullscreen?.() }, "Full screen")),
     analysis: el("div.analysis", { id: "detail-analysis" }),
     spectrum: spectrumPart(),
+    rig: disturbancePart(),
   };
   const s = run.summary || {};
   root.replaceChildren(
@@ -62,7 +65,8 @@ function skeleton(run) {
       step(1, "next trial"), parts.trialText),
     el("div.detail-grid", {},
       el("div.signals", {}, parts.tracking, parts.error, parts.input),
-      el("div.side", {}, parts.viewerBar, parts.viewer, parts.mse, parts.spectrum.plot, parts.spectrum.caption)),
+      el("div.side", {}, parts.viewerBar, parts.viewer, parts.mse, parts.spectrum.plot, parts.spectrum.caption,
+        parts.rig.picker, parts.rig.plot, parts.rig.caption)),
     el("h3", {}, "Design analysis"), parts.analysis);
 }
 
@@ -104,6 +108,7 @@ const loadTrial = throttle(async (k, toViewer) => {
   try { data = await api.trial(run.id, k); } catch (err) { parts.trialText.textContent = err.message; return; }
   if (run !== shownRun) return;
   drawSignals(data);
+  parts.rig.show(run, k);
   if (toViewer) showInViewer(run, k);
 }, 150);
 
