@@ -1,9 +1,12 @@
 // The compare view: MSE and effort per trial of the ticked runs, presets for the paper's three
-// questions, and a table of only the parameters that differ. State lives in the URL (store.js).
+// questions, and a table of only the parameters that differ. "Group by condition" (condition.js) compares
+// the variants under each condition side by side: colour by variant, line style by condition, one MSE panel
+// and one pair-by-pair table per condition, and a table variant x condition. State lives in the URL (store.js).
 
 import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
 import { store, on, setState, isActive, effectiveSpec, watch, axesOf, axesText } from "./store.js";
+import { conditionOf } from "./condition.js";
 
 const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -22,7 +25,7 @@ const COMPARE_CONFIG = { ...PLOT_CONFIG, modeBarButtonsToRemove: [...PLOT_CONFIG
 const metrics = new Map(); // run id -> metrics body
 const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
 const liveDrawn = new Map(); // run id -> {index, n}: its MSE trace drawn from the SSE series, with n points
-let root, plots, table, chips, note, pairs;
+let root, plots, table, chips, note, pairs, groups;
 
 export function buildCompare() {
   root = document.getElementById("view-compare");
@@ -35,6 +38,7 @@ export function buildCompare() {
       el("input", { type: "radio", name, value, onchange: () => setState({ [name]: value }) }), el("span", {}, text))));
   note = el("p.preset-note", { id: "preset-note" });
   pairs = el("div.pairs", { id: "compare-pairs" });
+  groups = el("div.compare-groups", { id: "compare-groups" });
   chips = el("div.chips", { id: "compare-chips" });
   plots = {
     mse: el("div.plot", { id: "compare-mse", role: "img", "aria-label": "MSE per trial of the ticked runs" }),
@@ -56,9 +60,12 @@ export function buildCompare() {
       radios("axis", [["all", "Overall"], ["x", "X"], ["y", "Y"], ["z", "Z"]], "Axis"),
       radios("scale", [["log", "log"], ["linear", "linear"]], "MSE scale")),
     el("div.toolbar", {}, el("label", {}, "Smoothing ", smooth), el("label", {}, "Trials to target ", target),
+      el("label.check", { title: "condition: the run's rig effects, true plant and noise (seeds aside)" },
+        el("input", { type: "checkbox", id: "compare-group", onchange: (e) => setState({ group: e.target.checked ? "condition" : "" }) }),
+        " Group by condition"),
       el("span.spacer"), exportBar),
     note, chips,
-    el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort), pairs,
+    el("div.compare-body", {}, el("div.compare-grid", {}, plots.mse, plots.effort), groups, pairs,
       el("h3", {}, "What differs"), table),
     el("p.empty", { id: "compare-empty" }, "Tick runs in the Runs table, or pick a preset above."));
   on("state", () => { if (store.view === "compare") render(); });
@@ -81,15 +88,20 @@ function bestPerScheme(runs) {
   };
   for (const r of runs) {
     if (!(r.status in PREFERRED)) continue;
-    const k = schemeKey(r.scheme);
+    const k = schemeKey(r.scheme) + (grouped() ? `|${conditionOf(r)}` : "");
     const cur = best.get(k);
     if (!cur || less(r, cur)) best.set(k, r);
   }
   return best;
 }
 
-/** The scheme's two choices other than `dim`, as a key: runs with equal keys form a pair. */
-const otherChoices = (run, dim) => ["mode", "models", "error_path"].filter((k) => k !== dim).map((k) => run.scheme[k]).join("/");
+/** The scheme's two choices other than `dim` (and, grouped, the condition), as a key: runs with equal keys
+ * form a pair. */
+const otherChoices = (run, dim) => ["mode", "models", "error_path"].filter((k) => k !== dim).map((k) => run.scheme[k]).join("/")
+  + (grouped() ? `|${conditionOf(run)}` : "");
+const grouped = () => store.group === "condition";
+/** The distinct conditions of `runs`, in the order they first appear. */
+const conditionsOf = (runs) => [...new Set(runs.map(conditionOf))];
 
 /** Runs that come in pairs differing only in `dim` (all of them when dim is null). */
 function presetRuns(key, candidates) {
@@ -140,6 +152,7 @@ async function render() {
   }
   document.getElementById("compare-smooth").value = String(store.smooth);
   document.getElementById("compare-target").value = String(store.target);
+  document.getElementById("compare-group").checked = grouped();
   for (const b of root.querySelectorAll("button[data-preset]")) {
     b.setAttribute("aria-pressed", String(b.dataset.preset === store.preset));
   }
@@ -148,8 +161,10 @@ async function render() {
   draw();
 }
 
-/** Colour and dash of a run's curve: by the preset's dimension, or one colour per run. */
+/** Colour and dash of a run's curve: grouped, by variant and condition; else by the preset's dimension, or
+ * one colour per run. */
 function styleOf(run, i) {
+  if (grouped()) return { color: variantColor(run), dash: DASHES[conditionsOf(selectedRuns()).indexOf(conditionOf(run)) % DASHES.length] };
   const p = PRESETS[store.preset];
   if (!p || !p.dim) return { color: PALETTE[i % PALETTE.length], dash: run.scheme.family ? "dot" : "solid" };
   const values = Object.keys(p.values);
@@ -158,6 +173,13 @@ function styleOf(run, i) {
     color: PAIR_COLORS[values.indexOf(String(run.scheme[p.dim]))] || "#555",
     dash: DASHES[others.indexOf(otherChoices(run, p.dim)) % DASHES.length],
   };
+}
+
+/** One colour per scheme, the seven variants in the paper's order first, so a variant keeps its colour in every
+ * condition. */
+function variantColor(run) {
+  const keys = [...new Set([...(store.catalog?.variants || []).map((v) => v.key), ...selectedRuns().map((r) => schemeKey(r.scheme))])];
+  return PALETTE[keys.indexOf(schemeKey(run.scheme)) % PALETTE.length];
 }
 
 const selectedRuns = () => store.selected.map((id) => store.runs.get(id)).filter(Boolean);
@@ -257,8 +279,52 @@ function draw() {
     showlegend: false, annotations,
     margin: { l: 62, r: 8, t: 28, b: 38 },
   }), COMPARE_CONFIG);
+  drawGroups(runs);
   drawPairs(runs);
   drawTable(runs);
+}
+
+/** Grouped by condition: one MSE panel per condition (its runs coloured by variant), and a table of the final
+ * MSE of each variant under each condition (lowest per condition in green). */
+function drawGroups(runs) {
+  if (!grouped()) { groups.replaceChildren(); return; }
+  const conditions = conditionsOf(runs);
+  const panels = conditions.map((c, i) => el("div.plot.panel", { id: `compare-condition-${i}`, role: "img",
+    "aria-label": `MSE per trial under ${c}`, dataset: { condition: c } }));
+  const schemes = [...new Set(runs.map((r) => schemeKey(r.scheme)))];
+  const final = (r) => series(metrics.get(r.id), "mse")?.at(-1);
+  const cell = new Map(runs.map((r) => [`${schemeKey(r.scheme)}|${conditionOf(r)}`, r]));
+  const bestOf = conditions.map((c) => Math.min(...runs.filter((r) => conditionOf(r) === c).map(final).filter((v) => typeof v === "number")));
+  const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
+  const byCondition = el("table.params", { id: "compare-by-condition" },
+    el("caption", {}, `Final MSE (m², ${axisText}) of each variant under each condition`),
+    el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "variant"), ...conditions.map((c) => el("th", { scope: "col" }, c)))),
+    el("tbody", {}, ...schemes.map((k) => {
+      const any = runs.find((r) => schemeKey(r.scheme) === k);
+      return el("tr", {}, el("th", { scope: "row" }, el("span.swatch", { style: `border-top: 2.5px solid ${variantColor(any)}` }), schemeShort(any.scheme)),
+        ...conditions.map((c, j) => {
+          const r = cell.get(`${k}|${c}`);
+          const v = r ? final(r) : undefined;
+          return el(`td.num${v !== undefined && v === bestOf[j] ? ".best" : ""}`, { dataset: { condition: c, run: r?.id ?? "" } },
+            r ? fmt(v) : "–");
+        }));
+    })));
+  groups.replaceChildren(el("div.condition-panels", {}, ...panels), byCondition);
+  conditions.forEach((c, i) => {
+    const mine = runs.filter((r) => conditionOf(r) === c);
+    const data = mine.map((r) => {
+      const y = series(metrics.get(r.id), "mse") || [];
+      return { x: y.map((_, k) => k + 1), y: smoothed(y), type: "scatter", mode: "lines", name: `#${r.id} ${r.name}`,
+        line: { color: variantColor(r), width: 1.4, dash: DASHES[i % DASHES.length] },
+        hovertemplate: `#${r.id} ${schemeKey(r.scheme)}: %{y:.3e} m²<extra></extra>` };
+    });
+    Plotly.react(panels[i], data, plotLayout({
+      title: { text: `${c} (${mine.length} run${mine.length > 1 ? "s" : ""})`, font: { size: 11 } },
+      xaxis: { title: { text: "trial" }, zeroline: false },
+      yaxis: { title: { text: "MSE (m²)" }, type: store.scale, exponentformat: "power" },
+      showlegend: false, margin: { l: 58, r: 8, t: 26, b: 36 },
+    }), COMPARE_CONFIG);
+  });
 }
 
 /** What a plot leaves out or mixes, said in the plot: a run without the chosen axis has no curve, and over
@@ -277,15 +343,15 @@ function drawPairs(runs) {
   const p = PRESETS[store.preset];
   if (!p || !p.dim) { pairs.replaceChildren(); return; }
   const [first, second] = Object.keys(p.values);
-  const groups = new Map();
+  const byPair = new Map();
   for (const r of runs) {
     const key = otherChoices(r, p.dim);
-    groups.set(key, { ...groups.get(key), [String(r.scheme[p.dim])]: r });
+    byPair.set(key, { ...byPair.get(key), [String(r.scheme[p.dim])]: r });
   }
   const last = (r, what) => series(metrics.get(r.id), what)?.at(-1);
   const mean = (r) => { const e = series(metrics.get(r.id), "effort") || []; return e.length ? e.reduce((a, b) => a + b, 0) / e.length : undefined; };
   const label = (r) => schemeShort(r.scheme).split(" · ").filter((_, i) => i !== ["mode", "models", "error_path"].indexOf(p.dim)).join(" · ");
-  const rows = [...groups.values()].filter((g) => g[first] && g[second]).map((g) => {
+  const rowOf = (g) => {
     const a = last(g[first], "mse"), b = last(g[second], "mse");
     const winner = axesText(g[first]) !== axesText(g[second]) ? "not comparable: different axes"
       : a === undefined || b === undefined ? "–"
@@ -293,13 +359,18 @@ function drawPairs(runs) {
     return el("tr", {}, el("th", { scope: "row" }, label(g[first])),
       el("td.num", {}, fmt(a)), el("td.num", {}, fmt(b)), el("td", {}, winner),
       el("td.num", {}, fmt(mean(g[first]))), el("td.num", {}, fmt(mean(g[second]))));
-  });
+  };
+  const complete = [...byPair.values()].filter((g) => g[first] && g[second]);
   const v1 = p.values[first], v2 = p.values[second];
-  pairs.replaceChildren(el("table.params", {},
-    el("caption", {}, `${p.label}, pair by pair (latest trial, ${store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`})`),
+  const axisText = store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`;
+  const tableOf = (list, condition) => el("table.params", { dataset: condition === undefined ? {} : { condition } },
+    el("caption", {}, `${p.label}, pair by pair${condition === undefined ? "" : ` under ${condition}`} (latest trial, ${axisText})`),
     el("thead", {}, el("tr", {}, ...["pair", `${v1} MSE`, `${v2} MSE`, "lower MSE", `${v1} mean u²`, `${v2} mean u²`]
       .map((t) => el("th", { scope: "col" }, t)))),
-    el("tbody", {}, rows)));
+    el("tbody", {}, list.map(rowOf)));
+  pairs.replaceChildren(...(grouped()
+    ? conditionsOf(complete.map((g) => g[first])).map((c) => tableOf(complete.filter((g) => conditionOf(g[first]) === c), c))
+    : [tableOf(complete)]));
 }
 
 function drawNote() {
@@ -308,13 +379,15 @@ function drawNote() {
   const until = store.axis === "all" ? "MSE curves grow live, effort curves appear when their run finishes"
     : "per-axis curves appear when their run finishes (the live MSE is over all axes only)";
   const waiting = active ? ` ${active} of ${store.selected.length} runs still going: ${until}.` : "";
-  if (!p) { note.textContent = waiting.trim(); return; }
+  const by = grouped() ? ` Grouped by condition (${conditionsOf(selectedRuns()).length}): colour = variant, line style = condition; `
+    + `one MSE panel${p?.dim ? " and one pair table" : ""} per condition below.` : "";
+  if (!p) { note.textContent = (by + waiting).trim(); return; }
+  const colours = grouped() ? "" : ` Colour: ${Object.values(p.values).map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`;
   note.textContent = (p.dim
-    ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}. Colour: ${Object.values(p.values)
-      .map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`
+    ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}.${colours}`
     : store.preset === "classical"
       ? "The paper's variants (solid) beside the classical ILC/RC baselines with their defaults (dotted)."
-      : "All seven variants of Figures 15–21.") + waiting;
+      : "All seven variants of Figures 15–21.") + by + waiting;
 }
 
 /** A short line in the curve's colour and dash: the chips and the table are the plot's legend. */

@@ -3,7 +3,7 @@
 
 import { el } from "./ui.js";
 
-const LABEL = {
+export const EFFECT_LABELS = {
   random_disturbance: "Random disturbance", reset_error: "Reset error", friction: "Friction",
   saturation: "Saturation", rate_limit: "Rate limit", quantisation: "Quantisation", delay: "Extra delay",
   resonance: "Resonance", coloured_noise: "Coloured noise",
@@ -19,7 +19,7 @@ export function rigFieldset(rig, register) {
     const id = `f-rig-${name}`;
     const box = el("input", { type: "checkbox", id, name: `rig.${name}` });
     const head = el("div.row", { dataset: { field: `rig.${name}` } },
-      el("label.check", { for: id, title: meta.description }, box, ` ${LABEL[name] || name}`));
+      el("label.check", { for: id, title: meta.description }, box, ` ${EFFECT_LABELS[name] || name}`));
     register(`rig.${name}`, box, head);
     const params = el("div.rig-params", { hidden: true });
     const inputs = {};

@@ -25,6 +25,7 @@ export const store = {
   search: "",
   smooth: 0,
   target: 0,
+  group: "", // "condition": the compare view groups the runs by condition (condition.js)
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
   /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
@@ -88,11 +89,12 @@ export function readUrl() {
   store.search = q.get("q") || "";
   store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
   store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
+  store.group = q.get("group") === "condition" ? "condition" : "";
 }
 
 /** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
  * Back returns to the previous view; anything else (selection, axis, scale, trial, the runs search, the compare
- * view's smoothing and target) replaces the current one. */
+ * view's smoothing, target and grouping) replaces the current one. */
 function writeUrl(push = false) {
   const q = new URLSearchParams();
   q.set("view", store.view);
@@ -106,6 +108,7 @@ function writeUrl(push = false) {
   if (store.search) q.set("q", store.search);
   if (store.smooth) q.set("smooth", store.smooth);
   if (store.target) q.set("target", store.target);
+  if (store.group) q.set("group", store.group);
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
   if (url === location.pathname + location.search) return;
   if (push) history.pushState(null, "", url);
@@ -123,8 +126,8 @@ export function setState(patch) {
 // Back and Forward: the URL of the entry is the state to show
 window.addEventListener("popstate", () => {
   readUrl();
-  const { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target } = store;
-  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target });
+  const { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target, group } = store;
+  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId, search, smooth, target, group });
 });
 
 // ---- runs list ----
