@@ -1,7 +1,8 @@
 """The compare view grouped by condition (issue 18), in Debian's Chromium against a real `ilcrc serve`, at
 1440×900 and 1024×768: the seven variants under two conditions, coloured by variant with a line style and an
 MSE panel per condition, a table variant × condition whose lowest final MSE per condition is the runs' own,
-ILC vs RC pair by pair per condition, and the grouping kept in the URL across a reload."""
+ILC vs RC pair by pair per condition, all seven per condition, and the grouping kept in the URL across a
+reload."""
 
 from __future__ import annotations
 
@@ -104,6 +105,11 @@ def test_compare_groups_the_seven_variants_by_condition(page: Page, service, run
     page.reload()
     expect(page.locator("#compare-group")).to_be_checked()
     expect(page.locator("#compare-pairs table[data-condition]")).to_have_count(2)
+    # "All seven" grouped: one run per variant and condition, no pair tables
+    page.click('button[data-preset="paper"]')
+    expect(page.locator("#compare-chips .chip")).to_have_count(14)
+    expect(page.locator("#compare-pairs table")).to_have_count(0)
+    expect(page.locator("#preset-note")).to_contain_text("one MSE panel per condition")
     page.uncheck("#compare-group")
     expect(page.locator("#compare-groups .plot.panel")).to_have_count(0)
     assert "group=" not in page.url

@@ -382,7 +382,7 @@ function drawNote() {
   const by = grouped() ? ` Grouped by condition (${conditionsOf(selectedRuns()).length}): colour = variant, line style = condition; `
     + `one MSE panel${p?.dim ? " and one pair table" : ""} per condition below.` : "";
   if (!p) { note.textContent = (by + waiting).trim(); return; }
-  const colours = grouped() ? "" : ` Colour: ${Object.values(p.values).map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`;
+  const colours = grouped() || !p.dim ? "" : ` Colour: ${Object.values(p.values).map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`;
   note.textContent = (p.dim
     ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}.${colours}`
     : store.preset === "classical"
