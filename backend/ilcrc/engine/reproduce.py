@@ -257,6 +257,7 @@ def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     ev, holds = _pairs(rows, same_path, lambda r: r["final_mse"], lower)
     out.append({"id": "i", "metric": "final MSE (a: ILC, b: RC)", "evidence": ev, "holds": holds})
     ev_fast, fast = _pairs(rows, paths, speed, lower)
+    ev_fast = [e | {"infinite": "never reached"} for e in ev_fast]  # inf trials: not a divergence
     ev_tr, larger = _pairs(rows, paths, lambda r: r["largest_rise"], higher)
     out.append(
         {
@@ -360,13 +361,14 @@ def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
 
 def _cell(trend: dict[str, Any]) -> str:
     """holds / does NOT hold, and per pair a / b of the trend's metric (for (ii): trials and rises)."""
-    ratios = ", ".join(_ratio(e["a_value"], e["b_value"]) for e in trend["evidence"])
+    ratios = ", ".join(_ratio(e["a_value"], e["b_value"], e.get("infinite", "diverged")) for e in trend["evidence"])
     return f"{'holds' if trend['holds'] else 'does NOT hold'} ({ratios})"
 
 
-def _ratio(a: float, b: float) -> str:
+def _ratio(a: float, b: float, infinite: str = "diverged") -> str:
+    """a / b to two digits, or which of them is infinite (`infinite` says what that means)."""
     if np.isinf(a) or np.isinf(b):
-        return "diverged" if np.isinf(a) and np.isinf(b) else ("a diverged" if np.isinf(a) else "b diverged")
+        return infinite if np.isinf(a) and np.isinf(b) else (f"a {infinite}" if np.isinf(a) else f"b {infinite}")
     return f"{a / b:.2g}" if b else "inf"
 
 
