@@ -98,9 +98,8 @@ def test_compare_groups_the_seven_variants_by_condition(page: Page, service, run
         expect(page.locator(f'#compare-pairs table[data-condition="{label}"] tbody tr')).to_have_count(3)
     expect(page.locator("#compare-chips .chip")).to_have_count(12)
     expect(page.locator("#preset-note")).to_contain_text("Grouped by condition (2)")
-    page.locator("#view-compare").screenshot(
-        path=str(artifacts / f"dashboard-compare-by-condition-{size_of(page)}.png")
-    )
+    page.locator("#compare-groups").scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts / f"dashboard-compare-by-condition-{size_of(page)}.png"))
 
     page.reload()
     expect(page.locator("#compare-group")).to_be_checked()
