@@ -141,3 +141,11 @@ def test_a_run_without_rig_effects_has_no_rig_signals(api, service: LiveService)
     assert body["axes"] == {} and body["trials"] == 2
     missing = api.get(f"/runs/{created['id']}/rig/3")
     assert missing.status_code == 404 and "trial 3" in missing.json()["detail"]
+
+
+def test_a_classical_baseline_has_no_rig_signals_since_its_simulation_applies_none(api, service: LiveService):
+    spec = {"scheme": {"family": "p-type", "mode": "ilc"}, "trials": 2, "axes": {"x": {}}, "rig": {"friction": {}}}
+    created = api.post("/runs", json={"spec": spec}).json()
+    assert wait_status(service.url, created["id"], {"done", "failed"})["status"] == "done"
+    assert engine_run(spec).axes["x"].rig is None  # the engine's baseline path simulates no rig
+    assert api.get(f"/runs/{created['id']}/rig/1").json()["axes"] == {}

@@ -38,8 +38,11 @@ def trial_signals(spec: RunSpec | dict[str, Any], k: int, stored: Stored, before
     """Trial k's (1-based) rig signals per axis with rig effects, arrays (N, channels): `disturbance`,
     `random_disturbance`, `noise`, `coloured_noise`, and where on `quantisation`, `friction`, `saturated`
     (bool) and `reset_error` ({position, velocity} per output, ILC). `stored` holds trial k's y and u,
-    `before` trial k - 1's (RC only; None for its first trial and for ILC)."""
+    `before` trial k - 1's (RC only; None for its first trial and for ILC). A classical baseline family has
+    none: its simulation does not apply them."""
     parsed = parse_spec(spec)
+    if parsed.baseline:  # the classical families are simulated without rig effects (`baselines.run`)
+        return {}
     ilc = parsed.scheme.mode == "ilc"
     axes: dict[str, Any] = {}
     for problem in resolve(parsed):
