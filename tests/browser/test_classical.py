@@ -29,6 +29,7 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
         assert page.evaluate(inside) == [True, True], f"the family select overflows its field ({family})"
     page.select_option("#f-family", "phase-lead")
     expect(page.locator("#fs-weights")).to_be_hidden()
+    expect(page.locator("#launch-form fieldset.rig")).to_be_hidden()  # a baseline's simulation applies no rig
     expect(page.locator("#family-note")).to_contain_text("stabilising feedback controller")
     expect(page.locator("#f-learning-lead")).to_have_value("3")
     page.fill("#f-learning-gamma", "-1")
@@ -39,7 +40,7 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
     page.click("#launch-btn")
     page.wait_for_function("() => document.querySelector('#runs-table tbody tr')")
     (run,) = [r for r in api.get("/runs").json()["data"] if r["scheme"].get("family") == "phase-lead"]
-    assert run["spec"]["scheme"] == {"family": "phase-lead"} and "weights" not in run["spec"]
+    assert run["spec"]["scheme"] == {"family": "phase-lead"} and not {"weights", "rig"} & set(run["spec"])
     assert run["spec"]["learning"] == {"gamma": 30, "q_cutoff_hz": 10, "lead": 2}
     (done,) = wait_finished(api, [run["id"]])
     assert done["status"] == "done"

@@ -143,9 +143,13 @@ def test_a_run_without_rig_effects_has_no_rig_signals(api, service: LiveService)
     assert missing.status_code == 404 and "trial 3" in missing.json()["detail"]
 
 
-def test_a_classical_baseline_has_no_rig_signals_since_its_simulation_applies_none(api, service: LiveService):
-    spec = {"scheme": {"family": "p-type", "mode": "ilc"}, "trials": 2, "axes": {"x": {}}, "rig": {"friction": {}}}
-    created = api.post("/runs", json={"spec": spec}).json()
-    assert wait_status(service.url, created["id"], {"done", "failed"})["status"] == "done"
-    assert engine_run(spec).axes["x"].rig is None  # the engine's baseline path simulates no rig
-    assert api.get(f"/runs/{created['id']}/rig/1").json()["axes"] == {}
+def test_a_classical_baseline_refuses_rig_effects_it_would_not_simulate(api, service: LiveService):
+    before = api.get("/runs").json()["count"]
+    for spec, field in (
+        ({"rig": {"friction": {}}}, "rig"),
+        ({"axes": {"y": {"rig": {"saturation": {}}}}}, "axes.y.rig"),
+    ):
+        answer = api.post("/runs", json={"spec": {"scheme": {"family": "p-type"}, "trials": 2, **spec}})
+        assert answer.status_code == 422, answer.text
+        assert f"{field}: only the internal-model family simulates rig effects" in answer.text
+    assert api.get("/runs").json()["count"] == before

@@ -299,6 +299,9 @@ class RunSpec(AxisSpec):
             ]
             if given:
                 raise ValueError(f"{given[0]}: a baseline family has no LQR weights; its parameters go in learning")
+            rigged = ["rig"] * (self.rig is not None) + [f"axes.{n}.rig" for n, a in (self.axes or {}).items() if a.rig]
+            if rigged:
+                raise ValueError(f"{rigged[0]}: only the internal-model family simulates rig effects")
             if self.learning is None:
                 object.__setattr__(self, "learning", learning_of(self.scheme.family, None))
         return self

@@ -39,10 +39,10 @@ def trial_signals(spec: RunSpec | dict[str, Any], k: int, stored: Stored, before
     `random_disturbance`, `noise`, `coloured_noise`, and where on `quantisation`, `friction`, `saturated`
     (bool) and `reset_error` ({position, velocity} per output, ILC). `stored` holds trial k's y and u,
     `before` trial k - 1's (RC only; None for its first trial and for ILC). A classical baseline family has
-    none: its simulation does not apply them."""
+    none: its spec refuses them."""
+    if isinstance(spec, dict) and spec["scheme"].get("family", "internal-model") != "internal-model":
+        return {}  # a baseline stored while its spec still took a rig, which its simulation never applied
     parsed = parse_spec(spec)
-    if parsed.baseline:  # the classical families are simulated without rig effects (`baselines.run`)
-        return {}
     ilc = parsed.scheme.mode == "ilc"
     axes: dict[str, Any] = {}
     for problem in resolve(parsed):

@@ -42,13 +42,15 @@ function onFamilyChange() {
     params.append(row);
   }
   document.getElementById("family-note").hidden = !f;
-  // the paper's scheme and LQR weights do not apply to a baseline
-  for (const fs of document.querySelectorAll("#launch-form fieldset.scheme, #fs-weights, #fs-observer")) {
+  // the paper's scheme, LQR weights and rig effects do not apply to a baseline (its simulation has no rig)
+  const paperOnly = "#launch-form fieldset.scheme, #fs-weights, #fs-observer, #launch-form fieldset.rig";
+  for (const fs of document.querySelectorAll(paperOnly)) {
     fs.hidden = Boolean(f);
   }
 }
 
-/** The spec for the selected family: unchanged for the paper's, else {scheme: {family}, learning} without weights. */
+/** The spec for the selected family: unchanged for the paper's, else {scheme: {family}, learning} without weights
+ * or rig. */
 export function applyFamily(spec) {
   const f = selected();
   if (!f) return spec;
@@ -59,7 +61,7 @@ export function applyFamily(spec) {
     if (text === "") continue; // an optional parameter left empty: the family's default (none for a Q-filter)
     learning[name] = Number.isFinite(Number(text)) ? Number(text) : text;
   }
-  const { weights, observer, ...rest } = spec;
+  const { weights, observer, rig, ...rest } = spec;
   return { ...rest, scheme: { family: f.family }, learning };
 }
 
