@@ -16,7 +16,7 @@ from playwright.sync_api import Browser, FrameLocator, Page, expect
 from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
-from tests.viewer.browser import ARTIFACTS, wait_connected
+from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
@@ -115,7 +115,7 @@ def test_the_embedded_views_controls_start_folded(browser: Browser, service, don
         page = context.new_page()
         open_dashboard(page, service, f"?view=run&run={done_run['id']}")
         frame = page.locator("#viewer-3d iframe").content_frame
-        expect(frame.get_by_text("Connected", exact=True)).to_be_visible(timeout=30_000)
+        expect(frame.get_by_text(PANEL_LABEL).first).to_be_visible(timeout=30_000)
         expect(frame.get_by_text("ilcrc · gantry pick-and-place")).to_be_visible()
         expect(frame.get_by_text("Speed", exact=True)).to_be_hidden()
     finally:

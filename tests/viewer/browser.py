@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -36,9 +37,15 @@ def chromium() -> Iterator[Browser]:
             browser.close()
 
 
+PANEL_LABEL = re.compile(r"· view$")
+"""The view's label in its control panel's header ("Trial 3 of 12 · view"), set over the websocket: where
+viser says "Connected" in a view that sets none."""
+
+
 def wait_connected(frame: Page | Frame, timeout_ms: float = 30_000) -> None:
-    """Wait for viser's "Connected" status, then dismiss the software-WebGL notice if it shows."""
-    frame.get_by_text("Connected", exact=True).wait_for(timeout=timeout_ms)
+    """Wait for the view's panel label (it arrives over the websocket), then dismiss the software-WebGL
+    notice if it shows."""
+    frame.get_by_text(PANEL_LABEL).first.wait_for(timeout=timeout_ms)
     notice = frame.get_by_text("Software WebGL rendering detected")
     try:
         notice.wait_for(timeout=5_000)

@@ -12,7 +12,7 @@ __all__ = ["StoreSource"]
 
 
 class StoreSource:
-    """`list_runs()` and `trial(run_id, k)` as docs/api.md's viewer interface asks (k 1-based)."""
+    """`list_runs()`, `trial(run_id, k)` and `spec(run_id)` as docs/api.md's viewer interface asks (k 1-based)."""
 
     def __init__(self, sessions: sessionmaker[Session]) -> None:
         self._sessions = sessions
@@ -26,3 +26,8 @@ class StoreSource:
         """The body of `GET /api/runs/{run_id}/trials/{k}`; NotFound (a LookupError) if not stored."""
         with self._sessions() as session:
             return repo.read_trial(session, run=repo.get_run(session, run_id=run_id), k=k)
+
+    def spec(self, run_id: int) -> dict[str, Any]:
+        """The run's spec as stored; NotFound (a LookupError) for an unknown run."""
+        with self._sessions() as session:
+            return dict(repo.get_run(session, run_id=run_id).spec)

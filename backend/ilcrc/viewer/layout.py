@@ -98,3 +98,22 @@ def payload_positions(tip: Vec, pick: int, place: int, dt: float) -> Vec:
 def belt_offsets(n: int, dt: float) -> Vec:
     """Scene y offset of the belt's slats at every sample (they repeat every SLAT_PITCH)."""
     return -np.mod(BELT_SPEED * dt * np.arange(n), SLAT_PITCH)
+
+
+def _box_corners(low: tuple[float, float, float], high: tuple[float, float, float]) -> Vec:
+    return np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1]) for z in (low[2], high[2])])
+
+
+RIG_CORNERS: Vec = np.vstack(
+    [
+        _box_corners((-RAIL_LENGTH / 2, -RAIL_Y - 0.04, 0.0), (RAIL_LENGTH / 2, RAIL_Y + 0.04, BRIDGE_Z + 0.03)),
+        _box_corners(
+            (PLACE_XY[0] - CONVEYOR_WIDTH / 2 - 0.01, -CONVEYOR_LENGTH / 2, 0.0),
+            (PLACE_XY[0] + CONVEYOR_WIDTH / 2 + 0.01, CONVEYOR_LENGTH / 2, WORK_HEIGHT),
+        ),
+        _box_corners((HOME[0] - 0.06, HOME[1] - 0.06, 0.0), (HOME[0] + 0.36, HOME[1] + 0.51, HOME[2] + 0.55)),
+    ]
+)
+"""Corners of boxes around the rig: the frame with the bridge on it, the conveyor, and the space the
+gripper's column sweeps (its top 0.55 m above the tool point; the default reference's travel, magnified).
+Their projection bounds the gantry on screen."""

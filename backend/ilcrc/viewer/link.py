@@ -3,11 +3,12 @@
 viser's client connects to the URL given by its `?websocket=` page parameter, so an embedding
 page opens
 
-    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN][/embed/1]>
+    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN][/embed/1][/size/WxH]>
 
 and the server reads run ID and trial K from that client's websocket handshake. TOKEN (optional,
 1-32 letters, digits, `-` or `_`) names the embedding page: when a page reloads its view with a new
-trial, the view keeps that page's camera and playback settings (see memory.py). (A path, not a
+trial, the view keeps that page's camera and playback settings (see memory.py). WxH (optional) is the
+view's size in CSS pixels, which frames the camera and places the labels (placement.py). (A path, not a
 query: viser rewrites its page URL with the websocket URL unencoded, and an `&` would split it.) viser 1.1.1 has
 no public accessor for the handshake, so `requested_view` reads it from the server's connection
 table; if that is ever missing, the tab simply starts on the defaults and its GUI still works.
@@ -22,6 +23,7 @@ import urllib.parse
 import viser
 
 TOKEN = re.compile(r"[A-Za-z0-9_-]{1,32}")
+SIZE = re.compile(r"([1-9][0-9]{0,4})x([1-9][0-9]{0,4})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,6 +35,9 @@ class ViewRequest:
     tab: str | None = None
     embed: bool = False
     """The view is embedded in a page (`/embed/1`): its controls start folded away, whatever its size."""
+    size: tuple[int, int] | None = None
+    """The view's width and height in CSS pixels when the page opened it (`/size/WxH`): the client reports
+    its canvas in device pixels, scaled by its adaptive pixel ratio, which do not say where its controls go."""
 
     @classmethod
     def parse(cls, path: str) -> ViewRequest:
@@ -45,20 +50,35 @@ class ViewRequest:
             return int(value) if value.isdigit() and int(value) > 0 else None
 
         tab = fields.get("tab", "")
+        size = SIZE.fullmatch(fields.get("size", ""))
         return cls(
             run=positive("run"),
             trial=positive("trial"),
             tab=tab if TOKEN.fullmatch(tab) else None,
             embed=fields.get("embed") == "1",
+            size=(int(size[1]), int(size[2])) if size else None,
         )
 
 
-def page_url(host: str, port: int, run: int, trial: int, tab: str | None = None, *, embed: bool = False) -> str:
-    """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds, with embed)."""
+def page_url(
+    host: str,
+    port: int,
+    run: int,
+    trial: int,
+    tab: str | None = None,
+    *,
+    embed: bool = False,
+    size: tuple[int, int] | None = None,
+) -> str:
+    """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds, with embed and
+    the view's CSS size)."""
     if tab is not None and not TOKEN.fullmatch(tab):
         raise ValueError(f"tab must be 1-32 letters, digits, '-' or '_'; got {tab!r}")
     socket = (
-        f"ws://{host}:{port}/run/{run}/trial/{trial}" + (f"/tab/{tab}" if tab else "") + ("/embed/1" if embed else "")
+        f"ws://{host}:{port}/run/{run}/trial/{trial}"
+        + (f"/tab/{tab}" if tab else "")
+        + ("/embed/1" if embed else "")
+        + (f"/size/{size[0]}x{size[1]}" if size else "")
     )
     return f"http://{host}:{port}/?websocket={urllib.parse.quote(socket, safe='')}"
 

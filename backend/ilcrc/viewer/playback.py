@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import layout
+from .marks import Bites
 from .signals import TrialSignals
 
 Array = npt.NDArray[np.float64]
@@ -18,7 +19,8 @@ class Frames:
     """Scene poses of every sample of a trial, computed once when the trial is loaded.
 
     tip, ghost, payload : (N, 3) scene positions; belt : (N,) slat offsets;
-    error_mm : (N,) Euclidean tracking error over X, Y, Z in millimetres (unscaled).
+    error_mm : (N,) Euclidean tracking error over X, Y, Z in millimetres (unscaled);
+    bites : where the rig's saturation and friction bite (marks.py).
     """
 
     signals: TrialSignals
@@ -28,10 +30,12 @@ class Frames:
     payload: Array
     belt: Array
     error_mm: Array
+    bites: Bites
 
     @classmethod
-    def of(cls, signals: TrialSignals, first: TrialSignals) -> Frames:
-        """Frames of `signals`, with the ghost following `first` (trial 1 of the same run)."""
+    def of(cls, signals: TrialSignals, first: TrialSignals, bites: Bites | None = None) -> Frames:
+        """Frames of `signals`, with the ghost following `first` (trial 1 of the same run); `bites`: where
+        the rig's effects bite (none if not given)."""
         if first.samples != signals.samples:
             raise ValueError(f"trial 1 has {first.samples} samples; trial {signals.trial} has {signals.samples}")
         tip = layout.tip_positions(signals.y)
@@ -44,6 +48,7 @@ class Frames:
             payload=layout.payload_positions(tip, pick, place, signals.dt),
             belt=layout.belt_offsets(signals.samples, signals.dt),
             error_mm=1e3 * np.linalg.norm(signals.e, axis=1),
+            bites=bites if bites is not None else Bites.none(signals.samples),
         )
 
 

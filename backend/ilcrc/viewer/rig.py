@@ -1,4 +1,5 @@
-"""The moving parts, one set per client: gantry (and its ghost), belt, payload, paths, error label.
+"""The moving parts, one set per client: gantry (and its ghost), belt, payload, paths, error label, and the
+marks of where the rig's saturation and friction bite (marks.py).
 
 Geometry is sent once, when a client connects (paths: when a trial is loaded); playback then
 only moves node poses and changes the label's text.
@@ -12,6 +13,7 @@ import numpy as np
 import viser
 
 from . import layout as L
+from .placement import ERROR_ANCHOR, ERROR_OFFSET
 
 BRIDGE_BLUE = (52, 101, 164)
 CARRIAGE_GREY = (70, 74, 84)
@@ -22,6 +24,10 @@ SLAT_GREY = (120, 122, 132)
 REFERENCE_COLOUR = (40, 160, 90)
 ACTUAL_COLOUR = (220, 60, 140)
 GHOST_COLOUR = (150, 170, 210)
+SATURATED_AMBER = (255, 204, 0)
+"""The carriage while the drive sits at its limit, and the dots where it did (no other part is this yellow)."""
+STALLED_CYAN = (0, 200, 255)
+"""The ball at the tool point while friction holds an axis, and the dots where it did."""
 
 
 class Gantry:
@@ -43,8 +49,8 @@ class Gantry:
     ) -> None:
         grow = 0.006 if opacity is not None else 0.0
 
-        def box(name: str, dims: Sequence[float], colour: tuple[int, int, int], at: Sequence[float]) -> None:
-            scene.add_box(
+        def box(name: str, dims: Sequence[float], colour: tuple[int, int, int], at: Sequence[float]) -> viser.BoxHandle:
+            return scene.add_box(
                 name,
                 color=color or colour,
                 dimensions=np.asarray(dims, dtype=float) + grow,
@@ -58,7 +64,7 @@ class Gantry:
         for side, y in (("left", -L.RAIL_Y), ("right", L.RAIL_Y)):
             box(f"{root}/bridge/truck_{side}", (0.14, 0.07, 0.06), BRIDGE_BLUE, (0, y, 0))
         self.carriage = scene.add_frame(f"{root}/bridge/carriage", show_axes=False)
-        box(f"{root}/bridge/carriage/plate", (0.12, 0.12, 0.10), CARRIAGE_GREY, (0, 0, 0))
+        self.plate = box(f"{root}/bridge/carriage/plate", (0.12, 0.12, 0.10), CARRIAGE_GREY, (0, 0, 0))
         self.gripper = scene.add_frame(f"{root}/bridge/carriage/gripper", show_axes=False)
         g = f"{root}/bridge/carriage/gripper"
         box(f"{g}/column", (0.04, 0.04, 0.50), GRIPPER_ORANGE, (0, 0, 0.295))
@@ -125,6 +131,39 @@ class Paths:
             )
 
 
+class Marks:
+    """Where the rig bites: the carriage amber while the drive is at its limit, a cyan ball at the tool point
+    while friction holds an axis, and dots of both colours along the trial's actual path."""
+
+    def __init__(self, scene: viser.SceneApi, gantry: Gantry) -> None:
+        self._scene, self._gantry = scene, gantry
+        self.saturated = False
+        self.stall = scene.add_icosphere(
+            "/gantry/bridge/carriage/gripper/stall", radius=0.028, color=STALLED_CYAN, visible=False
+        )
+        self._trails: list[viser.PointCloudHandle] = []
+
+    def show(self, saturated: bool, stalled: bool) -> None:
+        """Mark (or unmark) the current sample."""
+        if saturated != self.saturated:
+            self.saturated = saturated
+            self._gantry.plate.color = SATURATED_AMBER if saturated else CARRIAGE_GREY
+        if stalled != self.stall.visible:
+            self.stall.visible = stalled
+
+    def draw(self, actual: np.ndarray, saturated: np.ndarray, stalled: np.ndarray) -> None:
+        """Replace the dots; actual: (N, 3) scene positions, saturated, stalled: (N,) masks."""
+        for trail in self._trails:
+            trail.remove()
+        self._trails = [
+            self._scene.add_point_cloud(
+                f"/marks/{name}", points=actual[mask], colors=colour, point_size=0.03, point_shape="circle"
+            )
+            for name, mask, colour in (("saturated", saturated, SATURATED_AMBER), ("stalled", stalled, STALLED_CYAN))
+            if mask.any()
+        ]
+
+
 class MovingParts:
     """Everything a client's playback moves."""
 
@@ -139,6 +178,7 @@ class MovingParts:
             position=(L.PICK_XY[0], L.PICK_XY[1], L.WORK_HEIGHT + L.PAYLOAD_SIZE / 2),
         )
         self.error = scene.add_label(
-            "/gantry/bridge/carriage/gripper/error", "", position=(0.05, 0.0, 0.09), anchor="bottom-left"
+            "/gantry/bridge/carriage/gripper/error", "", position=ERROR_OFFSET, anchor=ERROR_ANCHOR
         )
         self.paths = Paths(scene)
+        self.marks = Marks(scene, self.gantry)

@@ -1,10 +1,11 @@
-"""The shared, static part of the scene, built once per server: frame, rails, stations, labels."""
+"""The shared, static part of the scene, built once per server: frame, rails, stations, the axis triad."""
 
 from __future__ import annotations
 
 import viser
 
 from . import layout as L
+from .placement import TRIAD
 
 ALUMINIUM = (178, 182, 190)
 STEEL = (96, 100, 110)
@@ -28,7 +29,7 @@ def build_static_scene(scene: viser.SceneApi) -> None:
     _frame(scene)
     _pick_station(scene)
     _conveyor_bed(scene)
-    _axis_labels(scene)
+    _axis_triad(scene)
 
 
 def _frame(scene: viser.SceneApi) -> None:
@@ -91,25 +92,7 @@ def _conveyor_bed(scene: viser.SceneApi) -> None:
         )
 
 
-def _axis_labels(scene: viser.SceneApi) -> None:
-    """A small triad at the back corner with the gantry's axis names, and station names."""
-    corner = (-L.RAIL_LENGTH / 2 - 0.08, -L.RAIL_Y - 0.08, 0.0)
-    scene.add_frame("/labels/triad", axes_length=0.24, axes_radius=0.006, position=corner)
-    # tips 0.3 m out, and the conveyor's name beside its near end, written away from the triad: from the
-    # initial camera, at the embedded view's size too, no two labels share pixels (at 0.19 m and centred on
-    # the belt, "X axis" sat on "conveyor"; at the belt's far end the moving error label crossed it)
-    tips = {"x": (0.3, 0.0, 0.0), "y": (0.0, 0.3, 0.0), "z": (0.0, 0.0, 0.3)}
-    for axis, (dx, dy, dz) in tips.items():
-        scene.add_label(
-            f"/labels/{axis}",
-            f"{axis.upper()} axis",
-            position=(corner[0] + dx, corner[1] + dy, corner[2] + dz),
-            anchor="center-center",
-        )
-    scene.add_label("/labels/pick", "pick", position=(L.PICK_XY[0], L.PICK_XY[1], 0.05), anchor="center-center")
-    scene.add_label(
-        "/labels/conveyor",
-        "conveyor",
-        position=(L.PLACE_XY[0] + L.CONVEYOR_WIDTH, -0.55, L.WORK_HEIGHT),
-        anchor="center-left",
-    )
+def _axis_triad(scene: viser.SceneApi) -> None:
+    """A small triad at the back corner; its axis names, like the stations' names, are each client's own
+    (placed for its canvas: placement.py)."""
+    scene.add_frame("/labels/triad", axes_length=0.24, axes_radius=0.006, position=TRIAD)

@@ -15,22 +15,15 @@ from ..origins import OriginPolicy, local_hosts
 from .guard import guard_handshake
 from .link import ViewRequest, requested_view
 from .memory import Memories, TabMemory
+from .placement import CAMERA_LOOK_AT, CAMERA_POSITION, FOV, frame
+from .projection import Camera
 from .scene import build_static_scene
 from .session import Session
 from .source import RunSource, TrialCache
 
 FPS = 30.0
-CAMERA_POSITION = (0.62, -1.22, 0.88)
-CAMERA_LOOK_AT = (0.0, 0.0, 0.36)
 SMALL_VIEW_PX = 760
 """Below this width (in the client's pixels), as in an embedded view (`/embed/1`), the controls start folded."""
-
-
-def camera_position(aspect: float) -> tuple[float, float, float]:
-    """The initial camera position, backed off for views narrower than 3:2 so the frame fits."""
-    back = max(1.0, 1.5 / max(aspect, 0.3)) ** 0.6
-    x, y, z = (t + back * (p - t) for p, t in zip(CAMERA_POSITION, CAMERA_LOOK_AT, strict=True))
-    return x, y, z
 
 
 class ViewerHandle:
@@ -53,7 +46,8 @@ class ViewerHandle:
         self._ticks: collections.deque[float] = collections.deque(maxlen=int(2 * FPS))
         self.server.initial_camera.position = CAMERA_POSITION
         self.server.initial_camera.look_at = CAMERA_LOOK_AT
-        self.server.gui.configure_theme(show_share_button=False)
+        self.server.initial_camera.fov = FOV
+        self.server.gui.configure_theme(show_share_button=False, show_logo=False)
         build_static_scene(self.server.scene)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -65,13 +59,15 @@ class ViewerHandle:
         request = requested_view(self.server, client)
         memory = self._recall(request)
         camera = client.camera
+        width, height = request.size or (
+            (camera.image_width, camera.image_height) if camera.image_height > 0 else (800, 600)
+        )
+        view = frame(width, height)
         if memory is not None:
-            camera.position, camera.look_at = memory.position, memory.look_at
-        elif camera.image_height > 0:
-            camera.position = camera_position(camera.image_width / camera.image_height)
-            camera.look_at = CAMERA_LOOK_AT
+            view = Camera(memory.position, memory.look_at, fov=FOV, width=width, height=height)
+        camera.position, camera.look_at = view.position, view.look_at
         compact = request.embed or 0 < camera.image_width < SMALL_VIEW_PX
-        session = Session(client, self._cache, request, compact=compact, memory=memory)
+        session = Session(client, self._cache, request, compact=compact, memory=memory, camera=view)
         with self._lock:
             self._sessions[client.client_id] = session
 

@@ -5,11 +5,15 @@ from __future__ import annotations
 import threading
 from typing import Any
 
+import numpy as np
 import viser
 
 from .link import ViewRequest
+from .marks import Bites
 from .memory import TabMemory
+from .placement import PlacedLabel, frame, place_labels
 from .playback import Clock, Frames
+from .projection import Camera
 from .rig import MovingParts
 from .source import TrialCache
 
@@ -27,10 +31,14 @@ class Session:
         *,
         compact: bool = False,
         memory: TabMemory | None = None,
+        camera: Camera | None = None,
     ) -> None:
         """compact: a small (embedded) view, whose controls start folded away;
-        memory: the playback settings this page's view had before it was reloaded."""
+        memory: the playback settings this page's view had before it was reloaded;
+        camera: the camera the view set on connecting (its labels are placed for it)."""
         self.client = client
+        self.camera = camera or frame(800, 600)
+        self.labels: list[PlacedLabel] = []
         self.tab = request.tab
         self._cache = cache
         self._lock = threading.RLock()
@@ -43,6 +51,7 @@ class Session:
         self.moves = 0
         """How often the view's own Trial slider chose a trial (the page follows when this grows)."""
         with client.atomic():
+            client.gui.set_panel_label("ilcrc · view")
             self.parts = MovingParts(client.scene)
             self._build_gui(compact, memory or TabMemory.DEFAULT)
             self.parts.ghost.visible = bool(self.ghost_box.value)
@@ -66,6 +75,7 @@ class Session:
         self.loop_box = gui.add_checkbox("Loop", initial_value=memory.loop)
         self.ghost_box = gui.add_checkbox("Compare with trial 1", initial_value=memory.ghost)
         self.status = gui.add_markdown("")
+        self.legend = gui.add_markdown("", visible=False)
         self.refresh_button = gui.add_button("Refresh runs", icon=viser.Icon.REFRESH)
 
     def _wire(self) -> None:
@@ -136,7 +146,8 @@ class Session:
         """Load trial `trial` (1-based) of run `run_id` and play it from its start."""
         try:
             signals = self._cache.get(run_id, trial)
-            frames = Frames.of(signals, self._cache.get(run_id, 1))
+            rigs = self._cache.rigs(run_id)
+            frames = Frames.of(signals, self._cache.get(run_id, 1), Bites.of(signals, rigs))
         except (LookupError, ValueError) as exc:
             self.client.add_notification("Cannot show this trial", str(exc), color="red", auto_close_seconds=5.0)
             return
@@ -150,7 +161,32 @@ class Session:
         self.set_playing(True)
         self._sync_controls(run_id, signals.trial, signals.trials)
         self.status.content = f"Trial {signals.trial} of {signals.trials} · MSE {signals.mse:.3g} m²"
+        self.client.gui.set_panel_label(f"Trial {signals.trial} of {signals.trials} · view")
         self.parts.paths.draw(frames.reference, frames.tip)
+        self._draw_marks(frames, bool(rigs) and any(r.saturation or r.friction for r in rigs.values()))
+        self._place_labels(frames.reference)
+
+    def _draw_marks(self, frames: Frames, shown: bool) -> None:
+        """The dots of where the rig bit in this trial, and their legend (for a run with friction or saturation)."""
+        bites = frames.bites
+        saturated, stalled = np.any(bites.saturated, axis=1), np.any(bites.stalled, axis=1)
+        self.parts.marks.draw(frames.tip, saturated, stalled)
+        limits = ", ".join(
+            f"{axis.upper()} ±{limit:g}" for axis, limit in zip("xyz", bites.limits, strict=True) if limit
+        )
+        self.legend.content = (
+            f"**Rig marks**  \n■ amber carriage and dots: the drive at its limit ({limits or 'none set'}), "
+            f"{int(saturated.sum())} samples  \n● cyan ball and dots: friction holds an axis, "
+            f"{int(stalled.sum())} samples"
+        )
+        self.legend.visible = shown
+
+    def _place_labels(self, reference: np.ndarray) -> None:
+        """The world labels, placed for this view's camera clear of each other and of the error label."""
+        self.labels = place_labels(self.camera, reference)
+        for placed in self.labels:
+            label = placed.label
+            self.client.scene.add_label(label.name, label.text, position=label.at, anchor=placed.anchor)
 
     def _sync_controls(self, run_id: int, trial: int, trials: int) -> None:
         label = next((label for label, run in self._runs.items() if int(run["id"]) == run_id), None)
@@ -188,4 +224,5 @@ class Session:
             parts.payload.position = tuple(frames.payload[sample])
             parts.conveyor.shift(frames.belt[sample])
             parts.error.text = f"e = {frames.error_mm[sample]:.2f} mm"
+            parts.marks.show(bool(frames.bites.saturated[sample].any()), bool(frames.bites.stalled[sample].any()))
         self.frames_sent += 1

@@ -14,9 +14,10 @@ AXES = ("x", "y", "z")
 
 @dataclasses.dataclass(frozen=True)
 class TrialSignals:
-    """Reference, output and error of one trial, channel 0 of each axis.
+    """Reference, output, error and input of one trial, channel 0 of each axis.
 
-    r, y, e : (N, 3) arrays, columns X, Y, Z, metres. dt in seconds.
+    r, y, e : (N, 3) arrays, columns X, Y, Z, metres; u : (N, 3), the controller's command (input units).
+    dt in seconds.
     """
 
     trial: int
@@ -25,6 +26,7 @@ class TrialSignals:
     r: npt.NDArray[np.float64]
     y: npt.NDArray[np.float64]
     e: npt.NDArray[np.float64]
+    u: npt.NDArray[np.float64]
 
     @property
     def samples(self) -> int:
@@ -49,7 +51,7 @@ class TrialSignals:
         if not present:
             raise ValueError(f"trial body has none of the axes {AXES}; got {sorted(axes)}")
         n = len(axes[present[0]]["r"][0])
-        columns = {key: np.zeros((n, 3)) for key in ("r", "y", "e")}
+        columns = {key: np.zeros((n, 3)) for key in ("r", "y", "e", "u")}
         for i, name in enumerate(AXES):
             if name not in axes:
                 continue

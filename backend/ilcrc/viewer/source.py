@@ -8,7 +8,9 @@ from collections.abc import Mapping
 from typing import Any, Protocol
 
 from ilcrc.engine import RunResult
+from ilcrc.engine.rig.spec import RigSpec
 
+from .marks import axis_rigs
 from .signals import TrialSignals
 
 
@@ -17,12 +19,15 @@ class RunSource(Protocol):
 
     `list_runs()` returns the finished runs as `[{"id", "name", "status", "trials"}]`;
     `trial(run_id, k)` returns the body of `GET /api/runs/{id}/trials/{k}` (k 1-based)
-    and raises `LookupError` for an unknown run or trial.
+    and raises `LookupError` for an unknown run or trial; `spec(run_id)` returns the run's spec as
+    stored (`GET /api/runs/{id}`'s `spec`), `LookupError` for an unknown run.
     """
 
     def list_runs(self) -> list[dict[str, Any]]: ...
 
     def trial(self, run_id: int, k: int) -> dict[str, Any]: ...
+
+    def spec(self, run_id: int) -> dict[str, Any]: ...
 
 
 class ResultSource:
@@ -58,6 +63,12 @@ class ResultSource:
         dt = next(iter(result.axes.values())).dt
         return {"trial": k, "trials": trials, "dt": dt, "axes": axes}
 
+    def spec(self, run_id: int) -> dict[str, Any]:
+        """The spec the held result was run with."""
+        if run_id not in self._results:
+            raise LookupError(f"run {run_id} not found")
+        return self._results[run_id][1].spec
+
 
 class TrialCache:
     """Parsed trials shared by every client, least recently used dropped first."""
@@ -66,6 +77,7 @@ class TrialCache:
         self._source = source
         self._size = size
         self._items: collections.OrderedDict[tuple[int, int], TrialSignals] = collections.OrderedDict()
+        self._rigs: collections.OrderedDict[int, dict[str, RigSpec]] = collections.OrderedDict()
         self._lock = threading.Lock()
 
     def list_runs(self) -> list[dict[str, Any]]:
@@ -85,3 +97,16 @@ class TrialCache:
             while len(self._items) > self._size:
                 self._items.popitem(last=False)
         return signals
+
+    def rigs(self, run_id: int) -> dict[str, RigSpec]:
+        """The rig effects of each axis of run run_id (`marks.axis_rigs` of its spec); LookupError if unknown."""
+        with self._lock:
+            if run_id in self._rigs:
+                self._rigs.move_to_end(run_id)
+                return self._rigs[run_id]
+        rigs = axis_rigs(self._source.spec(run_id))
+        with self._lock:
+            self._rigs[run_id] = rigs
+            while len(self._rigs) > self._size:
+                self._rigs.popitem(last=False)
+        return rigs

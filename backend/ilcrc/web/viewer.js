@@ -10,8 +10,9 @@
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
 // `?websocket=` parameter, and the viewer reads the run and trial from that URL's path,
-// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN/embed/1. Each tab gets its own viewer session (embed: its
-// controls start folded). Another run reloads the iframe (about a second); TOKEN (one per page) lets the
+// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN/embed/1/size/WxH. Each tab gets its own viewer session (embed: its
+// controls start folded; WxH, the container's CSS size when the view loads, frames its camera clear of
+// them and places its labels). Another run reloads the iframe (about a second); TOKEN (one per page) lets the
 // view keep the camera and the playback settings across reloads, and lets the page move the open view to
 // another trial without a reload. Calls that follow each other quickly (a dragged slider) are coalesced.
 
@@ -34,7 +35,9 @@ function pageUrl(runId, trial) {
   page.hash = "";
   const socket = new URL(page.href);
   socket.protocol = page.protocol === "https:" ? "wss:" : "ws:";
-  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}/embed/1`;
+  const box = state.frame.parentElement || state.frame;
+  const size = box.clientWidth > 0 && box.clientHeight > 0 ? `/size/${box.clientWidth}x${box.clientHeight}` : "";
+  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}/embed/1${size}`;
   page.search = `?websocket=${encodeURIComponent(socket.href)}`;
   return page.href;
 }

@@ -37,6 +37,15 @@ class TabMove(_Body):
     trial: Annotated[int, Field(ge=1, le=MAX_ID)]
 
 
+class TabCamera(BaseModel):
+    """The camera as the view's browser last reported it (scene metres; fov vertical, radians)."""
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float]
+    fov: float
+
+
 class TabView(BaseModel):
     open: bool
     view: int | None = None
@@ -44,6 +53,7 @@ class TabView(BaseModel):
     run: int | None = None
     trial: int | None = None
     moves: int = 0
+    camera: TabCamera | None = None
 
 
 def _session(request: Request, tab: str) -> Session | None:
@@ -55,7 +65,20 @@ def _view(session: Session | None) -> TabView:
     shown = None if session is None else session.shown()
     if session is None or shown is None:
         return TabView(open=False)
-    return TabView(open=True, view=session.client.client_id, run=shown[0], trial=shown[1], moves=session.moves)
+    camera = session.client.camera
+    return TabView(
+        open=True,
+        view=session.client.client_id,
+        run=shown[0],
+        trial=shown[1],
+        moves=session.moves,
+        camera=TabCamera(
+            position=tuple(camera.position.tolist()),
+            look_at=tuple(camera.look_at.tolist()),
+            up=tuple(camera.up_direction.tolist()),
+            fov=float(camera.fov),
+        ),
+    )
 
 
 @router.get("/{tab}")

@@ -1,0 +1,119 @@
+"""Friction and saturation in the motion (issue 18): the view marks the samples where the rig's saturation
+and friction bite, derived from the stored u, y and the run's spec, checked against the engine's own
+signals of the drive (`AxisResult.rig["applied"]`, `["acting"]`), which the view never reads."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from ilcrc.engine import RunResult, run
+from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
+from ilcrc.viewer.marks import SATURATION_RTOL
+from ilcrc.viewer.rig import CARRIAGE_GREY, SATURATED_AMBER
+
+from .conftest import SPEC, Tab, wait_for_session
+
+LIMITS = {"x": 1.7, "y": 4.6}
+"""Just above what the references need (X 1.65, Y 4.49: a lower limit is refused), so that the learned input,
+which also pushes through the friction, meets them in the later trials."""
+RIG_SPEC = {
+    "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+    "trials": 12,
+    "rig": {"friction": {}},
+    "axes": {
+        "x": {"rig": {"friction": {}, "saturation": {"limit": LIMITS["x"]}}},
+        "y": {"rig": {"friction": {}, "saturation": {"limit": LIMITS["y"]}}},
+        "z": {},
+    },
+}
+"""The tests' rig run: default friction on every axis, saturation on X and Y (tests/browser/test_view_marks.py
+runs the same spec through the service)."""
+
+
+@pytest.fixture(scope="module")
+def rig_result() -> RunResult:
+    return run(RIG_SPEC)
+
+
+@pytest.fixture(scope="module")
+def plain_result() -> RunResult:
+    return run(SPEC)
+
+
+@pytest.fixture(scope="module")
+def rig_viewer(rig_result: RunResult, plain_result: RunResult) -> Iterator[ViewerHandle]:
+    handle = start_viewer(ResultSource({1: ("rig", rig_result), 2: ("plain", plain_result)}), port=0)
+    yield handle
+    handle.stop()
+
+
+@pytest.fixture
+def open_tab(rig_viewer: ViewerHandle) -> Iterator:
+    tabs: list[Tab] = []
+
+    def open_one(path: str) -> Tab:
+        before = set(rig_viewer.sessions())
+        tabs.append(Tab(rig_viewer.port, path))
+        tabs[-1].session = wait_for_session(rig_viewer, before)
+        return tabs[-1]
+
+    yield open_one
+    for tab in tabs:
+        tab.close()
+
+
+def test_the_marked_samples_are_those_where_the_drive_is_at_its_limit(open_tab, rig_result: RunResult) -> None:
+    marked = 0
+    for k in range(1, RIG_SPEC["trials"] + 1):
+        bites = open_tab(f"/run/1/trial/{k}").session.frames.bites
+        for i, name in enumerate("xyz"):
+            applied = rig_result.axes[name].rig["applied"][k - 1, :, 0]
+            limit = LIMITS.get(name)
+            at_limit = np.abs(applied) >= limit * (1 - SATURATION_RTOL) if limit else np.zeros_like(applied, dtype=bool)
+            np.testing.assert_array_equal(bites.saturated[:, i], at_limit, err_msg=f"trial {k}, axis {name}")
+            marked += int(at_limit.sum())
+    assert marked >= 10  # the drive does meet its limits in this run
+
+
+def test_a_stall_is_marked_where_friction_matches_the_drive(open_tab, rig_result: RunResult) -> None:
+    bites = open_tab("/run/1/trial/1").session.frames.bites
+    assert bites.stalled.sum() >= 50  # trial 1 has not learned to push through the friction yet
+    for i, name in enumerate("xyz"):
+        axis = rig_result.axes[name]
+        stalled = bites.stalled[:, i]
+        friction = np.abs(axis.rig["acting"][0, :, 0])  # no disturbance in this spec: acting is the friction
+        drive = np.abs(axis.rig["applied"][0, :, 0])
+        assert np.all(drive[stalled] <= friction[stalled] + 1e-12), name
+        speed = np.abs(np.diff(axis.y[0, :, 0], prepend=axis.y[0, 0, 0]))
+        reference = np.abs(np.diff(axis.r[:, 0], prepend=axis.r[0, 0]))
+        assert np.all(speed[stalled] < reference[stalled]), name
+
+
+def test_the_carriage_turns_amber_while_the_drive_is_at_its_limit(open_tab) -> None:
+    session = open_tab(f"/run/1/trial/{RIG_SPEC['trials']}").session
+    saturated = np.flatnonzero(session.frames.bites.saturated.any(axis=1))
+    stalled = np.flatnonzero(session.frames.bites.stalled.any(axis=1))
+    free = np.flatnonzero(~(session.frames.bites.saturated.any(axis=1) | session.frames.bites.stalled.any(axis=1)))
+    assert len(saturated) and len(stalled)
+    plate, ball = session.parts.gantry.plate, session.parts.marks.stall
+    session.seek(int(saturated[0]))
+    assert tuple(plate.color) == SATURATED_AMBER
+    session.seek(int(free[0]))
+    assert tuple(plate.color) == CARRIAGE_GREY and not ball.visible
+    session.seek(int(stalled[0]))
+    assert ball.visible
+    assert f"{len(saturated)} samples" in session.legend.content and session.legend.visible
+    assert f"{len(stalled)} samples" in session.legend.content and "X ±1.7, Y ±4.6" in session.legend.content
+
+
+def test_the_dots_mark_where_the_rig_bit_and_nothing_marks_a_plain_run(open_tab) -> None:
+    tab = open_tab("/run/1/trial/1")
+    time.sleep(0.3)
+    clouds = {m["name"]: m for m in tab.messages() if m["type"] == "PointCloudMessage"}
+    assert "/marks/stalled" in clouds and "/marks/saturated" not in clouds  # trial 1 never reaches the limits
+    plain = open_tab("/run/2/trial/1").session
+    assert not plain.frames.bites.any and not plain.legend.visible
