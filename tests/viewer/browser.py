@@ -8,7 +8,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from playwright.sync_api import Browser, Frame, Page, sync_playwright
+from playwright.sync_api import Browser, Frame, FrameLocator, Page, sync_playwright
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 CHROMIUM = shutil.which("chromium") or "chromium"
@@ -42,13 +42,20 @@ PANEL_LABEL = re.compile(r"· view$")
 viser says "Connected" in a view that sets none."""
 
 
-def wait_connected(frame: Page | Frame, timeout_ms: float = 30_000) -> None:
+def wait_connected(frame: Page | Frame | FrameLocator, timeout_ms: float = 30_000) -> None:
     """Wait for the view's panel label (it arrives over the websocket), then dismiss the software-WebGL
     notice if it shows."""
     frame.get_by_text(PANEL_LABEL).first.wait_for(timeout=timeout_ms)
+    dismiss_notice(frame, 5_000)
+
+
+def dismiss_notice(frame: Page | Frame | FrameLocator, timeout_ms: float = 0) -> None:
+    """Close viser's software-WebGL notice if it shows within `timeout_ms` (it is optional: hardware WebGL
+    shows none, and under load it can come late)."""
     notice = frame.get_by_text("Software WebGL rendering detected")
     try:
-        notice.wait_for(timeout=5_000)
-    except PlaywrightTimeout:  # the notice is optional (hardware WebGL shows none)
+        notice.wait_for(timeout=max(timeout_ms, 1))
+    except PlaywrightTimeout:
         return
     frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()
+    notice.wait_for(state="hidden")

@@ -4,10 +4,10 @@ The camera: the initial pose of server.py's CAMERA_POSITION / CAMERA_LOOK_AT, ba
 until the rig's projected bounding box (`layout.RIG_CORNERS`) lies inside the canvas and clear of viser's
 control panel (`panel_rect`), with the rig as large as that allows.
 
-The labels: each world label has an anchor point and the anchors it may take, in order of preference;
+The labels: each world label has the scene points and the anchors it may take, in order of preference;
 each takes the first whose screen rectangle (text sized by `projection.text_size`, an upper bound) is on
 the canvas and overlaps neither a label placed before it, the control panel, nor the error label riding
-with the tool point along the trial's reference path. tests/viewer/test_labels.py checks the result with
+with the tool point along the trial's path. tests/browser/test_view_screen.py checks the result with
 the text sizes Chromium measures, from the camera the browser reports.
 """
 
@@ -27,11 +27,12 @@ CAMERA_POSITION = (0.62, -1.22, 0.88)
 CAMERA_LOOK_AT = (0.0, 0.0, 0.36)
 MOBILE_WIDTH_PX = 576
 """Below this canvas width viser 1.1.1's client shows its controls as a sheet at the bottom right (Mantine's
-xs breakpoint, 36 em); at or above it, as a floating panel at the top right."""
+xs breakpoint, 36 em); at or above it, as a floating panel, which an embedded view floats to the bottom right
+too (session.py)."""
 SHEET_PX = (280.0, 100.0)
 """The sheet's width and height, header and the folded controls (20 em by about 93 px in Chromium)."""
-FLOATING_PX = (340.0, 110.0)
-"""The floating panel's width and height with its margin, header and the folded controls."""
+FLOATING_PX = (340.0, 112.0)
+"""The floating panel's width and height with its inset, header and the folded controls (320 by 92 px)."""
 MARGIN_PX = 6.0
 
 ERROR_TEXT = "e = 000.00 mm"
@@ -43,27 +44,34 @@ ERROR_ANCHOR: Anchor = "bottom-left"
 
 @dataclasses.dataclass(frozen=True)
 class WorldLabel:
-    """A label at a scene point, with the anchors it may take, the preferred first."""
+    """A label that may sit at any of its scene points `spots`, with any of its `anchors` (the first of each
+    preferred: points first, then anchors)."""
 
     name: str
     text: str
-    at: tuple[float, float, float]
+    spots: tuple[tuple[float, float, float], ...]
     anchors: tuple[Anchor, ...]
 
 
 TRIAD = (-L.RAIL_LENGTH / 2 - 0.08, -L.RAIL_Y - 0.08, 0.0)
 """The axis triad's origin, at the frame's back corner."""
+_BELT_SIDE = float(L.PLACE_XY[0]) + L.CONVEYOR_WIDTH
+_PICK = (float(L.PICK_XY[0]), float(L.PICK_XY[1]))
 LABELS = (
-    WorldLabel("/labels/x", "X axis", (TRIAD[0] + 0.3, TRIAD[1], 0.0), ("center-left", "top-center", "center-right")),
-    WorldLabel("/labels/y", "Y axis", (TRIAD[0], TRIAD[1] + 0.3, 0.0), ("center-right", "top-center", "center-left")),
-    WorldLabel("/labels/z", "Z axis", (TRIAD[0], TRIAD[1], 0.3), ("center-right", "bottom-center", "center-left")),
     WorldLabel(
-        "/labels/pick", "pick", (L.PICK_XY[0], L.PICK_XY[1], 0.05), ("center-center", "center-left", "center-right")
+        "/labels/x", "X axis", ((TRIAD[0] + 0.3, TRIAD[1], 0.0),), ("center-left", "top-center", "center-right")
+    ),
+    WorldLabel(
+        "/labels/y", "Y axis", ((TRIAD[0], TRIAD[1] + 0.3, 0.0),), ("center-right", "top-center", "center-left")
+    ),
+    WorldLabel("/labels/z", "Z axis", ((TRIAD[0], TRIAD[1], 0.3),), ("center-right", "bottom-center", "center-left")),
+    WorldLabel(
+        "/labels/pick", "pick", ((*_PICK, 0.05), (*_PICK, 0.14)), ("center-center", "center-left", "center-right")
     ),
     WorldLabel(
         "/labels/conveyor",
         "conveyor",
-        (L.PLACE_XY[0] + L.CONVEYOR_WIDTH, -0.55, L.WORK_HEIGHT),
+        tuple((_BELT_SIDE, y, L.WORK_HEIGHT) for y in (-0.55, -0.4, 0.45, 0.6)),
         ("center-left", "bottom-center", "top-center", "center-right"),
     ),
 )
@@ -71,21 +79,19 @@ LABELS = (
 
 @dataclasses.dataclass(frozen=True)
 class PlacedLabel:
-    """A world label with the anchor it took and its screen rectangle (estimated text size)."""
+    """A world label at the spot and with the anchor it took, and its screen rectangle (estimated text size)."""
 
     label: WorldLabel
+    at: tuple[float, float, float]
     anchor: Anchor
     rect: Rect
 
 
 def panel_rect(width: float, height: float) -> Rect:
-    """Where viser's control panel covers a canvas of width x height CSS pixels (its header and the
-    folded controls: the sheet at the bottom right below MOBILE_WIDTH_PX, else the top-right panel)."""
-    if width < MOBILE_WIDTH_PX:
-        w, h = SHEET_PX
-        return Rect(max(0.0, width - w), height - h, width, height)
-    w, h = FLOATING_PX
-    return Rect(width - w, 0.0, width, h)
+    """Where viser's control panel covers a canvas of width x height CSS pixels, at its bottom right (its
+    header and the folded controls: the sheet below MOBILE_WIDTH_PX, else the floating panel)."""
+    w, h = SHEET_PX if width < MOBILE_WIDTH_PX else FLOATING_PX
+    return Rect(max(0.0, width - w), height - h, width, height)
 
 
 def _pose(back: float, lift: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -103,7 +109,7 @@ def frame(width: float, height: float) -> Camera:
     anchor points is inside the canvas's margin and clear of the control panel; the farthest if none is."""
     inner = Rect(MARGIN_PX, MARGIN_PX, width - MARGIN_PX, height - MARGIN_PX)
     panel = panel_rect(width, height)
-    points = np.vstack([L.RIG_CORNERS, [label.at for label in LABELS]])
+    points = np.vstack([L.RIG_CORNERS, [label.spots[0] for label in LABELS]])
     camera = Camera(*_pose(3.0, 0.0), fov=FOV, width=width, height=height)
     for back, lift in itertools.product(np.arange(1.0, 3.0, 0.05), np.arange(0.0, 0.5, 0.02)):
         candidate = Camera(*_pose(float(back), float(lift)), fov=FOV, width=width, height=height)
@@ -121,14 +127,17 @@ def error_rects(camera: Camera, tip_path: Vec, text: str = ERROR_TEXT) -> list[R
 
 
 def place_labels(camera: Camera, tip_path: Vec) -> list[PlacedLabel]:
-    """Each world label at its first anchor clear of the canvas edge, the labels before it, the control
-    panel and the error label along `tip_path`; at its first anchor if none is clear."""
+    """Each world label at its first spot and anchor clear of the canvas edge, the labels before it, the
+    control panel and the error label along `tip_path`; at its first if none is clear."""
     taken = [panel_rect(camera.width, camera.height), *error_rects(camera, tip_path)]
     placed: list[PlacedLabel] = []
     for label in LABELS:
-        point = camera.project([label.at])[0]
+        points = camera.project(label.spots)
+        size = text_size(label.text)
         options = [
-            PlacedLabel(label, anchor, label_rect(point, anchor, text_size(label.text))) for anchor in label.anchors
+            PlacedLabel(label, at, anchor, label_rect(point, anchor, size))
+            for at, point in zip(label.spots, points, strict=True)
+            for anchor in label.anchors
         ]
         clear = [o for o in options if o.rect.inside(camera.canvas) and not any(o.rect.overlaps(t) for t in taken)]
         chosen = (clear or options)[0]

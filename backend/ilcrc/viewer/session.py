@@ -18,6 +18,7 @@ from .rig import MovingParts
 from .source import TrialCache
 
 NO_RUNS = "(no finished runs)"
+PANEL_INSET_PX = 10.0
 
 
 class Session:
@@ -64,6 +65,8 @@ class Session:
 
     def _build_gui(self, compact: bool, memory: TabMemory) -> None:
         gui = self.client.gui
+        if compact:  # at the bottom right, as viser's sheet on a narrow canvas is: the camera is framed above it
+            gui.main_panel.float(x=-PANEL_INSET_PX, y=-PANEL_INSET_PX)
         with gui.add_folder("ilcrc · gantry pick-and-place", expand_by_default=not compact):
             self._add_controls(gui, memory)
 
@@ -164,7 +167,7 @@ class Session:
         self.client.gui.set_panel_label(f"Trial {signals.trial} of {signals.trials} · view")
         self.parts.paths.draw(frames.reference, frames.tip)
         self._draw_marks(frames, bool(rigs) and any(r.saturation or r.friction for r in rigs.values()))
-        self._place_labels(frames.reference)
+        self._place_labels(frames.tip)
 
     def _draw_marks(self, frames: Frames, shown: bool) -> None:
         """The dots of where the rig bit in this trial, and their legend (for a run with friction or saturation)."""
@@ -181,12 +184,13 @@ class Session:
         )
         self.legend.visible = shown
 
-    def _place_labels(self, reference: np.ndarray) -> None:
-        """The world labels, placed for this view's camera clear of each other and of the error label."""
-        self.labels = place_labels(self.camera, reference)
+    def _place_labels(self, tip: np.ndarray) -> None:
+        """The world labels, placed for this view's camera clear of each other and of the error label riding
+        with the tool point along `tip` (the trial's scene path)."""
+        self.labels = place_labels(self.camera, tip)
         for placed in self.labels:
             label = placed.label
-            self.client.scene.add_label(label.name, label.text, position=label.at, anchor=placed.anchor)
+            self.client.scene.add_label(label.name, label.text, position=placed.at, anchor=placed.anchor)
 
     def _sync_controls(self, run_id: int, trial: int, trials: int) -> None:
         label = next((label for label, run in self._runs.items() if int(run["id"]) == run_id), None)
