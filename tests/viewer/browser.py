@@ -54,7 +54,10 @@ def dismiss_notice(frame: Page | Frame | FrameLocator, timeout_ms: float = 0) ->
     shows none, and under load it can come late)."""
     notice = frame.get_by_text("Software WebGL rendering detected")
     try:
-        notice.wait_for(timeout=max(timeout_ms, 1))
+        if timeout_ms > 0:
+            notice.wait_for(timeout=timeout_ms)
+        elif not notice.is_visible():
+            return
     except PlaywrightTimeout:
         return
     frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()

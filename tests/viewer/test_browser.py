@@ -3,6 +3,7 @@ detail (which drives it), and on its own page. Screenshots go to test-artifacts/
 
 from __future__ import annotations
 
+import re
 import time
 
 import httpx
@@ -59,7 +60,8 @@ def check_own_page(browser: Browser, viewer_port: int, run_id: int) -> None:
     page = browser.new_page(viewport={"width": 1100, "height": 700})
     page.goto(page_url("127.0.0.1", viewer_port, run_id, TRIALS))
     wait_connected(page)
-    page.get_by_text(f"Trial {TRIALS} of {TRIALS}").wait_for()
+    page.get_by_text(f"Trial {TRIALS} of {TRIALS} · view", exact=True).wait_for()  # the panel's header
+    page.get_by_text(re.compile(f"^Trial {TRIALS} of {TRIALS} · MSE")).wait_for()  # the status, controls open
     page.wait_for_timeout(1_000)
     page.screenshot(path=str(ARTIFACTS / "viewer-gantry.png"))
     page.close()

@@ -117,3 +117,21 @@ def test_the_dots_mark_where_the_rig_bit_and_nothing_marks_a_plain_run(open_tab)
     assert "/marks/stalled" in clouds and "/marks/saturated" not in clouds  # trial 1 never reaches the limits
     plain = open_tab("/run/2/trial/1").session
     assert not plain.frames.bites.any and not plain.legend.visible
+
+
+class OldStore(ResultSource):
+    """A store whose run 1 has a spec this engine no longer accepts (a field since renamed)."""
+
+    def spec(self, run_id: int) -> dict:
+        return {**super().spec(run_id), "rig": {"friction": {"coulomb_v": 0.2}}}
+
+
+def test_a_stored_spec_the_engine_no_longer_accepts_shows_without_marks(plain_result: RunResult) -> None:
+    handle = start_viewer(OldStore({1: ("old", plain_result)}), port=0)
+    tab = Tab(handle.port, "/run/1/trial/2")
+    try:
+        session = wait_for_session(handle, set())
+        assert session.shown() == (1, 2) and not session.frames.bites.any and not session.legend.visible
+    finally:
+        tab.close()
+        handle.stop()

@@ -70,8 +70,8 @@ class Bites:
     @classmethod
     def of(cls, signals: TrialSignals, rigs: Mapping[str, RigSpec]) -> Bites:
         """Where the saturation and the friction of `rigs` (by axis name) bite in the trial `signals`."""
-        bites = cls.none(signals.samples)
-        saturated, stalled = bites.saturated.copy(), bites.stalled.copy()
+        saturated = np.zeros((signals.samples, 3), dtype=bool)
+        stalled = np.zeros((signals.samples, 3), dtype=bool)
         limits: list[float | None] = [None, None, None]
         v, r_dot = _velocity(signals.y, signals.dt), _velocity(signals.r, signals.dt)
         for i, name in enumerate(AXES):

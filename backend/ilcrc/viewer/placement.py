@@ -1,6 +1,6 @@
 """Where the view puts its camera and its world labels for a client's canvas (through `projection`).
 
-The camera: the initial pose of server.py's CAMERA_POSITION / CAMERA_LOOK_AT, backed off and shifted
+The camera: the pose CAMERA_POSITION / CAMERA_LOOK_AT, backed off and lowered
 until the rig's projected bounding box (`layout.RIG_CORNERS`) lies inside the canvas and clear of viser's
 control panel (`panel_rect`), with the rig as large as that allows.
 

@@ -62,9 +62,11 @@ class ViewerHandle:
         width, height = request.size or (
             (camera.image_width, camera.image_height) if camera.image_height > 0 else (800, 600)
         )
-        view = frame(width, height)
-        if memory is not None:
-            view = Camera(memory.position, memory.look_at, fov=FOV, width=width, height=height)
+        view = (
+            frame(width, height)
+            if memory is None
+            else Camera(memory.position, memory.look_at, fov=FOV, width=width, height=height)
+        )
         camera.position, camera.look_at = view.position, view.look_at
         compact = request.embed or 0 < camera.image_width < SMALL_VIEW_PX
         session = Session(client, self._cache, request, compact=compact, memory=memory, camera=view)

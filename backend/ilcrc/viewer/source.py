@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import logging
 import threading
 from collections.abc import Mapping
 from typing import Any, Protocol
@@ -12,6 +13,8 @@ from ilcrc.engine.rig.spec import RigSpec
 
 from .marks import axis_rigs
 from .signals import TrialSignals
+
+log = logging.getLogger(__name__)
 
 
 class RunSource(Protocol):
@@ -99,12 +102,18 @@ class TrialCache:
         return signals
 
     def rigs(self, run_id: int) -> dict[str, RigSpec]:
-        """The rig effects of each axis of run run_id (`marks.axis_rigs` of its spec); LookupError if unknown."""
+        """The rig effects of each axis of run run_id (`marks.axis_rigs` of its spec); LookupError if unknown.
+        A stored spec this engine no longer accepts has none: its trials still show, without marks."""
         with self._lock:
             if run_id in self._rigs:
                 self._rigs.move_to_end(run_id)
                 return self._rigs[run_id]
-        rigs = axis_rigs(self._source.spec(run_id))
+        spec = self._source.spec(run_id)
+        try:
+            rigs = axis_rigs(spec)
+        except ValueError as exc:  # pydantic's ValidationError and the engine's errors are ValueErrors
+            log.warning("3D view: run %s's spec gives no rig effects (%s)", run_id, exc)
+            rigs = {}
         with self._lock:
             self._rigs[run_id] = rigs
             while len(self._rigs) > self._size:
