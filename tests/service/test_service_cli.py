@@ -55,6 +55,7 @@ def test_viewer_source_reads_what_the_api_serves(service: LiveService):
         listed = {r["id"]: r for r in source.list_runs()}
         assert listed[run["id"]] == {"id": run["id"], "name": "for the viewer", "status": "done", "trials": 4}
         assert source.trial(run["id"], 2) == api.trial(run["id"], 2)
+        assert source.spec(run["id"]) == run["spec"]
         engine.dispose()
 
 

@@ -15,6 +15,7 @@ def test_a_page_without_an_open_view_is_told_so(service: LiveService, api: httpx
         "run": None,
         "trial": None,
         "moves": 0,
+        "camera": None,
     }
     moved = api.put("/viewer/tabs/nopage", json={"run": 1, "trial": 1})
     assert moved.status_code == 404 and "no 3D view is open" in moved.json()["detail"]

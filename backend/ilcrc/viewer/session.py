@@ -56,6 +56,7 @@ class Session:
             self.parts = MovingParts(client.scene)
             self._build_gui(compact, memory or TabMemory.DEFAULT)
             self.parts.ghost.visible = bool(self.ghost_box.value)
+            self._place_labels(np.empty((0, 3)))  # for a view with no run to show; each trial places them again
         self.refresh_runs(prefer=request.run)
         if self.run_id is not None:
             self.show(self.run_id, request.trial or 1)
