@@ -75,6 +75,8 @@ def test_the_marked_samples_are_those_where_the_drive_is_at_its_limit(open_tab, 
             limit = LIMITS.get(name)
             at_limit = np.abs(applied) >= limit * (1 - SATURATION_RTOL) if limit else np.zeros_like(applied, dtype=bool)
             np.testing.assert_array_equal(bites.saturated[:, i], at_limit, err_msg=f"trial {k}, axis {name}")
+            clipped = rig_result.axes[name].rig["saturated"][k - 1]  # the engine's fraction of samples clipped
+            assert np.mean(bites.saturated[:, i]) == pytest.approx(clipped, abs=1e-12), (k, name)
             marked += int(at_limit.sum())
     assert marked >= 10  # the drive does meet its limits in this run
 
