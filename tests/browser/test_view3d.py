@@ -1,8 +1,8 @@
 """The 3D view in the run detail, in Debian's Chromium against a real `ilcrc serve`, at 1440×900 and 1024×768:
 one trial control shared by the dashboard and the view (moving either moves both, and the iframe is never
 reloaded for it), the view's controls folded when embedded (at device pixel ratio 2 too), a larger view and
-full screen on demand. Labels that do not overlap are in the screenshots (viser draws them in WebGL, out of
-the DOM's reach)."""
+full screen on demand. That the panel clears the gantry and the labels do not overlap (viser draws them in
+WebGL, out of the DOM's reach) is computed and checked in test_view_screen.py."""
 
 from __future__ import annotations
 
