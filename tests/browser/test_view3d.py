@@ -1,8 +1,8 @@
 """The 3D view in the run detail, in Debian's Chromium against a real `ilcrc serve`, at 1440×900 and 1024×768:
 one trial control shared by the dashboard and the view (moving either moves both, and the iframe is never
 reloaded for it), the view's controls folded when embedded (at device pixel ratio 2 too), a larger view and
-full screen on demand. Labels that do not overlap are in the screenshots (viser draws them in WebGL, out of
-the DOM's reach)."""
+full screen on demand. That the panel clears the gantry and the labels do not overlap (viser draws them in
+WebGL, out of the DOM's reach) is computed and checked in test_view_screen.py."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from playwright.sync_api import Browser, FrameLocator, Page, expect
 from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
-from tests.viewer.browser import ARTIFACTS, wait_connected
+from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
@@ -115,7 +115,7 @@ def test_the_embedded_views_controls_start_folded(browser: Browser, service, don
         page = context.new_page()
         open_dashboard(page, service, f"?view=run&run={done_run['id']}")
         frame = page.locator("#viewer-3d iframe").content_frame
-        expect(frame.get_by_text("Connected", exact=True)).to_be_visible(timeout=30_000)
+        expect(frame.get_by_text(PANEL_LABEL).first).to_be_visible(timeout=30_000)
         expect(frame.get_by_text("ilcrc · gantry pick-and-place")).to_be_visible()
         expect(frame.get_by_text("Speed", exact=True)).to_be_hidden()
     finally:
