@@ -21,7 +21,7 @@ from PIL import Image
 from playwright.sync_api import ConsoleMessage, FrameLocator, Page, expect
 
 from ilcrc.viewer import layout
-from ilcrc.viewer.marks import Bites, axis_rigs
+from ilcrc.viewer.marks import Bites, Rigs
 from ilcrc.viewer.placement import ERROR_ANCHOR, ERROR_OFFSET, ERROR_TEXT, frame, place_labels
 from ilcrc.viewer.projection import LABEL_EM_PX, Camera, Rect, label_rect, text_size
 from ilcrc.viewer.signals import TrialSignals
@@ -217,7 +217,7 @@ def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, s
 @at_both_sizes
 def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, runs, console_errors):
     run = runs["rig"]
-    rigs = axis_rigs(run["spec"])
+    rigs = Rigs.of(run["spec"])
     open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1")
     view = the_view(page)
     wait_trial(service, page, 1)

@@ -1,6 +1,7 @@
 """Friction and saturation in the motion (issue 18): the view marks the samples where the rig's saturation
-and friction bite, derived from the stored u, y and the run's spec, checked against the engine's own
-signals of the drive (`AxisResult.rig["applied"]`, `["acting"]`), which the view never reads."""
+and friction bite, derived from the stored u, y and the run's spec (by `engine.rig.replay.drive`, as the
+run detail's rig signals are), checked against the engine's own signals of the drive
+(`AxisResult.rig["applied"]`, `["acting"]`), which the view never reads."""
 
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ import pytest
 
 from ilcrc.engine import RunResult, run
 from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
-from ilcrc.viewer.marks import SATURATION_RTOL
 from ilcrc.viewer.rig import CARRIAGE_GREY, SATURATED_AMBER
 
 from .conftest import SPEC, Tab, wait_for_session
@@ -32,6 +32,14 @@ RIG_SPEC = {
 }
 """The tests' rig run: default friction on every axis, saturation on X and Y (tests/browser/test_view_marks.py
 runs the same spec through the service)."""
+DELAYED_LIMIT = 4.6
+DELAYED_SPEC = {
+    "scheme": {"mode": "rc", "models": 2, "error_path": "previous"},
+    "trials": 8,
+    "axes": {"y": {"rig": {"friction": {}, "delay": {"samples": 2}, "saturation": {"limit": DELAYED_LIMIT}}}},
+}
+"""A rig whose drive acts 2 samples after the controller: RC, whose delay line carries the previous trial's
+u into the next; Y's learned input meets the limit from trial 6 on."""
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +53,14 @@ def plain_result() -> RunResult:
 
 
 @pytest.fixture(scope="module")
-def rig_viewer(rig_result: RunResult, plain_result: RunResult) -> Iterator[ViewerHandle]:
-    handle = start_viewer(ResultSource({1: ("rig", rig_result), 2: ("plain", plain_result)}), port=0)
+def delayed_result() -> RunResult:
+    return run(DELAYED_SPEC)
+
+
+@pytest.fixture(scope="module")
+def rig_viewer(rig_result: RunResult, plain_result: RunResult, delayed_result: RunResult) -> Iterator[ViewerHandle]:
+    runs = {1: ("rig", rig_result), 2: ("plain", plain_result), 3: ("delayed", delayed_result)}
+    handle = start_viewer(ResultSource(runs), port=0)
     yield handle
     handle.stop()
 
@@ -73,12 +87,30 @@ def test_the_marked_samples_are_those_where_the_drive_is_at_its_limit(open_tab, 
         for i, name in enumerate("xyz"):
             applied = rig_result.axes[name].rig["applied"][k - 1, :, 0]
             limit = LIMITS.get(name)
-            at_limit = np.abs(applied) >= limit * (1 - SATURATION_RTOL) if limit else np.zeros_like(applied, dtype=bool)
+            at_limit = np.abs(applied) >= limit if limit else np.zeros_like(applied, dtype=bool)  # clip gives ±limit
             np.testing.assert_array_equal(bites.saturated[:, i], at_limit, err_msg=f"trial {k}, axis {name}")
             clipped = rig_result.axes[name].rig["saturated"][k - 1]  # the engine's fraction of samples clipped
             assert np.mean(bites.saturated[:, i]) == pytest.approx(clipped, abs=1e-12), (k, name)
             marked += int(at_limit.sum())
     assert marked >= 10  # the drive does meet its limits in this run
+
+
+def test_with_a_delay_the_marks_are_where_the_delayed_drive_is_at_its_limit(open_tab, delayed_result) -> None:
+    axis = delayed_result.axes["y"]
+    marked = moved = stalls = 0
+    for k in range(1, DELAYED_SPEC["trials"] + 1):
+        bites = open_tab(f"/run/3/trial/{k}").session.frames.bites
+        at_limit = np.abs(axis.rig["applied"][k - 1, :, 0]) >= DELAYED_LIMIT
+        np.testing.assert_array_equal(bites.saturated[:, 1], at_limit, err_msg=f"trial {k}")
+        assert np.mean(bites.saturated[:, 1]) == pytest.approx(axis.rig["saturated"][k - 1], abs=1e-12), k
+        assert not bites.saturated[:, [0, 2]].any() and bites.limits == (None, DELAYED_LIMIT, None)
+        stalled = bites.stalled[:, 1]  # the delayed drive's output within the friction the engine applied
+        assert np.all(np.abs(axis.rig["applied"][k - 1, stalled, 0]) <= np.abs(axis.rig["acting"][k - 1, stalled, 0]))
+        marked, stalls = marked + int(at_limit.sum()), stalls + int(stalled.sum())
+        moved += int(np.sum(at_limit != (np.abs(axis.u[k - 1, :, 0]) >= DELAYED_LIMIT)))
+    assert marked >= 30  # the drive meets its limit in the later trials
+    assert moved > 0  # where the controller's own u(i) is at the limit is not where the drive is
+    assert stalls > 0  # trial 2's friction holds Y
 
 
 def test_a_stall_is_marked_where_friction_matches_the_drive(open_tab, rig_result: RunResult) -> None:

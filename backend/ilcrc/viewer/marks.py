@@ -1,51 +1,69 @@
-"""Where the rig's friction and saturation bite in a trial (issue 18), from the trial's stored u, y, r and
-the run's spec: nothing beyond what the store keeps.
+"""Where the rig's friction and saturation bite in a trial (issue 18), from the trial's stored u, y, r (and
+RC's previous trial) and the run's spec: nothing beyond what the store keeps.
 
-The stored u is the drive's input (the controller's command); the drive gives clip(u, -limit, limit)
-(engine/rig/kernel.py), so the drive sits at its limit exactly where
+The drive, its saturation and the friction force are the engine's (`engine.rig.replay.drive`: delay-aware,
+the first sample's velocity from ILC's reset error or RC's previous trial): the drive is at its limit where
+its input u_pre(i) = u(i - delay) exceeds it (saturated). The view's own rule is the stall: friction holds
+an axis where the drive cannot beat it and the axis barely moves while its reference moves,
 
-    |u(i)| >= limit (1 - SATURATION_RTOL)                                       (saturated)
+    |u_a(i)| <= |f(i)|,  AT_REST < |v(i)| < STALL_FRACTION |r'(i)|,  |r'(i)| > MOVING_FRACTION max |r'|   (stalled)
 
-Friction holds an axis where the drive cannot beat it and the axis barely moves while its reference moves:
-
-    |clip(u(i))| <= coulomb + viscous |v(i)|,  AT_REST < |v(i)| < STALL_FRACTION |r'(i)|,
-    |r'(i)| > MOVING_FRACTION max |r'|                                          (stalled)
-
-v and r' the backward differences of y and r over dt (0 at the first sample), as the kernel's friction
-reads the velocity; below AT_REST the kernel's friction is off (its model has no stiction), so an axis at
-rest is not marked. An axis without the effect is never marked.
+u_a the drive's output, f the friction force, v the axis's velocity, r' the backward difference of r over dt
+(0 at the first sample); below AT_REST the kernel's friction is off (its model has no stiction), so an axis
+at rest is not marked. An axis without the effect is never marked.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from ilcrc.engine.problem import resolve
+from ilcrc.engine.problem import AxisProblem, resolve
 from ilcrc.engine.rig.kernel import AT_REST
-from ilcrc.engine.rig.spec import RigSpec
+from ilcrc.engine.rig.replay import drive
 from ilcrc.engine.spec import RunSpec
 
 from .signals import AXES, TrialSignals
 
 Mask = npt.NDArray[np.bool_]
 
-SATURATION_RTOL = 1e-9
 STALL_FRACTION = 0.2
 MOVING_FRACTION = 0.02
 
 
-def axis_rigs(spec: dict[str, Any]) -> dict[str, RigSpec]:
-    """The rig effects of each axis of a run's stored spec (axes without any are left out)."""
-    return {problem.name: problem.rig for problem in resolve(RunSpec.model_validate(spec)) if problem.rig is not None}
+@dataclasses.dataclass(frozen=True)
+class Rigs:
+    """The axes of a run's stored spec that have rig effects (`problem.resolve`, by axis name), and whether
+    the run is ILC (each trial from the reset) or RC (each trial carrying on from the one before)."""
 
+    problems: dict[str, AxisProblem]
+    ilc: bool
 
-def _velocity(x: npt.NDArray[np.float64], dt: float) -> npt.NDArray[np.float64]:
-    return np.diff(x, axis=0, prepend=x[:1]) / dt
+    @classmethod
+    def of(cls, spec: dict[str, Any]) -> Rigs:
+        """A run's stored spec's rig effects; pydantic's ValidationError or the engine's errors (ValueErrors)
+        for a spec this engine does not accept."""
+        parsed = RunSpec.model_validate(spec)
+        problems = {problem.name: problem for problem in resolve(parsed) if problem.rig is not None}
+        return cls(problems=problems, ilc=parsed.scheme.mode == "ilc")
+
+    @classmethod
+    def none(cls) -> Rigs:
+        """No rig effects (a spec the engine no longer accepts)."""
+        return cls(problems={}, ilc=True)
+
+    @property
+    def marked(self) -> bool:
+        """Whether some axis has friction or saturation, so that the view marks where they bite."""
+        return any(p.rig is not None and (p.rig.saturation or p.rig.friction) for p in self.problems.values())
+
+    def before(self, k: int) -> int | None:
+        """The trial whose stored y and u the marks of trial k also need: RC's trial k - 1 (None for ILC and
+        for trial 1)."""
+        return None if self.ilc or k == 1 else k - 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,24 +86,29 @@ class Bites:
         return cls(saturated=empty, stalled=empty, limits=(None, None, None))
 
     @classmethod
-    def of(cls, signals: TrialSignals, rigs: Mapping[str, RigSpec]) -> Bites:
-        """Where the saturation and the friction of `rigs` (by axis name) bite in the trial `signals`."""
+    def of(cls, signals: TrialSignals, rigs: Rigs, before: TrialSignals | None = None) -> Bites:
+        """Where the saturation and the friction of `rigs` bite in the trial `signals` (channel 0 of each
+        axis); `before` the trial `rigs.before(signals.trial)` names (RC), else None. ValueError if it is
+        missing."""
         saturated = np.zeros((signals.samples, 3), dtype=bool)
         stalled = np.zeros((signals.samples, 3), dtype=bool)
         limits: list[float | None] = [None, None, None]
-        v, r_dot = _velocity(signals.y, signals.dt), _velocity(signals.r, signals.dt)
+        r_dot = np.diff(signals.r, axis=0, prepend=signals.r[:1]) / signals.dt
         for i, name in enumerate(AXES):
-            rig = rigs.get(name)
-            if rig is None:
+            problem = rigs.problems.get(name)
+            if problem is None or problem.rig is None:
                 continue
-            u = signals.u[:, i]
-            if rig.saturation is not None:
+            rig, column = problem.rig, slice(i, i + 1)
+            last = None if before is None else (before.y[:, column], before.u[:, column])
+            axis = drive(
+                problem, signals.trials, signals.trial, signals.y[:, column], signals.u[:, column], last, ilc=rigs.ilc
+            )
+            if rig.saturation is not None and axis.saturated is not None:
                 limits[i] = rig.saturation.limit
-                saturated[:, i] = np.abs(u) >= rig.saturation.limit * (1 - SATURATION_RTOL)
-                u = np.clip(u, -rig.saturation.limit, rig.saturation.limit)
-            if rig.friction is not None:
-                speed, ref_speed = np.abs(v[:, i]), np.abs(r_dot[:, i])
-                held = np.abs(u) <= rig.friction.coulomb + rig.friction.viscous * speed
+                saturated[:, i] = axis.saturated[:, 0]
+            if axis.friction is not None:
+                speed, ref_speed = np.abs(axis.velocity[:, 0]), np.abs(r_dot[:, i])
+                held = np.abs(axis.output[:, 0]) <= np.abs(axis.friction[:, 0])
                 moving = ref_speed > MOVING_FRACTION * ref_speed.max()
                 stalled[:, i] = held & moving & (speed > AT_REST) & (speed < STALL_FRACTION * ref_speed)
         return cls(saturated=saturated, stalled=stalled, limits=(limits[0], limits[1], limits[2]))

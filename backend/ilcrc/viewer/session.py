@@ -151,7 +151,9 @@ class Session:
         try:
             signals = self._cache.get(run_id, trial)
             rigs = self._cache.rigs(run_id)
-            frames = Frames.of(signals, self._cache.get(run_id, 1), Bites.of(signals, rigs))
+            before = rigs.before(signals.trial)
+            bites = Bites.of(signals, rigs, None if before is None else self._cache.get(run_id, before))
+            frames = Frames.of(signals, self._cache.get(run_id, 1), bites)
         except (LookupError, ValueError) as exc:
             self.client.add_notification("Cannot show this trial", str(exc), color="red", auto_close_seconds=5.0)
             return
@@ -167,7 +169,7 @@ class Session:
         self.status.content = f"Trial {signals.trial} of {signals.trials} · MSE {signals.mse:.3g} m²"
         self.client.gui.set_panel_label(f"Trial {signals.trial} of {signals.trials} · view")
         self.parts.paths.draw(frames.reference, frames.tip)
-        self._draw_marks(frames, bool(rigs) and any(r.saturation or r.friction for r in rigs.values()))
+        self._draw_marks(frames, rigs.marked)
         self._place_labels(frames.tip)
 
     def _draw_marks(self, frames: Frames, shown: bool) -> None:

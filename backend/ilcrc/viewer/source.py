@@ -9,9 +9,8 @@ from collections.abc import Mapping
 from typing import Any, Protocol
 
 from ilcrc.engine import RunResult
-from ilcrc.engine.rig.spec import RigSpec
 
-from .marks import axis_rigs
+from .marks import Rigs
 from .signals import TrialSignals
 
 log = logging.getLogger(__name__)
@@ -80,7 +79,7 @@ class TrialCache:
         self._source = source
         self._size = size
         self._items: collections.OrderedDict[tuple[int, int], TrialSignals] = collections.OrderedDict()
-        self._rigs: collections.OrderedDict[int, dict[str, RigSpec]] = collections.OrderedDict()
+        self._rigs: collections.OrderedDict[int, Rigs] = collections.OrderedDict()
         self._lock = threading.Lock()
 
     def list_runs(self) -> list[dict[str, Any]]:
@@ -101,8 +100,8 @@ class TrialCache:
                 self._items.popitem(last=False)
         return signals
 
-    def rigs(self, run_id: int) -> dict[str, RigSpec]:
-        """The rig effects of each axis of run run_id (`marks.axis_rigs` of its spec); LookupError if unknown.
+    def rigs(self, run_id: int) -> Rigs:
+        """The rig effects of run run_id (`marks.Rigs.of` its spec); LookupError if unknown.
         A stored spec this engine no longer accepts has none: its trials still show, without marks."""
         with self._lock:
             if run_id in self._rigs:
@@ -110,10 +109,10 @@ class TrialCache:
                 return self._rigs[run_id]
         spec = self._source.spec(run_id)
         try:
-            rigs = axis_rigs(spec)
+            rigs = Rigs.of(spec)
         except ValueError as exc:  # pydantic's ValidationError and the engine's errors are ValueErrors
             log.warning("3D view: run %s's spec gives no rig effects (%s)", run_id, exc)
-            rigs = {}
+            rigs = Rigs.none()
         with self._lock:
             self._rigs[run_id] = rigs
             while len(self._rigs) > self._size:
