@@ -24,6 +24,7 @@ Each run is followed on its SSE stream. The service and this process both use on
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -153,12 +154,19 @@ def main() -> None:
     parser.add_argument("--samples", type=int, nargs="*", default=[], help="also time a tuning loop at these N")
     parser.add_argument("--analysis-samples", type=int, nargs="*", default=[200], help="time the analysis at these N")
     args = parser.parse_args()
+    print("load average (1, 5, 15 min) at the start: {:.1f} {:.1f} {:.1f}".format(*os.getloadavg()), flush=True)
     solutions.use_directory(None)  # this process's side: memory only, as a cold design needs
     if args.url:
         _warm_rows(args.url, args.repeats, args.analysis_samples)
         for n_samples in args.samples:
             _tuning(args.url, n_samples)
-        return
+    else:
+        _own_services(args)
+    print("load average (1, 5, 15 min) at the end: {:.1f} {:.1f} {:.1f}".format(*os.getloadavg()), flush=True)
+
+
+def _own_services(args: argparse.Namespace) -> None:
+    """Every row, on services this script starts: a warm one, then fresh ones for the cold rows."""
     with local_service(workers=2, ready_timeout_s=120) as service:
         _warm_rows(service.url, args.repeats, args.analysis_samples)
         for n_samples in args.samples:

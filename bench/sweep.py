@@ -7,11 +7,11 @@ Dask LocalCluster (ILCRC_DASK_SCHEDULER), in one run.
 A point is a normal run (POST /api/runs, the gantry's three axes, `--trials` trials) with its own q1,
 log-spaced over `--q1` (so no two designs are alike and none is remembered); the same points go to both
 services. Each service is started, warmed with two runs, then timed from the first submission to the last
-point stored (polling GET /api/runs by the sweep's tag). Printed per executor: points per second, and where
-a point's time went, as medians over the points: waiting in the queue (created -> started), on a worker
-until stored (started -> finished), and, in this process, a point's design, its trials and the making of
-its `Outcome` (metrics and compressed signals), as a warm worker pays them. Then the ratio of
-the two rates, whether every point's final MSE is the same to the bit on both, and the load average (the
+point stored (polling GET /api/runs by the sweep's tag every `POLL_S`). Printed per executor: points per
+second, and where a point's time went, as medians over the points: waiting in the queue (created ->
+started), on a worker until stored (started -> finished), and, in this process, a point's design, its
+trials and the making of its `Outcome` (metrics and compressed signals), as a warm worker pays them. Then
+the ratio of the two rates, whether every point's final MSE is the same to the bit on both, and the load average (the
 machine may be shared).
 """
 
@@ -36,6 +36,9 @@ from load import local_service  # bench/load.py, beside this script
 
 _SCHEME = {"mode": "ilc", "models": 2, "error_path": "current"}
 _ENDED = ("done", "failed", "cancelled")
+POLL_S = 0.25
+"""Between two looks at the sweep's progress: three list requests each, which cost the service CPU that the
+workers share (every 50 ms was 60 requests a second); a sweep's end is seen at most this late."""
 
 
 @dataclass
@@ -70,7 +73,7 @@ def _wait(client: httpx.Client, tag: str, total: int, timeout_s: float) -> None:
             return
         if time.monotonic() > deadline:
             raise RuntimeError(f"{total - ended} of {total} points still open after {timeout_s} s")
-        time.sleep(0.05)
+        time.sleep(POLL_S)
 
 
 def _seconds(run: dict[str, Any], start: str, end: str) -> float:
