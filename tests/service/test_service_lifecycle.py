@@ -11,6 +11,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from ilcrc.engine import run
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
@@ -132,6 +133,19 @@ def test_a_killed_worker_fails_its_run_with_the_reason_and_is_replaced(tmp_path)
         after = _submit(svc.url, QUICK_SPEC)
         assert wait_status(svc.url, after, {"done", "failed"}, timeout=60)["status"] == "done"
         assert _grandchildren(svc.proc.pid) not in ([], [worker])
+
+
+def test_workers_warm_up_before_the_service_answers_and_keep_nothing_of_it(tmp_path):
+    """The first run after a start is cold (the warm-up's Riccati solutions are forgotten, none is stored)
+    and has the engine's numbers, bit for bit."""
+    with live_service(tmp_path, workers=2) as svc:
+        store = svc.db_path.parent / "solutions"
+        assert sorted(store.glob("*.npz")) == []
+        run_id = _submit(svc.url, QUICK_SPEC)
+        stored = wait_status(svc.url, run_id, {"done", "failed"}, timeout=60)
+        assert stored["status"] == "done", stored["error"]
+        assert stored["summary"]["final_mse"] == run(QUICK_SPEC).summary()["final_mse"]
+        assert len(sorted(store.glob("*.npz"))) == 2  # the run's own: its state feedback and its estimator
 
 
 def _nice(pid: int) -> int:

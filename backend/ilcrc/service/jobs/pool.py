@@ -3,8 +3,12 @@ that has the engine imported already.
 
 A worker serves one job after another (`worker.serve`): it keeps the engine's in-memory state (Riccati
 solutions, caches) between runs, so a run costs what it costs in process. The pool starts its workers
-when it starts. A worker that dies (a crash, SIGKILL, or a cancel of a run that does not stop within
-`cancel_grace_s`, which terminates it) fails or cancels only its run and is replaced at the next start.
+when it starts and waits (at most `ready_timeout_s`) until each has run `worker.warm_up` and said
+"ready", so that the first run a user submits pays for its own design, not for a new process's first
+engine calls beside the service's start (a cold default run right after the start: 1.0-3.2 s, median
+1.6 s, against 2.2-4.8 s, median 3.6 s, without; load 11-13). A worker that dies (a crash, SIGKILL, or
+a cancel of a run that does not stop within `cancel_grace_s`, which terminates it) fails or cancels
+only its run and is replaced at the next start.
 """
 
 from __future__ import annotations
@@ -69,9 +73,16 @@ class ProcessPool:
     """`Executor` over local processes; see the module docstring."""
 
     def __init__(
-        self, workers: int, *, cancel_grace_s: float = 2.0, solutions_dir: Path | None = None, nice: int = 0
+        self,
+        workers: int,
+        *,
+        cancel_grace_s: float = 2.0,
+        solutions_dir: Path | None = None,
+        nice: int = 0,
+        ready_timeout_s: float = 60.0,
     ) -> None:
         self.workers = workers
+        self.ready_timeout_s = ready_timeout_s
         self.cancel_grace_s = cancel_grace_s
         self.solutions_dir = solutions_dir
         self.nice = nice
@@ -91,6 +102,7 @@ class ProcessPool:
         # the pool is the parallelism.
         forkserver.ensure_running()
         self._spawn_idle()
+        self._await_ready()
         self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
         self._thread.start()
 
@@ -163,6 +175,17 @@ class ProcessPool:
             while len(self._state.idle) + len(self._state.active) < self.workers and not self._closing.is_set():
                 self._state.idle.append(self._spawn())
 
+    def _await_ready(self) -> None:
+        """Read each idle worker's ("ready",), for at most `ready_timeout_s` in all (a worker that is late
+        still serves: `_drain` skips its ready message when it comes)."""
+        deadline = time.monotonic() + self.ready_timeout_s
+        with self._lock:
+            workers = list(self._state.idle)
+        for worker in workers:
+            with contextlib.suppress(EOFError, OSError):  # it died: `_reap_idle` replaces it
+                if worker.conn.poll(max(deadline - time.monotonic(), 0.0)):
+                    worker.conn.recv()
+
     def _reap_idle(self) -> None:
         """Forget idle workers that died (they are replaced when a job needs one)."""
         with self._lock:
@@ -222,6 +245,8 @@ class ProcessPool:
                 message = job.worker.conn.recv()
             except (EOFError, OSError):
                 return
+            if message[0] == "ready":  # a worker started for this job, or late at the pool's start
+                continue
             if message[0] == "progress":
                 for trial, trials, mse in message[1]:
                     self._emit(JobProgress(job.run_id, trial, trials, mse))
@@ -233,12 +258,14 @@ class ProcessPool:
 def _target(conn: Connection, stop: Any, solutions_dir: Path | None, nice: int) -> None:
     from ilcrc.engine import solutions
 
-    from .worker import serve
+    from .worker import serve, warm_up
 
     _die_with_parent()
     if nice and hasattr(os, "nice"):  # below the service: when runs fill every CPU, requests are answered first
         os.nice(nice)
+    warm_up()
     solutions.use_directory(solutions_dir)
+    conn.send(("ready",))
     serve(conn, stop)
 
 

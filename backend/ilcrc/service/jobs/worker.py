@@ -1,24 +1,27 @@
 """The body of a worker process: it serves jobs one after another, reporting each over its pipe.
 
-The process stays alive between runs, so the engine stays imported and its in-memory Riccati solutions
-(`engine.solutions`) stay at hand; a crash or a hard cancel costs that process only (the pool starts
-another).
+It first runs `warm_up`, then stays alive between runs, so the engine stays imported and its in-memory
+Riccati solutions (`engine.solutions`) stay at hand; a crash or a hard cancel costs that process only
+(the pool starts another).
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from multiprocessing.connection import Connection
 from typing import Any, Protocol
 
 from pydantic import ValidationError
 
-from ilcrc.engine import Cancelled, EngineError, run
+from ilcrc.engine import Cancelled, EngineError, run, solutions
 
 from ..outcome import outcome_of
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed
 
-__all__ = ["PROGRESS_EVERY_S", "Sink", "StopFlag", "event_of", "run_job", "serve"]
+__all__ = ["PROGRESS_EVERY_S", "WARM_UP", "Sink", "StopFlag", "event_of", "run_job", "serve", "warm_up"]
+
+log = logging.getLogger(__name__)
 
 PROGRESS_EVERY_S = 0.02
 """Trials that end within this time of the last report go to the service in one message (every trial
@@ -35,6 +38,22 @@ class StopFlag(Protocol):
     """Set when the service asks the job to stop (a multiprocessing or threading Event)."""
 
     def is_set(self) -> bool: ...
+
+
+WARM_UP: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 20, "trials": 2}
+"""The default spec at a small N: what `warm_up` runs before a worker takes its first job."""
+
+
+def warm_up() -> None:
+    """Run `WARM_UP` once, in memory only, and forget its Riccati solutions: the process's first engine
+    calls (BLAS and threadpool set-up, the pages of the modules the forkserver imported) are paid here,
+    not by the first run a user submits, which stays cold."""
+    solutions.use_directory(None)
+    try:
+        outcome_of(run(WARM_UP))
+    except Exception:  # only the first run pays for what was not warmed; the worker still serves
+        log.exception("a worker's warm-up run failed")
+    solutions.forget()
 
 
 def serve(conn: Connection, stop: StopFlag) -> None:
