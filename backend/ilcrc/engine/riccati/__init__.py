@@ -6,6 +6,7 @@ One module per concept:
     solve       `dlqr`: tries the methods in turn, checks the residual (and the Schur closed loop), remembers
                 the answer; `scipy_dlqr`, scipy's answer as it is (the benchmark's baseline)
     spectral    the DARE of a delay-line system from its closed-loop poles (the augmented designs)
+    pencil      its reduced pencil M(lam), chi'/chi and null vectors, compiled
     structured  the SDA with its early doublings kept sparse + low rank
     doubling    the dense SDA
     solutions   the remembered solutions (memory, and a directory shared by processes)

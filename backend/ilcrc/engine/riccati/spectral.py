@@ -15,13 +15,14 @@ so the pencil reduces to a 2|Sigma| x 2|Sigma| matrix M(lam), singular exactly a
 (chi(lam) = zeta^2 lam^(n-N) det M(lam) is the pencil's characteristic polynomial up to a constant).
 
 The poles: one near each N-th root of unity w_k (Newton in zeta on the branch lam = w_k (1 - zeta)^(1/N),
-which keeps zeta exact where lam^N - 1 would cancel), and n - N more, found together by the Aberth-Ehrlich
-iteration from the poles of A's off-line block. Each eigenvector follows from a null vector of M(lam) in
-O(N), so everything but the one dense solve for X is O(N^2). An answer near the tolerance gets one Newton
-step in the closed loop's eigenvector basis. `dlqr` checks the DARE residual as for any solver; `solve`
-also certifies the closed loop Schur from the poles, the eigenvectors' residual and their condition
-(Gershgorin discs). What does not have this structure (a MIMO plant's several lines, weights that vary along
-the line) returns None and goes to the SDA.
+which keeps zeta exact where lam^N - 1 would cancel; from afar on a coarse set of k, the others from its
+interpolation), and n - N more, found together by the Aberth-Ehrlich iteration from the poles of A's
+off-line block. M(lam), chi'/chi and the null vectors are compiled (`pencil`). Each eigenvector follows
+from a null vector of M(lam) in O(N), so everything but the one dense solve for X is O(N^2). An answer
+near the tolerance gets one Newton step in the closed loop's eigenvector basis. `dlqr` checks the DARE
+residual as for any solver; `solve` also certifies the closed loop Schur from the poles, the eigenvectors'
+residual and their condition (Gershgorin discs). What does not have this structure (a MIMO plant's several
+lines, weights that vary along the line) returns None and goes to the SDA.
 """
 
 from __future__ import annotations
@@ -30,8 +31,9 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy import linalg, sparse
+from scipy import interpolate, linalg, sparse
 
+from . import pencil
 from .dare import Attempt, defect, gain, residual
 
 __all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "solve"]
@@ -41,6 +43,10 @@ _MIN_TAPS = 16
 _MAX_COUPLED = 64
 """Most coupled states (|sigma|): M(lam) is 2|sigma| square, and n - N poles are found by Aberth's method."""
 _NEWTON_STEPS = 60
+_COARSE = 4
+_LOW = 16
+"""Newton runs from afar on every _COARSE-th root of unity and the _LOW lowest frequencies (either side of
+w_0); the others start from those, interpolated."""
 _ROOT_TOL = 1e-12
 """Newton stops after a step below this, relative to |zeta| (the bulk) or to |lam| (the rest): its error is
 then of the order of the step squared, under the rounding of chi."""
@@ -114,96 +120,37 @@ class DelayLineSystem:
         return (self.step * (to[:, None] - origin[None, :])) % self.taps
 
     @cached_property
-    def _parts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(positions in sigma on the line, off it, Q off the line, h(a, b) between the coupled taps): fixed
-        for the system, read by every evaluation of M."""
+    def coupling(self) -> pencil.Coupling:
+        """What `pencil` reads of the system: fixed for it, made once."""
         on, off = np.flatnonzero(self.on_line), np.flatnonzero(~self.on_line)
         pos = self.sigma[on] - self.start
-        return on, off, self.q_rest[np.ix_(off, off)], self.hops(pos, pos)
+        q_off = self.q_rest[np.ix_(off, off)]
+        q_e, q_g = np.zeros_like(self.e), np.zeros_like(self.g)
+        q_e[off], q_g[off] = q_off @ self.e[off], q_off @ self.g[off]
+        arrays = (self.e, self.g, np.ascontiguousarray(self.e.T), q_e, q_g)
+        return (on, off, self.hops(pos, pos), *(np.ascontiguousarray(x, dtype=float) for x in arrays))
 
-    def reduced(self, lam: np.ndarray, zeta: np.ndarray, derivative: bool = False) -> tuple[np.ndarray, ...]:
-        """M(lam) = I - Phi(lam) (and dM/dlam) for a vector of lam with zeta = 1 - lam^N, each
-        (len(lam), 2s, 2s): with P1 = (S - lam)^-1, P2 = (I - lam S^T)^-1 Q (S - lam)^-1 and
-        P3 = (I - lam S^T)^-1 on sigma, Phi = [[-P1 E, lam P1 G], [-P2 E, lam (P2 G + P3 E^T)]].
-        Off the line P1 = -I / lam, P2 = -Q / lam, P3 = I."""
-        values, slopes = self._line_resolvents(lam, zeta)
-        lam3 = lam[:, None, None]
-        inverse = 1 / lam3
-        s = len(self.sigma)
-        left, right = self._columns(values, (-inverse, -inverse, 1.0))
-        m = np.empty((len(lam), 2 * s, 2 * s), complex)
-        m[:, :, :s], m[:, :, s:] = -left, -lam3 * right
-        m[:, np.arange(2 * s), np.arange(2 * s)] += 1.0
-        if not derivative:
-            return (m,)
-        d_left, d_right = self._columns(slopes, (inverse**2, inverse**2, 0.0))
-        dm = np.empty_like(m)
-        dm[:, :, :s], dm[:, :, s:] = -d_left, -(lam3 * d_right + right)  # the product rule on lam (...)
-        return m, dm
-
-    def _columns(
-        self, line: tuple[np.ndarray, ...], rest: tuple[np.ndarray | float, ...]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Phi's two block columns without the factor lam of the second, [-P1 E; -P2 E] and [P1 G; P2 G + P3 E^T],
-        from P1, P2, P3 given by their line blocks and, off the line, c1 I, c2 Q, c3 I."""
-        s = len(self.sigma)
-        on, off, q_off, _ = self._parts
-        count = len(line[0])
-
-        def times(which: int, y: np.ndarray) -> np.ndarray:  # P_which @ y
-            out = np.empty((count, s, y.shape[1]), complex)
-            out[:, on] = line[which] @ y[on]
-            out[:, off] = rest[which] * (q_off @ y[off] if which == 1 else y[off])
-            return out
-
-        e, g = self.e, self.g
-        left, right = np.empty((count, 2 * s, s), complex), np.empty((count, 2 * s, s), complex)
-        left[:, :s], left[:, s:] = -times(0, e), -times(1, e)
-        right[:, :s], right[:, s:] = times(0, g), times(1, g) + times(2, e.T)
-        return left, right
-
-    def _line_resolvents(
-        self, lam: np.ndarray, zeta: np.ndarray
-    ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
-        """(P1, P2, P3) on the line's coupled taps and their derivatives in lam. With h = h(a, b), h' = h(b, a):
-        P1 = lam^(N-1-h) / zeta, P3 = lam^h' / zeta, P2 = q ((N - h') lam^(N-1+h') + h' lam^(h'-1)) / zeta^2
-        (the sum over the line of the two closed forms)."""
-        big_n = self.taps
-        h_ab = self._parts[3]
-        h_ba = h_ab.T
-        lam3, zeta3 = lam[:, None, None], zeta[:, None, None]
-        log_lam = np.log(lam3)
-
-        def power(k: np.ndarray | int) -> np.ndarray:
-            return np.exp(k * log_lam)
-
-        grow = big_n * power(big_n - 1) / zeta3  # d(1/zeta)/dlam = grow / zeta
-
-        def over_zeta(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            f = power(k) / zeta3
-            return f, k * power(k - 1) / zeta3 + grow * f
-
-        kernel = (big_n - h_ba) * power(big_n - 1 + h_ba) + h_ba * power(h_ba - 1)
-        dkernel = (big_n - h_ba) * (big_n - 1 + h_ba) * power(big_n - 2 + h_ba) + h_ba * (h_ba - 1) * power(h_ba - 2)
-        p1, p3 = over_zeta(big_n - 1 - h_ab), over_zeta(h_ba)
-        p2 = (self.q_line * kernel / zeta3**2, self.q_line * (dkernel + 2 * grow * kernel) / zeta3**2)
-        return (p1[0], p2[0], p3[0]), (p1[1], p2[1], p3[1])
+    def reduced(self, lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+        """M(lam) (`pencil`) for a vector of lam with zeta = 1 - lam^N: (len(lam), 2s, 2s); nan where lam or
+        zeta is zero."""
+        s, usable = len(self.sigma), _usable(lam, zeta)
+        m = np.full((len(lam), 2 * s, 2 * s), np.nan, complex)
+        m[usable] = pencil.reduced_matrix(lam[usable], zeta[usable], self.taps, self.q_line, self.coupling)
+        return m
 
     def log_derivative(self, lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
-        """chi'(lam) / chi(lam)."""
-        m, dm = self.reduced(lam, zeta, derivative=True)
-        try:
-            trace = np.trace(np.linalg.solve(m, dm), axis1=1, axis2=2)
-        except np.linalg.LinAlgError:  # some lam is a root to the last digit: an infinite slope, a zero step
-            trace = np.array([_trace_of_solve(one, slope) for one, slope in zip(m, dm, strict=True)])
+        """chi'(lam) / chi(lam) (infinite where lam is a root to the last digit: a zero Newton step; nan where
+        lam or zeta is zero)."""
+        usable = _usable(lam, zeta)
+        trace = np.full(len(lam), np.nan, complex)
+        trace[usable] = pencil.trace_of_solve(lam[usable], zeta[usable], self.taps, self.q_line, self.coupling)
         return trace - 2 * self.taps * lam ** (self.taps - 1) / zeta + (self.n - self.taps) / lam
 
 
-def _trace_of_solve(m: np.ndarray, dm: np.ndarray) -> complex:
-    try:
-        return complex(np.trace(np.linalg.solve(m, dm)))
-    except np.linalg.LinAlgError:
-        return complex(np.inf)
+def _usable(lam: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """Where the compiled M(lam) can be evaluated: numba raises on a complex division by zero, where numpy
+    gives the inf or nan that the solver's checks reject."""
+    return (lam != 0) & (zeta != 0)
 
 
 def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt:
@@ -244,27 +191,55 @@ def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
 
     Near w_k chi has a stable root zeta_s and its reflection, close to -conj(zeta_s): about a function of
     zeta^2. Newton therefore runs in t = zeta^2 (one root, found in a few steps from far) until the steps are
-    small, then in zeta (quadratic convergence to the stable root itself)."""
+    small, then in zeta (quadratic convergence to the stable root itself). It does so from afar only on a
+    coarse set of k (every _COARSE-th and the _LOW lowest frequencies, where zeta varies fastest); the other
+    roots start from a cubic interpolation of log zeta in k and take Newton's steps in zeta (about 4 instead
+    of 13)."""
     big_n = system.taps
     roots = np.exp(2j * np.pi * np.arange(big_n) / big_n)
+    k = np.arange(big_n)
+    coarse = (k % _COARSE == 0) | (np.minimum(k, big_n - k) < _LOW)
     zeta = np.full(big_n, 0.5 + 0.1j)  # off the real axis: at w_0 = 1 the root may be complex
     step = np.ones(big_n, complex)
-    active, squared = np.ones(big_n, bool), np.ones(big_n, bool)
-    for _ in range(_NEWTON_STEPS):
-        z, previous = zeta[active], np.abs(step)
-        lam = roots[active] * np.exp(np.log1p(-z) / big_n)
-        slope = system.log_derivative(lam, z) * (-lam / (big_n * (1 - z)))  # d log chi / d zeta
-        new = np.where(squared[active], np.sqrt(z * z - 2 * z / slope), z - 1 / slope)
-        step[active], zeta[active] = z - new, new
-        squared &= ~(np.abs(step) <= 1e-2 * np.abs(zeta))
-        active &= ~_converged(np.abs(step), previous, np.abs(zeta))
-        if not active.any():
-            break
-    if not (np.all(np.abs(step) <= _ROUNDING_TOL * np.abs(zeta)) and np.all(np.abs(1 - zeta) < 1)):
+    zeta[coarse], step[coarse] = _newton(system, roots[coarse], zeta[coarse], squared=True)
+    if not coarse.all():
+        known = np.flatnonzero(coarse)
+        around = np.r_[known - big_n, known, known + big_n]  # k is periodic: the spline sees both neighbours
+        guess = interpolate.CubicSpline(around, np.tile(np.log(zeta[known]), 3))(np.flatnonzero(~coarse))
+        zeta[~coarse], step[~coarse] = _newton(system, roots[~coarse], np.exp(guess), squared=False)
+        again = ~(_found(step, zeta) | coarse)  # a start too far off (the reflected root): from afar after all
+        if again.any():
+            zeta[again], step[again] = _newton(system, roots[again], np.full(again.sum(), 0.5 + 0.1j), squared=True)
+    if not np.all(_found(step, zeta)):
         return None
     bulk = roots * np.exp(np.log1p(-zeta) / big_n)
     rest = _other_poles(system, a, bulk)
     return None if rest is None else np.r_[bulk, rest]
+
+
+def _newton(
+    system: DelayLineSystem, roots: np.ndarray, zeta: np.ndarray, squared: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """(zeta, last step) of the roots near `roots` (w_k) from `zeta`, in t = zeta^2 first where `squared`."""
+    big_n = system.taps
+    zeta, step = zeta.copy(), np.ones(len(zeta), complex)
+    active, in_t = np.ones(len(zeta), bool), np.full(len(zeta), squared)
+    for _ in range(_NEWTON_STEPS):
+        z, previous = zeta[active], np.abs(step[active])
+        lam = roots[active] * np.exp(np.log1p(-z) / big_n)
+        slope = system.log_derivative(lam, z) * (-lam / (big_n * (1 - z)))  # d log chi / d zeta
+        new = np.where(in_t[active], np.sqrt(z * z - 2 * z / slope), z - 1 / slope)
+        step[active], zeta[active] = z - new, new
+        in_t &= ~(np.abs(step) <= 1e-2 * np.abs(zeta))
+        active[active] = ~_converged(np.abs(step[active]), previous, np.abs(zeta[active]))
+        if not active.any():
+            break
+    return zeta, step
+
+
+def _found(step: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """Which Newton iterations in zeta ended at a stable root (|lam| < 1) with a last step within _ROUNDING_TOL."""
+    return (np.abs(step) <= _ROUNDING_TOL * np.abs(zeta)) & (np.abs(1 - zeta) < 1)
 
 
 def _converged(step: np.ndarray, previous: np.ndarray, size: np.ndarray) -> np.ndarray:
@@ -319,17 +294,11 @@ def _eigenvectors(system: DelayLineSystem, poles: np.ndarray) -> tuple[np.ndarra
 def _eigenvector_rows(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     big_n, s = system.taps, len(system.sigma)
     zeta = -np.expm1(big_n * np.log(lam))
-    m = system.reduced(lam, zeta)[0]
-    # The null vector [u_sigma; w_sigma], found again by SVD with w scaled to u's size: w = X u is far larger
-    # than u where X is (slow modes), and an unbalanced null vector loses u's digits.
-    z = np.linalg.solve(m, np.ones((len(lam), 2 * s, 1)))[..., 0]  # inverse iteration: enough for the sizes
-    size = np.ones((len(lam), 2 * s))
-    size[:, s:] = (np.linalg.norm(z[:, s:], axis=1) / np.linalg.norm(z[:, :s], axis=1))[:, None]
-    z = np.conj(np.linalg.svd(m * size[:, None, :] / size[:, :, None])[2][:, -1, :]) * size
+    z = pencil.null_vectors(system.reduced(lam, zeta))  # [u_sigma; w_sigma]
     u_sig, w_sig = z[:, :s], z[:, s:]
     y = lam[:, None] * (w_sig @ system.g.T) - u_sig @ system.e.T  # (S - lam) u = y on sigma
     v = w_sig @ system.e  # E^T w on sigma
-    # On the line u = P1 y and w = P2 y + lam P3 E^T w, with the closed forms of `_line_resolvents`.
+    # On the line u = P1 y and w = P2 y + lam P3 E^T w, with the closed forms of `pencil`.
     u, w = np.zeros((len(lam), system.n), complex), np.zeros((len(lam), system.n), complex)
     powers = _powers(lam, 2 * big_n)
     y_zeta, v_zeta = y / zeta[:, None], lam[:, None] * v / zeta[:, None]
