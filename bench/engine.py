@@ -14,6 +14,7 @@ Per N (gantry X axis, default weights):
   simulated period's error, and the peak traced memory of design + run;
 - design + `trials` trials of that RC variant: ours in total, and the baseline's sum (scipy design +
   forced_response);
+- at N = 200, the designs alone of the seven variants on three axes, cold, against their scipy designs;
 - at N = 200, `ilcrc reproduce`-sized work (seven variants, three axes) against scipy designs +
   forced_response of every axis (one continuous signal each: no ILC resets, which favours the baseline).
 """
@@ -197,6 +198,26 @@ def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
     )
 
 
+def _seven_designs_row(repeats: int, baseline: _Baseline) -> None:
+    """The designs alone of `ilcrc reproduce`'s work at N = 200 (seven variants, three axes; axes with equal
+    inputs share a design, variants share remembered solutions), cold: nothing remembered at the start."""
+    specs = [{"scheme": v.scheme.model_dump()} for v in VARIANTS]
+
+    def ours() -> None:
+        solutions.forget()
+        for spec in specs:
+            design_axes(spec)
+
+    mine = _median_time(ours, repeats)
+    base, base_text = baseline.time("seven designs", 200, lambda: [design_axes(s, solver=scipy_dlqr) for s in specs])
+    base_text += "" if base is None else " s"
+    print(
+        f"designs of 7 variants x 3 axes (N = 200), cold: ours {mine:.3f} s, scipy designs {base_text} "
+        f"({_ratio(base, mine)})",
+        flush=True,
+    )
+
+
 def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float, trials: int) -> None:
     os.environ.pop(solutions.ENV, None)  # cold designs: nothing from a solution store on disk
     baseline = _Baseline(limit_s, baseline_repeats)
@@ -207,6 +228,7 @@ def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float,
         forced = _simulation_row(n, repeats, trials, baseline)
         _one_variant(n, repeats, trials, design_times, forced)
         if n == 200:
+            _seven_designs_row(repeats, baseline)
             _reproduce_row(repeats, trials, baseline)
 
 
