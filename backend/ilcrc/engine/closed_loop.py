@@ -17,6 +17,8 @@ from .plants import Plant
 
 __all__ = ["ClosedLoop", "close_loop"]
 
+_ROWS = 512
+
 
 @dataclass(frozen=True)
 class ClosedLoop:
@@ -61,10 +63,16 @@ def close_loop(plant: Plant, controller: Controller) -> ClosedLoop:
     dy_n = d @ ku_n
     # e = r - y - n
     ce, de_w, de_n = -cy, np.hstack([np.eye(m), np.zeros((m, p))]) - dy_w, -np.eye(m) - dy_n
-    upper = np.hstack([a, np.zeros((n, nc))]) + b @ ku_z
-    lower = np.hstack([np.zeros((nc, n)), controller.a]) + controller.b @ ce
+    # a = [[A, 0], [0, Ac]] + [B ku_z; Bc ce], written in place: at N = 2000 the controller is 4000 x 4000
+    closed = np.empty((n + nc, n + nc))
+    closed[:n] = np.hstack([a, np.zeros((n, nc))]) + b @ ku_z
+    closed[n:, :n] = 0.0
+    closed[n:, n:] = controller.a
+    for rows in range(n, n + nc, _ROWS):  # the rank-m update a block of rows at a time: no n_z^2 temporary
+        block = slice(rows, min(rows + _ROWS, n + nc))
+        closed[block] += controller.b[block.start - n : block.stop - n] @ ce
     return ClosedLoop(
-        a=np.vstack([upper, lower]),
+        a=closed,
         bw=np.vstack([b @ ku_w + np.hstack([np.zeros((n, m)), b]), controller.b @ de_w]),
         bn=np.vstack([b @ ku_n, controller.b @ de_n]),
         c=np.vstack([cy, ku_z, ce]),

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .closed_loop import ClosedLoop
 from .simulate import check_bounded
@@ -46,11 +47,11 @@ class DelayLineMap:
     n_lines: int
     in_lines: np.ndarray  # positions in the carried vector of the line states (line by line, tap 0 first)
     in_small: np.ndarray  # positions in the carried vector of the carried small states
-    read_f: np.ndarray  # rfft of Hc along the taps: (h, L, N // 2 + 1)
-    write_f: np.ndarray  # rfft of Gc along the taps: (L, N // 2 + 1, g)
-    kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (N + 1, q + g, h + nx)
-    from_s0: np.ndarray  # responses of [out; g] to the carried small states: (N, q + g, ns0)
-    end_s: np.ndarray | None  # carried small states at N from [psi; x] at every instant: (ns0, N (h + nx))
+    read_f: np.ndarray  # conj(rfft) of Hc along the taps: (h, L, N // 2 + 1)
+    write_f: np.ndarray  # rfft along the taps of Gc shifted by one tap (it enters the tail tap): (L, g, N // 2 + 1)
+    kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (q + g, h + nx, N + 1)
+    from_s0: np.ndarray  # responses of [out; g] to the carried small states: (q + g, N, ns0)
+    end_s: np.ndarray | None  # carried small states at N from [psi; x] at every instant: (ns0, h + nx, N)
     end_s0: np.ndarray | None  # ... and from themselves at 0: (ns0, ns0); None when none is carried
     h: int
 
@@ -61,31 +62,131 @@ class DelayLineMap:
 
 @dataclass(frozen=True)
 class DelayLineTrial:
-    """A DelayLineMap with one axis's reference and disturbance; `advance` as `simulate.TrialMap`."""
+    """A DelayLineMap with one axis's reference and disturbance; `advance` and `trials` as `simulate.TrialMap`."""
 
     lifted: DelayLineMap
     exogenous: np.ndarray  # (N, m + p)
 
     def advance(self, s: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One trial from carried state s: (outputs (N, q), next carried state)."""
-        lm, n = self.lifted, self.lifted.n_samples
-        lines = s[lm.in_lines].reshape(lm.n_lines, n)
-        s0 = s[lm.in_small]
-        # psi(i) = Hc S^i R0: (S^i R)[j] = R[j + i], a circular correlation of each read row with its line
-        psi = np.fft.irfft(np.einsum("blf,lf->bf", lm.read_f.conj(), np.fft.rfft(lines, axis=1)), n=n, axis=1)
-        noise = np.zeros((n, lm.kernel_f.shape[2] - lm.h - self.exogenous.shape[1])) if noise is None else noise
-        drive = np.hstack([psi.T, self.exogenous, noise])  # (N, h + nx)
-        y = np.fft.irfft(np.einsum("fab,fb->fa", lm.kernel_f, np.fft.rfft(drive, n=2 * n, axis=0)), n=2 * n, axis=0)
-        y = y[:n] + lm.from_s0 @ s0
-        out, g = y[:, : lm.q], y[:, lm.q :]
-        # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc * g)[j - 1], a circular convolution
-        written = np.fft.irfft(np.einsum("lfb,fb->lf", lm.write_f, np.fft.rfft(g, axis=0)), n=n, axis=1)
-        s_next = np.empty_like(s)
-        s_next[lm.in_lines] = (lines + np.roll(written, 1, axis=1)).reshape(-1)
+        outs, states = self.trials(s, 1, None if noise is None else noise[None])
+        check_bounded(states)
+        return outs[0], states[0]
+
+    def trials(self, s: np.ndarray, count: int, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """`count` trials from carried state s, noise (count, N, .) or None: (outputs (count, N, q), the
+        carried state after each (count, nJ)). Only the carried state is advanced trial by trial (`_Lines`),
+        by the dense trial map Phi where that is cheaper (`DENSE_BELOW`); the outputs of every trial follow
+        in one batch."""
+        lines = _Lines(self.lifted, self._inputs(count, noise))
+        with np.errstate(over="ignore", invalid="ignore"):
+            if s.size < DENSE_BELOW and count > 1:
+                states = np.empty((count + 1, s.size))
+                states[0] = s
+                phi = _Lines(self.lifted, lines.inputs[:0]).after(np.eye(s.size)).T
+                driven = lines.after(np.zeros((len(lines.inputs), s.size)))
+                for k in range(count):
+                    states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
+                lines_f, s0 = lines.split(states)
+                return lines.outputs(lines.psi(lines_f[:count]), s0[:count]), states[1:]
+            lines_f, s0 = lines.split(s[None])
+            psis = np.empty((count, self.lifted.h, self.lifted.n_samples))
+            lines_after = np.empty((count, *lines_f.shape[1:]), dtype=complex)
+            s0s = np.empty((count + 1, s0.shape[1]))
+            s0s[0] = s0
+            for k in range(count):
+                psis[k] = lines.psi(lines_f)[0]
+                lines_f, s0 = lines.step(lines_f, s0, psis[k][None], k)
+                lines_after[k], s0s[k + 1] = lines_f[0], s0[0]
+            return lines.outputs(psis, s0s[:count]), lines.join(lines_after, s0s[1:])
+
+    def _inputs(self, count: int, noise: np.ndarray | None) -> np.ndarray:
+        """[r; d; n] of each trial, channel-major (count, nx, N); one row for all when there is no noise."""
+        lm = self.lifted
+        exo = self.exogenous.T
+        n_noise = lm.kernel_f.shape[1] - lm.h - exo.shape[0]
+        if noise is None:
+            return np.concatenate([exo, np.zeros((n_noise, lm.n_samples))])[None]
+        return np.concatenate([np.broadcast_to(exo, (count, *exo.shape)), noise.transpose(0, 2, 1)], axis=1)
+
+
+DENSE_BELOW = 300
+"""Below this many carried states the trials apply the dense trial map Phi (one matrix-vector product a
+trial, after building Phi from the carried states' unit vectors); above, the FFTs of `_Lines.step`."""
+
+
+class _Lines:
+    """One trial of a delay-line loop for a batch (rows) of carried states, each as the rfft of its lines
+    (k, L, N // 2 + 1) and its small carried states (k, ns0), with the inputs (k, nx, N) of the trials
+    (k = 1: the same in every trial; k = 0: none)."""
+
+    def __init__(self, lm: DelayLineMap, inputs: np.ndarray) -> None:
+        self.lm, self.inputs = lm, inputs
+        h, n, q = lm.h, lm.n_samples, lm.q
+        # what the reference, disturbance and noise drive in [out; g] and s(N), every trial at once
+        self.from_inputs = (
+            _causal(lm.kernel_f[:, h:], inputs, n) if len(inputs) else np.zeros((1, lm.kernel_f.shape[0], n))
+        )
+        n_s0 = lm.in_small.size
+        self.from_s0 = lm.from_s0.transpose(2, 0, 1).reshape(n_s0, lm.kernel_f.shape[0] * n)  # (ns0, (q + g) N)
+        self.s_in = np.zeros((1, n_s0))
+        self.end_psi = np.zeros((h * n, n_s0))
         if lm.end_s is not None:
-            s_next[lm.in_small] = lm.end_s @ drive.reshape(-1) + lm.end_s0 @ s0
-        check_bounded(s_next)
-        return out, s_next
+            self.end_psi = lm.end_s[:, :h].reshape(n_s0, -1).T
+            if len(inputs):
+                self.s_in = inputs.reshape(len(inputs), -1) @ lm.end_s[:, h:].reshape(n_s0, -1).T
+        self.g_rows = slice(q * n, None)
+
+    def split(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lm = self.lm
+        lines = states[:, lm.in_lines].reshape(len(states), lm.n_lines, lm.n_samples)
+        return np.fft.rfft(lines), states[:, lm.in_small]
+
+    def join(self, lines_f: np.ndarray, s0: np.ndarray) -> np.ndarray:
+        lm = self.lm
+        states = np.empty((len(s0), lm.carried.size))
+        states[:, lm.in_lines] = np.fft.irfft(lines_f, n=lm.n_samples).reshape(len(s0), -1)
+        states[:, lm.in_small] = s0
+        return states
+
+    def after(self, states: np.ndarray) -> np.ndarray:
+        """The carried states (rows) at the end of the trial from `states`, row k with trial k's inputs."""
+        lines_f, s0 = self.split(states)
+        return self.join(*self.step(lines_f, s0, self.psi(lines_f), None))
+
+    def psi(self, lines_f: np.ndarray) -> np.ndarray:
+        """psi(i) = Hc S^i R0 (k, h, N): (S^i R)[j] = R[j + i], a circular correlation of each read row with
+        its line."""
+        return np.fft.irfft((self.lm.read_f * lines_f[:, None]).sum(2), n=self.lm.n_samples)
+
+    def step(
+        self, lines_f: np.ndarray, s0: np.ndarray, psi: np.ndarray, trial: int | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(lines_f, s0) at the end of the trial; `trial` picks that trial's inputs, None pairs rows and trials."""
+        lm, n, q, h = self.lm, self.lm.n_samples, self.lm.q, self.lm.h
+        pick = slice(None) if trial is None or len(self.from_inputs) == 1 else slice(trial, trial + 1)
+        g = np.fft.irfft((lm.kernel_f[q:, :h] * np.fft.rfft(psi, n=2 * n)[:, None]).sum(2), n=2 * n)[..., :n]
+        g += self.from_inputs[pick, q:]
+        flat_psi = psi.reshape(len(psi), -1)
+        if s0.shape[1]:
+            g += (s0 @ self.from_s0[:, self.g_rows]).reshape(g.shape[0], -1, n)
+            s0 = flat_psi @ self.end_psi + self.s_in[pick if len(self.s_in) > 1 else slice(None)] + s0 @ lm.end_s0.T
+        # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
+        return lines_f + (lm.write_f * np.fft.rfft(g)[:, None]).sum(2), s0
+
+    def outputs(self, psi: np.ndarray, s0: np.ndarray) -> np.ndarray:
+        """The outputs (k, N, q) of the trials from lines read as psi (k, h, N) and small states s0 (k, ns0)."""
+        lm, q, h, n = self.lm, self.lm.q, self.lm.h, self.lm.n_samples
+        out = self.from_inputs[:, :q] + _causal(lm.kernel_f[:q, :h], psi, n)
+        if s0.shape[1]:
+            out += (s0 @ self.from_s0[:, : q * n]).reshape(len(s0), q, n)
+        return out.transpose(0, 2, 1)
+
+
+def _causal(kernel_f: np.ndarray, signals: np.ndarray, n: int) -> np.ndarray:
+    """The first N samples of the causal convolution of a (a, b) kernel (its rfft of length 2N on the last
+    axis) with signals (k, b, N): (k, a, N)."""
+    return np.fft.irfft(np.einsum("abf,kbf->kaf", kernel_f, np.fft.rfft(signals, n=2 * n)), n=2 * n)[..., :n]
 
 
 def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineMap | None:
@@ -100,20 +201,14 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     small = np.setdiff1d(np.arange(loop.order), reg)
     a = loop.a
     bx, dx = np.hstack([loop.bw, loop.bn]), np.hstack([loop.dw, loop.dn])
-    coupling = a[np.ix_(reg, reg)]
-    for line in range(n_lines):  # subtract the shift of every line
-        base = line * n
-        coupling[base + np.arange(n - 1), base + np.arange(1, n)] -= 1.0
-        coupling[base + n - 1, base] -= 1.0
-    factor = _factor(coupling)
-    del coupling
+    factor = _factor(_Coupling(_block(a, reg, reg), n_lines, n))
     if factor is None:
         return None
     u_c, w_c = factor
     k = w_c.shape[0]
     # rows reading the lines: [W; a_SR; c_R] = M Hc;  columns writing them: [U, a_RS, bx_R] = Gc Nw
-    m_read, read = _compress_rows(np.vstack([w_c, a[np.ix_(small, reg)], loop.c[:, reg]]))
-    n_write_t, write_t = _compress_rows(np.hstack([u_c, a[np.ix_(reg, small)], bx[reg]]).T)
+    m_read, read = _compress_rows(np.vstack([w_c, _block(a, small, reg), loop.c[:, reg]]))
+    n_write_t, write_t = _compress_rows(np.hstack([u_c, _block(a, reg, small), bx[reg]]).T)
     write, n_write = write_t.T, n_write_t.T
     h, ns = read.shape[0], small.size
     m_w, m_s, m_o = m_read[:k], m_read[k : k + ns], m_read[k + ns :]
@@ -133,7 +228,7 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     end_s = end_s0 = None
     if small_carried.size:
         # s(N) from a unit drive at instant t is the recorded s at lag N - t
-        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(1, 0, 2).reshape(small_carried.size, -1)
+        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(1, 2, 0)
         end_s0 = s_rec[-1][np.ix_(small_carried, np.arange(drive_cols, responses.shape[2]))]
     return DelayLineMap(
         carried=carried,
@@ -142,10 +237,10 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
         n_lines=n_lines,
         in_lines=in_lines,
         in_small=in_small,
-        read_f=np.fft.rfft(read.reshape(h, n_lines, n), axis=2),
-        write_f=np.fft.rfft(write.reshape(n_lines, n, -1), axis=1),
-        kernel_f=np.fft.rfft(responses[:, :, :drive_cols], n=2 * n, axis=0),
-        from_s0=responses[:, :, drive_cols:],
+        read_f=np.fft.rfft(read.reshape(h, n_lines, n), axis=2).conj(),
+        write_f=np.fft.rfft(np.roll(write.reshape(n_lines, n, -1), 1, axis=1), axis=1).transpose(0, 2, 1),
+        kernel_f=np.fft.rfft(responses[:, :, :drive_cols].transpose(1, 2, 0), n=2 * n),
+        from_s0=responses[:, :, drive_cols:].transpose(1, 0, 2),
         end_s=end_s,
         end_s0=end_s0,
         h=h,
@@ -162,62 +257,111 @@ def _impulse_responses(
     h: int,
     small_carried: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Step the loop from R = 0 for N samples with one column per unit input: psi (h) and x at instant 0,
+    """Run the loop from R = 0 for N samples with one column per unit input: psi (h) and x at instant 0,
     then each carried small state as an initial condition. Returns y = [out; g] (N, q + g, J) and s after
     each sample (N, ns, J).
 
-    The lines are rings sharing one head (logical tap j of line l is taps[(head + j) % N, l]); read rows
-    and write columns are stored twice along the taps, so the part aligned with the ring is one slice.
+    From R(0) = 0 the lines hold R(i) = sum_(t < i) S^(i-1-t) Gc g(t), so eta(i) = Hc R(i) is the causal
+    convolution of g with Lambda(j) = Hc S^j Gc (h x g; a circular correlation of the read rows with the
+    write columns, by FFT); `_zero_line_loop` steps the rest.
     """
     ns = to_s.shape[0]
     nx = to_s.shape[1] - h - ns
     cols = h + nx + small_carried.size
-    rows2 = np.tile(read.reshape(h, n_lines, n).transpose(0, 2, 1), (1, 2, 1))  # (h, 2N, L)
-    cols2 = np.tile(write.reshape(n_lines, n, -1).transpose(1, 0, 2), (2, 1, 1))  # (2N, L, g)
-    taps = np.zeros((n, n_lines, cols))
-    flat = taps.reshape(n * n_lines, cols)
-    v = np.zeros((h + ns + nx, cols))
+    read_f = np.fft.rfft(read.reshape(h, n_lines, n), axis=2)
+    write_f = np.fft.rfft(write.reshape(n_lines, n, -1), axis=1)
+    lam = np.fft.irfft(np.einsum("blf,lfa->fba", read_f.conj(), write_f), n=n, axis=0)  # (N, h, g)
     unit = np.zeros((h + ns + nx, cols))
     unit[np.arange(h), np.arange(h)] = 1.0
     unit[h + ns + np.arange(nx), h + np.arange(nx)] = 1.0
     s = np.zeros((ns, cols))
     s[small_carried, h + nx + np.arange(small_carried.size)] = 1.0
-    y = np.empty((n, to_y.shape[0], cols))
-    s_rec = np.empty((n, ns, cols))
-    written = slice(to_y.shape[0] - write.shape[1], None)  # the rows g of y = [out; g]
-    for i in range(n):  # the head is at i while reading, at i + 1 once the lines have shifted
-        eta = rows2[:, n - i : 2 * n - i, :].reshape(h, -1) @ flat
-        v[:h], v[h : h + ns], v[h + ns :] = eta, s, 0.0
+    return _zero_line_loop(np.ascontiguousarray(lam), np.ascontiguousarray(to_y), np.ascontiguousarray(to_s), unit, s)
+
+
+@njit(cache=True)
+def _zero_line_loop(
+    lam: np.ndarray, to_y: np.ndarray, to_s: np.ndarray, unit: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """v(i) = [eta(i); s(i); x(i)] (plus `unit` at i = 0), eta(i) = sum_(t < i) lam(i-1-t) g(t),
+    y(i) = to_y v(i) (its last g rows are g(i)), s(i+1) = to_s v(i); compiled: O(N^2 h g) multiply-adds."""
+    n, h, g = lam.shape
+    ny, cols = to_y.shape[0], unit.shape[1]
+    y = np.empty((n, ny, cols))
+    s_rec = np.empty((n, s.shape[0], cols))
+    v = np.zeros_like(unit)
+    for i in range(n):
+        v[:] = 0.0
+        for t in range(i):
+            for b in range(h):
+                for a in range(g):
+                    c = lam[i - 1 - t, b, a]
+                    for j in range(cols):
+                        v[b, j] += c * y[t, ny - g + a, j]
+        v[h : h + s.shape[0]] = s
         if i == 0:
             v += unit
         y[i] = to_y @ v
         s = to_s @ v
         s_rec[i] = s
-        head = (i + 1) % n
-        flat += cols2[n - head : 2 * n - head].reshape(n * n_lines, -1) @ y[i, written]
     return y, s_rec
 
 
-def _factor(coupling: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+class _Coupling:
+    """C = a_RR - S, the line-to-line block of the closed loop less every line's cyclic shift S, applied
+    without forming it (at N = 2000 it is 4000 x 4000)."""
+
+    def __init__(self, a_rr: np.ndarray, n_lines: int, n: int) -> None:
+        self.a_rr, self.lines, self.n = a_rr, n_lines, n
+
+    @property
+    def size(self) -> int:
+        return self.a_rr.shape[0]
+
+    def times(self, x: np.ndarray) -> np.ndarray:
+        """C x: (S x)[line tap i] = x[line tap i + 1 (mod N)]."""
+        return self.a_rr @ x - np.roll(x.reshape(self.lines, self.n, -1), -1, axis=1).reshape(x.shape)
+
+    def left(self, y: np.ndarray) -> np.ndarray:
+        """y C, from C^T y^T: (S^T z)[line tap i] = z[line tap i - 1 (mod N)]."""
+        z = y.T
+        return (self.a_rr.T @ z - np.roll(z.reshape(self.lines, self.n, -1), 1, axis=1).reshape(z.shape)).T
+
+
+def _factor(coupling: _Coupling) -> tuple[np.ndarray, np.ndarray] | None:
     """coupling = U W with U (n x k), W (k x n) of the smallest rank that reproduces it to _FACTOR_TOL, by a
     randomised range finder with a fixed seed (deterministic; 16 columns, doubled while at most n / 4);
-    None when that does not reproduce it."""
-    size = coupling.shape[0]
-    norm = float(np.linalg.norm(coupling))
+    None when that does not reproduce it. Reproduction is checked on 8 other random columns (an estimate of
+    the Frobenius norms: E ||R x||^2 = 8 ||R||_F^2 for Gaussian x)."""
+    size = coupling.size
+    probe = np.random.default_rng(1).standard_normal((size, 8))
+    seen = coupling.times(probe)
+    norm = float(np.linalg.norm(seen))
     if norm == 0.0:
         return np.zeros((size, 0)), np.zeros((0, size))
     rng = np.random.default_rng(0)
     width = min(16, size)
     while True:
-        basis, _ = np.linalg.qr(coupling @ rng.standard_normal((size, width)))
-        w = basis.T @ coupling
-        if np.linalg.norm(coupling - basis @ w) <= _FACTOR_TOL * norm:
+        basis, _ = np.linalg.qr(coupling.times(rng.standard_normal((size, width))))
+        w = coupling.left(basis.T)
+        if np.linalg.norm(seen - basis @ (w @ probe)) <= _FACTOR_TOL * norm:
             u_s, sv, w_t = np.linalg.svd(w, full_matrices=False)
             keep = sv > _RANK_TOL * sv[0]
             return basis @ (u_s[:, keep] * sv[keep]), w_t[keep]
         if 2 * width > size // 4:
             return None
         width *= 2
+
+
+def _block(a: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """a[rows][:, cols]: a view when both are contiguous ranges (the lines are), else a copy."""
+    return a[_as_slice(rows)][:, _as_slice(cols)]
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+        return slice(int(index[0]), int(index[0]) + index.size)
+    return index
 
 
 def _compress_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,7 +18,7 @@ from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
-from .simulate import LoopMap, loop_map
+from .simulate import LoopMap, check_bounded, loop_map
 from .spec import RunSpec
 from .threads import one_blas_thread
 
@@ -28,6 +28,10 @@ if TYPE_CHECKING:
 __all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
+
+_BLOCK_SAMPLES = 200_000
+"""The linear simulation computes its trials in blocks of about this many samples (per axis), so that
+`should_stop` is still polled every fraction of a second on long runs."""
 
 
 def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
@@ -142,6 +146,7 @@ class _LinearSimulation:
         lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
         self.maps, self.states, self.outs, self.names = [], [], [], []
         self.noises = noises
+        self.ready = 0  # trials computed so far
         for (problem, des), noise in zip(designed, noises, strict=True):
             key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
             if key not in lifted:
@@ -153,12 +158,19 @@ class _LinearSimulation:
             self.names.append(problem.name)
 
     def advance(self, k: int) -> None:
+        """Trial k is ready in `outs`: the trials from k on are computed a block at a time (`_BLOCK_SAMPLES`)."""
+        if k < self.ready:
+            return
+        end = min(len(self.outs[0]), k + max(1, _BLOCK_SAMPLES // self.outs[0].shape[1]))
         for j, tmap in enumerate(self.maps):
+            noise = self.noises[j]
+            outs, states = tmap.trials(self.states[j], end - k, None if noise is None else noise[k:end])
             try:
-                noise = self.noises[j]
-                self.outs[j][k], self.states[j] = tmap.advance(self.states[j], None if noise is None else noise[k])
+                check_bounded(states, first=k)
             except SimulationError as exc:
-                raise SimulationError(f"axes.{self.names[j]}", f"trial {k + 1}: {exc.message}") from None
+                raise SimulationError(f"axes.{self.names[j]}", exc.message) from None
+            self.outs[j][k:end], self.states[j] = outs, states[-1]
+        self.ready = end
 
     def method(self, j: int) -> str:
         return self.maps[j].lifted.method

@@ -27,10 +27,15 @@ __all__ = ["LoopMap", "TrialMap", "check_bounded", "loop_map"]
 _DIVERGED = 1e150
 
 
-def check_bounded(state: np.ndarray) -> None:
-    """SimulationError when a carried state is not finite or beyond 1e150 (a diverging loop)."""
-    if not (np.all(np.isfinite(state)) and np.max(np.abs(state), initial=0.0) < _DIVERGED):
-        raise SimulationError("", "the closed loop diverged (states beyond 1e150)")
+def check_bounded(states: np.ndarray, first: int = 0) -> None:
+    """SimulationError when a carried state (a row of `states`, the state after each trial from trial
+    `first` on) is not finite or beyond 1e150 (a diverging loop); it names the trial when `states` has rows."""
+    flat = np.reshape(states, (-1, np.shape(states)[-1]))
+    with np.errstate(invalid="ignore"):
+        bad = ~(np.all(np.isfinite(flat), axis=1) & (np.max(np.abs(flat), axis=1, initial=0.0) < _DIVERGED))
+    if np.any(bad):
+        where = f"trial {first + int(np.argmax(bad)) + 1}: " if np.ndim(states) > 1 else ""
+        raise SimulationError("", where + "the closed loop diverged (states beyond 1e150)")
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,20 @@ class TrialMap:
 
     def advance(self, s: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One trial from carried state s: (outputs (N, q), next carried state)."""
+        out, s_next = self._step(s, noise)
+        check_bounded(s_next)
+        return out, s_next
+
+    def trials(self, s: np.ndarray, count: int, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """`count` trials from s, noise (count, N, .) or None: (outputs (count, N, q), states after each)."""
+        outs, states = np.empty((count, self.lifted.n_samples, self.lifted.q)), np.empty((count, s.size))
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(count):
+                outs[k], s = self._step(s, None if noise is None else noise[k])
+                states[k] = s
+        return outs, states
+
+    def _step(self, s: np.ndarray, noise: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         lm = self.lifted
         out = lm.obs @ s + self.out_aff
         s_next = lm.phi @ s + self.z_aff
@@ -79,7 +98,6 @@ class TrialMap:
             flat = noise.reshape(-1)
             out = out + lm.toeplitz @ flat
             s_next = s_next + lm.w_noise @ flat
-        check_bounded(s_next)
         return out.reshape(lm.n_samples, lm.q), s_next
 
 
