@@ -335,14 +335,16 @@ def _factor(coupling: _Coupling) -> tuple[np.ndarray, np.ndarray] | None:
     the Frobenius norms: E ||R x||^2 = 8 ||R||_F^2 for Gaussian x)."""
     size = coupling.size
     probe = np.random.default_rng(1).standard_normal((size, 8))
-    seen = coupling.times(probe)
-    norm = float(np.linalg.norm(seen))
-    if norm == 0.0:
-        return np.zeros((size, 0)), np.zeros((0, size))
     rng = np.random.default_rng(0)
     width = min(16, size)
     while True:
-        basis, _ = np.linalg.qr(coupling.times(rng.standard_normal((size, width))))
+        # one pass over a_RR for the range and the probe together
+        ranged = coupling.times(np.hstack([rng.standard_normal((size, width)), probe]))
+        seen = ranged[:, width:]
+        norm = float(np.linalg.norm(seen))
+        if norm == 0.0:
+            return np.zeros((size, 0)), np.zeros((0, size))
+        basis, _ = np.linalg.qr(ranged[:, :width])
         w = coupling.left(basis.T)
         if np.linalg.norm(seen - basis @ (w @ probe)) <= _FACTOR_TOL * norm:
             u_s, sv, w_t = np.linalg.svd(w, full_matrices=False)

@@ -49,12 +49,12 @@ class Ring:
         return slice((self.n - self.head) * self.channels, (2 * self.n - self.head) * self.channels)
 
     def read(self, rows: np.ndarray) -> np.ndarray:
-        """gain @ w for a gain prepared by `rows`."""
-        return rows[:, self._window()] @ self.flat
+        """gain @ w for a gain prepared by `rows` (np.dot: a third of matmul's time for a matrix-vector product)."""
+        return np.dot(rows[:, self._window()], self.flat)
 
     def inject(self, cols: np.ndarray, s: np.ndarray) -> None:
         """w += gain @ s for a gain prepared by `cols`."""
-        self.flat += cols[self._window()] @ s
+        self.flat += np.dot(cols[self._window()], s)
 
     def output(self) -> np.ndarray:
         """C_w w: the head tap of each channel (a view: use it before the next `shift`)."""
