@@ -29,7 +29,7 @@ __all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
 
-_BLOCK_SAMPLES = 200_000
+_BLOCK_SAMPLES = 50_000
 """The linear simulation computes its trials in blocks of about this many samples (per axis), so that
 `should_stop` is still polled every fraction of a second on long runs."""
 
