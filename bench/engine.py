@@ -11,9 +11,9 @@ Per N (gantry X axis, default weights):
 - the `trials`-trial simulation of the Section 3.2 RC loop (`run`'s simulate time) against
   `control.forced_response` on the same closed loop as one continuous signal (skipped the same way);
 - `Stepper.step` latency (median, p99) of that design over at least 2000 samples, fed the first
-  simulated period's error, and the peak traced memory of design + run;
-- design + `trials` trials of that RC variant: ours in total, and the baseline's sum (scipy design +
-  forced_response);
+  simulated period's error, and the peak traced memory of a cold design + run;
+- design + `trials` trials of that RC variant, cold (no Riccati solution remembered) and warm, split into
+  design and simulation: ours in total, and the baseline's sum (scipy design + forced_response);
 - at N = 200, `ilcrc reproduce`-sized work (seven variants, three axes) against scipy designs +
   forced_response of every axis (one continuous signal each: no ILC resets, which favours the baseline).
 """
@@ -118,8 +118,11 @@ def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[
 
 def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> float | None:
     """Prints the RC simulation against forced_response, the step latency and peak memory; returns the
-    forced_response time (None when skipped)."""
+    forced_response time (None when skipped). The simulation caches nothing between runs (its trial map is
+    built in every run and counts in its time), so it has no cold/warm difference; the peak memory is that
+    of a cold design (no Riccati solution remembered) and its run."""
     spec = _spec(Scheme(mode="rc", models=2, error_path="current"), n, trials)
+    solutions.forget()
     tracemalloc.start()
     result = run(spec)
     peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
@@ -130,9 +133,9 @@ def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> f
     median, p99 = _step_latency(des, result.axes["x"].e[0])
     base_text += "" if base is None else " s"
     print(
-        f"simulation, rc-2-current, {trials} periods: ours {ours:.3f} s, forced_response {base_text} "
-        f"({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
-        f"peak memory of design + run {peak_mb:.0f} MB",
+        f"simulation, rc-2-current, {trials} periods (trial map + trials): ours {ours:.4f} s, forced_response "
+        f"{base_text} ({_ratio(base, ours)}); step median {median * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us; "
+        f"peak memory of a cold design + run {peak_mb:.0f} MB",
         flush=True,
     )
     return base
@@ -156,20 +159,29 @@ def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
 
 
 def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: float | None) -> None:
-    scheme = Scheme(mode="rc", models=2, error_path="current")  # the loop forced_response was timed on
+    """Design + `trials` trials of the loop forced_response was timed on, cold (no Riccati solution
+    remembered) and warm (the same spec again), each with its split into design and simulation."""
+    scheme = Scheme(mode="rc", models=2, error_path="current")
+    spec = _spec(scheme, n, trials)
 
-    def cold_run() -> None:
-        solutions.forget()
-        run(_spec(scheme, n, trials))
+    def timed(cold: bool) -> tuple[float, float, float]:
+        if cold:
+            solutions.forget()
+        t0 = time.perf_counter()
+        timings = run(spec).timings
+        return time.perf_counter() - t0, timings["design_s"], timings["simulate_s"]
 
-    ours = _median_time(cold_run, repeats)
     base = design_times[scheme.key][1]
     total = None if base is None or forced is None else base + forced
     text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
-    print(
-        f"design + {trials} trials, {scheme.key}: ours {ours:.3f} s, baseline {text} ({_ratio(total, ours)})",
-        flush=True,
-    )
+    for label, cold in (("cold", True), ("warm", False)):
+        runs = [timed(cold) for _ in range(repeats)]
+        ours, design_s, simulate_s = (statistics.median(r[i] for r in runs) for i in range(3))
+        print(
+            f"design + {trials} trials, {scheme.key}, {label}: ours {ours:.3f} s (design {design_s:.3f} s, "
+            f"trials {simulate_s:.3f} s), baseline {text} ({_ratio(total, ours)})",
+            flush=True,
+        )
 
 
 def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:

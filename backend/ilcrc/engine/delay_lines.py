@@ -10,8 +10,11 @@ with x = [r; d; n] the exogenous input, Hc (h x N_R) the rows that read the line
 columns that write them (both orthonormal; found from the assembled loop, see `_factor`). From a carried
 state (R0, s0), R(i) = S^i R0 + (the response from R = 0), so a trial is the zero-line loop driven by
 psi(i) = Hc S^i R0 (a circular correlation), x and s0: a causal convolution with the loop's impulse
-responses, computed once by stepping the loop N samples, then R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a
-circular convolution) and s(N) from the recorded responses of s. All products are FFTs.
+responses, computed once by stepping the zero-line loop N samples (`zero_line`), then
+R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a circular convolution) and s(N) from the recorded responses of s.
+All products are FFTs. `DelayLineTrial.trials` advances only (R, s) trial by trial (R as its spectrum:
+four FFTs a trial, or the dense map below `DENSE_BELOW` carried states) and computes every trial's
+outputs in one batch (docs/design.md, section 4.4).
 
 Same interface and the same numbers as `simulate.LoopMap` / `TrialMap` (to rounding), without the closed
 loop's N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
@@ -22,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from .closed_loop import ClosedLoop
 from .simulate import check_bounded
@@ -263,7 +265,7 @@ def _impulse_responses(
 
     From R(0) = 0 the lines hold R(i) = sum_(t < i) S^(i-1-t) Gc g(t), so eta(i) = Hc R(i) is the causal
     convolution of g with Lambda(j) = Hc S^j Gc (h x g; a circular correlation of the read rows with the
-    write columns, by FFT); `_zero_line_loop` steps the rest.
+    write columns, by FFT); `zero_line.zero_line_loop` steps the rest.
     """
     ns = to_s.shape[0]
     nx = to_s.shape[1] - h - ns
@@ -276,35 +278,9 @@ def _impulse_responses(
     unit[h + ns + np.arange(nx), h + np.arange(nx)] = 1.0
     s = np.zeros((ns, cols))
     s[small_carried, h + nx + np.arange(small_carried.size)] = 1.0
-    return _zero_line_loop(np.ascontiguousarray(lam), np.ascontiguousarray(to_y), np.ascontiguousarray(to_s), unit, s)
+    from .zero_line import zero_line_loop  # numba: imported with the first delay-line map, not with the engine
 
-
-@njit(cache=True)
-def _zero_line_loop(
-    lam: np.ndarray, to_y: np.ndarray, to_s: np.ndarray, unit: np.ndarray, s: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """v(i) = [eta(i); s(i); x(i)] (plus `unit` at i = 0), eta(i) = sum_(t < i) lam(i-1-t) g(t),
-    y(i) = to_y v(i) (its last g rows are g(i)), s(i+1) = to_s v(i); compiled: O(N^2 h g) multiply-adds."""
-    n, h, g = lam.shape
-    ny, cols = to_y.shape[0], unit.shape[1]
-    y = np.empty((n, ny, cols))
-    s_rec = np.empty((n, s.shape[0], cols))
-    v = np.zeros_like(unit)
-    for i in range(n):
-        v[:] = 0.0
-        for t in range(i):
-            for b in range(h):
-                for a in range(g):
-                    c = lam[i - 1 - t, b, a]
-                    for j in range(cols):
-                        v[b, j] += c * y[t, ny - g + a, j]
-        v[h : h + s.shape[0]] = s
-        if i == 0:
-            v += unit
-        y[i] = to_y @ v
-        s = to_s @ v
-        s_rec[i] = s
-    return y, s_rec
+    return zero_line_loop(np.ascontiguousarray(lam), np.ascontiguousarray(to_y), np.ascontiguousarray(to_s), unit, s)
 
 
 class _Coupling:

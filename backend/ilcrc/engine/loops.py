@@ -108,3 +108,14 @@ class TwoModelsLoop(Loop):
         k, lo = -design.gains["K"], self.lo_sign * design.gains["Lo"]
         self.k_m, self.k_p = self.est.rows(k[:, : self.order]), k[:, self.order :]
         self.lo_m, self.lo_p = self.est.cols(lo[: self.order]), lo[self.order :]
+        self.mix = self.mixing()
+
+    @abstractmethod
+    def mixing(self) -> np.ndarray:
+        """The sample's small signals and next x as one matrix on w = [K_m xi_m; x; e; Phi's output; the
+        estimator copy's output] (`combine`): one product a sample instead of a dozen small ones."""
+
+    def combine(self, e: np.ndarray) -> np.ndarray:
+        """`mix` @ w for this sample (before any ring shifts)."""
+        w = np.concatenate([self.est.read(self.k_m), self.x, e, self.phi.output(), self.est.output()])
+        return self.mix.dot(w)

@@ -73,13 +73,24 @@ class IlcTwoModelsLoop(TwoModelsLoop):
 
     lo_sign = -1.0
 
+    def mixing(self) -> np.ndarray:
+        """Rows [u~; u; s; x+] on w = [eta = K_m xi_m; x; e; phi; est]: u~ = eta + K_p x, u = phi + D_w u~,
+        u^ = est + D_w u~, s = D u^ + C x + e, x+ = A x + B u^ + Lo_p s."""
+        p, m, n = self.k_p.shape[0], self.c.shape[0], self.x.size
+        zp, zm = np.zeros((p, p)), np.zeros((p, m))
+        ut = np.hstack([np.eye(p), self.k_p, zm, zp, zp])
+        u = self.d_w * ut + np.hstack([zp, np.zeros((p, n)), zm, np.eye(p), zp])
+        uhat = self.d_w * ut + np.hstack([zp, np.zeros((p, n)), zm, zp, np.eye(p)])
+        s = self.d @ uhat + np.hstack([np.zeros((m, p)), self.c, np.eye(m), np.zeros((m, 2 * p))])
+        x = np.hstack([np.zeros((n, p)), self.a, np.zeros((n, m + 2 * p))]) + self.b @ uhat + self.lo_p @ s
+        return np.vstack([ut, u, s, x])
+
     def step(self, e: np.ndarray) -> np.ndarray:
-        ut = self.est.read(self.k_m) + self.k_p @ self.x
-        u = self.phi.output() + self.d_w * ut
-        uhat = self.est.output() + self.d_w * ut
-        s = self.d @ uhat + self.c @ self.x + e
+        p, m = self.k_p.shape[0], self.c.shape[0]
+        out = self.combine(e)
+        ut, u, s = out[:p], out[p : 2 * p], out[2 * p : 2 * p + m]
         self.phi.shift(ut)
         self.est.shift(ut)
         self.est.inject(self.lo_m, s)
-        self.x = self.a @ self.x + self.b @ uhat + self.lo_p @ s
+        self.x = out[2 * p + m :]
         return u

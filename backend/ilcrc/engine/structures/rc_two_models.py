@@ -73,12 +73,23 @@ class RcTwoModelsLoop(TwoModelsLoop):
 
     lo_sign = 1.0
 
+    def mixing(self) -> np.ndarray:
+        """Rows [u; y^; s; x+] on w = [eta = K_m xi_m; x; e; phi; est]: u = eta + K_p x, y^ = C x + D u,
+        s = phi + D_w e - est + D_w y^, x+ = A x + B u + Lo_p s."""
+        p, m, n = self.k_p.shape[0], self.c.shape[0], self.x.size
+        eye_p, eye_m = np.eye(p), np.eye(m)
+        u = np.hstack([eye_p, self.k_p, np.zeros((p, m)), np.zeros((p, m)), np.zeros((p, m))])
+        yhat = self.d @ u + np.hstack([np.zeros((m, p)), self.c, np.zeros((m, 3 * m))])
+        s = self.d_w * yhat + np.hstack([np.zeros((m, p + n)), self.d_w * eye_m, eye_m, -eye_m])
+        x = np.hstack([np.zeros((n, p)), self.a, np.zeros((n, 3 * m))]) + self.b @ u + self.lo_p @ s
+        return np.vstack([u, yhat, s, x])
+
     def step(self, e: np.ndarray) -> np.ndarray:
-        u = self.est.read(self.k_m) + self.k_p @ self.x
-        yhat = self.c @ self.x + self.d @ u
-        s = self.phi.output() + self.d_w * e - self.est.output() + self.d_w * yhat
+        p, m = self.k_p.shape[0], self.c.shape[0]
+        out = self.combine(e)
+        u, yhat, s = out[:p], out[p : p + m], out[p + m : p + 2 * m]
         self.phi.shift(e)
         self.est.shift(-yhat)
         self.est.inject(self.lo_m, s)
-        self.x = self.a @ self.x + self.b @ u + self.lo_p @ s
+        self.x = out[p + 2 * m :]
         return u

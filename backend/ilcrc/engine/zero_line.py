@@ -1,0 +1,39 @@
+"""The zero-line loop of `delay_lines` stepped through one trial, compiled (numba): from R = 0 the lines'
+reads are a causal convolution of what was written, eta(i) = sum_(t < i) Lambda(i-1-t) g(t), with
+Lambda(j) = Hc S^j Gc; per sample that sum and two small matrix products, where a Python loop costs tens of
+microseconds a sample."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["zero_line_loop"]
+
+
+@njit(cache=True)
+def zero_line_loop(
+    lam: np.ndarray, to_y: np.ndarray, to_s: np.ndarray, unit: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """v(i) = [eta(i); s(i); x(i)] (plus `unit` at i = 0), eta(i) = sum_(t < i) lam(i-1-t) g(t),
+    y(i) = to_y v(i) (its last g rows are g(i)), s(i+1) = to_s v(i); compiled: O(N^2 h g) multiply-adds."""
+    n, h, g = lam.shape
+    ny, cols = to_y.shape[0], unit.shape[1]
+    y = np.empty((n, ny, cols))
+    s_rec = np.empty((n, s.shape[0], cols))
+    v = np.zeros_like(unit)
+    for i in range(n):
+        v[:] = 0.0
+        for t in range(i):
+            for b in range(h):
+                for a in range(g):
+                    c = lam[i - 1 - t, b, a]
+                    for j in range(cols):
+                        v[b, j] += c * y[t, ny - g + a, j]
+        v[h : h + s.shape[0]] = s
+        if i == 0:
+            v += unit
+        y[i] = to_y @ v
+        s = to_s @ v
+        s_rec[i] = s
+    return y, s_rec
