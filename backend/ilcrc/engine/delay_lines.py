@@ -132,8 +132,9 @@ class _Lines:
         n_s0 = lm.in_small.size
         self.from_s0 = lm.from_s0.transpose(2, 0, 1).reshape(n_s0, lm.kernel_f.shape[0] * n)  # (ns0, (q + g) N)
         self.s_in = np.zeros((1, n_s0))
-        self.end_psi = np.zeros((h * n, n_s0))
-        if lm.end_s is not None:
+        self.end_psi, self.end_s0 = np.zeros((h * n, n_s0)), np.zeros((n_s0, n_s0))
+        if lm.end_s is not None and lm.end_s0 is not None:
+            self.end_s0 = lm.end_s0.T
             self.end_psi = lm.end_s[:, :h].reshape(n_s0, -1).T
             if len(inputs):
                 self.s_in = inputs.reshape(len(inputs), -1) @ lm.end_s[:, h:].reshape(n_s0, -1).T
@@ -169,10 +170,9 @@ class _Lines:
         pick = slice(None) if trial is None or len(self.from_inputs) == 1 else slice(trial, trial + 1)
         g = np.fft.irfft((lm.kernel_f[q:, :h] * np.fft.rfft(psi, n=2 * n)[:, None]).sum(2), n=2 * n)[..., :n]
         g += self.from_inputs[pick, q:]
-        flat_psi = psi.reshape(len(psi), -1)
         if s0.shape[1]:
             g += (s0 @ self.from_s0[:, self.g_rows]).reshape(g.shape[0], -1, n)
-            s0 = flat_psi @ self.end_psi + self.s_in[pick if len(self.s_in) > 1 else slice(None)] + s0 @ lm.end_s0.T
+            s0 = psi.reshape(len(psi), -1) @ self.end_psi + self.s_in[pick] + s0 @ self.end_s0
         # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
         return lines_f + (lm.write_f * np.fft.rfft(g)[:, None]).sum(2), s0
 
