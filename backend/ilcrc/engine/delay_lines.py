@@ -52,8 +52,8 @@ class DelayLineMap:
     read_f: np.ndarray  # conj(rfft) of Hc along the taps: (h, L, N // 2 + 1)
     write_f: np.ndarray  # rfft along the taps of Gc shifted by one tap (it enters the tail tap): (L, g, N // 2 + 1)
     kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (q + g, h + nx, N + 1)
-    from_s0: np.ndarray  # responses of [out; g] to the carried small states: (q + g, N, ns0)
-    end_s: np.ndarray | None  # carried small states at N from [psi; x] at every instant: (ns0, h + nx, N)
+    from_s0: np.ndarray  # responses of [out; g] (channel by channel) to the carried small states: (ns0, (q + g) N)
+    end_s: np.ndarray | None  # carried small states at N from [psi; x] (channel by channel): ((h + nx) N, ns0)
     end_s0: np.ndarray | None  # ... and from themselves at 0: (ns0, ns0); None when none is carried
     h: int
 
@@ -77,30 +77,27 @@ class DelayLineTrial:
 
     def trials(self, s: np.ndarray, count: int, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """`count` trials from carried state s, noise (count, N, .) or None: (outputs (count, N, q), the
-        carried state after each (count, nJ)). Only the carried state is advanced trial by trial (`_Lines`),
-        by the dense trial map Phi where that is cheaper (`DENSE_BELOW`); the outputs of every trial follow
-        in one batch."""
+        carried state after each (count, nJ)). Trial by trial `_Lines.step` (four FFTs), or, below
+        `DENSE_BELOW` carried states, the dense trial map Phi on the state and one batched step for the
+        outputs."""
         lines = _Lines(self.lifted, self._inputs(count, noise))
         with np.errstate(over="ignore", invalid="ignore"):
             if s.size < DENSE_BELOW and count > 1:
                 states = np.empty((count + 1, s.size))
                 states[0] = s
-                phi = _Lines(self.lifted, lines.inputs[:0]).after(np.eye(s.size)).T
-                driven = lines.after(np.zeros((len(lines.inputs), s.size)))
+                phi = _Lines(self.lifted, None).after(np.eye(s.size))[0].T
+                driven = lines.after(np.zeros((len(lines.inputs), s.size)))[0]
                 for k in range(count):
                     states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
-                lines_f, s0 = lines.split(states)
-                return lines.outputs(lines.psi(lines_f[:count]), s0[:count]), states[1:]
+                return lines.after(states[:count])[1], states[1:]
             lines_f, s0 = lines.split(s[None])
-            psis = np.empty((count, self.lifted.h, self.lifted.n_samples))
+            outs = np.empty((count, self.lifted.n_samples, self.lifted.q))
             lines_after = np.empty((count, *lines_f.shape[1:]), dtype=complex)
-            s0s = np.empty((count + 1, s0.shape[1]))
-            s0s[0] = s0
+            s0s = np.empty((count, s0.shape[1]))
             for k in range(count):
-                psis[k] = lines.psi(lines_f)[0]
-                lines_f, s0 = lines.step(lines_f, s0, psis[k][None], k)
-                lines_after[k], s0s[k + 1] = lines_f[0], s0[0]
-            return lines.outputs(psis, s0s[:count]), lines.join(lines_after, s0s[1:])
+                lines_f, s0, out = lines.step(lines_f, s0, k)
+                outs[k], lines_after[k], s0s[k] = out[0], lines_f[0], s0[0]
+            return outs, lines.join(lines_after, s0s)
 
     def _inputs(self, count: int, noise: np.ndarray | None) -> np.ndarray:
         """[r; d; n] of each trial, channel-major (count, nx, N); one row for all when there is no noise."""
@@ -119,26 +116,17 @@ trial, after building Phi from the carried states' unit vectors); above, the FFT
 
 class _Lines:
     """One trial of a delay-line loop for a batch (rows) of carried states, each as the rfft of its lines
-    (k, L, N // 2 + 1) and its small carried states (k, ns0), with the inputs (k, nx, N) of the trials
-    (k = 1: the same in every trial; k = 0: none)."""
+    (k, L, N // 2 + 1) and its small carried states (k, ns0); `inputs` (k, nx, N) are the trials' [r; d; n]
+    (one row: the same in every trial), None for none."""
 
-    def __init__(self, lm: DelayLineMap, inputs: np.ndarray) -> None:
+    def __init__(self, lm: DelayLineMap, inputs: np.ndarray | None) -> None:
         self.lm, self.inputs = lm, inputs
-        h, n, q = lm.h, lm.n_samples, lm.q
-        # what the reference, disturbance and noise drive in [out; g] and s(N), every trial at once
-        self.from_inputs = (
-            _causal(lm.kernel_f[:, h:], inputs, n) if len(inputs) else np.zeros((1, lm.kernel_f.shape[0], n))
-        )
-        n_s0 = lm.in_small.size
-        self.from_s0 = lm.from_s0.transpose(2, 0, 1).reshape(n_s0, lm.kernel_f.shape[0] * n)  # (ns0, (q + g) N)
-        self.s_in = np.zeros((1, n_s0))
-        self.end_psi, self.end_s0 = np.zeros((h * n, n_s0)), np.zeros((n_s0, n_s0))
+        n_s0, n = lm.in_small.size, lm.n_samples
+        drive = lm.h + (0 if inputs is None else inputs.shape[1])
+        self.kernel_f = lm.kernel_f[:, :drive]
+        self.end_drive, self.end_s0 = np.zeros((drive * n, n_s0)), np.zeros((n_s0, n_s0))
         if lm.end_s is not None and lm.end_s0 is not None:
-            self.end_s0 = lm.end_s0.T
-            self.end_psi = lm.end_s[:, :h].reshape(n_s0, -1).T
-            if len(inputs):
-                self.s_in = inputs.reshape(len(inputs), -1) @ lm.end_s[:, h:].reshape(n_s0, -1).T
-        self.g_rows = slice(q * n, None)
+            self.end_drive, self.end_s0 = lm.end_s[: drive * n], lm.end_s0.T
 
     def split(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lm = self.lm
@@ -152,37 +140,29 @@ class _Lines:
         states[:, lm.in_small] = s0
         return states
 
-    def after(self, states: np.ndarray) -> np.ndarray:
-        """The carried states (rows) at the end of the trial from `states`, row k with trial k's inputs."""
-        lines_f, s0 = self.split(states)
-        return self.join(*self.step(lines_f, s0, self.psi(lines_f), None))
+    def after(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the carried states at the end of the trial, the outputs (k, N, q)) from `states` (rows), row k
+        with trial k's inputs."""
+        lines_f, s0, out = self.step(*self.split(states), None)
+        return self.join(lines_f, s0), out
 
-    def psi(self, lines_f: np.ndarray) -> np.ndarray:
-        """psi(i) = Hc S^i R0 (k, h, N): (S^i R)[j] = R[j + i], a circular correlation of each read row with
-        its line."""
-        return np.fft.irfft((self.lm.read_f * lines_f[:, None]).sum(2), n=self.lm.n_samples)
-
-    def step(
-        self, lines_f: np.ndarray, s0: np.ndarray, psi: np.ndarray, trial: int | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(lines_f, s0) at the end of the trial; `trial` picks that trial's inputs, None pairs rows and trials."""
-        lm, n, q, h = self.lm, self.lm.n_samples, self.lm.q, self.lm.h
-        pick = slice(None) if trial is None or len(self.from_inputs) == 1 else slice(trial, trial + 1)
-        g = np.fft.irfft((lm.kernel_f[q:, :h] * np.fft.rfft(psi, n=2 * n)[:, None]).sum(2), n=2 * n)[..., :n]
-        g += self.from_inputs[pick, q:]
+    def step(self, lines_f: np.ndarray, s0: np.ndarray, trial: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lines_f, s0) at the end of the trial and its outputs (k, N, q); `trial` picks that trial's inputs,
+        None pairs rows and trials."""
+        lm, n, q = self.lm, self.lm.n_samples, self.lm.q
+        # psi(i) = Hc S^i R0: (S^i R)[j] = R[j + i], a circular correlation of each read row with its line
+        drive = np.fft.irfft((lm.read_f * lines_f[:, None]).sum(2), n=n)
+        if self.inputs is not None:
+            pick = slice(None) if trial is None or len(self.inputs) == 1 else slice(trial, trial + 1)
+            inputs = np.broadcast_to(self.inputs[pick], (len(drive), *self.inputs.shape[1:]))
+            drive = np.concatenate([drive, inputs], axis=1)
+        y = _causal(self.kernel_f, drive, n)  # [out; g]
         if s0.shape[1]:
-            g += (s0 @ self.from_s0[:, self.g_rows]).reshape(g.shape[0], -1, n)
-            s0 = psi.reshape(len(psi), -1) @ self.end_psi + self.s_in[pick] + s0 @ self.end_s0
+            y += (s0 @ lm.from_s0).reshape(y.shape)
+            s0 = drive.reshape(len(drive), -1) @ self.end_drive + s0 @ self.end_s0
         # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
-        return lines_f + (lm.write_f * np.fft.rfft(g)[:, None]).sum(2), s0
-
-    def outputs(self, psi: np.ndarray, s0: np.ndarray) -> np.ndarray:
-        """The outputs (k, N, q) of the trials from lines read as psi (k, h, N) and small states s0 (k, ns0)."""
-        lm, q, h, n = self.lm, self.lm.q, self.lm.h, self.lm.n_samples
-        out = self.from_inputs[:, :q] + _causal(lm.kernel_f[:q, :h], psi, n)
-        if s0.shape[1]:
-            out += (s0 @ self.from_s0[:, : q * n]).reshape(len(s0), q, n)
-        return out.transpose(0, 2, 1)
+        lines_f = lines_f + (lm.write_f * np.fft.rfft(y[:, q:])[:, None]).sum(2)
+        return lines_f, s0, y[:, :q].transpose(0, 2, 1)
 
 
 def _causal(kernel_f: np.ndarray, signals: np.ndarray, n: int) -> np.ndarray:
@@ -230,7 +210,7 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     end_s = end_s0 = None
     if small_carried.size:
         # s(N) from a unit drive at instant t is the recorded s at lag N - t
-        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(1, 2, 0)
+        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(2, 0, 1).reshape(-1, small_carried.size)
         end_s0 = s_rec[-1][np.ix_(small_carried, np.arange(drive_cols, responses.shape[2]))]
     return DelayLineMap(
         carried=carried,
@@ -242,7 +222,7 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
         read_f=np.fft.rfft(read.reshape(h, n_lines, n), axis=2).conj(),
         write_f=np.fft.rfft(np.roll(write.reshape(n_lines, n, -1), 1, axis=1), axis=1).transpose(0, 2, 1),
         kernel_f=np.fft.rfft(responses[:, :, :drive_cols].transpose(1, 2, 0), n=2 * n),
-        from_s0=responses[:, :, drive_cols:].transpose(1, 0, 2),
+        from_s0=responses[:, :, drive_cols:].transpose(2, 1, 0).reshape(-1, responses.shape[1] * n),
         end_s=end_s,
         end_s0=end_s0,
         h=h,
