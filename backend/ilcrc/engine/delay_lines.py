@@ -80,13 +80,14 @@ class DelayLineTrial:
         carried state after each (count, nJ)). Trial by trial `_Lines.step` (four FFTs), or, below
         `DENSE_BELOW` carried states, the dense trial map Phi on the state and one batched step for the
         outputs."""
-        lines = _Lines(self.lifted, self._inputs(count, noise))
+        inputs = self._inputs(count, noise)
+        lines = _Lines(self.lifted, inputs)
         with np.errstate(over="ignore", invalid="ignore"):
             if s.size < DENSE_BELOW and count > 1:
                 states = np.empty((count + 1, s.size))
                 states[0] = s
                 phi = _Lines(self.lifted, None).after(np.eye(s.size))[0].T
-                driven = lines.after(np.zeros((len(lines.inputs), s.size)))[0]
+                driven = lines.after(np.zeros((len(inputs), s.size)))[0]
                 for k in range(count):
                     states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
                 return lines.after(states[:count])[1], states[1:]
