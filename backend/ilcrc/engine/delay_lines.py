@@ -12,9 +12,9 @@ state (R0, s0), R(i) = S^i R0 + (the response from R = 0), so a trial is the zer
 psi(i) = Hc S^i R0 (a circular correlation), x and s0: a causal convolution with the loop's impulse
 responses, computed once by stepping the zero-line loop N samples (`zero_line`), then
 R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a circular convolution) and s(N) from the recorded responses of s.
-All products are FFTs. `DelayLineTrial.trials` advances only (R, s) trial by trial (R as its spectrum:
-four FFTs a trial, or the dense map below `DENSE_BELOW` carried states) and computes every trial's
-outputs in one batch (docs/design.md, section 4.4).
+All products are FFTs. `DelayLineTrial.trials` runs a block of trials with R kept as its spectrum (four
+FFTs a trial), or, below `DENSE_BELOW` carried states, by the dense map Phi and one batched step for the
+outputs (docs/design.md, section 4.4).
 
 Same interface and the same numbers as `simulate.LoopMap` / `TrialMap` (to rounding), without the closed
 loop's N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
