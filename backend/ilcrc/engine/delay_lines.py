@@ -173,8 +173,8 @@ def _causal(kernel_f: np.ndarray, signals: np.ndarray, n: int) -> np.ndarray:
 
 
 def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineMap | None:
-    """The delay-line trial map of `loop` (N = n_samples), or None when its lines are not coupled to the
-    rest through a low-rank part (then `simulate.loop_map` is the way)."""
+    """The delay-line trial map of `loop` (N = n_samples), or None when its lines are not one run of
+    controller states coupled to the rest through a low-rank part (then `simulate.loop_map` is the way)."""
     n = n_samples
     starts = np.asarray(loop.delay_lines, dtype=int)
     if starts.size == 0:
@@ -182,20 +182,22 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     n_lines = starts.size
     reg = (starts[:, None] + np.arange(n)).reshape(-1)
     small = np.setdiff1d(np.arange(loop.order), reg)
-    a = loop.a
     bx, dx = np.hstack([loop.bw, loop.bn]), np.hstack([loop.dw, loop.dn])
-    factor = _factor(_Coupling(_block(a, reg, reg), n_lines, n))
+    lines = _as_slice(reg)
+    if not isinstance(lines, slice) or lines.start < loop.upper.shape[0]:
+        return None
+    factor = _factor(_Coupling(loop, lines, n_lines, n))
     if factor is None:
         return None
     u_c, w_c = factor
     k = w_c.shape[0]
     # rows reading the lines: [W; a_SR; c_R] = M Hc;  columns writing them: [U, a_RS, bx_R] = Gc Nw
-    m_read, read = _compress_rows(np.vstack([w_c, _block(a, small, reg), loop.c[:, reg]]))
-    n_write_t, write_t = _compress_rows(np.hstack([u_c, _block(a, reg, small), bx[reg]]).T)
+    m_read, read = _compress_rows(np.vstack([w_c, loop.block(small, reg), loop.c[:, reg]]))
+    n_write_t, write_t = _compress_rows(np.hstack([u_c, loop.block(reg, small), bx[reg]]).T)
     write, n_write = write_t.T, n_write_t.T
     h, ns = read.shape[0], small.size
     m_w, m_s, m_o = m_read[:k], m_read[k : k + ns], m_read[k + ns :]
-    a_ss, c_s = a[np.ix_(small, small)], loop.c[:, small]
+    a_ss, c_s = loop.block(small, small), loop.c[:, small]
     # v = [eta; s; x]
     to_s = np.hstack([m_s, a_ss, bx[small]])
     to_g = np.hstack([n_write[:, :k] @ m_w, n_write[:, k : k + ns], n_write[:, k + ns :]])
@@ -266,23 +268,24 @@ def _impulse_responses(
 
 class _Coupling:
     """C = a_RR - S, the line-to-line block of the closed loop less every line's cyclic shift S, applied
-    without forming it (at N = 2000 it is 4000 x 4000)."""
+    without forming it (at N = 2000 it is 4000 x 4000; `ClosedLoop.lines_times`)."""
 
-    def __init__(self, a_rr: np.ndarray, n_lines: int, n: int) -> None:
-        self.a_rr, self.lines, self.n = a_rr, n_lines, n
+    def __init__(self, loop: ClosedLoop, lines: slice, n_lines: int, n: int) -> None:
+        self.loop, self.lines, self.n_lines, self.n = loop, lines, n_lines, n
 
     @property
     def size(self) -> int:
-        return self.a_rr.shape[0]
+        return self.lines.stop - self.lines.start
 
     def times(self, x: np.ndarray) -> np.ndarray:
         """C x: (S x)[line tap i] = x[line tap i + 1 (mod N)]."""
-        return self.a_rr @ x - np.roll(x.reshape(self.lines, self.n, -1), -1, axis=1).reshape(x.shape)
+        shifted = np.roll(x.reshape(self.n_lines, self.n, -1), -1, axis=1).reshape(x.shape)
+        return self.loop.lines_times(self.lines, x) - shifted
 
     def left(self, y: np.ndarray) -> np.ndarray:
-        """y C, from C^T y^T: (S^T z)[line tap i] = z[line tap i - 1 (mod N)]."""
-        z = y.T
-        return (self.a_rr.T @ z - np.roll(z.reshape(self.lines, self.n, -1), 1, axis=1).reshape(z.shape)).T
+        """y C: (S^T z)[line tap i] = z[line tap i - 1 (mod N)] for z = y^T."""
+        shifted = np.roll(y.T.reshape(self.n_lines, self.n, -1), 1, axis=1).reshape(y.T.shape).T
+        return self.loop.lines_left(self.lines, y) - shifted
 
 
 def _factor(coupling: _Coupling) -> tuple[np.ndarray, np.ndarray] | None:
@@ -310,11 +313,6 @@ def _factor(coupling: _Coupling) -> tuple[np.ndarray, np.ndarray] | None:
         if 2 * width > size // 4:
             return None
         width *= 2
-
-
-def _block(a: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """a[rows][:, cols]: a view when both are contiguous ranges (the lines are), else a copy."""
-    return a[_as_slice(rows)][:, _as_slice(cols)]
 
 
 def _as_slice(index: np.ndarray) -> slice | np.ndarray:

@@ -30,7 +30,7 @@ _DIVERGED = 1e150
 def check_bounded(states: np.ndarray, first: int = 0) -> None:
     """SimulationError when a carried state (a row of `states`, the state after each trial from trial
     `first` on) is not finite or beyond 1e150 (a diverging loop); it names the trial when `states` has rows."""
-    flat = np.reshape(states, (-1, np.shape(states)[-1]))
+    flat = np.atleast_2d(states)
     with np.errstate(invalid="ignore"):
         bad = ~(np.all(np.isfinite(flat), axis=1) & (np.max(np.abs(flat), axis=1, initial=0.0) < _DIVERGED))
     if np.any(bad):

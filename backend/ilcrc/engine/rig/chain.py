@@ -72,7 +72,10 @@ def closed_loop(plant: Plant, rig: RigSpec, controller: Controller) -> ClosedLoo
         dw_pre, dn_pre = np.zeros((p, loop.dw.shape[1])), np.zeros((p, m))
     dn = np.vstack([loop.dn, dn_pre])
     return ClosedLoop(
-        a=loop.a,
+        upper=loop.upper,
+        ac=loop.ac,
+        bc=loop.bc,
+        ce=loop.ce,
         bw=loop.bw,
         bn=np.hstack([loop.bn, b_a]),
         c=np.vstack([loop.c, c_pre]),
