@@ -10,8 +10,11 @@ with x = [r; d; n] the exogenous input, Hc (h x N_R) the rows that read the line
 columns that write them (both orthonormal; found from the assembled loop, see `_factor`). From a carried
 state (R0, s0), R(i) = S^i R0 + (the response from R = 0), so a trial is the zero-line loop driven by
 psi(i) = Hc S^i R0 (a circular correlation), x and s0: a causal convolution with the loop's impulse
-responses, computed once by stepping the loop N samples, then R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a
-circular convolution) and s(N) from the recorded responses of s. All products are FFTs.
+responses, computed once by stepping the zero-line loop N samples (`zero_line`), then
+R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a circular convolution) and s(N) from the recorded responses of s.
+All products are FFTs. `DelayLineTrial.trials` runs a block of trials with R kept as its spectrum (four
+FFTs a trial), or, below `DENSE_BELOW` carried states, by the dense map Phi and one batched step for the
+outputs (docs/design.md, section 4.4).
 
 Same interface and the same numbers as `simulate.LoopMap` / `TrialMap` (to rounding), without the closed
 loop's N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
@@ -46,11 +49,11 @@ class DelayLineMap:
     n_lines: int
     in_lines: np.ndarray  # positions in the carried vector of the line states (line by line, tap 0 first)
     in_small: np.ndarray  # positions in the carried vector of the carried small states
-    read_f: np.ndarray  # rfft of Hc along the taps: (h, L, N // 2 + 1)
-    write_f: np.ndarray  # rfft of Gc along the taps: (L, N // 2 + 1, g)
-    kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (N + 1, q + g, h + nx)
-    from_s0: np.ndarray  # responses of [out; g] to the carried small states: (N, q + g, ns0)
-    end_s: np.ndarray | None  # carried small states at N from [psi; x] at every instant: (ns0, N (h + nx))
+    read_f: np.ndarray  # conj(rfft) of Hc along the taps: (h, L, N // 2 + 1)
+    write_f: np.ndarray  # rfft along the taps of Gc shifted by one tap (it enters the tail tap): (L, g, N // 2 + 1)
+    kernel_f: np.ndarray  # rfft (length 2N) of the responses of [out; g] to [psi; x]: (q + g, h + nx, N + 1)
+    from_s0: np.ndarray  # responses of [out; g] (channel by channel) to the carried small states: (ns0, (q + g) N)
+    end_s: np.ndarray | None  # carried small states at N from [psi; x] (channel by channel): ((h + nx) N, ns0)
     end_s0: np.ndarray | None  # ... and from themselves at 0: (ns0, ns0); None when none is carried
     h: int
 
@@ -61,36 +64,117 @@ class DelayLineMap:
 
 @dataclass(frozen=True)
 class DelayLineTrial:
-    """A DelayLineMap with one axis's reference and disturbance; `advance` as `simulate.TrialMap`."""
+    """A DelayLineMap with one axis's reference and disturbance; `advance` and `trials` as `simulate.TrialMap`."""
 
     lifted: DelayLineMap
     exogenous: np.ndarray  # (N, m + p)
 
     def advance(self, s: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One trial from carried state s: (outputs (N, q), next carried state)."""
-        lm, n = self.lifted, self.lifted.n_samples
-        lines = s[lm.in_lines].reshape(lm.n_lines, n)
-        s0 = s[lm.in_small]
+        outs, states = self.trials(s, 1, None if noise is None else noise[None])
+        check_bounded(states)
+        return outs[0], states[0]
+
+    def trials(self, s: np.ndarray, count: int, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """`count` trials from carried state s, noise (count, N, .) or None: (outputs (count, N, q), the
+        carried state after each (count, nJ)). Trial by trial `_Lines.step` (four FFTs), or, below
+        `DENSE_BELOW` carried states, the dense trial map Phi on the state and one batched step for the
+        outputs."""
+        inputs = self._inputs(count, noise)
+        lines = _Lines(self.lifted, inputs)
+        with np.errstate(over="ignore", invalid="ignore"):
+            if s.size < DENSE_BELOW and count > 1:
+                states = np.empty((count + 1, s.size))
+                states[0] = s
+                phi = _Lines(self.lifted, None).after(np.eye(s.size))[0].T
+                driven = lines.after(np.zeros((len(inputs), s.size)))[0]
+                for k in range(count):
+                    states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
+                return lines.after(states[:count])[1], states[1:]
+            lines_f, s0 = lines.split(s[None])
+            outs = np.empty((count, self.lifted.n_samples, self.lifted.q))
+            lines_after = np.empty((count, *lines_f.shape[1:]), dtype=complex)
+            s0s = np.empty((count, s0.shape[1]))
+            for k in range(count):
+                lines_f, s0, out = lines.step(lines_f, s0, k)
+                outs[k], lines_after[k], s0s[k] = out[0], lines_f[0], s0[0]
+            return outs, lines.join(lines_after, s0s)
+
+    def _inputs(self, count: int, noise: np.ndarray | None) -> np.ndarray:
+        """[r; d; n] of each trial, channel-major (count, nx, N); one row for all when there is no noise."""
+        lm = self.lifted
+        exo = self.exogenous.T
+        n_noise = lm.kernel_f.shape[1] - lm.h - exo.shape[0]
+        if noise is None:
+            return np.concatenate([exo, np.zeros((n_noise, lm.n_samples))])[None]
+        return np.concatenate([np.broadcast_to(exo, (count, *exo.shape)), noise.transpose(0, 2, 1)], axis=1)
+
+
+DENSE_BELOW = 300
+"""Below this many carried states the trials apply the dense trial map Phi (one matrix-vector product a
+trial, after building Phi from the carried states' unit vectors); above, the FFTs of `_Lines.step`."""
+
+
+class _Lines:
+    """One trial of a delay-line loop for a batch (rows) of carried states, each as the rfft of its lines
+    (k, L, N // 2 + 1) and its small carried states (k, ns0); `inputs` (k, nx, N) are the trials' [r; d; n]
+    (one row: the same in every trial), None for none."""
+
+    def __init__(self, lm: DelayLineMap, inputs: np.ndarray | None) -> None:
+        self.lm, self.inputs = lm, inputs
+        n_s0, n = lm.in_small.size, lm.n_samples
+        drive = lm.h + (0 if inputs is None else inputs.shape[1])
+        self.kernel_f = lm.kernel_f[:, :drive]
+        self.end_drive, self.end_s0 = np.zeros((drive * n, n_s0)), np.zeros((n_s0, n_s0))
+        if lm.end_s is not None and lm.end_s0 is not None:
+            self.end_drive, self.end_s0 = lm.end_s[: drive * n], lm.end_s0.T
+
+    def split(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lm = self.lm
+        lines = states[:, lm.in_lines].reshape(len(states), lm.n_lines, lm.n_samples)
+        return np.fft.rfft(lines), states[:, lm.in_small]
+
+    def join(self, lines_f: np.ndarray, s0: np.ndarray) -> np.ndarray:
+        lm = self.lm
+        states = np.empty((len(s0), lm.carried.size))
+        states[:, lm.in_lines] = np.fft.irfft(lines_f, n=lm.n_samples).reshape(len(s0), -1)
+        states[:, lm.in_small] = s0
+        return states
+
+    def after(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the carried states at the end of the trial, the outputs (k, N, q)) from `states` (rows), row k
+        with trial k's inputs."""
+        lines_f, s0, out = self.step(*self.split(states), None)
+        return self.join(lines_f, s0), out
+
+    def step(self, lines_f: np.ndarray, s0: np.ndarray, trial: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lines_f, s0) at the end of the trial and its outputs (k, N, q); `trial` picks that trial's inputs,
+        None pairs rows and trials."""
+        lm, n, q = self.lm, self.lm.n_samples, self.lm.q
         # psi(i) = Hc S^i R0: (S^i R)[j] = R[j + i], a circular correlation of each read row with its line
-        psi = np.fft.irfft(np.einsum("blf,lf->bf", lm.read_f.conj(), np.fft.rfft(lines, axis=1)), n=n, axis=1)
-        noise = np.zeros((n, lm.kernel_f.shape[2] - lm.h - self.exogenous.shape[1])) if noise is None else noise
-        drive = np.hstack([psi.T, self.exogenous, noise])  # (N, h + nx)
-        y = np.fft.irfft(np.einsum("fab,fb->fa", lm.kernel_f, np.fft.rfft(drive, n=2 * n, axis=0)), n=2 * n, axis=0)
-        y = y[:n] + lm.from_s0 @ s0
-        out, g = y[:, : lm.q], y[:, lm.q :]
-        # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc * g)[j - 1], a circular convolution
-        written = np.fft.irfft(np.einsum("lfb,fb->lf", lm.write_f, np.fft.rfft(g, axis=0)), n=n, axis=1)
-        s_next = np.empty_like(s)
-        s_next[lm.in_lines] = (lines + np.roll(written, 1, axis=1)).reshape(-1)
-        if lm.end_s is not None:
-            s_next[lm.in_small] = lm.end_s @ drive.reshape(-1) + lm.end_s0 @ s0
-        check_bounded(s_next)
-        return out, s_next
+        drive = np.fft.irfft((lm.read_f * lines_f[:, None]).sum(2), n=n)
+        if self.inputs is not None:
+            pick = slice(None) if trial is None or len(self.inputs) == 1 else slice(trial, trial + 1)
+            inputs = np.broadcast_to(self.inputs[pick], (len(drive), *self.inputs.shape[1:]))
+            drive = np.concatenate([drive, inputs], axis=1)
+        y = _causal(self.kernel_f, drive, n)  # [out; g]
+        if s0.shape[1]:
+            y += (s0 @ lm.from_s0).reshape(y.shape)
+            s0 = drive.reshape(len(drive), -1) @ self.end_drive + s0 @ self.end_s0
+        # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
+        lines_f = lines_f + (lm.write_f * np.fft.rfft(y[:, q:])[:, None]).sum(2)
+        return lines_f, s0, y[:, :q].transpose(0, 2, 1)
+
+
+def _causal(kernel_f: np.ndarray, signals: np.ndarray, n: int) -> np.ndarray:
+    """The first N samples of the causal convolution of a (a, b) kernel (its rfft of length 2N on the last
+    axis) with signals (k, b, N): (k, a, N)."""
+    return np.fft.irfft(np.einsum("abf,kbf->kaf", kernel_f, np.fft.rfft(signals, n=2 * n)), n=2 * n)[..., :n]
 
 
 def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineMap | None:
-    """The delay-line trial map of `loop` (N = n_samples), or None when its lines are not coupled to the
-    rest through a low-rank part (then `simulate.loop_map` is the way)."""
+    """The delay-line trial map of `loop` (N = n_samples), or None when its lines are not one run of
+    controller states coupled to the rest through a low-rank part (then `simulate.loop_map` is the way)."""
     n = n_samples
     starts = np.asarray(loop.delay_lines, dtype=int)
     if starts.size == 0:
@@ -98,26 +182,22 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     n_lines = starts.size
     reg = (starts[:, None] + np.arange(n)).reshape(-1)
     small = np.setdiff1d(np.arange(loop.order), reg)
-    a = loop.a
     bx, dx = np.hstack([loop.bw, loop.bn]), np.hstack([loop.dw, loop.dn])
-    coupling = a[np.ix_(reg, reg)]
-    for line in range(n_lines):  # subtract the shift of every line
-        base = line * n
-        coupling[base + np.arange(n - 1), base + np.arange(1, n)] -= 1.0
-        coupling[base + n - 1, base] -= 1.0
-    factor = _factor(coupling)
-    del coupling
+    lines = _as_slice(reg)
+    if not isinstance(lines, slice) or lines.start < loop.upper.shape[0]:
+        return None
+    factor = _factor(_Coupling(loop, lines, n_lines, n))
     if factor is None:
         return None
     u_c, w_c = factor
     k = w_c.shape[0]
     # rows reading the lines: [W; a_SR; c_R] = M Hc;  columns writing them: [U, a_RS, bx_R] = Gc Nw
-    m_read, read = _compress_rows(np.vstack([w_c, a[np.ix_(small, reg)], loop.c[:, reg]]))
-    n_write_t, write_t = _compress_rows(np.hstack([u_c, a[np.ix_(reg, small)], bx[reg]]).T)
+    m_read, read = _compress_rows(np.vstack([w_c, loop.block(small, reg), loop.c[:, reg]]))
+    n_write_t, write_t = _compress_rows(np.hstack([u_c, loop.block(reg, small), bx[reg]]).T)
     write, n_write = write_t.T, n_write_t.T
     h, ns = read.shape[0], small.size
     m_w, m_s, m_o = m_read[:k], m_read[k : k + ns], m_read[k + ns :]
-    a_ss, c_s = a[np.ix_(small, small)], loop.c[:, small]
+    a_ss, c_s = loop.block(small, small), loop.c[:, small]
     # v = [eta; s; x]
     to_s = np.hstack([m_s, a_ss, bx[small]])
     to_g = np.hstack([n_write[:, :k] @ m_w, n_write[:, k : k + ns], n_write[:, k + ns :]])
@@ -133,7 +213,7 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
     end_s = end_s0 = None
     if small_carried.size:
         # s(N) from a unit drive at instant t is the recorded s at lag N - t
-        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(1, 0, 2).reshape(small_carried.size, -1)
+        end_s = s_rec[::-1, small_carried, :drive_cols].transpose(2, 0, 1).reshape(-1, small_carried.size)
         end_s0 = s_rec[-1][np.ix_(small_carried, np.arange(drive_cols, responses.shape[2]))]
     return DelayLineMap(
         carried=carried,
@@ -142,10 +222,10 @@ def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineM
         n_lines=n_lines,
         in_lines=in_lines,
         in_small=in_small,
-        read_f=np.fft.rfft(read.reshape(h, n_lines, n), axis=2),
-        write_f=np.fft.rfft(write.reshape(n_lines, n, -1), axis=1),
-        kernel_f=np.fft.rfft(responses[:, :, :drive_cols], n=2 * n, axis=0),
-        from_s0=responses[:, :, drive_cols:],
+        read_f=np.fft.rfft(read.reshape(h, n_lines, n), axis=2).conj(),
+        write_f=np.fft.rfft(np.roll(write.reshape(n_lines, n, -1), 1, axis=1), axis=1).transpose(0, 2, 1),
+        kernel_f=np.fft.rfft(responses[:, :, :drive_cols].transpose(1, 2, 0), n=2 * n),
+        from_s0=responses[:, :, drive_cols:].transpose(2, 1, 0).reshape(-1, responses.shape[1] * n),
         end_s=end_s,
         end_s0=end_s0,
         h=h,
@@ -162,62 +242,83 @@ def _impulse_responses(
     h: int,
     small_carried: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Step the loop from R = 0 for N samples with one column per unit input: psi (h) and x at instant 0,
+    """Run the loop from R = 0 for N samples with one column per unit input: psi (h) and x at instant 0,
     then each carried small state as an initial condition. Returns y = [out; g] (N, q + g, J) and s after
     each sample (N, ns, J).
 
-    The lines are rings sharing one head (logical tap j of line l is taps[(head + j) % N, l]); read rows
-    and write columns are stored twice along the taps, so the part aligned with the ring is one slice.
+    From R(0) = 0 the lines hold R(i) = sum_(t < i) S^(i-1-t) Gc g(t), so eta(i) = Hc R(i) is the causal
+    convolution of g with Lambda(j) = Hc S^j Gc (h x g; a circular correlation of the read rows with the
+    write columns, by FFT); `zero_line.zero_line_loop` steps the rest.
     """
     ns = to_s.shape[0]
     nx = to_s.shape[1] - h - ns
     cols = h + nx + small_carried.size
-    rows2 = np.tile(read.reshape(h, n_lines, n).transpose(0, 2, 1), (1, 2, 1))  # (h, 2N, L)
-    cols2 = np.tile(write.reshape(n_lines, n, -1).transpose(1, 0, 2), (2, 1, 1))  # (2N, L, g)
-    taps = np.zeros((n, n_lines, cols))
-    flat = taps.reshape(n * n_lines, cols)
-    v = np.zeros((h + ns + nx, cols))
+    read_f = np.fft.rfft(read.reshape(h, n_lines, n), axis=2)
+    write_f = np.fft.rfft(write.reshape(n_lines, n, -1), axis=1)
+    lam = np.fft.irfft(np.einsum("blf,lfa->fba", read_f.conj(), write_f), n=n, axis=0)  # (N, h, g)
     unit = np.zeros((h + ns + nx, cols))
     unit[np.arange(h), np.arange(h)] = 1.0
     unit[h + ns + np.arange(nx), h + np.arange(nx)] = 1.0
     s = np.zeros((ns, cols))
     s[small_carried, h + nx + np.arange(small_carried.size)] = 1.0
-    y = np.empty((n, to_y.shape[0], cols))
-    s_rec = np.empty((n, ns, cols))
-    written = slice(to_y.shape[0] - write.shape[1], None)  # the rows g of y = [out; g]
-    for i in range(n):  # the head is at i while reading, at i + 1 once the lines have shifted
-        eta = rows2[:, n - i : 2 * n - i, :].reshape(h, -1) @ flat
-        v[:h], v[h : h + ns], v[h + ns :] = eta, s, 0.0
-        if i == 0:
-            v += unit
-        y[i] = to_y @ v
-        s = to_s @ v
-        s_rec[i] = s
-        head = (i + 1) % n
-        flat += cols2[n - head : 2 * n - head].reshape(n * n_lines, -1) @ y[i, written]
-    return y, s_rec
+    from .zero_line import zero_line_loop  # numba: imported with the first delay-line map, not with the engine
+
+    return zero_line_loop(np.ascontiguousarray(lam), np.ascontiguousarray(to_y), np.ascontiguousarray(to_s), unit, s)
 
 
-def _factor(coupling: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+class _Coupling:
+    """C = a_RR - S, the line-to-line block of the closed loop less every line's cyclic shift S, applied
+    without forming it (at N = 2000 it is 4000 x 4000; `ClosedLoop.lines_times`)."""
+
+    def __init__(self, loop: ClosedLoop, lines: slice, n_lines: int, n: int) -> None:
+        self.loop, self.lines, self.n_lines, self.n = loop, lines, n_lines, n
+
+    @property
+    def size(self) -> int:
+        return self.lines.stop - self.lines.start
+
+    def times(self, x: np.ndarray) -> np.ndarray:
+        """C x: (S x)[line tap i] = x[line tap i + 1 (mod N)]."""
+        shifted = np.roll(x.reshape(self.n_lines, self.n, -1), -1, axis=1).reshape(x.shape)
+        return self.loop.lines_times(self.lines, x) - shifted
+
+    def left(self, y: np.ndarray) -> np.ndarray:
+        """y C: (S^T z)[line tap i] = z[line tap i - 1 (mod N)] for z = y^T."""
+        shifted = np.roll(y.T.reshape(self.n_lines, self.n, -1), 1, axis=1).reshape(y.T.shape).T
+        return self.loop.lines_left(self.lines, y) - shifted
+
+
+def _factor(coupling: _Coupling) -> tuple[np.ndarray, np.ndarray] | None:
     """coupling = U W with U (n x k), W (k x n) of the smallest rank that reproduces it to _FACTOR_TOL, by a
     randomised range finder with a fixed seed (deterministic; 16 columns, doubled while at most n / 4);
-    None when that does not reproduce it."""
-    size = coupling.shape[0]
-    norm = float(np.linalg.norm(coupling))
-    if norm == 0.0:
-        return np.zeros((size, 0)), np.zeros((0, size))
+    None when that does not reproduce it. Reproduction is checked on 8 other random columns (an estimate of
+    the Frobenius norms: E ||R x||^2 = 8 ||R||_F^2 for Gaussian x)."""
+    size = coupling.size
+    probe = np.random.default_rng(1).standard_normal((size, 8))
     rng = np.random.default_rng(0)
     width = min(16, size)
     while True:
-        basis, _ = np.linalg.qr(coupling @ rng.standard_normal((size, width)))
-        w = basis.T @ coupling
-        if np.linalg.norm(coupling - basis @ w) <= _FACTOR_TOL * norm:
+        # one pass over a_RR for the range and the probe together
+        ranged = coupling.times(np.hstack([rng.standard_normal((size, width)), probe]))
+        seen = ranged[:, width:]
+        norm = float(np.linalg.norm(seen))
+        if norm == 0.0:
+            return np.zeros((size, 0)), np.zeros((0, size))
+        basis, _ = np.linalg.qr(ranged[:, :width])
+        w = coupling.left(basis.T)
+        if np.linalg.norm(seen - basis @ (w @ probe)) <= _FACTOR_TOL * norm:
             u_s, sv, w_t = np.linalg.svd(w, full_matrices=False)
             keep = sv > _RANK_TOL * sv[0]
             return basis @ (u_s[:, keep] * sv[keep]), w_t[keep]
         if 2 * width > size // 4:
             return None
         width *= 2
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    if index.size and np.array_equal(index, np.arange(index[0], index[0] + index.size)):
+        return slice(int(index[0]), int(index[0]) + index.size)
+    return index
 
 
 def _compress_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

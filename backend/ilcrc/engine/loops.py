@@ -49,12 +49,12 @@ class Ring:
         return slice((self.n - self.head) * self.channels, (2 * self.n - self.head) * self.channels)
 
     def read(self, rows: np.ndarray) -> np.ndarray:
-        """gain @ w for a gain prepared by `rows`."""
-        return rows[:, self._window()] @ self.flat
+        """gain @ w for a gain prepared by `rows` (np.dot: a third of matmul's time for a matrix-vector product)."""
+        return np.dot(rows[:, self._window()], self.flat)
 
     def inject(self, cols: np.ndarray, s: np.ndarray) -> None:
         """w += gain @ s for a gain prepared by `cols`."""
-        self.flat += cols[self._window()] @ s
+        self.flat += np.dot(cols[self._window()], s)
 
     def output(self) -> np.ndarray:
         """C_w w: the head tap of each channel (a view: use it before the next `shift`)."""
@@ -108,3 +108,14 @@ class TwoModelsLoop(Loop):
         k, lo = -design.gains["K"], self.lo_sign * design.gains["Lo"]
         self.k_m, self.k_p = self.est.rows(k[:, : self.order]), k[:, self.order :]
         self.lo_m, self.lo_p = self.est.cols(lo[: self.order]), lo[self.order :]
+        self.mix = self.mixing()
+
+    @abstractmethod
+    def mixing(self) -> np.ndarray:
+        """The sample's small signals and next x as one matrix on w = [K_m xi_m; x; e; Phi's output; the
+        estimator copy's output] (`combine`): one product a sample instead of a dozen small ones."""
+
+    def combine(self, e: np.ndarray) -> np.ndarray:
+        """`mix` @ w for this sample (before any ring shifts)."""
+        w = np.concatenate([self.est.read(self.k_m), self.x, e, self.phi.output(), self.est.output()])
+        return self.mix.dot(w)
