@@ -37,7 +37,9 @@ COPY --from=deps /opt/venv /opt/venv
 # COPY, not a bind mount from the stage: podman 4's cache does not see a changed mount and reuses the layer.
 COPY --from=wheel /tmp/dist /tmp/dist
 RUN /opt/venv/bin/pip install --no-index --no-deps --no-cache-dir --disable-pip-version-check /tmp/dist/ilcrc-*.whl \
- && /opt/venv/bin/pip check --disable-pip-version-check && rm -rf /tmp/dist
+ && /opt/venv/bin/pip check --disable-pip-version-check && rm -rf /tmp/dist \
+ && /opt/venv/bin/python -m ilcrc.engine.compiled
+# ^ numba's kernels compiled into the image (cached beside the installed modules, read-only at run time)
 # Configuration is the service's own settings (ILCRC_*, README "Lab deployment"); no command override.
 # The token is not set here: off loopback `ilcrc serve` refuses to start without ILCRC_API_TOKEN.
 ENV PATH=/opt/venv/bin:$PATH \

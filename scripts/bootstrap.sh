@@ -15,3 +15,6 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ requirements-test.l
   .venv/bin/python -m pip install --quiet --no-deps -e .
   touch "$stamp"
 fi
+# numba's kernels compiled once here (tens of seconds the first time, cached beside the modules), so that no
+# run, test or worker start pays it (ilcrc.engine.compiled)
+.venv/bin/python -m ilcrc.engine.compiled

@@ -15,11 +15,12 @@ from typing import Any, Protocol
 from pydantic import ValidationError
 
 from ilcrc.engine import Cancelled, EngineError, run, solutions
+from ilcrc.engine.compiled import WARM_UP
 
 from ..outcome import outcome_of
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed
 
-__all__ = ["PROGRESS_EVERY_S", "WARM_UP", "Sink", "StopFlag", "event_of", "run_job", "serve", "warm_up"]
+__all__ = ["PROGRESS_EVERY_S", "Sink", "StopFlag", "event_of", "run_job", "serve", "warm_up"]
 
 log = logging.getLogger(__name__)
 
@@ -40,14 +41,10 @@ class StopFlag(Protocol):
     def is_set(self) -> bool: ...
 
 
-WARM_UP: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 20, "trials": 2}
-"""The default spec at a small N: what `warm_up` runs before a worker takes its first job."""
-
-
 def warm_up() -> None:
-    """Run `WARM_UP` once, in memory only, and forget its Riccati solutions: the process's first engine
-    calls (BLAS and threadpool set-up, the pages of the modules the forkserver imported) are paid here,
-    not by the first run a user submits, which stays cold."""
+    """Run the engine's `compiled.WARM_UP` once, in memory only, and forget its Riccati solutions: the
+    process's first engine calls (BLAS and threadpool set-up, the compiled kernels, the pages of the modules
+    the forkserver imported) are paid here, not by the first run a user submits, which stays cold."""
     solutions.use_directory(None)
     try:
         outcome_of(run(WARM_UP))
