@@ -92,6 +92,7 @@ export function readUrl() {
   store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
   store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
   store.group = q.get("group") === "condition" ? "condition" : "";
+  writeUrl(); // the entry as read, in full: the first one carries its view before a click can push the next
 }
 
 /** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
