@@ -31,15 +31,13 @@ RUN /opt/build/bin/pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/dis
 
 FROM ${BASE}
 RUN useradd --create-home --uid 1000 --user-group ilcrc \
- && mkdir /data && chown ilcrc:ilcrc /data
+ && mkdir /data /opt/numba-cache && chown ilcrc:ilcrc /data /opt/numba-cache
 # Two layers: the dependencies (cached until a lock file changes), then ilcrc alone (~1 MB per source edit).
 COPY --from=deps /opt/venv /opt/venv
 # COPY, not a bind mount from the stage: podman 4's cache does not see a changed mount and reuses the layer.
 COPY --from=wheel /tmp/dist /tmp/dist
 RUN /opt/venv/bin/pip install --no-index --no-deps --no-cache-dir --disable-pip-version-check /tmp/dist/ilcrc-*.whl \
- && /opt/venv/bin/pip check --disable-pip-version-check && rm -rf /tmp/dist \
- && /opt/venv/bin/python -m ilcrc.engine.compiled
-# ^ numba's kernels compiled into the image (cached beside the installed modules, read-only at run time)
+ && /opt/venv/bin/pip check --disable-pip-version-check && rm -rf /tmp/dist
 # Configuration is the service's own settings (ILCRC_*, README "Lab deployment"); no command override.
 # The token is not set here: off loopback `ilcrc serve` refuses to start without ILCRC_API_TOKEN.
 ENV PATH=/opt/venv/bin:$PATH \
@@ -49,8 +47,12 @@ ENV PATH=/opt/venv/bin:$PATH \
     ILCRC_PORT=8000 \
     ILCRC_VIEWER_PORT=8080 \
     ILCRC_DATABASE_URL=sqlite:////data/ilcrc.db \
-    ILCRC_SOLUTIONS_DIR=/data/solutions
+    ILCRC_SOLUTIONS_DIR=/data/solutions \
+    NUMBA_CACHE_DIR=/opt/numba-cache
 USER 1000:1000
+# numba's kernels compiled into the image, as the user that runs them: numba takes a cache directory only
+# where it can write, so a root-owned one beside the installed modules would be skipped at run time
+RUN python3 -m ilcrc.engine.compiled
 WORKDIR /data
 VOLUME ["/data"]
 EXPOSE 8000 8080
