@@ -4,14 +4,13 @@ its heat map live, failed designs are hatched, the best point is marked, and a c
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
-import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
 from tests.support.live_server import LiveService
+from tests.support.studies import settled
 
 pytestmark = pytest.mark.browser
 
@@ -21,14 +20,6 @@ SWEEP_TIMEOUT_S = 240.0
 def _open(page: Page, service: LiveService, query: str = "?view=sweeps") -> None:
     page.goto(f"{service.url}/{query}")
     expect(page.locator("#health")).to_contain_text("connected")
-
-
-def _wait_done(api: httpx.Client, sweep_id: int) -> dict:
-    deadline = time.monotonic() + SWEEP_TIMEOUT_S
-    while (sweep := api.get(f"/sweeps/{sweep_id}").json())["status"] == "running":
-        assert time.monotonic() < deadline, f"sweep {sweep_id} still running: {sweep['progress']}"
-        time.sleep(0.5)
-    return sweep
 
 
 def _traces(page: Page, plot: str) -> dict[str, int]:
@@ -55,7 +46,7 @@ def test_a_sweep_from_the_form_fills_its_heat_map_and_front(page: Page, service:
     expect(page.locator("#toast")).to_contain_text("12 points")
     expect(page).to_have_url(re.compile(r"sweep=\d+"))
     sweep_id = int(page.url.split("sweep=")[1].split("&")[0])
-    sweep = _wait_done(api, sweep_id)
+    sweep = settled(api, f"/sweeps/{sweep_id}", SWEEP_TIMEOUT_S)
     assert sweep["name"] == "form q1 x r" and sweep["fields"] == ["weights.q1", "weights.r"]
     expect(page.locator("#sweep-summary")).to_contain_text("done · 12/12 points", timeout=10_000)
     heat = _traces(page, "sweep-heat")
@@ -82,7 +73,7 @@ def test_failed_designs_are_hatched_and_the_best_point_opens_its_run(page: Page,
     }
     created = api.post("/sweeps", json=body)
     assert created.status_code == 202, created.text
-    sweep = _wait_done(api, created.json()["id"])
+    sweep = settled(api, f"/sweeps/{created.json()['id']}", SWEEP_TIMEOUT_S)
     _open(page, service, f"?view=sweeps&sweep={sweep['id']}")
     expect(page.locator("#sweep-summary")).to_contain_text("12/12 points")
     heat = _traces(page, "sweep-heat")  # q1 x r cells, each the best over q2

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import re
-import time
 from pathlib import Path
 
 import httpx
@@ -18,6 +17,7 @@ from playwright.sync_api import Page, expect
 from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, assert_no_upload, size_of
 from tests.support.live_server import LiveService
+from tests.support.studies import settled
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
@@ -32,14 +32,6 @@ RECORD_JS = """() => { window.seen = [];
     const n = gd.data.filter(t => ['evaluations', 'infeasible', 'failed'].includes(t.name))
       .reduce((s, t) => s + t.x.length, 0);
     if (window.seen.at(-1) !== n) window.seen.push(n); }, 50); }"""
-
-
-def _wait_done(api: httpx.Client, tuning_id: int) -> dict:
-    deadline = time.monotonic() + TUNING_TIMEOUT_S
-    while (tuning := api.get(f"/tunings/{tuning_id}").json())["status"] == "running":
-        assert time.monotonic() < deadline, f"tuning {tuning_id} still running: {tuning['progress']}"
-        time.sleep(0.5)
-    return tuning
 
 
 def _curve(page: Page) -> dict[str, dict]:
@@ -92,7 +84,7 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     expect(page.locator("#toast")).to_contain_text("6 evaluations")
     expect(page).to_have_url(re.compile(r"view=tunings.*tuning=\d+"))
     tuning_id = int(re.search(r"tuning=(\d+)", page.url).group(1))
-    tuning = _wait_done(api, tuning_id)
+    tuning = settled(api, f"/tunings/{tuning_id}", TUNING_TIMEOUT_S)
     assert tuning["name"] == f"form tuning {size}" and tuning["fields"] == ["weights.q1", "weights.q2"]
     space = tuning["request"]["space"]  # continuous log ranges (no points): the form's defaults
     assert {k: (v["log"], v["points"]) for k, v in space.items()} == {
@@ -153,7 +145,7 @@ def test_failed_and_infeasible_evaluations_are_marked_and_a_dot_opens_its_run(
     }
     created = api.post("/tunings", json=body)
     assert created.status_code == 202, created.text
-    tuning = _wait_done(api, created.json()["id"])
+    tuning = settled(api, f"/tunings/{created.json()['id']}", TUNING_TIMEOUT_S)
     kinds = [_kind(e) for e in tuning["evaluations"]]
     assert {"evaluations", "infeasible", "failed"} <= set(kinds), kinds  # the test needs all three
     open_dashboard(page, service, f"?view=tunings&tuning={tuning['id']}")
@@ -195,7 +187,8 @@ def test_the_form_sends_a_weighted_objective_an_effort_budget_and_the_lab_condit
     page.fill("#tuning-trials", "20")
     page.click("#tuning-start")
     expect(page).to_have_url(re.compile(r"tuning=\d+"))
-    tuning = _wait_done(api, int(re.search(r"tuning=(\d+)", page.url).group(1)))
+    tuning_id = int(re.search(r"tuning=(\d+)", page.url).group(1))
+    tuning = settled(api, f"/tunings/{tuning_id}", TUNING_TIMEOUT_S)
     request = tuning["request"]
     assert request["objective"] == {"final_mse": 1, "mean_effort": 0.5}  # c = 0: not sent
     assert request["budget"] == {"mean_effort": 5}

@@ -7,12 +7,13 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+import httpx
 from fastapi.testclient import TestClient
 
 from ilcrc.service.jobs import JobFailed, JobStarted
 from tests.support.scripted_executor import ScriptedExecutor
 
-__all__ = ["run_submitted", "submit", "until"]
+__all__ = ["run_submitted", "settled", "submit", "until"]
 
 T = TypeVar("T")
 
@@ -48,3 +49,14 @@ def submit(client: TestClient, path: str, body: dict[str, Any]) -> dict[str, Any
     assert response.status_code == 202, response.text
     view: dict[str, Any] = response.json()
     return view
+
+
+def settled(api: httpx.Client, path: str, timeout_s: float) -> dict[str, Any]:
+    """GET `path` (a sweep or a tuning of a live service) every 0.5 s until it is no longer running; its
+    view. AssertionError with its progress after `timeout_s`."""
+    deadline = time.monotonic() + timeout_s
+    while (view := api.get(path).json())["status"] == "running":
+        assert time.monotonic() < deadline, f"{path} still running: {view['progress']}"
+        time.sleep(0.5)
+    result: dict[str, Any] = view
+    return result
