@@ -155,11 +155,12 @@ class Marks:
         """Replace the dots; actual: (N, 3) scene positions, saturated, stalled: (N,) masks."""
         for trail in self._trails:
             trail.remove()
+        marks = (("saturated", saturated, SATURATED_AMBER, 0.05), ("stalled", stalled, STALLED_CYAN, 0.03))
         self._trails = [
             self._scene.add_point_cloud(
-                f"/marks/{name}", points=actual[mask], colors=colour, point_size=0.03, point_shape="circle"
+                f"/marks/{name}", points=actual[mask], colors=colour, point_size=size, point_shape="circle"
             )
-            for name, mask, colour in (("saturated", saturated, SATURATED_AMBER), ("stalled", stalled, STALLED_CYAN))
+            for name, mask, colour, size in marks  # the rare saturated samples (a few a trial) drawn larger
             if mask.any()
         ]
 
