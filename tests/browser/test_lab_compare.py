@@ -161,7 +161,8 @@ def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, 
     assert sorted(markers) == sorted(int(k) for k in reached if k.isdigit())
     # the view comes back from its URL
     page.reload()
-    page.wait_for_function("() => document.getElementById('compare-mse').layout?.title.text.includes('◆')")
+    # the compare view is built once the page has its catalog: the plot may not exist yet
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title.text.includes('◆')")
     expect(page.locator("#compare-smooth")).to_have_value("0.9")
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / f"compare-{size_of(page)}.png"))
