@@ -180,7 +180,7 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
 
     page.locator("label.seg", has=page.locator('input[name="axis"][value="y"]')).click()
     expect(page).to_have_url(re.compile(r"axis=y"))
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.title.text.includes('axis Y')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('axis Y')")
     page.screenshot(path=str(artifacts / "dashboard-compare.png"))
 
     bookmark = page.url
@@ -193,9 +193,9 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     expect(page.locator('button[data-preset="ilc-rc"]')).to_have_attribute("aria-pressed", "true")
 
     page.click('button[data-preset="paper"]')
-    page.wait_for_function("() => document.getElementById('compare-mse').data.length === 7")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.data?.length === 7")
     page.locator("label.seg", has=page.locator('input[name="scale"][value="linear"]')).click()
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.yaxis.type === 'linear'")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.yaxis?.type === 'linear'")
     expect(page).to_have_url(re.compile(r"scale=linear"))
 
 
@@ -213,7 +213,9 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     expect(page.locator("#trial-text")).to_contain_text("1 of 30")
     page.keyboard.press("ArrowRight")
     expect(page).to_have_url(re.compile(r"trial=2"))
-    page.wait_for_function("() => document.getElementById('detail-tracking').layout?.title.text.startsWith('Trial 2')")
+    page.wait_for_function(
+        "() => document.getElementById('detail-tracking')?.layout?.title?.text?.startsWith('Trial 2')"
+    )
     for plot in ("detail-error", "detail-input", "detail-mse"):
         assert page.evaluate(f"document.getElementById('{plot}').data.length") > 0
     # ... and is moved to trial 2 without a reload
@@ -276,7 +278,7 @@ def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, 
 
     assert wait_finished(api, [run["id"]])[0]["status"] == "done"
     stored = api.get(f"/runs/{run['id']}/metrics").json()["mse"]
-    page.wait_for_function("() => document.getElementById('compare-effort').data?.[0]?.y.length === 1000")
+    page.wait_for_function("() => document.getElementById('compare-effort')?.data?.[0]?.y?.length === 1000")
     plot = page.evaluate("() => { const t = document.getElementById('compare-mse').data[0]; return {x: t.x, y: t.y}; }")
     assert plot["x"] == list(range(1, 1001))
     assert plot["y"] == pytest.approx(stored)

@@ -95,7 +95,7 @@ def assert_no_upload(page: Page, expected: set[str]) -> None:
 def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service, pair):
     three = pair["xyz"]["id"]
     open_dashboard(page, service, f"?view=compare&runs={three}")
-    page.wait_for_function("() => document.getElementById('compare-effort').data?.length === 1")
+    page.wait_for_function("() => document.getElementById('compare-effort')?.data?.length === 1")
     assert_no_upload(page, {"compare-mse", "compare-effort"})
     open_dashboard(page, service, f"?view=run&run={three}")
     page.wait_for_selector("#analysis-h .main-svg", timeout=120_000)
@@ -116,7 +116,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
     expect(row(page, three).locator("td.axes")).to_have_text("X Y Z")
 
     open_dashboard(page, service, f"?view=compare&runs={y_only},{three}")
-    page.wait_for_function("() => document.getElementById('compare-mse').data?.length === 2")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.data?.length === 2")
     settings = page.locator("#compare-params th.diff")
     expect(settings.first).to_be_visible()
     keys = [s.get_attribute("data-key") for s in settings.all()]
@@ -133,10 +133,10 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
 
     # on axis Y both runs are comparable; on axis X the Y-only run is marked absent, not dropped
     page.locator("label.seg", has=page.locator('input[name="axis"][value="y"]')).click()
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.title.text.includes('axis Y')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('axis Y')")
     expect(page.locator("#compare-params .best")).to_have_count(1)
     page.locator("label.seg", has=page.locator('input[name="axis"][value="x"]')).click()
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.title.text.includes('axis X')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('axis X')")
     assert page.evaluate("document.getElementById('compare-mse').data.length") == 1
     notes = page.evaluate("(document.getElementById('compare-mse').layout.annotations || []).map(a => a.text)")
     assert any(f"#{y_only}" in n and "no X axis" in n for n in notes), notes
@@ -252,7 +252,7 @@ def test_the_launch_panel_collapses_and_the_tables_fit(page: Page, service, pair
 
     ids = ",".join(str(r["id"]) for r in seven)
     open_dashboard(page, service, f"?view=compare&runs={ids}&preset=paper")
-    page.wait_for_function("() => document.getElementById('compare-effort').data?.length === 7")
+    page.wait_for_function("() => document.getElementById('compare-effort')?.data?.length === 7")
     expect(page.locator("#compare-params th.diff").first).to_be_visible()
     page.screenshot(path=str(artifacts / f"first-use-compare-{size}.png"))
     assert fits(page, "#compare-params"), "What differs scrolls sideways"

@@ -64,7 +64,7 @@ def metrics(client: httpx.Client, run_id: int) -> dict:
 
 def compare(page: Page, service: LiveService, ids: list[int], extra: str = "") -> None:
     open_dashboard(page, service, f"?view=compare&runs={','.join(map(str, ids))}{extra}")
-    page.wait_for_function(f"() => document.getElementById('compare-effort').data?.length === {len(ids)}")
+    page.wait_for_function(f"() => document.getElementById('compare-effort')?.data?.length === {len(ids)}")
 
 
 # ---- the runs table ----
@@ -137,7 +137,7 @@ def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, 
     ids = [r["id"] for r in trio]
     compare(page, service, ids)
     page.locator("#compare-smooth").select_option("0.9")
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.title.text.includes('EMA')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('EMA')")
     assert "smooth=0.9" in page.url
     drawn = page.evaluate("document.getElementById('compare-mse').data.map(t => t.y)")
     for run_id, y in zip(ids, drawn, strict=True):
@@ -145,7 +145,7 @@ def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, 
         assert all(math.isclose(a, b, rel_tol=1e-9) for a, b in zip(y, expected, strict=True))
 
     page.locator("#compare-target").select_option("0.01")
-    page.wait_for_function("() => document.getElementById('compare-mse').layout.title.text.includes('◆')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('◆')")
     assert "target=0.01" in page.url
     for run_id in ids:
         mse = metrics(client, run_id)["mse"]
@@ -162,7 +162,7 @@ def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, 
     # the view comes back from its URL
     page.reload()
     # the compare view is built once the page has its catalog: the plot may not exist yet
-    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title.text.includes('◆')")
+    page.wait_for_function("() => document.getElementById('compare-mse')?.layout?.title?.text?.includes('◆')")
     expect(page.locator("#compare-smooth")).to_have_value("0.9")
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / f"compare-{size_of(page)}.png"))
@@ -230,6 +230,6 @@ def test_dark_mode_follows_the_system(page: Page, service, trio):
     assert text == "rgb(219, 227, 236)"
     page.emulate_media(color_scheme="light")
     page.reload()
-    page.wait_for_function("() => document.getElementById('compare-effort').data?.length === 3")
+    page.wait_for_function("() => document.getElementById('compare-effort')?.data?.length === 3")
     assert page.evaluate("getComputedStyle(document.documentElement).backgroundColor") == "rgb(244, 246, 249)"
     assert page.evaluate("document.getElementById('compare-mse').layout.paper_bgcolor") == "#fff"

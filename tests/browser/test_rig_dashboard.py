@@ -22,6 +22,7 @@ pytestmark = pytest.mark.browser
 
 def test_the_launch_panel_sends_the_effects_switched_on(page: Page, service, api, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
+    watch.allowed.add(("POST", "/api/designs/preview", 422))  # the preview of the form with limit 2 names it too
     open_dashboard(page, service)
     expect(page.locator("#f-rig-saturation-limit")).to_be_hidden()
     page.check("#f-rig-saturation")
@@ -107,7 +108,7 @@ def test_the_run_detail_shows_the_trials_rig_signals_and_follows_the_slider(page
 
     # the previous trial: another draw of the random disturbance (it does not repeat), on the axis picked
     page.locator("#rig-axis label.seg", has=page.locator('input[value="x"]')).click()
-    page.wait_for_function("() => document.getElementById('detail-rig').data.some(t => t.name === 'X random d')")
+    page.wait_for_function("() => document.getElementById('detail-rig')?.data?.some(t => t.name === 'X random d')")
     page.get_by_role("button", name="previous trial").click()
     page.wait_for_function(
         f"() => document.getElementById('detail-rig').layout.title.text === 'rig signals, trial {saturating - 1}'"
