@@ -17,8 +17,9 @@ import pytest
 from distributed import Client, LocalCluster
 
 from ilcrc.service.settings import Settings
-from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, LONG_SPEC, assert_reported_live, events, wait_status
 from tests.support.live_server import LiveService, live_service
+from tests.support.studies import until
 
 ENDED = {"done", "failed", "cancelled"}
 # Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
@@ -26,7 +27,6 @@ POINT = {**DEFAULT_SPEC, "trials": 30}
 # A long design (it does not poll for a stop): still designing when its cancel's grace time is over.
 LONG_DESIGN_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 1500, "axes": {"x": {}}}
 # Many cheap trials (noise makes each one new): still running when it is cancelled.
-MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
 
 
 def _point(i: int) -> dict:
@@ -115,22 +115,15 @@ def test_a_run_gives_the_local_pools_numbers_to_the_bit(service, tmp_path):
 
 
 def test_every_trial_is_reported_live_with_its_mse_then_done(service):
-    run_id = _submit(service.url, MANY_TRIALS_SPEC)
-    stream = events(service.url, run_id)
-    assert stream[-1] == ("done", {"status": "done"})
-    live = {data["trial"]: data["mse"] for kind, data in stream if kind == "progress"}
-    assert list(live) == list(range(min(live), 1001)), "every trial from the one current when the stream opened"
-    stored = httpx.get(f"{service.url}/api/runs/{run_id}/metrics", timeout=30).json()["mse"]
-    # as from the local pool: the live MSE is summed in another order than the stored one (last digits)
-    assert [live[k] for k in live] == pytest.approx([stored[k - 1] for k in live], rel=1e-12)
+    assert_reported_live(service.url)
 
 
 def test_cancel_a_queued_and_a_running_run(service, client):
     _wait_workers(client, 2)
-    running = [_submit(service.url, MANY_TRIALS_SPEC) for _ in range(2)]
+    running = [_submit(service.url, LONG_SPEC) for _ in range(2)]
     for run_id in running:
         wait_status(service.url, run_id, {"running"}, timeout=60)
-    queued = _submit(service.url, MANY_TRIALS_SPEC)
+    queued = _submit(service.url, LONG_SPEC)
     answer = httpx.post(f"{service.url}/api/runs/{queued}/cancel", headers=CLIENT_HEADERS, timeout=30)
     assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
     assert events(service.url, queued) == [("cancelled", {"status": "cancelled"})]
@@ -143,7 +136,8 @@ def test_cancel_a_queued_and_a_running_run(service, client):
     quick = _submit(service.url, {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}})
     assert wait_status(service.url, quick, ENDED, timeout=60)["status"] == "done"
     assert time.monotonic() - stopped_at < 30
-    assert not any(client.processing().values()), "no cancelled run is still computing"
+    # the scheduler hears of the cancelled tasks' end a moment later, under load up to a few seconds
+    until(lambda: not any(client.processing().values()), timeout_s=15)  # no cancelled run is still computing
     for run_id in [*running, queued]:
         assert httpx.get(f"{service.url}/api/runs/{run_id}/metrics").json()["trials_done"] == 0
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from ilcrc.engine import RunResult, design_axes, solutions
-from tests.support.api import DEFAULT_SPEC, events, wait_status
+from tests.support.api import DEFAULT_SPEC, assert_reported_live, events, wait_status
 from tests.support.live_server import LiveService
 
 
@@ -110,14 +110,9 @@ def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(ap
     assert api.get(f"/runs/{run_id}/metrics").json()["mse"] == _run_directly(retuned).mse.tolist()
 
 
-def test_live_progress_carries_each_trials_mse(default_run, direct):
-    """The SSE progress of trial k carries the MSE of trial k, as the engine computed it."""
-    live = {
-        data["trial"]: data["mse"] for kind, data in default_run[1] if kind == "progress" and data["mse"] is not None
-    }
-    assert live, "no progress event carried an MSE"
-    for k, mse in live.items():
-        assert mse == pytest.approx(direct.mse[k - 1], rel=1e-12)
+def test_live_progress_carries_each_trials_mse(service):
+    """The SSE progress of trial k carries the MSE of trial k."""
+    assert_reported_live(service.url)
 
 
 @pytest.mark.parametrize("k", [1, 137, 200])

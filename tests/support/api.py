@@ -6,13 +6,18 @@ import time
 from typing import Any
 
 import httpx
+import pytest
 
 from ilcrc.client import parse_sse
 
-__all__ = ["CLIENT_HEADERS", "DEFAULT_SPEC", "events", "wait_status"]
+__all__ = ["CLIENT_HEADERS", "DEFAULT_SPEC", "LONG_SPEC", "assert_reported_live", "events", "wait_status"]
 
 DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 """The gantry's default run: three axes, 200 trials."""
+
+LONG_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
+"""A run long enough (about 0.5 s in process, five default runs) for a stream opened after its POST to see it
+live: the default run can end before that stream opens on a loaded machine."""
 
 CLIENT_HEADERS: dict[str, str] = {"X-Requested-With": "ilcrc"}
 """What a real client sends so that a body-less POST or DELETE is not taken for a cross-site form."""
@@ -38,3 +43,19 @@ def wait_status(base_url: str, run_id: int, statuses: set[str], *, timeout: floa
         if time.monotonic() > deadline:
             raise AssertionError(f"run {run_id} still {run['status']} after {timeout} s")
         time.sleep(0.05)
+
+
+def assert_reported_live(base_url: str) -> None:
+    """A LONG_SPEC run's stream reports every trial from the one current when it opened, each with the MSE that
+    is stored for it, then done."""
+    created = httpx.post(f"{base_url}/api/runs", json={"spec": LONG_SPEC}, timeout=30)
+    assert created.status_code == 202, created.text
+    run_id = created.json()["id"]
+    stream = events(base_url, run_id)
+    assert stream[-1] == ("done", {"status": "done"})
+    live = {data["trial"]: data["mse"] for kind, data in stream if kind == "progress" and data["mse"] is not None}
+    assert live, f"the stream saw no trial of the run live: {stream[:3]}"
+    assert list(live) == list(range(min(live), LONG_SPEC["trials"] + 1)), "every trial after the stream opened"
+    stored = httpx.get(f"{base_url}/api/runs/{run_id}/metrics", timeout=30).json()["mse"]
+    # summed in another order than the stored MSE: equal to the last digits
+    assert [live[k] for k in live] == pytest.approx([stored[k - 1] for k in live], rel=1e-12)
