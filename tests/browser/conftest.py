@@ -13,7 +13,7 @@ from playwright.sync_api import Browser, ConsoleMessage, Page, Response, sync_pl
 
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
-from tests.viewer.browser import ARGS, ARTIFACTS, CHROMIUM
+from tests.viewer.browser import ARGS, ARTIFACTS, CHROMIUM, hide_software_notice
 
 VIEWPORT = {"width": 1280, "height": 800}
 
@@ -74,6 +74,7 @@ def page(request: pytest.FixtureRequest, browser: Browser, service: LiveService,
     """A fresh 1280×800 page (another size with `@pytest.mark.parametrize("page", [{"width": ..., "height": ...}],
     indirect=True)`); the test fails if the dashboard logged an error meanwhile."""
     context = browser.new_context(viewport=getattr(request, "param", VIEWPORT))
+    hide_software_notice(context)
     tab = context.new_page()
     tab.set_default_timeout(30_000)
     tab.on("console", watch.console)

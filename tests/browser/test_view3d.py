@@ -36,7 +36,7 @@ def done_run(service: LiveService) -> dict:
 
 
 def the_view(page: Page) -> FrameLocator:
-    """The embedded view, once connected (its software-WebGL notice dismissed)."""
+    """The embedded view, once connected."""
     frame = page.locator("#viewer-3d iframe").content_frame
     wait_connected(frame)
     return frame

@@ -29,7 +29,7 @@ from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService
-from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, dismiss_notice, wait_connected
+from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 from tests.viewer.test_marks import RIG_SPEC
 
 pytestmark = pytest.mark.browser
@@ -177,8 +177,7 @@ def check_screen(service: LiveService, page: Page, view: FrameLocator, run: dict
 
 
 def screenshot(page: Page, name: str) -> str:
-    """The view's iframe, its software-WebGL notice closed, into test-artifacts/NAME.png; the path."""
-    dismiss_notice(page.locator("#viewer-3d iframe").content_frame)
+    """The view's iframe into test-artifacts/NAME.png; the path."""
     path = str(ARTIFACTS / f"{name}.png")
     page.locator("#viewer-3d iframe").screenshot(path=path)
     return path
@@ -214,7 +213,7 @@ def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, s
     page.wait_for_function("() => !document.fullscreenElement")
 
 
-@at_both_sizes
+@pytest.mark.parametrize("page", SIZES[1:], indirect=True, ids=SIZE_IDS[1:])  # the smaller view: the smaller dots
 def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, runs, console_errors):
     run = runs["rig"]
     rigs = Rigs.of(run["spec"])

@@ -8,8 +8,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from playwright.sync_api import Browser, Frame, FrameLocator, Page, sync_playwright
-from playwright.sync_api import TimeoutError as PlaywrightTimeout
+from playwright.sync_api import Browser, BrowserContext, Frame, FrameLocator, Page, sync_playwright
 
 CHROMIUM = shutil.which("chromium") or "chromium"
 """Debian's package; Playwright's own browser download is never used."""
@@ -42,23 +41,26 @@ PANEL_LABEL = re.compile(r"· view$")
 viser says "Connected" in a view that sets none."""
 
 
+HIDE_SOFTWARE_NOTICE = """
+new MutationObserver(() => {
+  for (const note of document.querySelectorAll(".mantine-Notification-root")) {
+    if (note.style.display !== "none" && note.textContent.includes("Software WebGL rendering detected")) {
+      note.style.display = "none";
+    }
+  }
+}).observe(document, { childList: true, subtree: true });
+"""
+
+
+def hide_software_notice(target: BrowserContext | Page) -> None:
+    """Keep viser's "Software WebGL rendering detected" notice out of sight in every frame of `target`'s pages.
+
+    This headless Chromium renders WebGL in software by design (`--disable-gpu`). The notice comes at any time,
+    up to seconds after the view connects, and would cover a corner of the view in screenshots and clicks;
+    waiting for it to close it cost each test that opens a view about 5 s."""
+    target.add_init_script(script=HIDE_SOFTWARE_NOTICE)
+
+
 def wait_connected(frame: Page | Frame | FrameLocator, timeout_ms: float = 30_000) -> None:
-    """Wait for the view's panel label (it arrives over the websocket), then dismiss the software-WebGL
-    notice if it shows."""
+    """Wait for the view's panel label: it arrives over the websocket."""
     frame.get_by_text(PANEL_LABEL).first.wait_for(timeout=timeout_ms)
-    dismiss_notice(frame, 5_000)
-
-
-def dismiss_notice(frame: Page | Frame | FrameLocator, timeout_ms: float = 0) -> None:
-    """Close viser's software-WebGL notice if it shows within `timeout_ms` (it is optional: hardware WebGL
-    shows none, and under load it can come late)."""
-    notice = frame.get_by_text("Software WebGL rendering detected")
-    try:
-        if timeout_ms > 0:
-            notice.wait_for(timeout=timeout_ms)
-        elif not notice.is_visible():
-            return
-    except PlaywrightTimeout:
-        return
-    frame.locator(".mantine-Notification-closeButton, button[aria-label='Close']").first.click()
-    notice.wait_for(state="hidden")

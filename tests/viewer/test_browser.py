@@ -13,7 +13,7 @@ from playwright.sync_api import Browser
 from ilcrc.viewer import page_url
 from tests.support.live_server import live_service
 
-from .browser import ARTIFACTS, chromium, wait_connected
+from .browser import ARTIFACTS, chromium, hide_software_notice, wait_connected
 from .conftest import SPEC, TRIALS
 
 pytestmark = pytest.mark.browser
@@ -35,6 +35,7 @@ def wait_done(url: str, run_id: int, timeout: float = 90.0) -> None:
 def check_dashboard(browser: Browser, url: str, run_id: int) -> None:
     """The run detail embeds the view of its trial, and choosing another trial shows that one."""
     page = browser.new_page(viewport={"width": 1400, "height": 900})
+    hide_software_notice(page)
     page.goto(f"{url}/?view=run&run={run_id}&trial=2")
     src = "(document.querySelector('#viewer-3d iframe')?.src || '')"
     page.wait_for_function(f"() => {src}.includes('run%2F{run_id}%2Ftrial%2F2')", timeout=30_000)
@@ -58,6 +59,7 @@ def check_dashboard(browser: Browser, url: str, run_id: int) -> None:
 def check_own_page(browser: Browser, viewer_port: int, run_id: int) -> None:
     """The viewer's own page shows the requested trial with the gantry in view."""
     page = browser.new_page(viewport={"width": 1100, "height": 700})
+    hide_software_notice(page)
     page.goto(page_url("127.0.0.1", viewer_port, run_id, TRIALS))
     wait_connected(page)
     page.get_by_text(f"Trial {TRIALS} of {TRIALS} · view", exact=True).wait_for()  # the panel's header
