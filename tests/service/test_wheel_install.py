@@ -44,6 +44,12 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     python = env_dir / "bin" / "python"
     unpacked = subprocess.run([python, "-m", "zipfile", "-e", str(wheel), str(site)], capture_output=True, text=True)
     assert unpacked.returncode == 0, unpacked.stderr
+    # the install's last step, as in the image: numba's kernels compiled once (about 20 s of CPU), not by the
+    # first service's workers while it starts (the service then waited for them past this test's 60 s once)
+    compiled = subprocess.run(
+        [python, "-m", "ilcrc.engine.compiled"], capture_output=True, text=True, env=_clean_env(), timeout=600
+    )
+    assert compiled.returncode == 0, compiled.stderr[-3000:]
     return python
 
 
@@ -93,8 +99,9 @@ def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(inst
     base = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
+        while True:
             assert proc.poll() is None, (tmp_path / "serve.log").read_text()
+            assert time.monotonic() < deadline, "not serving after 60 s:\n" + (tmp_path / "serve.log").read_text()
             try:
                 if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
                     break
