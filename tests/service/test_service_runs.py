@@ -57,12 +57,9 @@ def test_submit_answers_at_once_with_the_queued_run(default_run):
     assert run["spec"] == DEFAULT_SPEC and run["progress"] == {"trial": 0, "trials": 200}
 
 
-def test_events_report_every_trial_then_done(default_run):
-    _, stream = default_run
-    progress = [data["trial"] for kind, data in stream if kind == "progress"]
-    assert stream[-1] == ("done", {"status": "done"})
-    assert progress == list(range(progress[0], 201))  # from the trial current when the stream opened
-    assert all(data["trials"] == 200 for kind, data in stream if kind == "progress")
+def test_the_default_runs_stream_ends_with_done(default_run):
+    """(It may open after the run's last trial: tests/support/api.assert_reported_live follows a run live.)"""
+    assert default_run[1][-1] == ("done", {"status": "done"})
 
 
 def test_metrics_are_the_engines_to_the_digit(api, default_run, direct):
@@ -110,8 +107,8 @@ def test_a_retune_reuses_the_stored_estimator_and_gives_a_cold_designs_digits(ap
     assert api.get(f"/runs/{run_id}/metrics").json()["mse"] == _run_directly(retuned).mse.tolist()
 
 
-def test_live_progress_carries_each_trials_mse(service):
-    """The SSE progress of trial k carries the MSE of trial k."""
+def test_events_report_every_trial_with_its_mse_then_done(service):
+    """The SSE progress of trial k, for every trial after the stream opened, carries the MSE of trial k."""
     assert_reported_live(service.url)
 
 

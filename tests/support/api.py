@@ -46,16 +46,20 @@ def wait_status(base_url: str, run_id: int, statuses: set[str], *, timeout: floa
 
 
 def assert_reported_live(base_url: str) -> None:
-    """A LONG_SPEC run's stream reports every trial from the one current when it opened, each with the MSE that
-    is stored for it, then done."""
+    """A LONG_SPEC run's stream reports every trial from the one current when it opened, each out of the run's
+    trials and (after that first one) with the MSE stored for it, then done."""
     created = httpx.post(f"{base_url}/api/runs", json={"spec": LONG_SPEC}, timeout=30)
     assert created.status_code == 202, created.text
     run_id = created.json()["id"]
     stream = events(base_url, run_id)
     assert stream[-1] == ("done", {"status": "done"})
-    live = {data["trial"]: data["mse"] for kind, data in stream if kind == "progress" and data["mse"] is not None}
+    progress = [data for kind, data in stream if kind == "progress"]
+    live = {data["trial"]: data["mse"] for data in progress if data["mse"] is not None}
     assert live, f"the stream saw no trial of the run live: {stream[:3]}"
-    assert list(live) == list(range(min(live), LONG_SPEC["trials"] + 1)), "every trial after the stream opened"
+    trials = LONG_SPEC["trials"]
+    assert [data["trial"] for data in progress] == list(range(progress[0]["trial"], trials + 1)), "every trial"
+    assert all(data["trials"] == trials for data in progress)
+    assert list(live) == list(range(min(live), trials + 1))
     stored = httpx.get(f"{base_url}/api/runs/{run_id}/metrics", timeout=30).json()["mse"]
     # summed in another order than the stored MSE: equal to the last digits
     assert [live[k] for k in live] == pytest.approx([stored[k - 1] for k in live], rel=1e-12)
