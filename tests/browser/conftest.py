@@ -72,9 +72,14 @@ def watch(service: LiveService) -> Watch:
 @pytest.fixture
 def page(request: pytest.FixtureRequest, browser: Browser, service: LiveService, watch: Watch) -> Iterator[Page]:
     """A fresh 1280×800 page (another size with `@pytest.mark.parametrize("page", [{"width": ..., "height": ...}],
-    indirect=True)`); the test fails if the dashboard logged an error meanwhile."""
+    indirect=True)`); the test fails if the dashboard logged an error meanwhile. The embedded 3D view loads only
+    in tests marked `view3d`."""
     context = browser.new_context(viewport=getattr(request, "param", VIEWPORT))
     hide_software_notice(context)
+    if request.node.get_closest_marker("view3d") is None:
+        # the run detail's embedded view, left unloaded: in software WebGL a playing view takes about 1.9 cores
+        # (paused 0.4), which the other tests running beside it would wait for
+        context.route(f"http://127.0.0.1:{service.viewer_port}/**", lambda route: route.abort())
     tab = context.new_page()
     tab.set_default_timeout(30_000)
     tab.on("console", watch.console)

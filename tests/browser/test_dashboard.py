@@ -199,6 +199,7 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     expect(page).to_have_url(re.compile(r"scale=linear"))
 
 
+@pytest.mark.view3d
 def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, service, api, artifacts: Path):
     run = submit(api, "detail", trials=30)
     open_dashboard(page, service)

@@ -18,7 +18,7 @@ from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
 from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.view3d]
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 TRIALS = 12
@@ -89,7 +89,7 @@ def test_one_trial_control_for_the_dashboard_and_the_view(page: Page, service, d
     page.screenshot(path=str(SCREENSHOTS / f"run-detail-{size_of(page)}.png"))
 
 
-@at_both_sizes
+@pytest.mark.parametrize("page", SIZES[1:], indirect=True, ids=SIZE_IDS[1:])  # the narrower page: less room
 def test_larger_and_full_screen_on_demand(page: Page, service, done_run):
     open_dashboard(page, service, f"?view=run&run={done_run['id']}")
     the_view(page)

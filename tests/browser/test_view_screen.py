@@ -32,7 +32,7 @@ from tests.support.live_server import LiveService
 from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 from tests.viewer.test_marks import RIG_SPEC
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.view3d]
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 FONT_STACK = '-apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, sans-serif'
 """viser's LABEL_FONT_STACK (client/src/label/GlyphAtlas.ts)."""
