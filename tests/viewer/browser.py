@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import re
-import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from playwright.sync_api import Browser, BrowserContext, Frame, FrameLocator, Page, sync_playwright
 
-CHROMIUM = shutil.which("chromium") or "chromium"
-"""Debian's package; Playwright's own browser download is never used."""
+CHROMIUM = str(Path(__file__).resolve().parents[1] / "support" / "chromium")
+"""Debian's package (/usr/bin/chromium), through a wrapper that keeps it at nice 10; Playwright's own browser
+download is never used."""
 ARGS = [
     "--headless",
     "--no-sandbox",
