@@ -29,6 +29,7 @@ from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService
+from tests.support.studies import until
 from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
 from tests.viewer.test_marks import RIG_SPEC
 
@@ -153,7 +154,14 @@ def check_screen(service: LiveService, page: Page, view: FrameLocator, run: dict
     camera = browser_camera(view_state(service, page), width, height)
     if framed:
         planned = frame(*sent_size(page))
-        np.testing.assert_allclose(camera.position, planned.position, atol=1e-3)
+
+        def framed_camera() -> Camera | None:
+            """The browser's camera once it reports the framed one (under load its first reports can be the
+            initial camera's, before it applied the view's)."""
+            now = browser_camera(view_state(service, page), width, height)
+            return now if np.allclose(now.position, planned.position, atol=1e-3) else None
+
+        camera = until(framed_camera, timeout_s=30)
         np.testing.assert_allclose(camera.look_at, planned.look_at, atol=1e-3)
         assert camera.fov == pytest.approx(planned.fov)
     covered = panel(view)
