@@ -26,7 +26,6 @@ ENDED = {"done", "failed", "cancelled"}
 POINT = {**DEFAULT_SPEC, "trials": 30}
 # A long design (it does not poll for a stop): still designing when its cancel's grace time is over.
 LONG_DESIGN_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 1500, "axes": {"x": {}}}
-# Many cheap trials (noise makes each one new): still running when it is cancelled.
 
 
 def _point(i: int) -> dict:
@@ -120,7 +119,7 @@ def test_every_trial_is_reported_live_with_its_mse_then_done(service):
 
 def test_cancel_a_queued_and_a_running_run(service, client):
     _wait_workers(client, 2)
-    running = [_submit(service.url, LONG_SPEC) for _ in range(2)]
+    running = [_submit(service.url, LONG_SPEC) for _ in range(2)]  # many cheap trials: still running when cancelled
     for run_id in running:
         wait_status(service.url, run_id, {"running"}, timeout=60)
     queued = _submit(service.url, LONG_SPEC)
