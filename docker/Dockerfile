@@ -26,6 +26,8 @@ FROM deps AS wheel
 WORKDIR /src
 COPY pyproject.toml README.md ./
 COPY backend ./backend
+COPY web ./web
+COPY alembic ./alembic
 # A real wheel (not editable): the dashboard and the migrations travel inside the package.
 RUN /opt/build/bin/pip wheel --no-deps --no-build-isolation --wheel-dir /tmp/dist .
 

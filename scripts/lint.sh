@@ -3,7 +3,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 status=0
-.venv/bin/ruff check backend bench tests scripts examples || status=1
-.venv/bin/ruff format --check backend bench tests scripts examples || { echo "run: .venv/bin/ruff format backend bench tests scripts examples" >&2; status=1; }
+.venv/bin/ruff check backend alembic bench tests scripts examples || status=1
+.venv/bin/ruff format --check backend alembic bench tests scripts examples || { echo "run: .venv/bin/ruff format backend alembic bench tests scripts examples" >&2; status=1; }
 .venv/bin/mypy || status=1
 exit "$status"

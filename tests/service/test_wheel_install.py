@@ -64,7 +64,7 @@ def test_the_wheel_carries_the_dashboard_and_the_migrations(installed):
             "-c",
             "import ilcrc, pathlib; p = pathlib.Path(ilcrc.__file__).parent; "
             "print(p); print((p / 'web' / 'index.html').is_file(), "
-            "(p / 'service' / 'migrations' / 'env.py').is_file())",
+            "(p / 'alembic' / 'env.py').is_file())",
         ],
         capture_output=True,
         text=True,

@@ -27,9 +27,16 @@ from typing import Annotated, Any
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["Settings", "default_database_url", "usable_cpus", "user_data_dir"]
+__all__ = ["Settings", "default_database_url", "shipped", "usable_cpus", "user_data_dir"]
 
-_PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/: the dashboard and the migrations ship inside it
+_PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/
+
+
+def shipped(name: str) -> Path:
+    """The directory `name` (`web`, `alembic`) that a wheel carries inside the package, or in a checkout
+    the repository's top-level one (pyproject.toml's force-include maps the second onto the first)."""
+    inside = _PACKAGE / name
+    return inside if inside.is_dir() else _PACKAGE.parents[1] / name
 
 
 def user_data_dir() -> Path:
@@ -86,8 +93,8 @@ class Settings(BaseSettings):
     viewer_port: Annotated[int, Field(ge=0, le=65535)] | None = 8080
     viewer_url: str | None = None
     """Where browsers reach the 3D view when it is not the dashboard's host and `viewer_port` (a proxy)."""
-    web_dir: Path = _PACKAGE / "web"
-    migrations_dir: Path = _PACKAGE / "service" / "migrations"
+    web_dir: Path = Field(default_factory=lambda: shipped("web"))
+    migrations_dir: Path = Field(default_factory=lambda: shipped("alembic"))
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
