@@ -16,6 +16,8 @@ if TYPE_CHECKING:
 
     from .engine import RunResult
 
+from .version import __version__
+
 __all__ = ["__version__", "compare"]
 
 # One BLAS thread unless the user chose otherwise, set before numpy loads: results must not depend on the
@@ -24,14 +26,12 @@ __all__ = ["__version__", "compare"]
 for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_name, "1")
 
-__version__ = "0.1.0"
-
 
 def compare(
     results: Sequence[RunResult] | Mapping[str, RunResult], *, ax: Axes | None = None, title: str | None = None
 ) -> Figure:
     """Several runs' MSE per trial on one log axis with a legend (labels: the mapping's keys, or each
-    run's scheme); into `ax` if given. Returns the figure (`engine.presentation.compare`)."""
-    from .engine.presentation import compare as draw
+    run's scheme); into `ax` if given. Returns the figure (`engine.result.compare`)."""
+    from .engine.result import compare as draw
 
     return draw(results, ax=ax, title=title)

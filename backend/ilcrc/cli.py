@@ -10,7 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import __version__, commands
+from . import commands
+from .version import __version__
 
 __all__ = ["build_parser", "main"]
 

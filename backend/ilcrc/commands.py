@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     """Design and simulate a spec; print its summary and MSE at trials 1, 10, 50 and the last, write the
     result with --out."""
     from .engine import run as run_spec
-    from .engine.presentation import mse_table, saturation_note
+    from .engine.presentation import mse_table
+    from .engine.result import saturation_note
 
     result = run_spec(_load_spec(args.spec))
     s = result.summary()

@@ -1,4 +1,4 @@
-"""A result and a design read well: one-line reprs, the notebook table, the figures (`engine/presentation.py`)."""
+"""A result and a design read well: one-line reprs, the notebook table, the figures (`engine/result.py`)."""
 
 from __future__ import annotations
 
@@ -89,12 +89,14 @@ def test_compare_draws_every_run_on_one_axis_with_a_legend(result: RunResult) ->
         ilcrc.compare([])
 
 
-def test_printing_a_result_needs_no_matplotlib() -> None:
+def test_printing_a_result_draws_no_figure() -> None:
+    """python-control (a core dependency) loads matplotlib with the engine; printing a result and its notebook
+    table must still open no figure."""
     code = (
-        "import sys; from ilcrc.engine import run; "
+        "from ilcrc.engine import run; import matplotlib.pyplot as plt; "
         "r = run({'scheme': {'mode': 'rc', 'models': 1, 'error_path': 'current'}, 'trials': 2, 'samples': 20}); "
-        "repr(r); r._repr_html_(); print('matplotlib' in sys.modules)"
+        "repr(r); r._repr_html_(); print(plt.get_fignums())"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.strip() == "False"
+    assert proc.stdout.strip() == "[]"

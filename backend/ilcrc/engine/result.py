@@ -4,24 +4,38 @@ Signal layout: r (N, m); y, e (trials, N, m); u (trials, N, p). y is the plant o
 the controller saw (r - y - noise). MSE of trial k is the mean over its N samples of e^2 (per output
 channel, and the mean over channels); effort is the mean of u^2; peak is max |e|.
 
-A RunResult prints as one line and shows as a table in a notebook; `plot()` and `plot_trial(k)` draw it
-(`presentation`, matplotlib imported there only when drawing).
+A RunResult prints as one line and shows as a table in a notebook; `plot()` and `plot_trial(k)` draw it, and
+`compare(results)` draws several runs on one axis: the figures are the paper's, MSE per trial on a log axis
+(Figures 15-21) and one trial's r, y, e, u. matplotlib is imported only when drawing, so that a result prints
+without it.
 """
 
 from __future__ import annotations
 
+import html
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
-
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["AxisResult", "RunResult"]
+__all__ = [
+    "AxisResult",
+    "RunResult",
+    "compare",
+    "html_table",
+    "mse_rows",
+    "plot_mse",
+    "plot_trial",
+    "saturation_note",
+    "scheme_key",
+    "shown_trials",
+    "text",
+]
 
 
 @dataclass(frozen=True, repr=False)
@@ -117,26 +131,18 @@ class RunResult:
         return out
 
     def __repr__(self) -> str:
-        from .presentation import text
-
         return text(self)
 
     def _repr_html_(self) -> str:
-        from .presentation import html_table
-
         return html_table(self)
 
     def plot(self, *, per_axis: bool = False, ax: Axes | None = None) -> Figure:
         """MSE per trial on a log axis (Figures 15-21), one curve per axis too if `per_axis`; into `ax` if
         given. Returns the figure."""
-        from .presentation import plot_mse
-
         return plot_mse(self, per_axis=per_axis, ax=ax)
 
     def plot_trial(self, k: int = -1, *, axes: Sequence[str] | None = None) -> Figure:
         """Trial k (0-based, -1 the last) of each axis (or of `axes`): r and y, e, u against time."""
-        from .presentation import plot_trial
-
         return plot_trial(self, k, axes=axes)
 
     def to_json(self, *, signals: bool = False) -> dict[str, Any]:
@@ -165,3 +171,133 @@ class RunResult:
             "timings": self.timings,
             "axes": axes,
         }
+
+
+TABLE_TRIALS = (1, 10, 50)
+"""Trials (1-based) whose MSE the summaries show, with the last."""
+
+
+def scheme_key(result: RunResult) -> str:
+    """mode-models-error_path of the result's spec, e.g. ilc-2-current."""
+    s = result.spec["scheme"]
+    return f"{s['mode']}-{s['models']}-{s['error_path']}"
+
+
+def shown_trials(trials: int) -> list[int]:
+    """The 1-based trials of TABLE_TRIALS that the run has, and its last."""
+    return sorted({k for k in TABLE_TRIALS if k <= trials} | {trials})
+
+
+def text(result: RunResult) -> str:
+    """One line: scheme, axes, trials, MSE of the first and final trial, minimum, time taken; and a drive
+    that saturated for most of a trial."""
+    mse = result.mse
+    note = saturation_note(result)
+    warning = f"; {note}" if note else ""
+    return (
+        f"<RunResult {scheme_key(result)}: axes {', '.join(result.axes)}, {result.trials} trials, "
+        f"MSE {mse[0]:.3e} (trial 1) -> {mse[-1]:.3e} (trial {result.trials}), min {mse.min():.3e}; "
+        f"design {result.timings.get('design_s', float('nan')):.2f} s, "
+        f"simulation {result.timings.get('simulate_s', float('nan')):.2f} s{warning}>"
+    )
+
+
+def saturation_note(result: RunResult) -> str:
+    """ "the drive saturated for 92 % of trial 180 (over half of 150 trials)" when a rig's drive clipped for
+    more than half of some trial; "" otherwise."""
+    saturated = result.saturated
+    if saturated is None or saturated.max() <= 0.5:
+        return ""
+    return (
+        f"the drive saturated for {saturated.max():.0%} of trial {int(saturated.argmax()) + 1} "
+        f"(over half of {int(np.sum(saturated > 0.5))} trials)"
+    )
+
+
+def mse_rows(result: RunResult) -> list[tuple[int, float, dict[str, float]]]:
+    """(trial, MSE over all axes, MSE per axis) at `shown_trials`."""
+    per_axis = {name: axis.mse for name, axis in result.axes.items()}
+    mse = result.mse
+    return [
+        (k, float(mse[k - 1]), {n: float(v[k - 1]) for n, v in per_axis.items()}) for k in shown_trials(result.trials)
+    ]
+
+
+def html_table(result: RunResult) -> str:
+    """An HTML table for notebooks: MSE per axis at trials 1, 10, 50 and the last."""
+    names = list(result.axes)
+    head = "".join(f"<th>{html.escape(n)}</th>" for n in ["trial", "MSE (all axes)", *[f"axis {n}" for n in names]])
+    body = "".join(
+        f"<tr><td>{k}</td><td>{total:.3e}</td>" + "".join(f"<td>{axes[n]:.3e}</td>" for n in names) + "</tr>"
+        for k, total, axes in mse_rows(result)
+    )
+    caption = html.escape(f"{scheme_key(result)}: {result.trials} trials, axes {', '.join(names)}")
+    return f"<table><caption>{caption}</caption><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def plot_mse(result: RunResult, *, per_axis: bool = False, ax: Axes | None = None) -> Figure:
+    """MSE per trial on a log axis (the paper's Figures 15-21); `per_axis` adds one curve per axis."""
+    fig, ax = _axes(ax)
+    trials = np.arange(1, result.trials + 1)
+    ax.semilogy(trials, result.mse, label="all axes" if per_axis else scheme_key(result))
+    if per_axis:
+        for name, axis in result.axes.items():
+            ax.semilogy(trials, axis.mse, "--", label=f"axis {name}")
+        ax.legend()
+    _label(ax, f"{scheme_key(result)}: MSE per trial")
+    return fig
+
+
+def compare(
+    results: Sequence[RunResult] | Mapping[str, RunResult], *, ax: Axes | None = None, title: str | None = None
+) -> Figure:
+    """Several runs' MSE per trial on one log axis with a legend: labels are the mapping's keys, or the schemes."""
+    labelled = list(results.items()) if isinstance(results, Mapping) else [(scheme_key(r), r) for r in results]
+    if not labelled:
+        raise ValueError("compare needs at least one result")
+    fig, ax = _axes(ax)
+    for label, result in labelled:
+        ax.semilogy(np.arange(1, result.trials + 1), result.mse, label=label)
+    ax.legend()
+    _label(ax, title or "MSE per trial")
+    return fig
+
+
+def plot_trial(result: RunResult, k: int = -1, *, axes: Sequence[str] | None = None) -> Figure:
+    """Trial k (0-based as `AxisResult.trial`; -1 the last) of each axis: r and y, e, u against time."""
+    import matplotlib.pyplot as plt
+
+    index = range(result.trials)[k]  # IndexError for a trial the run does not have
+    names = list(result.axes) if axes is None else list(axes)
+    fig, grid = plt.subplots(3, len(names), sharex=True, squeeze=False, figsize=(4 * len(names) + 1, 6))
+    for col, name in enumerate(names):
+        axis = result.axes[name]
+        sig = axis.trial(index)
+        t = np.arange(axis.r.shape[0]) * axis.dt
+        grid[0, col].plot(t, sig["r"], "k--", label="r")
+        grid[0, col].plot(t, sig["y"], label="y")
+        grid[1, col].plot(t, sig["e"])
+        grid[2, col].plot(t, sig["u"])
+        grid[0, col].set_title(f"axis {name}, trial {index + 1}")
+        grid[0, col].legend(loc="best")
+        grid[2, col].set_xlabel("time (s)")
+        for row, what in enumerate(("r, y", "e", "u")):
+            grid[row, col].set_ylabel(what)
+            grid[row, col].grid(True, alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _axes(ax: Axes | None) -> tuple[Any, Any]:
+    if ax is not None:
+        return ax.figure, ax
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(figsize=(6, 4))
+
+
+def _label(ax: Any, title: str) -> None:
+    ax.set_xlabel("trial")
+    ax.set_ylabel("MSE")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)

@@ -15,7 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 
-from .. import __version__
+from ..version import __version__
 from . import security
 from .db import is_busy, make_engine, make_sessions, upgrade_to_head
 from .errors import ServiceError, Unavailable

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import __version__
+from ...version import __version__
 
 __all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save", "use_directory"]
 

@@ -12,7 +12,7 @@ from fastapi import APIRouter, Request
 
 from ilcrc.engine import catalog
 
-from ... import __version__
+from ...version import __version__
 from ..deps import SettingsDep
 from ..security import token_required
 

@@ -19,7 +19,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from ilcrc.engine import EngineError
 
-from ... import __version__
+from ...version import __version__
 from .. import repository as repo
 from ..db import Sessions
 from ..deps import RunId

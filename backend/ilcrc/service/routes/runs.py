@@ -9,7 +9,7 @@ from sqlalchemy.orm import Session
 
 from ilcrc.engine import RunSpec
 
-from ... import __version__
+from ...version import __version__
 from .. import repository as repo
 from ..deps import MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
 from ..errors import Conflict, TooBusy

@@ -21,7 +21,7 @@ from sqlalchemy.orm import Session
 
 from ilcrc.engine import EngineError, check_spec
 
-from ... import __version__
+from ...version import __version__
 from .. import repository as repo
 from ..models import Run, RunStatus, Sweep, SweepStatus
 from ..runner import JobManager
