@@ -13,7 +13,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from ilcrc.engine import design_axes, run
+from ilcrc.engine import closed_loop_ss, design_axes, run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     # Its slowest mode is Phi's at 50 Hz: the sampled plant has a zero near z = -1, so the design barely
     # moves that mode; the error hardly sees it, and the MSE falls regardless.
     print(design)
-    loop = design.closed_loop_ss()  # states [x; c], inputs [r, d], outputs [y, u, e]
+    loop = closed_loop_ss(design)  # states [x; c], inputs [r, d], outputs [y, u, e]
     print(f"closed loop: {loop.nstates} states, largest |pole| {np.max(np.abs(control.poles(loop))):.6f}")
 
     args.out.mkdir(parents=True, exist_ok=True)

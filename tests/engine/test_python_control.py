@@ -9,7 +9,7 @@ import pytest
 from pydantic import ValidationError
 from scipy import signal
 
-from ilcrc.engine import design_axes, run
+from ilcrc.engine import closed_loop_ss, controller_ss, design_axes, run
 
 ILC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 4}
 TF = {"num": [1.0, 0.5], "den": [1.0, -1.2, 0.5], "dt": 0.01}
@@ -109,7 +109,7 @@ def test_python_controls_simulation_of_the_closed_loop_is_the_engines_first_tria
     }
     ((problem, design),) = design_axes(spec)
     axis = run(spec).axes["x"]
-    loop = design.closed_loop_ss()
+    loop = closed_loop_ss(design)
     assert loop.input_labels == ["r", "d"] and loop.output_labels == ["y", "u", "e"]
     n = problem.n_samples
     w = np.hstack([problem.reference, problem.disturbance]).T
@@ -125,23 +125,23 @@ def test_the_closed_loop_with_the_true_plant_is_the_first_trial_of_a_mismatched_
     w = np.hstack([problem.reference, problem.disturbance]).T
     t = np.arange(problem.n_samples) * TF["dt"]
     engine = np.hstack([axis.y[0], axis.u[0], axis.e[0]]).T
-    loop = design.closed_loop_ss(problem.true_plant)
+    loop = closed_loop_ss(design, problem.true_plant)
     assert np.max(np.abs(control.forced_response(loop, t, w, X0=0).outputs - engine)) < 1e-9
     # the same true plant as a python-control system (A scaled by 0.98, C and D by 1.3 in tf2ss's coordinates)
     a, b, c, d = signal.tf2ss(TF["num"], TF["den"])
     system = control.ss(0.98 * a, b, 1.3 * c, 1.3 * d, TF["dt"])
-    again = control.forced_response(design.closed_loop_ss(system), t, w, X0=0).outputs
+    again = control.forced_response(closed_loop_ss(design, system), t, w, X0=0).outputs
     assert np.max(np.abs(again - engine)) < 1e-9
     with pytest.raises(ValueError, match="sample time"):
-        design.closed_loop_ss(control.ss(a, b, c, d, 0.02))
+        closed_loop_ss(design, control.ss(a, b, c, d, 0.02))
 
 
 def test_the_closed_loops_poles_are_the_designs_separated_spectrum() -> None:
     """poles of closed_loop_ss (python-control's eig) against Design.eigs (feedback and estimator parts)."""
     ((_, design),) = design_axes({**ILC, "plant": TF, "samples": 30})
-    poles, eigs = control.poles(design.closed_loop_ss()), design.eigs
+    poles, eigs = control.poles(closed_loop_ss(design)), design.eigs
     assert poles.shape == eigs.shape
     gap = np.abs(poles[:, None] - eigs[None, :])
     assert gap.min(axis=1).max() < 1e-7 and gap.min(axis=0).max() < 1e-7  # each set within 1e-7 of the other
-    ctrl = design.controller_ss()
+    ctrl = controller_ss(design)
     assert (ctrl.ninputs, ctrl.noutputs, ctrl.nstates, ctrl.dt) == (1, 1, design.controller.a.shape[0], 0.01)

@@ -9,9 +9,9 @@ Public API (the service, the CLI and scripted users rely on these names):
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
     error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
 
-A spec's plant may be a python-control system (`python_control`); a design gives `controller_ss()` and
-`closed_loop_ss()`; a RunResult prints as one line and draws itself (`plot()`, `plot_trial(k)`,
-`presentation`), and `ilcrc.compare(results)` draws several on one axis.
+A spec's plant may be a python-control system (`python_control`), and `controller_ss(design)` and
+`closed_loop_ss(design)` give a design back as python-control systems; a RunResult prints as one line and draws
+itself (`plot()`, `plot_trial(k)`), and `ilcrc.compare(results)` draws several on one axis.
 
 Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
 loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
@@ -23,9 +23,10 @@ from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
 from .result import AxisResult, RunResult
+from .python_control import closed_loop_ss, controller_ss
 from .riccati import solutions
-from .run import check_spec, design_axes, parse_spec, run
-from .spec import LIMITS, RunSpec, Scheme
+from .run import check_spec, design_axes, run
+from .spec import LIMITS, RunSpec, Scheme, parse_spec
 from .spectrum import error_spectrum
 
 __all__ = [
@@ -44,6 +45,8 @@ __all__ = [
     "analyse",
     "catalog",
     "check_spec",
+    "closed_loop_ss",
+    "controller_ss",
     "default_observer",
     "default_weights",
     "design_axes",

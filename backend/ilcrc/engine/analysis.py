@@ -17,15 +17,17 @@ from typing import Any
 
 import numpy as np
 
+from .baselines.run import analyse_baseline
 from .closed_loop import close_loop
 from .controller import Design
 from .lifted import trial_to_trial
-from .run import design_axes, parse_spec
-from .spec import RunSpec
+from .modes import slowest_modes
+from .run import design_axes
+from .spec import RunSpec, parse_spec
 from .structures import structure_of
 from .threads import one_blas_thread
 
-__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check", "slowest_modes"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
@@ -40,8 +42,6 @@ def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
     family its convergence condition (`baselines.run.design_baseline`)."""
     parsed = parse_spec(spec)
     if parsed.baseline:
-        from .baselines.run import analyse_baseline
-
         return analyse_baseline(parsed)
     report: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
@@ -57,7 +57,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     out: dict[str, Any] = {
-        "scheme": des.scheme.model_dump(),
+        "scheme": {"mode": des.scheme.mode, "models": des.scheme.models, "error_path": des.scheme.error_path},
         "n_samples": des.n_samples,
         "states": {"plant": des.plant.n, "controller": des.controller.a.shape[0], "closed_loop": loop.order},
         "solvers": {name: sol.solver for name, sol in des.lqr.items()},
@@ -102,26 +102,6 @@ def h_check(des: Design) -> dict[str, Any]:
 
 def _pairs(z: np.ndarray) -> list[list[float]]:
     return [[float(v.real), float(v.imag)] for v in z]
-
-
-def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str, float]]:
-    """The `count` modes of largest |z| (one of each conjugate pair), with frequency in Hz and the
-    number of samples for the mode to decay by e (-1 / ln |z|)."""
-    upper = eigs[eigs.imag >= -1e-12]
-    order = np.argsort(-np.abs(upper))[:count]
-    modes = []
-    for z in upper[order]:
-        radius = float(abs(z))
-        modes.append(
-            {
-                "re": float(z.real),
-                "im": float(z.imag),
-                "abs": radius,
-                "frequency_hz": float(abs(np.angle(z)) / (2 * np.pi * dt)),
-                "decay_samples": float(-1.0 / np.log(radius)) if 0 < radius < 1 else float("inf"),
-            }
-        )
-    return modes
 
 
 def equivalent_h(des: Design, zs: np.ndarray) -> np.ndarray:

@@ -11,17 +11,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    import control
-
-    from .internal_model import InternalModel
-    from .plants import Plant
-    from .riccati import LqrSolution
-    from .spec import Scheme
+from .internal_model import InternalModel
+from .modes import slowest_modes
+from .plants import Plant
+from .riccati import LqrSolution
+from .scheme import Scheme
 
 __all__ = ["Controller", "Design"]
 
@@ -82,25 +79,9 @@ class Design:
 
     def slowest_mode(self) -> dict[str, float]:
         """The closed-loop mode of largest |z|: re, im, abs, frequency_hz, decay_samples (to 1/e) and
-        decay_trials (decay_samples / N), as `analysis.slowest_modes`."""
-        from .analysis import slowest_modes
-
+        decay_trials (decay_samples / N), as `modes.slowest_modes`."""
         mode = slowest_modes(self.eigs, self.plant.dt, count=1)[0]
         return mode | {"decay_trials": mode["decay_samples"] / self.n_samples}
-
-    def controller_ss(self) -> control.StateSpace:
-        """The controller from e to u as a `control.StateSpace` (`python_control.controller_ss`)."""
-        from .python_control import controller_ss
-
-        return controller_ss(self)
-
-    def closed_loop_ss(self, plant: Plant | control.LTI | None = None) -> control.StateSpace:
-        """The loop with `plant` (the design model when None; a `Plant` such as a problem's `true_plant`, or
-        a python-control system) as a `control.StateSpace`: states [x; c], inputs [r; d], outputs
-        [y; u; e]; one trial's dynamics, ILC trial 1 from zero (`python_control`)."""
-        from .python_control import closed_loop_ss
-
-        return closed_loop_ss(self, plant)
 
     def __repr__(self) -> str:
         plant, mode = self.plant, self.slowest_mode()

@@ -28,6 +28,7 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 from .simulate import check_bounded
+from .zero_line import zero_line_loop
 
 __all__ = ["DelayLineMap", "DelayLineTrial", "delay_line_map"]
 
@@ -261,8 +262,6 @@ def _impulse_responses(
     unit[h + ns + np.arange(nx), h + np.arange(nx)] = 1.0
     s = np.zeros((ns, cols))
     s[small_carried, h + nx + np.arange(small_carried.size)] = 1.0
-    from .zero_line import zero_line_loop  # numba: imported with the first delay-line map, not with the engine
-
     return zero_line_loop(np.ascontiguousarray(lam), np.ascontiguousarray(to_y), np.ascontiguousarray(to_s), unit, s)
 
 

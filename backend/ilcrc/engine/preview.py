@@ -24,11 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import h_check, slowest_modes
+from .analysis import h_check
 from .controller import Design
+from .modes import slowest_modes
 from .problem import AxisProblem
-from .run import design_axes, parse_spec, simulate_designs
-from .spec import RunSpec
+from .run import design_axes, simulate_designs
+from .spec import RunSpec, parse_spec
 from .threads import one_blas_thread
 
 __all__ = ["MSE_BUDGET", "ON_CIRCLE", "preview", "w_minus"]

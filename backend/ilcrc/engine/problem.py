@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .baselines.checks import check_inputs as check_baseline
 from .baselines.spec import LearningSpec
 from .defaults import default_observer, default_weights
 from .design import check_inputs
@@ -16,7 +17,7 @@ from .rig.checks import check_rig
 from .rig.spec import RigSpec
 from .spec import AXIS_FIELDS, LIMITS, AxisSpec, BaselineScheme, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
-__all__ = ["AxisProblem", "resolve"]
+__all__ = ["AxisProblem", "plant_key", "resolve", "white_noise"]
 
 
 @dataclass(frozen=True)
@@ -78,8 +79,6 @@ def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str, learni
     axis's own, or the run's)."""
     try:
         if isinstance(problem.scheme, BaselineScheme):
-            from .baselines.checks import check_inputs as check_baseline
-
             check_baseline(problem.scheme, problem.plant, problem.n_samples, learning)
         else:
             scheme, weights, observer = problem.design_inputs()
@@ -187,3 +186,16 @@ def _disturbance(axis: AxisSpec, p: int, n_samples: int, field: str) -> np.ndarr
             raise SpecError(field + ".samples", f"is {len(spec.samples)} samples long, expected N = {n_samples}")
         d = d + np.asarray(spec.samples)
     return np.repeat(d[:, None], p, axis=1)
+
+
+def white_noise(problem: AxisProblem, trials: int) -> np.ndarray:
+    """Measurement noise (trials, N, m), reproducible from the seed and the axis name."""
+    axis_index = "xyz".index(problem.name)
+    rng = np.random.default_rng([problem.noise_seed, axis_index])
+    return problem.noise_std * rng.standard_normal((trials, problem.n_samples, problem.plant.m))
+
+
+def plant_key(plant: Plant) -> bytes:
+    """The plant's matrices and sample time as bytes: axes with equal keys share a design or a trial map."""
+    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt])]
+    return b"".join(np.ascontiguousarray(x).tobytes() + str(x.shape).encode() for x in parts)

@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 
 from .analysis import analyse
+from .baselines.reproduce import band_limited_rows, baseline_rows
+from .baselines.tables import band_limited_tables, baseline_tables
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
 from .result import RunResult
@@ -76,8 +78,6 @@ def reproduce(
         "trends": {name: trends(rows) for name, rows in runs.items()},
     }
     if baselines:
-        from .baselines.reproduce import band_limited_rows, baseline_rows
-
         summary["baselines"] = baseline_rows(CONDITIONS, trials, log)
         summary["band_limited"] = band_limited_rows(CONDITIONS, trials, log, analyse)
     _figures(out, runs, summary.get("baselines", {}).get("nominal", {}))
@@ -335,8 +335,6 @@ def _markdown(summary: dict[str, Any]) -> str:
             ]
             lines.append("")
     if "baselines" in summary:
-        from .baselines.tables import band_limited_tables, baseline_tables
-
         lines += [*baseline_tables(summary), *band_limited_tables(summary)]
     return "\n".join(lines)
 

@@ -4,39 +4,32 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
+from .baselines.run import run_baseline
 from .closed_loop import ClosedLoop, close_loop
 from .controller import Design
 from .delay_lines import DelayLineMap, delay_line_map
 from .design import design
 from .errors import Cancelled, SimulationError
-from .plants import Plant
-from .problem import AxisProblem, resolve
+from .problem import AxisProblem, plant_key, resolve, white_noise
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
+from .rig.simulate import RigSimulation
 from .simulate import LoopMap, check_bounded, loop_map
-from .spec import RunSpec
+from .spec import RunSpec, parse_spec
 from .threads import one_blas_thread
 
-if TYPE_CHECKING:
-    from .rig.simulate import RigSimulation
-
-__all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs", "white_noise"]
+__all__ = ["check_spec", "design_axes", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
 
 _BLOCK_SAMPLES = 50_000
 """The linear simulation computes its trials in blocks of about this many samples (per axis), so that
 `should_stop` is still polled every fraction of a second on long runs."""
-
-
-def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
-    """A validated RunSpec (pydantic ValidationError on bad input)."""
-    return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
 
 
 def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
@@ -79,8 +72,6 @@ def run(
     """
     spec = parse_spec(spec)
     if spec.baseline:
-        from .baselines.run import run_baseline
-
         return run_baseline(spec, progress=progress, should_stop=should_stop)
     t0 = time.perf_counter()
     designed = design_axes(spec)
@@ -103,8 +94,6 @@ def simulate_designs(
     noises = [white_noise(problem, spec.trials) if problem.noise_std > 0 else None for problem, _ in designed]
     sim: _LinearSimulation | RigSimulation
     if any(problem.rig is not None for problem, _ in designed):
-        from .rig.simulate import RigSimulation
-
         sim = RigSimulation(designed, spec.trials, noises, ilc=ilc)
     else:
         sim = _LinearSimulation(designed, spec.trials, noises, ilc=ilc)
@@ -148,7 +137,7 @@ class _LinearSimulation:
         self.noises = noises
         self.ready = 0  # trials computed so far
         for (problem, des), noise in zip(designed, noises, strict=True):
-            key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
+            key = b"%d%d" % (id(des), noise is not None) + plant_key(problem.true_plant)
             if key not in lifted:
                 loop = close_loop(problem.true_plant, des.controller)
                 lifted[key] = _trial_map(loop, problem.n_samples, ilc, noise is not None)
@@ -185,22 +174,10 @@ def _trial_map(loop: ClosedLoop, n_samples: int, ilc: bool, noise: bool) -> Dela
     return delay_line_map(loop, n_samples, ilc=ilc) or loop_map(loop, n_samples, ilc=ilc, noise=noise)
 
 
-def white_noise(problem: AxisProblem, trials: int) -> np.ndarray:
-    """Measurement noise (trials, N, m), reproducible from the seed and the axis name."""
-    axis_index = "xyz".index(problem.name)
-    rng = np.random.default_rng([problem.noise_seed, axis_index])
-    return problem.noise_std * rng.standard_normal((trials, problem.n_samples, problem.plant.m))
-
-
-def _plant_key(plant: Plant) -> bytes:
-    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt])]
-    return b"".join(np.ascontiguousarray(x).tobytes() + str(x.shape).encode() for x in parts)
-
-
 def _design_key(problem: AxisProblem) -> bytes:
     scheme, weights, observer = problem.design_inputs()
     text = scheme.key + weights.model_dump_json() + observer.model_dump_json() + f"H{problem.harmonics}"
-    return text.encode() + b"%d" % problem.n_samples + _plant_key(problem.plant)
+    return text.encode() + b"%d" % problem.n_samples + plant_key(problem.plant)
 
 
 def _design_info(des: Design) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from pydantic import (
 )
 
 from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
-from .python_control import is_system
+from .python_control import is_system, plant_spec_of
 from .rig.spec import RigSpec
 from .structures import registered, structure_of
 
@@ -41,6 +41,7 @@ __all__ = [
     "Scheme",
     "TruePlantSpec",
     "Weights",
+    "parse_spec",
 ]
 
 LIMITS = {
@@ -192,8 +193,6 @@ class PlantSpec(_Model):
                 raise ValueError(f"system must be a control.TransferFunction or control.StateSpace, got {system!r}")
         if not is_system(system):
             return data
-        from .python_control import plant_spec_of
-
         return plant_spec_of(system, dt)
 
     @model_validator(mode="after")
@@ -310,3 +309,8 @@ class RunSpec(AxisSpec):
     def baseline(self) -> bool:
         """Whether the scheme is a classical baseline family (`baselines`) rather than the paper's."""
         return isinstance(self.scheme, BaselineScheme)
+
+
+def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
+    """A validated RunSpec (pydantic ValidationError on bad input)."""
+    return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)

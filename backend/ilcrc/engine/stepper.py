@@ -29,7 +29,7 @@ class Stepper:
             raise DesignError(
                 "internal_model",
                 "the Stepper keeps each internal model as a delay line; a band-limited model has none "
-                "(Design.controller_ss() steps its controller)",
+                "(controller_ss(design) steps its controller)",
             )
         scheme = design.scheme
         self._loop = structure_of(scheme.mode, scheme.models).loop(design)

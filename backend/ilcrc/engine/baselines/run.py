@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from ... import __version__
+from ...version import __version__
 from ..closed_loop import close_loop
 from ..delay_lines import delay_line_map
 from ..errors import Cancelled, SimulationError
-from ..problem import AxisProblem, resolve
+from ..problem import AxisProblem, plant_key, resolve, white_noise
 from ..result import AxisResult, RunResult
 from ..simulate import loop_map
 from ..spec import RunSpec
@@ -70,19 +70,17 @@ def run_baseline(
     """Design and simulate a baseline spec: lifted ILC trials with reset, or the plug-in RC's periods without.
     Axes with the same plant share a design. progress and should_stop as for `engine.run.run`."""
     assert spec.learning is not None  # RunSpec fills in the family's defaults
-    from ..run import _plant_key, white_noise
-
     t0 = time.perf_counter()
     problems = resolve(spec)
     designs: dict[bytes, dict[str, Any]] = {}
     for problem in problems:
-        if _plant_key(problem.plant) not in designs:
-            designs[_plant_key(problem.plant)] = design_baseline(problem, spec.learning)
+        if plant_key(problem.plant) not in designs:
+            designs[plant_key(problem.plant)] = design_baseline(problem, spec.learning)
     t1 = time.perf_counter()
     signals = []
     maps: dict[bytes, Any] = {}  # axes with the same design and simulated plant share a trial map
     for problem in problems:
-        des = designs[_plant_key(problem.plant)]
+        des = designs[plant_key(problem.plant)]
         noise = white_noise(problem, spec.trials) if problem.noise_std > 0 else None
         if should_stop is not None and should_stop():
             raise Cancelled(f"stopped before axis {problem.name}")
@@ -103,7 +101,7 @@ def run_baseline(
             y=y,
             u=u,
             e=e,
-            design=_design_info(spec, designs[_plant_key(problem.plant)]),
+            design=_design_info(spec, designs[plant_key(problem.plant)]),
         )
         for problem, (y, u, e) in zip(problems, signals, strict=True)
     }
@@ -119,10 +117,8 @@ def _simulate(
     problem: AxisProblem, des: dict[str, Any], noise: np.ndarray | None, trials: int, maps: dict[bytes, Any]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """y, u, e of every trial (ILC) or period (RC); `maps` caches the simulated plant's lifted G or loop map."""
-    from ..run import _plant_key
-
     n = problem.n_samples
-    key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
+    key = b"%d%d" % (id(des), noise is not None) + plant_key(problem.true_plant)
     if "controller" not in des:
         if key not in maps:
             maps[key] = lifted_ilc.lift(problem.true_plant, n).g

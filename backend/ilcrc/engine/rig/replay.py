@@ -23,9 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from ..problem import AxisProblem, resolve
-from ..run import parse_spec, white_noise
-from ..spec import RunSpec
+from ..problem import AxisProblem, resolve, white_noise
+from ..spec import RunSpec, parse_spec
 from .kernel import AT_REST
 from .simulate import known_parts, reset_errors
 from .spec import RigSpec

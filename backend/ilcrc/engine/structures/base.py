@@ -11,13 +11,13 @@ import numpy as np
 
 from ..errors import DesignError
 from ..internal_model import InternalModel
+from ..scheme import Scheme
 
 if TYPE_CHECKING:
     from ..controller import Design
     from ..loops import Loop
     from ..plants import Plant
     from ..riccati import LqrSolution
-    from ..spec import Scheme
 
 __all__ = ["OBSERVER_WEIGHTS", "Lqr", "Structure", "Weighting"]
 

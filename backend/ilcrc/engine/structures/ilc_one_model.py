@@ -11,13 +11,13 @@ from ..controller import Controller, Design
 from ..errors import DesignError
 from ..freqresp import freqresp, plant_response, tap_sum
 from ..loops import Loop, Ring
+from ..scheme import Scheme
 from .augmented import ilc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
     from ..internal_model import InternalModel
     from ..plants import Plant
-    from ..spec import Scheme
 
 __all__ = ["IlcOneModel"]
 

@@ -10,13 +10,13 @@ import numpy as np
 from ..controller import Controller, Design
 from ..freqresp import closed_loop_freqresp, loop_h, plant_response
 from ..loops import TwoModelsLoop
+from ..scheme import Scheme
 from .augmented import rc_augmented
 from .base import Lqr, Structure, Weighting
 
 if TYPE_CHECKING:
     from ..internal_model import InternalModel
     from ..plants import Plant
-    from ..spec import Scheme
 
 __all__ = ["RcTwoModels"]
 
