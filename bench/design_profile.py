@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.pop(solutions.ENV, None)
     (variant,) = [v for v in VARIANTS if v.scheme.key == args.scheme]
     spec = {"scheme": variant.scheme.model_dump(), "samples": args.samples, "trials": 1, "axes": {"x": {}}}
-    (problem,) = resolve(parse_spec(spec))
+    (problem,) = resolve(parse_spec(spec)).axes
     solutions.forget()
     profile = cProfile.Profile()
     t0 = time.perf_counter()

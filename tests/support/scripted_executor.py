@@ -14,6 +14,7 @@ from collections.abc import Callable
 from functools import cache
 from typing import Any
 
+from ilcrc.engine import RunProblem
 from ilcrc.service.jobs import JobDone, JobEvent
 from ilcrc.service.outcome import Outcome, outcome_of
 
@@ -21,7 +22,8 @@ __all__ = ["ScriptedExecutor", "outcome_for"]
 
 
 class ScriptedExecutor:
-    """Records submissions and cancellations; `report(event)` delivers an event as the pool's thread would."""
+    """Records submissions (each problem's spec as its fields were set, JSON) and cancellations; `report(event)`
+    delivers an event as the pool's thread would."""
 
     def __init__(self) -> None:
         self.submitted: list[tuple[int, dict[str, Any]]] = []
@@ -32,8 +34,8 @@ class ScriptedExecutor:
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         self._on_event = on_event
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
-        self.submitted.append((run_id, spec))
+    def submit(self, run_id: int, problem: RunProblem) -> None:
+        self.submitted.append((run_id, problem.spec.model_dump(mode="json", exclude_unset=True)))
 
     def cancel(self, run_id: int) -> None:
         self.cancelled.append(run_id)

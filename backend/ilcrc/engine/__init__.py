@@ -5,6 +5,8 @@ Public API (the service, the CLI and scripted users rely on these names):
     design_axes(spec)               the per-axis problems and designs
     analyse(spec)                   eigenvalues, slowest modes, ||H||_inf, lifted trial map
     RunSpec, Scheme, LIMITS         the validated spec and its limits
+    prepare(spec) -> RunProblem     the spec parsed, resolved and checked once: what run and design_axes take
+    SPEC_VERSION, stored_spec       the format of a normalised spec (`RunSpec.normalised`), and its reading
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
     error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
@@ -22,20 +24,23 @@ from .analysis import analyse
 from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
-from .result import AxisResult, RunResult
+from .problem import RunProblem
 from .python_control import closed_loop_ss, controller_ss
+from .result import AxisResult, RunResult
 from .riccati import solutions
-from .run import check_spec, design_axes, run
-from .spec import LIMITS, RunSpec, Scheme, parse_spec
+from .run import check_spec, design_axes, prepare, run
+from .spec import LIMITS, SPEC_VERSION, RunSpec, Scheme, parse_spec, stored_spec
 from .spectrum import error_spectrum
 
 __all__ = [
     "LIMITS",
+    "SPEC_VERSION",
     "VARIANTS",
     "AxisResult",
     "Cancelled",
     "DesignError",
     "EngineError",
+    "RunProblem",
     "RunResult",
     "RunSpec",
     "Scheme",
@@ -52,7 +57,9 @@ __all__ = [
     "design_axes",
     "error_spectrum",
     "parse_spec",
+    "prepare",
     "run",
     "solutions",
+    "stored_spec",
     "variant_of",
 ]

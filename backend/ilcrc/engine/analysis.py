@@ -22,8 +22,7 @@ from .closed_loop import close_loop
 from .controller import Design
 from .lifted import trial_to_trial
 from .modes import slowest_modes
-from .run import design_axes
-from .spec import RunSpec, parse_spec
+from .run import Spec, design_axes, prepare
 from .structures import structure_of
 from .threads import one_blas_thread
 
@@ -37,15 +36,15 @@ singular-value decompositions are O(n^3), about 15 s at 1600 states here and min
 
 
 @one_blas_thread
-def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
+def analyse(spec: Spec) -> dict[str, Any]:
     """Per axis: eigenvalues, slowest modes, ||H||_inf < 1 check, and for ILC the lifted map; for a baseline
     family its convergence condition (`baselines.run.design_baseline`)."""
-    parsed = parse_spec(spec)
-    if parsed.baseline:
-        return analyse_baseline(parsed)
+    resolved = prepare(spec)
+    if resolved.spec.baseline:
+        return analyse_baseline(resolved)
     report: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
-    for problem, des in design_axes(parsed):
+    for problem, des in design_axes(resolved):
         if id(des) not in done:
             done[id(des)] = _analyse_design(des)
         report[problem.name] = done[id(des)]

@@ -17,7 +17,11 @@ from .riccati import LqrSolution, RiccatiError, Solver, dlqr
 from .spec import ObserverWeights, Scheme, Weights
 from .structures import Lqr, Weighting, structure_of
 
-__all__ = ["check_inputs", "design", "weight_sizes"]
+__all__ = ["Diagonals", "check_inputs", "design", "design_checked", "weight_sizes"]
+
+Diagonals = dict[str, np.ndarray]
+"""The diagonal of each LQR weight matrix by field ("weights.q1", ..., "observer.ro"), its length checked against
+the design's `weight_sizes`: what `check_inputs` returns and `design_checked` builds the weighting from."""
 
 
 def design(
@@ -32,11 +36,24 @@ def design(
 ) -> Design:
     """Design `scheme` for `plant` with N = n_samples, every Riccati equation solved by `solver` (the
     benchmark passes `riccati.scipy_dlqr`), the band-limited internal model when `harmonics` is given; raises
-    DesignError when it cannot be done."""
-    check_inputs(scheme, plant, n_samples, weights, observer, harmonics=harmonics)
-    weighting = _weighting(scheme, plant, n_samples, weights, observer, harmonics)
+    DesignError when it cannot be done. Its inputs are checked first (`check_inputs`); a resolved problem's
+    were checked by `problem.resolve`, and `design_checked` takes them as they are."""
+    diagonals = check_inputs(scheme, plant, n_samples, weights, observer, harmonics=harmonics)
+    return design_checked(scheme, plant, n_samples, diagonals, solver=solver, harmonics=harmonics)
+
+
+def design_checked(
+    scheme: Scheme,
+    plant: Plant,
+    n_samples: int,
+    diagonals: Diagonals,
+    *,
+    solver: Solver = dlqr,
+    harmonics: int | None = None,
+) -> Design:
+    """`design` of inputs that `check_inputs` passed, from the diagonals it returned: nothing is checked again."""
     structure = structure_of(scheme.mode, scheme.models)
-    return structure.design(scheme, plant, n_samples, weighting, _lqr(solver), harmonics=harmonics)
+    return structure.design(scheme, plant, n_samples, _weighting(diagonals), _lqr(solver), harmonics=harmonics)
 
 
 def check_inputs(
@@ -47,9 +64,10 @@ def check_inputs(
     observer: ObserverWeights,
     *,
     harmonics: int | None = None,
-) -> None:
+) -> Diagonals:
     """The design's checks that need no Riccati equation (microseconds): channel counts, weight list
-    lengths and the band-limited model's harmonics; DesignError names the field ("plant", "weights.q1", ...)."""
+    lengths and the band-limited model's harmonics; DesignError names the field ("plant", "weights.q1", ...).
+    Returns the weights' diagonals: q for a scalar q, the list itself for a list."""
     if plant.p < plant.m:
         raise DesignError("plant", f"needs p >= m inputs (eq. (9)), got p = {plant.p}, m = {plant.m}")
     structure_of(scheme.mode, scheme.models).check(plant)
@@ -59,10 +77,13 @@ def check_inputs(
             f"{harmonics} harmonics of a period of N = {n_samples} samples: at most {max_harmonics(n_samples)} "
             "lie below the Nyquist frequency",
         )
+    diagonals = {}
     for name, size in weight_sizes(scheme, plant, n_samples, harmonics).items():
         value = _weight(weights, observer, name)
         if isinstance(value, list) and len(value) != size:
             raise DesignError(name, f"has {len(value)} entries; this design needs 1 or {size}")
+        diagonals[name] = np.asarray(value, dtype=float) if isinstance(value, list) else np.full(size, value)
+    return diagonals
 
 
 def weight_sizes(scheme: Scheme, plant: Plant, n_samples: int, harmonics: int | None = None) -> dict[str, int]:
@@ -79,15 +100,10 @@ def _weight(weights: Weights, observer: ObserverWeights, name: str) -> float | l
     return value
 
 
-def _weighting(
-    scheme: Scheme, plant: Plant, n_samples: int, w: Weights, o: ObserverWeights, harmonics: int | None
-) -> Weighting:
+def _weighting(diagonals: Diagonals) -> Weighting:
     """The LQR weight matrices: q = diag(Q1, Q2) and r (cost (32)); qo and ro of the estimator, where
     there is one (Section 4.1's plant observer weighs the plant states alone)."""
-    d = {
-        name: _diag(_weight(w, o, name), size)
-        for name, size in weight_sizes(scheme, plant, n_samples, harmonics).items()
-    }
+    d = {name: np.diag(diagonal) for name, diagonal in diagonals.items()}
     out = {"q": block_diag(d["weights.q1"], d["weights.q2"]), "r": d["weights.r"]}
     if "observer.qo1" in d:
         out["qo"] = block_diag(d["observer.qo1"], d["observer.qo2"])
@@ -96,13 +112,6 @@ def _weighting(
     if "observer.ro" in d:
         out["ro"] = d["observer.ro"]
     return out
-
-
-def _diag(value: float | list[float], size: int) -> np.ndarray:
-    """q I for a scalar, diag(q) for a list (its length checked by `check_inputs`)."""
-    if isinstance(value, list):
-        return np.diag(np.asarray(value, dtype=float))
-    return value * np.eye(size)
 
 
 def _lqr(solver: Solver) -> Lqr:

@@ -28,8 +28,7 @@ from .analysis import h_check
 from .controller import Design
 from .modes import slowest_modes
 from .problem import AxisProblem
-from .run import design_axes, simulate_designs
-from .spec import RunSpec, parse_spec
+from .run import Spec, design_axes, prepare, simulate_designs
 from .threads import one_blas_thread
 
 __all__ = ["MSE_BUDGET", "ON_CIRCLE", "preview", "w_minus"]
@@ -100,10 +99,10 @@ def _hinf(des: Design) -> dict[str, Any]:
 
 
 @one_blas_thread
-def preview(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
+def preview(spec: Spec) -> dict[str, Any]:
     """Per axis the w_minus rule, the slowest mode and ||H||_inf; the predicted MSE per trial when cheap."""
-    parsed = parse_spec(spec)
-    designed = design_axes(parsed)
+    resolved = prepare(spec)
+    designed = design_axes(resolved)
     axes: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
     for problem, des in designed:
@@ -115,10 +114,10 @@ def preview(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
                 "h": _hinf(des),
             }
         axes[problem.name] = done[id(des)]
-    samples = sum(problem.n_samples for problem, _ in designed) * parsed.trials
+    samples = sum(problem.n_samples for problem, _ in designed) * resolved.spec.trials
     out: dict[str, Any] = {"axes": axes, "mse": None}
     if samples <= MSE_BUDGET:
-        out["mse"] = simulate_designs(parsed, designed).mse.tolist()
+        out["mse"] = simulate_designs(resolved.spec, designed).mse.tolist()
     else:
         out["mse_skipped"] = f"{samples} samples to simulate, more than the preview's {MSE_BUDGET}: launch the run"
     return out

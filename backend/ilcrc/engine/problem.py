@@ -1,15 +1,21 @@
-"""Resolution of a RunSpec into numeric per-axis problems (plant, reference, weights, signals)."""
+"""Resolution of a RunSpec into numeric per-axis problems (plant, reference, weights, signals), checked once.
+
+`resolve` runs every check that needs no design (lengths, shapes, limits, channel counts, weight list lengths,
+rig effects) and keeps what they found, the weights' diagonals among it, so that `run` designs and simulates a
+`RunProblem` without checking again. A RunProblem pickles small (vectors, no N x N matrix): the service
+resolves a spec at its edge and hands the problem to a worker.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .baselines.checks import check_inputs as check_baseline
 from .baselines.spec import LearningSpec
 from .defaults import default_observer, default_weights
-from .design import check_inputs
+from .design import Diagonals, check_inputs
 from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
@@ -17,13 +23,14 @@ from .rig.checks import check_rig
 from .rig.spec import RigSpec
 from .spec import AXIS_FIELDS, LIMITS, AxisSpec, BaselineScheme, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
-__all__ = ["AxisProblem", "plant_key", "resolve", "white_noise"]
+__all__ = ["AxisProblem", "RunProblem", "plant_key", "resolve", "white_noise"]
 
 
 @dataclass(frozen=True)
 class AxisProblem:
     """Everything one axis needs: design plant, simulated (true) plant, r (N, m), d (N, p), weights (None for a
-    baseline family, which has none), the band-limited internal model's harmonics (None: the N-tap model)."""
+    baseline family, which has none) and their checked diagonals (`design.check_inputs`), the band-limited
+    internal model's harmonics (None: the N-tap model)."""
 
     name: str
     scheme: Scheme | BaselineScheme
@@ -37,6 +44,7 @@ class AxisProblem:
     noise_seed: int
     harmonics: int | None = None
     rig: RigSpec | None = None
+    diagonals: Diagonals | None = None
 
     @property
     def n_samples(self) -> int:
@@ -49,8 +57,16 @@ class AxisProblem:
         return self.scheme, self.weights, self.observer
 
 
-def resolve(spec: RunSpec) -> list[AxisProblem]:
-    """Per-axis problems of a validated spec; raises SpecError naming the field on inconsistency, and
+@dataclass(frozen=True)
+class RunProblem:
+    """A validated spec and its per-axis problems, checked once (`resolve`)."""
+
+    spec: RunSpec
+    axes: list[AxisProblem]
+
+
+def resolve(spec: RunSpec) -> RunProblem:
+    """The per-axis problems of a validated spec; raises SpecError naming the field on inconsistency, and
     DesignError for what no design could accept (channel counts, weight list lengths)."""
     axes: dict[str, AxisSpec]
     if spec.axes is None:
@@ -63,26 +79,28 @@ def resolve(spec: RunSpec) -> list[AxisProblem]:
         where = {name: f"axes.{name}." for name in axes}
     problems = []
     for name, axis in axes.items():
-        problems.append(_resolve_axis(spec, name, _merged(spec, axis), where[name]))
-        _check_design_inputs(problems[-1], axis, where[name], spec.learning)
+        problem = _resolve_axis(spec, name, _merged(spec, axis), where[name])
+        problems.append(replace(problem, diagonals=_check_design_inputs(problem, axis, where[name], spec.learning)))
         if problems[-1].rig is not None:
             rig_where = where[name] if axis.rig is not None else ""
             check_rig(problems[-1].rig, problems[-1].true_plant, problems[-1].reference, rig_where)
     lengths = {p.n_samples for p in problems}
     if len(lengths) > 1:
         raise SpecError("reference", f"all axes must have the same number of samples N, got {sorted(lengths)}")
-    return problems
+    return RunProblem(spec, problems)
 
 
-def _check_design_inputs(problem: AxisProblem, own: AxisSpec, where: str, learning: LearningSpec | None) -> None:
-    """`design.check_inputs` (for a baseline `baselines.check_inputs`), its field named where the user set it (the
-    axis's own, or the run's)."""
+def _check_design_inputs(
+    problem: AxisProblem, own: AxisSpec, where: str, learning: LearningSpec | None
+) -> Diagonals | None:
+    """`design.check_inputs` and the diagonals it returns (for a baseline `baselines.check_inputs`, and None), its
+    field named where the user set it (the axis's own, or the run's)."""
     try:
         if isinstance(problem.scheme, BaselineScheme):
             check_baseline(problem.scheme, problem.plant, problem.n_samples, learning)
-        else:
-            scheme, weights, observer = problem.design_inputs()
-            check_inputs(scheme, problem.plant, problem.n_samples, weights, observer, harmonics=problem.harmonics)
+            return None
+        scheme, weights, observer = problem.design_inputs()
+        return check_inputs(scheme, problem.plant, problem.n_samples, weights, observer, harmonics=problem.harmonics)
     except DesignError as exc:
         group = exc.field.split(".")[0]
         raise DesignError((where if getattr(own, group, None) is not None else "") + exc.field, exc.message) from None

@@ -13,9 +13,9 @@ from .baselines.run import run_baseline
 from .closed_loop import ClosedLoop, close_loop
 from .controller import Design
 from .delay_lines import DelayLineMap, delay_line_map
-from .design import design
+from .design import design_checked
 from .errors import Cancelled, SimulationError
-from .problem import AxisProblem, plant_key, resolve, white_noise
+from .problem import AxisProblem, RunProblem, plant_key, resolve, white_noise
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
 from .rig.simulate import RigSimulation
@@ -23,36 +23,42 @@ from .simulate import LoopMap, check_bounded, loop_map
 from .spec import RunSpec, parse_spec
 from .threads import one_blas_thread
 
-__all__ = ["check_spec", "design_axes", "run", "simulate_designs"]
+__all__ = ["Spec", "check_spec", "design_axes", "prepare", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
+Spec = RunProblem | RunSpec | dict[str, Any]
+"""What `run` and `design_axes` take: a resolved problem as it is, a spec parsed and resolved first."""
 
 _BLOCK_SAMPLES = 50_000
 """The linear simulation computes its trials in blocks of about this many samples (per axis), so that
 `should_stop` is still polled every fraction of a second on long runs."""
 
 
+def prepare(spec: Spec) -> RunProblem:
+    """The resolved problem of `spec` (as it is when it is one): parse_spec, then `problem.resolve` with every
+    check that needs no design (lengths, shapes, limits, p >= m, weight sizes): ValidationError or SpecError
+    naming the field. Cheap (milliseconds): for an API's edge, which hands the problem on."""
+    return spec if isinstance(spec, RunProblem) else resolve(parse_spec(spec))
+
+
 def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
-    """parse_spec plus the consistency checks that need no design (lengths, shapes, limits, p >= m):
-    ValidationError or SpecError naming the field. Cheap (milliseconds): for an API's edge."""
-    parsed = parse_spec(spec)
-    resolve(parsed)
-    return parsed
+    """The validated spec of `prepare(spec)`."""
+    return prepare(spec).spec
 
 
 @one_blas_thread
-def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
+def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
     """Each axis's problem with its design (Riccati equations by `solver`, as for `design`); axes with
     identical design inputs share one design."""
-    problems = resolve(parse_spec(spec))
     cache: dict[bytes, Design] = {}
     out = []
-    for problem in problems:
+    for problem in prepare(spec).axes:
         key = _design_key(problem)
         if key not in cache:
-            scheme, weights, observer = problem.design_inputs()
-            cache[key] = design(
-                scheme, problem.plant, problem.n_samples, weights, observer, solver=solver, harmonics=problem.harmonics
+            scheme, _, _ = problem.design_inputs()
+            assert problem.diagonals is not None  # resolve() checked the weights of every paper axis
+            cache[key] = design_checked(
+                scheme, problem.plant, problem.n_samples, problem.diagonals, solver=solver, harmonics=problem.harmonics
             )
         out.append((problem, cache[key]))
     return out
@@ -60,7 +66,7 @@ def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> lis
 
 @one_blas_thread
 def run(
-    spec: RunSpec | dict[str, Any],
+    spec: Spec,
     *,
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
@@ -70,12 +76,12 @@ def run(
     progress(k, trials, mse) is called after each trial with that trial's MSE (over every channel of
     every axis); should_stop() is polled before each trial and raises Cancelled when true.
     """
-    spec = parse_spec(spec)
-    if spec.baseline:
-        return run_baseline(spec, progress=progress, should_stop=should_stop)
+    problem = prepare(spec)
+    if problem.spec.baseline:
+        return run_baseline(problem, progress=progress, should_stop=should_stop)
     t0 = time.perf_counter()
-    designed = design_axes(spec)
-    return simulate_designs(spec, designed, progress=progress, should_stop=should_stop, started=t0)
+    designed = design_axes(problem)
+    return simulate_designs(problem.spec, designed, progress=progress, should_stop=should_stop, started=t0)
 
 
 def simulate_designs(
@@ -119,7 +125,7 @@ def simulate_designs(
             rig=sim.rig_signals(j),
         )
     return RunResult(
-        spec=spec.model_dump(mode="json", exclude_none=True),
+        spec=spec.normalised(),
         axes=axes,
         timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
         engine_version=__version__,

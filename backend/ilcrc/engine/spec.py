@@ -23,6 +23,7 @@ from pydantic import (
 )
 
 from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
+from .errors import SpecError
 from .python_control import is_system, plant_spec_of
 from .rig.spec import RigSpec
 from .structures import registered, structure_of
@@ -30,6 +31,7 @@ from .structures import registered, structure_of
 __all__ = [
     "AXIS_FIELDS",
     "LIMITS",
+    "SPEC_VERSION",
     "AxisSpec",
     "DisturbanceSpec",
     "ErrorPath",
@@ -42,7 +44,12 @@ __all__ = [
     "TruePlantSpec",
     "Weights",
     "parse_spec",
+    "stored_spec",
 ]
+
+SPEC_VERSION = 1
+"""The format of `RunSpec.normalised`: stored beside it, so that a store tells a spec this engine wrote from a
+user's raw spec (no version: what every run stored before) or one a newer engine wrote (`stored_spec`)."""
 
 LIMITS = {
     "trials": 1000,
@@ -310,7 +317,22 @@ class RunSpec(AxisSpec):
         """Whether the scheme is a classical baseline family (`baselines`) rather than the paper's."""
         return isinstance(self.scheme, BaselineScheme)
 
+    def normalised(self) -> dict[str, Any]:
+        """The spec as JSON, every default that is not None filled in (format `SPEC_VERSION`): what a result
+        records as its spec and the service stores, and what validates again to this same spec."""
+        return self.model_dump(mode="json", exclude_none=True)
+
 
 def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     """A validated RunSpec (pydantic ValidationError on bad input)."""
     return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+
+
+def stored_spec(spec: dict[str, Any], version: int | None) -> RunSpec:
+    """A stored spec parsed again: a normalised one (`version` = SPEC_VERSION) or a raw one (None) alike;
+    SpecError for the format of a newer engine, which this one would misread."""
+    if version is not None and version > SPEC_VERSION:
+        raise SpecError(
+            "spec", f"stored in spec format {version} by a newer engine; this one reads up to {SPEC_VERSION}"
+        )
+    return parse_spec(spec)

@@ -98,12 +98,13 @@ class Run(Base):
     started_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     family: Mapped[str] = mapped_column(
-        String(16), index=True, default="internal-model", server_default="internal-model"
+        String(64), index=True, default="internal-model", server_default="internal-model"
     )
     mode: Mapped[str] = mapped_column(String(8), index=True)
     models: Mapped[int] = mapped_column(Integer, index=True)
     error_path: Mapped[str] = mapped_column(String(16), index=True)
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    spec_version: Mapped[int | None] = mapped_column(Integer)  # engine.SPEC_VERSION of a normalised spec; None: raw
     trials: Mapped[int] = mapped_column(Integer)
     trials_done: Mapped[int] = mapped_column(Integer, default=0)
     engine_version: Mapped[str] = mapped_column(String(32))

@@ -70,14 +70,17 @@ def add_run(
     name: str,
     tags: Sequence[str],
     notes: str,
+    spec_version: int | None = None,
 ) -> Run:
-    """A new queued run in the session's transaction (flushed, so it has its id; not committed)."""
+    """A new queued run in the session's transaction (flushed, so it has its id; not committed); `spec_version`
+    the format of a normalised `spec` (`engine.SPEC_VERSION`), None for a spec stored as it was given."""
     run = Run(
         name=name,
         notes=notes,
         status=RunStatus.queued,
         created_at=_now(),
         spec=spec,
+        spec_version=spec_version,
         trials=trials,
         trials_done=0,
         engine_version=engine_version,

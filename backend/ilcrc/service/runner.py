@@ -16,8 +16,11 @@ import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from pydantic import ValidationError
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
+
+from ilcrc.engine import EngineError, RunProblem, prepare, stored_spec
 
 from . import repository as repo
 from .db import Sessions, is_busy
@@ -63,11 +66,21 @@ class JobManager:
         repo.fail_running(session, error=INTERRUPTED)
         return repo.queued_runs(session)
 
-    def submit(self, run: Run) -> None:
-        """Queue a stored (queued) run."""
+    def submit(self, run: Run, problem: RunProblem | None = None) -> None:
+        """Queue a stored (queued) run: its `problem` as the API checked it, or (None: a run queued again at a
+        start, or by a study) its stored spec parsed and checked here once (`engine.stored_spec`); a stored spec
+        the engine refuses fails the run with the reason."""
+        if problem is None:
+            try:
+                problem = prepare(stored_spec(run.spec, run.spec_version))
+            except (EngineError, ValidationError) as exc:
+                with self._lock:
+                    self._in_flight.add(run.id)
+                self._writes.put(JobFailed(run.id, str(exc)))
+                return
         with self._lock:
             self._in_flight.add(run.id)
-        self.executor.submit(run.id, run.spec)
+        self.executor.submit(run.id, problem)
 
     def cancel(self, *, session: Session, run_id: int) -> bool:
         """Mark the run cancelled now (in the caller's write session) and stop its job; False if it had

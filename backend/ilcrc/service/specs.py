@@ -8,18 +8,19 @@ from typing import Any
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 
-from ilcrc.engine import EngineError, RunSpec, check_spec
+from ilcrc.engine import EngineError, RunProblem, RunSpec, prepare
 
-__all__ = ["SPEC_LOC", "engine_error", "merged", "validated_spec"]
+__all__ = ["SPEC_LOC", "engine_error", "merged", "prepared", "validated_spec"]
 
 SPEC_LOC = ("body", "spec")
 
 
-def validated_spec(spec: dict[str, Any]) -> RunSpec:
-    """The engine's RunSpec for `spec`; RequestValidationError (422) naming each bad field otherwise
-    (the engine's consistency checks included; only what needs a design is found when the run designs)."""
+def prepared(spec: dict[str, Any]) -> RunProblem:
+    """The engine's resolved problem for `spec` (parsed and checked once, `engine.prepare`), which a run hands
+    to its worker as it is; RequestValidationError (422) naming each bad field otherwise (only what needs a
+    design is found when the run designs)."""
     try:
-        return check_spec(spec)
+        return prepare(spec)
     except EngineError as exc:
         raise engine_error(exc) from None
     except ValidationError as exc:
@@ -28,6 +29,11 @@ def validated_spec(spec: dict[str, Any]) -> RunSpec:
             for err in exc.errors(include_url=False)
         ]
         raise RequestValidationError(errors) from None
+
+
+def validated_spec(spec: dict[str, Any]) -> RunSpec:
+    """The validated RunSpec of `prepared(spec)`."""
+    return prepared(spec).spec
 
 
 def engine_error(exc: EngineError) -> RequestValidationError:

@@ -47,7 +47,7 @@ class Rigs:
         """A run's stored spec's rig effects; pydantic's ValidationError or the engine's errors (ValueErrors)
         for a spec this engine does not accept."""
         parsed = RunSpec.model_validate(spec)
-        problems = {problem.name: problem for problem in resolve(parsed) if problem.rig is not None}
+        problems = {problem.name: problem for problem in resolve(parsed).axes if problem.rig is not None}
         return cls(problems=problems, ilc=parsed.scheme.mode == "ilc")
 
     @classmethod

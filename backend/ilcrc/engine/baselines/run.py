@@ -13,7 +13,7 @@ from ...version import __version__
 from ..closed_loop import close_loop
 from ..delay_lines import delay_line_map
 from ..errors import Cancelled, SimulationError
-from ..problem import AxisProblem, plant_key, resolve, white_noise
+from ..problem import AxisProblem, RunProblem, plant_key, white_noise
 from ..result import AxisResult, RunResult
 from ..simulate import loop_map
 from ..spec import RunSpec
@@ -49,8 +49,9 @@ def design_baseline(problem: AxisProblem, learning: LearningSpec) -> dict[str, A
     return out | {"design_s": time.perf_counter() - t0}
 
 
-def analyse_baseline(spec: RunSpec) -> dict[str, Any]:
+def analyse_baseline(resolved: RunProblem) -> dict[str, Any]:
     """`analysis.analyse` for a baseline family: per axis its scheme, N and convergence condition."""
+    spec = resolved.spec
     assert spec.learning is not None  # RunSpec fills in the family's defaults
     return {
         "axes": {
@@ -59,19 +60,19 @@ def analyse_baseline(spec: RunSpec) -> dict[str, Any]:
                 "n_samples": problem.n_samples,
                 "condition": design_baseline(problem, spec.learning)["condition"],
             }
-            for problem in resolve(spec)
+            for problem in resolved.axes
         }
     }
 
 
 def run_baseline(
-    spec: RunSpec, *, progress: Progress | None = None, should_stop: Callable[[], bool] | None = None
+    resolved: RunProblem, *, progress: Progress | None = None, should_stop: Callable[[], bool] | None = None
 ) -> RunResult:
     """Design and simulate a baseline spec: lifted ILC trials with reset, or the plug-in RC's periods without.
     Axes with the same plant share a design. progress and should_stop as for `engine.run.run`."""
+    spec, problems = resolved.spec, resolved.axes
     assert spec.learning is not None  # RunSpec fills in the family's defaults
     t0 = time.perf_counter()
-    problems = resolve(spec)
     designs: dict[bytes, dict[str, Any]] = {}
     for problem in problems:
         if plant_key(problem.plant) not in designs:
@@ -106,7 +107,7 @@ def run_baseline(
         for problem, (y, u, e) in zip(problems, signals, strict=True)
     }
     return RunResult(
-        spec=spec.model_dump(mode="json", exclude_none=True),
+        spec=spec.normalised(),
         axes=axes,
         timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
         engine_version=__version__,

@@ -46,7 +46,7 @@ def trial_signals(spec: RunSpec | dict[str, Any], k: int, stored: Stored, before
     parsed = parse_spec(spec)
     ilc = parsed.scheme.mode == "ilc"
     axes: dict[str, Any] = {}
-    for problem in resolve(parsed):
+    for problem in resolve(parsed).axes:
         if problem.rig is None:
             continue
         y, u = stored[problem.name]

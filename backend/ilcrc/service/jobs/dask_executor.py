@@ -32,6 +32,8 @@ from typing import Any
 
 from distributed import Client, Future
 
+from ilcrc.engine import RunProblem
+
 from .dask_worker import TOPIC, WarmEngine, request_stop, run_task
 from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
 from .worker import event_of
@@ -88,11 +90,11 @@ class DaskExecutor:
         except Exception as exc:  # the first run on each worker imports the engine instead
             log.warning("the Dask workers could not import the engine ahead of the first runs: %s", _reason(exc))
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+    def submit(self, run_id: int, problem: RunProblem) -> None:
         assert self._client is not None, "start() first"
         key = f"ilcrc-run-{run_id}-{uuid.uuid4().hex}"
         with self._lock:
-            future = self._client.submit(run_task, key, spec, key=key, pure=False)
+            future = self._client.submit(run_task, key, problem, key=key, pure=False)
             self._jobs[key] = _Job(run_id, future)
             self._keys[run_id] = key
         future.add_done_callback(lambda done: self._inbox.put(("end", done.key)))

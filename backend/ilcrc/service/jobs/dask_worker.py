@@ -17,6 +17,8 @@ from typing import Any
 from distributed import Worker, get_worker
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from ilcrc.engine import RunProblem
+
 from .worker import run_job
 
 __all__ = ["TOPIC", "WarmEngine", "request_stop", "run_task"]
@@ -28,9 +30,9 @@ _running: dict[str, threading.Event] = {}  # this worker process's runs in progr
 _lock = threading.Lock()
 
 
-def run_task(key: str, spec: dict[str, Any]) -> tuple[Any, ...]:
-    """Run `spec` as the task `key`: report ("started", worker address), then the trials, as events; return
-    `run_job`'s last message."""
+def run_task(key: str, problem: RunProblem) -> tuple[Any, ...]:
+    """Run the checked `problem` as the task `key`: report ("started", worker address), then the trials, as
+    events; return `run_job`'s last message."""
     worker = get_worker()
     sink = _EventSink(worker, key)
     stop = threading.Event()
@@ -38,7 +40,7 @@ def run_task(key: str, spec: dict[str, Any]) -> tuple[Any, ...]:
         _running[key] = stop
     try:
         worker.log_event(TOPIC, {"key": key, "kind": "started", "worker": worker.address})
-        run_job(sink, spec, stop)
+        run_job(sink, problem, stop)
     finally:
         with _lock:
             _running.pop(key, None)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
+
+from ilcrc.engine import RunProblem
 
 from ..outcome import Outcome
 
@@ -54,8 +56,8 @@ class Executor(Protocol):
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         """Begin running jobs; `on_event` is called from one background thread, in order per job."""
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
-        """Queue `spec` as job `run_id`."""
+    def submit(self, run_id: int, problem: RunProblem) -> None:
+        """Queue the checked `problem` (`engine.prepare`) as job `run_id`."""
 
     def cancel(self, run_id: int) -> None:
         """Stop job `run_id` (queued: dropped; running: asked to stop, then terminated); no-op if unknown."""

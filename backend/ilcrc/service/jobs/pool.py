@@ -30,6 +30,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from ilcrc.engine import RunProblem
+
 from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
 from .worker import event_of
 
@@ -63,7 +65,7 @@ class _Active:
 
 @dataclass
 class _State:
-    pending: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
+    pending: deque[tuple[int, RunProblem]] = field(default_factory=deque)
     active: dict[int, _Active] = field(default_factory=dict)
     idle: list[_Worker] = field(default_factory=list)
     dropped: list[int] = field(default_factory=list)  # cancelled before they started, not yet reported
@@ -106,9 +108,9 @@ class ProcessPool:
         self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
         self._thread.start()
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+    def submit(self, run_id: int, problem: RunProblem) -> None:
         with self._lock:
-            self._state.pending.append((run_id, spec))
+            self._state.pending.append((run_id, problem))
         self._wake()
 
     def cancel(self, run_id: int) -> None:
@@ -200,12 +202,12 @@ class ProcessPool:
             with self._lock:
                 if not self._state.pending or len(self._state.active) >= self.workers:
                     return
-                run_id, spec = self._state.pending.popleft()
+                run_id, problem = self._state.pending.popleft()
                 worker = self._state.idle.pop() if self._state.idle else self._spawn()
                 worker.stop.clear()
                 self._state.active[run_id] = _Active(run_id, worker)
                 with contextlib.suppress(OSError):  # it died since it was last seen: `_service` fails the run
-                    worker.conn.send(spec)
+                    worker.conn.send(problem)
             self._emit(JobStarted(run_id))
 
     def _service(self, job: _Active) -> None:

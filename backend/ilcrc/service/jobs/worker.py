@@ -14,7 +14,7 @@ from typing import Any, Protocol
 
 from pydantic import ValidationError
 
-from ilcrc.engine import Cancelled, EngineError, run, solutions
+from ilcrc.engine import Cancelled, EngineError, RunProblem, run, solutions
 from ilcrc.engine.compiled import WARM_UP
 
 from ..outcome import outcome_of
@@ -54,24 +54,25 @@ def warm_up() -> None:
 
 
 def serve(conn: Connection, stop: StopFlag) -> None:
-    """Run each spec that arrives on `conn` (see `run_job`) until the service closes its end."""
+    """Run each problem that arrives on `conn` (see `run_job`) until the service closes its end."""
     while True:
         try:
-            spec = conn.recv()
+            problem = conn.recv()
         except (EOFError, OSError):
             return
-        run_job(conn, spec, stop)
+        run_job(conn, problem, stop)
 
 
-def run_job(conn: Sink, spec: dict[str, Any], stop: StopFlag) -> None:
-    """Run `spec`; send ("progress", [(k, trials, mse), ...]) as trials end, then one of ("done",
-    Outcome), ("failed", msg) or ("cancelled",).
+def run_job(conn: Sink, problem: RunProblem, stop: StopFlag) -> None:
+    """Run the checked `problem` as it is (the service resolved its spec: nothing is parsed again); send
+    ("progress", [(k, trials, mse), ...]) as trials end, then one of ("done", Outcome), ("failed", msg) or
+    ("cancelled",).
 
     If the service has gone, the next send fails and the worker ends.
     """
     batch = _Progress(conn)
     try:
-        result = run(spec, progress=batch.add, should_stop=stop.is_set)
+        result = run(problem, progress=batch.add, should_stop=stop.is_set)
         batch.flush()
         conn.send(("done", outcome_of(result)))
     except Cancelled:

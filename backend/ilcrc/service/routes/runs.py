@@ -7,7 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Query, Response, status
 from sqlalchemy.orm import Session
 
-from ilcrc.engine import RunSpec
+from ilcrc.engine import SPEC_VERSION, RunProblem
 
 from ...version import __version__
 from .. import repository as repo
@@ -17,7 +17,7 @@ from ..models import Run, RunStatus
 from ..runner import JobManager
 from ..schemas import RunClone, RunCreate, RunPublic, RunsPublic, RunUpdate, SortKey
 from ..settings import Settings
-from ..specs import merged, validated_spec
+from ..specs import merged, prepared
 
 __all__ = ["public", "router"]
 
@@ -63,17 +63,18 @@ def _submit(
     jobs: JobManager,
     settings: Settings,
     *,
-    spec: dict[str, Any],
-    parsed: RunSpec,
+    problem: RunProblem,
     name: str | None,
     tags: list[str],
     notes: str,
 ) -> RunPublic:
     if repo.count_active(session) >= settings.max_active_runs:
         raise TooBusy(f"{settings.max_active_runs} runs are queued or running already; try again later")
+    parsed = problem.spec
     run = repo.create_run(
         session,
-        spec=spec,
+        spec=parsed.normalised(),
+        spec_version=SPEC_VERSION,
         scheme=parsed.scheme.model_dump(),
         trials=parsed.trials,
         engine_version=__version__,
@@ -81,17 +82,16 @@ def _submit(
         tags=tags,
         notes=notes,
     )
-    jobs.submit(run)
+    jobs.submit(run, problem)
     return public(run, jobs)
 
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
 def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
-    """Validate the spec and queue a run."""
-    parsed = validated_spec(body.spec)
-    return _submit(
-        session, jobs, settings, spec=body.spec, parsed=parsed, name=body.name, tags=body.tags, notes=body.notes
-    )
+    """Validate the spec and queue a run: the normalised spec is stored, and the problem goes to the worker as
+    it was checked here."""
+    problem = prepared(body.spec)
+    return _submit(session, jobs, settings, problem=problem, name=body.name, tags=body.tags, notes=body.notes)
 
 
 @router.get("")
@@ -161,9 +161,7 @@ def clone_run(
 ) -> RunPublic:
     """A new run with the old spec, `overrides` merged in."""
     run = repo.get_run(session, run_id=run_id)
-    spec = merged(run.spec, body.overrides)
-    parsed = validated_spec(spec)
+    problem = prepared(merged(run.spec, body.overrides))
     tags = run.tags if body.tags is None else body.tags
-    return _submit(
-        session, jobs, settings, spec=spec, parsed=parsed, name=body.name or f"{run.name} (clone)", tags=tags, notes=""
-    )
+    name = body.name or f"{run.name} (clone)"
+    return _submit(session, jobs, settings, problem=problem, name=name, tags=tags, notes="")
