@@ -12,7 +12,7 @@ import statistics
 import time
 
 from ilcrc.engine import run
-from ilcrc.engine.baselines.spec import FAMILIES
+from ilcrc.engine.baselines.learning import FAMILIES
 
 
 def main() -> None:

@@ -11,9 +11,9 @@ from pydantic import ValidationError
 from scipy import signal
 
 from ilcrc.engine import run
+from ilcrc.engine.baselines.learning import FAMILIES, PlugInRc
 from ilcrc.engine.baselines.plug_in_rc import memory, plug_in_controller
 from ilcrc.engine.baselines.qfilter import fir
-from ilcrc.engine.baselines.spec import FAMILIES, PlugInRc
 from ilcrc.engine.errors import DesignError
 from ilcrc.engine.plants import gantry_axis
 from ilcrc.engine.references import pick_and_place

@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from ilcrc.engine import analyse, catalog
+from ilcrc.engine.baselines.learning import FAMILIES, LEARNING
 from ilcrc.engine.baselines.reproduce import HARMONICS
-from ilcrc.engine.baselines.spec import FAMILIES, LEARNING
 from ilcrc.engine.defaults import VARIANTS
 
 

@@ -94,7 +94,7 @@ _LEARNING_TEXT = {
 def _families() -> list[dict[str, Any]]:
     """The classical baseline families (docs/design.md, section 7): name, mode, title, and each parameter's
     default and type (from its spec model) and meaning."""
-    from .baselines.spec import LEARNING, BaselineScheme
+    from .baselines.learning import LEARNING, BaselineScheme
 
     out = []
     for family, model in LEARNING.items():

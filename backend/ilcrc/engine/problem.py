@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .baselines.checks import check_inputs as check_baseline
-from .baselines.spec import LearningSpec
+from .baselines.learning import LearningSpec
 from .defaults import default_observer, default_weights
 from .design import Diagonals, check_inputs
 from .errors import DesignError, SpecError

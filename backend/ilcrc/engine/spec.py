@@ -22,7 +22,7 @@ from pydantic import (
     model_validator,
 )
 
-from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
+from .baselines.learning import FAMILIES, BaselineScheme, LearningSpec, learning_of
 from .errors import SpecError
 from .python_control import is_system, plant_spec_of
 from .rig.spec import RigSpec
@@ -128,7 +128,7 @@ def _either(values: Sequence[object]) -> str:
 
 def _scheme_of_family(value: Any, _handler: ValidatorFunctionWrapHandler) -> Scheme | BaselineScheme:
     """`"family"` picks the scheme's model: the paper's (`"internal-model"`, the default, dropped so that its
-    spec reads as before) or a baseline family (`baselines.spec`). Each model reports its own errors, under
+    spec reads as before) or a baseline family (`baselines.learning`). Each model reports its own errors, under
     "scheme" as before."""
     if isinstance(value, BaselineScheme):
         return value

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from ..errors import DesignError
 from ..plants import Plant
+from .learning import BaselineScheme, LearningSpec, PhaseLead, PlugInRc, PType
 from .qfilter import half_width
-from .spec import BaselineScheme, LearningSpec, PhaseLead, PlugInRc, PType
 
 __all__ = ["check_inputs"]
 

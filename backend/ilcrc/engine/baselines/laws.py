@@ -21,8 +21,8 @@ import numpy as np
 from scipy import linalg
 
 from ..errors import DesignError
+from .learning import Gradient, Inverse, LearningSpec, NormOptimal, PhaseLead, PType
 from .lifted_ilc import LiftedPlant
-from .spec import Gradient, Inverse, LearningSpec, NormOptimal, PhaseLead, PType
 
 __all__ = ["condition", "learning_matrix"]
 

@@ -24,8 +24,8 @@ from ..errors import DesignError
 from ..freqresp import freqresp
 from ..plants import Plant
 from .feedback import Feedback, feedback
+from .learning import PlugInRc
 from .qfilter import fir, response
-from .spec import PlugInRc
 
 __all__ = ["condition", "memory", "plug_in_controller", "taps_of"]
 

@@ -12,7 +12,7 @@ import numpy as np
 from ..defaults import VARIANTS
 from ..riccati import solutions
 from ..run import design_axes, run
-from .spec import FAMILIES
+from .learning import FAMILIES
 
 __all__ = ["HARMONICS", "band_limited_rows", "baseline_rows", "curve_summary"]
 

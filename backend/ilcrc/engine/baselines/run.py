@@ -18,8 +18,8 @@ from ..result import AxisResult, RunResult
 from ..simulate import loop_map
 from ..spec import RunSpec
 from . import laws, lifted_ilc, plug_in_rc
+from .learning import BaselineScheme, LearningSpec, PlugInRc, PType
 from .qfilter import fir, lifted_q
-from .spec import BaselineScheme, LearningSpec, PlugInRc, PType
 
 __all__ = ["analyse_baseline", "design_baseline", "run_baseline"]
 
