@@ -12,7 +12,9 @@ import statistics
 import time
 
 from ilcrc.engine import run
-from ilcrc.engine.baselines.learning import FAMILIES
+from ilcrc.engine.baselines import registered
+
+FAMILIES = [family.name for family in registered()]
 
 
 def main() -> None:

@@ -11,12 +11,15 @@ from pydantic import ValidationError
 from scipy import signal
 
 from ilcrc.engine import run
-from ilcrc.engine.baselines.learning import FAMILIES, PlugInRc
+from ilcrc.engine.baselines import registered
+from ilcrc.engine.baselines.learning import PlugInRc
 from ilcrc.engine.baselines.plug_in_rc import memory, plug_in_controller
 from ilcrc.engine.baselines.qfilter import fir
 from ilcrc.engine.errors import DesignError
 from ilcrc.engine.plants import gantry_axis
 from ilcrc.engine.references import pick_and_place
+
+FAMILIES = [family.name for family in registered()]
 
 N = 200
 

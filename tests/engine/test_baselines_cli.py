@@ -9,9 +9,11 @@ import sys
 from pathlib import Path
 
 from ilcrc.engine import analyse, catalog
-from ilcrc.engine.baselines.learning import FAMILIES, LEARNING
+from ilcrc.engine.baselines import registered
 from ilcrc.engine.baselines.reproduce import HARMONICS
 from ilcrc.engine.defaults import VARIANTS
+
+FAMILIES = [family.name for family in registered()]
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
@@ -51,6 +53,8 @@ def test_design_of_a_baseline_prints_its_condition(tmp_path: Path) -> None:
 def test_the_catalog_offers_each_family_with_its_defaults() -> None:
     families = {f["family"]: f for f in catalog()["families"]}
     assert list(families) == list(FAMILIES)
-    for name, model in LEARNING.items():
-        assert {k: v["default"] for k, v in families[name]["parameters"].items()} == model().model_dump()
+    for family in registered():
+        parameters = families[family.name]["parameters"]
+        assert {k: v["default"] for k, v in parameters.items()} == family.learning().model_dump()
+        assert all(v["description"] for v in parameters.values())
     assert families["plug-in-rc"]["mode"] == "rc" and families["p-type"]["mode"] == "ilc"

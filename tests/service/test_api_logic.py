@@ -15,10 +15,12 @@ import pytest
 from fastapi.testclient import TestClient
 
 from ilcrc.client import parse_sse
+from ilcrc.engine.baselines import register, unregister
 from ilcrc.service.app import create_app
 from ilcrc.service.jobs import JobProgress, JobStarted
 from ilcrc.service.settings import Settings
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.toy_family import TOY
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
@@ -127,6 +129,28 @@ def test_a_deleted_newest_id_is_not_handed_out_again(client, executor):
     second = _submit(client)
     assert second > first
     assert client.get(f"/api/runs/{second}").json()["progress"] == {"trial": 0, "trials": 3}
+
+
+def test_a_registered_family_is_offered_run_and_stored_and_refused_once_unregistered(client, executor):
+    """The toy family (one module, one `register` line) end to end: /api/schemes offers it, a run of it is
+    stored with its family's name (longer than the 16 characters runs.family held before migration 0008,
+    enforced on PostgreSQL) and runs to its result; unregistered, a spec naming it is 422."""
+    register(TOY)
+    try:
+        families = {f["family"]: f for f in client.get("/api/schemes").json()["families"]}
+        assert families[TOY.name]["parameters"]["gamma"]["default"] == 20.0
+        spec = {"scheme": {"family": TOY.name}, "trials": 3, "samples": 40, "axes": {"x": {}}}
+        run_id = _submit(client, spec)
+        executor.report(JobStarted(run_id))
+        executor.finish(run_id)
+        run = _wait_status(client, run_id, "done")
+        assert run["scheme"] == {"family": TOY.name, "mode": "ilc"}
+        assert run["spec"]["learning"] == {"gamma": 20.0} and run["summary"]["final_mse"] > 0
+        assert [r["id"] for r in client.get("/api/runs").json()["data"]] == [run_id]
+    finally:
+        unregister(TOY.name)
+    refused = client.post("/api/runs", json={"spec": spec})
+    assert refused.status_code == 422 and refused.json()["detail"][0]["loc"][:3] == ["body", "spec", "scheme"]
 
 
 def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_path, executor):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from itertools import product
 from typing import Any
 
+from .baselines import registered as registered_families
 from .defaults import VARIANTS
 from .rig.spec import EFFECT_MODELS
 from .spec import LIMITS
@@ -70,43 +71,19 @@ def catalog() -> dict[str, Any]:
     }
 
 
-_FAMILY_TITLES = {
-    "p-type": "P-type ILC, u += gamma e(i + d)",
-    "phase-lead": "phase-lead ILC with a zero-phase Q-filter",
-    "gradient": "gradient ILC, L = beta G^T",
-    "norm-optimal": "norm-optimal ILC",
-    "inverse": "inverse-model ILC",
-    "plug-in-rc": "plug-in RC on the stabilising feedback loop",
-}
-
-
-_LEARNING_TEXT = {
-    "gamma": "learning gain",
-    "lead": "phase lead, samples (beyond the relative degree for ILC)",
-    "q_cutoff_hz": "cut-off of the zero-phase Q-filter, Hz (empty: no Q-filter)",
-    "beta": "learning gain (a step along L)",
-    "q": "weight on the next trial's error",
-    "r": "weight on the change of input",
-    "regularisation": "Tikhonov delta of the inverse (0: the exact inverse of G_r)",
-}
-
-
 def _families() -> list[dict[str, Any]]:
-    """The classical baseline families (docs/design.md, section 7): name, mode, title, and each parameter's
-    default and type (from its spec model) and meaning."""
-    from .baselines.learning import LEARNING, BaselineScheme
-
+    """The registered classical families (docs/design.md, section 7; `baselines.family`): name, mode, title, and
+    each parameter's default, type and meaning (from its parameter model)."""
     out = []
-    for family, model in LEARNING.items():
+    for family in registered_families():
         params = {
             name: {
                 "default": info.default,
                 "integer": info.annotation is int,
                 "optional": info.default is None or "None" in str(info.annotation),
-                "description": _LEARNING_TEXT[name],
+                "description": info.description,
             }
-            for name, info in model.model_fields.items()
+            for name, info in family.learning.model_fields.items()
         }
-        mode = BaselineScheme(family=family).mode  # type: ignore[arg-type]
-        out.append({"family": family, "mode": mode, "title": _FAMILY_TITLES[family], "parameters": params})
+        out.append({"family": family.name, "mode": family.mode, "title": family.title, "parameters": params})
     return out

@@ -97,7 +97,8 @@ def _check_design_inputs(
     field named where the user set it (the axis's own, or the run's)."""
     try:
         if isinstance(problem.scheme, BaselineScheme):
-            check_baseline(problem.scheme, problem.plant, problem.n_samples, learning)
+            assert learning is not None  # RunSpec fills in the family's defaults
+            check_baseline(problem.scheme.family, problem.plant, problem.n_samples, learning)
             return None
         scheme, weights, observer = problem.design_inputs()
         return check_inputs(scheme, problem.plant, problem.n_samples, weights, observer, harmonics=problem.harmonics)

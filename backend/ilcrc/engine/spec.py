@@ -22,7 +22,8 @@ from pydantic import (
     model_validator,
 )
 
-from .baselines.learning import FAMILIES, BaselineScheme, LearningSpec, learning_of
+from .baselines import LearningSpec, family_of
+from .baselines import registered as registered_families
 from .errors import SpecError
 from .python_control import is_system, plant_spec_of
 from .rig.spec import RigSpec
@@ -33,6 +34,7 @@ __all__ = [
     "LIMITS",
     "SPEC_VERSION",
     "AxisSpec",
+    "BaselineScheme",
     "DisturbanceSpec",
     "ErrorPath",
     "InternalModelSpec",
@@ -126,18 +128,56 @@ def _either(values: Sequence[object]) -> str:
     return " or ".join(repr(v) for v in values)
 
 
+def _families() -> list[str]:
+    return [family.name for family in registered_families()]
+
+
+class BaselineScheme(_Model):
+    """A classical family beside the paper's (`baselines`): its mode is the family's (ILC families run with
+    reset, the plug-in RC without)."""
+
+    family: Annotated[str, Field(json_schema_extra=lambda schema: schema.update(enum=_families()))]
+    mode: Literal["ilc", "rc"] | None = None
+
+    @field_validator("family")
+    @classmethod
+    def _registered_family(cls, family: str) -> str:
+        if family not in _families():
+            raise ValueError(f"Input should be {_either(_families())}")
+        return family
+
+    @model_validator(mode="after")
+    def _mode_of_family(self) -> BaselineScheme:
+        mode = family_of(self.family).mode
+        if self.mode is None:
+            object.__setattr__(self, "mode", mode)
+        elif self.mode != mode:
+            raise ValueError(f"family {self.family} is mode {mode!r}, not {self.mode!r}")
+        return self
+
+    @property
+    def key(self) -> str:
+        return self.family
+
+
+def _learning_of(family: str, value: Any) -> LearningSpec:
+    """`value` (a dict, or None for the defaults) validated as `family`'s parameters."""
+    model = family_of(family).learning
+    return model() if value is None else model.model_validate(value)
+
+
 def _scheme_of_family(value: Any, _handler: ValidatorFunctionWrapHandler) -> Scheme | BaselineScheme:
     """`"family"` picks the scheme's model: the paper's (`"internal-model"`, the default, dropped so that its
-    spec reads as before) or a baseline family (`baselines.learning`). Each model reports its own errors, under
-    "scheme" as before."""
+    spec reads as before) or a registered baseline family (`baselines`). Each model reports its own errors,
+    under "scheme" as before."""
     if isinstance(value, BaselineScheme):
         return value
     if isinstance(value, dict) and "family" in value:
         family = value["family"]
-        if family in FAMILIES:
+        if family in _families():
             return BaselineScheme.model_validate(value)
         if family != "internal-model":
-            raise ValueError(f"family should be 'internal-model' or {_either(FAMILIES)}")
+            raise ValueError(f"family should be 'internal-model' or {_either(_families())}")
         value = {k: v for k, v in value.items() if k != "family"}
     return Scheme.model_validate(value)
 
@@ -285,7 +325,7 @@ class RunSpec(AxisSpec):
             return value
         if not isinstance(scheme, BaselineScheme):
             raise ValueError("the parameters of a baseline family; this scheme is the internal-model family")
-        return learning_of(scheme.family, value)
+        return _learning_of(scheme.family, value)
 
     @field_validator("internal_model")
     @classmethod
@@ -309,7 +349,7 @@ class RunSpec(AxisSpec):
             if rigged:
                 raise ValueError(f"{rigged[0]}: only the internal-model family simulates rig effects")
             if self.learning is None:
-                object.__setattr__(self, "learning", learning_of(self.scheme.family, None))
+                object.__setattr__(self, "learning", _learning_of(self.scheme.family, None))
         return self
 
     @property

@@ -15,43 +15,75 @@ iterated map is u_{k+1} = Q (I - L G) u_k + Q L r, and its rho and norm decide.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from scipy import linalg
 
 from ..errors import DesignError
-from .learning import Gradient, Inverse, LearningSpec, NormOptimal, PhaseLead, PType
-from .lifted_ilc import LiftedPlant
+from ..plants import Plant
+from .family import Builder, LiftedLaw
+from .learning import Gradient, Inverse, NormOptimal, PhaseLead, PType
+from .lifted_ilc import LiftedPlant, lift
+from .qfilter import fir, lifted_q
 
-__all__ = ["condition", "learning_matrix"]
+__all__ = ["condition", "gradient", "inverse", "lifted_law", "norm_optimal", "p_type", "phase_lead"]
 
 _SINGULAR = 1e12
 """G_r with a condition number beyond this is treated as singular by the inverse family."""
 
+Matrix = Callable[[Any, LiftedPlant], np.ndarray]
+"""matrix(params, lifted): a family's L ((N - d) p, (N - d) m) on the design model's G_r."""
 
-def learning_matrix(family: str, params: LearningSpec, lifted: LiftedPlant) -> np.ndarray:
-    """L ((N - d) p, (N - d) m) of `family` with its parameters, on the design model's G_r."""
+
+def p_type(params: PType, lifted: LiftedPlant) -> np.ndarray:
+    """L = gamma I."""
+    return params.gamma * np.eye(lifted.g_r.shape[0])
+
+
+def phase_lead(params: PhaseLead, lifted: LiftedPlant) -> np.ndarray:
+    """L = gamma S^lead: the error read `lead` samples ahead."""
+    return params.gamma * np.eye(lifted.g_r.shape[0], k=params.lead * lifted.m)
+
+
+def gradient(params: Gradient, lifted: LiftedPlant) -> np.ndarray:
+    """L = beta G^T."""
+    return params.beta * lifted.g_r.T
+
+
+def norm_optimal(params: NormOptimal, lifted: LiftedPlant) -> np.ndarray:
+    """L = (q G^T G + r I)^-1 q G^T."""
+    g = lifted.g_r
+    return linalg.solve(params.q * g.T @ g + params.r * np.eye(g.shape[0]), params.q * g.T, assume_a="pos")
+
+
+def inverse(params: Inverse, lifted: LiftedPlant) -> np.ndarray:
+    """L = beta (G^T G + delta I)^-1 G^T, or beta G_r^-1 when delta = 0 (DesignError if G_r is singular)."""
     g = lifted.g_r
     size = g.shape[0]
-    if isinstance(params, PhaseLead):
-        return params.gamma * np.eye(size, k=params.lead * lifted.m)
-    if isinstance(params, PType):
-        return params.gamma * np.eye(size)
-    if isinstance(params, Gradient):
-        return params.beta * g.T
-    if isinstance(params, NormOptimal):
-        return linalg.solve(params.q * g.T @ g + params.r * np.eye(size), params.q * g.T, assume_a="pos")
-    if isinstance(params, Inverse):
-        if params.regularisation > 0:
-            return params.beta * linalg.solve(g.T @ g + params.regularisation * np.eye(size), g.T, assume_a="pos")
-        if np.linalg.cond(g) > _SINGULAR:
-            raise DesignError(
-                "learning.regularisation",
-                f"G_r is singular (condition number {np.linalg.cond(g):.1e}): give a regularisation > 0",
-            )
-        return params.beta * linalg.solve(g, np.eye(size))
-    raise DesignError("scheme.family", f"{family} is not a lifted ILC family")
+    if params.regularisation > 0:
+        return params.beta * linalg.solve(g.T @ g + params.regularisation * np.eye(size), g.T, assume_a="pos")
+    if np.linalg.cond(g) > _SINGULAR:
+        raise DesignError(
+            "learning.regularisation",
+            f"G_r is singular (condition number {np.linalg.cond(g):.1e}): give a regularisation > 0",
+        )
+    return params.beta * linalg.solve(g, np.eye(size))
+
+
+def lifted_law(matrix: Matrix) -> Builder:
+    """The builder of a lifted ILC family whose L is `matrix(params, lifted)`: G lifted over N samples (`lift`),
+    L, the zero-phase Q-filter where the parameters have a cut-off (`q_cutoff_hz`), and the condition."""
+
+    def build(plant: Plant, n_samples: int, params: Any) -> LiftedLaw:
+        lifted = lift(plant, n_samples)
+        learn = matrix(params, lifted)
+        cutoff = getattr(params, "q_cutoff_hz", None)
+        q = None if cutoff is None else lifted_q(fir(cutoff, plant.dt), n_samples - lifted.degree, plant.p)
+        return LiftedLaw(lifted=lifted, learn=learn, q=q, condition=condition(lifted, learn, q))
+
+    return build
 
 
 def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> dict[str, Any]:

@@ -23,11 +23,12 @@ from ..controller import Controller
 from ..errors import DesignError
 from ..freqresp import freqresp
 from ..plants import Plant
+from .family import LoopLaw
 from .feedback import Feedback, feedback
 from .learning import PlugInRc
-from .qfilter import fir, response
+from .qfilter import fir, half_width, response
 
-__all__ = ["condition", "memory", "plug_in_controller", "taps_of"]
+__all__ = ["check", "condition", "law", "memory", "plug_in_controller", "taps_of"]
 
 POINTS = 512
 """Frequencies on the unit circle at which the convergence condition is evaluated (midpoints)."""
@@ -106,3 +107,20 @@ def condition(plant: Plant, controller: Controller, fb: Feedback, params: PlugIn
         "converges": bool(radius < 1.0 and gain[peak] < 1.0),
         "monotonic": bool(gain[peak] < 1.0),
     }
+
+
+def law(plant: Plant, n_samples: int, params: PlugInRc) -> LoopLaw:
+    """The family's design: `plug_in_controller` and Hara's `condition` for the design model."""
+    controller, fb = plug_in_controller(plant, n_samples, params)
+    return LoopLaw(controller=controller, condition=condition(plant, controller, fb, params))
+
+
+def check(plant: Plant, n_samples: int, params: PlugInRc) -> None:
+    """The lead plus the Q-filter's half-width within N - 1 (the plug-in RC must stay causal)."""
+    half = 0 if params.q_cutoff_hz is None else half_width(params.q_cutoff_hz, plant.dt)
+    if params.lead + half > n_samples - 1:
+        raise DesignError(
+            "learning.lead",
+            f"lead {params.lead} plus the Q-filter's half-width {half} must be at most N - 1 = {n_samples - 1}"
+            " (the plug-in RC must stay causal)",
+        )

@@ -12,7 +12,7 @@ import numpy as np
 from ..defaults import VARIANTS
 from ..riccati import solutions
 from ..run import design_axes, run
-from .learning import FAMILIES
+from .family import registered
 
 __all__ = ["HARMONICS", "band_limited_rows", "baseline_rows", "curve_summary"]
 
@@ -43,7 +43,7 @@ def baseline_rows(conditions: dict[str, dict[str, Any]], trials: int, log: Log) 
     """Per condition, per family with its default parameters: the curve summary, the convergence condition
     reported before the run (axis x; the three axes share one design) and the timings."""
     rows: dict[str, dict[str, Any]] = {name: {} for name in conditions}
-    for family in FAMILIES:
+    for family in (f.name for f in registered()):
         for name, extra in conditions.items():
             result = run({"scheme": {"family": family}, "trials": trials, **extra})
             rows[name][family] = curve_summary(result.mse, result.effort) | {

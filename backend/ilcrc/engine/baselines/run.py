@@ -16,37 +16,24 @@ from ..errors import Cancelled, SimulationError
 from ..problem import AxisProblem, RunProblem, plant_key, white_noise
 from ..result import AxisResult, RunResult
 from ..simulate import loop_map
-from ..spec import RunSpec
-from . import laws, lifted_ilc, plug_in_rc
-from .learning import BaselineScheme, LearningSpec, PlugInRc, PType
-from .qfilter import fir, lifted_q
+from ..spec import BaselineScheme, RunSpec
+from . import lifted_ilc
+from .family import LiftedLaw, LoopLaw, family_of
+from .learning import LearningSpec
 
 __all__ = ["analyse_baseline", "design_baseline", "run_baseline"]
 
 Progress = Callable[[int, int, float], None]
 
 
-def design_baseline(problem: AxisProblem, learning: LearningSpec) -> dict[str, Any]:
-    """What one axis's trials need, with `condition` (rho and norm of the map the family iterates) and the
-    design's time."""
+def design_baseline(problem: AxisProblem, learning: LearningSpec) -> tuple[LiftedLaw | LoopLaw, float]:
+    """One axis's design by its family's builder (`family.Family.build`): the law its trials iterate, with its
+    `condition` (rho and norm of the map the family iterates), and the design's time in seconds."""
     t0 = time.perf_counter()
     scheme = problem.scheme
     assert isinstance(scheme, BaselineScheme)  # resolve() made the problem from a baseline spec
-    plant, n = problem.plant, problem.n_samples
-    if isinstance(learning, PlugInRc):
-        controller, fb = plug_in_rc.plug_in_controller(plant, n, learning)
-        out: dict[str, Any] = {
-            "controller": controller,
-            "condition": plug_in_rc.condition(plant, controller, fb, learning),
-        }
-    else:
-        lifted = lifted_ilc.lift(plant, n)
-        learn = laws.learning_matrix(scheme.family, learning, lifted)
-        q = None
-        if isinstance(learning, PType) and learning.q_cutoff_hz is not None:
-            q = lifted_q(fir(learning.q_cutoff_hz, plant.dt), n - lifted.degree, plant.p)
-        out = {"lifted": lifted, "learn": learn, "q": q, "condition": laws.condition(lifted, learn, q)}
-    return out | {"design_s": time.perf_counter() - t0}
+    law = family_of(scheme.family).build(problem.plant, problem.n_samples, learning)
+    return law, time.perf_counter() - t0
 
 
 def analyse_baseline(resolved: RunProblem) -> dict[str, Any]:
@@ -58,7 +45,7 @@ def analyse_baseline(resolved: RunProblem) -> dict[str, Any]:
             problem.name: {
                 "scheme": spec.scheme.model_dump(),
                 "n_samples": problem.n_samples,
-                "condition": design_baseline(problem, spec.learning)["condition"],
+                "condition": design_baseline(problem, spec.learning)[0].condition,
             }
             for problem in resolved.axes
         }
@@ -73,7 +60,7 @@ def run_baseline(
     spec, problems = resolved.spec, resolved.axes
     assert spec.learning is not None  # RunSpec fills in the family's defaults
     t0 = time.perf_counter()
-    designs: dict[bytes, dict[str, Any]] = {}
+    designs: dict[bytes, tuple[LiftedLaw | LoopLaw, float]] = {}
     for problem in problems:
         if plant_key(problem.plant) not in designs:
             designs[plant_key(problem.plant)] = design_baseline(problem, spec.learning)
@@ -115,18 +102,23 @@ def run_baseline(
 
 
 def _simulate(
-    problem: AxisProblem, des: dict[str, Any], noise: np.ndarray | None, trials: int, maps: dict[bytes, Any]
+    problem: AxisProblem,
+    designed: tuple[LiftedLaw | LoopLaw, float],
+    noise: np.ndarray | None,
+    trials: int,
+    maps: dict[bytes, Any],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """y, u, e of every trial (ILC) or period (RC); `maps` caches the simulated plant's lifted G or loop map."""
     n = problem.n_samples
-    key = b"%d%d" % (id(des), noise is not None) + plant_key(problem.true_plant)
-    if "controller" not in des:
+    law = designed[0]
+    key = b"%d%d" % (id(law), noise is not None) + plant_key(problem.true_plant)
+    if isinstance(law, LiftedLaw):
         if key not in maps:
             maps[key] = lifted_ilc.lift(problem.true_plant, n).g
         return lifted_ilc.trials(
-            maps[key], des["lifted"], des["learn"], des["q"], problem.reference, problem.disturbance, noise, trials
+            maps[key], law.lifted, law.learn, law.q, problem.reference, problem.disturbance, noise, trials
         )
-    loop = close_loop(problem.true_plant, des["controller"])
+    loop = close_loop(problem.true_plant, law.controller)
     if key not in maps:
         maps[key] = delay_line_map(loop, n, ilc=False) or loop_map(loop, n, ilc=False, noise=noise is not None)
     lifted = maps[key]
@@ -139,11 +131,12 @@ def _simulate(
     return y, u, e
 
 
-def _design_info(spec: RunSpec, des: dict[str, Any]) -> dict[str, Any]:
+def _design_info(spec: RunSpec, designed: tuple[LiftedLaw | LoopLaw, float]) -> dict[str, Any]:
     assert isinstance(spec.scheme, BaselineScheme)
+    law, design_s = designed
     return {
         "family": spec.scheme.family,
-        "condition": des["condition"],
-        "design_s": des["design_s"],
-        "simulation": "lifted" if "controller" not in des else "lifted periods",
+        "condition": law.condition,
+        "design_s": design_s,
+        "simulation": "lifted" if isinstance(law, LiftedLaw) else "lifted periods",
     }
