@@ -72,7 +72,7 @@ RC2_PREVIOUS = {"mode": "rc", "models": 2, "error_path": "previous"}
 
 def drawn(axis: str, trials: int) -> np.ndarray:
     """The random input disturbance the simulation drew on `axis`, per trial (the engine's own functions)."""
-    rng = rng_for(RigSpec.model_validate(RIG), axis, "random_disturbance")
+    rng = rng_for(RigSpec.model_validate(RIG).seed, axis, "random_disturbance")
     return band_limited(rng, (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2).reshape(trials, 200)
 
 

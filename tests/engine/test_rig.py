@@ -10,7 +10,7 @@ from scipy import signal
 
 from ilcrc.engine import catalog, design_axes, error_spectrum, run
 from ilcrc.engine.errors import SpecError
-from ilcrc.engine.rig.spec import EFFECT_MODELS, RigSpec
+from ilcrc.engine.rig.spec import EFFECTS, RigSpec
 from ilcrc.engine.run import check_spec
 from ilcrc.engine.stepper import Stepper
 
@@ -278,7 +278,7 @@ def test_a_rig_run_shows_a_non_repeating_error_a_nominal_one_does_not() -> None:
 
 
 def test_every_effect_has_a_model_and_the_catalog_offers_it() -> None:
-    assert set(EFFECT_MODELS) == set(RigSpec.model_fields) - {"seed"}
+    assert set(EFFECTS) == set(RigSpec.model_fields) - {"seed"}
     offered = catalog()["rig"]
-    assert list(offered) == list(EFFECT_MODELS)
+    assert list(offered) == list(EFFECTS)
     assert offered["saturation"]["defaults"] == {"limit": 10.0}

@@ -105,9 +105,11 @@ def test_a_trials_rig_signals_are_the_ones_its_simulation_used(api, service: Liv
     direct = engine_run(spec).axes["y"]
     rig = RigSpec.model_validate(REPLAYED)
     stream = band_limited(
-        rng_for(rig, "y", "random_disturbance"), (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2
+        rng_for(rig.seed, "y", "random_disturbance"), (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2
     ).reshape(trials, 200)
-    x0, v0 = reset_states(rng_for(rig, "y", "reset_error"), gantry_axis(), trials, position_std=1e-5, velocity_std=1e-4)
+    x0, v0 = reset_states(
+        rng_for(rig.seed, "y", "reset_error"), gantry_axis(), trials, position_std=1e-5, velocity_std=1e-4
+    )
     saturated = []
     for k in range(1, trials + 1):
         body = api.get(f"/runs/{created['id']}/rig/{k}").json()

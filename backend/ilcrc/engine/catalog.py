@@ -7,7 +7,7 @@ from typing import Any
 
 from .baselines import registered as registered_families
 from .defaults import VARIANTS
-from .rig.spec import EFFECT_MODELS
+from .rig.effect import registered as registered_effects
 from .spec import LIMITS
 from .structures import OBSERVER_WEIGHTS, registered, structure_of
 
@@ -59,8 +59,12 @@ def catalog() -> dict[str, Any]:
         "families": _families(),
         "limits": dict(LIMITS),
         "rig": {
-            name: {"description": " ".join((model.__doc__ or "").split()), "defaults": model().model_dump()}
-            for name, model in EFFECT_MODELS.items()
+            effect.name: {
+                "label": effect.label,
+                "description": " ".join((effect.model.__doc__ or "").split()),
+                "defaults": effect.model().model_dump(),
+            }
+            for effect in registered_effects()
         },
         "defaults": {
             "trials": 200,

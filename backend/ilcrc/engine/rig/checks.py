@@ -38,9 +38,9 @@ def check_rig(rig: RigSpec, plant: Plant, reference: np.ndarray, where: str) -> 
     if np.any(plant.d != 0):
         raise SpecError(field, "rig effects need a strictly proper plant (D = 0): y(i) must not depend on u(i)")
     nyquist = 0.5 / plant.dt
-    for name in ("random_disturbance", "coloured_noise"):
-        effect = getattr(rig, name)
-        if effect is not None and effect.bandwidth_hz >= nyquist:
+    for name in rig.effects:
+        effect = rig.effect(name)
+        if getattr(effect, "bandwidth_hz", 0.0) >= nyquist:
             raise SpecError(f"{field}.{name}.bandwidth_hz", f"must be below Nyquist, {nyquist:g} Hz")
     if rig.resonance is not None and rig.resonance.frequency_hz >= nyquist:
         raise SpecError(f"{field}.resonance.frequency_hz", f"must be below Nyquist, {nyquist:g} Hz")

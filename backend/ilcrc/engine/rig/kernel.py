@@ -16,14 +16,29 @@ current-error term). An element that is off has neutral parameters
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
-__all__ = ["AT_REST", "step_trial"]
+__all__ = ["AT_REST", "friction", "quantisation", "step_trial"]
 
 AT_REST = 1e-9
 """m/s: an axis slower than this is at rest, no Coulomb force (a y that stays at 0 to rounding, 1e-17 m a
 sample, would otherwise meet the full Coulomb force of a random sign)."""
+
+
+@njit(cache=True)
+def friction(coulomb: float, viscous: float, v: Any) -> Any:
+    """f = -(coulomb sign(v) + viscous v), no Coulomb force at rest (|v| <= AT_REST): for one velocity or an
+    array of them (the kernel steps one sample, the replay takes a trial; `replay.drive`)."""
+    return -(coulomb * (np.sign(v) * (np.abs(v) > AT_REST)) + viscous * v)
+
+
+@njit(cache=True)
+def quantisation(step: float, y: Any) -> Any:
+    """The encoder's error q round(y / q) - y (step q), for one position or an array of them."""
+    return step * np.round(y / step) - y
 
 
 @njit(cache=True)
@@ -60,7 +75,7 @@ def step_trial(
             vals[r] = acc
         if step > 0.0:
             for c in range(m):
-                found[i, c] = step * np.round(vals[c] / step) - vals[c]
+                found[i, c] = quantisation(step, vals[c])
                 total[i, c] += found[i, c]
             for r in range(m, k):
                 for c in range(m):
@@ -70,8 +85,7 @@ def step_trial(
             ua = min(max(u, u_last[c] - rate_dt), u_last[c] + rate_dt)
             ua = min(max(ua, -limit), limit)
             v = (vals[c] - y_last[c]) / dt if c < m else 0.0
-            sliding = np.sign(v) if abs(v) > AT_REST else 0.0
-            found[i, m + c] = ua - u - (coulomb * sliding + viscous * v)
+            found[i, m + c] = ua - u + friction(coulomb, viscous, v)
             total[i, m + c] += found[i, m + c]
             drive[i, c], drive[i, p + c] = u, ua
             u_last[c] = ua

@@ -4,7 +4,8 @@ more is stored for them.
 The random ones come from the spec's seeds (`simulate.known_parts`, `simulate.reset_errors`: the streams
 the simulation drew): the spec's repeating input disturbance d and the rig's random one, the white and
 coloured measurement noise, ILC's reset error. The nonlinear elements' share follows from the stored true
-y and controller output u by the kernel's formulas (`kernel.step_trial`):
+y and controller output u by the kernel's own formulas (`kernel.friction`, `kernel.quantisation`, which
+`kernel.step_trial` steps with):
   quantisation  q round(y / q) - y, added to the measurement;
   friction      f = -(coulomb sign(v) + viscous v), v = (y(i) - y(i-1)) / dt, with y(-1) = y(0) - v0 dt for
                 ILC (v0 the reset error's velocity) and the previous trial's last y for RC (0 before trial 1);
@@ -25,7 +26,7 @@ import numpy as np
 
 from ..problem import AxisProblem, resolve, white_noise
 from ..spec import RunSpec, parse_spec
-from .kernel import AT_REST
+from .kernel import friction, quantisation
 from .simulate import known_parts, reset_errors
 from .spec import RigSpec
 
@@ -71,8 +72,7 @@ def _axis(
     if x0 is not None:
         out["reset_error"] = {"position": problem.true_plant.c @ x0[k - 1], "velocity": v0[k - 1]}
     if rig.quantisation is not None:
-        step = rig.quantisation.step
-        out["quantisation"] = step * np.round(y / step) - y
+        out["quantisation"] = quantisation(rig.quantisation.step, y)
     if rig.friction is not None or rig.saturation is not None:
         effects = drive(problem, trials, k, y, u, last, ilc=ilc)
         if effects.friction is not None:
@@ -125,13 +125,10 @@ def drive(
     head = np.zeros((delay, u.shape[1])) if carried is None else carried[1][u.shape[0] - delay :]
     u_pre = np.vstack([head, u])[: u.shape[0]]
     limit = rig.saturation.limit if rig.saturation is not None else np.inf
-    friction = None
-    if rig.friction is not None:
-        sliding = np.where(np.abs(v) > AT_REST, np.sign(v), 0.0)
-        friction = -(rig.friction.coulomb * sliding + rig.friction.viscous * v)
+    force = None if rig.friction is None else friction(rig.friction.coulomb, rig.friction.viscous, v)
     return Drive(
         output=np.clip(u_pre, -limit, limit),
         saturated=np.abs(u_pre) > limit if rig.saturation is not None else None,
         velocity=v,
-        friction=friction,
+        friction=force,
     )

@@ -1,23 +1,27 @@
-"""The random signals of the rig effects, reproducible from the rig's seed, the axis and the effect:
-band-limited noise (Butterworth low-pass, scaled to its standard deviation) and ILC's reset error."""
+"""The random signals of the rig effects, reproducible from the rig's seed, the axis and the effect's stream slot
+(`effect.Effect.slot`): band-limited noise (Butterworth low-pass, scaled to its standard deviation), the random
+input disturbance and the coloured measurement noise made of it, and ILC's reset error."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from scipy import signal
 
 from ..plants import Plant
-from .spec import EFFECTS, RigSpec
+from .effect import effect_of
 
-__all__ = ["band_limited", "reset_states", "rng_for"]
+__all__ = ["band_limited", "coloured_noise", "random_disturbance", "reset_states", "rng_for"]
 
 _SETTLE = 8.0
 """Samples discarded before band-limited noise is used, in time constants 1 / (2 pi f dt): it starts stationary."""
 
 
-def rng_for(rig: RigSpec, axis: str, effect: str) -> np.random.Generator:
-    """The generator of one effect on one axis (independent streams for every pair)."""
-    return np.random.default_rng([rig.seed, "xyz".index(axis), EFFECTS.index(effect)])
+def rng_for(seed: int, axis: str, effect: str) -> np.random.Generator:
+    """The generator of one effect on one axis, from the rig's `seed` (independent streams for every pair: the
+    effect's fixed slot, not its place among the others)."""
+    return np.random.default_rng([seed, "xyz".index(axis), effect_of(effect).slot])
 
 
 def band_limited(
@@ -43,3 +47,23 @@ def reset_states(
     rows = np.vstack([plant.c, plant.c @ (plant.a - np.eye(plant.n))])
     x0 = np.linalg.pinv(rows) @ np.hstack([p0, v0 * plant.dt]).T
     return x0.T, v0
+
+
+def random_disturbance(
+    rng: np.random.Generator, params: Any, trials: int, n_samples: int, channels: int, dt: float
+) -> np.ndarray:
+    """`spec.RandomDisturbance`: 2nd-order band-limited noise after the drive, (trials, N, p)."""
+    stream = band_limited(
+        rng, (trials * n_samples, channels), std=params.std, bandwidth_hz=params.bandwidth_hz, dt=dt, order=2
+    )
+    return stream.reshape(trials, n_samples, channels)
+
+
+def coloured_noise(
+    rng: np.random.Generator, params: Any, trials: int, n_samples: int, channels: int, dt: float
+) -> np.ndarray:
+    """`spec.ColouredNoise`: 1st-order band-limited noise on the measurement, (trials, N, m)."""
+    stream = band_limited(
+        rng, (trials * n_samples, channels), std=params.std, bandwidth_hz=params.bandwidth_hz, dt=dt, order=1
+    )
+    return stream.reshape(trials, n_samples, channels)

@@ -25,8 +25,9 @@ from ..errors import SimulationError
 from ..problem import AxisProblem
 from ..simulate import LoopMap, TrialMap, loop_map
 from .chain import closed_loop
+from .effect import registered
 from .kernel import step_trial
-from .signals import band_limited, reset_states, rng_for
+from .signals import reset_states, rng_for
 from .spec import RigSpec
 
 __all__ = ["RigSimulation", "known_parts", "reset_errors"]
@@ -202,36 +203,33 @@ def _loop_key(problem: AxisProblem, rig: RigSpec) -> bytes:
 
 def known_parts(problem: AxisProblem, rig: RigSpec, trials: int, noise: np.ndarray | None) -> dict[str, np.ndarray]:
     """The inputs known before the run, per trial, by source: on the measurement (trials, N, m) the white
-    `noise` and the rig's coloured noise, after the drive (trials, N, p) the spec's repeating disturbance and
-    the rig's random one (zeros where off), from the same streams every time (`signals.rng_for`)."""
+    `noise` and every registered effect that adds to it, after the drive (trials, N, p) the spec's repeating
+    disturbance and every effect that adds there (zeros where off), each from its own stream every time
+    (`signals.rng_for`)."""
     n, m, p, dt = problem.n_samples, problem.plant.m, problem.plant.p, problem.plant.dt
     parts = {
         "noise": np.zeros((trials, n, m)) if noise is None else noise,
-        "coloured_noise": np.zeros((trials, n, m)),
         "disturbance": np.broadcast_to(problem.disturbance, (trials, n, p)),
-        "random_disturbance": np.zeros((trials, n, p)),
     }
-    for name, order in (("coloured_noise", 1), ("random_disturbance", 2)):
-        effect = getattr(rig, name)
-        if effect is not None:
-            stream = band_limited(
-                rng_for(rig, problem.name, name),
-                (trials * n, parts[name].shape[2]),
-                std=effect.std,
-                bandwidth_hz=effect.bandwidth_hz,
-                dt=dt,
-                order=order,
-            )
-            parts[name] = stream.reshape(trials, n, -1)
+    for effect in registered():
+        if effect.signal is None:
+            continue
+        channels = m if effect.adds_to == "measurement" else p
+        params = rig.effect(effect.name)
+        parts[effect.name] = (
+            np.zeros((trials, n, channels))
+            if params is None
+            else effect.signal(rng_for(rig.seed, problem.name, effect.name), params, trials, n, channels, dt)
+        )
     return parts
 
 
 def _known(problem: AxisProblem, rig: RigSpec, trials: int, noise: np.ndarray | None) -> np.ndarray:
-    """The known inputs [b, a] per trial (trials, N, m + p): b = white + coloured noise, a = the repeating
-    plus the random input disturbance (`known_parts`)."""
+    """The known inputs [b, a] per trial (trials, N, m + p): b = the white noise and the measurement's parts,
+    a = the repeating disturbance and the parts after the drive (`known_parts`)."""
     parts = known_parts(problem, rig, trials, noise)
-    b = parts["noise"] + parts["coloured_noise"]
-    a = parts["disturbance"] + parts["random_disturbance"]
+    b = parts["noise"] + sum(parts[e.name] for e in registered() if e.adds_to == "measurement")
+    a = parts["disturbance"] + sum(parts[e.name] for e in registered() if e.adds_to == "input")
     return np.concatenate([b, a], axis=2)
 
 
@@ -240,7 +238,7 @@ def reset_errors(problem: AxisProblem, rig: RigSpec, trials: int, ilc: bool) -> 
     effect = rig.reset_error
     if not ilc or effect is None:
         return None, np.zeros((trials, problem.plant.m))
-    rng = rng_for(rig, problem.name, "reset_error")
+    rng = rng_for(rig.seed, problem.name, "reset_error")
     return reset_states(
         rng, problem.true_plant, trials, position_std=effect.position_std, velocity_std=effect.velocity_std
     )

@@ -1,6 +1,10 @@
 """The rig effects of a spec (`"rig": {...}`, per axis or for the run): each effect is off unless given, and
 given as `{}` it takes the default magnitude documented here and justified in docs/design.md ("Rig effects").
 
+Each effect is a record (`effect.Effect`: model, label, stream slot, known input) registered below in the
+spec's order; the nine here are also RigSpec's typed fields, and an effect registered later is accepted by
+RigSpec under its name as well (validated by its model, read as an attribute like the others).
+
 Units: u is the plant's input (the drive command, read as volts), y the axis position in metres, dt the
 plant's sample time. Linear effects (random_disturbance, reset_error, delay, resonance, coloured_noise) keep
 the loop linear; friction, saturation, rate_limit and quantisation make it nonlinear (stepped per sample).
@@ -8,13 +12,17 @@ the loop linear; friction, saturation, rate_limit and quantisation make it nonli
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ModelWrapValidatorHandler, ValidationError, model_validator
+from pydantic_core import InitErrorDetails
+
+from . import signals
+from .effect import Effect, register, registered
 
 __all__ = [
+    "BUILT_IN",
     "EFFECTS",
-    "EFFECT_MODELS",
     "NONLINEAR",
     "ColouredNoise",
     "Delay",
@@ -107,7 +115,9 @@ NONLINEAR = ("friction", "saturation", "rate_limit", "quantisation")
 
 class RigSpec(_Effect):
     """The effects of a real rig beside the model; each is off when absent. `seed` makes the random ones
-    (random_disturbance, reset_error, coloured_noise) reproducible."""
+    (random_disturbance, reset_error, coloured_noise, and any registered one that draws) reproducible."""
+
+    model_config = ConfigDict(extra="allow", strict=True, frozen=True)
 
     random_disturbance: RandomDisturbance | None = None
     reset_error: ResetError | None = None
@@ -120,26 +130,62 @@ class RigSpec(_Effect):
     coloured_noise: ColouredNoise | None = None
     seed: Annotated[int, Field(ge=0)] = 0
 
+    @model_validator(mode="wrap")
+    @classmethod
+    def _registered_effects(cls, data: Any, handler: ModelWrapValidatorHandler[RigSpec]) -> RigSpec:
+        """An effect registered beyond the typed fields, validated by its model (its errors under its name); any
+        other unknown name is refused as an extra input."""
+        if not isinstance(data, dict):
+            return handler(data)
+        known = {effect.name: effect for effect in registered()}
+        added, errors = {}, []
+        for name in [name for name in data if name not in cls.model_fields]:
+            if name not in known:
+                errors.append(InitErrorDetails(type="extra_forbidden", loc=(name,), input=data[name]))
+                continue
+            try:
+                added[name] = known[name].model.model_validate(data[name])
+            except ValidationError as exc:
+                errors += [
+                    InitErrorDetails(type=e["type"], loc=(name, *e["loc"]), input=e["input"], ctx=e.get("ctx", {}))
+                    for e in exc.errors()
+                ]
+        if errors:
+            raise ValidationError.from_exception_data(cls.__name__, errors)
+        spec = handler({name: value for name, value in data.items() if name in cls.model_fields})
+        object.__setattr__(spec, "__pydantic_extra__", added)
+        return spec
+
+    def effect(self, name: str) -> Any:
+        """The parameters of effect `name` (None when it is off), a typed field or a registered one."""
+        return getattr(self, name) if name in type(self).model_fields else (self.model_extra or {}).get(name)
+
     @property
     def effects(self) -> tuple[str, ...]:
-        """The names of the effects that are on."""
-        return tuple(name for name in EFFECTS if getattr(self, name) is not None)
+        """The names of the effects that are on, in the registry's order."""
+        return tuple(effect.name for effect in registered() if self.effect(effect.name) is not None)
 
     @property
     def nonlinear(self) -> bool:
         return any(getattr(self, name) is not None for name in NONLINEAR)
 
 
-EFFECT_MODELS: dict[str, type[_Effect]] = {
-    "random_disturbance": RandomDisturbance,
-    "reset_error": ResetError,
-    "friction": Friction,
-    "saturation": Saturation,
-    "rate_limit": RateLimit,
-    "quantisation": Quantisation,
-    "delay": Delay,
-    "resonance": Resonance,
-    "coloured_noise": ColouredNoise,
-}
-"""Each effect's model, in the order of the spec."""
-EFFECTS = tuple(EFFECT_MODELS)
+BUILT_IN: tuple[Effect, ...] = (
+    Effect("random_disturbance", RandomDisturbance, "Random disturbance", 0, signals.random_disturbance, "input"),
+    Effect("reset_error", ResetError, "Reset error", 1),
+    Effect("friction", Friction, "Friction", 2),
+    Effect("saturation", Saturation, "Saturation", 3),
+    Effect("rate_limit", RateLimit, "Rate limit", 4),
+    Effect("quantisation", Quantisation, "Quantisation", 5),
+    Effect("delay", Delay, "Delay", 6),
+    Effect("resonance", Resonance, "Resonance", 7),
+    Effect("coloured_noise", ColouredNoise, "Coloured noise", 8, signals.coloured_noise, "measurement"),
+)
+"""The nine effects of issue 18, in the spec's order; their stream slots are the places they held in it, so
+every stored run's streams are the ones it drew."""
+
+EFFECTS = tuple(effect.name for effect in BUILT_IN)
+"""The built-in effects' names (what `ilcrc reproduce --rig` runs alone and together)."""
+
+for _effect in BUILT_IN:
+    register(_effect)
