@@ -4,14 +4,14 @@
 
 import { fmtExact } from "./ui.js";
 import { store, effectiveSpec } from "./store.js";
-import { EFFECT_LABELS } from "./rig.js";
+import { effectLabel } from "./schemes.js";
 
 /** "friction + saturation (limit 8)": the effects that are on, each with the parameters it sets off default. */
 function rigText(rig) {
   const defaults = store.catalog?.rig || {};
   return Object.entries(rig || {}).filter(([name, v]) => name !== "seed" && v !== null && v !== undefined).map(([name, v]) => {
     const own = Object.entries(v).filter(([k, x]) => defaults[name]?.defaults?.[k] !== x);
-    const label = (EFFECT_LABELS[name] || name.replace(/_/g, " ")).toLowerCase();
+    const label = (effectLabel(name) || name.replace(/_/g, " ")).toLowerCase();
     return own.length ? `${label} (${own.map(([k, x]) => `${k.replace(/_/g, " ")} ${fmtExact(x)}`).join(", ")})` : label;
   }).join(" + ");
 }

@@ -7,19 +7,9 @@ import { applyPreset } from "./compare.js";
 import { applyFamily, classicalSet, cloneFamily, familyFieldset } from "./family.js";
 import { fillRig, readRig, rigFieldset } from "./rig.js";
 import { buildPreview, schedulePreview } from "./preview.js";
+import { choiceHelp, choiceLabel, choiceNames, choiceText } from "./schemes.js";
 
 const LOG_MIN = -6, LOG_MAX = 6;
-const CHOICE_TEXT = {
-  mode: { ilc: "ILC", rc: "RC" },
-  models: { 1: "1", 2: "2" },
-  error_path: { current: "current", previous: "previous" },
-};
-const CHOICE_HELP = {
-  mode: { ilc: "plant reset to its initial state between trials", rc: "no reset: periods follow each other" },
-  models: { 2: "Φ plus a second model in the estimator (§3)", 1: "one internal model (§4)" },
-  error_path: { current: "current-error feedback, D_w = 1", previous: "previous-error feedforward, D_w = 0" },
-};
-const CHOICE_LABEL = { mode: "Mode", models: "Models", error_path: "Error path" };
 
 let form, catalog;
 const fields = new Map(); // wire path ("weights.q1") -> {input, error}
@@ -51,7 +41,7 @@ export function buildLaunch(cat) {
   );
   wireToggle();
   form.addEventListener("submit", (ev) => { ev.preventDefault(); launchOne(); });
-  form.addEventListener("change", (ev) => { if (ev.target.name in CHOICE_TEXT) onSchemeChange(true); });
+  form.addEventListener("change", (ev) => { if (choiceNames().includes(ev.target.name)) onSchemeChange(true); });
   form.addEventListener("input", schedulePreview);
   form.addEventListener("change", schedulePreview);
   onSchemeChange(true);
@@ -96,13 +86,13 @@ function schemeFieldset() {
   const fs = el("fieldset.scheme", {}, el("legend", {}, "Scheme"));
   const first = catalog.variants[0].scheme;
   for (const [name, options] of Object.entries(catalog.choices)) {
-    const group = el("div.choice", { role: "radiogroup", "aria-label": CHOICE_LABEL[name] },
-      el("span.choice-label", {}, CHOICE_LABEL[name]));
+    const group = el("div.choice", { role: "radiogroup", "aria-label": choiceLabel(name) },
+      el("span.choice-label", {}, choiceLabel(name)));
     options.forEach((value) => {
       const id = `f-${name}-${value}`;
-      group.append(el("label.seg", { for: id, title: CHOICE_HELP[name][value] },
+      group.append(el("label.seg", { for: id, title: choiceHelp(name, value) },
         el("input", { type: "radio", name, id, value: String(value), checked: value === first[name] }),
-        el("span", {}, CHOICE_TEXT[name][value])));
+        el("span", {}, choiceText(name, value))));
     });
     fs.append(group);
   }
@@ -203,7 +193,7 @@ function onSchemeChange(resetWeights) {
     radio.disabled = impossible;
     radio.closest("label").title = impossible
       ? "RC with one model is the explicit current-error loop of §4.1: previous-error is not possible"
-      : CHOICE_HELP.error_path[ep];
+      : choiceHelp("error_path", ep);
     if (impossible && radio.checked) form.querySelector(`#f-error_path-current`).checked = true;
   }
   const v = variantOf(currentScheme());
@@ -388,7 +378,7 @@ export function fillForm(spec, { scheme, name, tags, note }) {
   setCollapsed(false);
   cloneBase = structuredClone(spec);
   const s = spec.scheme || scheme;
-  for (const choice of Object.keys(CHOICE_TEXT)) {
+  for (const choice of choiceNames()) {
     const radio = form.querySelector(`#f-${choice}-${s[choice]}`);
     if (radio) radio.checked = true;
   }

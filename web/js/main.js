@@ -3,6 +3,7 @@
 import { api } from "./api.js";
 import { forgetToken, storedToken } from "./auth.js";
 import { store, on, readUrl, setState, refreshRuns } from "./store.js";
+import { loadSchemes } from "./schemes.js";
 import { buildLaunch } from "./launch.js";
 import { buildRuns } from "./runs.js";
 import { buildCompare } from "./compare.js";
@@ -55,7 +56,7 @@ async function boot() {
     b.addEventListener("click", () => b.closest("dialog").close("cancel"));
   }
   try {
-    [store.catalog, store.health] = await Promise.all([api.schemes(), api.health()]);
+    [store.catalog, store.health] = await Promise.all([loadSchemes(), api.health()]);
   } catch (err) {
     document.getElementById("health").textContent = `service unreachable: ${err.message}`;
     document.getElementById("health").className = "health bad";

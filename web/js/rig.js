@@ -3,12 +3,6 @@
 
 import { el } from "./ui.js";
 
-export const EFFECT_LABELS = {
-  random_disturbance: "Random disturbance", reset_error: "Reset error", friction: "Friction",
-  saturation: "Saturation", rate_limit: "Rate limit", quantisation: "Quantisation", delay: "Extra delay",
-  resonance: "Resonance", coloured_noise: "Coloured noise",
-};
-
 let effects = {}; // name -> {box, inputs: {field: input}}
 
 /** The fieldset; `register(path, input, row)` lets 422 messages (loc rig.saturation.limit) land by the field. */
@@ -19,7 +13,7 @@ export function rigFieldset(rig, register) {
     const id = `f-rig-${name}`;
     const box = el("input", { type: "checkbox", id, name: `rig.${name}` });
     const head = el("div.row", { dataset: { field: `rig.${name}` } },
-      el("label.check", { for: id, title: meta.description }, box, ` ${EFFECT_LABELS[name] || name}`));
+      el("label.check", { for: id, title: meta.description }, box, ` ${meta.label}`));
     register(`rig.${name}`, box, head);
     const params = el("div.rig-params", { hidden: true });
     const inputs = {};

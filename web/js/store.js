@@ -3,6 +3,7 @@
 
 import { api } from "./api.js";
 import { fmtExact, schemeKey } from "./ui.js";
+import { defaultObserver, defaultWeights } from "./schemes.js";
 
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
@@ -44,16 +45,16 @@ function emit(topic, payload) {
 
 export const isActive = (run) => run && !FINAL.has(run.status);
 
-/** The run's spec with what it left out filled from the catalog (the variant's weights, the defaults). */
+/** The run's spec with what it left out filled from the catalog's defaults (the weights by scheme). */
 export function effectiveSpec(run) {
-  const variant = store.catalog?.variants.find((v) => v.key === schemeKey(run.scheme));
+  const key = schemeKey(run.scheme);
   const d = store.catalog?.defaults || {};
   const spec = run.spec || {};
   return {
     ...spec,
     trials: spec.trials ?? d.trials,
-    weights: spec.weights ?? variant?.weights,
-    observer: { ...variant?.observer, ...spec.observer },
+    weights: spec.weights ?? defaultWeights(key),
+    observer: { ...defaultObserver(key), ...spec.observer },
     noise: { ...d.noise, ...spec.noise },
     true_plant: { ...d.true_plant, ...spec.true_plant },
   };

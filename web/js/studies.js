@@ -5,12 +5,13 @@
 import { fieldErrors } from "./api.js";
 import { el, fmtExact, toast } from "./ui.js";
 import { store, on, setState } from "./store.js";
+import { labConditions, labText } from "./schemes.js";
 
 export const FIELDS = ["weights.q1", "weights.q2", "weights.r", "observer.qo1", "observer.qo2", "observer.ro",
   "true_plant.gain", "true_plant.pole_scale", "noise.std", "trials"];
-/** The lab conditions of docs/weights.md (`LAB_CONDITIONS`): 30 % more gain, 10 µm measurement noise. */
-export const LAB = { true_plant: { gain: 1.3, pole_scale: 0.0 }, noise: { std: 1e-5, seed: 1 } };
-export const LAB_TEXT = "also under lab conditions (30 % gain error, 10 µm noise); score the worst case";
+/** The lab conditions of GET /api/schemes as a study's condition, and the check box's text. */
+export const labCondition = () => labConditions();
+export const labCheckText = () => `also under lab conditions (${labText()}); score the worst case`;
 const POLL_MS = 1000;
 
 /** The variants of the catalog as a select; `.variant()` is the chosen one. */

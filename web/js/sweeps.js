@@ -8,7 +8,7 @@
 import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
-import { LAB, LAB_TEXT, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
+import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
   variantSelect } from "./studies.js";
 
 const COLORSCALE = "Viridis";
@@ -58,13 +58,13 @@ function buildForm() {
     el("label", {}, "Variant ", scheme),
     fieldsTable(rows),
     el("label", {}, "Trials ", trials),
-    el("label.check", {}, lab, ` ${LAB_TEXT}`),
+    el("label.check", {}, lab, ` ${labCheckText()}`),
     name, error, start);
   f.addEventListener("submit", async (ev) => {
     ev.preventDefault();
     error.textContent = "";
     const body = { spec: { scheme: scheme.variant().scheme, trials: Number(trials.value) }, grid: readFields(rows),
-      conditions: lab.checked ? [{}, LAB] : [], tags: ["sweep"] };
+      conditions: lab.checked ? [{}, labCondition()] : [], tags: ["sweep"] };
     if (name.value.trim()) body.name = name.value.trim();
     start.disabled = true;
     try {

@@ -9,7 +9,7 @@ import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
 import { fillForm } from "./launch.js";
-import { LAB, LAB_TEXT, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
+import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
   variantSelect } from "./studies.js";
 
 /** What each objective's value is, as the curve shows it (studies/objective.py: "final_mse" is told to Optuna
@@ -70,7 +70,7 @@ function buildForm() {
     el("label", {}, "Minimise ", objective), weighted,
     el("label", { title: "feasible only if the worst case's mean effort is at most this" },
       "Effort budget (mean u²) ", budget),
-    el("label.check", {}, lab, ` ${LAB_TEXT}`),
+    el("label.check", {}, lab, ` ${labCheckText()}`),
     el("div.tuning-counts", {}, el("label", {}, "Evaluations ", evaluations), el("label", {}, "Seed ", seed),
       el("label", {}, "Trials ", trials)),
     name, error, start);
@@ -83,7 +83,7 @@ function buildForm() {
       objective: objective.value !== "weighted" ? objective.value
         : Object.fromEntries(weights.filter(({ input }) => Number(input.value)).map(({ metric, input }) => [metric, Number(input.value)])),
       budget: budget.value.trim() ? { mean_effort: Number(budget.value) } : {},
-      conditions: lab.checked ? [{}, LAB] : [],
+      conditions: lab.checked ? [{}, labCondition()] : [],
       evaluations: Number(evaluations.value),
       seed: Number(seed.value),
       tags: ["tuning"],

@@ -1,4 +1,6 @@
-"""What a user interface needs to build its forms: the variants, their parameters, defaults and limits."""
+"""What a user interface needs to build its forms: the choices and their labels, the variants, their parameters,
+defaults and limits, the lab conditions, the classical families and the rig effects (served as /api/schemes, so
+that the dashboard holds no copy of any of them)."""
 
 from __future__ import annotations
 
@@ -6,9 +8,10 @@ from itertools import product
 from typing import Any
 
 from .baselines import registered as registered_families
-from .defaults import VARIANTS
+from .defaults import LAB_CONDITIONS, LAB_TEXT, VARIANTS, default_observer, variant_of
 from .rig.effect import registered as registered_effects
-from .spec import LIMITS
+from .scheme import CHOICES
+from .spec import LIMITS, Scheme
 from .structures import OBSERVER_WEIGHTS, registered, structure_of
 
 __all__ = ["catalog"]
@@ -24,8 +27,9 @@ _PARAMETERS = {
 
 
 def catalog() -> dict[str, Any]:
-    """The choices the registered structures offer and the combinations none takes, the seven variants with
-    defaults, the parameters with their meaning, and the limits."""
+    """The choices the registered structures offer (with their labels) and the combinations none takes, the seven
+    variants with defaults, the parameters with their meaning, the limits, the lab conditions, the families, the
+    rig effects, and the defaults of every field a spec may leave out (the weights by scheme key)."""
     structures = registered()
     modes = sorted({s.mode for s in structures})
     models = sorted({s.models for s in structures})
@@ -33,6 +37,7 @@ def catalog() -> dict[str, Any]:
     offered = {(s.mode, s.models, path) for s in structures for path in s.error_paths}
     return {
         "choices": {"mode": modes, "models": models, "error_path": paths},
+        "labels": CHOICES,
         "impossible": [
             {"mode": mode, "models": count, "error_path": path}
             for mode, count, path in product(modes, models, paths)
@@ -66,13 +71,35 @@ def catalog() -> dict[str, Any]:
             }
             for effect in registered_effects()
         },
+        "lab_conditions": {"spec": LAB_CONDITIONS, "text": LAB_TEXT},
         "defaults": {
+            "weights": _default_weights(offered),
+            "observer": {scheme.key: default_observer(scheme).model_dump() for scheme in _schemes(offered)},
             "trials": 200,
             "axes": ["x", "y", "z"],
             "noise": {"std": 0.0, "seed": 0},
             "true_plant": {"gain": 1.0, "pole_scale": 0.0},
         },
     }
+
+
+def _schemes(offered: set[tuple[str, int, str]]) -> list[Scheme]:
+    return [
+        Scheme.model_validate({"mode": mode, "models": models, "error_path": path})
+        for mode, models, path in sorted(offered)
+    ]
+
+
+def _default_weights(offered: set[tuple[str, int, str]]) -> dict[str, Any]:
+    """The weights a spec that gives none is designed with, by scheme key (the variant's: a scheme without a
+    variant has none, and its spec must give them)."""
+    out = {}
+    for scheme in _schemes(offered):
+        try:
+            out[scheme.key] = variant_of(scheme).weights.model_dump()
+        except KeyError:
+            continue
+    return out
 
 
 def _families() -> list[dict[str, Any]]:

@@ -13,10 +13,20 @@ from dataclasses import dataclass
 from .errors import SpecError
 from .spec import ErrorPath, ObserverWeights, Scheme, Weights
 
-__all__ = ["LAB_CONDITIONS", "VARIANTS", "Variant", "default_observer", "default_weights", "variant_of"]
+__all__ = [
+    "LAB_CONDITIONS",
+    "LAB_TEXT",
+    "VARIANTS",
+    "Variant",
+    "default_observer",
+    "default_weights",
+    "variant_of",
+]
 
 LAB_CONDITIONS = {"true_plant": {"gain": 1.3, "pole_scale": 0.0}, "noise": {"std": 1e-5, "seed": 1}}
 """Spec fields of "lab conditions": a true plant with 30 % more gain than the model, 10 um noise."""
+LAB_TEXT = "30 % gain error, 10 µm noise"
+"""LAB_CONDITIONS in words (`catalog`)."""
 
 
 @dataclass(frozen=True)

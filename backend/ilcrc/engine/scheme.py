@@ -9,7 +9,32 @@ from __future__ import annotations
 
 from typing import Protocol
 
-__all__ = ["Scheme"]
+__all__ = ["CHOICES", "Scheme"]
+
+CHOICES: dict[str, dict[str, object]] = {
+    "mode": {
+        "label": "Mode",
+        "values": {
+            "ilc": {"text": "ILC", "help": "plant reset to its initial state between trials"},
+            "rc": {"text": "RC", "help": "no reset: periods follow each other"},
+        },
+    },
+    "models": {
+        "label": "Models",
+        "values": {
+            "2": {"text": "2", "help": "Φ plus a second model in the estimator (§3)"},
+            "1": {"text": "1", "help": "one internal model (§4)"},
+        },
+    },
+    "error_path": {
+        "label": "Error path",
+        "values": {
+            "current": {"text": "current", "help": "current-error feedback, D_w = 1"},
+            "previous": {"text": "previous", "help": "previous-error feedforward, D_w = 0"},
+        },
+    },
+}
+"""What a user interface calls each choice and each of its values, with what it means (`catalog`'s `labels`)."""
 
 
 class Scheme(Protocol):

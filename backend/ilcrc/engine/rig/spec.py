@@ -177,7 +177,7 @@ BUILT_IN: tuple[Effect, ...] = (
     Effect("saturation", Saturation, "Saturation", 3),
     Effect("rate_limit", RateLimit, "Rate limit", 4),
     Effect("quantisation", Quantisation, "Quantisation", 5),
-    Effect("delay", Delay, "Delay", 6),
+    Effect("delay", Delay, "Extra delay", 6),
     Effect("resonance", Resonance, "Resonance", 7),
     Effect("coloured_noise", ColouredNoise, "Coloured noise", 8, signals.coloured_noise, "measurement"),
 )
