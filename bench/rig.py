@@ -9,7 +9,7 @@ import statistics
 import time
 
 from ilcrc.engine import run
-from ilcrc.engine.rig.spec import EFFECTS
+from ilcrc.engine.rig.effects import EFFECTS
 
 
 def main() -> None:

@@ -54,7 +54,7 @@ ENV PATH=/opt/venv/bin:$PATH \
 USER 1000:1000
 # numba's kernels compiled into the image, as the user that runs them: numba takes a cache directory only
 # where it can write, so a root-owned one beside the installed modules would be skipped at run time
-RUN python3 -m ilcrc.engine.compiled
+RUN python3 -m ilcrc.engine.warm_up
 WORKDIR /data
 VOLUME ["/data"]
 EXPOSE 8000 8080

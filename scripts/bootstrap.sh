@@ -16,5 +16,5 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ requirements-test.l
   touch "$stamp"
 fi
 # numba's kernels compiled once here (tens of seconds the first time, cached beside the modules), so that no
-# run, test or worker start pays it (ilcrc.engine.compiled)
-.venv/bin/python -m ilcrc.engine.compiled
+# run, test or worker start pays it (ilcrc.engine.warm_up)
+.venv/bin/python -m ilcrc.engine.warm_up

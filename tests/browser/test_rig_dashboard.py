@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from playwright.sync_api import Page, expect
 
+from ilcrc.engine.rig.effects import RigSpec
 from ilcrc.engine.rig.signals import band_limited, rng_for
-from ilcrc.engine.rig.spec import RigSpec
 from tests.browser.test_dashboard import RUN_TIMEOUT_MS, open_dashboard, row, submit
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 

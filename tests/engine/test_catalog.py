@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ilcrc.engine import VARIANTS, Scheme, catalog, default_observer, default_weights
 from ilcrc.engine.defaults import LAB_CONDITIONS
-from ilcrc.engine.rig.spec import EFFECTS
+from ilcrc.engine.rig.effects import EFFECTS
 
 
 def test_every_offered_choice_has_a_label_and_a_meaning() -> None:

@@ -10,7 +10,7 @@ from scipy import signal
 
 from ilcrc.engine import catalog, design_axes, error_spectrum, run
 from ilcrc.engine.errors import SpecError
-from ilcrc.engine.rig.spec import EFFECTS, RigSpec
+from ilcrc.engine.rig.effects import EFFECTS, RigSpec
 from ilcrc.engine.run import check_spec
 from ilcrc.engine.stepper import Stepper
 

@@ -12,9 +12,9 @@ from pydantic import ValidationError
 
 from ilcrc.engine import catalog, check_spec, run
 from ilcrc.engine.rig.effect import register, unregister
+from ilcrc.engine.rig.effects import EFFECTS
 from ilcrc.engine.rig.replay import trial_signals
 from ilcrc.engine.rig.signals import rng_for
-from ilcrc.engine.rig.spec import EFFECTS
 from tests.support.toy_effect import TOY, ToyOffset
 
 ILC = {"mode": "ilc", "models": 2, "error_path": "current"}

@@ -9,8 +9,8 @@ import pytest
 
 from ilcrc.engine import run as engine_run
 from ilcrc.engine.plants import gantry_axis
+from ilcrc.engine.rig.effects import RigSpec
 from ilcrc.engine.rig.signals import band_limited, reset_states, rng_for
-from ilcrc.engine.rig.spec import RigSpec
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService
 

@@ -47,7 +47,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     # the install's last step, as in the image: numba's kernels compiled once (about 20 s of CPU), not by the
     # first service's workers while it starts (the service then waited for them past this test's 60 s once)
     compiled = subprocess.run(
-        [python, "-m", "ilcrc.engine.compiled"], capture_output=True, text=True, env=_clean_env(), timeout=600
+        [python, "-m", "ilcrc.engine.warm_up"], capture_output=True, text=True, env=_clean_env(), timeout=600
     )
     assert compiled.returncode == 0, compiled.stderr[-3000:]
     return python

@@ -13,7 +13,7 @@ import pytest
 
 from ilcrc.engine import RunResult, run
 from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
-from ilcrc.viewer.rig import CARRIAGE_GREY, SATURATED_AMBER
+from ilcrc.viewer.moving_parts import CARRIAGE_GREY, SATURATED_AMBER
 
 from .conftest import SPEC, Tab, wait_for_session
 

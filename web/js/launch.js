@@ -5,7 +5,7 @@ import { el, fmt, schemeKey, toast } from "./ui.js";
 import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
 import { applyFamily, classicalSet, cloneFamily, familyFieldset } from "./family.js";
-import { fillRig, readRig, rigFieldset } from "./rig.js";
+import { fillRig, readRig, rigFieldset } from "./rig_effects.js";
 import { buildPreview, schedulePreview } from "./preview.js";
 import { choiceHelp, choiceLabel, choiceNames, choiceText } from "./schemes.js";
 

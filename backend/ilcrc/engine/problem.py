@@ -20,7 +20,7 @@ from .errors import DesignError, SpecError
 from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
 from .rig.checks import check_rig
-from .rig.spec import RigSpec
+from .rig.effects import RigSpec
 from .spec import AXIS_FIELDS, LIMITS, AxisSpec, BaselineScheme, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
 
 __all__ = ["AxisProblem", "RunProblem", "plant_key", "resolve", "white_noise"]

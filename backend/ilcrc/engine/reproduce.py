@@ -18,7 +18,7 @@ from .baselines.tables import band_limited_tables, baseline_tables
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
 from .result import RunResult
-from .rig.spec import EFFECTS
+from .rig.effects import EFFECTS
 from .run import run
 
 __all__ = ["RIG_CONDITIONS", "Tune", "reproduce", "reproduce_rig", "trends"]
@@ -44,7 +44,7 @@ RIG_CONDITIONS: dict[str, dict[str, Any]] = {
     "all + lab": {**LAB_CONDITIONS, "rig": {name: {} for name in EFFECTS}},
 }
 """`reproduce --rig`: the design model with no effect, each rig effect alone at its default magnitude
-(`rig.spec`), all of them, and all of them in lab conditions too."""
+(`rig.effects`), all of them, and all of them in lab conditions too."""
 
 
 def reproduce(

@@ -26,7 +26,7 @@ from .baselines import LearningSpec, family_of
 from .baselines import registered as registered_families
 from .errors import SpecError
 from .python_control import is_system, plant_spec_of
-from .rig.spec import RigSpec
+from .rig.effects import RigSpec
 from .structures import registered, structure_of
 
 __all__ = [

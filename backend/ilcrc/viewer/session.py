@@ -11,10 +11,10 @@ import viser
 from .link import ViewRequest
 from .marks import Bites
 from .memory import TabMemory
+from .moving_parts import MovingParts
 from .placement import PlacedLabel, frame, place_labels
 from .playback import Clock, Frames
 from .projection import Camera
-from .rig import MovingParts
 from .source import TrialCache
 
 NO_RUNS = "(no finished runs)"

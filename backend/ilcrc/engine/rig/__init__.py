@@ -4,6 +4,6 @@ built-in records (`spec`), the random signals (`signals`), the linear chain in s
 resolved axis (`checks`), the simulator that steps them (`simulate`) and a stored trial's signals again
 (`replay`)."""
 
-from .spec import EFFECTS, NONLINEAR, RigSpec
+from .effects import EFFECTS, NONLINEAR, RigSpec
 
 __all__ = ["EFFECTS", "NONLINEAR", "RigSpec"]

@@ -18,7 +18,7 @@ from scipy import signal
 from ..closed_loop import ClosedLoop, close_loop
 from ..controller import Controller
 from ..plants import Plant
-from .spec import RigSpec
+from .effects import RigSpec
 
 __all__ = ["closed_loop", "rig_plant"]
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..plants import Plant
-from .spec import RigSpec
+from .effects import RigSpec
 
 __all__ = ["check_rig", "needed_input"]
 

@@ -26,9 +26,9 @@ import numpy as np
 
 from ..problem import AxisProblem, resolve, white_noise
 from ..spec import RunSpec, parse_spec
+from .effects import RigSpec
 from .kernel import friction, quantisation
 from .simulate import known_parts, reset_errors
-from .spec import RigSpec
 
 __all__ = ["Drive", "Stored", "drive", "trial_signals"]
 

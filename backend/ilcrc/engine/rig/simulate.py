@@ -26,9 +26,9 @@ from ..problem import AxisProblem
 from ..simulate import LoopMap, TrialMap, loop_map
 from .chain import closed_loop
 from .effect import registered
+from .effects import RigSpec
 from .kernel import step_trial
 from .signals import reset_states, rng_for
-from .spec import RigSpec
 
 __all__ = ["RigSimulation", "known_parts", "reset_errors"]
 

@@ -15,7 +15,7 @@ from typing import Any, Protocol
 from pydantic import ValidationError
 
 from ilcrc.engine import Cancelled, EngineError, RunProblem, run, solutions
-from ilcrc.engine.compiled import WARM_UP
+from ilcrc.engine.warm_up import WARM_UP
 
 from ..outcome import outcome_of
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed

@@ -15,7 +15,7 @@ from fastapi import APIRouter, Request
 from ilcrc.engine import EngineError
 
 from ..schemas import DesignRequest
-from ..specs import engine_error, validated_spec
+from ..validation import engine_error, validated_spec
 
 __all__ = ["router"]
 

@@ -23,7 +23,7 @@ from ...version import __version__
 from .. import repository as repo
 from ..db import Sessions
 from ..deps import RunId
-from ..specs import engine_error
+from ..validation import engine_error
 
 __all__ = ["router"]
 

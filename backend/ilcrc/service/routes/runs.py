@@ -17,7 +17,7 @@ from ..models import Run, RunStatus
 from ..runner import JobManager
 from ..schemas import RunClone, RunCreate, RunPublic, RunsPublic, RunUpdate, SortKey
 from ..settings import Settings
-from ..specs import merged, prepared
+from ..validation import merged, prepared
 
 __all__ = ["public", "router"]
 

@@ -11,11 +11,11 @@ from sqlalchemy.orm import Session
 from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import Sweep, SweepStatus
 from ..schemas import SweepCreate, SweepPoint, SweepPublic, SweepRunScore, SweepsPublic
-from ..specs import validated_spec
 from ..studies import store
 from ..studies.feeder import SweepFeeder
 from ..studies.scores import FINAL, Score, best, worst_case
 from ..studies.space import SpaceError, check_space, points
+from ..validation import validated_spec
 from .studies import Limit, Offset, app_state, cancel_study, delete_study, metrics, study_fields
 
 __all__ = ["router"]

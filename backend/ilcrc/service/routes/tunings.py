@@ -12,11 +12,11 @@ from sqlalchemy.orm import Session
 from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import Tuning
 from ..schemas import TuningCreate, TuningEvaluationView, TuningPublic, TuningRunScore, TuningsPublic
-from ..specs import validated_spec
 from ..studies import tuning_store as store
 from ..studies.scores import Score, worst_case
 from ..studies.space import MAX_RUNS, SpaceError, check_space
 from ..studies.tuner import Tuner, study_name
+from ..validation import validated_spec
 from .studies import Limit, Offset, app_state, cancel_study, delete_study, metrics, study_fields
 
 __all__ = ["router"]

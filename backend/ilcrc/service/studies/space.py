@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, JsonValue, ValidationError, m
 from ilcrc.engine import EngineError, check_spec, default_weights
 from ilcrc.engine.spec import Scheme
 
-from ..specs import merged
+from ..validation import merged
 
 __all__ = [
     "MAX_FIELDS",

@@ -4,7 +4,7 @@ sample-by-sample kernel (`rig/kernel.py`).
 
 Their first use on a machine compiles them (tens of seconds of CPU on two busy cores) and caches the
 machine code beside each module; later processes load it in a fraction of a second. `python -m
-ilcrc.engine.compiled` pays that once at install (scripts/bootstrap.sh, the image build), so no run, test
+ilcrc.engine.warm_up` pays that once at install (scripts/bootstrap.sh, the image build), so no run, test
 or service worker start does.
 """
 
