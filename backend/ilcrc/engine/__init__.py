@@ -1,4 +1,6 @@
-"""The design-and-simulate engine: pure numerics (numpy, scipy, python-control), no web, no database.
+"""The design-and-simulate engine: numerics (numpy, scipy, python-control, numba), no web, no database. It writes
+files only where asked: the remembered Riccati solutions in a directory (`solutions`, ILCRC_SOLUTIONS), and the
+paper's figures as PNG with their trends as JSON and Markdown (`reproduce`).
 
 Public API (the service, the CLI and scripted users rely on these names):
     run(spec) -> RunResult          design and simulate a run
@@ -15,9 +17,13 @@ A spec's plant may be a python-control system (`python_control`), and `controlle
 `closed_loop_ss(design)` give a design back as python-control systems; a RunResult prints as one line and draws
 itself (`plot()`, `plot_trial(k)`), and `ilcrc.compare(results)` draws several on one axis.
 
-Inside: `structures` (the registry of controller structures, Sections 3.1-4.2: design, H(z), per-sample
-loop), `riccati` (the DARE methods and `dlqr`), `design`, `analysis`, `stepper`, the simulation
-(`delay_lines`, `simulate`; `rig` for the rig effects, issue 18) and the spec (`spec`, `problem`, `defaults`).
+Inside, in layers (pyproject.toml's import-linter contracts; no import cycle, scripts/import_cycles.py): the
+numerics (`riccati` the DARE methods and `dlqr`, `plants`, `internal_model`, `delay_lines`, `simulate`, ...)
+and the leaf `scheme`; `controller` (what every design ends in); `structures` (the registry of controller
+structures, Sections 3.1-4.2: design, H(z), per-sample loop), `baselines` (the registry of classical
+families) and `rig` (the registry of rig effects, issue 18); the spec (`spec`, `defaults`); `design` and
+`problem` (a spec resolved and checked once); `run`; and what uses runs (`analysis`, `catalog`, `preview`,
+`stepper`, `reproduce`).
 """
 
 from .analysis import analyse

@@ -1,11 +1,11 @@
-"""The engine's compiled kernels (numba, `cache=True`): the spectral Riccati solver's reduced pencil
-M(lambda) (`riccati/pencil.py`), the delay-line trial maps' zero-line loop (`zero_line.py`) and the rig's
-sample-by-sample kernel (`rig/kernel.py`).
+"""The warm-up run that compiles, or loads, every compiled kernel of the engine once.
 
-Their first use on a machine compiles them (tens of seconds of CPU on two busy cores) and caches the
-machine code beside each module; later processes load it in a fraction of a second. `python -m
-ilcrc.engine.warm_up` pays that once at install (scripts/bootstrap.sh, the image build), so no run, test
-or service worker start does.
+The kernels (numba, `cache=True`) are the spectral Riccati solver's reduced pencil M(lambda)
+(`riccati/pencil.py`), the delay-line trial maps' zero-line loop (`zero_line.py`) and the rig's
+sample-by-sample elements (`rig/kernel.py`). Their first use on a machine compiles them (tens of seconds of
+CPU on two busy cores) and caches the machine code beside each module; later processes load it in a fraction
+of a second. `python -m ilcrc.engine.warm_up` pays that once at install (scripts/bootstrap.sh, the image
+build), so no run, test or service worker start does.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Specs at the API's edge: engine validation as FastAPI 422 errors, and merging clone overrides."""
+"""A spec's validation at the API's edge: the engine's checks as FastAPI 422 errors naming the field, once
+(`prepared`: the resolved problem a run hands to its worker), and a clone's overrides merged into a spec."""
 
 from __future__ import annotations
 

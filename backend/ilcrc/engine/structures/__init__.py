@@ -5,11 +5,12 @@ sizes and what it can be asked for (the error paths it takes, the observer weigh
 validation, `design.design`, `design.weight_sizes`, `analysis.equivalent_h`, `stepper.Stepper`, `catalog`
 and the tests' scheme lists all look it up here.
 
-Adding a structure (a baseline family, say) is one new module with a `Structure` subclass and one entry in
-`BUILT_IN` below (with its import); `register` / `unregister` do the same at run time (the tests register a
-toy structure). The tests' independent simulation (`tests/engine/reference_sim.py`) then needs its equations.
-A structure module imports `spec` and `plants` for type hints only (under TYPE_CHECKING, as the four here
-do): `spec` validates a Scheme against this registry, so it imports this package.
+Adding a structure (a new controller structure of the internal-model family: a mode and a number of internal
+models) is one new module with a `Structure` subclass and one entry in `BUILT_IN` below (with its import);
+`register` / `unregister` do the same at run time (the tests register a toy structure). The tests' independent
+simulation (`tests/engine/reference_sim.py`) then needs its equations. A classical baseline family is not a
+structure: it is a `baselines.family.Family` record. The structures name a scheme by the leaf protocol
+`scheme.Scheme`, not by `spec`: `spec` validates a Scheme against this registry, so it imports this package.
 
     ilc_two_models   Section 3.1      rc_two_models   Section 3.2
     rc_one_model     Section 4.1      ilc_one_model   Section 4.2
