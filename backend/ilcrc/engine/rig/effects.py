@@ -171,7 +171,7 @@ class RigSpec(_Effect):
 
 
 BUILT_IN: tuple[Effect, ...] = (
-    Effect("random_disturbance", RandomDisturbance, "Random disturbance", 0, signals.random_disturbance, "input"),
+    Effect("random_disturbance", RandomDisturbance, "Random disturbance", 0, signals.band_limited_signal(2), "input"),
     Effect("reset_error", ResetError, "Reset error", 1),
     Effect("friction", Friction, "Friction", 2),
     Effect("saturation", Saturation, "Saturation", 3),
@@ -179,7 +179,7 @@ BUILT_IN: tuple[Effect, ...] = (
     Effect("quantisation", Quantisation, "Quantisation", 5),
     Effect("delay", Delay, "Extra delay", 6),
     Effect("resonance", Resonance, "Resonance", 7),
-    Effect("coloured_noise", ColouredNoise, "Coloured noise", 8, signals.coloured_noise, "measurement"),
+    Effect("coloured_noise", ColouredNoise, "Coloured noise", 8, signals.band_limited_signal(1), "measurement"),
 )
 """The nine effects of issue 18, in the spec's order; their stream slots are the places they held in it, so
 every stored run's streams are the ones it drew."""

@@ -10,9 +10,9 @@ import numpy as np
 from scipy import signal
 
 from ..plants import Plant
-from .effect import effect_of
+from .effect import Signal, effect_of
 
-__all__ = ["band_limited", "coloured_noise", "random_disturbance", "reset_states", "rng_for"]
+__all__ = ["band_limited", "band_limited_signal", "reset_states", "rng_for"]
 
 _SETTLE = 8.0
 """Samples discarded before band-limited noise is used, in time constants 1 / (2 pi f dt): it starts stationary."""
@@ -49,21 +49,17 @@ def reset_states(
     return x0.T, v0
 
 
-def random_disturbance(
-    rng: np.random.Generator, params: Any, trials: int, n_samples: int, channels: int, dt: float
-) -> np.ndarray:
-    """`spec.RandomDisturbance`: 2nd-order band-limited noise after the drive, (trials, N, p)."""
-    stream = band_limited(
-        rng, (trials * n_samples, channels), std=params.std, bandwidth_hz=params.bandwidth_hz, dt=dt, order=2
-    )
-    return stream.reshape(trials, n_samples, channels)
+def band_limited_signal(order: int) -> Signal:
+    """The known input of an effect with `std` and `bandwidth_hz`: its `band_limited` noise of `order`, drawn
+    for the whole run at once and cut into trials, (trials, N, channels). Order 2 is the random input
+    disturbance (`effects.RandomDisturbance`), order 1 the coloured measurement noise (`effects.ColouredNoise`)."""
 
+    def signal(
+        rng: np.random.Generator, params: Any, trials: int, n_samples: int, channels: int, dt: float
+    ) -> np.ndarray:
+        stream = band_limited(
+            rng, (trials * n_samples, channels), std=params.std, bandwidth_hz=params.bandwidth_hz, dt=dt, order=order
+        )
+        return stream.reshape(trials, n_samples, channels)
 
-def coloured_noise(
-    rng: np.random.Generator, params: Any, trials: int, n_samples: int, channels: int, dt: float
-) -> np.ndarray:
-    """`spec.ColouredNoise`: 1st-order band-limited noise on the measurement, (trials, N, m)."""
-    stream = band_limited(
-        rng, (trials * n_samples, channels), std=params.std, bandwidth_hz=params.bandwidth_hz, dt=dt, order=1
-    )
-    return stream.reshape(trials, n_samples, channels)
+    return signal
