@@ -144,8 +144,8 @@ def test_a_registered_family_is_offered_run_and_stored_and_refused_once_unregist
         executor.report(JobStarted(run_id))
         executor.finish(run_id)
         run = _wait_status(client, run_id, "done")
-        assert run["scheme"] == {"family": TOY.name, "mode": "ilc"}
-        assert run["spec"]["learning"] == {"gamma": 20.0} and run["summary"]["final_mse"] > 0
+        assert run["scheme"] == {"family": TOY.name, "mode": "ilc"}  # the mode from its record
+        assert run["spec"] == spec and run["summary"]["final_mse"] > 0
         assert [r["id"] for r in client.get("/api/runs").json()["data"]] == [run_id]
     finally:
         unregister(TOY.name)

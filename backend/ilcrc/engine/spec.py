@@ -50,8 +50,9 @@ __all__ = [
 ]
 
 SPEC_VERSION = 1
-"""The format of `RunSpec.normalised`: stored beside it, so that a store tells a spec this engine wrote from a
-user's raw spec (no version: what every run stored before) or one a newer engine wrote (`stored_spec`)."""
+"""The format of `RunSpec.given` (and `RunSpec.normalised`): stored beside a spec, so that a store tells a spec
+this engine wrote from a user's raw one (no version: what every run stored before) or one a newer engine wrote
+(`stored_spec`)."""
 
 LIMITS = {
     "trials": 1000,
@@ -359,8 +360,14 @@ class RunSpec(AxisSpec):
 
     def normalised(self) -> dict[str, Any]:
         """The spec as JSON, every default that is not None filled in (format `SPEC_VERSION`): what a result
-        records as its spec and the service stores, and what validates again to this same spec."""
+        records as its spec, and what validates again to this same spec."""
         return self.model_dump(mode="json", exclude_none=True)
+
+    def given(self) -> dict[str, Any]:
+        """The spec as validated, in JSON and in its own forms (a python-control plant as num/den or a/b/c/d),
+        with the fields that were given and no defaults (format `SPEC_VERSION`): what the service stores, so
+        that a clone's overrides merge into what the user set; it validates again to this same spec."""
+        return self.model_dump(mode="json", exclude_unset=True)
 
 
 def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:

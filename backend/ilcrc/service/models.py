@@ -104,7 +104,7 @@ class Run(Base):
     models: Mapped[int] = mapped_column(Integer, index=True)
     error_path: Mapped[str] = mapped_column(String(16), index=True)
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
-    spec_version: Mapped[int | None] = mapped_column(Integer)  # engine.SPEC_VERSION of a normalised spec; None: raw
+    spec_version: Mapped[int | None] = mapped_column(Integer)  # engine.SPEC_VERSION of a validated spec; None: raw
     trials: Mapped[int] = mapped_column(Integer)
     trials_done: Mapped[int] = mapped_column(Integer, default=0)
     engine_version: Mapped[str] = mapped_column(String(32))

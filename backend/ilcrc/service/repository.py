@@ -73,7 +73,7 @@ def add_run(
     spec_version: int | None = None,
 ) -> Run:
     """A new queued run in the session's transaction (flushed, so it has its id; not committed); `spec_version`
-    the format of a normalised `spec` (`engine.SPEC_VERSION`), None for a spec stored as it was given."""
+    the format of a validated `spec` (`engine.SPEC_VERSION`, `RunSpec.given`), None for a raw one."""
     run = Run(
         name=name,
         notes=notes,

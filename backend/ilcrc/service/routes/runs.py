@@ -73,7 +73,7 @@ def _submit(
     parsed = problem.spec
     run = repo.create_run(
         session,
-        spec=parsed.normalised(),
+        spec=parsed.given(),
         spec_version=SPEC_VERSION,
         scheme=parsed.scheme.model_dump(),
         trials=parsed.trials,
@@ -88,8 +88,8 @@ def _submit(
 
 @router.post("", status_code=status.HTTP_202_ACCEPTED)
 def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, settings: SettingsDep) -> RunPublic:
-    """Validate the spec and queue a run: the normalised spec is stored, and the problem goes to the worker as
-    it was checked here."""
+    """Validate the spec and queue a run: the spec is stored as validated (`RunSpec.given`), and the problem
+    goes to the worker as it was checked here."""
     problem = prepared(body.spec)
     return _submit(session, jobs, settings, problem=problem, name=body.name, tags=body.tags, notes=body.notes)
 
