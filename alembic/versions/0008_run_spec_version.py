@@ -1,7 +1,7 @@
 """A run stores the spec as the API validated it (`RunSpec.given`), with its format's version
 (`engine.SPEC_VERSION`; NULL for the raw specs every earlier run stored), and its family in up to 64 characters
-(16 was enforced on PostgreSQL, shorter than a family's name may be). SQLite changes a column's type by rebuilding the table, so the
-rebuild keeps AUTOINCREMENT (revision 0002) and copies every row, ids included.
+(16 was enforced on PostgreSQL, shorter than a family's name may be). SQLite changes a column's type by
+rebuilding the table, so the rebuild keeps AUTOINCREMENT (revision 0002) and copies every row, ids included.
 
 Revision ID: 0008
 Revises: 0007
