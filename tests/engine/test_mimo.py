@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ilcrc.engine import analyse, run
+from ilcrc.engine import analyse, run, solutions
+from ilcrc.engine.riccati import RESIDUAL_TOL, dlqr, spectral
 
-from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
+from .cases import SCHEMES, coupled_mimo, plant_spec, riccati_problems, scheme_id
 
 
 @pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
@@ -29,3 +30,22 @@ def test_coupled_two_by_two_plant_learns(scheme: dict) -> None:
     report = analyse(spec)["axes"]["x"]
     assert report["states"]["plant"] == 4
     assert np.array(report["h"]["gain"]).shape == (512,)
+
+
+@pytest.mark.parametrize("samples", [30, 50])
+def test_a_line_per_channel_is_left_to_the_doubling_at_once(samples: int) -> None:
+    """Two channels give two delay lines: the spectral route (one line) says "not applicable" before any
+    iteration (it used to count the second line as coupled states and iterate for seconds, or solve some of
+    the equations and not others), and every equation is solved by the doubling within the tolerance."""
+    spec = {
+        "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+        "samples": samples,
+        "axes": {"x": {"plant": plant_spec(coupled_mimo())}},
+    }
+    solutions.forget()
+    problems = riccati_problems(spec)
+    assert len(problems) == 2
+    for a, b, q, r in problems:
+        assert len(spectral.find_lines(a)) == 2 and spectral.DelayLineSystem.of(a, b, q, r) is None
+        solution = dlqr(a, b, q, r)
+        assert solution.solver.startswith("sda") and solution.residual <= RESIDUAL_TOL

@@ -36,7 +36,7 @@ from scipy import interpolate, linalg, sparse
 from . import pencil
 from .dare import Attempt, defect, gain, residual
 
-__all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "solve"]
+__all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "find_lines", "solve"]
 
 _MIN_TAPS = 16
 """Shorter cyclic blocks are left to the SDA (too small for the structure to pay)."""
@@ -84,10 +84,10 @@ class DelayLineSystem:
     def of(cls, a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> DelayLineSystem | None:
         """The structure of (A, B, Q, R), or None when they do not have it."""
         n = a.shape[0]
-        line = find_line(a)
-        if line is None:
-            return None
-        start, taps, step = line
+        lines = find_lines(a)
+        if len(lines) != 1:
+            return None  # none, or a MIMO plant's one line per channel: not this structure, say so at once
+        ((start, taps, step),) = lines
         on = np.zeros(n, bool)
         on[start : start + taps] = True
         e = a.copy()
@@ -173,7 +173,15 @@ def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt
 
 
 def find_line(a: np.ndarray) -> tuple[int, int, int] | None:
-    """(start, N, step) of a block of A that is the cyclic shift (step -1) or its transpose (step +1)."""
+    """(start, N, step) of the first block of A that is the cyclic shift (step -1) or its transpose (step +1)."""
+    lines = find_lines(a)
+    return lines[0] if lines else None
+
+
+def find_lines(a: np.ndarray) -> list[tuple[int, int, int]]:
+    """(start, N, step) of every diagonal block of A that is the cyclic shift or its transpose, at least
+    _MIN_TAPS long: one per internal-model channel (I_c (x) A_w)."""
+    lines = []
     for offset, step in ((1, -1), (-1, 1)):
         ones = np.r_[False, np.diag(a, offset) == 1.0, False]
         starts = np.flatnonzero(ones[1:] & ~ones[:-1])
@@ -182,8 +190,8 @@ def find_line(a: np.ndarray) -> tuple[int, int, int] | None:
             taps, block = end - start + 1, a[start : end + 1, start : end + 1]
             corner = block[-1, 0] if step == -1 else block[0, -1]
             if taps >= _MIN_TAPS and corner == 1.0 and np.count_nonzero(block) == taps:
-                return int(start), int(taps), step
-    return None
+                lines.append((int(start), int(taps), step))
+    return lines
 
 
 def _poles(system: DelayLineSystem, a: np.ndarray) -> np.ndarray | None:
