@@ -3,7 +3,7 @@ to `use_directory` (the service gives its worker processes one, so that they sha
 environment variable ILCRC_SOLUTIONS names.
 
 A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
-not touch, is found here. Keys hash A, B, Q, R with the ilcrc and numpy versions, so a remembered answer
+not touch, is found here. Keys hash A, B, Q, R (their nonzeros) with the ilcrc and numpy versions, so a remembered answer
 has the bits a cold solve would give; `dlqr` stores X alone and checks its residual again before
 using it. Files are written atomically; the directory is trimmed to `DISK_BYTES`, oldest first; an
 unreadable file is ignored.
@@ -42,11 +42,14 @@ def use_directory(directory: Path | str | None) -> None:
 
 
 def key(*arrays: np.ndarray) -> str:
-    """A hex digest of the arrays (shapes and values) and the software versions."""
+    """A hex digest of the arrays (shapes, and the positions and values of their nonzeros) and the software
+    versions. The augmented systems' A and Q are almost all zeros (at N = 2000, 32 MB each with about 10^4
+    nonzeros): hashing the nonzeros alone costs one scan instead of digesting every byte."""
     digest = hashlib.blake2b(f"{__version__} {np.__version__}".encode(), digest_size=20)
     for array in arrays:
-        array = np.ascontiguousarray(array, dtype=float)
-        digest.update(str(array.shape).encode() + array.tobytes())
+        flat = np.asarray(array, dtype=float).reshape(-1)
+        where = np.flatnonzero(flat)
+        digest.update(str(np.shape(array)).encode() + where.tobytes() + flat[where].tobytes())
     return digest.hexdigest()
 
 

@@ -74,7 +74,7 @@ def dlqr(
     name = solutions.key(a, b, q, r)
     known = solutions.load(name)
     if known is not None and known["x"].shape == a.shape:
-        x, res = known["x"], _checked(a, b, q, r, known["x"])
+        x, res = known["x"], _checked(a, b, q, r, known["x"])[0]
         if res <= RESIDUAL_TOL:  # checked like a fresh answer: it may have come from a file
             poles = known.get("poles")
             return LqrSolution(k=gain(a, b, r, x), x=x, residual=res, solver=str(known["solver"]), poles=poles)
@@ -97,16 +97,14 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, methods: 
     x, certified, poles, solver, res = None, False, None, "scipy", np.inf
     for method in methods:
         x, certified, poles = method.solve(a, b, q, r)
-        res = _checked(a, b, q, r, x)
+        res, x = _checked(a, b, q, r, x)
         if res <= RESIDUAL_TOL:
             solver = method.name
             break
     if x is None or not res <= RESIDUAL_TOL:  # (no x means an infinite residual)
         certified, poles = False, None
-        x = _scipy(a, b, q, r)
-        res = _checked(a, b, q, r, x)
-    x = 0.5 * (x + x.T)
-    if not (np.isfinite(res) and res <= RESIDUAL_TOL):
+        res, x = _checked(a, b, q, r, _scipy(a, b, q, r))
+    if x is None or not (np.isfinite(res) and res <= RESIDUAL_TOL):
         raise RiccatiError(f"Riccati residual {res:.2e} exceeds {RESIDUAL_TOL:.0e}")
     k = gain(a, b, r, x)
     if not certified:
@@ -123,9 +121,13 @@ def _scipy(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.nda
         raise RiccatiError(f"no stabilising Riccati solution: {exc}") from None
 
 
-def _checked(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray | None) -> float:
-    """Residual of the symmetrised x (what dlqr returns), inf for no answer."""
+def _checked(
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray | None
+) -> tuple[float, np.ndarray | None]:
+    """(residual, x symmetrised): what dlqr returns and its residual (inf for no answer)."""
     if x is None:
-        return np.inf
-    res = residual(a, b, q, r, 0.5 * (x + x.T))
-    return res if np.isfinite(res) else np.inf
+        return np.inf, None
+    if not np.array_equal(x, x.T):  # (a method's own answer usually is symmetric already: no copy then)
+        x = 0.5 * (x + x.T)
+    res = residual(a, b, q, r, x)
+    return (res if np.isfinite(res) else np.inf), x

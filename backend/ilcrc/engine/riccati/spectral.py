@@ -31,9 +31,9 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy import interpolate, linalg, sparse
+from scipy import interpolate, linalg
 
-from . import pencil
+from . import basis, pencil
 from .dare import Attempt, defect, gain, residual
 
 __all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "find_lines", "solve"]
@@ -62,7 +62,7 @@ estimators, whose gains are otherwise up to 8e-9 from the SDA's) gets one Newton
 basis, O(n^3) in complex arithmetic: up to about 0.2 s at _REFINE_STATES states, where a fallback to the
 SDA would cost far more."""
 _CHUNK = 256
-"""Poles whose eigenvectors are assembled at once (bounds memory to _CHUNK x 2N complex numbers)."""
+"""Poles whose M(lam) and null vectors are made at once, and rows of the basis whose misfit is (memory)."""
 
 
 @dataclass(frozen=True)
@@ -90,18 +90,26 @@ class DelayLineSystem:
         ((start, taps, step),) = lines
         on = np.zeros(n, bool)
         on[start : start + taps] = True
-        e = a.copy()
-        e[start : start + taps, start : start + taps] = 0.0
+        # E = A less the line's shift, and Q's off-diagonal part, from their nonzeros (no n x n temporaries)
+        row, col = np.divmod(np.flatnonzero(a), n)
+        shift = on[row] & on[col]
+        e_row, e_col = row[~shift], col[~shift]
+        q_row, q_col = np.divmod(np.flatnonzero(q), n)
+        off = q_row != q_col
         q_line = np.diag(q)[on]
-        q_off = q - np.diag(np.diag(q))
-        if np.ptp(q_line) != 0.0 or q_off[on].any() or q_off[:, on].any():
+        if np.ptp(q_line) != 0.0 or on[q_row[off]].any() or on[q_col[off]].any():
             return None
-        sigma = np.flatnonzero(e.any(axis=1) | e.any(axis=0) | b.any(axis=1))
+        touched = np.zeros(n, bool)
+        touched[e_row] = touched[e_col] = True
+        touched |= b.any(axis=1)
+        sigma = np.flatnonzero(touched)
         if np.count_nonzero(~on[sigma]) != n - taps or len(sigma) > _MAX_COUPLED:
             return None  # a state outside both the line and the coupling, or a coupling too wide to pay
         on_line = on[sigma]
         rest = np.outer(~on_line, ~on_line)
-        g = b @ np.linalg.solve(r, b.T)
+        e = a[np.ix_(sigma, sigma)].copy()
+        e[np.ix_(on_line, on_line)] = 0.0  # the shift's own entries between coupled taps
+        b_sigma = b[sigma]
         return cls(
             n=n,
             taps=taps,
@@ -110,8 +118,8 @@ class DelayLineSystem:
             q_line=float(q_line[0]),
             sigma=sigma,
             on_line=on_line,
-            e=e[np.ix_(sigma, sigma)],
-            g=g[np.ix_(sigma, sigma)],
+            e=e,
+            g=b_sigma @ np.linalg.solve(r, b_sigma.T),
             q_rest=q[np.ix_(sigma, sigma)] * rest,
         )
 
@@ -165,8 +173,10 @@ def solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Attempt
             poles = _poles(system, a)
             if poles is None:
                 return failed
-            u, w = _eigenvectors(system, poles)
-            x, certified = _solution(a, b, q, r, poles, u, w)
+            found = _real_basis(system, poles)
+            if found is None:
+                return failed
+            x, certified = _solution(a, b, q, r, system, found)
         except (np.linalg.LinAlgError, ValueError):
             return failed
     return Attempt(x, certified, poles) if x is not None else failed
@@ -288,83 +298,116 @@ def _other_poles(system: DelayLineSystem, a: np.ndarray, bulk: np.ndarray) -> np
     return z
 
 
-def _eigenvectors(system: DelayLineSystem, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Columns u, w (n x n complex) of the pencil's eigenvectors, each u of unit norm."""
-    u = np.empty((len(poles), system.n), complex)  # a row per pole while assembling
-    w = np.empty_like(u)
-    for chunk in range(0, len(poles), _CHUNK):
-        rows = slice(chunk, chunk + _CHUNK)
-        u[rows], w[rows] = _eigenvector_rows(system, poles[rows])
-    scale = 1 / np.linalg.norm(u, axis=1, keepdims=True)
-    return (u * scale).T, (w * scale).T
+@dataclass(frozen=True)
+class _Basis:
+    """The stable subspace in a real basis, one vector a row: Ut = U^T, Wt = W^T (n x n), the rows being the
+    real poles' vectors, then the complex poles' real parts, then their imaginary parts (`basis`)."""
+
+    ut: np.ndarray
+    wt: np.ndarray
+    real: np.ndarray  # the real poles
+    pairs: np.ndarray  # the complex poles in the upper half plane
 
 
-def _eigenvector_rows(system: DelayLineSystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    big_n, s = system.taps, len(system.sigma)
-    zeta = -np.expm1(big_n * np.log(lam))
-    z = pencil.null_vectors(system.reduced(lam, zeta))  # [u_sigma; w_sigma]
-    u_sig, w_sig = z[:, :s], z[:, s:]
-    y = lam[:, None] * (w_sig @ system.g.T) - u_sig @ system.e.T  # (S - lam) u = y on sigma
-    v = w_sig @ system.e  # E^T w on sigma
-    # On the line u = P1 y and w = P2 y + lam P3 E^T w, with the closed forms of `pencil`.
-    u, w = np.zeros((len(lam), system.n), complex), np.zeros((len(lam), system.n), complex)
-    powers = _powers(lam, 2 * big_n)
-    y_zeta, v_zeta = y / zeta[:, None], lam[:, None] * v / zeta[:, None]
-    taps, line = np.arange(big_n), slice(system.start, system.start + big_n)
-    for j in np.flatnonzero(system.on_line):
-        h_ab = system.hops(taps, np.array([system.sigma[j] - system.start]))[:, 0]
-        h_ba = (-h_ab) % big_n
-        kernel = (big_n - h_ba) * powers[:, big_n - 1 + h_ba] + h_ba * powers[:, np.maximum(h_ba - 1, 0)]
-        u[:, line] += powers[:, big_n - 1 - h_ab] * y_zeta[:, j : j + 1]
-        w[:, line] += (
-            system.q_line * kernel * (y_zeta[:, j : j + 1] / zeta[:, None]) + powers[:, h_ba] * v_zeta[:, j : j + 1]
-        )
-    rest = np.flatnonzero(~system.on_line)
-    u[:, system.sigma[rest]] = -y[:, rest] / lam[:, None]
-    w[:, system.sigma[rest]] = -(y @ system.q_rest.T)[:, rest] / lam[:, None] + lam[:, None] * v[:, rest]
-    return u, w
-
-
-def _powers(lam: np.ndarray, count: int, block: int = 64) -> np.ndarray:
-    """lam^e for e = 0 .. count - 1, (len(lam), count): lam^(block i) lam^j, two short tables of exp."""
-    log_lam = np.log(lam)[:, None]
-    low = np.exp(log_lam * np.arange(block))
-    high = np.exp(log_lam * (block * np.arange(-(-count // block))))
-    return (high[:, :, None] * low[:, None, :]).reshape(len(lam), -1)[:, :count]
+def _real_basis(system: DelayLineSystem, poles: np.ndarray) -> _Basis | None:
+    """The real basis of the poles' eigenvectors; None when the poles are not closed under conjugation."""
+    tol = _REAL_TOL * np.abs(poles)
+    real, upper = np.abs(poles.imag) <= tol, poles.imag > tol
+    n_real, n_pairs = int(np.count_nonzero(real)), int(np.count_nonzero(upper))
+    if n_pairs != np.count_nonzero(poles.imag < -tol) or n_real + 2 * n_pairs != system.n:
+        return None
+    rows = np.full((len(poles), 2), -1)
+    rows[real, 0] = np.arange(n_real)
+    rows[upper, 0] = n_real + np.arange(n_pairs)
+    rows[upper, 1] = n_real + n_pairs + np.arange(n_pairs)
+    keep = rows[:, 0] >= 0
+    lam, rows = poles[keep], rows[keep]
+    log_lam = np.log(lam)
+    zeta = -np.expm1(system.taps * log_lam)
+    null = np.concatenate(
+        [pencil.null_vectors(system.reduced(lam[i : i + _CHUNK], zeta[i : i + _CHUNK])) for i in range(0, len(lam), _CHUNK)]
+    )
+    ut, wt = basis.real_basis(
+        lam,
+        log_lam,
+        zeta,
+        null,
+        rows,
+        system.taps,
+        system.start,
+        system.step,
+        system.q_line,
+        system.sigma,
+        system.on_line,
+        np.ascontiguousarray(system.e),
+        np.ascontiguousarray(system.g),
+        np.ascontiguousarray(system.q_rest),
+        system.n,
+    )
+    return _Basis(ut, wt, poles[real], poles[upper])
 
 
 def _solution(
-    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, poles: np.ndarray, u: np.ndarray, w: np.ndarray
-) -> tuple[np.ndarray | None, bool]:
-    """X = W U^-1 in a real basis of the subspace (refined where it misses the tolerance), and whether
-    A - B K is certified Schur."""
-    upper = poles.imag > _REAL_TOL * np.abs(poles)
-    real = np.abs(poles.imag) <= _REAL_TOL * np.abs(poles)
-    if np.count_nonzero(upper) != np.count_nonzero(poles.imag < -_REAL_TOL * np.abs(poles)):
-        return None, False
-    phase = u[np.argmax(np.abs(u), axis=0), np.arange(u.shape[1])]
-    phase = np.where(real, phase / np.abs(phase), 1.0)
-    u, w = u / phase, w / phase
-    u_real = np.hstack([u[:, real].real, u[:, upper].real, u[:, upper].imag])
-    w_real = np.hstack([w[:, real].real, w[:, upper].real, w[:, upper].imag])
-    if u_real.shape[1] != a.shape[0]:
-        return None, False
-    lu = linalg.lu_factor(u_real.T)
-    x = linalg.lu_solve(lu, w_real.T).T
-    x = 0.5 * (x + x.T)
+    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, system: DelayLineSystem, found: _Basis
+) -> tuple[np.ndarray, bool]:
+    """X = W U^-1 in the real basis (refined where it misses the tolerance), and whether A - B K is certified
+    Schur."""
+    lu = linalg.lu_factor(found.ut, check_finite=False)
+    x = linalg.lu_solve(lu, found.wt, check_finite=False).T
+    x += x.T
+    x *= 0.5
     if a.shape[0] <= _REFINE_STATES:
         before = residual(a, b, q, r, x)
         if before > REFINE_ABOVE:
-            x = _refined(a, b, q, r, x, before, poles, u)
-    # Certificate: with F = (A - BK) U - U diag(poles), A - BK is similar to diag(poles) + U^-1 F, whose
-    # eigenvalues lie in the union of Gershgorin discs about the poles with radii ||U^-1 f_j||_1 <=
-    # ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks' factor 1).
-    # dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers the estimate.
-    misfit = sparse.csr_matrix(a) @ u - b @ (gain(a, b, r, x) @ u) - u * poles
-    u_norm = float(np.abs(u_real).sum(axis=0).max())
+            x = _refined(a, b, q, r, x, before, lu, found)
+    return x, _certified(a, b, r, x, system, lu, found)
+
+
+def _certified(
+    a: np.ndarray,
+    b: np.ndarray,
+    r: np.ndarray,
+    x: np.ndarray,
+    system: DelayLineSystem,
+    lu: tuple[np.ndarray, np.ndarray],
+    found: _Basis,
+) -> bool:
+    """Whether A - BK is certified Schur. With F = (A - BK) U - U diag(poles), A - BK is similar to
+    diag(poles) + U^-1 F, whose eigenvalues lie in the union of Gershgorin discs about the poles with radii
+    ||U^-1 f_j||_1 <= ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks'
+    factor 1). dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers
+    the estimate. F's columns come from the real basis (a complex pair's f = f_re + i f_im), a block of rows
+    of Ut at a time: (A - BK) U is the line's shift (a roll of the line's columns of Ut), the coupling on
+    sigma and the rank-p B K."""
+    ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
+    u_norm = float(np.abs(ut).sum(axis=1).max())
     rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
-    radii = 10 * np.abs(misfit).sum(axis=0) / (rcond * u_norm) if rcond > 0 else np.inf
-    return x, bool(np.all(np.abs(poles) + radii < 1.0))
+    if not rcond > 0:
+        return False
+    k_t, b_t = gain(a, b, r, x).T, b.T
+    line, sigma = slice(system.start, system.start + system.taps), system.sigma
+
+    def applied(rows: np.ndarray) -> np.ndarray:
+        """Ut[rows] (A - BK)^T."""
+        out = np.zeros((len(rows), system.n))
+        out[:, line] = np.roll(ut[rows, line], system.step, axis=1)
+        out[:, sigma] += ut[np.ix_(rows, sigma)] @ system.e.T
+        return out - (ut[rows] @ k_t) @ b_t
+
+    misfit = np.empty(system.n)
+    for start in range(0, n_real, _CHUNK):
+        rows = np.arange(start, min(start + _CHUNK, n_real))
+        misfit[rows] = np.abs(applied(rows) - found.real[rows, None] * ut[rows]).sum(axis=1)
+    for start in range(0, n_pairs, _CHUNK):
+        pairs = np.arange(start, min(start + _CHUNK, n_pairs))
+        re, im = n_real + pairs, n_real + n_pairs + pairs
+        alpha, beta = found.pairs[pairs].real[:, None], found.pairs[pairs].imag[:, None]
+        f_re = applied(re) - alpha * ut[re] + beta * ut[im]
+        f_im = applied(im) - beta * ut[re] - alpha * ut[im]
+        misfit[re] = misfit[im] = np.hypot(f_re, f_im).sum(axis=1)
+    radii = 10 * misfit / (rcond * u_norm)
+    moduli = np.abs(np.r_[found.real, found.pairs, found.pairs])
+    return bool(np.all(moduli + radii < 1.0))
 
 
 def _refined(
@@ -374,13 +417,30 @@ def _refined(
     r: np.ndarray,
     x: np.ndarray,
     before: float,
-    poles: np.ndarray,
-    u: np.ndarray,
+    lu: tuple[np.ndarray, np.ndarray],
+    found: _Basis,
 ) -> np.ndarray:
     """One Newton (Kleinman) step X + D, D - Ac^T D Ac = defect(X), Ac = A - BK, solved in Ac's eigenvector basis
-    U (D = U^-T Y U^-1, Y_ij = (U^T defect U)_ij / (1 - lam_i lam_j)); kept if it lowers the residual `before`."""
-    y = (u.T @ defect(a, b, q, r, x) @ u) / (1 - poles[:, None] * poles[None, :])
-    factors = linalg.lu_factor(u.T)
-    step = linalg.lu_solve(factors, linalg.lu_solve(factors, y).T).T.real
+    in real arithmetic; kept if it lowers the residual `before`.
+
+    With U the complex eigenvectors (Ac U = U diag(lam)) and U_r = Ut^T the real basis, U = U_r T (T: a real
+    pole's column as it is, a complex pair's u = a + i b and its conjugate a - i b). D = U^-T Y U^-1 with
+    Y_ij = (U^T defect U)_ij / (1 - lam_i lam_j), i.e. D = U_r^-T Z U_r^-1 with Z = T^-T Y T^-1 real: the
+    O(n^3) work is real (U_r^T defect U_r and two solves with Ut's factors), T only costs O(n^2)."""
+    ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
+    c = ut @ defect(a, b, q, r, x) @ ut.T
+    lam = np.r_[found.real, found.pairs, found.pairs.conj()]
+    y = _pairs(_pairs(c, n_real, n_pairs, inverse=False).T, n_real, n_pairs, inverse=False).T
+    y /= 1 - lam[:, None] * lam[None, :]
+    z = _pairs(_pairs(y, n_real, n_pairs, inverse=True).T, n_real, n_pairs, inverse=True).T.real
+    step = linalg.lu_solve(lu, linalg.lu_solve(lu, z).T).T  # Ut = U_r^T: U_r^-T Z U_r^-1
     better = x + 0.5 * (step + step.T)
     return better if residual(a, b, q, r, better) < before else x
+
+
+def _pairs(m: np.ndarray, n_real: int, n_pairs: int, *, inverse: bool) -> np.ndarray:
+    """m T (columns [real, a, b] to [real, a + i b, a - i b]), or m T^-1 (back: a = (u + u')/2, b = (u - u')/(2i))."""
+    real, first, second = m[:, :n_real], m[:, n_real : n_real + n_pairs], m[:, n_real + n_pairs :]
+    if inverse:
+        return np.hstack([real, 0.5 * (first + second), -0.5j * (first - second)])
+    return np.hstack([real, first + 1j * second, first - 1j * second])
