@@ -10,15 +10,20 @@
 //
 // How it chooses (docs/api.md, "Viewer"): viser's page connects to the websocket URL given in its
 // `?websocket=` parameter, and the viewer reads the run and trial from that URL's path,
-// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN/embed/1/size/WxH. Each tab gets its own viewer session (embed: its
-// controls start folded; WxH, the container's CSS size when the view loads, frames its camera clear of
-// them and places its labels). Another run reloads the iframe (about a second); TOKEN (one per page) lets the
-// view keep the camera and the playback settings across reloads, and lets the page move the open view to
-// another trial without a reload. Calls that follow each other quickly (a dragged slider) are coalesced.
+// ws://HOST:PORT/run/ID/trial/K/tab/TOKEN/embed/1/size/WxH[/play/0]. Each tab gets its own viewer session
+// (embed: its controls start folded; WxH, the container's CSS size when the view loads, frames its camera clear
+// of them and places its labels; play/0, sent when this page's URL has `play=0` (a link to a still trial),
+// starts the view paused until its Play button is pressed). Another run reloads the iframe (about a second);
+// TOKEN (one per page) lets the view keep the camera and the playback settings across reloads, and lets the
+// page move the open view to another trial without a reload. Calls that follow each other quickly (a dragged
+// slider) are coalesced.
 
 const SETTLE_MS = 150;
 
-const state = { frame: null, port: null, url: null, wanted: null, timer: null, token: Math.random().toString(36).slice(2, 12) };
+const state = {
+  frame: null, port: null, url: null, wanted: null, timer: null, token: Math.random().toString(36).slice(2, 12),
+  play: new URLSearchParams(window.location.search).get("play") !== "0",
+};
 
 // The view's page: the configured public URL, else this page's host on the viewer's port.
 function viewBase() {
@@ -37,7 +42,8 @@ function pageUrl(runId, trial) {
   socket.protocol = page.protocol === "https:" ? "wss:" : "ws:";
   const box = state.frame.parentElement || state.frame;
   const size = box.clientWidth > 0 && box.clientHeight > 0 ? `/size/${box.clientWidth}x${box.clientHeight}` : "";
-  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}/embed/1${size}`;
+  const still = state.play ? "" : "/play/0";
+  socket.pathname = `${page.pathname.replace(/\/?$/, "/")}run/${runId}/trial/${trial}/tab/${state.token}/embed/1${size}${still}`;
   page.search = `?websocket=${encodeURIComponent(socket.href)}`;
   return page.href;
 }

@@ -10,7 +10,7 @@ from pathlib import Path
 import httpx
 from playwright.sync_api import Page, expect
 
-from tests.browser.test_dashboard import open_dashboard, row, wait_finished
+from tests.browser.test_dashboard import launched_since, newest_id, open_dashboard, row, wait_finished
 from tests.support.live_server import LiveService
 
 
@@ -18,6 +18,7 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
     page: Page, service: LiveService, api: httpx.Client, watch
 ) -> None:
     watch.allowed.add(("POST", "/api/runs", 422))
+    before = newest_id(api)
     open_dashboard(page, service)
     assert page.viewport_size == {"width": 1280, "height": 800}
     inside = """() => { const s = document.getElementById('f-family').getBoundingClientRect();
@@ -38,8 +39,8 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
     page.fill("#f-learning-gamma", "30")
     page.fill("#f-learning-lead", "2")
     page.click("#launch-btn")
-    page.wait_for_function("() => document.querySelector('#runs-table tbody tr')")
-    (run,) = [r for r in api.get("/runs").json()["data"] if r["scheme"].get("family") == "phase-lead"]
+    expect(page.locator("#toast")).to_contain_text("Launched run")
+    (run,) = [r for r in launched_since(api, before) if r["scheme"].get("family") == "phase-lead"]
     assert run["spec"]["scheme"] == {"family": "phase-lead"} and not {"weights", "rig"} & set(run["spec"])
     assert run["spec"]["learning"] == {"gamma": 30, "q_cutoff_hz": 10, "lead": 2}
     (done,) = wait_finished(api, [run["id"]])
@@ -50,12 +51,13 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
 def test_paper_vs_classical_compares_the_seven_variants_with_the_six_baselines(
     page: Page, service: LiveService, api: httpx.Client, artifacts: Path
 ) -> None:
+    before = newest_id(api)
     open_dashboard(page, service)
     page.click("#paper-btn")
     expect(page).to_have_url(re.compile(r"preset=ilc-rc"), timeout=60_000)
     page.click("#classical-btn")
     expect(page).to_have_url(re.compile(r"preset=classical"), timeout=60_000)
-    ids = [r["id"] for tag in ("paper", "classical") for r in api.get("/runs", params={"tag": tag}).json()["data"]]
+    ids = [r["id"] for tag in ("paper", "classical") for r in launched_since(api, before, tag=tag)]
     assert len(ids) == 13
     assert [r["status"] for r in wait_finished(api, ids)] == ["done"] * 13
     page.click('button[data-preset="classical"]')
@@ -68,7 +70,7 @@ def test_paper_vs_classical_compares_the_seven_variants_with_the_six_baselines(
     assert sum("classical" in n or any(f in n for f in ("p-type", "gradient", "plug-in-rc")) for n in names) >= 3
     # What differs: a family's mode is its own, its internal models and LQR weights do not apply (an em dash that
     # says why on hover); nothing is claimed to be a "default"
-    runs = {r["id"]: r for r in api.get("/runs", params={"limit": 50}).json()["data"] if r["id"] in ids}
+    runs = {r["id"]: r for r in launched_since(api, before) if r["id"] in ids}
     cell = lambda key, run_id: page.locator(f'#compare-params td[data-key="{key}"][data-run="{run_id}"]')  # noqa: E731
     for run_id, run in runs.items():
         family = run["scheme"].get("family")

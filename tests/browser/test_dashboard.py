@@ -24,12 +24,26 @@ def open_dashboard(page: Page, service: LiveService, query: str = "") -> None:
 
 
 def wait_finished(api: httpx.Client, ids: list[int], timeout_s: float = RUN_TIMEOUT_MS / 1000) -> list[dict]:
+    """The runs `ids` once each has finished (asked every 0.1 s), or as they are after `timeout_s`."""
     deadline = time.monotonic() + timeout_s
     while True:
         runs = [api.get(f"/runs/{i}").json() for i in ids]
         if all(r["status"] in FINAL for r in runs) or time.monotonic() > deadline:
             return runs
-        time.sleep(1.0)
+        time.sleep(0.1)
+
+
+def newest_id(api: httpx.Client) -> int:
+    """The id of the newest run in the store (0 if none): runs launched after this have larger ids, so a test
+    finds the runs it launched among those of the modules that share its service."""
+    newest = api.get("/runs", params={"sort": "-created_at", "limit": 1}).json()["data"]
+    return newest[0]["id"] if newest else 0
+
+
+def launched_since(api: httpx.Client, since: int, **filters: object) -> list[dict]:
+    """The runs matching `filters` (a tag) with ids above `since`."""
+    runs = api.get("/runs", params={**filters, "limit": 500}).json()["data"]
+    return [run for run in runs if run["id"] > since]
 
 
 def submit(api: httpx.Client, name: str, **spec: object) -> dict:
@@ -154,12 +168,13 @@ def test_rename_tag_clone_and_delete(page: Page, service, api):
 
 @pytest.mark.slow
 def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service, api, artifacts: Path):
+    before = newest_id(api)
     open_dashboard(page, service)
     page.click("#paper-btn")
     expect(page).to_have_url(re.compile(r"view=compare.*preset=ilc-rc"))
     chips = page.locator("#compare-chips .chip")
     expect(chips).to_have_count(6)  # three ILC/RC pairs; ILC with one model and previous error has no RC twin
-    launched = api.get("/runs", params={"tag": "paper"}).json()["data"]
+    launched = launched_since(api, before, tag="paper")
     assert len(launched) == 7
     runs = wait_finished(api, [r["id"] for r in launched])
     assert [r["status"] for r in runs] == ["done"] * 7
@@ -199,14 +214,14 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     expect(page).to_have_url(re.compile(r"scale=linear"))
 
 
-@pytest.mark.view3d
 def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, service, api, artifacts: Path):
     run = submit(api, "detail", trials=30)
     open_dashboard(page, service)
     row(page, run["id"]).get_by_role("button", name="detail", exact=True).click()
     expect(page).to_have_url(re.compile(rf"view=run.*run={run['id']}"))
     expect(page.locator("#trial-text")).to_contain_text("30 of 30")
-    frame = page.locator("#viewer-3d iframe")  # the view is loaded once, at the run's last trial
+    # the view (left unloaded here: the view's side is test_view3d.py's) is loaded once, at the run's last trial
+    frame = page.locator("#viewer-3d iframe")
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
     slider = page.locator("#trial-slider")
     slider.focus()
@@ -219,12 +234,8 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     )
     for plot in ("detail-error", "detail-input", "detail-mse"):
         assert page.evaluate(f"document.getElementById('{plot}').data.length") > 0
-    # ... and is moved to trial 2 without a reload
+    # ... and not reloaded for trial 2 (the page moves an open view through the service: test_view3d.py)
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
-    tab = page.evaluate("window.ilcrcViewer.tab")
-    page.wait_for_function(
-        f"""async () => (await (await fetch('/api/viewer/tabs/{tab}')).json()).trial === 2""", polling=250
-    )
 
     page.wait_for_selector("#analysis-eigs .main-svg", timeout=120_000)
     eigs = page.evaluate("document.getElementById('analysis-eigs').data.map(t => t.x.length)")

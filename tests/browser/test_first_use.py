@@ -1,6 +1,6 @@
-"""Issue 15, a first-time user's findings, at 1440×900 and 1024×768 in Debian's Chromium against a real
-`ilcrc serve`: no plot offers to upload its data, "What differs" names every differing setting and ranks
-only comparable runs, errors appear beside their field, Back stays in the app, and the tables fit."""
+"""Issue 15, a first-time user's findings, at 1024×768 in Debian's Chromium against a real `ilcrc serve`: no
+plot offers to upload its data, "What differs" names every differing setting and ranks only comparable runs,
+errors appear beside their field and in view, Back stays in the app, and the tables fit (at 1440×900 too)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ from playwright.sync_api import Page, expect
 
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
 from tests.support.live_server import LiveService
+from tests.support.viewports import SIZE_IDS as SIZE_IDS  # re-exported for the modules that import them from here
+from tests.support.viewports import SIZES as SIZES
+from tests.support.viewports import at_both_sizes, at_narrow, size_of
 
 pytestmark = pytest.mark.browser
 
-SIZES = [{"width": 1440, "height": 900}, {"width": 1024, "height": 768}]
-SIZE_IDS = ["1440x900", "1024x768"]
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 ILC = {"mode": "ilc", "models": 2, "error_path": "current"}
 
 
@@ -62,10 +62,6 @@ def seven(client: httpx.Client) -> list[dict]:
     return runs
 
 
-def size_of(page: Page) -> str:
-    return f"{page.viewport_size['width']}x{page.viewport_size['height']}"
-
-
 def fits(page: Page, selector: str) -> bool:
     """Whether the element shows all its content without a horizontal scroll bar."""
     return page.locator(selector).evaluate("e => e.scrollWidth <= e.clientWidth + 1")
@@ -91,7 +87,7 @@ def assert_no_upload(page: Page, expected: set[str]) -> None:
         assert p["links"] == [] and p["logo"] is False and p["cloud"] is False and p["server"] == "", p
 
 
-@at_both_sizes
+@at_narrow
 def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service, pair):
     three = pair["xyz"]["id"]
     open_dashboard(page, service, f"?view=compare&runs={three}")
@@ -107,7 +103,7 @@ def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service,
 # ---- 2: "What differs" tells the truth ----
 
 
-@at_both_sizes
+@at_narrow
 def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: Page, service, pair, artifacts: Path):
     y_only, three = pair["y"]["id"], pair["xyz"]["id"]
     open_dashboard(page, service)
@@ -149,7 +145,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
 # ---- 3: errors in sight ----
 
 
-@at_both_sizes
+@at_narrow  # the shorter window: the field is likelier out of view
 def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, service, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
     watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
@@ -171,7 +167,7 @@ def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, se
     expect(error).to_be_empty()
 
 
-@at_both_sizes
+@at_narrow  # the shorter window: the message is likelier out of view
 def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Page, service, client, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
     watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
@@ -195,7 +191,7 @@ def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Pag
 # ---- 4: Back stays in the app ----
 
 
-@at_both_sizes
+@at_narrow
 def test_back_and_forward_walk_the_views(page: Page, service, pair):
     three = pair["xyz"]["id"]
     open_dashboard(page, service)

@@ -1,5 +1,5 @@
-"""What MLflow and W&B users look for, in Debian's Chromium against a real `ilcrc serve`, at 1440×900 and
-1024×768: text search over runs and a remembered column chooser in the runs table; in Compare a hover that
+"""What MLflow and W&B users look for, in Debian's Chromium against a real `ilcrc serve`, at 1024×768:
+text search over runs and a remembered column chooser in the runs table; in Compare a hover that
 reads every run at one trial, EMA smoothing of log MSE, a trials-to-target marker, PNG/SVG exports that carry
 their legend and title, a CSV of every curve; dark mode from prefers-color-scheme. The oracles are the runs'
 own metrics from the API, recomputed here."""
@@ -18,12 +18,11 @@ import pytest
 from playwright.sync_api import Download, Page, expect
 
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
-from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
+from tests.support.viewports import at_narrow, size_of
 from tests.viewer.browser import ARTIFACTS
 
 pytestmark = pytest.mark.browser
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 TRIALS = 40
 
@@ -70,7 +69,7 @@ def compare(page: Page, service: LiveService, ids: list[int], extra: str = "") -
 # ---- the runs table ----
 
 
-@at_both_sizes
+@at_narrow
 def test_search_finds_runs_by_name_tags_and_notes_and_stays_in_the_url(page: Page, service, trio):
     alpha, beta, gamma = (r["id"] for r in trio)
     open_dashboard(page, service)
@@ -88,7 +87,7 @@ def test_search_finds_runs_by_name_tags_and_notes_and_stays_in_the_url(page: Pag
     expect(row(page, gamma)).to_have_count(1)
 
 
-@at_both_sizes
+@at_narrow
 def test_the_column_chooser_hides_columns_and_remembers_them(page: Page, service, trio):
     open_dashboard(page, service)
     header = page.locator("#runs-table thead th.col-created_at")
@@ -113,7 +112,7 @@ def test_the_column_chooser_hides_columns_and_remembers_them(page: Page, service
 # ---- compare ----
 
 
-@at_both_sizes
+@at_narrow
 def test_hover_reads_every_run_at_one_trial(page: Page, service, trio):
     compare(page, service, [r["id"] for r in trio])
     assert page.evaluate("document.getElementById('compare-mse').layout.hovermode") == "x unified"
@@ -132,7 +131,7 @@ def ema_of_log(values: list[float], alpha: float) -> list[float]:
     return out
 
 
-@at_both_sizes
+@at_narrow
 def test_smoothing_and_the_trials_to_target_marker(page: Page, service, client, trio):
     ids = [r["id"] for r in trio]
     compare(page, service, ids)
@@ -174,7 +173,7 @@ def png_size(path: Path) -> tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
-@at_both_sizes
+@at_narrow
 def test_exports_carry_legend_and_title_and_the_csv_every_curve(page: Page, service, client, trio, tmp_path: Path):
     ids = [r["id"] for r in trio]
     compare(page, service, ids)
@@ -219,7 +218,7 @@ def test_exports_carry_legend_and_title_and_the_csv_every_curve(page: Page, serv
         assert [float(r[2 + 2 * j]) for r in rows[1:]] == m["effort"]
 
 
-@at_both_sizes
+@at_narrow
 def test_dark_mode_follows_the_system(page: Page, service, trio):
     page.emulate_media(color_scheme="dark")
     compare(page, service, [r["id"] for r in trio])

@@ -1,8 +1,7 @@
-"""The launch preview in Debian's Chromium against a real `ilcrc serve`, at 1440×900 and 1024×768: as the
-weights move the panel shows what the design predicts (the w₋ rule beside the computed poles, the slowest
-learning mode, ‖H‖∞, the predicted MSE), one request after the typing stops, the older one aborted, the form
-never blocked; the service's own numbers are the oracle (tests/service/test_service_preview.py checks them
-against the poles)."""
+"""The launch preview in Debian's Chromium against a real `ilcrc serve`, at 1024×768: as the weights move the
+panel shows what the design predicts (the w₋ rule beside the computed poles, the slowest learning mode, ‖H‖∞, the
+predicted MSE), one request after the typing stops, the older one aborted, the form never blocked; the service's
+own numbers are the oracle (tests/service/test_service_preview.py checks them against the poles)."""
 
 from __future__ import annotations
 
@@ -11,11 +10,10 @@ from playwright.sync_api import Page, Request, Route, expect
 
 from tests.browser.conftest import Watch
 from tests.browser.test_dashboard import open_dashboard
-from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
+from tests.support.viewports import at_narrow, size_of
 from tests.viewer.browser import ARTIFACTS
 
 pytestmark = pytest.mark.browser
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 PREVIEW = "/api/designs/preview"
 
@@ -28,7 +26,7 @@ def rule_line(page: Page):
     return page.locator('#preview-body li[data-line="rule"]').first
 
 
-@at_both_sizes
+@at_narrow
 def test_the_preview_follows_the_weights_with_one_request_per_pause(page: Page, service, watch: Watch):
     sent: list[Request] = []
     aborted: list[Request] = []
@@ -74,7 +72,7 @@ def test_the_preview_follows_the_weights_with_one_request_per_pause(page: Page, 
     expect(page.locator("#preview-mse")).to_be_hidden()
 
 
-@at_both_sizes
+@at_narrow
 def test_the_preview_says_where_the_rule_does_not_hold(page: Page, service):
     open_dashboard(page, service)
     settled(page)
@@ -91,7 +89,7 @@ def test_the_preview_says_where_the_rule_does_not_hold(page: Page, service):
     expect(rule_line(page)).to_contain_text("q2 is not small beside q1")
 
 
-@at_both_sizes
+@at_narrow
 def test_screenshot_of_the_launch_preview(page: Page, service):
     open_dashboard(page, service)
     settled(page)

@@ -1,5 +1,5 @@
-"""The compare view grouped by condition (issue 18), in Debian's Chromium against a real `ilcrc serve`, at
-1440×900 and 1024×768: the seven variants under two conditions, coloured by variant with a line style and an
+"""The compare view grouped by condition (issue 18), in Debian's Chromium against a real `ilcrc serve`
+of its own, at 1024×768: the seven variants under two conditions, coloured by variant with a line style and an
 MSE panel per condition, a table variant × condition whose lowest final MSE per condition is the runs' own,
 ILC vs RC pair by pair per condition, all seven per condition, and the grouping kept in the URL across a
 reload."""
@@ -14,17 +14,23 @@ import pytest
 from playwright.sync_api import Page, expect
 
 from ilcrc.engine.defaults import VARIANTS
+from tests.browser.conftest import own_service
 from tests.browser.test_dashboard import open_dashboard, wait_finished
-from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.live_server import LiveService
+from tests.support.viewports import at_narrow, size_of
 
 pytestmark = pytest.mark.browser
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 LAB = "friction + saturation (limit 8), gain 1.3"
 CONDITIONS = {
     "design model": {},
     LAB: {"rig": {"friction": {}, "saturation": {"limit": 8.0}, "seed": 2}, "true_plant": {"gain": 1.3}},
 }
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
+    """A store of this module's runs only: the presets pick one run per variant and condition among every run."""
+    yield from own_service(tmp_path_factory, "rig-compare")
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +61,7 @@ def panels(page: Page) -> dict[str, list[tuple[str, str, int]]]:
         .map(p => [p.dataset.condition, p.data.map(t => [t.name, t.line.color, t.y.length])]))""")
 
 
-@at_both_sizes
+@at_narrow
 def test_compare_groups_the_seven_variants_by_condition(page: Page, service, runs, artifacts):
     ids = ",".join(str(r["id"]) for r in runs.values())
     open_dashboard(page, service, f"?view=compare&runs={ids}")

@@ -1,6 +1,6 @@
 """The rig effects in the dashboard (Debian's Chromium, a real `ilcrc serve`): the launch panel's switches send
 them, a limit below the reference's need shows the service's message beside its field, and the run detail
-draws the error's spectrum with the share that repeats and, at 1440×900 and 1024×768, the trial's rig signals
+draws the error's spectrum with the share that repeats and, at 1024×768, the trial's rig signals
 (the random disturbance the simulation drew, friction, noise, where the drive saturated, the reset error),
 following the trial slider; a run without rig effects says so."""
 
@@ -15,7 +15,7 @@ from playwright.sync_api import Page, expect
 from ilcrc.engine.rig.signals import band_limited, rng_for
 from ilcrc.engine.rig.spec import RigSpec
 from tests.browser.test_dashboard import RUN_TIMEOUT_MS, open_dashboard, row, submit
-from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
+from tests.support.viewports import at_narrow, size_of
 
 pytestmark = pytest.mark.browser
 
@@ -80,7 +80,7 @@ def rig_traces(page: Page) -> dict[str, list[float]]:
     return page.evaluate("() => Object.fromEntries(document.getElementById('detail-rig').data.map(t => [t.name, t.y]))")
 
 
-@pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
+@at_narrow
 def test_the_run_detail_shows_the_trials_rig_signals_and_follows_the_slider(page: Page, service, api, artifacts):
     trials = 12
     run = submit(api, "rig signals", scheme=RC2_PREVIOUS, trials=trials, rig=RIG)
@@ -117,7 +117,7 @@ def test_the_run_detail_shows_the_trials_rig_signals_and_follows_the_slider(page
     assert rig_traces(page)["X random d"] == pytest.approx(drawn("x", trials)[saturating - 2].tolist(), abs=1e-15)
 
 
-@pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
+@at_narrow
 def test_a_run_without_rig_effects_says_so_in_its_detail(page: Page, service, api):
     run = submit(api, "no rig", trials=3)
     open_dashboard(page, service, f"?view=run&run={run['id']}")

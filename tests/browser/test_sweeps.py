@@ -48,7 +48,7 @@ def test_a_sweep_from_the_form_fills_its_heat_map_and_front(page: Page, service:
     sweep_id = int(page.url.split("sweep=")[1].split("&")[0])
     sweep = settled(api, f"/sweeps/{sweep_id}", SWEEP_TIMEOUT_S)
     assert sweep["name"] == "form q1 x r" and sweep["fields"] == ["weights.q1", "weights.r"]
-    expect(page.locator("#sweep-summary")).to_contain_text("done · 12/12 points", timeout=10_000)
+    expect(page.locator("#sweep-summary")).to_contain_text("done · 12/12 points")
     heat = _traces(page, "sweep-heat")
     assert heat["final MSE"] == 12 and heat["best"] == 1
     assert page.evaluate("() => document.getElementById('sweep-heat').layout.xaxis.type") == "log"

@@ -8,9 +8,8 @@ import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.support.live_server import LiveService, live_service
-
-from .conftest import Watch
+from tests.browser.conftest import Watch, own_service
+from tests.support.live_server import LiveService
 
 pytestmark = pytest.mark.browser
 
@@ -19,8 +18,8 @@ TOKEN = "a-lab-token-for-the-browser-test"
 
 @pytest.fixture(scope="module")
 def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
-    with live_service(tmp_path_factory.mktemp("token"), workers=1, env={"ILCRC_API_TOKEN": TOKEN}) as svc:
-        yield svc
+    """A service of its own that needs the token, and whose store holds this module's run only."""
+    yield from own_service(tmp_path_factory, "token", workers=1, env={"ILCRC_API_TOKEN": TOKEN})
 
 
 def test_a_launch_asks_for_the_token_retries_and_the_token_can_be_forgotten(

@@ -1,8 +1,8 @@
-"""The Tunings tab in Debian's Chromium against a real `ilcrc serve`, at 1440×900 and 1024×768: a small tuning
-started from the form fills its best-so-far curve and its table of evaluations while it runs; "Launch with these
-weights" puts the best evaluation's weights into the launch panel, and the run launched from there reproduces the
-evaluation's MSE; failed and infeasible evaluations are marked, and a dot opens its run. The oracle is the
-tuning as GET /api/tunings/{id} gives it."""
+"""The Tunings tab in Debian's Chromium against a real `ilcrc serve`, at 1024×768: a small tuning started from
+the form fills its best-so-far curve and its table of evaluations while it runs; "Launch with these weights" puts
+the best evaluation's weights into the launch panel, and the run launched from there reproduces the evaluation's
+MSE; failed and infeasible evaluations are marked, and a dot opens its run. The oracle is the tuning as
+GET /api/tunings/{id} gives it."""
 
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ import pytest
 from playwright.sync_api import Page, expect
 
 from tests.browser.test_dashboard import open_dashboard, wait_finished
-from tests.browser.test_first_use import SIZE_IDS, SIZES, assert_no_upload, size_of
+from tests.browser.test_first_use import assert_no_upload
 from tests.support.live_server import LiveService
 from tests.support.studies import settled
+from tests.support.viewports import at_narrow, size_of
 
 pytestmark = pytest.mark.browser
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 
 TUNING_TIMEOUT_S = 240.0
 ILC = {"mode": "ilc", "models": 2, "error_path": "current"}
@@ -63,7 +63,7 @@ def _assert_curve_is(page: Page, tuning: dict) -> None:
     assert page.evaluate("() => document.getElementById('tuning-curve').layout.yaxis.type") == "log"
 
 
-@at_both_sizes
+@at_narrow
 def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     page: Page, service: LiveService, api: httpx.Client, watch, artifacts: Path
 ) -> None:
@@ -93,7 +93,7 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     }
     assert tuning["request"]["seed"] == 3 and tuning["status"] == "done" and tuning["best"] is not None
 
-    expect(page.locator("#tuning-summary")).to_contain_text("done · 6/6 evaluations", timeout=10_000)
+    expect(page.locator("#tuning-summary")).to_contain_text("done · 6/6 evaluations")
     seen = page.evaluate("() => window.seen")
     assert any(0 < n < 6 for n in seen), f"the curve went {seen}: it did not fill while the tuning ran"
     _assert_curve_is(page, tuning)

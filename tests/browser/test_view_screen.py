@@ -1,7 +1,8 @@
-"""What the embedded 3D view puts on the screen, in Debian's Chromium against a real `ilcrc serve`, at 1440×900
-and 1024×768 and full screen: viser's control panel clear of the gantry, world labels that do not overlap, and
-the marks of where a rig run's friction and saturation bite. The test fails on any console error, the view's
-included.
+"""What the embedded 3D view puts on the screen, in Debian's Chromium against a real `ilcrc serve`: viser's
+control panel clear of the gantry and world labels that do not overlap, at 1440×900 and 1024×768 and full screen
+(the layout is what is checked), and the marks of where a rig run's friction and saturation bite, at 1024×768
+(the smaller canvas: the smaller dots, and fewer pixels to render). The views are opened still (`play=0`): what
+is checked does not move. A test fails on any console error, the view's included.
 
 viser draws its labels in WebGL (v1.1.1: instanced glyph quads, no DOM), so their rectangles are computed: the
 camera as the browser reports it (GET /api/viewer/tabs/{tab}), the canvas size from the iframe, the anchors the
@@ -11,8 +12,9 @@ view's own font stack. The panel is measured in the view's DOM."""
 from __future__ import annotations
 
 import re
+import time
 import urllib.parse
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import httpx
 import numpy as np
@@ -26,18 +28,17 @@ from ilcrc.viewer.placement import ERROR_ANCHOR, ERROR_OFFSET, ERROR_TEXT, frame
 from ilcrc.viewer.projection import LABEL_EM_PX, Camera, Rect, label_rect, text_size
 from ilcrc.viewer.signals import TrialSignals
 from tests.browser.test_dashboard import open_dashboard, wait_finished
-from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService
 from tests.support.studies import until
-from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, wait_connected
+from tests.support.view3d import FOLDER, VIEW_WAIT_S, the_view, view_state, wait_view
+from tests.support.viewports import at_both_sizes, at_narrow, size_of
+from tests.viewer.browser import ARTIFACTS, PANEL_LABEL
 from tests.viewer.test_marks import RIG_SPEC
 
 pytestmark = [pytest.mark.browser, pytest.mark.view3d]
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 FONT_STACK = '-apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, sans-serif'
 """viser's LABEL_FONT_STACK (client/src/label/GlyphAtlas.ts)."""
-FOLDER = "ilcrc · gantry pick-and-place"
 
 
 @pytest.fixture(scope="module")
@@ -67,25 +68,6 @@ def console_errors(page: Page) -> Iterator[list[str]]:
     page.on("console", collect)
     yield errors
     assert not errors, "\n".join(errors)
-
-
-def the_view(page: Page) -> FrameLocator:
-    frame_ = page.locator("#viewer-3d iframe").content_frame
-    wait_connected(frame_)
-    return frame_
-
-
-def view_state(service: LiveService, page: Page) -> dict:
-    return httpx.get(f"{service.url}/api/viewer/tabs/{page.evaluate('window.ilcrcViewer.tab')}", timeout=10).json()
-
-
-def wait_trial(service: LiveService, page: Page, trial: int) -> dict:
-    page.wait_for_function(
-        "async ([url, tab, k]) => (await (await fetch(`${url}/api/viewer/tabs/${tab}`)).json()).trial === k",
-        arg=[service.url, page.evaluate("window.ilcrcViewer.tab"), trial],
-        polling=200,
-    )
-    return view_state(service, page)
 
 
 def browser_camera(state: dict, width: float, height: float) -> Camera:
@@ -129,6 +111,18 @@ def panel(view: FrameLocator) -> Rect:
     return Rect(*box)
 
 
+def settled_panel(view: FrameLocator) -> Rect:
+    """The panel's box once it stays put (viser lays it out again after the canvas is resized)."""
+    seen: list[Rect] = []
+
+    def same_twice() -> Rect | None:
+        seen.append(panel(view))
+        time.sleep(0.1)
+        return seen[-1] if len(seen) > 1 and seen[-1] == seen[-2] else None
+
+    return until(same_twice, timeout_s=VIEW_WAIT_S)
+
+
 def measured_text(view: FrameLocator, texts: list[str]) -> dict[str, tuple[float, float]]:
     """Width and line height (ascent + descent) of each text in the labels' font, as Chromium measures it."""
     sizes = view.locator("body").evaluate(
@@ -161,10 +155,10 @@ def check_screen(service: LiveService, page: Page, view: FrameLocator, run: dict
             now = browser_camera(view_state(service, page), width, height)
             return now if np.allclose(now.position, planned.position, atol=1e-3) else None
 
-        camera = until(framed_camera, timeout_s=30)
+        camera = until(framed_camera, timeout_s=VIEW_WAIT_S)
         np.testing.assert_allclose(camera.look_at, planned.look_at, atol=1e-3)
         assert camera.fov == pytest.approx(planned.fov)
-    covered = panel(view)
+    covered = settled_panel(view)
     gantry = Rect.around(camera.project(layout.RIG_CORNERS))
     assert gantry.inside(camera.canvas), (gantry, camera.canvas)
     assert not gantry.overlaps(covered), (gantry, covered)
@@ -191,56 +185,79 @@ def screenshot(page: Page, name: str) -> str:
     return path
 
 
+def drawn(page: Page, name: str, hue: str, at_least: int) -> str:
+    """The view's screenshot (`screenshot`) once more than `at_least` of its pixels are `hue`: the browser has
+    drawn what the view sent (it renders the scene some frames after the trial's messages arrive); an
+    AssertionError with the counts seen after VIEW_WAIT_S."""
+    counts: list[int] = []
+
+    def enough() -> str | None:
+        path = screenshot(page, name)
+        counts.append(coloured_pixels(path, hue))
+        return path if counts[-1] > at_least else None
+
+    try:
+        return until(enough, timeout_s=VIEW_WAIT_S)
+    except AssertionError:
+        raise AssertionError(f"the view drew at most {max(counts)} {hue} pixels (counts seen: {counts})") from None
+
+
+HUES: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = {
+    "amber": lambda r, g, b: (r > 150) & (g > 0.72 * r) & (b < 60),  # the marks' amber: r, g high, b low
+    "cyan": lambda r, g, b: (r < 70) & (g > 140) & (b > 190),  # the marks' cyan: r low, g, b high
+    "green": lambda r, g, b: (r < 90) & (g > 130) & (b < 130) & (g > r + 50),  # the reference path (40, 160, 90)
+}
+
+
 def coloured_pixels(path: str, hue: str) -> int:
-    """How many pixels of the screenshot are the marks' amber (r, g high, b low) or cyan (r low, g, b high)."""
+    """How many pixels of the screenshot are of `hue` (HUES)."""
     rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    mask = (r > 150) & (g > 0.72 * r) & (b < 60) if hue == "amber" else (r < 70) & (g > 140) & (b > 190)
-    return int(mask.sum())
+    return int(HUES[hue](rgb[..., 0], rgb[..., 1], rgb[..., 2]).sum())
 
 
 @at_both_sizes
 def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, service, runs, console_errors):
     run = runs["rig"]
-    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1")
+    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0")
     view = the_view(page)
-    wait_trial(service, page, 1)
+    wait_view(service, page, trial=1)
     width, _ = canvas_size(page)
     assert abs(sent_size(page)[0] - width) <= 1
     expect(view.get_by_text(PANEL_LABEL).first).to_have_text(f"Trial 1 of {RIG_SPEC['trials']} · view")
-    page.wait_for_timeout(1_500)
     check_screen(service, page, view, run, 1, framed=True)
-    screenshot(page, f"view-embedded-{size_of(page)}")
+    drawn(page, f"view-embedded-{size_of(page)}", "green", 200)  # the trial's reference path: drawn
 
     page.locator("#viewer-fullscreen").click()
-    page.wait_for_function("() => document.fullscreenElement?.id === 'viewer-3d'")
-    page.wait_for_timeout(1_500)
+    page.wait_for_function(
+        """() => { const box = document.getElementById('viewer-3d'), frame = box.querySelector('iframe');
+            return document.fullscreenElement === box && frame.contentWindow.innerWidth === window.innerWidth; }"""
+    )
     check_screen(service, page, view, run, 1, framed=False)
     screenshot(page, f"view-fullscreen-{size_of(page)}")
     page.evaluate("document.exitFullscreen()")
     page.wait_for_function("() => !document.fullscreenElement")
 
 
-@pytest.mark.parametrize("page", SIZES[1:], indirect=True, ids=SIZE_IDS[1:])  # the smaller view: the smaller dots
+@at_narrow  # the smaller view: the smaller dots
 def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, runs, console_errors):
     run = runs["rig"]
     rigs = Rigs.of(run["spec"])
-    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1")
+    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0")
     view = the_view(page)
-    wait_trial(service, page, 1)
-    page.wait_for_timeout(1_500)
-    shot = screenshot(page, f"view-stalls-{size_of(page)}")
-    stalled = int(Bites.of(trial_signals(service, run["id"], 1), rigs).stalled.any(axis=1).sum())
-    assert stalled > 50 and coloured_pixels(shot, "cyan") > 100  # the dots where friction held an axis
+    wait_view(service, page, trial=1)
+    first = Bites.of(trial_signals(service, run["id"], 1), rigs)
+    # trial 1: friction holds the axes before learning pushes through it, and the drive never meets its limit
+    # (so amber pixels in a later screenshot are the later trial's)
+    assert int(first.stalled.any(axis=1).sum()) > 50 and not first.saturated.any()
+    drawn(page, f"view-stalls-{size_of(page)}", "cyan", 100)  # the dots where friction held an axis
 
     last = RIG_SPEC["trials"]
     page.locator("#trial-slider").fill(str(last))
-    wait_trial(service, page, last)
-    page.wait_for_timeout(1_500)
-    shot = screenshot(page, f"view-saturation-{size_of(page)}")
+    wait_view(service, page, trial=last)
     bites = Bites.of(trial_signals(service, run["id"], last), rigs)
     saturated = int(bites.saturated.any(axis=1).sum())
-    assert saturated > 0 and coloured_pixels(shot, "amber") > 10  # the dots where the drive was at its limit
+    assert saturated > 0
+    drawn(page, f"view-saturation-{size_of(page)}", "amber", 10)  # the dots where the drive was at its limit
 
     view.get_by_text(FOLDER).click()
     legend = view.get_by_text(re.compile("amber carriage and dots"))
@@ -249,12 +266,12 @@ def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, r
     expect(view.get_by_text(re.compile("friction holds an axis"))).to_contain_text(f"{stalls} samples")
 
 
+@at_narrow
 def test_a_plain_run_has_no_marks(page: Page, service, runs, console_errors):
-    open_dashboard(page, service, f"?view=run&run={runs['plain']['id']}&trial=1")
+    open_dashboard(page, service, f"?view=run&run={runs['plain']['id']}&trial=1&play=0")
     view = the_view(page)
-    wait_trial(service, page, 1)
-    page.wait_for_timeout(1_500)
-    shot = screenshot(page, "view-plain")
+    wait_view(service, page, trial=1)
+    shot = drawn(page, "view-plain", "green", 200)  # the trial's reference path is drawn: so would its marks be
     assert coloured_pixels(shot, "cyan") < 5 and coloured_pixels(shot, "amber") < 5
     view.get_by_text(FOLDER).click()
     expect(view.get_by_text("Speed", exact=True)).to_be_visible()

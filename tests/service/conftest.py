@@ -2,8 +2,11 @@
 the session's PostgreSQL server.
 
 With ILCRC_TEST_DATABASE=postgresql (the second pass of scripts/test.sh), every live service of these
-tests stores its runs in a new database on that server instead of a SQLite file; tests that read the
-SQLite file itself are marked `sqlite_file` and left out of that pass (`-m "not sqlite_file"`).
+tests stores its runs in a new database on that server instead of a SQLite file. That pass runs the tests
+marked `store` (they touch the store: a module's `pytestmark = pytest.mark.store`, or a test's own mark) but
+not those marked `sqlite_file` (they read the SQLite file itself, or run on both databases by themselves,
+as the in-process tests do): `-m "store and not sqlite_file"`. A new test that reads or writes runs or
+studies through a service is marked `store`, so that its queries are run on PostgreSQL too.
 """
 
 from __future__ import annotations

@@ -19,8 +19,9 @@ from ilcrc.service.app import create_app
 from ilcrc.service.jobs import JobProgress, JobStarted
 from ilcrc.service.settings import Settings
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.studies import until
 
-pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
 
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
 HEADERS = {"X-Requested-With": "ilcrc"}
@@ -130,7 +131,7 @@ def test_a_deleted_newest_id_is_not_handed_out_again(client, executor):
 
 
 def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_path, executor):
-    with _client(tmp_path / "locked.db", executor) as client:
+    with _client(tmp_path / "locked.db", executor, busy_timeout_ms=500) as client:  # the 503 comes after 0.5 s
         run_id = _submit(client)
         executor.report(JobStarted(run_id))
         _wait_status(client, run_id, "running")
@@ -145,16 +146,16 @@ def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_pat
         assert _wait_status(client, run_id, "done")["summary"] is not None
 
 
-@pytest.mark.slow
-def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tmp_path, executor):
-    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5) as client:
+def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tmp_path, executor, caplog):
+    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5, busy_timeout_ms=500) as client:
         run_id = _submit(client)
         executor.report(JobStarted(run_id))
         _wait_status(client, run_id, "running")
         lock = sqlite3.connect(tmp_path / "stuck.db", isolation_level=None)
         lock.execute("BEGIN EXCLUSIVE")
         executor.finish(run_id)
-        time.sleep(12)  # past the busy timeout (10 s) of the attempt that was waiting when patience ran out
+        # the result's writes give up once patience is out (the writer says so), the run's failure then waits
+        until(lambda: "its result could not be stored" in caplog.text, timeout_s=60)
         lock.execute("ROLLBACK")
         lock.close()
         run = _wait_status(client, run_id, "failed")

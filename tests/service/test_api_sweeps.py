@@ -15,7 +15,7 @@ from tests.service import test_api_logic as in_process
 from tests.support.scripted_executor import ScriptedExecutor
 from tests.support.studies import run_submitted, submit, until
 
-pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
 
 BASE = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
 SWEEP = {

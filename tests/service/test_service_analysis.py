@@ -14,6 +14,8 @@ from sqlalchemy import create_engine, text
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, wait_status
 from tests.support.live_server import LiveService
 
+pytestmark = pytest.mark.store  # the run's stored analysis
+
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 2, "axes": {"x": {}}}
 
 

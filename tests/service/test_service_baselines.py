@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import httpx
 import numpy as np
+import pytest
 
 from ilcrc.engine import run as engine_run
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService
+
+pytestmark = pytest.mark.store  # runs of the baselines, stored
 
 SPEC = {"scheme": {"family": "plug-in-rc"}, "learning": {"gamma": 0.5, "lead": 3}, "trials": 40}
 

@@ -16,6 +16,8 @@ from ilcrc.service.viewer_source import StoreSource
 from tests.support.api import DEFAULT_SPEC
 from tests.support.live_server import LiveService
 
+pytestmark = pytest.mark.store  # the client's commands read and write runs
+
 SPEC = {**DEFAULT_SPEC, "trials": 4, "axes": {"y": {}}}
 
 

@@ -89,12 +89,14 @@ def test_bad_submission_is_422_naming_the_field(api, body, loc, says):
     assert any(says in e["msg"] for e in matching), matching
 
 
+@pytest.mark.store
 def test_nothing_is_stored_for_a_rejected_spec(api):
     before = api.get("/runs").json()["count"]
     api.post("/runs", json={"spec": _spec(colour="red")})
     assert api.get("/runs").json()["count"] == before
 
 
+@pytest.mark.store
 @pytest.mark.parametrize(
     "path", ["/runs/9999", "/runs/9999/metrics", "/runs/9999/trials/1", "/runs/9999/events", "/runs/9999/export"]
 )
@@ -104,6 +106,7 @@ def test_unknown_run_is_404(api, path):
     assert response.json() == {"detail": "run 9999 not found"}
 
 
+@pytest.mark.store
 @pytest.mark.parametrize(
     ("method", "path"),
     [("POST", "/runs/9999/cancel"), ("DELETE", "/runs/9999"), ("PATCH", "/runs/9999"), ("POST", "/runs/9999/clone")],
@@ -113,6 +116,7 @@ def test_unknown_run_is_404_for_changes_too(api, method, path):
     assert response.status_code == 404 and response.json()["detail"] == "run 9999 not found"
 
 
+@pytest.mark.store
 def test_cancel_of_a_finished_run_is_409_and_its_events_end_at_once(api, service: LiveService):
     run_id = api.post("/runs", json={"spec": _spec(trials=3, axes={"z": {}})}).json()["id"]
     wait_status(service.url, run_id, {"done"})
@@ -139,6 +143,7 @@ def test_bad_list_query_is_422(api, params, field):
     assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query", field]
 
 
+@pytest.mark.store
 def test_bad_patch_and_export_format_are_422(api, service: LiveService):
     run_id = api.post("/runs", json={"spec": _spec(trials=2, axes={"y": {}})}).json()["id"]
     assert api.patch(f"/runs/{run_id}", json={"tags": "one"}).json()["detail"][0]["loc"] == ["body", "tags"]
@@ -172,6 +177,7 @@ def test_invalid_json_is_422(service: LiveService):
 UNDESIGNABLE_PLANT = {"dt": 0.01, "a": [[0.5]], "b": [[0.0]], "c": [[1.0]], "d": [[0.0]]}
 
 
+@pytest.mark.store
 def test_an_engine_failure_fails_only_that_run(api, service: LiveService):
     failing = api.post("/runs", json={"spec": _spec(trials=2, axes={"x": {"plant": UNDESIGNABLE_PLANT}})}).json()
     fine = api.post("/runs", json={"spec": _spec(trials=2, axes={"z": {}})}).json()

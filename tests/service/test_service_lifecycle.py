@@ -15,7 +15,7 @@ from ilcrc.engine import run
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
-pytestmark = pytest.mark.sqlite_file  # reads the stopped service's SQLite file and restarts on it
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # reads the stopped service's SQLite file and restarts on it
 
 INTERRUPTED = "interrupted: the service stopped during this run"
 

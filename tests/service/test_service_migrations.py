@@ -20,7 +20,7 @@ from ilcrc.service.db import alembic_config, make_engine, migration_connection, 
 from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
 
-pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
 
 REPO = Path(__file__).resolve().parents[2]
 TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses", "sweeps", "sweep_runs"}

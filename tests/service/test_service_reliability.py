@@ -28,9 +28,10 @@ from typing import Any
 import httpx
 import pytest
 
-from ilcrc.service.db import BUSY_TIMEOUT_MS
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import LiveService, free_port, live_service, serve_command, service_env
+
+pytestmark = pytest.mark.store  # ids, limits and locks as the store answers them
 
 SCHEME = DEFAULT_SPEC["scheme"]
 FINISHED = {"done", "failed", "cancelled"}
@@ -65,9 +66,12 @@ def _submit(url: str, spec: dict[str, Any]) -> dict[str, Any]:
 # A busy database file
 
 
+BUSY_TIMEOUT_MS = 1_000
+"""The service's busy timeout in this test (ILCRC_BUSY_TIMEOUT_MS; 10 s by default): a write gives up sooner, and
+the lock need not be held as long for one to give up while it is held."""
 LOCK_HOLD_S = BUSY_TIMEOUT_MS / 1000 + 8.0
-"""8 s longer than the service's busy timeout: a write that starts in the lock's first 8 s gives up while it is held
-(the runs are a trial in, so they end within ~2 s of the lock)."""
+"""8 s longer than the busy timeout: a write that starts in the lock's first 8 s gives up while it is held (the
+runs are a trial in, so they end within ~2 s of the lock)."""
 
 
 def _hold_exclusive_lock(db_path: Path, hold_s: float, locked: threading.Event) -> None:
@@ -100,7 +104,7 @@ def _reads_during(url: str, run_ids: list[int], lock: threading.Thread) -> list[
 
 @pytest.mark.sqlite_file
 def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
-    with live_service(tmp_path, workers=2) as svc:
+    with live_service(tmp_path, workers=2, env={"ILCRC_BUSY_TIMEOUT_MS": str(BUSY_TIMEOUT_MS)}) as svc:
         run_ids = [_submit(svc.url, SLOW_SPEC)["id"] for _ in range(3)]
         _wait_progress(svc.url, run_ids[0], timeout=60)  # designed: its end (a write) comes within ~2 s
         locked = threading.Event()
@@ -482,7 +486,7 @@ def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
             assert wait_status(svc.url, run_id, FINISHED, timeout=60)["status"] in ("cancelled", "done")
         quick = _submit(svc.url, QUICK_SPEC)["id"]  # the workers are free again
         assert wait_status(svc.url, quick, FINISHED, timeout=60)["status"] == "done"
-        time.sleep(1.0)  # the jobs thread reports the last cancelled workers' ends
+        svc.stop()  # the whole log: the jobs thread's reports of the last cancelled workers' ends, and the stop
         assert "Traceback" not in svc.log(), svc.log()[-3000:]
 
 

@@ -14,6 +14,8 @@ from ilcrc.engine.rig.spec import RigSpec
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService
 
+pytestmark = pytest.mark.store  # rig runs stored and read back
+
 EVERY_EFFECT = {
     name: {}
     for name in (

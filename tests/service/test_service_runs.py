@@ -19,6 +19,8 @@ from ilcrc.engine import RunResult, design_axes, solutions
 from tests.support.api import DEFAULT_SPEC, assert_reported_live, events, wait_status
 from tests.support.live_server import LiveService
 
+pytestmark = pytest.mark.store  # runs stored, listed, changed, deleted
+
 
 @pytest.fixture(scope="module")
 def default_run(service: LiveService) -> tuple[dict, list]:

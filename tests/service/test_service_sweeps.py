@@ -8,10 +8,13 @@ import time
 
 import httpx
 import numpy as np
+import pytest
 
 from ilcrc.engine import run
 from ilcrc.service.studies.feeder import IN_FLIGHT
 from tests.support.live_server import LiveService
+
+pytestmark = pytest.mark.store  # sweeps and their runs stored
 
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
 
@@ -24,6 +27,17 @@ def _wait_sweep(api: httpx.Client, sweep_id: int, statuses: set[str], timeout_s:
             return sweep
         if time.monotonic() > deadline:
             raise AssertionError(f"sweep {sweep_id} still {sweep['status']} ({sweep['progress']}) after {timeout_s} s")
+        time.sleep(0.1)
+
+
+def _wait_points(api: httpx.Client, sweep_id: int, check, timeout_s: float = 120.0) -> dict:
+    """The sweep once `check(point)` holds for each of its points."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        sweep = api.get(f"/sweeps/{sweep_id}").json()
+        if all(check(point) for point in sweep["points"]):
+            return sweep
+        assert time.monotonic() < deadline, f"sweep {sweep_id}: {[p['status'] for p in sweep['points']]}"
         time.sleep(0.1)
 
 
@@ -67,8 +81,8 @@ def test_cancelling_a_sweep_cancels_its_queued_points(api: httpx.Client, service
         time.sleep(0.05)
     cancelled = api.post(f"/sweeps/{created['id']}/cancel")
     assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
-    time.sleep(1.0)  # let the workers report the running ones
-    sweep = api.get(f"/sweeps/{created['id']}").json()
+    # the points that were running end as the workers report them
+    sweep = _wait_points(api, created["id"], lambda point: point["status"] in ("done", "cancelled"))
     statuses = [p["status"] for p in sweep["points"]]
     assert "done" in statuses and statuses.count("cancelled") >= 40 - IN_FLIGHT
     assert set(statuses) <= {"done", "cancelled"}

@@ -17,6 +17,8 @@ from ilcrc.service.studies.optuna_storage import optuna_storage
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
+pytestmark = pytest.mark.store  # tunings, their runs and Optuna studies stored
+
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
 SPACE = {"weights.q1": {"log": [0.1, 1000]}, "weights.q2": {"log": [0.01, 1]}}
 
@@ -62,10 +64,14 @@ def test_cancel_stops_a_live_tuning(api: httpx.Client):
     _wait(api, tuning["id"], lambda t: t["evaluations"], timeout_s=60)
     cancelled = api.post(f"/tunings/{tuning['id']}/cancel")
     assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
-    view = api.get(f"/tunings/{tuning['id']}").json()
-    asked = len(view["evaluations"])
-    time.sleep(1.0)
-    view = api.get(f"/tunings/{tuning['id']}").json()
+    asked = len(api.get(f"/tunings/{tuning['id']}").json()["evaluations"])
+
+    def runs_ended(view: dict) -> bool:
+        """Every run asked for has ended: the tuner heard of each end, when it would ask for the next one."""
+        ids = [run_id for evaluation in view["evaluations"] for run_id in evaluation["run_ids"]]
+        return all(api.get(f"/runs/{i}").json()["status"] in ("done", "failed", "cancelled") for i in ids)
+
+    view = _wait(api, tuning["id"], runs_ended, timeout_s=60)
     assert len(view["evaluations"]) == asked < 40
     for evaluation in view["evaluations"]:
         assert evaluation["state"] in ("complete", "fail")

@@ -17,7 +17,7 @@ import pytest
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import free_port
 
-pytestmark = pytest.mark.sqlite_file  # serves from a SQLite file given with --db
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # serves from a SQLite file given with --db
 
 REPO = Path(__file__).resolve().parents[2]
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"z": {}}}

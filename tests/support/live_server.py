@@ -46,7 +46,8 @@ __all__ = [
     "use_databases",
 ]
 
-_READY_TIMEOUT_S = 60.0
+_READY_TIMEOUT_S = 180.0
+"""A generous ceiling: on a machine busy with other work the service's imports alone took 28 s once."""
 _NOT_INHERITED = (
     "ILCRC_DATABASE_URL",
     "ILCRC_SOLUTIONS",

@@ -61,6 +61,6 @@ def hide_software_notice(target: BrowserContext | Page) -> None:
     target.add_init_script(script=HIDE_SOFTWARE_NOTICE)
 
 
-def wait_connected(frame: Page | Frame | FrameLocator, timeout_ms: float = 30_000) -> None:
+def wait_connected(frame: Page | Frame | FrameLocator, timeout_ms: float = 60_000) -> None:
     """Wait for the view's panel label: it arrives over the websocket."""
     frame.get_by_text(PANEL_LABEL).first.wait_for(timeout=timeout_ms)

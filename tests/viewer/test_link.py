@@ -30,3 +30,11 @@ def test_a_page_token_rides_along_and_is_checked() -> None:
     assert ViewRequest.parse("/run/3/trial/17/tab/<script>").tab is None
     with pytest.raises(ValueError, match="tab"):
         page_url("127.0.0.1", 8080, 3, 17, tab="no spaces")
+
+
+def test_play_0_asks_for_a_view_that_starts_paused() -> None:
+    socket = urllib.parse.unquote(page_url("127.0.0.1", 8080, 3, 17, tab="a1", embed=True, play=False))
+    assert socket.endswith("ws://127.0.0.1:8080/run/3/trial/17/tab/a1/embed/1/play/0")
+    assert ViewRequest.parse("/run/3/trial/17/tab/a1/embed/1/play/0").play is False
+    assert ViewRequest.parse("/run/3/trial/17/play/1").play is True
+    assert ViewRequest.parse("/run/3/trial/17").play is True  # playing unless asked

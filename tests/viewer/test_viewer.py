@@ -11,6 +11,7 @@ from ilcrc.engine import RunResult
 from ilcrc.viewer import ViewerHandle, layout
 from ilcrc.viewer.playback import Clock
 from ilcrc.viewer.session import Session
+from tests.support.studies import until
 
 from .conftest import TRIALS
 
@@ -54,9 +55,12 @@ def axes_y(result: RunResult, k: int) -> np.ndarray:
 
 def test_the_client_receives_the_whole_scene(connect) -> None:
     tab = connect("/")
-    time.sleep(0.5)
-    names = {message.get("name") for message in tab.messages()}
-    assert not [name for name in STATIC_NODES + CLIENT_NODES if name not in names]
+
+    def missing() -> list[str]:
+        names = {message.get("name") for message in tab.messages()}
+        return [name for name in STATIC_NODES + CLIENT_NODES if name not in names]
+
+    until(lambda: not missing(), timeout_s=30)
 
 
 def test_each_frame_puts_the_carriage_at_the_trials_output(connect, result: RunResult) -> None:
@@ -80,20 +84,42 @@ def last_position(messages: list[dict], name: str) -> np.ndarray:
 def test_the_browser_gets_the_poses_the_server_set(connect) -> None:
     tab = connect("/run/1/trial/2")
     tab.session.seek(77)
-    time.sleep(0.3)
-    messages = tab.messages()
-    for name, part in (("/gantry/bridge", "bridge"), ("/gantry/bridge/carriage", "carriage")):
-        np.testing.assert_allclose(last_position(messages, name), getattr(tab.session.parts.gantry, part).position)
+    parts = (("/gantry/bridge", "bridge"), ("/gantry/bridge/carriage", "carriage"))
+
+    def arrived() -> bool:
+        messages = tab.messages()
+        return all(
+            np.allclose(last_position(messages, name), getattr(tab.session.parts.gantry, part).position)
+            for name, part in parts
+        )
+
+    until(arrived, timeout_s=30)
 
 
 def test_playback_moves_poses_only_at_about_thirty_frames_a_second(connect, viewer: ViewerHandle) -> None:
     tab = connect("/run/1/trial/1")
-    time.sleep(0.3)
+    until(lambda: tab.session.frames_sent > 3, timeout_s=30)  # playing: the trial's scene is sent by now
     before, start = len(tab.messages()), tab.session.frames_sent
-    time.sleep(1.0)
+    until(lambda: tab.session.frames_sent >= start + 30, timeout_s=30)  # a second of frames at 30 a second
+    until(lambda: len(tab.messages()) > before, timeout_s=30)
     played = {m["type"] for m in tab.messages()[before:]}
     assert played <= {"SetPositionMessage", "SceneNodeUpdateMessage"}
-    assert tab.session.frames_sent - start >= 15 and viewer.frame_rate() > 15.0
+    assert viewer.frame_rate() > 15.0  # the ticker's own rate over its last two seconds
+
+
+def test_a_view_asked_to_start_paused_shows_each_trial_still_until_play_is_pressed(connect) -> None:
+    still = connect("/run/1/trial/2/play/0").session
+    witness = connect("/run/1/trial/1").session  # a playing view: its frames say that the ticker ran
+    assert not still.clock.playing and still.play_button.label == "Play"
+    sent, start = still.frames_sent, witness.frames_sent
+    until(lambda: witness.frames_sent >= start + 10, timeout_s=30)
+    assert still.frames_sent == sent and still.clock.sample == 0  # the trial's first sample, still
+    still.show(1, 3)
+    assert still.frames.signals.trial == 3 and not still.clock.playing and still.play_button.label == "Play"
+    still.play_button.value = True  # pressed
+    assert still.clock.playing and still.play_button.label == "Pause"
+    still.show(1, 4)
+    assert still.frames.signals.trial == 4 and still.clock.playing
 
 
 def test_the_payload_rides_from_pick_to_place_then_on_the_belt(connect) -> None:
@@ -168,7 +194,7 @@ def test_a_reloaded_page_keeps_its_camera_and_settings(connect, viewer: ViewerHa
     first.session.ghost_box.value = True
     before = first.session.memory()
     first.close()
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + 30.0
     while first.session in viewer.sessions().values() and time.monotonic() < deadline:
         time.sleep(0.02)
     second = connect("/run/1/trial/3/tab/page-1").session

@@ -27,6 +27,7 @@ export const store = {
   smooth: 0,
   target: 0,
   group: "", // "condition": the compare view groups the runs by condition (condition.js)
+  play: true, // false (`play=0`): the run detail's 3D view starts paused (web/viewer.js reads it from the URL)
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
   /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
@@ -92,6 +93,7 @@ export function readUrl() {
   store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
   store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
   store.group = q.get("group") === "condition" ? "condition" : "";
+  store.play = q.get("play") !== "0";
   writeUrl(); // the entry as read, in full: the first one carries its view before a click can push the next
 }
 
@@ -113,6 +115,7 @@ function writeUrl(push = false) {
   if (store.smooth) q.set("smooth", store.smooth);
   if (store.target) q.set("target", store.target);
   if (store.group) q.set("group", store.group);
+  if (!store.play) q.set("play", "0");
   const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
   if (url === location.pathname + location.search) return;
   if (push) history.pushState(null, "", url);

@@ -39,7 +39,7 @@ log = logging.getLogger(__name__)
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, busy_timeout_ms=settings.busy_timeout_ms)
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
     store = settings.solution_store()  # the workers share remembered Riccati solutions there

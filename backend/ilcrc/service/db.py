@@ -8,6 +8,7 @@ cannot fail when it then writes. Other databases (PostgreSQL) use their own defa
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -34,29 +35,30 @@ __all__ = [
 ]
 
 BUSY_TIMEOUT_MS = 10_000
+"""How long a SQLite write waits for another writer's lock before it fails as busy (ILCRC_BUSY_TIMEOUT_MS)."""
 # Connections: every request thread (anyio's pool has 40) and the job writer may hold one at a time.
 POOL = {"pool_size": 10, "max_overflow": 50, "pool_timeout": 10}
 _WRITE = "ilcrc_write"
 
 
-def make_engine(url: str) -> Engine:
-    """An engine for `url`; for SQLite: the file's folder created, WAL, busy timeout, foreign keys, and
+def make_engine(url: str, *, busy_timeout_ms: int = BUSY_TIMEOUT_MS) -> Engine:
+    """An engine for `url`; for SQLite: the file's folder created, WAL, the busy timeout, foreign keys, and
     `BEGIN IMMEDIATE` for connections that carry the write option (see `make_sessions`)."""
     parsed = make_url(url)
     if not parsed.drivername.startswith("sqlite"):
         return create_engine(url, pool_pre_ping=True, **POOL)
     if parsed.database and parsed.database != ":memory:":
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
-    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": BUSY_TIMEOUT_MS / 1000}, **POOL)
-    event.listen(engine, "connect", _sqlite_on_connect)
+    engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": busy_timeout_ms / 1000}, **POOL)
+    event.listen(engine, "connect", functools.partial(_sqlite_on_connect, busy_timeout_ms=busy_timeout_ms))
     event.listen(engine, "begin", _sqlite_on_begin)
     return engine
 
 
-def _sqlite_on_connect(dbapi_connection: Any, _record: Any) -> None:
+def _sqlite_on_connect(dbapi_connection: Any, _record: Any, *, busy_timeout_ms: int) -> None:
     dbapi_connection.isolation_level = None  # SQLAlchemy emits BEGIN itself (below)
     cursor = dbapi_connection.cursor()
-    for pragma in ("journal_mode=WAL", f"busy_timeout={BUSY_TIMEOUT_MS}", "foreign_keys=ON", "synchronous=NORMAL"):
+    for pragma in ("journal_mode=WAL", f"busy_timeout={busy_timeout_ms}", "foreign_keys=ON", "synchronous=NORMAL"):
         cursor.execute(f"PRAGMA {pragma}")
     cursor.close()
 

@@ -32,7 +32,7 @@ def check_database(settings: Settings) -> str | None:
         if folder is not None and not folder.is_dir():
             return f"cannot use the database {where}: {folder} is a file, not a directory"
     try:
-        engine = make_engine(settings.database_url)
+        engine = make_engine(settings.database_url, busy_timeout_ms=settings.busy_timeout_ms)
         try:
             upgrade_to_head(engine, settings.migrations_dir)
         finally:

@@ -27,6 +27,8 @@ from typing import Annotated, Any
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
+from .db import BUSY_TIMEOUT_MS
+
 __all__ = ["Settings", "default_database_url", "shipped", "usable_cpus", "user_data_dir"]
 
 _PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/
@@ -111,6 +113,9 @@ class Settings(BaseSettings):
     """Memory for the encoded metrics and trials of finished runs (`finished_reads`); 0 turns it off."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
     """How long a finished run's result waits for a locked database before the run fails with the reason."""
+    busy_timeout_ms: Annotated[int, Field(ge=1, le=3_600_000)] = BUSY_TIMEOUT_MS
+    """How long one SQLite write waits for a file another writer holds before it counts as busy (a request's
+    503; a result's write is tried again, up to `store_patience_s`)."""
     solutions_dir: Path | None = Field(
         default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
     )

@@ -3,12 +3,13 @@
 viser's client connects to the URL given by its `?websocket=` page parameter, so an embedding
 page opens
 
-    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN][/embed/1][/size/WxH]>
+    http://HOST:PORT/?websocket=<url-encoded ws://HOST:PORT/run/ID/trial/K[/tab/TOKEN][/embed/1][/size/WxH][/play/0]>
 
 and the server reads run ID and trial K from that client's websocket handshake. TOKEN (optional,
 1-32 letters, digits, `-` or `_`) names the embedding page: when a page reloads its view with a new
 trial, the view keeps that page's camera and playback settings (see memory.py). WxH (optional) is the
-view's size in CSS pixels, which frames the camera and places the labels (placement.py). (A path, not a
+view's size in CSS pixels, which frames the camera and places the labels (placement.py). `/play/0` starts the
+view paused at the trial's first sample (a still trial: a link to it, or a page that only looks). (A path, not a
 query: viser rewrites its page URL with the websocket URL unencoded, and an `&` would split it.) viser 1.1.1 has
 no public accessor for the handshake, so `requested_view` reads it from the server's connection
 table; if that is ever missing, the tab simply starts on the defaults and its GUI still works.
@@ -38,6 +39,8 @@ class ViewRequest:
     size: tuple[int, int] | None = None
     """The view's width and height in CSS pixels when the page opened it (`/size/WxH`): the client reports
     its canvas in device pixels, scaled by its adaptive pixel ratio, which do not say where its controls go."""
+    play: bool = True
+    """Whether the view plays its trial at once (`/play/0`: it starts paused, until its Play button is pressed)."""
 
     @classmethod
     def parse(cls, path: str) -> ViewRequest:
@@ -57,6 +60,7 @@ class ViewRequest:
             tab=tab if TOKEN.fullmatch(tab) else None,
             embed=fields.get("embed") == "1",
             size=(int(size[1]), int(size[2])) if size else None,
+            play=fields.get("play") != "0",
         )
 
 
@@ -69,9 +73,10 @@ def page_url(
     *,
     embed: bool = False,
     size: tuple[int, int] | None = None,
+    play: bool = True,
 ) -> str:
     """The viewer page URL that shows trial `trial` of run `run` (what web/viewer.js builds, with embed and
-    the view's CSS size)."""
+    the view's CSS size); play=False: the view starts paused."""
     if tab is not None and not TOKEN.fullmatch(tab):
         raise ValueError(f"tab must be 1-32 letters, digits, '-' or '_'; got {tab!r}")
     socket = (
@@ -79,6 +84,7 @@ def page_url(
         + (f"/tab/{tab}" if tab else "")
         + ("/embed/1" if embed else "")
         + (f"/size/{size[0]}x{size[1]}" if size else "")
+        + ("" if play else "/play/0")
     )
     return f"http://{host}:{port}/?websocket={urllib.parse.quote(socket, safe='')}"
 

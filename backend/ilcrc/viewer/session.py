@@ -51,6 +51,9 @@ class Session:
         self.frames_sent = 0
         self.moves = 0
         """How often the view's own Trial slider chose a trial (the page follows when this grows)."""
+        self.autoplay = request.play
+        """Whether a trial plays once shown: a view asked to start paused (`/play/0`) shows each trial still,
+        from its first sample, until its Play button is pressed."""
         with client.atomic():
             client.gui.set_panel_label("ilcrc · view")
             self.parts = MovingParts(client.scene)
@@ -86,7 +89,7 @@ class Session:
         """Connect the controls, once the first trial is shown."""
         self.run_menu.on_update(lambda _: self._on_run())
         self.trial_slider.on_update(lambda _: self._on_trial())
-        self.play_button.on_click(lambda _: self.set_playing(not self.clock.playing))
+        self.play_button.on_click(lambda _: self._on_play())
         self.speed_slider.on_update(lambda _: setattr(self.clock, "speed", float(self.speed_slider.value)))
         self.loop_box.on_update(lambda _: setattr(self.clock, "loop", bool(self.loop_box.value)))
         self.ghost_box.on_update(lambda _: self._on_ghost())
@@ -138,6 +141,11 @@ class Session:
             self.parts.ghost.visible = bool(self.ghost_box.value)
             self._draw(self.clock.sample)
 
+    def _on_play(self) -> None:
+        playing = not self.clock.playing
+        self.autoplay = self.autoplay or playing
+        self.set_playing(playing)
+
     def set_playing(self, playing: bool) -> None:
         """Play or pause, and relabel the button."""
         self.clock.playing = playing
@@ -147,7 +155,8 @@ class Session:
     # --- loading and playing -------------------------------------------------------------
 
     def show(self, run_id: int, trial: int) -> None:
-        """Load trial `trial` (1-based) of run `run_id` and play it from its start."""
+        """Load trial `trial` (1-based) of run `run_id` and play it from its start (show its start, paused,
+        while `autoplay` is off)."""
         try:
             signals = self._cache.get(run_id, trial)
             rigs = self._cache.rigs(run_id)
@@ -162,9 +171,10 @@ class Session:
             self.clock = Clock(samples=signals.samples, dt=signals.dt)
             self.clock.speed = float(self.speed_slider.value)
             self.clock.loop = bool(self.loop_box.value)
+            self.clock.playing = self.autoplay
             self._shown = 0
             self._draw(0)
-        self.set_playing(True)
+        self.set_playing(self.autoplay)
         self._sync_controls(run_id, signals.trial, signals.trials)
         self.status.content = f"Trial {signals.trial} of {signals.trials} · MSE {signals.mse:.3g} m²"
         self.client.gui.set_panel_label(f"Trial {signals.trial} of {signals.trials} · view")

@@ -53,6 +53,8 @@ class TabView(BaseModel):
     run: int | None = None
     trial: int | None = None
     moves: int = 0
+    playing: bool | None = None
+    """Whether the view plays its trial (false: paused, as a view opened with `play=0` starts)."""
     camera: TabCamera | None = None
 
 
@@ -72,6 +74,7 @@ def _view(session: Session | None) -> TabView:
         run=shown[0],
         trial=shown[1],
         moves=session.moves,
+        playing=session.clock.playing,
         camera=TabCamera(
             position=tuple(camera.position.tolist()),
             look_at=tuple(camera.look_at.tolist()),
