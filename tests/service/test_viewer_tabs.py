@@ -4,11 +4,8 @@ tests/browser/test_view3d.py): what a page that has no view yet is told."""
 from __future__ import annotations
 
 import httpx
-import pytest
 
 from tests.support.live_server import LiveService
-
-pytestmark = pytest.mark.store  # the view reads finished runs from the store
 
 
 def test_a_page_without_an_open_view_is_told_so(service: LiveService, api: httpx.Client):
@@ -18,6 +15,7 @@ def test_a_page_without_an_open_view_is_told_so(service: LiveService, api: httpx
         "run": None,
         "trial": None,
         "moves": 0,
+        "playing": None,
         "camera": None,
     }
     moved = api.put("/viewer/tabs/nopage", json={"run": 1, "trial": 1})

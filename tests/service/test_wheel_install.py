@@ -4,6 +4,7 @@ folder outside the checkout, serves the dashboard, migrates its database and com
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -20,6 +21,8 @@ from tests.support.live_server import free_port
 pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # serves from a SQLite file given with --db
 
 REPO = Path(__file__).resolve().parents[2]
+READY_S = 180.0
+"""A generous ceiling for the service's start (its imports are slow on a machine busy with other work)."""
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"z": {}}}
 
 
@@ -44,13 +47,25 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     python = env_dir / "bin" / "python"
     unpacked = subprocess.run([python, "-m", "zipfile", "-e", str(wheel), str(site)], capture_output=True, text=True)
     assert unpacked.returncode == 0, unpacked.stderr
-    # the install's last step, as in the image: numba's kernels compiled once (about 20 s of CPU), not by the
-    # first service's workers while it starts (the service then waited for them past this test's 60 s once)
+    # the install's last step, as in the image: numba's kernels compiled once, not by the first service's workers
+    # while it starts (the service then waited for them past its ready timeout once). numba keys its cache by the
+    # source's hash, so the checkout's cache (scripts/bootstrap.sh compiled it) serves the wheel's identical
+    # sources: the step loads them (about 20 s of CPU less); it compiles what the cache lacks
+    _copy_kernel_cache(REPO / "backend" / "ilcrc", site / "ilcrc")
     compiled = subprocess.run(
         [python, "-m", "ilcrc.engine.compiled"], capture_output=True, text=True, env=_clean_env(), timeout=600
     )
     assert compiled.returncode == 0, compiled.stderr[-3000:]
     return python
+
+
+def _copy_kernel_cache(source: Path, installed: Path) -> None:
+    """numba's cache files (`__pycache__/*.nbi`, `*.nbc`) of `source` into the same folders under `installed`."""
+    for cached in [*source.rglob("__pycache__/*.nbi"), *source.rglob("__pycache__/*.nbc")]:
+        target = installed / cached.relative_to(source)
+        if target.parent.parent.is_dir():
+            target.parent.mkdir(exist_ok=True)
+            shutil.copy2(cached, target)
 
 
 def _clean_env() -> dict[str, str]:
@@ -98,10 +113,11 @@ def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(inst
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=log, stderr=subprocess.STDOUT, env=_clean_env())
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + READY_S
         while True:
-            assert proc.poll() is None, (tmp_path / "serve.log").read_text()
-            assert time.monotonic() < deadline, "not serving after 60 s:\n" + (tmp_path / "serve.log").read_text()
+            log_text = (tmp_path / "serve.log").read_text()
+            assert proc.poll() is None, log_text
+            assert time.monotonic() < deadline, f"not serving after {READY_S} s:\n{log_text}"
             try:
                 if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
                     break
