@@ -246,16 +246,13 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     page.screenshot(path=str(artifacts / "dashboard-run-analysis.png"))
 
 
+LONG_RUN = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 1000}
+"""N = 1000 samples makes the design take far longer than a click (N = 200 runs 1000 trials in seconds)."""
+
+
 def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api):
     done = submit(api, "exported", trials=5)
-    # N = 1000 samples makes the design take far longer than the click (N = 200 runs 1000 trials in seconds)
-    long = api.post(
-        "/runs",
-        json={
-            "spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 1000},
-            "name": "too long",
-        },
-    ).json()
+    long = api.post("/runs", json={"spec": LONG_RUN, "name": "too long"}).json()
     open_dashboard(page, service)
     row(page, long["id"]).get_by_role("button", name="Cancel", exact=True).click()
     expect(row(page, long["id"]).locator(".progress")).to_have_attribute("data-status", "cancelled", timeout=30_000)
@@ -269,8 +266,20 @@ def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api
     assert lines[0].startswith("trial,mse,effort") and len(lines) == 6
 
 
+RECORD_POINTS_JS = """window.seenPoints = [];
+setInterval(() => { const n = document.getElementById('compare-mse')?.data?.[0]?.y?.length ?? 0;
+  if (window.seenPoints.at(-1) !== n) window.seenPoints.push(n); }, 50);"""
+"""Records, from the page's first script on, each number of points the MSE curve showed: what a user watching saw
+(the page records it itself, so a fast run cannot slip between two looks of the test)."""
+
+
 def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, api, artifacts: Path):
-    # N = 500 samples: a few seconds of design, then 1000 trials stream for a few more
+    # the run waits in the queue behind runs that hold every worker until the page watches it: then they are
+    # cancelled, and its trials stream to a page that is already listening (N = 500: a few seconds of design,
+    # then 1000 trials stream for a few more)
+    workers = api.get("/schemes").json()["server_limits"]["workers"]
+    holding = [api.post("/runs", json={"spec": LONG_RUN, "name": "holds a worker"}).json() for _ in range(workers)]
+    page.add_init_script(script=RECORD_POINTS_JS)
     run = api.post(
         "/runs",
         json={
@@ -280,17 +289,18 @@ def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, 
     ).json()
     open_dashboard(page, service, f"?view=compare&runs={run['id']}")
     expect(page.locator("#preset-note")).to_contain_text("1 of 1 runs still going: MSE curves grow live")
-    points = "(document.getElementById('compare-mse').data?.[0]?.y.length ?? 0)"
-    # fewer than 1000 points can only come from the SSE series: /metrics has all or nothing
-    page.wait_for_function(f"() => {points} > 0 && {points} < 1000", timeout=60_000)
-    first = page.evaluate(points)
-    page.wait_for_function(f"() => {points} > {first} && {points} < 1000")
+    assert api.get(f"/runs/{run['id']}").json()["status"] == "queued"
+    for other in holding:
+        assert api.post(f"/runs/{other['id']}/cancel").status_code == 200
     expect(row(page, run["id"]).locator(".progress")).to_have_attribute("title", re.compile(r"latest MSE \d"))
     page.screenshot(path=str(artifacts / "dashboard-compare-live.png"))
 
     assert wait_finished(api, [run["id"]])[0]["status"] == "done"
     stored = api.get(f"/runs/{run['id']}/metrics").json()["mse"]
     page.wait_for_function("() => document.getElementById('compare-effort')?.data?.[0]?.y?.length === 1000")
+    # fewer than 1000 points can only come from the SSE series (/metrics has all or nothing), and it grew
+    seen = page.evaluate("() => window.seenPoints")
+    assert len([n for n in seen if 0 < n < 1000]) >= 2, f"the curve went {seen}: it did not grow live"
     plot = page.evaluate("() => { const t = document.getElementById('compare-mse').data[0]; return {x: t.x, y: t.y}; }")
     assert plot["x"] == list(range(1, 1001))
     assert plot["y"] == pytest.approx(stored)

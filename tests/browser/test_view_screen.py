@@ -228,10 +228,9 @@ def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, s
     drawn(page, f"view-embedded-{size_of(page)}", "green", 200)  # the trial's reference path: drawn
 
     page.locator("#viewer-fullscreen").click()
-    page.wait_for_function(
-        """() => { const box = document.getElementById('viewer-3d'), frame = box.querySelector('iframe');
-            return document.fullscreenElement === box && frame.contentWindow.innerWidth === window.innerWidth; }"""
-    )
+    page.wait_for_function("() => document.fullscreenElement?.id === 'viewer-3d'")
+    full = page.viewport_size
+    until(lambda: view.locator("body").evaluate("() => [innerWidth, innerHeight]") == [full["width"], full["height"]])
     check_screen(service, page, view, run, 1, framed=False)
     screenshot(page, f"view-fullscreen-{size_of(page)}")
     page.evaluate("document.exitFullscreen()")
