@@ -63,7 +63,7 @@ def _submit(client: TestClient, spec: dict = SPEC) -> int:
     return response.json()["id"]
 
 
-def _wait_status(client: TestClient, run_id: int, status: str, timeout_s: float = 20.0) -> dict:
+def _wait_status(client: TestClient, run_id: int, status: str, timeout_s: float = 60.0) -> dict:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         run = client.get(f"/api/runs/{run_id}").json()

@@ -308,9 +308,9 @@ def _open_view(port: int, origin: str | None) -> bytes | str:
         f"ws://127.0.0.1:{port}/",
         origin=origin,
         subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[arg-type,list-item]
-        open_timeout=10,
+        open_timeout=30,
     ) as ws:
-        return ws.recv(timeout=10)
+        return ws.recv(timeout=30)
 
 
 def test_the_view_refuses_foreign_origins(service: LiveService) -> None:

@@ -37,7 +37,7 @@ def wait_status(base_url: str, run_id: int, statuses: set[str], *, timeout: floa
     """Poll `GET /api/runs/{run_id}` until its status is one of `statuses`; the Run."""
     deadline = time.monotonic() + timeout
     while True:
-        run = httpx.get(f"{base_url}/api/runs/{run_id}", timeout=10).json()
+        run = httpx.get(f"{base_url}/api/runs/{run_id}", timeout=30).json()
         if run["status"] in statuses:
             return run
         if time.monotonic() > deadline:

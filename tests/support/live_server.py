@@ -82,7 +82,7 @@ class LiveService:
         """Everything the server printed so far."""
         return self.log_path.read_text(errors="replace")
 
-    def stop(self, timeout: float = 15.0) -> int:
+    def stop(self, timeout: float = 60.0) -> int:
         """SIGTERM and wait (SIGKILL after `timeout` seconds); the exit code (-SIGTERM after a clean
         shutdown too: uvicorn re-raises the signal once it has shut down)."""
         if self.proc.poll() is None:

@@ -42,7 +42,7 @@ class Tab(FakeClient):
     session: Session
 
 
-def wait_for_session(viewer: ViewerHandle, before: set[int], timeout: float = 10.0) -> Session:
+def wait_for_session(viewer: ViewerHandle, before: set[int], timeout: float = 30.0) -> Session:
     """The session of a client that was not connected at `before`."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

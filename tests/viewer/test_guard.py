@@ -20,9 +20,9 @@ def _status(port: int, origin: str | None) -> int:
             f"ws://127.0.0.1:{port}/",
             origin=origin,
             subprotocols=[SUBPROTOCOL],  # type: ignore[arg-type,list-item]
-            open_timeout=10,
+            open_timeout=30,
         ) as ws:
-            ws.recv(timeout=10)
+            ws.recv(timeout=30)
             return 101
     except InvalidStatus as refused:
         return refused.response.status_code

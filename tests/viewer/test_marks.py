@@ -5,7 +5,6 @@ run detail's rig signals are), checked against the engine's own signals of the d
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -14,6 +13,7 @@ import pytest
 from ilcrc.engine import RunResult, run
 from ilcrc.viewer import ResultSource, ViewerHandle, start_viewer
 from ilcrc.viewer.rig import CARRIAGE_GREY, SATURATED_AMBER
+from tests.support.studies import until
 
 from .conftest import SPEC, Tab, wait_for_session
 
@@ -146,9 +146,12 @@ def test_the_carriage_turns_amber_while_the_drive_is_at_its_limit(open_tab) -> N
 
 def test_the_dots_mark_where_the_rig_bit_and_nothing_marks_a_plain_run(open_tab) -> None:
     tab = open_tab("/run/1/trial/1")
-    time.sleep(0.3)
-    clouds = {m["name"]: m for m in tab.messages() if m["type"] == "PointCloudMessage"}
-    assert "/marks/stalled" in clouds and "/marks/saturated" not in clouds  # trial 1 never reaches the limits
+
+    def clouds() -> dict[str, dict]:
+        return {m["name"]: m for m in tab.messages() if m["type"] == "PointCloudMessage"}
+
+    until(lambda: "/marks/stalled" in clouds(), timeout_s=30)  # the trial's marks, sent in one go
+    assert "/marks/saturated" not in clouds()  # trial 1 never reaches the limits
     plain = open_tab("/run/2/trial/1").session
     assert not plain.frames.bites.any and not plain.legend.visible
 
