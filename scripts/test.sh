@@ -73,7 +73,7 @@ js_pass() { # node --test tests/js/: the dashboard's pure functions
   out=$(mktemp)
   node --test --test-reporter=spec tests/js/ 2>&1 | tee "$out"
   rc=${PIPESTATUS[0]}
-  if [ "$rc" -eq 0 ] && grep -qE "^. tests 0$" "$out"; then
+  if [ "$rc" -eq 0 ] && grep -qE "(^|[^a-z])tests 0$" "$out"; then
     echo "node --test found no tests in the files of tests/js/" >&2
     rc=1
   fi

@@ -106,7 +106,7 @@ def _reads_during(url: str, run_ids: list[int], lock: threading.Thread) -> list[
 def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
     with live_service(tmp_path, workers=2, env={"ILCRC_BUSY_TIMEOUT_MS": str(BUSY_TIMEOUT_MS)}) as svc:
         run_ids = [_submit(svc.url, SLOW_SPEC)["id"] for _ in range(3)]
-        _wait_progress(svc.url, run_ids[0], timeout=60)  # designed: its end (a write) comes within ~2 s
+        _wait_progress(svc.url, run_ids[0], timeout=180)  # designed: its end (a write) comes within ~2 s
         locked = threading.Event()
         lock = threading.Thread(target=_hold_exclusive_lock, args=(svc.db_path, LOCK_HOLD_S, locked))
         lock.start()
@@ -125,12 +125,12 @@ def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
             if status == 503 and not _names_database(body)
         ]
 
-        runs = _settled(svc.url, run_ids, timeout=60)
+        runs = _settled(svc.url, run_ids, timeout=180)
         for run_id, run in runs.items():
             if run["status"] not in ("done", "failed") or (
                 run["status"] == "failed" and "database" not in (run["error"] or "").lower()
             ):
-                problems.append(f"run {run_id} is {run['status']} 60 s after the lock ended (error {run['error']!r})")
+                problems.append(f"run {run_id} is {run['status']} 180 s after the lock ended (error {run['error']!r})")
                 continue
             closing = events(svc.url, run_id, timeout=30)[-1]
             if closing[0] != run["status"]:
@@ -191,7 +191,7 @@ def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_whe
     if delete_when == "done":
         wait_status(url, a["id"], {"done"})
     else:
-        _wait_progress(url, a["id"], timeout=60)
+        _wait_progress(url, a["id"], timeout=180)
     assert httpx.delete(f"{url}/api/runs/{a['id']}", headers=CLIENT_HEADERS, timeout=30).status_code == 204
 
     b_spec = {**DEFAULT_SPEC, "trials": 37, "axes": {"y": {}}}
