@@ -11,11 +11,12 @@ from pydantic import ValidationError
 from scipy import signal
 
 from ilcrc.engine import run
+from ilcrc.engine.baselines.lifted_ilc import relative_degree
 from ilcrc.engine.baselines.plug_in_rc import memory, plug_in_controller
 from ilcrc.engine.baselines.qfilter import fir
 from ilcrc.engine.baselines.spec import FAMILIES, PlugInRc
 from ilcrc.engine.errors import DesignError
-from ilcrc.engine.plants import gantry_axis
+from ilcrc.engine.plants import Plant, gantry_axis
 from ilcrc.engine.references import pick_and_place
 
 N = 200
@@ -143,3 +144,22 @@ def test_a_cut_off_above_nyquist_is_refused_under_its_field() -> None:
     with pytest.raises(DesignError) as info:
         run({"scheme": {"family": "phase-lead"}, "learning": {"q_cutoff_hz": 60.0}})
     assert info.value.field == "learning.q_cutoff_hz"
+
+
+@pytest.mark.parametrize(
+    ("num", "den", "n"),
+    [
+        ([1.0], [1.0, -1.2], 200),  # was 48: its parameters grow by 1.2^199 along the trial
+        ([1.0], [1.0, -1.1], 300),  # was 10: the reproduction of issue 27
+        ([1.0, -2.0], [1.0, -1.2], 200),  # non-minimum phase, biproper: d = 0
+        ([1.0], np.poly([1.2, 0.5]).tolist(), 200),  # d = 2
+        ([2.0], np.poly([1.3, 1.1, -0.4]).tolist(), 200),  # d = 3
+        ([0.3, 0.1], np.poly([0.9, 0.5]).tolist(), 200),  # stable, d = 1
+    ],
+)
+def test_relative_degree_is_the_first_nonzero_markov_parameter_however_they_grow(
+    num: list[float], den: list[float], n: int
+) -> None:
+    """d of a transfer function is deg den - deg num, whatever the growth of its Markov parameters in a trial."""
+    plant = Plant.from_tf(num, den, 0.01)
+    assert relative_degree(plant, n) == len(den) - len(num)

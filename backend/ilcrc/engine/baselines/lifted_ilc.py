@@ -23,7 +23,8 @@ from ..plants import Plant
 __all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
 
 _ZERO_MARKOV = 1e-12
-"""A Markov parameter is zero when its norm is below this fraction of the largest of the trial's."""
+"""A Markov parameter C A^(j-1) B is zero when its norm is below this fraction of ||C|| ||A^(j-1)|| ||B||, the
+size its rounding scales with (D: of ||C|| ||B||)."""
 _DIVERGED = 1e150
 """As `simulate.check_bounded`: a run whose inputs pass this has diverged."""
 
@@ -40,20 +41,34 @@ class LiftedPlant:
     n_samples: int
 
 
-def relative_degree(g: np.ndarray, m: int, p: int, n_samples: int) -> int:
-    """The index of the first Markov parameter (first block column of G) that is not zero."""
-    blocks = np.linalg.norm(g[:, :p].reshape(n_samples, m, p), axis=(1, 2))
-    nonzero = np.flatnonzero(blocks > _ZERO_MARKOV * max(blocks.max(), np.finfo(float).tiny))
-    if nonzero.size == 0:
-        raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
-    return int(nonzero[0])
+def relative_degree(plant: Plant, n_samples: int) -> int:
+    """d, the index of the first Markov parameter D, CB, CAB, ... (first block column of G) that is not zero.
+
+    Each C A^(j-1) B is judged against its own bound ||C|| ||A^(j-1)|| ||B||, not against the trial's largest
+    parameter: an unstable plant's parameters grow along the trial, so beside the last ones the first would
+    look like zeros (1/(z - 1.2) at N = 200: d = 48 instead of 1). A^(j-1) is kept normalised, so no power
+    overflows.
+    """
+    c_norm, b_norm = np.linalg.norm(plant.c, 2), np.linalg.norm(plant.b, 2)
+    if np.linalg.norm(plant.d, 2) > _ZERO_MARKOV * c_norm * b_norm:
+        return 0
+    power = np.eye(plant.n)  # A^(j-1) / ||A^(j-1)||
+    for j in range(1, n_samples):
+        power_norm = np.linalg.norm(power, 2)
+        if power_norm == 0.0:  # a nilpotent A: every later parameter is zero
+            break
+        markov = np.linalg.norm(plant.c @ power @ plant.b, 2)
+        if markov > _ZERO_MARKOV * c_norm * power_norm * b_norm:
+            return j
+        power = plant.a @ power / power_norm
+    raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
 
 
 def lift(plant: Plant, n_samples: int) -> LiftedPlant:
     """The lifted plant of (5) over N samples."""
     g = lifted_plant(plant, n_samples)
     m, p = plant.m, plant.p
-    d = relative_degree(g, m, p, n_samples)
+    d = relative_degree(plant, n_samples)
     return LiftedPlant(g=g, g_r=g[d * m :, : (n_samples - d) * p], degree=d, m=m, p=p, n_samples=n_samples)
 
 
