@@ -163,3 +163,35 @@ def test_relative_degree_is_the_first_nonzero_markov_parameter_however_they_grow
     """d of a transfer function is deg den - deg num, whatever the growth of its Markov parameters in a trial."""
     plant = Plant.from_tf(num, den, 0.01)
     assert relative_degree(plant, n) == len(den) - len(num)
+
+
+def test_a_lifted_family_on_a_plant_growing_beyond_double_precision_in_a_trial_is_refused() -> None:
+    """1/(z - 1.1) grows by 2e12 within N = 300 samples: the lifted trials would be rounding (p-type with gamma = 1
+    ran to an MSE of 1e77 with d = 10), so every lifted family is refused under `plant`, saying why."""
+    reference = np.r_[0, 0, np.sin(np.linspace(0, np.pi, 296)) ** 2, 0, 0].tolist()
+    plant = {"num": [1.0], "den": [1.0, -1.1], "dt": 0.01}
+    for family in FAMILIES[:-1]:  # the plug-in RC's loop stabilises the plant: not lifted
+        with pytest.raises(DesignError) as info:
+            run({"scheme": {"family": family}, "plant": plant, "reference": reference, "trials": 20})
+        assert info.value.field == "plant" and "grow to 2.2e+12" in info.value.message, family
+
+
+def test_norm_optimal_on_an_unstable_plant_is_its_cost_s_minimiser() -> None:
+    """On 1/(z - 1.09) at N = 200 (growth 3e7), q G^T G + r I is not numerically positive definite (its Cholesky
+    solve raised numpy's LinAlgError); the step is still the least-squares minimiser and the error falls to
+    rounding, with rho(I - GL) = ||I - GL|| < 1 as the symmetric map has."""
+    n, q, r = 200, 1.0, 1e-6
+    reference = np.r_[0, np.sin(np.linspace(0, np.pi, n - 3)) ** 2, 0, 0]
+    spec = {"scheme": {"family": "norm-optimal"}, "learning": {"q": q, "r": r}, "trials": 6}
+    axis = run({**spec, "plant": {"num": [1.0], "den": [1.0, -1.09], "dt": 0.01}, "reference": reference.tolist()})
+    axis = axis.axes["x"]
+    cond = axis.design["condition"]
+    assert cond["converges"] and cond["monotonic"] and cond["spectral_radius"] == pytest.approx(cond["norm"], rel=1e-4)
+    h = np.r_[0.0, 1.09 ** np.arange(n - 1)]  # the impulse response, h(i) = 1.09^(i - 1)
+    g_r = np.array([[h[i - j] if i >= j else 0.0 for j in range(n)] for i in range(n)])[1:, :-1]
+    stacked = np.vstack([np.sqrt(q) * g_r, np.sqrt(r) * np.eye(n - 1)])
+    errors = np.vstack([np.sqrt(q) * axis.e[:-1, 1:, 0].T, np.zeros((n - 1, axis.e.shape[0] - 1))])
+    steps, *_ = np.linalg.lstsq(stacked, errors, rcond=None)  # one column per trial
+    for got, step in zip(np.diff(axis.u[:, :-1, 0], axis=0), steps.T, strict=True):
+        np.testing.assert_allclose(got, step, rtol=0, atol=1e-6 * np.abs(step).max())
+    assert axis.mse[-1] < 1e-15 * axis.mse[0]

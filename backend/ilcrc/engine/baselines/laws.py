@@ -15,6 +15,7 @@ iterated map is u_{k+1} = Q (I - L G) u_k + Q L r, and its rho and norm decide.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -41,10 +42,10 @@ def learning_matrix(family: str, params: LearningSpec, lifted: LiftedPlant) -> n
     if isinstance(params, Gradient):
         return params.beta * g.T
     if isinstance(params, NormOptimal):
-        return linalg.solve(params.q * g.T @ g + params.r * np.eye(size), params.q * g.T, assume_a="pos")
+        return _damped_inverse(g, params.q, params.r)
     if isinstance(params, Inverse):
         if params.regularisation > 0:
-            return params.beta * linalg.solve(g.T @ g + params.regularisation * np.eye(size), g.T, assume_a="pos")
+            return params.beta * _damped_inverse(g, 1.0, params.regularisation)
         if np.linalg.cond(g) > _SINGULAR:
             raise DesignError(
                 "learning.regularisation",
@@ -52,6 +53,21 @@ def learning_matrix(family: str, params: LearningSpec, lifted: LiftedPlant) -> n
             )
         return params.beta * linalg.solve(g, np.eye(size))
     raise DesignError("scheme.family", f"{family} is not a lifted ILC family")
+
+
+def _damped_inverse(g: np.ndarray, q: float, r: float) -> np.ndarray:
+    """(q G^T G + r I)^-1 q G^T by a Cholesky solve, unless scipy finds q G^T G + r I singular or ill-conditioned
+    (its reciprocal condition below machine precision: forming G^T G has lost r to rounding, as on an unstable
+    plant, whose G spans many orders of magnitude); then from G = U S V^T as V diag(q s / (q s^2 + r)) U^T, the
+    same matrix without squaring G."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", linalg.LinAlgWarning)
+        try:
+            return np.asarray(linalg.solve(q * g.T @ g + r * np.eye(g.shape[1]), q * g.T, assume_a="pos"))
+        except (np.linalg.LinAlgError, linalg.LinAlgWarning):
+            pass
+    u, s, vt = np.linalg.svd(g)
+    return np.asarray((vt.T * (q * s / (q * s**2 + r))) @ u.T)
 
 
 def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> dict[str, Any]:
@@ -69,7 +85,10 @@ def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> d
 
 def _radius_and_norm(matrix: np.ndarray) -> tuple[float, float]:
     """rho and the 2-norm, by the cheapest exact route: a symmetric map (gradient, norm-optimal, inverse) by
-    eigvalsh (its norm is its rho), a triangular one (p-type) by its diagonal, any other by eigvals and the SVD."""
+    eigvalsh (its norm is its rho), a triangular one (p-type) by its diagonal, any other by eigvals and the SVD; a
+    map beyond the range of finite numbers (a plant growing fast within the trial) has both infinite."""
+    if not np.all(np.isfinite(matrix)):
+        return np.inf, np.inf
     if np.array_equal(matrix, matrix.T) or np.allclose(matrix, matrix.T, rtol=0, atol=1e-14 * np.abs(matrix).max()):
         rho = float(np.max(np.abs(np.linalg.eigvalsh(matrix))))
         return rho, rho

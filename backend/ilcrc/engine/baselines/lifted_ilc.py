@@ -25,8 +25,13 @@ __all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
 _ZERO_MARKOV = 1e-12
 """A Markov parameter C A^(j-1) B is zero when its norm is below this fraction of ||C|| ||A^(j-1)|| ||B||, the
 size its rounding scales with (D: of ||C|| ||B||)."""
+_GROWTH = 1e8
+"""Largest growth of the Markov parameters within a trial, max_j ||C A^(j-1) B|| / max(||C|| ||B||, ||D||), that
+the lifted families accept: y = G u then carries rounding of about 1e-16 x this relative to the first parameters,
+half the digits of double precision (an unstable plant reaches it: 1/(z - 1.1) at N = 200 grows by 1.6e8)."""
 _DIVERGED = 1e150
 """As `simulate.check_bounded`: a run whose inputs pass this has diverged."""
+_TINY = np.finfo(float).tiny
 
 
 @dataclass(frozen=True)
@@ -65,9 +70,22 @@ def relative_degree(plant: Plant, n_samples: int) -> int:
 
 
 def lift(plant: Plant, n_samples: int) -> LiftedPlant:
-    """The lifted plant of (5) over N samples."""
+    """The lifted plant of (5) over N samples; DesignError when its Markov parameters grow beyond _GROWTH within
+    the trial (an unstable plant), where the lifted trials and their condition would be rounding."""
     g = lifted_plant(plant, n_samples)
     m, p = plant.m, plant.p
+    with np.errstate(over="ignore", invalid="ignore"):
+        scale = max(np.linalg.norm(plant.c, 2) * np.linalg.norm(plant.b, 2), np.linalg.norm(plant.d, 2), _TINY)
+        growth = np.max(np.abs(g[:, :p])) / scale
+    if not growth <= _GROWTH:  # also inf or nan: G overflowed
+        poles = np.max(np.abs(np.linalg.eigvals(plant.a)))
+        raise DesignError(
+            "plant",
+            f"its Markov parameters grow to {growth:.1e} x max(||C|| ||B||, ||D||) within a trial of "
+            f"N = {n_samples} samples (largest pole |z| = {poles:.4g}): the lifted trials y = G u would keep fewer "
+            f"than half the digits of double precision (the limit is {_GROWTH:.0e}); a shorter trial can, or a paper "
+            "variant, whose loop stabilises the plant",
+        )
     d = relative_degree(plant, n_samples)
     return LiftedPlant(g=g, g_r=g[d * m :, : (n_samples - d) * p], degree=d, m=m, p=p, n_samples=n_samples)
 
@@ -94,6 +112,6 @@ def trials(
         ys[k], us[k], es[k] = y, u, e
         step = u[: (n - deg) * p] + learn @ e[deg * m :]
         u[: (n - deg) * p] = step if q is None else q @ step
-        if not np.abs(u).max() < _DIVERGED:  # also catches NaN
-            raise SimulationError("", f"trial {k + 1}: the learning diverged (inputs beyond {_DIVERGED:.0e})")
+        if not max(np.abs(u).max(), np.abs(e).max()) < _DIVERGED:  # also catches NaN
+            raise SimulationError("", f"trial {k + 1}: the learning diverged (inputs or errors beyond {_DIVERGED:.0e})")
     return ys.reshape(count, n, m), us.reshape(count, n, p), es.reshape(count, n, m)
