@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-from ilcrc.engine import design_axes
+from ilcrc.engine import EngineError, design_axes
 from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dlqr, residual, scipy_dlqr
 
 
@@ -71,3 +71,40 @@ def test_a_retune_reuses_the_estimator_solution() -> None:
     assert not np.allclose(second.lqr["K"].k, first.lqr["K"].k)
     with pytest.raises(ValueError):
         first.lqr["K"].x[0, 0] = 0.0
+
+
+@pytest.mark.parametrize("r", [np.diag([1.0, 0.0]), np.zeros((2, 2)), np.array([[1.0, 1.0], [1.0, 1.0]])])
+def test_a_singular_r_is_solved_as_scipy_solves_it(rng: np.random.Generator, r: np.ndarray) -> None:
+    """The doubling and spectral methods need R^-1 (they raised numpy's LinAlgError); scipy's extended pencil
+    needs only R + B^T X B invertible, and dlqr's answer is its, checked like any other."""
+    a, b, q = rng.normal(size=(4, 4)), rng.normal(size=(4, 2)), np.eye(4)
+    sol = dlqr(a, b, q, r)
+    x = linalg.solve_discrete_are(a, b, q, r)
+    np.testing.assert_allclose(sol.x, x, rtol=1e-9, atol=1e-12 * np.abs(x).max())
+    assert sol.residual <= RESIDUAL_TOL and sol.solver == "scipy"
+    assert np.max(np.abs(np.linalg.eigvals(a - b @ sol.k))) < 1
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (([[1.1, 0.0]], [[1.0]], [[1.0]], [[1.0]]), "a"),
+        (([[1.1]], [[np.nan]], [[1.0]], [[1.0]]), "b"),
+        ((np.eye(2), np.ones((2, 1)), [[1.0, 2.0], [0.0, 1.0]], [[1.0]]), "q"),
+        (([[1.1]], [[1.0]], [[1.0]], [[-1.0]]), "r"),
+        (([[1.1]], [[1.0]], [[1.0]], [[1j]]), "r"),
+        (([[1.1]], [[1.0]], [[1.0]], [1.0]), "r"),
+    ],
+)
+def test_arguments_that_are_not_a_dare_are_refused_naming_them(args: tuple, field: str) -> None:
+    with pytest.raises(RiccatiError) as info:
+        dlqr(*args)
+    assert info.value.field == field and isinstance(info.value, EngineError)
+
+
+def test_r_singular_where_x_does_not_weigh_is_said_so() -> None:
+    """B's second input reaches nothing and R does not weigh it: R + B^T X B is singular, no gain exists."""
+    a, b = np.diag([0.5, 1.2]), np.array([[0.0, 0.0], [1.0, 0.0]])
+    with pytest.raises(RiccatiError) as info:
+        dlqr(a, b, np.eye(2), np.diag([1.0, 0.0]))
+    assert info.value.message

@@ -17,8 +17,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import linalg
 
+from ..errors import EngineError
 from . import doubling, solutions, spectral, structured
 from .dare import Attempt, gain, residual
 from .limits import RESIDUAL_TOL
@@ -26,8 +28,15 @@ from .limits import RESIDUAL_TOL
 __all__ = ["METHODS", "LqrSolution", "Method", "RiccatiError", "Solver", "dlqr", "scipy_dlqr"]
 
 
-class RiccatiError(ValueError):
-    """No stabilising DARE solution could be found (pair not stabilisable or not detectable)."""
+class RiccatiError(EngineError):
+    """No stabilising DARE solution could be found (pair not stabilisable or not detectable), or the arguments do
+    not make a DARE; `field` names the argument ("a", "b", "q", "r") where one is at fault, else it is empty."""
+
+    def __init__(self, message: str, field: str = "") -> None:
+        super().__init__(field, message)
+
+    def __reduce__(self) -> tuple[type[RiccatiError], tuple[str, str]]:
+        return (type(self), (self.message, self.field))
 
 
 @dataclass(frozen=True)
@@ -63,22 +72,25 @@ METHODS: tuple[Method, ...] = (
 
 
 def dlqr(
-    a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, *, methods: tuple[Method, ...] = METHODS
+    a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike, *, methods: tuple[Method, ...] = METHODS
 ) -> LqrSolution:
     """Stabilising LQR gain K = (R + B^T X B)^-1 B^T X A of the DARE solution X (X read-only).
 
-    a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PD. `methods` are tried in turn
-    (a remembered solution is used whichever they are: `solutions.forget()` first to time or test one).
-    Raises RiccatiError when no method returns a stabilising solution within RESIDUAL_TOL.
+    a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PSD. `methods` are tried in turn
+    (a remembered solution is used whichever they are: `solutions.forget()` first to time or test one); they
+    all need R^-1, so a singular R goes to scipy's extended pencil, which needs only R + B^T X B invertible.
+    Raises RiccatiError naming the argument when the arguments are not a DARE (shapes, non-finite entries,
+    asymmetric Q or R, R not PSD), and when no method returns a stabilising solution within RESIDUAL_TOL.
     """
+    a, b, q, r = _validated(a, b, q, r)
     name = solutions.key(a, b, q, r)
     known = solutions.load(name)
     if known is not None and known["x"].shape == a.shape:
         x, res = known["x"], _checked(a, b, q, r, known["x"])
         if res <= RESIDUAL_TOL:  # checked like a fresh answer: it may have come from a file
             poles = known.get("poles")
-            return LqrSolution(k=gain(a, b, r, x), x=x, residual=res, solver=str(known["solver"]), poles=poles)
-    solution = _solve(a, b, q, r, methods)
+            return LqrSolution(k=_gain(a, b, r, x), x=x, residual=res, solver=str(known["solver"]), poles=poles)
+    solution = _solve(a, b, q, r, methods if _invertible(r) else ())
     fields = {"x": solution.x, "solver": np.array(solution.solver)}
     solutions.save(name, fields if solution.poles is None else fields | {"poles": solution.poles})
     return solution
@@ -108,12 +120,58 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, methods: 
     x = 0.5 * (x + x.T)
     if not (np.isfinite(res) and res <= RESIDUAL_TOL):
         raise RiccatiError(f"Riccati residual {res:.2e} exceeds {RESIDUAL_TOL:.0e}")
-    k = gain(a, b, r, x)
+    k = _gain(a, b, r, x)
     if not certified:
         radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
         if not radius < 1.0:
             raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
     return LqrSolution(k=k, x=x, residual=res, solver=solver, poles=poles)
+
+
+def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[np.ndarray, ...]:
+    """The arguments as float arrays (the same objects when they are float arrays already) if they make a DARE:
+    real 2-D arrays of matching shapes, finite, Q and R symmetric (to scipy's tolerance: ||M - M^T||_1 within
+    100 spacings of ||M||_1), R positive semidefinite; RiccatiError naming the first argument that is not,
+    expected against got."""
+    arrays = {}
+    for name, value in {"a": a, "b": b, "q": q, "r": r}.items():
+        array = np.asarray(value)
+        if array.ndim != 2 or not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
+            got = f"{array.dtype} of shape {array.shape}"
+            raise RiccatiError(f"{name.upper()} must be a real 2-D array, got {got}", name)
+        arrays[name] = array.astype(float, copy=False)
+        if not np.all(np.isfinite(arrays[name])):
+            raise RiccatiError(f"{name.upper()} has non-finite entries", name)
+    n, p = arrays["b"].shape
+    for name, shape in (("a", (n, n)), ("q", (n, n)), ("r", (p, p))):
+        if arrays[name].shape != shape:
+            expected = f"{shape} for B of shape {(n, p)}"
+            raise RiccatiError(f"{name.upper()} must be {expected}, got {arrays[name].shape}", name)
+    for name in ("q", "r"):
+        mat = arrays[name]
+        if np.linalg.norm(mat - mat.T, 1) > 100 * np.spacing(np.linalg.norm(mat, 1)):
+            raise RiccatiError(f"{name.upper()} must be symmetric", name)
+    smallest = float(np.min(np.linalg.eigvalsh(arrays["r"]), initial=0.0))
+    if smallest < -100 * np.spacing(np.linalg.norm(arrays["r"], 2)):
+        raise RiccatiError(f"R must be positive semidefinite; its smallest eigenvalue is {smallest:.3g}", "r")
+    return arrays["a"], arrays["b"], arrays["q"], arrays["r"]
+
+
+def _invertible(r: np.ndarray) -> bool:
+    """Whether R has a Cholesky factor (positive definite in floating point), which every method but scipy's needs."""
+    try:
+        np.linalg.cholesky(r)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """`dare.gain`, with a singular R + B^T X B (a singular R in a direction X does not weigh) said so."""
+    try:
+        return gain(a, b, r, x)
+    except np.linalg.LinAlgError:
+        raise RiccatiError("R + B^T X B is singular: R is singular in a direction that X does not weigh", "r") from None
 
 
 def _scipy(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
