@@ -54,8 +54,20 @@ def test_plant_zero_on_a_root_of_unity_is_refused() -> None:
         "plant": {"num": [0.1, 0.1], "den": [1.0, -0.5], "dt": 0.01},
         "reference": [0.0] * 20,
     }
-    with pytest.raises(DesignError, match="cannot be designed"):
+    with pytest.raises(DesignError, match="cannot be designed") as info:
         run(spec)
+    assert info.value.field == "plant" and "zero at z = -1" in info.value.message
+
+
+@pytest.mark.parametrize("models", [2, 1])
+def test_an_internal_model_weight_at_rounding_beside_the_plant_s_is_named_as_the_cause(models: int) -> None:
+    """q1/q2 = 1e-12 leaves RC's internal-model poles within rounding of |z| = 1 (no solver certifies the loop);
+    the error names that ratio under weights.q1, not a plant zero or pole the gantry does not have."""
+    scheme = {"mode": "rc", "models": models, "error_path": "current"}
+    with pytest.raises(DesignError) as info:
+        design_axes({"scheme": scheme, "axes": {"x": {}}, "weights": {"q1": 1.0, "q2": 1e12, "r": 1.0}})
+    assert info.value.field == "weights.q1"
+    assert "q1/q2 = 1e-12" in info.value.message and "z^N = 1 blocks" not in info.value.message
 
 
 def test_weight_vector_of_the_wrong_length_names_the_field() -> None:

@@ -7,6 +7,7 @@ ends in a `controller.Design`.
 from __future__ import annotations
 
 import numpy as np
+from scipy import linalg
 from scipy.linalg import block_diag
 
 from .controller import Design
@@ -18,6 +19,13 @@ from .spec import ObserverWeights, Scheme, Weights
 from .structures import Lqr, Weighting, structure_of
 
 __all__ = ["check_inputs", "design", "weight_sizes"]
+
+_SMALL_IM = 1e-8
+"""A failed design whose internal-model weight is at most this fraction of the plant's or the input's is said to
+fail by that ratio: the LQR then moves the internal model's poles off |z| = 1 by about its square root times a
+plant factor (4e-7 on the gantry for RC), which at 1e-12 is rounding."""
+_ON_PERIOD = 1e-8
+"""A plant zero z is on z^N = 1 when |z^N - 1| is within this times N (the first-order effect of a perturbation)."""
 
 
 def design(
@@ -36,7 +44,9 @@ def design(
     check_inputs(scheme, plant, n_samples, weights, observer, harmonics=harmonics)
     weighting = _weighting(scheme, plant, n_samples, weights, observer, harmonics)
     structure = structure_of(scheme.mode, scheme.models)
-    return structure.design(scheme, plant, n_samples, weighting, _lqr(solver), harmonics=harmonics)
+    im_states = weight_sizes(scheme, plant, n_samples, harmonics)["weights.q1"]
+    lqr = _lqr(solver, weighting, im_states, plant, n_samples, harmonics)
+    return structure.design(scheme, plant, n_samples, weighting, lqr, harmonics=harmonics)
 
 
 def check_inputs(
@@ -105,17 +115,67 @@ def _diag(value: float | list[float], size: int) -> np.ndarray:
     return value * np.eye(size)
 
 
-def _lqr(solver: Solver) -> Lqr:
-    """`solver` with its RiccatiError turned into the DesignError of the equation named `what`."""
+def _lqr(
+    solver: Solver, weighting: Weighting, im_states: int, plant: Plant, n_samples: int, harmonics: int | None
+) -> Lqr:
+    """`solver` with its RiccatiError turned into the DesignError of the equation named `what`, with the likely
+    cause: a plant zero on z^N = 1 (it makes that mode of the internal model unstabilisable), else a weight on the
+    internal model so small beside the others that the LQR leaves its poles at |z| = 1 to rounding, else the
+    general question."""
 
     def lqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, what: str) -> LqrSolution:
         try:
             return solver(a, b, q, r)
         except RiccatiError as exc:
+            failed = f"{what} cannot be designed ({exc.message})"
+        names = ("weights", "q1", "q2", "r") if q is weighting["q"] else ("observer", "qo1", "qo2", "ro")
+        ratios = _im_weight_ratios(q, r, im_states) if q.shape[0] > plant.n else ()
+        small = {name: value for name, value in zip(names[2:], ratios, strict=False) if value <= _SMALL_IM}
+        zeros = _zeros_on_period(plant, n_samples, harmonics)
+        if zeros:
             raise DesignError(
-                "scheme",
-                f"{what} cannot be designed ({exc}); is the pair stabilisable/detectable? "
-                "A plant zero or pole on z^N = 1 blocks the internal model.",
-            ) from None
+                "plant",
+                f"{failed}: the plant has a zero at z = {', '.join(f'{z:.6g}' for z in zeros)}, a pole of the internal "
+                "model (z^N = 1), so that mode of the internal model can be neither stabilised nor seen",
+            )
+        if small:
+            said = " and ".join(f"{names[1]}/{name} = {value:.0e}" for name, value in small.items())
+            raise DesignError(
+                f"{names[0]}.{names[1]}",
+                f"{failed}: {said}. A weight on the internal model this small beside the others leaves its poles "
+                f"at |z| = 1 to rounding (the LQR moves them in by about the square root of that ratio), where no "
+                f"solver can tell a Schur loop from one on the circle; raise {names[1]} or lower {', '.join(small)}",
+            )
+        raise DesignError(
+            "scheme",
+            f"{failed}; is the pair stabilisable/detectable? "
+            "A plant zero or pole on z^N = 1 blocks the internal model.",
+        )
 
     return lqr
+
+
+def _im_weight_ratios(q: np.ndarray, r: np.ndarray, im_states: int) -> tuple[float, float]:
+    """The smallest weight on the internal model's states (the first `im_states` of q) over the largest on the
+    plant's states, and over the largest input weight."""
+    q1 = float(np.min(np.diag(q)[:im_states]))
+    return q1 / float(np.max(np.diag(q)[im_states:])), q1 / float(np.max(np.diag(r)))
+
+
+def _zeros_on_period(plant: Plant, n_samples: int, harmonics: int | None) -> list[complex]:
+    """The plant's transmission zeros (square plants: the finite generalized eigenvalues of the Rosenbrock pencil)
+    that are poles of the internal model: z^N = 1, at a kept harmonic for a band-limited model."""
+    if plant.p != plant.m:
+        return []
+    n = plant.n
+    pencil = np.block([[plant.a, plant.b], [plant.c, plant.d]])
+    mass = np.zeros_like(pencil)
+    mass[:n, :n] = np.eye(n)
+    with np.errstate(all="ignore"):
+        zeros = linalg.eigvals(pencil, mass)
+    zeros = zeros[np.isfinite(zeros)]
+    on = np.abs(zeros**n_samples - 1.0) <= _ON_PERIOD * n_samples
+    if harmonics is not None:
+        k = np.round(np.angle(zeros) * n_samples / (2 * np.pi)).astype(int) % n_samples
+        on &= np.minimum(k, n_samples - k) <= harmonics
+    return [complex(z) for z in zeros[on] if z.imag >= 0]
