@@ -59,6 +59,20 @@ def test_plant_zero_on_a_root_of_unity_is_refused() -> None:
     assert info.value.field == "plant" and "zero at z = -1" in info.value.message
 
 
+def test_a_cancelled_pole_on_the_circle_is_refused_not_designed_with_a_rounding_spectrum() -> None:
+    """z (z - 1) / (z - 1)^2: its zero at z = 1 sits on a pole of the internal model, so the estimator's pair is not
+    detectable there. The SDA's H grew to 4.6e30 and certified a loop whose eigenvalues were rounding (0.9999998
+    one way, 1.00008 transposed), and the design was returned; now the unbounded solution is refused."""
+    spec = {
+        "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+        "plant": {"num": [1.0, -1.0, 0.0], "den": [1.0, -2.0, 1.0], "dt": 0.01},
+        "reference": [0.0] * 10,
+    }
+    with pytest.raises(DesignError) as info:
+        design_axes(spec)
+    assert info.value.field == "plant" and "zero at z = 1" in info.value.message
+
+
 @pytest.mark.parametrize("models", [2, 1])
 def test_an_internal_model_weight_at_rounding_beside_the_plant_s_is_named_as_the_cause(models: int) -> None:
     """q1/q2 = 1e-12 leaves RC's internal-model poles within rounding of |z| = 1 (no solver certifies the loop);

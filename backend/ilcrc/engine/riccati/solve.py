@@ -106,6 +106,8 @@ def scipy_dlqr(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> Lq
 
 
 def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, methods: tuple[Method, ...]) -> LqrSolution:
+    """The first method's answer within RESIDUAL_TOL, else scipy's, if bounded (`_bounded`); the closed loop checked
+    by eig unless the method certified it Schur."""
     x, certified, poles, solver, res = None, False, None, "scipy", np.inf
     for method in methods:
         x, certified, poles = method.solve(a, b, q, r)
@@ -120,12 +122,32 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, methods: 
     x = 0.5 * (x + x.T)
     if not (np.isfinite(res) and res <= RESIDUAL_TOL):
         raise RiccatiError(f"Riccati residual {res:.2e} exceeds {RESIDUAL_TOL:.0e}")
+    _bounded(a, b, q, r, x)
     k = _gain(a, b, r, x)
     if not certified:
         radius = float(np.max(np.abs(np.linalg.eigvals(a - b @ k))))
         if not radius < 1.0:
             raise RiccatiError(f"LQR closed loop is not Schur (spectral radius {radius:.12f})")
     return LqrSolution(k=k, x=x, residual=res, solver=solver, poles=poles)
+
+
+def _bounded(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> None:
+    """RiccatiError when eps ||X|| exceeds the size the data give X, max(||Q||, ||R|| max(1, ||A||)^2 / ||B||^2)
+    (Frobenius norms; the second is X's size for Q = 0 and an unstable A): Q and R are then below X's rounding,
+    and so are the residual (relative to ||X||), any Schur certificate and eig of A - BK. An undetectable (or
+    unstabilisable) mode on the unit circle does this: the doublings' H grows until rounding stops it
+    (||X|| = 4.6e30 on the estimator of z(z - 1)/(z - 1)^2 with an internal model, where eig of A - BK gave
+    0.9999998 and of its transpose 1.00008)."""
+    reach = float(np.linalg.norm(b)) ** 2
+    if reach == 0.0:  # (or below the range of floats) X solves a Lyapunov equation in Q alone
+        return
+    scale = max(float(np.linalg.norm(q)), float(np.linalg.norm(r)) * max(1.0, float(np.linalg.norm(a))) ** 2 / reach)
+    size = float(np.linalg.norm(x))
+    if size * np.finfo(float).eps > scale:
+        raise RiccatiError(
+            f"the solution grew to ||X|| = {size:.1e}, beyond what Q and R (size {scale:.1e}) carry in double "
+            "precision: a mode on the unit circle that Q does not see or B does not reach"
+        )
 
 
 def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[np.ndarray, ...]:
@@ -182,8 +204,12 @@ def _scipy(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.nda
 
 
 def _checked(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray | None) -> float:
-    """Residual of the symmetrised x (what dlqr returns), inf for no answer."""
+    """Residual of the symmetrised x (what dlqr returns), inf for no answer (none, or one whose R + B^T X B is
+    singular: it has no gain)."""
     if x is None:
         return np.inf
-    res = residual(a, b, q, r, 0.5 * (x + x.T))
+    try:
+        res = residual(a, b, q, r, 0.5 * (x + x.T))
+    except np.linalg.LinAlgError:
+        return np.inf
     return res if np.isfinite(res) else np.inf
