@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ilcrc.engine import design_axes, run
+from ilcrc.engine import SpecError, design_axes, run
 from ilcrc.engine.stepper import Stepper
 
 from .cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
@@ -54,3 +54,20 @@ def test_step_reproduces_a_coupled_mimo_loop_with_disturbance_and_mismatch(schem
             "true_plant": {"gain": 1.1, "pole_scale": -0.02},
         }
     )
+
+
+@pytest.mark.parametrize("bad", [np.array([np.nan]), np.array([np.inf]), np.zeros(2), np.zeros((1, 1)), "0.1", None])
+def test_an_error_sample_that_is_not_m_finite_numbers_is_refused_and_changes_nothing(bad: object) -> None:
+    """A rig's dropped reading (NaN) would stay in the internal models' memory for good; a wrong shape raised
+    numpy's ValueError. Both are a SpecError under "e", the state as it was; a list of m numbers is fine."""
+    ((_, des),) = design_axes({"scheme": SCHEMES[0], "axes": {"x": {}}, "samples": 20})
+    stepper, twin = Stepper(des), Stepper(des)
+    for e in (0.1, -0.2, 0.3):
+        stepper.step(np.array([e]))
+        twin.step([e])
+    before = stepper.state
+    with pytest.raises(SpecError) as info:
+        stepper.step(bad)
+    assert info.value.field == "e" and info.value.message
+    np.testing.assert_array_equal(stepper.state, before)
+    np.testing.assert_array_equal(stepper.step(np.array([0.4])), twin.step([0.4]))

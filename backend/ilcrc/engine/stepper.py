@@ -12,10 +12,12 @@ over); RC never resets. It reproduces the simulation's u to rounding (tests/engi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .controller import Design
-from .errors import DesignError
+from .errors import DesignError, SpecError
 from .structures import structure_of
 
 __all__ = ["Stepper"]
@@ -34,10 +36,27 @@ class Stepper:
         scheme = design.scheme
         self._loop = structure_of(scheme.mode, scheme.models).loop(design)
         self._ilc = scheme.mode == "ilc"
+        self._shape = (design.plant.m,)
 
     def step(self, e: np.ndarray) -> np.ndarray:
-        """u(i) from e(i); advances the controller state to i + 1."""
+        """u(i) from e(i); advances the controller state to i + 1. An e that is not m finite numbers (a rig's
+        dropped or saturated reading) raises SpecError under "e" and leaves the state as it was: a NaN would stay
+        in the internal models' memory for good."""
+        if getattr(e, "shape", None) != self._shape or not all(map(math.isfinite, e)):
+            e = self._checked(e)
         return self._loop.step(e)
+
+    def _checked(self, e: object) -> np.ndarray:
+        """e as a float array of shape (m,), or SpecError saying what it is instead."""
+        try:
+            value = np.asarray(e, dtype=float)
+        except (TypeError, ValueError):
+            raise SpecError("e", f"the error sample must be {self._shape[0]} numbers, got {e!r}") from None
+        if value.shape != self._shape:
+            raise SpecError("e", f"the error sample must have shape {self._shape}, got {value.shape}")
+        if not np.all(np.isfinite(value)):
+            raise SpecError("e", f"the error sample has a non-finite entry: {value.tolist()}")
+        return value
 
     def end_trial(self) -> None:
         """Between ILC trials: zero the plant part (no-op for RC, whose periods run on)."""
