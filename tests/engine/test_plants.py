@@ -59,3 +59,33 @@ def test_complex_poles_in_a_spec_as_pairs() -> None:
 def test_state_space_shapes_are_checked_with_the_matrix_named() -> None:
     with pytest.raises(ValueError, match="matrix C has the wrong number of columns; expected 2 instead of 3"):
         Plant(np.eye(2), np.ones((2, 1)), np.ones((1, 3)), np.zeros((1, 1)), dt=0.01)
+
+
+def test_q2_weighs_the_states_of_the_form_a_plant_is_entered_in() -> None:
+    """What docs/api.md states (issue 27, defect 5): 400/(s(s + 20)) as zeros/poles/gain is realised in its continuous
+    canonical form and sampled, as a python-control system by tf2ss of the sampled transfer function, exactly as its
+    num/den would be; the Markov parameters agree, the designs do not (ILC-2's final MSE 8e10 times apart)."""
+    from scipy import signal
+
+    from ilcrc.engine.lifted import lifted_plant
+    from ilcrc.engine.problem import resolve
+    from ilcrc.engine.spec import RunSpec
+
+    system = control.zpk([], [0.0, -20.0], 400.0)
+    sampled = control.sample_system(system, 0.01, "zoh")
+    forms = {
+        "zpk": {"zeros": [], "poles": [0.0, -20.0], "gain": 400.0, "dt": 0.01},
+        "system": {"system": system, "dt": 0.01},
+        "tf": {"num": np.ravel(sampled.num[0][0]).tolist(), "den": np.ravel(sampled.den[0][0]).tolist(), "dt": 0.01},
+    }
+    scheme = {"mode": "ilc", "models": 2, "error_path": "current"}
+    plants = {k: resolve(RunSpec.model_validate({"scheme": scheme, "plant": v}))[0].plant for k, v in forms.items()}
+    a, b, c, d = signal.tf2ss([400.0], [1.0, 20.0, 0.0])
+    zoh = signal.cont2discrete((a, b, c, d), 0.01, method="zoh")
+    np.testing.assert_array_equal(plants["zpk"].a, zoh[0])
+    np.testing.assert_array_equal(plants["system"].a, plants["tf"].a)
+    markov = {k: lifted_plant(p, 200) for k, p in plants.items()}
+    np.testing.assert_allclose(markov["zpk"], markov["system"], rtol=0, atol=1e-12 * np.abs(markov["zpk"]).max())
+    final = {k: run({"scheme": scheme, "axes": {"y": {"plant": forms[k]}}, "trials": 200}).mse[-1] for k in forms}
+    assert final["system"] == final["tf"]
+    assert final["zpk"] > 1e9 * final["system"]

@@ -172,7 +172,10 @@ function simulationFieldset() {
     plainInput("noise.std", "Noise σ", { value: String(d.noise.std) }, "measurement noise on y (m)"),
     plainInput("noise.seed", "Noise seed", { value: String(d.noise.seed), inputmode: "numeric" }),
     plainInput("true_plant.gain", "Plant gain", { value: String(d.true_plant.gain) }, "true C, D = gain × model"),
-    plainInput("true_plant.pole_scale", "Pole shift", { value: String(d.true_plant.pole_scale) }, "true poles × (1 + shift)"));
+    plainInput("true_plant.pole_scale", "Pole shift", { value: String(d.true_plant.pole_scale) }, "true poles × (1 + shift)"),
+    el("p.help", { id: "plant-states-note" }, "q2 and qo2 weigh the model's states as it was entered: num/den (and the " +
+      "gantry) by tf2ss, zeros/poles/gain in their continuous canonical form, a/b/c/d as given. The same plant " +
+      "entered two ways can learn 10⁴–10¹⁰× differently (docs/api.md)."));
 }
 
 function labelFieldset() {
