@@ -11,11 +11,11 @@ from pydantic import ValidationError
 from scipy import signal
 
 from ilcrc.engine import run
-from ilcrc.engine.baselines.lifted_ilc import relative_degree
 from ilcrc.engine.baselines.plug_in_rc import memory, plug_in_controller
 from ilcrc.engine.baselines.qfilter import fir
 from ilcrc.engine.baselines.spec import FAMILIES, PlugInRc
 from ilcrc.engine.errors import DesignError
+from ilcrc.engine.lifted import relative_degree
 from ilcrc.engine.plants import Plant, gantry_axis
 from ilcrc.engine.references import pick_and_place
 
@@ -173,7 +173,7 @@ def test_a_lifted_family_on_a_plant_growing_beyond_double_precision_in_a_trial_i
     for family in FAMILIES[:-1]:  # the plug-in RC's loop stabilises the plant: not lifted
         with pytest.raises(DesignError) as info:
             run({"scheme": {"family": family}, "plant": plant, "reference": reference, "trials": 20})
-        assert info.value.field == "plant" and "grow to 2.2e+12" in info.value.message, family
+        assert info.value.field == "plant" and "grows by 2.4e+12" in info.value.message, family
 
 
 def test_norm_optimal_on_an_unstable_plant_is_its_cost_s_minimiser() -> None:

@@ -6,11 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from .closed_loop import ClosedLoop
+from .errors import DesignError
 from .plants import Plant
 from .simulate import loop_map
 
-__all__ = ["classical_update", "lifted_plant", "trial_to_trial"]
+__all__ = ["classical_update", "lifted_plant", "relative_degree", "trial_to_trial"]
 
+_ZERO_MARKOV = 1e-12
+"""A Markov parameter C A^(j-1) B is zero when its norm is below this fraction of ||C|| ||A^(j-1)|| ||B||, the
+size its rounding scales with (D: of ||C|| ||B||)."""
 _UNOBSERVABLE = 1e-9
 """A mode v of Phi is invisible in the error when ||O_e v|| <= this times ||O_e||_2 ||v||."""
 
@@ -28,6 +32,29 @@ def lifted_plant(plant: Plant, n_samples: int) -> np.ndarray:
     for j in range(n_samples):
         g[j:, :, j, :] = markov[: n_samples - j]
     return g.reshape(n_samples * m, n_samples * p)
+
+
+def relative_degree(plant: Plant, n_samples: int) -> int:
+    """d, the index of the first Markov parameter D, CB, CAB, ... (first block column of G) that is not zero.
+
+    Each C A^(j-1) B is judged against its own bound ||C|| ||A^(j-1)|| ||B||, not against the trial's largest
+    parameter: an unstable plant's parameters grow along the trial, so beside the last ones the first would
+    look like zeros (1/(z - 1.2) at N = 200: d = 48 instead of 1). A^(j-1) is kept normalised, so no power
+    overflows.
+    """
+    c_norm, b_norm = np.linalg.norm(plant.c, 2), np.linalg.norm(plant.b, 2)
+    if np.linalg.norm(plant.d, 2) > _ZERO_MARKOV * c_norm * b_norm:
+        return 0
+    power = np.eye(plant.n)  # A^(j-1) / ||A^(j-1)||
+    for j in range(1, n_samples):
+        power_norm = np.linalg.norm(power, 2)
+        if power_norm == 0.0:  # a nilpotent A: every later parameter is zero
+            break
+        markov = np.linalg.norm(plant.c @ power @ plant.b, 2)
+        if markov > _ZERO_MARKOV * c_norm * power_norm * b_norm:
+            return j
+        power = plant.a @ power / power_norm
+    raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
 
 
 def classical_update(g: np.ndarray, q: np.ndarray) -> dict[str, float]:

@@ -17,21 +17,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DesignError, SimulationError
-from ..lifted import lifted_plant
+from ..lifted import lifted_plant, relative_degree
 from ..plants import Plant
 
-__all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
+__all__ = ["LiftedPlant", "lift", "trials"]
 
-_ZERO_MARKOV = 1e-12
-"""A Markov parameter C A^(j-1) B is zero when its norm is below this fraction of ||C|| ||A^(j-1)|| ||B||, the
-size its rounding scales with (D: of ||C|| ||B||)."""
 _GROWTH = 1e8
-"""Largest growth of the Markov parameters within a trial, max_j ||C A^(j-1) B|| / max(||C|| ||B||, ||D||), that
-the lifted families accept: y = G u then carries rounding of about 1e-16 x this relative to the first parameters,
-half the digits of double precision (an unstable plant reaches it: 1/(z - 1.1) at N = 200 grows by 1.6e8)."""
+"""Largest growth of the plant's state within a trial, max_j ||A^j||_F / ||I||_F, that the lifted families accept:
+y = G u (and G's own Markov parameters C A^j B) then carry rounding of about 1e-16 x this, half the digits of double
+precision. An unstable plant reaches it (1/(z - 1.1) at N = 200: 1.6e8), also one whose unstable mode is cancelled
+by a zero and so hidden from G in exact arithmetic but not from its rounding."""
 _DIVERGED = 1e150
 """As `simulate.check_bounded`: a run whose inputs pass this has diverged."""
-_TINY = np.finfo(float).tiny
 
 
 @dataclass(frozen=True)
@@ -46,48 +43,39 @@ class LiftedPlant:
     n_samples: int
 
 
-def relative_degree(plant: Plant, n_samples: int) -> int:
-    """d, the index of the first Markov parameter D, CB, CAB, ... (first block column of G) that is not zero.
-
-    Each C A^(j-1) B is judged against its own bound ||C|| ||A^(j-1)|| ||B||, not against the trial's largest
-    parameter: an unstable plant's parameters grow along the trial, so beside the last ones the first would
-    look like zeros (1/(z - 1.2) at N = 200: d = 48 instead of 1). A^(j-1) is kept normalised, so no power
-    overflows.
-    """
-    c_norm, b_norm = np.linalg.norm(plant.c, 2), np.linalg.norm(plant.b, 2)
-    if np.linalg.norm(plant.d, 2) > _ZERO_MARKOV * c_norm * b_norm:
-        return 0
-    power = np.eye(plant.n)  # A^(j-1) / ||A^(j-1)||
-    for j in range(1, n_samples):
-        power_norm = np.linalg.norm(power, 2)
-        if power_norm == 0.0:  # a nilpotent A: every later parameter is zero
-            break
-        markov = np.linalg.norm(plant.c @ power @ plant.b, 2)
-        if markov > _ZERO_MARKOV * c_norm * power_norm * b_norm:
-            return j
-        power = plant.a @ power / power_norm
-    raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
-
-
 def lift(plant: Plant, n_samples: int) -> LiftedPlant:
-    """The lifted plant of (5) over N samples; DesignError when its Markov parameters grow beyond _GROWTH within
-    the trial (an unstable plant), where the lifted trials and their condition would be rounding."""
-    g = lifted_plant(plant, n_samples)
-    m, p = plant.m, plant.p
-    with np.errstate(over="ignore", invalid="ignore"):
-        scale = max(np.linalg.norm(plant.c, 2) * np.linalg.norm(plant.b, 2), np.linalg.norm(plant.d, 2), _TINY)
-        growth = np.max(np.abs(g[:, :p])) / scale
-    if not growth <= _GROWTH:  # also inf or nan: G overflowed
+    """The lifted plant of (5) over N samples; DesignError when its state grows beyond _GROWTH within the trial
+    (an unstable plant), where the lifted trials and their condition would be rounding."""
+    growth = _state_growth(plant, n_samples)
+    if growth > _GROWTH:
         poles = np.max(np.abs(np.linalg.eigvals(plant.a)))
         raise DesignError(
             "plant",
-            f"its Markov parameters grow to {growth:.1e} x max(||C|| ||B||, ||D||) within a trial of "
-            f"N = {n_samples} samples (largest pole |z| = {poles:.4g}): the lifted trials y = G u would keep fewer "
-            f"than half the digits of double precision (the limit is {_GROWTH:.0e}); a shorter trial can, or a paper "
-            "variant, whose loop stabilises the plant",
+            f"its state grows by {growth:.1e} within a trial of N = {n_samples} samples (largest pole |z| = "
+            f"{poles:.4g}): the lifted trials y = G u would keep fewer than half the digits of double precision (the "
+            f"limit is {_GROWTH:.0e}); a shorter trial can, or a paper variant, whose loop stabilises the plant",
         )
+    g = lifted_plant(plant, n_samples)
+    m, p = plant.m, plant.p
     d = relative_degree(plant, n_samples)
     return LiftedPlant(g=g, g_r=g[d * m :, : (n_samples - d) * p], degree=d, m=m, p=p, n_samples=n_samples)
+
+
+def _state_growth(plant: Plant, n_samples: int) -> float:
+    """max over j < N of ||A^j||_F / ||I||_F (inf beyond the range of floats), from the powers kept normalised."""
+    if plant.n == 0:
+        return 1.0
+    power, unit, log_scale, log_growth = np.eye(plant.n), np.sqrt(plant.n), 0.0, 0.0
+    for _ in range(1, n_samples):
+        power = plant.a @ power
+        size = float(np.linalg.norm(power))
+        if size == 0.0:  # a nilpotent A
+            break
+        log_scale += np.log(size)
+        log_growth = max(log_growth, log_scale - np.log(unit))
+        power /= size
+    with np.errstate(over="ignore"):
+        return float(np.exp(log_growth))
 
 
 def trials(
