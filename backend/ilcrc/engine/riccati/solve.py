@@ -110,7 +110,10 @@ def _solve(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, methods: 
     by eig unless the method certified it Schur."""
     x, certified, poles, solver, res = None, False, None, "scipy", np.inf
     for method in methods:
-        x, certified, poles = method.solve(a, b, q, r)
+        try:
+            x, certified, poles = method.solve(a, b, q, r)
+        except np.linalg.LinAlgError:  # a method that breaks down (a singular step) has no answer
+            x, certified, poles = None, False, None
         res = _checked(a, b, q, r, x)
         if res <= RESIDUAL_TOL:
             solver = method.name
@@ -180,12 +183,13 @@ def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[
 
 
 def _invertible(r: np.ndarray) -> bool:
-    """Whether R has a Cholesky factor (positive definite in floating point), which every method but scipy's needs."""
+    """Whether R is positive definite in floating point (a Cholesky factor and a condition number within 1/eps),
+    which every method but scipy's needs: a rank-one R may still factor, with a pivot of rounding."""
     try:
         np.linalg.cholesky(r)
     except np.linalg.LinAlgError:
         return False
-    return True
+    return bool(np.linalg.cond(r) < 1.0 / np.finfo(float).eps)
 
 
 def _gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
