@@ -78,7 +78,8 @@ def dlqr(
 
     a : (n, n), b : (n, p), q : (n, n) symmetric PSD, r : (p, p) symmetric PSD. `methods` are tried in turn
     (a remembered solution is used whichever they are: `solutions.forget()` first to time or test one); they
-    all need R^-1, so a singular R goes to scipy's extended pencil, which needs only R + B^T X B invertible.
+    all need R^-1, so a singular R goes to scipy's extended pencil, which needs only R + B^T X B invertible
+    (`_usable`).
     Raises RiccatiError naming the argument when the arguments are not a DARE (shapes, non-finite entries,
     asymmetric Q or R, R not PSD), and when no method returns a stabilising solution within RESIDUAL_TOL.
     """
@@ -90,7 +91,7 @@ def dlqr(
         if res <= RESIDUAL_TOL:  # checked like a fresh answer: it may have come from a file
             poles = known.get("poles")
             return LqrSolution(k=_gain(a, b, r, x), x=x, residual=res, solver=str(known["solver"]), poles=poles)
-    solution = _solve(a, b, q, r, methods if _invertible(r) else ())
+    solution = _solve(a, b, q, r, _usable(methods, b, q, r))
     fields = {"x": solution.x, "solver": np.array(solution.solver)}
     solutions.save(name, fields if solution.poles is None else fields | {"poles": solution.poles})
     return solution
@@ -182,14 +183,21 @@ def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[
     return arrays["a"], arrays["b"], arrays["q"], arrays["r"]
 
 
-def _invertible(r: np.ndarray) -> bool:
-    """Whether R is positive definite in floating point (a Cholesky factor and a condition number within 1/eps),
-    which every method but scipy's needs: a rank-one R may still factor, with a pivot of rounding."""
+def _usable(methods: tuple[Method, ...], b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[Method, ...]:
+    """The methods that can take this R: all of them need R^-1, so none for an R that is not positive definite in
+    floating point (no Cholesky factor, or a condition number beyond 1/eps: a rank-one R may factor on a pivot of
+    rounding); and for an R below the rounding of B^T Q B (so of R + B^T X B, as X >= Q) only the spectral one,
+    whose Schur certificate comes from the poles: the doublings' G = B R^-1 B^T is then so large that A_k vanishes
+    after one step whatever the closed loop (R = 1e-286 on a mode at z = 1 gave a certified |z| = 1.39)."""
     try:
         np.linalg.cholesky(r)
     except np.linalg.LinAlgError:
-        return False
-    return bool(np.linalg.cond(r) < 1.0 / np.finfo(float).eps)
+        return ()
+    if not np.linalg.cond(r) < 1.0 / np.finfo(float).eps:
+        return ()
+    if np.min(np.linalg.eigvalsh(r)) <= np.finfo(float).eps * np.linalg.norm(b.T @ q @ b, 2):
+        return tuple(m for m in methods if m.name == "spectral")
+    return methods
 
 
 def _gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
