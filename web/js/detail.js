@@ -13,6 +13,7 @@ import { disturbancePart } from "./disturbance.js";
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
 const analyses = new Map(); // run id -> {promise of the analysis report, stage, shows} (see analysisOf)
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
+let unseenOf = {}; // axis -> the design analysis's unseen_input (ILC: the last samples, which no error of a trial sees)
 
 export function buildDetail() {
   root = document.getElementById("view-run");
@@ -82,6 +83,7 @@ async function render() {
   }
   skeleton(run);
   shownRun = run;
+  unseenOf = {};
   mountViewer();
   await refreshMetrics();
   if (run.status === "done") parts.spectrum.show(run);
@@ -152,7 +154,17 @@ function drawSignals(data) {
   });
   Plotly.react(parts.tracking, signalTraces(data, "y", true), layout(`Trial ${data.trial}: reference r (dotted) and output y`, "position (m)"), PLOT_CONFIG);
   Plotly.react(parts.error, signalTraces(data, "e", false), layout("error e = r − y", "e (m)"), PLOT_CONFIG);
-  Plotly.react(parts.input, signalTraces(data, "u", false), layout("input u", "u"), PLOT_CONFIG);
+  Plotly.react(parts.input, signalTraces(data, "u", false), layout(`input u${unseenText(data)}`, "u"), PLOT_CONFIG);
+  parts.lastTrial = data;
+}
+
+/** ILC's drift on the input samples no error sees, against the rig's saturation default (docs/design.md 4.3). */
+function unseenText(data) {
+  const seen = Object.entries(data.axes).filter(([a]) => unseenOf[a]?.samples > 0).map(([a, sig]) =>
+    `${a.toUpperCase()} ${fmt(Math.max(...sig.u.flatMap((c) => c.slice(-unseenOf[a].samples).map(Math.abs))), 3)}`);
+  const limit = Object.values(unseenOf)[0]?.saturation_limit;
+  return seen.length ? ` · |u| on the last sample${unseenOf[Object.keys(unseenOf)[0]].samples > 1 ? "s" : ""}, ` +
+    `which no error sees: ${seen.join(", ")} (rig saturation ±${limit})` : "";
 }
 
 function drawMse() {
@@ -290,6 +302,8 @@ function drawAnalysis(report) {
   parts.analysis.replaceChildren(pick,
     el("div.analysis-grid", {}, parts.eig, el("div", {}, parts.hplot, parts.facts), parts.modes));
   if (names.length) drawAxis(report.axes[names[0]]);
+  unseenOf = Object.fromEntries(names.filter((a) => report.axes[a].unseen_input).map((a) => [a, report.axes[a].unseen_input]));
+  if (parts.lastTrial) drawSignals(parts.lastTrial);
 }
 
 /** A mode's frequency with the eigenvalue solver's round-off removed: a real mode is 0 Hz, not 2.6e-45 Hz. */

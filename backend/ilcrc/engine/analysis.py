@@ -19,7 +19,8 @@ import numpy as np
 
 from .closed_loop import close_loop
 from .controller import Design
-from .lifted import trial_to_trial
+from .lifted import relative_degree, trial_to_trial
+from .rig.spec import Saturation
 from .run import design_axes, parse_spec
 from .spec import RunSpec
 from .structures import structure_of
@@ -70,6 +71,12 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
+        out["unseen_input"] = {
+            "samples": relative_degree(des.plant, des.n_samples),
+            "saturation_limit": Saturation().limit,
+            "why": "the last samples' input reaches no error of its trial and the reset erases its effect, so nothing "
+            "corrects it (the lifted map's mode at 1): it drifts to where learning leaves it",
+        }
         carried = int(np.count_nonzero(~loop.reset))
         out["lifted"] = (
             trial_to_trial(loop, des.n_samples)

@@ -16,17 +16,12 @@ from .analysis import analyse
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
 from .result import RunResult
-from .rig.spec import EFFECTS
+from .rig.spec import EFFECTS, Saturation
 from .run import run
+from .trends import HOW_JUDGED, TREND_STATEMENTS, VERDICTS, effort_floor, fitted_rate, tail_scatter, trends
 
 __all__ = ["RIG_CONDITIONS", "Tune", "reproduce", "reproduce_rig", "trends"]
 
-TREND_STATEMENTS = {
-    "i": "ILC attains lower error than RC (resetting between trials)",
-    "ii": "previous-error feedforward converges faster, with larger transients, than current-error feedback",
-    "iii": "two internal models lead to slightly lower error than one",
-    "iv": "two internal models need more control effort than one",
-}
 CONVERGED = 1e-2
 """Convergence speed: the first trial whose MSE is at most CONVERGED x the first trial's."""
 
@@ -56,14 +51,15 @@ def reproduce(
         raise EngineError("", "ilcrc reproduce draws its figures with matplotlib: pip install 'ilcrc[plots]'")
     out.mkdir(parents=True, exist_ok=True)
     runs: dict[str, dict[str, dict[str, Any]]] = {name: {} for name in CONDITIONS}
+    floors = {
+        name: effort_floor({"scheme": VARIANTS[0].scheme.model_dump(), **extra}) for name, extra in CONDITIONS.items()
+    }
     for variant in VARIANTS:
         spec = {"scheme": variant.scheme.model_dump(), "trials": trials}
         report = analyse({**spec, "axes": {"x": {}}})["axes"]["x"]  # the three axes share one design
         for name, extra in CONDITIONS.items():
             result = run({**spec, **extra})
-            runs[name][variant.scheme.key] = _row(
-                variant, result.mse, result.effort, result.peak, report, result.timings
-            )
+            runs[name][variant.scheme.key] = _row(variant, result, report, floors[name], trials)
             log(
                 f"fig {variant.figure} {variant.scheme.key} ({name}): MSE {result.mse[0]:.2e} -> "
                 f"{result.mse[-1]:.2e}, design {result.timings['design_s']:.2f} s, "
@@ -121,7 +117,7 @@ def reproduce_rig(
                 label = f"{name}: {variant.scheme.key} tuned"
                 if weights is None or result is None:
                     tuned[name][variant.scheme.key] = _diverged(
-                        variant, _report(spec), trials, "no feasible weights found"
+                        variant, _report(spec), effort_floor(spec), trials, "no feasible weights found"
                     )
                     log(f"{label}: no feasible weights found")
                     continue
@@ -154,32 +150,32 @@ def _rig_row(
     variant: Variant, spec: dict[str, Any], result: RunResult | None, label: str, log: Callable[[str], None]
 ) -> dict[str, Any]:
     """The row of `spec` (run now unless its `result` is given), with its weights and analysis."""
-    report = _report(spec)
+    report, floor = _report(spec), effort_floor(spec)
     try:
         result = run(spec) if result is None else result
     except SimulationError as exc:
         log(f"{label} diverged ({exc.message})")
-        return _diverged(variant, report, spec["trials"], exc.message)
-    row = _row(variant, result.mse, result.effort, result.peak, report, result.timings)
+        return _diverged(variant, report, floor, spec["trials"], exc.message)
+    row = _row(variant, result, report, floor, spec["trials"])
     log(f"{label} MSE {result.mse[0]:.2e} -> {result.mse[-1]:.2e}, simulation {result.timings['simulate_s']:.2f} s")
     weights = spec.get("weights", row["weights"])
     return row | {"weights": weights, "saturated_fraction": result.summary().get("saturated_fraction", 0.0)}
 
 
-def _diverged(variant: Variant, report: dict[str, Any], trials: int, message: str) -> dict[str, Any]:
+def _diverged(variant: Variant, report: dict[str, Any], floor: float, trials: int, message: str) -> dict[str, Any]:
     """The row of a run that diverged: every error metric infinite."""
-    inf = np.full(trials, np.inf)
-    return _row(variant, inf, inf, inf, report, {"design_s": 0.0, "simulate_s": 0.0}) | {"diverged": message}
+    return _row(variant, None, report, floor, trials) | {"diverged": message}
 
 
 def _row(
-    variant: Variant,
-    mse: np.ndarray,
-    effort: np.ndarray,
-    peak: np.ndarray,
-    report: dict[str, Any],
-    timings: dict[str, float],
+    variant: Variant, result: RunResult | None, report: dict[str, Any], floor: float, trials: int
 ) -> dict[str, Any]:
+    """A variant's row: the metrics of its curves (all infinite for a run that diverged, `result` None), its
+    design's analysis, and its effort beside the exact tracker's `floor` (`trends` says which metric judges what)."""
+    inf = np.full(trials, np.inf)
+    mse, effort, seen, peak = (
+        (inf,) * 4 if result is None else (result.mse, result.effort, result.seen_effort, result.peak)
+    )
     below = np.flatnonzero(mse <= CONVERGED * mse[0]) if np.isfinite(mse[0]) else np.array([], int)
     slowest = report["slowest_modes"][0]
     return {
@@ -191,15 +187,35 @@ def _row(
         "mse": mse.tolist(),
         "mse_at": {str(k): float(mse[k - 1]) for k in (1, 10, 50, len(mse)) if k <= len(mse)},
         "final_mse": float(mse[-1]),
+        "tail_scatter": tail_scatter(mse),
         "mean_effort": float(effort.mean()),
+        "mean_seen_effort": float(seen.mean()),
+        "final_seen_effort": float(seen[-1]),
+        "effort_floor": floor,
+        "unseen_input": {} if result is None else _unseen(result),
         "max_peak_error": float(peak.max()),
         "largest_rise": _largest_rise(mse),
         "trials_to_converge": int(below[0] + 1) if below.size else None,
+        "rate_2_10": fitted_rate(mse),
         "slowest_mode": {"abs": slowest["abs"], "frequency_hz": slowest["frequency_hz"]},
         "hinf": report["h"]["hinf"],
         "hinf_holds": report["h"]["holds"],
         "lifted": report.get("lifted"),
-        "timings": timings,
+        "timings": {"design_s": 0.0, "simulate_s": 0.0} if result is None else result.timings,
+    }
+
+
+def _unseen(result: RunResult) -> dict[str, dict[str, float]]:
+    """Per ILC axis, the last trial's largest |u| on the samples no error sees and on the others (the drift of
+    docs/design.md section 4.3, against the rig's saturation limit)."""
+    return {
+        name: {
+            "samples": axis.unseen,
+            "last_trial": float(np.max(np.abs(axis.unseen_input[-1]))),
+            "elsewhere": float(np.max(np.abs(axis.u[-1, : axis.u.shape[1] - axis.unseen]))),
+        }
+        for name, axis in result.axes.items()
+        if axis.unseen
     }
 
 
@@ -209,73 +225,6 @@ def _largest_rise(mse: np.ndarray) -> float:
         return float("inf")
     running_min = np.minimum.accumulate(mse)
     return float(max(1.0, np.max(mse[1:] / running_min[:-1]))) if mse.size > 1 else 1.0
-
-
-def _pairs(
-    rows: dict[str, dict[str, Any]],
-    pairs: list[tuple[str, str]],
-    metric: Callable[[dict], float],
-    better: Callable[[float, float], bool],
-) -> tuple[list[dict[str, Any]], bool]:
-    evidence: list[dict[str, Any]] = []
-    for a, b in pairs:
-        va, vb = metric(rows[a]), metric(rows[b])
-        evidence.append({"a": a, "b": b, "a_value": va, "b_value": vb, "holds": bool(better(va, vb))})
-    return evidence, sum(e["holds"] for e in evidence) > len(evidence) / 2
-
-
-def trends(rows: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """The four conclusions of Section 5, each with the numbers behind it and whether it holds.
-
-    Each is judged pair by pair over variants that differ in that one choice only, and holds when it
-    holds for most pairs: (i) final MSE, ILC below RC; (ii) trials to converge (previous fewer) and
-    the largest rise of the MSE curve (previous larger); (iii) final MSE, two models below one;
-    (iv) mean effort, two models above one.
-    """
-
-    def speed(r: dict) -> float:
-        return r["trials_to_converge"] or float("inf")
-
-    lower = lambda a, b: a < b  # noqa: E731 - tiny comparison predicates read best inline
-    higher = lambda a, b: a > b  # noqa: E731
-    same_path = [
-        ("ilc-2-current", "rc-2-current"),
-        ("ilc-2-previous", "rc-2-previous"),
-        ("ilc-1-current", "rc-1-current"),
-    ]
-    paths = [
-        ("ilc-2-previous", "ilc-2-current"),
-        ("rc-2-previous", "rc-2-current"),
-        ("ilc-1-previous", "ilc-1-current"),
-    ]
-    models = [
-        ("ilc-2-current", "ilc-1-current"),
-        ("ilc-2-previous", "ilc-1-previous"),
-        ("rc-2-current", "rc-1-current"),
-    ]
-    out: list[dict[str, Any]] = []
-    ev, holds = _pairs(rows, same_path, lambda r: r["final_mse"], lower)
-    out.append({"id": "i", "metric": "final MSE (a: ILC, b: RC)", "evidence": ev, "holds": holds})
-    ev_fast, fast = _pairs(rows, paths, speed, lower)
-    ev_fast = [e | {"infinite": "never reached"} for e in ev_fast]  # inf trials: not a divergence
-    ev_tr, larger = _pairs(rows, paths, lambda r: r["largest_rise"], higher)
-    out.append(
-        {
-            "id": "ii",
-            "metric": "trials until MSE <= 1e-2 x trial 1, and the largest rise of the MSE "
-            "curve, max_k MSE_k / min_(j<k) MSE_j (a: previous, b: current)",
-            "evidence": ev_fast + ev_tr,
-            "holds": fast and larger,
-            "parts": {"converges_faster": fast, "larger_transients": larger},
-        }
-    )
-    ev, holds = _pairs(rows, models, lambda r: r["final_mse"], lower)
-    out.append({"id": "iii", "metric": "final MSE (a: two models, b: one)", "evidence": ev, "holds": holds})
-    ev, holds = _pairs(rows, models, lambda r: r["mean_effort"], higher)
-    out.append({"id": "iv", "metric": "mean effort (a: two models, b: one)", "evidence": ev, "holds": holds})
-    for trend in out:
-        trend["statement"] = TREND_STATEMENTS[trend["id"]]
-    return out
 
 
 def _figures(out: Path, runs: dict[str, dict[str, dict[str, Any]]], baselines: dict[str, dict[str, Any]]) -> None:
@@ -317,20 +266,18 @@ def _plot(ax: Any, row: dict[str, Any], label: str | None = None, style: str = "
 
 def _markdown(summary: dict[str, Any]) -> str:
     lines = [f"# Reproduction of Figures 15-21 ({summary['trials']} trials, gantry, default weights)", ""]
+    lines += [*HOW_JUDGED, ""]
     for name, extra in summary["conditions"].items():
         lines += [f"## {name} conditions: {json.dumps(extra) if extra else 'the design model, no noise'}", ""]
-        lines += [*_variant_table(summary["variants"][name]), ""]
+        lines += [*_variant_table(summary["variants"][name]), "", *_effort_note(summary["variants"][name]), ""]
         lines += [f"### The four trends of Section 5, computed ({name})", ""]
         for t in summary["trends"][name]:
+            lines += [f"#### ({t['id']}) {t['statement']}: {_verdict(t['verdict'])}", "", f"Metric: {t['metric']}.", ""]
+            if "parts" in t:
+                lines += [", ".join(f"{part.replace('_', ' ')}: {v}" for part, v in t["parts"].items()) + ".", ""]
             lines += [
-                f"#### ({t['id']}) {t['statement']}: {'holds' if t['holds'] else 'does NOT hold'}",
-                "",
-                f"Metric: {t['metric']}.",
-                "",
-            ]
-            lines += [
-                f"- {e['a']} = {e['a_value']:.3e} vs {e['b']} = {e['b_value']:.3e}: "
-                f"{'holds' if e['holds'] else 'does not hold'}"
+                f"- {e.get('part', '') + ': ' if 'part' in e else ''}{e['a']} = {e['a_value']:.4g} vs "
+                f"{e['b']} = {e['b_value']:.4g}: {e['verdict']}"
                 for e in t["evidence"]
             ]
             lines.append("")
@@ -341,28 +288,60 @@ def _markdown(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _verdict(verdict: str) -> str:
+    """A trend's verdict as its heading writes it."""
+    return "does NOT hold" if verdict == "does not hold" else verdict
+
+
 def _variant_table(rows: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
-        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | mean effort | slowest mode "
-        "| ‖H‖∞ < 1 | design (s) | simulation (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| fig | variant | q1 | q2 | r | MSE 1 | MSE 10 | MSE 50 | MSE final | trials to 1 % | rate 2-10 "
+        "| mean effort (all / unseen 0) | last trial / floor | slowest mode | ‖H‖∞ < 1 | design (s) | simulation (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, r in rows.items():
-        at, w, mode = r["mse_at"], r["weights"], r["slowest_mode"]
+        at, w, mode, rate = r["mse_at"], r["weights"], r["slowest_mode"], r["rate_2_10"]
         hinf = "holds" if r["hinf_holds"] else f"does not hold ({r['hinf']:.3f})"
         lines.append(
             f"| {r['figure']} | {key} | {w['q1']:g} | {w['q2']:g} | {w['r']:g} | {at.get('1', 0):.2e} | "
             f"{at.get('10', float('nan')):.2e} | {at.get('50', float('nan')):.2e} | {r['final_mse']:.2e} | "
-            f"{r['mean_effort']:.3f} | abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | {hinf} | "
+            f"{r['trials_to_converge'] or 'never'} | {rate['rate']:.3f} ± {rate['rate'] * rate['ln_se']:.3f} | "
+            f"{r['mean_effort']:.3f} / {r['mean_seen_effort']:.3f} | "
+            f"{r['final_seen_effort'] / r['effort_floor']:.4f} | "
+            f"abs {mode['abs']:.7f} at {mode['frequency_hz']:.1f} Hz | {hinf} | "
             f"{r['timings']['design_s']:.2f} | {r['timings']['simulate_s']:.2f} |"
         )
     return lines
 
 
+def _effort_note(rows: dict[str, dict[str, Any]]) -> list[str]:
+    """The floor and ILC's drift on the samples no error sees, against the rig's saturation limit."""
+    floor = next(iter(rows.values()))["effort_floor"]
+    drift = {
+        key: ", ".join(f"{axis} {u['last_trial']:.2f}" for axis, u in r["unseen_input"].items())
+        for key, r in rows.items()
+        if r["unseen_input"]
+    }
+    elsewhere = max((u["elsewhere"] for r in rows.values() for u in r["unseen_input"].values()), default=0.0)
+    lines = [
+        f"Effort: the exact tracking input (the floor) has mean u² = {floor:.4g}; 'unseen 0' takes the input on the "
+        "samples no error of a trial sees (ILC: the last one) as 0, as the floor has it; 'last trial / floor' is the "
+        "last trial's effort so measured over the floor's."
+    ]
+    if drift:
+        lines[-1] += (
+            " ILC's input on that last sample in the last trial (|u|, per axis): "
+            + "; ".join(f"{key} {text}" for key, text in drift.items())
+            + f", against a peak |u| of {elsewhere:.2f} on the other samples and the rig's ±{Saturation().limit:g} "
+            "saturation (docs/design.md, section 4.3)."
+        )
+    return lines
+
+
 def _cell(trend: dict[str, Any]) -> str:
-    """holds / does NOT hold, and per pair a / b of the trend's metric (for (ii): trials and rises)."""
+    """The verdict, and per pair a / b of the trend's metric (for (ii): rates, trials and rises)."""
     ratios = ", ".join(_ratio(e["a_value"], e["b_value"], e.get("infinite", "diverged")) for e in trend["evidence"])
-    return f"{'holds' if trend['holds'] else 'does NOT hold'} ({ratios})"
+    return f"{_verdict(trend['verdict'])} ({ratios})"
 
 
 def _ratio(a: float, b: float, infinite: str = "diverged") -> str:
@@ -390,10 +369,12 @@ def _rig_markdown(summary: dict[str, Any]) -> str:
             if tuned
             else ", not re-tuned per condition"
         )
-        + ". A cell: holds / does NOT hold, then per pair the ratio a / b of the trend's "
-        "metric (i: final MSE ILC / RC; ii: trials to converge previous / current for three pairs, then the "
-        "largest MSE rise previous / current for three pairs; iii: final MSE two / one models; iv: mean effort "
-        "two / one models).",
+        + ". A cell: the verdict (holds / does NOT hold / no difference / mixed), then per pair the ratio a / b of "
+        "the trend's metric (i: final MSE ILC / RC; ii: the fitted rate previous / current for three pairs, trials "
+        "to 1 % for three, then the largest MSE rise for three; iii: final MSE two / one models; iv: mean effort "
+        "without the unseen samples, two / one models).",
+        "",
+        *HOW_JUDGED,
         "",
         "| condition | " + " | ".join(f"({t}) {TREND_STATEMENTS[t]}" for t in ids) + " |",
         "|---|" + "---|" * len(ids),
@@ -405,20 +386,19 @@ def _rig_markdown(summary: dict[str, Any]) -> str:
     lines.append("")
     for t in ids:
         cells = {c: trend(summary["trends"], c, t) for c in conditions}
-        held = [c for c in conditions if cells[c]["holds"]]
-        failed = [c for c in conditions if not cells[c]["holds"]]
+        under = {v: [c for c in conditions if cells[c]["verdict"] == v] for v in VERDICTS}
         lines += [
             f"## ({t}) {TREND_STATEMENTS[t]}",
             "",
-            f"Holds under: {', '.join(held) or 'none of them'}. Does not hold under: {', '.join(failed) or 'none'}.",
+            " ".join(f"{v.capitalize()} under: {', '.join(under[v])}." for v in VERDICTS if under[v]),
         ]
         if "none" in cells:
-            flips = [c for c in conditions if c != "none" and cells[c]["holds"] != cells["none"]["holds"]]
-            lines[-1] += f" Without any effect it {'holds' if cells['none']['holds'] else 'does not hold'}; " + (
+            flips = [c for c in conditions if c != "none" and cells[c]["verdict"] != cells["none"]["verdict"]]
+            lines[-1] += f" Without any effect: {cells['none']['verdict']}; " + (
                 f"the effects that change that: {', '.join(flips)}." if flips else "no effect alone changes that."
             )
         if tuned:
-            changed = [c for c in conditions if trend(tuned["trends"], c, t)["holds"] != cells[c]["holds"]]
+            changed = [c for c in conditions if trend(tuned["trends"], c, t)["verdict"] != cells[c]["verdict"]]
             lines[-1] += " With re-tuned weights " + (
                 f"the verdict changes under: {', '.join(changed)}." if changed else "no verdict changes."
             )

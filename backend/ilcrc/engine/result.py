@@ -38,6 +38,9 @@ class AxisResult:
     rig: dict[str, np.ndarray] | None = None
     """With rig effects (`rig.simulate`): "applied" the drive's output and "acting" the disturbances and
     friction on the axis (trials, N, p), "saturated" per trial the fraction of samples the drive clipped."""
+    unseen: int = 0
+    """The last `unseen` input samples of a trial reach no error of that trial: ILC's with a strictly proper plant
+    (d, the relative degree; the reset erases their effect), 0 for RC, whose next period sees them."""
 
     @property
     def mse_channels(self) -> np.ndarray:
@@ -54,6 +57,19 @@ class AxisResult:
     @property
     def peak(self) -> np.ndarray:
         return np.max(np.abs(self.e), axis=(1, 2))
+
+    @property
+    def unseen_input(self) -> np.ndarray:
+        """The input on the samples no error of its trial sees, (trials, unseen, p): nothing corrects it, so it
+        drifts (docs/design.md, section 4.3)."""
+        return self.u[:, self.u.shape[1] - self.unseen :, :]
+
+    @property
+    def seen_effort(self) -> np.ndarray:
+        """The effort of each trial with the input on the unseen samples taken as 0 (the same N in the mean, so
+        it compares with the exact tracker's, which is 0 there)."""
+        _, n, p = self.u.shape
+        return np.sum(self.u[:, : n - self.unseen, :] ** 2, axis=(1, 2)) / (n * p)
 
     def trial(self, k: int) -> dict[str, np.ndarray]:
         """Signals of trial k (0-based): r, y, u, e, each (N, channels)."""
@@ -94,6 +110,12 @@ class RunResult:
     @property
     def peak(self) -> np.ndarray:
         return np.max([a.peak for a in self.axes.values()], axis=0)
+
+    @property
+    def seen_effort(self) -> np.ndarray:
+        """`effort` with each axis's unseen input samples taken as 0 (`AxisResult.seen_effort`), per trial."""
+        weights = np.array([a.u.shape[2] for a in self.axes.values()], dtype=float)
+        return np.average([a.seen_effort for a in self.axes.values()], axis=0, weights=weights)
 
     @property
     def saturated(self) -> np.ndarray | None:
@@ -149,6 +171,9 @@ class RunResult:
                 "mse_channels": axis.mse_channels.tolist(),
                 "effort": axis.effort.tolist(),
                 "peak": axis.peak.tolist(),
+                "seen_effort": axis.seen_effort.tolist(),
+                "unseen_samples": axis.unseen,
+                "unseen_input": axis.unseen_input[-1].tolist(),
                 "design": axis.design,
             }
             if signals:

@@ -14,6 +14,7 @@ from .controller import Design
 from .delay_lines import DelayLineMap, delay_line_map
 from .design import design
 from .errors import Cancelled, SimulationError
+from .lifted import relative_degree
 from .plants import Plant
 from .problem import AxisProblem, resolve
 from .result import AxisResult, RunResult
@@ -128,6 +129,7 @@ def simulate_designs(
             e=out[..., m + p :],
             design={**_design_info(des), "simulation": sim.method(j)},
             rig=sim.rig_signals(j),
+            unseen=relative_degree(problem.true_plant, problem.n_samples) if ilc else 0,
         )
     return RunResult(
         spec=spec.model_dump(mode="json", exclude_none=True),

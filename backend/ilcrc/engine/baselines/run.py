@@ -104,6 +104,7 @@ def run_baseline(
             u=u,
             e=e,
             design=_design_info(spec, designs[_plant_key(problem.plant)]),
+            unseen=designs[_plant_key(problem.plant)]["lifted"].degree if spec.scheme.mode == "ilc" else 0,
         )
         for problem, (y, u, e) in zip(problems, signals, strict=True)
     }
