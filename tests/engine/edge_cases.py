@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from ilcrc.engine.baselines.spec import FAMILIES
+from ilcrc.engine.baselines import registered
 
 from .cases import SCHEMES
 
@@ -77,7 +77,7 @@ def paper_specs(draw: st.DrawFn) -> dict:
 @st.composite
 def baseline_specs(draw: st.DrawFn) -> dict:
     """A classical family with its parameters at the edges, on a SISO plant, N up to 200."""
-    family = draw(st.sampled_from(FAMILIES))
+    family = draw(st.sampled_from([f.name for f in registered()]))
     num, den = draw(transfer_functions())
     n = draw(st.integers(10, 200))
     gain = st.floats(-3.0, 3.0).map(lambda x: float(10.0**x))

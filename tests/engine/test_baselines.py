@@ -11,13 +11,16 @@ from pydantic import ValidationError
 from scipy import signal
 
 from ilcrc.engine import run
+from ilcrc.engine.baselines import registered
+from ilcrc.engine.baselines.learning import PlugInRc
 from ilcrc.engine.baselines.plug_in_rc import memory, plug_in_controller
 from ilcrc.engine.baselines.qfilter import fir
-from ilcrc.engine.baselines.spec import FAMILIES, PlugInRc
 from ilcrc.engine.errors import DesignError
 from ilcrc.engine.lifted import relative_degree
 from ilcrc.engine.plants import Plant, gantry_axis
 from ilcrc.engine.references import pick_and_place
+
+FAMILIES = [family.name for family in registered()]
 
 N = 200
 
@@ -170,7 +173,7 @@ def test_a_lifted_family_on_a_plant_growing_beyond_double_precision_in_a_trial_i
     ran to an MSE of 1e77 with d = 10), so every lifted family is refused under `plant`, saying why."""
     reference = np.r_[0, 0, np.sin(np.linspace(0, np.pi, 296)) ** 2, 0, 0].tolist()
     plant = {"num": [1.0], "den": [1.0, -1.1], "dt": 0.01}
-    for family in FAMILIES[:-1]:  # the plug-in RC's loop stabilises the plant: not lifted
+    for family in (f.name for f in registered() if f.mode == "ilc"):  # the plug-in RC's loop stabilises the plant
         with pytest.raises(DesignError) as info:
             run({"scheme": {"family": family}, "plant": plant, "reference": reference, "trials": 20})
         assert info.value.field == "plant" and "grows by 2.4e+12" in info.value.message, family

@@ -23,8 +23,8 @@ from hypothesis import strategies as st
 from scipy import linalg, signal
 
 from ilcrc.engine import EngineError, RunSpec, analyse, design_axes, run
+from ilcrc.engine.baselines.learning import PlugInRc
 from ilcrc.engine.baselines.plug_in_rc import plug_in_controller
-from ilcrc.engine.baselines.spec import PlugInRc
 from ilcrc.engine.plants import Plant
 from ilcrc.engine.preview import preview
 from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dlqr

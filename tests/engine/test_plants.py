@@ -79,7 +79,9 @@ def test_q2_weighs_the_states_of_the_form_a_plant_is_entered_in() -> None:
         "tf": {"num": np.ravel(sampled.num[0][0]).tolist(), "den": np.ravel(sampled.den[0][0]).tolist(), "dt": 0.01},
     }
     scheme = {"mode": "ilc", "models": 2, "error_path": "current"}
-    plants = {k: resolve(RunSpec.model_validate({"scheme": scheme, "plant": v}))[0].plant for k, v in forms.items()}
+    plants = {
+        k: resolve(RunSpec.model_validate({"scheme": scheme, "plant": v})).axes[0].plant for k, v in forms.items()
+    }
     a, b, c, d = signal.tf2ss([400.0], [1.0, 20.0, 0.0])
     zoh = signal.cont2discrete((a, b, c, d), 0.01, method="zoh")
     np.testing.assert_array_equal(plants["zpk"].a, zoh[0])

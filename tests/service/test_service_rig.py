@@ -9,8 +9,8 @@ import pytest
 
 from ilcrc.engine import run as engine_run
 from ilcrc.engine.plants import gantry_axis
+from ilcrc.engine.rig.effects import RigSpec
 from ilcrc.engine.rig.signals import band_limited, reset_states, rng_for
-from ilcrc.engine.rig.spec import RigSpec
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService
 
@@ -105,9 +105,11 @@ def test_a_trials_rig_signals_are_the_ones_its_simulation_used(api, service: Liv
     direct = engine_run(spec).axes["y"]
     rig = RigSpec.model_validate(REPLAYED)
     stream = band_limited(
-        rng_for(rig, "y", "random_disturbance"), (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2
+        rng_for(rig.seed, "y", "random_disturbance"), (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2
     ).reshape(trials, 200)
-    x0, v0 = reset_states(rng_for(rig, "y", "reset_error"), gantry_axis(), trials, position_std=1e-5, velocity_std=1e-4)
+    x0, v0 = reset_states(
+        rng_for(rig.seed, "y", "reset_error"), gantry_axis(), trials, position_std=1e-5, velocity_std=1e-4
+    )
     saturated = []
     for k in range(1, trials + 1):
         body = api.get(f"/runs/{created['id']}/rig/{k}").json()

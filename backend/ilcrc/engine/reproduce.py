@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 
 from .analysis import analyse
+from .baselines.reproduce import band_limited_rows, baseline_rows
+from .baselines.tables import band_limited_tables, baseline_tables
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
 from .result import RunResult
-from .rig.spec import EFFECTS, Saturation
+from .rig.effects import EFFECTS, Saturation
 from .run import run
 from .trends import HOW_JUDGED, TREND_STATEMENTS, VERDICTS, effort_floor, fitted_rate, tail_scatter, trends
 
@@ -37,7 +39,7 @@ RIG_CONDITIONS: dict[str, dict[str, Any]] = {
     "all + lab": {**LAB_CONDITIONS, "rig": {name: {} for name in EFFECTS}},
 }
 """`reproduce --rig`: the design model with no effect, each rig effect alone at its default magnitude
-(`rig.spec`), all of them, and all of them in lab conditions too."""
+(`rig.effects`), all of them, and all of them in lab conditions too."""
 
 
 def reproduce(
@@ -72,8 +74,6 @@ def reproduce(
         "trends": {name: trends(rows) for name, rows in runs.items()},
     }
     if baselines:
-        from .baselines.reproduce import band_limited_rows, baseline_rows
-
         summary["baselines"] = baseline_rows(CONDITIONS, trials, log)
         summary["band_limited"] = band_limited_rows(CONDITIONS, trials, log, analyse)
     _figures(out, runs, summary.get("baselines", {}).get("nominal", {}))
@@ -282,8 +282,6 @@ def _markdown(summary: dict[str, Any]) -> str:
             ]
             lines.append("")
     if "baselines" in summary:
-        from .baselines.tables import band_limited_tables, baseline_tables
-
         lines += [*baseline_tables(summary), *band_limited_tables(summary)]
     return "\n".join(lines)
 

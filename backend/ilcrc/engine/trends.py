@@ -26,8 +26,7 @@ from typing import Any
 import numpy as np
 
 from .lifted import lifted_plant, relative_degree
-from .problem import resolve
-from .spec import RunSpec
+from .run import prepare
 
 __all__ = [
     "HOW_JUDGED",
@@ -126,7 +125,7 @@ def effort_floor(spec: dict[str, Any]) -> float:
     which no error sees. Every variant's input approaches it as it learns; the rig's delay and resonance are not
     in it."""
     total, count = 0.0, 0
-    for problem in resolve(RunSpec.model_validate(spec)):
+    for problem in prepare(spec).axes:
         plant, n = problem.true_plant, problem.n_samples
         d = relative_degree(plant, n)
         g_r = lifted_plant(plant, n)[d * plant.m :, : (n - d) * plant.p]
