@@ -230,6 +230,11 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     eigs = page.evaluate("document.getElementById('analysis-eigs').data.map(t => t.x.length)")
     assert eigs[1] > 200  # the closed loop of two internal models and the plant
     expect(page.locator("#detail-analysis .fact").first).to_contain_text("spectral radius")
+    # ILC's input on the last sample, which no error sees, against the rig's saturation (issue 27)
+    page.wait_for_function(
+        "() => /last sample, which no error sees: X [0-9.]+.*rig saturation ±10/"
+        ".test(document.getElementById('detail-input')?.layout?.title?.text || '')"
+    )
     page.screenshot(path=str(artifacts / "dashboard-run-detail.png"))
     page.locator("#detail-analysis").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "dashboard-run-analysis.png"))

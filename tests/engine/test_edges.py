@@ -31,7 +31,6 @@ from ilcrc.engine.riccati import RESIDUAL_TOL, RiccatiError, dlqr
 from ilcrc.engine.stepper import Stepper
 
 from . import reference_sim
-from .cases import SCHEMES
 from .edge_cases import baseline_specs, paper_specs, weight
 
 LONGER = os.environ.get("ILCRC_EDGE_EXAMPLES")
@@ -148,16 +147,19 @@ def test_the_classical_families_answer_at_the_edges_or_say_why(spec: dict) -> No
         _agrees(axis.y[:, :, 0].reshape(-1), np.asarray(response.outputs), "y of the plug-in RC's loop")
 
 
+UNSTABLE = {"num": [1.0], "den": [1.0, -1.2], "dt": 0.01}
+
+
 @pytest.mark.parametrize(
     ("spec", "field"),
     [
-        ({"scheme": {"family": "norm-optimal"}, "plant": {"num": [1.0], "den": [1.0, -1.2], "dt": 0.01}}, "plant"),
-        ({"scheme": SCHEMES[0], "plant": {"num": [1.0], "den": [1.0, -1.2], "dt": 0.01}}, None),
+        ({"scheme": {"family": "norm-optimal"}, "plant": UNSTABLE}, "plant"),
+        ({"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "plant": UNSTABLE}, None),
     ],
 )
 def test_at_n_2000_a_run_answers_or_says_why(spec: dict, field: str | None) -> None:
     """The longest trial: a lifted family on an unstable plant refused at once (its growth is 1e158), a paper
-    variant on the same plant designed (by the spectral route) and run."""
+    variant on the same plant designed (one Riccati equation, by the spectral route) and run."""
     spec = {**spec, "samples": 2000, "trials": 2}
     if field is None:
         result = run(spec)
