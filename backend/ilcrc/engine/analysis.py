@@ -20,8 +20,9 @@ import numpy as np
 from .baselines.run import analyse_baseline
 from .closed_loop import close_loop
 from .controller import Design
-from .lifted import trial_to_trial
+from .lifted import relative_degree, trial_to_trial
 from .modes import slowest_modes
+from .rig.effects import Saturation
 from .run import Spec, design_axes, prepare
 from .structures import structure_of
 from .threads import one_blas_thread
@@ -69,6 +70,12 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
+        out["unseen_input"] = {
+            "samples": relative_degree(des.plant, des.n_samples),
+            "saturation_limit": Saturation().limit,
+            "why": "the last samples' input reaches no error of its trial and the reset erases its effect, so nothing "
+            "corrects it (the lifted map's mode at 1): it drifts to where learning leaves it",
+        }
         carried = int(np.count_nonzero(~loop.reset))
         out["lifted"] = (
             trial_to_trial(loop, des.n_samples)

@@ -17,13 +17,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DesignError, SimulationError
-from ..lifted import lifted_plant
+from ..lifted import lifted_plant, relative_degree
 from ..plants import Plant
 
-__all__ = ["LiftedPlant", "lift", "relative_degree", "trials"]
+__all__ = ["LiftedPlant", "lift", "trials"]
 
-_ZERO_MARKOV = 1e-12
-"""A Markov parameter is zero when its norm is below this fraction of the largest of the trial's."""
+_GROWTH = 1e8
+"""Largest growth of the plant's state within a trial, max_j ||A^j||_F / ||I||_F, that the lifted families accept:
+y = G u (and G's own Markov parameters C A^j B) then carry rounding of about 1e-16 x this, half the digits of double
+precision. An unstable plant reaches it (1/(z - 1.1) at N = 200: 1.6e8), also one whose unstable mode is cancelled
+by a zero and so hidden from G in exact arithmetic but not from its rounding."""
 _DIVERGED = 1e150
 """As `simulate.check_bounded`: a run whose inputs pass this has diverged."""
 
@@ -40,21 +43,39 @@ class LiftedPlant:
     n_samples: int
 
 
-def relative_degree(g: np.ndarray, m: int, p: int, n_samples: int) -> int:
-    """The index of the first Markov parameter (first block column of G) that is not zero."""
-    blocks = np.linalg.norm(g[:, :p].reshape(n_samples, m, p), axis=(1, 2))
-    nonzero = np.flatnonzero(blocks > _ZERO_MARKOV * max(blocks.max(), np.finfo(float).tiny))
-    if nonzero.size == 0:
-        raise DesignError("plant", "the plant's output does not depend on its input within a trial (G = 0)")
-    return int(nonzero[0])
-
-
 def lift(plant: Plant, n_samples: int) -> LiftedPlant:
-    """The lifted plant of (5) over N samples."""
+    """The lifted plant of (5) over N samples; DesignError when its state grows beyond _GROWTH within the trial
+    (an unstable plant), where the lifted trials and their condition would be rounding."""
+    growth = _state_growth(plant, n_samples)
+    if growth > _GROWTH:
+        poles = np.max(np.abs(np.linalg.eigvals(plant.a)))
+        raise DesignError(
+            "plant",
+            f"its state grows by {growth:.1e} within a trial of N = {n_samples} samples (largest pole |z| = "
+            f"{poles:.4g}): the lifted trials y = G u would keep fewer than half the digits of double precision (the "
+            f"limit is {_GROWTH:.0e}); a shorter trial can, or a paper variant, whose loop stabilises the plant",
+        )
     g = lifted_plant(plant, n_samples)
     m, p = plant.m, plant.p
-    d = relative_degree(g, m, p, n_samples)
+    d = relative_degree(plant, n_samples)
     return LiftedPlant(g=g, g_r=g[d * m :, : (n_samples - d) * p], degree=d, m=m, p=p, n_samples=n_samples)
+
+
+def _state_growth(plant: Plant, n_samples: int) -> float:
+    """max over j < N of ||A^j||_F / ||I||_F (inf beyond the range of floats), from the powers kept normalised."""
+    if plant.n == 0:
+        return 1.0
+    power, unit, log_scale, log_growth = np.eye(plant.n), np.sqrt(plant.n), 0.0, 0.0
+    for _ in range(1, n_samples):
+        power = plant.a @ power
+        size = float(np.linalg.norm(power))
+        if size == 0.0:  # a nilpotent A
+            break
+        log_scale += np.log(size)
+        log_growth = max(log_growth, log_scale - np.log(unit))
+        power /= size
+    with np.errstate(over="ignore"):
+        return float(np.exp(log_growth))
 
 
 def trials(
@@ -79,6 +100,6 @@ def trials(
         ys[k], us[k], es[k] = y, u, e
         step = u[: (n - deg) * p] + learn @ e[deg * m :]
         u[: (n - deg) * p] = step if q is None else q @ step
-        if not np.abs(u).max() < _DIVERGED:  # also catches NaN
-            raise SimulationError("", f"trial {k + 1}: the learning diverged (inputs beyond {_DIVERGED:.0e})")
+        if not max(np.abs(u).max(), np.abs(e).max()) < _DIVERGED:  # also catches NaN
+            raise SimulationError("", f"trial {k + 1}: the learning diverged (inputs or errors beyond {_DIVERGED:.0e})")
     return ys.reshape(count, n, m), us.reshape(count, n, p), es.reshape(count, n, m)
