@@ -16,6 +16,7 @@ restart is tested. The server's output goes to `svc.log_path`. `env` adds enviro
 (`{"ILCRC_API_TOKEN": ...}`); the caller's own ILCRC_* settings are not inherited, only PYTHONPATH
 and the like.
 
+`database_url` stores the service's runs in that database (a PostgreSQL URL) instead of a SQLite file;
 `use_databases(factory)` makes every service started without a `db_path` use a new database from
 `factory()` (a URL) instead of a SQLite file: how the service tests run a second time on PostgreSQL
 (tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`.
@@ -147,6 +148,7 @@ def start_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> LiveService:
@@ -155,8 +157,10 @@ def start_service(
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
     extra = dict(env or {})
-    if db_path is None and _databases:
-        url, file = _databases[0](), None
+    if database_url is None and db_path is None and _databases:
+        database_url = _databases[0]()
+    if database_url is not None:
+        url, file = database_url, None
         extra |= {"ILCRC_DATABASE_URL": url, "ILCRC_SOLUTIONS_DIR": str(tmp_path / "solutions")}
     else:
         file = db_path or tmp_path / "ilcrc.db"
@@ -175,11 +179,14 @@ def live_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> Iterator[LiveService]:
     """`start_service(...)` as a context manager that stops the server on exit."""
-    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args, env=env)
+    svc = start_service(
+        tmp_path, workers=workers, db_path=db_path, database_url=database_url, extra_args=extra_args, env=env
+    )
     try:
         yield svc
     finally:

@@ -4,6 +4,8 @@ Usage:
 
     with postgres_server() as pg:
         url = pg.new_database()        # "postgresql+psycopg://ilcrc@127.0.0.1:<port>/<fresh name>"
+        pg.stop()                      # an outage: `pg_ctl stop -m fast` (clients are disconnected)
+        pg.start()                     # back on the same port, with the same databases
 
 Debian's `postgresql` package provides the server (`scripts/test.sh` installs it). The server cannot run
 as root, so when the tests do, the cluster belongs to the `postgres` user the package creates. Trust
@@ -39,10 +41,24 @@ def postgres_bin() -> Path | None:
 
 @dataclass
 class PostgresServer:
-    """A running cluster: `port`, and fresh databases from `new_database()`."""
+    """A running cluster: `port`, fresh databases from `new_database()`, and `stop()`/`start()`."""
 
     port: int
+    _ctl: list[str] = field(default_factory=list)
+    """pg_ctl with its data folder, log and options (as `postgres` when the tests run as root)."""
     _names: Iterator[int] = field(default_factory=itertools.count)
+
+    def stop(self) -> None:
+        """`pg_ctl stop -m fast`: open transactions are rolled back and every client is disconnected."""
+        stop = [*self._ctl, "-m", "fast", "-w", "-t", "60", "stop"]
+        subprocess.run(stop, check=True, capture_output=True, timeout=90)
+
+    def start(self) -> None:
+        """Start the stopped server again (RuntimeError with its output if it does not come up)."""
+        try:
+            subprocess.run([*self._ctl, "-w", "-t", "60", "start"], check=True, capture_output=True, timeout=90)
+        except subprocess.CalledProcessError as exc:
+            raise RuntimeError(f"PostgreSQL did not start again: {exc.stderr.decode()}") from None
 
     def url(self, database: str = "postgres") -> str:
         return f"postgresql+psycopg://{_USER}@127.0.0.1:{self.port}/{database}"
@@ -76,18 +92,15 @@ def postgres_server() -> Iterator[PostgresServer]:
     run(bindir / "initdb", "-D", data, "-U", _USER, "--auth=trust", "-E", "UTF8", "--no-sync")
     port = free_port()
     options = f"-p {port} -k {sockets} -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=200"
+    ctl = (bindir / "pg_ctl", "-D", data, "-l", log, "-o", options)
     try:
-        run(bindir / "pg_ctl", "-D", data, "-l", log, "-o", options, "-w", "-t", "60", "start")
+        run(*ctl, "-w", "-t", "60", "start")
     except subprocess.CalledProcessError as exc:
         raise RuntimeError(f"PostgreSQL did not start: {exc.stderr.decode()}\n{_read(log)}") from None
     try:
-        yield PostgresServer(port)
+        yield PostgresServer(port, [*as_user, *map(str, ctl)])
     finally:
-        subprocess.run(
-            [*as_user, str(bindir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"],
-            capture_output=True,
-            timeout=60,
-        )
+        subprocess.run([*as_user, *map(str, ctl), "-m", "immediate", "stop"], capture_output=True, timeout=60)
         shutil.rmtree(folder, ignore_errors=True)
 
 

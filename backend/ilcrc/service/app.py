@@ -9,16 +9,12 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter, FastAPI, Request
-from fastapi.responses import JSONResponse
+from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy.exc import OperationalError
-from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 from .. import __version__
-from . import security
-from .db import is_busy, make_engine, make_sessions, upgrade_to_head
-from .errors import ServiceError, Unavailable
+from . import failures, security
+from .db import make_engine, make_sessions, upgrade_to_head
 from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
@@ -104,20 +100,6 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
     return handle
 
 
-async def _service_error(_request: Request, exc: Exception) -> JSONResponse:
-    assert isinstance(exc, ServiceError)
-    return JSONResponse({"detail": exc.message}, status_code=exc.status_code, headers=exc.headers)
-
-
-async def _database_error(request: Request, exc: Exception) -> JSONResponse:
-    """A locked database is a 503 with a message; any other database failure stays a server error."""
-    if not is_busy(exc):
-        raise exc
-    log.warning("%s %s: the database is busy", request.method, request.url.path)
-    busy = Unavailable("the database is locked by another process or a long write; try again shortly")
-    return await _service_error(request, busy)
-
-
 def create_app(settings: Settings, *, executor: Executor | None = None) -> FastAPI:
     """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
     to `executor` if given (tests), else to the Dask cluster of `settings.dask_scheduler` if set, else to
@@ -131,10 +113,8 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.state.settings = settings
     app.state.executor = executor
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
-    security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
-    app.add_exception_handler(ServiceError, _service_error)
-    app.add_exception_handler(OperationalError, _database_error)
-    app.add_exception_handler(PoolTimeout, _database_error)
+    security.install(app, settings)  # Host, Origin and token checks before the body is read
+    failures.install(app)  # around both: an error anywhere inside is a JSON answer
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)

@@ -18,15 +18,12 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
-from sqlalchemy.exc import OperationalError
-from sqlalchemy.exc import TimeoutError as PoolTimeout
 from sqlalchemy.orm import Session, sessionmaker
 
 __all__ = [
     "BUSY_TIMEOUT_MS",
     "Sessions",
     "alembic_config",
-    "is_busy",
     "make_engine",
     "make_sessions",
     "migration_connection",
@@ -81,17 +78,6 @@ def make_sessions(engine: Engine) -> Sessions:
         read=sessionmaker(engine, expire_on_commit=False),
         write=sessionmaker(writer, expire_on_commit=False),
     )
-
-
-def is_busy(exc: BaseException) -> bool:
-    """Whether `exc` is the database being locked or busy, or every pooled connection in use (worth
-    retrying, a 503 to a client)."""
-    if isinstance(exc, PoolTimeout):
-        return True
-    if not isinstance(exc, OperationalError):
-        return False
-    text = str(exc.orig).lower()
-    return "locked" in text or "busy" in text
 
 
 def alembic_config(migrations_dir: Path) -> Config:

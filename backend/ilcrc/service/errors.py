@@ -1,4 +1,4 @@
-"""The service's own errors; `app` maps them to HTTP statuses (404, 409, 429, 503)."""
+"""The service's own errors; `failures` answers them with their HTTP statuses (404, 409, 429, 503)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ class TooBusy(ServiceError):
 
 
 class Unavailable(ServiceError):
-    """The database is locked by someone else for now; the client may retry."""
+    """The database is busy or does not answer for now; the client may retry."""
 
     status_code = 503
     headers: ClassVar[dict[str, str]] = {"Retry-After": "1"}

@@ -1,10 +1,13 @@
 """The bridge between the executor and the store: job events become status changes, rows and SSE events.
 
-One writer thread owns every write a job causes. A write that meets a locked database is retried (the
-run stays `running` meanwhile and nothing is dropped); a result that still cannot be stored after
-`store_patience_s` ends the run `failed` with the reason, and that smaller write is retried until it
-lands. Progress is kept in memory for the runs in flight only: it is cleared when a run ends, and a
-late progress report of a run that has ended is ignored.
+One writer thread owns every write a job causes. A write that meets a database error is repeated with
+backoff (0.05 s, doubling to 2 s): while the store is busy, unreachable or out of disk
+(`store_errors`), for as long as it takes; the run stays `running` meanwhile and nothing is dropped. A
+finished run's result gets `store_patience_s` from the moment its worker reported it, whatever the error;
+after that the run ends `failed` with the reason, a smaller write that is repeated until the store takes
+it. So every run ends `done`, `failed` or `cancelled` once the store answers, its subscribers get that
+closing event, and a study that owns it gets its slot back. Progress is kept in memory for the runs in
+flight only: it is cleared when a run ends, and a late progress report of a run that has ended is ignored.
 """
 
 from __future__ import annotations
@@ -20,10 +23,11 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from . import repository as repo
-from .db import Sessions, is_busy
+from .db import Sessions
 from .events import EventHub, RunEvent
 from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
 from .models import Run, RunStatus
+from .store_errors import store_error
 
 __all__ = ["INTERRUPTED", "JobManager"]
 
@@ -32,6 +36,9 @@ log = logging.getLogger(__name__)
 INTERRUPTED = "interrupted: the service stopped during this run"
 _T = TypeVar("_T")
 _STOP = object()
+_FIRST_PAUSE_S, _LONGEST_PAUSE_S = 0.05, 2.0
+_REPORT_EVERY_S = 30.0
+"""A write that keeps failing is logged when it first fails, then once per this many seconds."""
 
 
 class JobManager:
@@ -53,7 +60,7 @@ class JobManager:
 
     def start(self) -> None:
         """Settle runs a previous service left behind (running: failed; queued: queued again), then start."""
-        queued = self._retrying(self._settle, patience_s=None)
+        queued = self._retrying(self._settle, what="the runs left by the last service", deadline=None)
         self._writer.start()
         self.executor.start(self._on_event)
         for run in queued:
@@ -87,11 +94,19 @@ class JobManager:
             self._writer.join(timeout=drain_s)
         self._closing.set()
         self._writer.join(timeout=2 * drain_s)
-        self._retrying(lambda session: repo.fail_running(session, error=INTERRUPTED), patience_s=drain_s)
+        try:
+            self._retrying(
+                lambda session: repo.fail_running(session, error=INTERRUPTED),
+                what="the interrupted runs",
+                deadline=time.monotonic() + drain_s,
+            )
+        except SQLAlchemyError as exc:  # the next start fails them instead (`_settle`)
+            log.error("the runs still running could not be marked interrupted: %s", _reason(exc))
 
     def write(self, write: Callable[[Session], _T]) -> _T:
-        """`write` in a write session, retried while the database is busy (until the service closes)."""
-        return self._retrying(write, patience_s=None)
+        """`write` in a write session, repeated while the store is busy, away or full (until the service
+        closes); another database error is raised."""
+        return self._retrying(write, what="a study's change", deadline=None)
 
     def on_finish(self, listener: Callable[[int], None]) -> None:
         """Call `listener(run_id)` whenever a run ends (from the thread that recorded it: keep it short)."""
@@ -112,7 +127,7 @@ class JobManager:
                 data = {"trial": event.trial, "trials": event.trials, "mse": event.mse}
                 self.hub.publish(event.run_id, RunEvent("progress", data))
             return
-        self._writes.put(event)
+        self._writes.put((event, time.monotonic()))
 
     def _finish(self, run_id: int, event: RunEvent) -> None:
         """The run has ended: its live progress goes, and its subscribers get `event`."""
@@ -124,60 +139,85 @@ class JobManager:
 
     def _write_loop(self) -> None:
         while True:
-            event = self._writes.get()
-            if event is _STOP:
+            item = self._writes.get()
+            if item is _STOP:
                 return
+            event, reported = item
             try:
-                self._record(event)
+                self._record(event, reported)
             except Exception:  # a bug in recording one event must not stop the writer
                 log.exception("run %s: recording %s failed", event.run_id, type(event).__name__)
 
-    def _record(self, event: JobEvent) -> None:
-        """Store the event (retrying while the database is busy) and publish what the store accepted."""
+    def _record(self, event: JobEvent, reported: float) -> None:
+        """Store the event (see the module docstring for the retries) and publish what the store accepted;
+        `reported` is when the executor reported it (time.monotonic())."""
         match event:
             case JobStarted(run_id=run_id):
-                self._retrying(lambda s: repo.mark_started(s, run_id=run_id), patience_s=None)
+                self._retrying(
+                    lambda s: repo.mark_started(s, run_id=run_id), what=f"run {run_id}: its start", deadline=None
+                )
             case JobDone(run_id=run_id, outcome=outcome):
                 try:
                     stored = self._retrying(
                         lambda s: repo.store_outcome(s, run_id=run_id, outcome=outcome),
-                        patience_s=self.store_patience_s,
+                        what=f"run {run_id}: its result",
+                        deadline=reported + self.store_patience_s,
                     )
-                except SQLAlchemyError as exc:
-                    log.error("run %d: its result could not be stored: %s", run_id, _reason(exc))
-                    self._fail(run_id, f"the result could not be stored in the database: {_reason(exc)}")
+                except Exception as exc:  # whatever kept the result out of the store fails the run, saying so
+                    reason = _reason(exc)
+                    log.error("run %d: its result could not be stored: %s", run_id, reason)
+                    self._fail(run_id, f"the result could not be stored in the database: {reason}")
                     return
                 if stored:
                     self._finish(run_id, RunEvent("done", {"status": "done"}))
             case JobFailed(run_id=run_id, error=error):
                 self._fail(run_id, error)
             case JobCancelled(run_id=run_id):
-                if self._retrying(lambda s: repo.mark_cancelled(s, run_id=run_id), patience_s=None):
+                if self._retrying(
+                    lambda s: repo.mark_cancelled(s, run_id=run_id), what=f"run {run_id}: its cancel", deadline=None
+                ):
                     self._finish(run_id, RunEvent("cancelled", {"status": "cancelled"}))
 
     def _fail(self, run_id: int, error: str) -> None:
-        if self._retrying(lambda s: repo.mark_failed(s, run_id=run_id, error=error), patience_s=None):
+        if self._retrying(
+            lambda s: repo.mark_failed(s, run_id=run_id, error=error), what=f"run {run_id}: its failure", deadline=None
+        ):
             self._finish(run_id, RunEvent("failed", {"status": "failed", "error": error}))
 
-    def _retrying(self, write: Callable[[Session], _T], *, patience_s: float | None) -> _T:
-        """`write` in a write session, again while the database is busy: for `patience_s` seconds, or
-        (None) until the service closes. Other errors, and the last busy one, are raised."""
-        deadline = None if patience_s is None else time.monotonic() + patience_s
-        pause = 0.05
+    def _retrying(self, write: Callable[[Session], _T], *, what: str, deadline: float | None) -> _T:
+        """`write` (of `what`, for the log) in a write session, again after a database error, with backoff:
+        until `deadline` (time.monotonic()) whatever the error, or (None) for as long as the store is busy,
+        away or full. The error is raised when time is up, when it is a refusal (deadline None), or once the
+        service closes. The log says when it first fails, when the reason changes, and every
+        `_REPORT_EVERY_S` seconds."""
+        pause = _FIRST_PAUSE_S
+        first_failure = last_report = 0.0
+        last_reason = ""
         while True:
             try:
                 with self.sessions.write() as session:
-                    return write(session)
+                    done = write(session)
             except SQLAlchemyError as exc:
-                out_of_time = deadline is not None and time.monotonic() >= deadline
-                if not is_busy(exc) or out_of_time or self._closing.is_set():
+                problem = store_error(exc)
+                now = time.monotonic()
+                gives_up = (now >= deadline) if deadline is not None else not (problem and problem.passes)
+                if gives_up or self._closing.is_set():
                     raise
-                log.warning("database busy, retrying a write in %.2f s: %s", pause, _reason(exc))
+                reason = _reason(exc)
+                if reason != last_reason or now - last_report >= _REPORT_EVERY_S:
+                    waited = f" for {now - first_failure:.0f} s" if first_failure else ""
+                    log.warning("%s could not be stored yet%s (%s); repeating the write", what, waited, reason)
+                    last_report, last_reason = now, reason
+                first_failure = first_failure or now
+            else:
+                if first_failure:
+                    log.info("%s stored after %.1f s of database errors", what, time.monotonic() - first_failure)
+                return done
             self._closing.wait(pause)
-            pause = min(2 * pause, 2.0)
+            pause = min(2 * pause, _LONGEST_PAUSE_S)
 
 
-def _reason(exc: SQLAlchemyError) -> str:
-    """The driver's message without SQLAlchemy's statement dump."""
-    orig = getattr(exc, "orig", None)
-    return str(orig if orig is not None else exc).splitlines()[0]
+def _reason(exc: BaseException) -> str:
+    """The driver's message without SQLAlchemy's statement dump (any other error: its message)."""
+    problem = store_error(exc)
+    return problem.reason if problem is not None else f"{type(exc).__name__}: {exc}"
