@@ -12,7 +12,16 @@ import ipaddress
 import urllib.parse
 from collections.abc import Iterable
 
-__all__ = ["LOOPBACK_HOSTS", "Origin", "OriginPolicy", "host_name", "is_loopback", "local_hosts", "split_host"]
+__all__ = [
+    "LOOPBACK_HOSTS",
+    "Origin",
+    "OriginPolicy",
+    "csp_source",
+    "host_name",
+    "is_loopback",
+    "local_hosts",
+    "split_host",
+]
 
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "[::1]"})
 _WILDCARD_BINDS = frozenset({"0.0.0.0", "[::]", ""})
@@ -44,6 +53,15 @@ def split_host(value: str) -> tuple[str, int | None]:
     if not name or name == "[]" or port is None or (port and not port.isdigit()):
         return "", None
     return host_name(name), int(port) if port else None
+
+
+def csp_source(host: str, port: int, *, scheme: str | None = None) -> str | None:
+    """`host` (as `host_name`) on `port` as a Content-Security-Policy source: `lab.example:8080`, which a
+    browser matches with the page's own scheme (and https for http), or `scheme://lab.example:8080`. None
+    for an IPv6 address: CSP's grammar has none (Chromium ignores `[::1]:8080` as invalid)."""
+    if host.startswith("["):
+        return None
+    return f"{scheme}://{host}:{port}" if scheme else f"{host}:{port}"
 
 
 def is_loopback(host: str) -> bool:
@@ -113,6 +131,13 @@ class OriginPolicy:
     def with_port(self, port: int) -> OriginPolicy:
         """The same policy also allowing `port` on its hosts."""
         return dataclasses.replace(self, ports=self.ports | {port})
+
+    def csp_sources(self) -> list[str]:
+        """These pages as Content-Security-Policy sources (`frame-ancestors` of the 3D view), but those named
+        by an IPv6 address, which CSP cannot name (`csp_source`)."""
+        sources = {csp_source(host, port) for host in self.hosts for port in self.ports}
+        sources |= {csp_source(o.host, o.port, scheme=o.scheme) for o in self.origins}
+        return sorted(source for source in sources if source is not None)
 
     def allows(self, value: str) -> bool:
         """Whether an `Origin` header value is one of this policy's pages."""

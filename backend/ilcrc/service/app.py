@@ -17,6 +17,7 @@ from . import failures, security
 from .db import make_engine, make_sessions, upgrade_to_head
 from .events import EventHub
 from .finished_reads import FinishedReads
+from .headers import SecurityHeaders
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
 from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
@@ -115,6 +116,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
     security.install(app, settings)  # Host, Origin and token checks before the body is read
     failures.install(app)  # around both: an error anywhere inside is a JSON answer
+    app.add_middleware(SecurityHeaders, viewer_url=settings.viewer_url)  # outermost: on every answer
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)

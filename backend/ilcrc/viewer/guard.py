@@ -1,15 +1,23 @@
-"""The 3D view's Origin check: a browser page may open its websocket only if it is one of the lab's.
+"""The 3D view's request checks: the Host it answers to, the pages that may open its websocket and frame it.
 
-Browsers let any page open a websocket to any port and send its own `Origin` with the upgrade, so the
-check is the server's: an upgrade whose `Origin` the `OriginPolicy` does not allow gets HTTP 403 and no
-websocket. A client that sends no `Origin` is not a browser page and is let through (the API does
-the same). viser's page and static files (plain GETs on the same port) are not checked.
+Every request (viser's page, its static files, the websocket upgrade) must name one of the policy's hosts
+in its `Host` header (port ignored), as the API asks (service/security.py): anything else is 400, so a
+DNS-rebound name cannot read the view. Browsers let any page open a websocket to any port and send its
+own `Origin` with the upgrade, so that check is the server's too: an upgrade whose `Origin` the
+`OriginPolicy` does not allow gets HTTP 403 and no websocket. A client that sends no `Origin` is not a
+browser page and is let through (the API does the same). viser's pages carry
+`Content-Security-Policy: frame-ancestors 'self' <the policy's pages>` (the dashboard frames the view from
+another port; a page named by an IPv6 address cannot be listed, so a dashboard opened as `http://[::1]:8000`
+shows the view only through its own link), `X-Content-Type-Options: nosniff` and
+`Referrer-Policy: same-origin`; no `X-Frame-Options`, which cannot name another origin (browsers that
+know frame-ancestors ignore it anyway).
 
 viser 1.1.1 has no public hook into its handshake: it passes its own `process_request` to the
 `websockets` server it starts inside `WebsockServer._background_worker`. `guard_handshake` finds that
 `websockets.asyncio.server.Server` among the locals of the task serving it on viser's event loop and
-wraps its `process_request` (read afresh for every connection). If that is ever missing, it returns
-False and `ViewerHandle` refuses to run without the check; tests/viewer/test_guard.py fails first.
+wraps its `process_request` (read afresh for every connection; viser's answers its page and files). If
+that is ever missing, it returns False and `ViewerHandle` refuses to run without the checks;
+tests/viewer/test_guard.py fails first.
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import websockets.asyncio.server
 from websockets.asyncio.server import ServerConnection
 from websockets.http11 import Request, Response
 
-from ..origins import OriginPolicy
+from ..origins import OriginPolicy, split_host
 
 __all__ = ["guard_handshake"]
 
@@ -34,6 +42,10 @@ _INSTALL_TIMEOUT_S = 10.0
 
 
 def _refusal(connection: ServerConnection, request: Request, policy: OriginPolicy) -> Response | None:
+    host = request.headers.get("Host", "")
+    if split_host(host)[0] not in policy.hosts:
+        log.warning("3D view: refused a request for Host %r", host)
+        return connection.respond(http.HTTPStatus.BAD_REQUEST, f"Host {host!r} is not one this view answers to\n")
     if request.headers.get("Upgrade", "").lower() != "websocket":
         return None
     origin = request.headers.get("Origin")
@@ -53,10 +65,17 @@ def _find_websockets_server(loop: asyncio.AbstractEventLoop) -> websockets.async
 
 
 def guard_handshake(server: viser.ViserServer, policy: OriginPolicy) -> bool:
-    """Refuse (403) websocket upgrades from Origins `policy` does not allow; False if it cannot."""
+    """Refuse requests for hosts `policy` does not list (400) and websocket upgrades from Origins it does not
+    allow (403), and add the headers of the module docstring to viser's answers; False if it cannot."""
     loop = getattr(getattr(server, "_websock_server", None), "_background_event_loop", None)
     if not isinstance(loop, asyncio.AbstractEventLoop):
         return False
+
+    headers = {
+        "Content-Security-Policy": " ".join(["frame-ancestors 'self'", *policy.csp_sources()]),
+        "X-Content-Type-Options": "nosniff",
+        "Referrer-Policy": "same-origin",
+    }
 
     async def install() -> bool:
         target = _find_websockets_server(loop)
@@ -65,11 +84,14 @@ def guard_handshake(server: viser.ViserServer, policy: OriginPolicy) -> bool:
         inner = target.process_request
 
         async def process_request(connection: ServerConnection, request: Request) -> Response | None:
-            refusal = _refusal(connection, request, policy)
-            if refusal is not None or inner is None:
-                return refusal
-            answer: Any = inner(connection, request)
-            return await answer if inspect.isawaitable(answer) else answer
+            answer: Any = _refusal(connection, request, policy)
+            if answer is None and inner is not None:
+                answer = inner(connection, request)
+                answer = await answer if inspect.isawaitable(answer) else answer
+            if answer is not None:
+                for name, value in headers.items():
+                    answer.headers[name] = value
+            return answer
 
         target.process_request = process_request
         return True
