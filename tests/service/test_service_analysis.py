@@ -1,6 +1,7 @@
 """GET /api/runs/{id}/analysis against a real service and its database (SQLite, or PostgreSQL in the second
 pass): the design analysis of the run's spec, the same report as POST /api/designs, computed once and
-stored in `run_analyses`."""
+stored in `run_analyses` for a request that could change the store otherwise (the dashboard's and the
+client's, which send X-Requested-With); a cross-site page's GET is answered and changes nothing."""
 
 from __future__ import annotations
 
@@ -55,7 +56,7 @@ def finished(service: LiveService) -> int:
 
 def test_the_analysis_of_a_run_is_its_specs_design_report_and_is_stored(service: LiveService, finished: int):
     assert _stored(service, finished) == []
-    first = httpx.get(f"{service.url}/api/runs/{finished}/analysis", timeout=300)
+    first = httpx.get(f"{service.url}/api/runs/{finished}/analysis", headers=CLIENT_HEADERS, timeout=300)
     assert first.status_code == 200, first.text
     (row,) = _stored(service, finished)
     assert row[0] == finished
@@ -72,7 +73,10 @@ def test_requests_that_arrive_together_share_one_computation(service: LiveServic
     run_id = created.json()["id"]
     with ThreadPoolExecutor(3) as pool:
         answers = list(
-            pool.map(lambda _i: httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=300), range(3))
+            pool.map(
+                lambda _i: httpx.get(f"{service.url}/api/runs/{run_id}/analysis", headers=CLIENT_HEADERS, timeout=300),
+                range(3),
+            )
         )
     assert [a.status_code for a in answers] == [200, 200, 200], [a.text[:200] for a in answers]
     assert answers[0].json() == answers[1].json() == answers[2].json()
@@ -83,8 +87,26 @@ def test_a_deleted_run_takes_its_analysis_with_it(service: LiveService):
     created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC}, timeout=30)
     run_id = created.json()["id"]
     wait_status(service.url, run_id, {"done", "failed"})
-    assert httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=300).status_code == 200
+    analysis = httpx.get(f"{service.url}/api/runs/{run_id}/analysis", headers=CLIENT_HEADERS, timeout=300)
+    assert analysis.status_code == 200 and _stored(service, run_id)
     assert httpx.delete(f"{service.url}/api/runs/{run_id}", headers=CLIENT_HEADERS, timeout=30).status_code == 204
     assert _stored(service, run_id) == []
     missing = httpx.get(f"{service.url}/api/runs/{run_id}/analysis", timeout=30)
     assert missing.status_code == 404 and str(run_id) in missing.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    "headers",
+    [{}, {"Origin": "http://evil.example", "X-Requested-With": "ilcrc"}, {"Sec-Fetch-Site": "cross-site"}],
+    ids=["no-csrf-header", "foreign-origin", "cross-site-img"],
+)
+def test_a_get_that_could_not_mutate_is_answered_and_stores_nothing(service: LiveService, finished: int, headers):
+    """What a page on another site can make a browser send (an <img> GET, a fetch without custom headers) or
+    a foreign Origin: the same report, not kept."""
+    stored = httpx.get(f"{service.url}/api/runs/{finished}/analysis", headers=CLIENT_HEADERS, timeout=300).json()
+    created = httpx.post(f"{service.url}/api/runs", json={"spec": QUICK_SPEC, "name": "cross-site"}, timeout=30)
+    run_id = created.json()["id"]
+    answer = httpx.get(f"{service.url}/api/runs/{run_id}/analysis", headers=headers, timeout=300)
+    assert answer.status_code == 200, answer.text
+    _same_report(answer.json(), stored)
+    assert _stored(service, run_id) == [], f"a GET with {headers} stored the analysis"

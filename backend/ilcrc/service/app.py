@@ -13,14 +13,26 @@ from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from .. import __version__
-from . import failures, security
+from . import failures, openapi, security
 from .db import make_engine, make_sessions, upgrade_to_head
 from .events import EventHub
 from .finished_reads import FinishedReads
 from .headers import SecurityHeaders
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
+from .routes import (
+    designs,
+    fallback,
+    meta,
+    preview,
+    run_analysis,
+    run_data,
+    run_events,
+    runs,
+    sweeps,
+    tunings,
+    viewer_tabs,
+)
 from .runner import JobManager
 from .settings import Settings
 from .studies.feeder import SweepFeeder
@@ -113,6 +125,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     )
     app.state.settings = settings
     app.state.executor = executor
+    app.openapi = functools.partial(openapi.document, app)  # type: ignore[method-assign]
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
     security.install(app, settings)  # Host, Origin and token checks before the body is read
     failures.install(app)  # around both: an error anywhere inside is a JSON answer
@@ -121,6 +134,7 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)
     app.include_router(api)
+    app.mount("/api", fallback.unrouted)  # what the routes leave: 404, 405 or OPTIONS with the path's methods
     if settings.web_dir.is_dir():
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")
     else:

@@ -1,6 +1,9 @@
 """Request guard (ASGI middleware): a size limit, strict JSON and no NUL characters, checked before any
 route runs.
 
+A JSON body must be UTF-8 (RFC 8259, section 8.1): another encoding is a 422 naming the body, like
+any other body FastAPI cannot parse (FastAPI itself would answer a 400 without saying why).
+
 The whole body is read here first (it is at most `max_bytes`), so a body over the limit gets 413 however
 it is sent (declared length or chunked), and a JSON body with NaN or Infinity, which Python's parser
 accepts but JSON does not have, gets 422 naming the body, before a handler could echo it back. A NUL
@@ -71,10 +74,14 @@ class BodyGuard:
 
 
 def _not_strict_json(body: bytes) -> str | None:
-    """Why `body` is JSON that this API refuses (NaN, Infinity, a NUL in a string), or None (malformed JSON
-    is left to FastAPI, which reports where it breaks)."""
+    """Why `body` is JSON that this API refuses (not UTF-8, NaN, Infinity, a NUL in a string), or None
+    (malformed JSON is left to FastAPI, which reports where it breaks)."""
     try:
-        data = json.loads(body, parse_constant=_refuse_constant)
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return f"the body is not UTF-8, which JSON must be: byte {exc.start} is {body[exc.start : exc.start + 1]!r}"
+    try:
+        data = json.loads(text, parse_constant=_refuse_constant)
     except ValueError as exc:
         return f"{exc}: numbers must be finite" if "is not a JSON number" in str(exc) else None
     return _NUL if _has_nul(data) else None

@@ -5,7 +5,11 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import BaseModel, ConfigDict, Field, GetJsonSchemaHandler, StringConstraints
+from pydantic.json_schema import JsonSchemaValue
+from pydantic_core import CoreSchema
+
+from ilcrc.engine import RunSpec
 
 from .studies.scores import TARGET, Metric, Objective
 from .studies.space import MAX_RUNS, Sampling, Space
@@ -48,10 +52,23 @@ class _Body(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+class _AsRunSpec:
+    """Documents a field with the engine's `RunSpec` schema, whatever the field's own type."""
+
+    def __get_pydantic_json_schema__(self, _schema: CoreSchema, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
+        return handler(RunSpec.__pydantic_core_schema__)
+
+
+SpecBody = Annotated[dict[str, Any], _AsRunSpec()]
+"""A spec as the client sent it (kept as sent, and stored so), documented by the engine's own schema (so `{}`,
+which lacks the `scheme`, does not fit it) and validated by the engine's `check_spec` in the route
+(`specs.validated_spec`: the consistency checks a schema cannot say, such as a reference N samples long)."""
+
+
 class RunCreate(_Body):
     """POST /api/runs: the spec (validated by the engine) and optional labels."""
 
-    spec: dict[str, Any]
+    spec: SpecBody
     name: Name | None = None
     tags: Tags = []
     notes: Notes = ""

@@ -5,7 +5,7 @@ loopback names, the bound address when it is a specific one, and `allowed_hosts`
 (`ILCRC_ALLOWED_HOSTS`). Anything else is 400: a page on `evil.example` that re-points its DNS name at
 127.0.0.1 (DNS rebinding) still sends `Host: evil.example`.
 
-A mutating request (any method but GET, HEAD and OPTIONS) must also
+A mutating request (POST, PUT, PATCH, DELETE: the methods a route may change something with) must also
 
 1. come from this service's own pages: no `Origin` (not a browser), or an `Origin` whose host:port is
    the request's `Host`, or one listed in `allowed_origins` (`ILCRC_ALLOWED_ORIGINS`); else 403;
@@ -15,7 +15,11 @@ A mutating request (any method but GET, HEAD and OPTIONS) must also
 3. carry `Authorization: Bearer <token>` when `api_token` (`ILCRC_API_TOKEN`) is set; else 401.
 
 Off loopback the token is not optional: `ilcrc serve --host 0.0.0.0` without one refuses to start
-(`startup_problem`). Refusals are JSON `{"detail": ...}` saying which rule and how to satisfy it.
+(`startup_problem`). Refusals are JSON `{"detail": ...}` saying which rule and how to satisfy it. Other
+methods (TRACE, or one no route takes) pass on to the routes, which answer 405 naming the methods they take.
+
+A GET that would also pass rules 1 to 3 may store what it computed (`writes_allowed`: the analysis of
+`GET /api/runs/{id}/analysis`); any other GET is answered the same but changes nothing.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from ..origins import Origin, OriginPolicy, host_name, is_loopback, local_hosts, split_host
 
 if TYPE_CHECKING:
-    from fastapi import FastAPI
+    from fastapi import FastAPI, Request
 
     from .settings import Settings
 
@@ -42,10 +46,12 @@ __all__ = [
     "startup_problem",
     "token_required",
     "viewer_policy",
+    "writes_allowed",
 ]
 
 TOKEN_ENV = "ILCRC_API_TOKEN"
-SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+MUTATING_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+_WRITES_ALLOWED = "ilcrc.writes_allowed"
 
 
 class InsecureBinding(RuntimeError):
@@ -88,6 +94,11 @@ def viewer_policy(settings: Settings) -> OriginPolicy:
     return OriginPolicy.build(hosts=allowed_hosts(settings), ports=[settings.port], origins=settings.allowed_origins)
 
 
+def writes_allowed(request: Request) -> bool:
+    """Whether this request (a GET) meets the rules of a mutation, so that it may store what it computed."""
+    return bool(request.scope.get("state", {}).get(_WRITES_ALLOWED))
+
+
 def install(app: FastAPI, settings: Settings) -> None:
     """Add `RequestGuard` to `app`; raise `InsecureBinding` if the settings expose it without a token."""
     problem = startup_problem(settings)
@@ -110,8 +121,12 @@ class RequestGuard:
             await self.app(scope, receive, send)
             return
         headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope["headers"]}
-        refusal = self.refusal(scope.get("method", "GET"), headers)
+        method = scope.get("method", "GET")
+        refusal = self.refusal(method, headers)
         if refusal is None:
+            if method.upper() not in MUTATING_METHODS and scope["type"] == "http":
+                as_mutation = self.refusal("POST", headers)
+                scope["state"] = {**scope.get("state", {}), _WRITES_ALLOWED: as_mutation is None}
             await self.app(scope, receive, send)
         elif scope["type"] == "websocket":
             await send({"type": "websocket.close", "code": 1008, "reason": refusal[1][:120]})
@@ -131,7 +146,7 @@ class RequestGuard:
                 ),
                 {},
             )
-        if method.upper() in SAFE_METHODS:
+        if method.upper() not in MUTATING_METHODS:
             return None
         origin = headers.get("origin")
         if origin is not None and not self._same_origin(origin, host):

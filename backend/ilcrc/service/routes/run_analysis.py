@@ -2,9 +2,12 @@
 
 The first request computes `engine.analyse(run.spec)` in the analysis pool (the same slots and the
 same 429 as `POST /api/designs`; requests for one run meanwhile share that computation) and stores
-the report in `run_analyses`; later requests read it back. A report is keyed by the engine version
-that computed it: after an upgrade the next request computes it again. The analysis depends on the
-spec only, so it is answered for a run in any state.
+the report in `run_analyses`; later requests read it back. A GET must not change the store for a
+request that could not change it otherwise: the report is stored only when the request meets the rules
+of a mutation (`security.writes_allowed`: its own pages or no browser, and the API token when one is
+set); a cross-site page's or a token-less request is answered the same report, computed and not kept.
+A report is keyed by the engine version that computed it: after an upgrade the next request computes it
+again. The analysis depends on the spec only, so it is answered for a run in any state.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from ... import __version__
 from .. import repository as repo
 from ..db import Sessions
 from ..deps import RunId
+from ..security import writes_allowed
 from ..specs import engine_error
 
 __all__ = ["router"]
@@ -58,5 +62,6 @@ async def read_analysis(run_id: RunId, request: Request) -> JSONResponse:
             report = await request.app.state.analyses.analyse_shared(("run", run_id), spec)
         except EngineError as exc:
             raise engine_error(exc) from None
-        await run_in_threadpool(_store, sessions, run_id, report)
+        if writes_allowed(request):
+            await run_in_threadpool(_store, sessions, run_id, report)
     return JSONResponse(report)

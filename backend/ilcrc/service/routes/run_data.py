@@ -82,7 +82,15 @@ def _lists(signals: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-@router.get("/{run_id}/export")
+CSV_OR_JSON: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "csv: a row per trial (trial, mse, effort, peak, mse_<axis>...); json: the run and its metrics",
+        "content": {"text/csv": {"schema": {"type": "string"}}, "application/json": {"schema": {"type": "object"}}},
+    }
+}
+
+
+@router.get("/{run_id}/export", responses=CSV_OR_JSON)
 def export_run(
     run_id: RunId, session: SessionDep, jobs: JobsDep, format: Annotated[Literal["csv", "json"], Query()] = "csv"
 ) -> Response:
