@@ -133,9 +133,11 @@ class OriginPolicy:
         return dataclasses.replace(self, ports=self.ports | {port})
 
     def csp_sources(self) -> list[str]:
-        """These pages as Content-Security-Policy sources (`frame-ancestors` of the 3D view), but those named
-        by an IPv6 address, which CSP cannot name (`csp_source`)."""
+        """These pages as Content-Security-Policy sources (`frame-ancestors` of the 3D view), each host also
+        on its scheme's default port (`lab.example`: a proxy's https on 443), but those named by an IPv6
+        address, which CSP cannot name (`csp_source`)."""
         sources = {csp_source(host, port) for host in self.hosts for port in self.ports}
+        sources |= {None if host.startswith("[") else host for host in self.hosts}
         sources |= {csp_source(o.host, o.port, scheme=o.scheme) for o in self.origins}
         return sorted(source for source in sources if source is not None)
 

@@ -82,6 +82,8 @@ def test_the_views_page_answers_only_its_hosts_and_says_who_may_frame_it() -> No
         sources = answer.headers["content-security-policy"].split()
         assert sources[:2] == ["frame-ancestors", "'self'"], sources
         assert set(sources[2:]) == {
+            "127.0.0.1",  # on the scheme's own port: a dashboard behind a proxy on 443
+            "lab.example",
             "127.0.0.1:8000",
             f"127.0.0.1:{handle.port}",
             "lab.example:8000",

@@ -110,7 +110,8 @@ class Settings(BaseSettings):
     read_cache_bytes: Annotated[int, Field(ge=0)] = 64 * 1024 * 1024
     """Memory for the encoded metrics and trials of finished runs (`finished_reads`); 0 turns it off."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
-    """How long a finished run's result waits for a locked database before the run fails with the reason."""
+    """How long a finished run's result is offered again to a database that errs (locked, stopped, disk full),
+    from the run's end, before the run fails with the reason (service/runner.py)."""
     solutions_dir: Path | None = Field(
         default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
     )
