@@ -115,8 +115,10 @@ class Run(Base):
     saturated_fraction: Mapped[float | None] = mapped_column(Float)  # a rig's drive clipped this much of a trial
     slowest_mode: Mapped[float | None] = mapped_column(Float)  # |z| of the design's slowest closed-loop mode
 
-    tag_rows: Mapped[list[RunTag]] = relationship(
-        cascade="all, delete-orphan", passive_deletes=True, lazy="selectin", order_by="RunTag.position"
+    tag_rows: Mapped[list[RunTag]] = relationship(  # loaded when read: most reads of a run (metrics, trials,
+        cascade="all, delete-orphan",
+        passive_deletes=True,
+        order_by="RunTag.position",  # events) need none
     )
 
     @property

@@ -9,7 +9,7 @@ from typing import Any, cast
 import numpy as np
 from sqlalchemy import Table, func, insert, select, update
 from sqlalchemy.engine import CursorResult, Result
-from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
+from sqlalchemy.orm import InstrumentedAttribute, Session, joinedload, undefer
 
 from .codec import unpack
 from .errors import NotFound
@@ -127,7 +127,8 @@ def list_runs(
     count = session.scalar(select(func.count()).select_from(query.subquery())) or 0
     column = SORT_KEYS[sort.removeprefix("-")]
     order = column.desc() if sort.startswith("-") else column.asc()
-    rows = session.scalars(query.order_by(order, Run.id.desc()).limit(limit).offset(offset)).all()
+    page = query.options(joinedload(Run.tag_rows)).order_by(order, Run.id.desc()).limit(limit).offset(offset)
+    rows = session.scalars(page).unique().all()  # the tags joined in: a second query (selectin) cost twice as much
     return list(rows), count
 
 

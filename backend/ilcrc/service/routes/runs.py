@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Query, Response, status
+from pydantic import BaseModel
 from sqlalchemy.orm import Session
 
 from ilcrc.engine import RunSpec
@@ -94,7 +95,13 @@ def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, setting
     )
 
 
-@router.get("")
+def _json(view: BaseModel) -> Response:
+    """`view` encoded by pydantic at once: returned as a Response, FastAPI neither validates it again nor
+    takes a second trip through the thread pool for that (the cost of a read under many readers)."""
+    return Response(view.model_dump_json(), media_type="application/json")
+
+
+@router.get("", response_model=RunsPublic)
 def list_runs(
     session: SessionDep,
     jobs: JobsDep,
@@ -107,7 +114,7 @@ def list_runs(
     sort: SortKey = "-created_at",
     limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
     offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
-) -> RunsPublic:
+) -> Response:
     """Runs matching every given filter, sorted and paginated (`limit` at most server_limits.max_page_size)."""
     rows, count = repo.list_runs(
         session,
@@ -120,12 +127,12 @@ def list_runs(
         limit=min(limit, settings.max_page_size),
         offset=offset,
     )
-    return RunsPublic(data=[public(run, jobs) for run in rows], count=count)
+    return _json(RunsPublic(data=[public(run, jobs) for run in rows], count=count))
 
 
-@router.get("/{run_id}")
-def read_run(run_id: RunId, session: SessionDep, jobs: JobsDep) -> RunPublic:
-    return public(repo.get_run(session, run_id=run_id), jobs)
+@router.get("/{run_id}", response_model=RunPublic)
+def read_run(run_id: RunId, session: SessionDep, jobs: JobsDep) -> Response:
+    return _json(public(repo.get_run(session, run_id=run_id), jobs))
 
 
 @router.patch("/{run_id}")
