@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 
 from .analysis import analyse
+from .baselines.reproduce import band_limited_rows, baseline_rows
+from .baselines.tables import band_limited_tables, baseline_tables
 from .defaults import LAB_CONDITIONS, VARIANTS, Variant
 from .errors import EngineError, SimulationError
 from .result import RunResult
-from .rig.spec import EFFECTS
+from .rig.effects import EFFECTS
 from .run import run
 
 __all__ = ["RIG_CONDITIONS", "Tune", "reproduce", "reproduce_rig", "trends"]
@@ -42,7 +44,7 @@ RIG_CONDITIONS: dict[str, dict[str, Any]] = {
     "all + lab": {**LAB_CONDITIONS, "rig": {name: {} for name in EFFECTS}},
 }
 """`reproduce --rig`: the design model with no effect, each rig effect alone at its default magnitude
-(`rig.spec`), all of them, and all of them in lab conditions too."""
+(`rig.effects`), all of them, and all of them in lab conditions too."""
 
 
 def reproduce(
@@ -76,8 +78,6 @@ def reproduce(
         "trends": {name: trends(rows) for name, rows in runs.items()},
     }
     if baselines:
-        from .baselines.reproduce import band_limited_rows, baseline_rows
-
         summary["baselines"] = baseline_rows(CONDITIONS, trials, log)
         summary["band_limited"] = band_limited_rows(CONDITIONS, trials, log, analyse)
     _figures(out, runs, summary.get("baselines", {}).get("nominal", {}))
@@ -335,8 +335,6 @@ def _markdown(summary: dict[str, Any]) -> str:
             ]
             lines.append("")
     if "baselines" in summary:
-        from .baselines.tables import band_limited_tables, baseline_tables
-
         lines += [*baseline_tables(summary), *band_limited_tables(summary)]
     return "\n".join(lines)
 

@@ -12,7 +12,7 @@ from typing import Any
 from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from .. import __version__
+from ..version import __version__
 from . import failures, openapi, security
 from .db import make_engine, make_sessions, upgrade_to_head
 from .events import EventHub

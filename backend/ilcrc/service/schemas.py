@@ -60,9 +60,9 @@ class _AsRunSpec:
 
 
 SpecBody = Annotated[dict[str, Any], _AsRunSpec()]
-"""A spec as the client sent it (kept as sent, and stored so), documented by the engine's own schema (so `{}`,
-which lacks the `scheme`, does not fit it) and validated by the engine's `check_spec` in the route
-(`specs.validated_spec`: the consistency checks a schema cannot say, such as a reference N samples long)."""
+"""A spec as the client sent it, documented by the engine's own schema (so `{}`, which lacks the `scheme`, does
+not fit it) and parsed once by the engine in the route (`validation.prepared`, which also makes the consistency
+checks a schema cannot say, such as a reference N samples long)."""
 
 
 class RunCreate(_Body):
