@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from fastapi import APIRouter, Request
+from fastapi.responses import JSONResponse, Response
 
 from ilcrc.engine import catalog
 
@@ -21,10 +22,15 @@ __all__ = ["router"]
 router = APIRouter(tags=["meta"])
 
 
-@router.get("/schemes")
-async def schemes(settings: SettingsDep) -> dict[str, Any]:
-    """The engine's catalog (variants, parameters, defaults, limits) plus the service's own limits."""
-    return catalog() | {"server_limits": settings.server_limits()}
+@router.get("/schemes", response_model=dict[str, Any])
+async def schemes(request: Request, settings: SettingsDep) -> Response:
+    """The engine's catalog (variants, parameters, defaults, limits) plus the service's own limits (encoded
+    once: neither changes while the service runs, and every dashboard asks for it)."""
+    body: bytes | None = getattr(request.app.state, "schemes_body", None)
+    if body is None:
+        body = bytes(JSONResponse(catalog() | {"server_limits": settings.server_limits()}).body)
+        request.app.state.schemes_body = body
+    return Response(body, media_type="application/json")
 
 
 @router.get("/health")
