@@ -191,3 +191,37 @@ def test_an_unexpected_error_is_a_json_500_and_the_connection_stays_open(failing
         assert health.status == 200 and connection.sock is sock, "the connection was closed after the 500"
     finally:
         connection.close()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Security headers (the dashboard's working under its policy is tests/browser/test_csp.py)
+
+
+@pytest.mark.parametrize(
+    ("path", "headers", "status"),
+    [
+        ("/", {}, 200),
+        ("/js/main.js", {}, 200),
+        ("/api/runs", {}, 200),
+        ("/api/no/such/thing", {}, 404),
+        ("/api/runs", {"Host": "evil.example"}, 400),
+    ],
+    ids=["dashboard", "script", "api", "api-404", "host-refused"],
+)
+def test_every_answer_carries_the_security_headers(service, path, headers, status):
+    response = httpx.get(f"{service.url}{path}", headers=headers, timeout=30)
+    assert response.status_code == status, response.text[:200]
+    policy = response.headers["content-security-policy"]
+    assert "script-src 'self';" in policy and "frame-ancestors 'self'" in policy, policy
+    assert "default-src 'self'" in policy and "object-src 'none'" in policy
+    assert response.headers["x-frame-options"] == "SAMEORIGIN"
+    assert response.headers["x-content-type-options"] == "nosniff"
+    assert response.headers["referrer-policy"] == "same-origin"
+
+
+def test_the_policy_frames_the_3d_view_on_the_hosts_port_and_the_docs_keep_their_cdn(service):
+    for host in ("127.0.0.1", "localhost"):
+        policy = httpx.get(f"{service.url}/", headers={"Host": f"{host}:{service.port}"}, timeout=30).headers
+        assert f"frame-src {host}:{service.viewer_port};" in policy["content-security-policy"], policy
+    docs = httpx.get(f"{service.url}/docs", timeout=30)
+    assert docs.status_code == 200 and docs.headers["content-security-policy"] == "frame-ancestors 'self'"

@@ -71,7 +71,8 @@ class SecurityHeaders:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        policy = _DOCS_POLICY if scope["path"] in _DOCS_PATHS else dashboard_policy(self._view(scope))
+        route = scope["path"].removeprefix(scope.get("root_path", ""))  # the path under a proxy's prefix
+        policy = _DOCS_POLICY if route in _DOCS_PATHS else dashboard_policy(self._view(scope))
         extra = {**COMMON, "content-security-policy": policy}
 
         async def with_headers(message: Message) -> None:
