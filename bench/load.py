@@ -21,7 +21,9 @@ BLAS thread, as the service's workers have).
 
 Printed: requests served (responses received), errors by kind (an HTTP status >= 400, or the exception's
 class), p50/p99 latency per endpoint, runs done out of submitted, listeners that received `done`, the MSE
-check, and the load average (os.getloadavg) at start and end. bench/load-figures.md has the figures of the
+check, the load average (os.getloadavg) at start and end, and (Linux, when the tool started the service or
+`--pid` names it) the CPU the service's process spent per request served, which other work on the machine
+does not change the way it changes latency. bench/load-figures.md has the figures of the
 service before issue 11's fixes.
 """
 
@@ -48,7 +50,7 @@ from urllib.parse import urlsplit
 
 import httpx
 
-__all__ = ["LoadConfig", "LoadReport", "LocalService", "local_service", "main", "run_load"]
+__all__ = ["LoadConfig", "LoadReport", "LocalService", "cpu_seconds", "local_service", "main", "run_load"]
 
 _REPO = Path(__file__).resolve().parents[1]
 _VARIANTS = [
@@ -99,6 +101,8 @@ class LoadReport:
     mse_mismatches: list[dict[str, Any]] = field(default_factory=list)
     loadavg_start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     loadavg_end: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    service_cpu_s: float | None = None
+    """CPU seconds (user + system, every thread) the service's process spent during the load, if known."""
 
     @property
     def error_count(self) -> int:
@@ -306,10 +310,22 @@ def _check_mse(report: LoadReport, runs: dict[int, dict[str, Any]], specs: dict[
             report.mse_mismatches.append({"id": run_id, "service": got, "engine": want})
 
 
-async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:
-    """Load the service at `url` (loopback only) as `config` says; the report."""
+_TICKS = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process `pid` (every thread), from /proc/PID/stat (Linux)."""
+    with open(f"/proc/{pid}/stat") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / _TICKS
+
+
+async def run_load(url: str, config: LoadConfig = LoadConfig(), *, service_pid: int | None = None) -> LoadReport:
+    """Load the service at `url` (loopback only) as `config` says; the report (with the CPU the process
+    `service_pid` spent meanwhile, if given)."""
     require_loopback(url)
     report = LoadReport(url=url, config=asdict(config), loadavg_start=os.getloadavg())
+    cpu_before = cpu_seconds(service_pid) if service_pid is not None else None
     tasks_limit = config.readers + config.runs + config.listeners + 4
     limits = httpx.Limits(max_connections=tasks_limit, max_keepalive_connections=tasks_limit)
     timeout = httpx.Timeout(config.request_timeout_s)
@@ -340,6 +356,8 @@ async def run_load(url: str, config: LoadConfig = LoadConfig()) -> LoadReport:
         report.elapsed_s = time.monotonic() - t0
         runs = await _final_runs(client, load.run_ids)
     report.loadavg_end = os.getloadavg()
+    if service_pid is not None and cpu_before is not None:
+        report.service_cpu_s = cpu_seconds(service_pid) - cpu_before
     report.served, report.ok = load.stats.served, load.stats.ok
     report.errors = dict(sorted(load.stats.errors.items()))
     report.error_examples = dict(sorted(load.stats.examples.items()))
@@ -428,6 +446,9 @@ def _print(report: LoadReport) -> None:
         f"{c['listeners']} SSE listeners, {c['duration_s']:g} s (+{c['grace_s']:g} s grace)"
     )
     print(f"load average at start {report.loadavg_start[0]:.2f}, at end {report.loadavg_end[0]:.2f} (1 min)")
+    if report.service_cpu_s is not None and report.served:
+        per_request = 1e3 * report.service_cpu_s / report.served
+        print(f"service CPU: {report.service_cpu_s:.1f} s in all, {per_request:.2f} ms per request served")
     rate = report.served / report.elapsed_s if report.elapsed_s else 0.0
     print(
         f"requests served: {report.served} in {report.elapsed_s:.1f} s ({rate:.1f} req/s), {report.ok} ok, "
@@ -451,6 +472,7 @@ def main(argv: list[str] | None = None) -> int:
     """Parse the options, run the load (starting a service unless --url is given), print the report."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--url", help="a service already running on loopback (default: start one)")
+    parser.add_argument("--pid", type=int, help="with --url: the service's process, to report its CPU per request")
     parser.add_argument("--workers", type=int, default=2, help="--workers of the service this tool starts")
     defaults = LoadConfig()
     parser.add_argument("--readers", type=int, default=defaults.readers)
@@ -477,10 +499,10 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(str(exc))
         except httpx.HTTPError as exc:
             parser.error(f"no ilcrc service answers at {args.url}: {exc}")
-        report = asyncio.run(run_load(args.url, config))
+        report = asyncio.run(run_load(args.url, config, service_pid=args.pid))
     else:
         with local_service(workers=args.workers) as service:
-            report = asyncio.run(run_load(service.url, config))
+            report = asyncio.run(run_load(service.url, config, service_pid=service.pid))
     if args.json:
         print(json.dumps(asdict(report), indent=2))
     else:

@@ -20,16 +20,7 @@ import sys
 import time
 
 import httpx
-from load import default_spec, local_service  # bench/load.py, beside this script
-
-_TICKS = os.sysconf("SC_CLK_TCK")
-
-
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU time of process `pid` (every thread), from /proc/PID/stat."""
-    with open(f"/proc/{pid}/stat") as stat:
-        fields = stat.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / _TICKS
+from load import cpu_seconds, default_spec, local_service  # bench/load.py, beside this script
 
 
 def _wait_done(api: httpx.Client, run_ids: list[int]) -> None:
