@@ -1,27 +1,28 @@
 """Tunings in process: `TestClient(create_app(...))` on a real SQLite file and a real PostgreSQL database,
 with the scripted executor standing in for the workers, so that the test decides when each evaluation's
-runs end or fail (`studies.tuner`, `routes/tunings.py`), and Optuna's real study read back from where
-docs/api.md says it is."""
+runs end or fail (`studies.driver`, `routes/tunings.py`); what the service asks is checked against one Optuna
+study asked and told as it goes, and a tuning goes on from a backup of its database."""
 
 from __future__ import annotations
 
 import math
+import sqlite3
+import subprocess
 import time
 from pathlib import Path
 
 import optuna
 import pytest
-from alembic.script import ScriptDirectory
-from sqlalchemy import create_engine, text
+from optuna.distributions import CategoricalDistribution, FloatDistribution
+from sqlalchemy import create_engine, inspect, text
 
-from ilcrc.service.db import alembic_config
+from ilcrc.service import repository as repo
 from ilcrc.service.jobs import JobStarted
-from ilcrc.service.settings import Settings
-from ilcrc.service.studies.optuna_storage import SCHEMA, optuna_storage
-from ilcrc.service.studies.tuner import tuning_tag
+from ilcrc.service.studies.driver import study_tag
 from tests.service import test_api_logic as in_process
+from tests.support.postgres import postgres_bin
 from tests.support.scripted_executor import ScriptedExecutor
-from tests.support.studies import run_submitted, submit, until
+from tests.support.studies import finish_study, run_submitted, submit, until
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
@@ -37,6 +38,8 @@ TUNING = {
     "name": "q1 x q2",
     "tags": ["study"],
 }
+DISTRIBUTIONS = {"weights.q1": FloatDistribution(0.1, 1000, log=True), "weights.q2": CategoricalDistribution([0.01, 1])}
+"""TUNING's space as Optuna's distributions, written out for the reference study."""
 
 client = in_process.client  # the fixtures: an app on a fresh SQLite file and on a fresh PostgreSQL database
 executor = in_process.executor
@@ -49,23 +52,18 @@ def _tuning(client, body=TUNING) -> dict:
 
 def _finish_all(client, executor: ScriptedExecutor, tuning_id: int, fail: dict[int, str] | None = None) -> dict:
     """Run every run the tuning submits (failing the n-th submitted ones in `fail`) until it is done."""
-    done: set[int] = set()
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        submitted = list(executor.submitted)
-        by_id = {run_id: fail[index] for index, (run_id, _spec) in enumerate(submitted) if fail and index in fail}
-        run_submitted(executor, done, by_id)
-        view = client.get(f"/api/tunings/{tuning_id}").json()
-        if view["status"] != "running":
-            return view
-        time.sleep(0.05)
-    raise AssertionError("the tuning did not finish")
+    return finish_study(client, executor, f"/api/tunings/{tuning_id}", fail)
 
 
-def _study(client, tuning_id: int) -> optuna.Study:
-    """The tuning's Optuna study, loaded afresh by its name from the storage beside the service's database."""
-    name = client.get(f"/api/tunings/{tuning_id}").json()["study"]
-    return optuna.load_study(study_name=name, storage=optuna_storage(client.app.state.settings.database_url))
+def tuning_tag(tuning_id: int) -> str:
+    return study_tag("tuning", tuning_id)
+
+
+def _constraints(client, tuning_id: int) -> list[list[float] | None]:
+    """The constraints stored with each of the tuning's points (what its TPE sampler reads)."""
+    with client.app.state.sessions.read() as session:
+        study = repo.get_study(session, kind="tuning", number=tuning_id)
+        return [point.constraints for point in repo.study_points(session, study_id=study.id)]
 
 
 def test_a_tuning_evaluates_each_point_under_every_condition_and_tells_optuna_the_worst_case(client, executor):
@@ -91,11 +89,23 @@ def test_a_tuning_evaluates_each_point_under_every_condition_and_tells_optuna_th
     values = [e["value"] for e in view["evaluations"]]
     assert view["best_so_far"] == [min(values[: i + 1]) for i in range(5)]
     assert view["best"]["value"] == min(values)
-    trials = _study(client, tuning["id"]).trials
-    assert [t.state for t in trials] == [optuna.trial.TrialState.COMPLETE] * 5
-    assert [t.values[0] for t in trials] == values
-    assert [t.params for t in trials] == [e["params"] for e in view["evaluations"]]
+    assert all(c is not None and max(c) <= 0 for c in _constraints(client, tuning["id"]))  # every one feasible
     assert client.get("/api/runs", params={"tag": tuning_tag(tuning["id"])}).json()["count"] == 10
+
+
+def test_the_points_are_those_one_optuna_study_asked_and_told_as_it_goes_would_give(client, executor):
+    """No Optuna storage: each ask rebuilds the study from the stored points; the seeded sampler's asks are
+    still exactly those of one study that was told each evaluation when it ended (one open at a time)."""
+    view = _finish_all(client, executor, _tuning(client)["id"])
+    assert view["parallel"] == 1
+    sampler = optuna.samplers.TPESampler(seed=7, n_startup_trials=3)
+    reference = optuna.create_study(sampler=sampler)
+    for evaluation in view["evaluations"]:
+        assert evaluation["feasible"] is True  # so every constraint is <= 0, as told here
+        trial = reference.ask(DISTRIBUTIONS)
+        assert trial.params == evaluation["params"], evaluation["number"]
+        trial.set_constraint("0", -1.0)
+        reference.tell(trial, evaluation["value"])
 
 
 def test_the_same_seed_draws_the_same_points(client, executor):
@@ -127,16 +137,14 @@ def test_a_failing_run_is_told_fail_with_its_reason_and_the_tuning_goes_on(clien
     assert failed["value"] is None and failed["runs"][1]["error"] == reason
     assert view["progress"] == {"done": 5, "total": 5} and view["best"]["number"] != 0
     assert view["best_so_far"][0] is None
-    states = [t.state for t in _study(client, view["id"]).trials]
-    assert states[0] == optuna.trial.TrialState.FAIL and states[1:] == [optuna.trial.TrialState.COMPLETE] * 4
+    assert [e["state"] for e in view["evaluations"]] == ["fail"] + ["complete"] * 4
 
 
 def test_a_budget_is_a_constraint_an_evaluation_beyond_it_is_never_best(client, executor):
     view = _finish_all(client, executor, _tuning(client, {**TUNING, "budget": {"mean_effort": 1e-12}})["id"])
     assert all(e["state"] == "complete" and e["feasible"] is False for e in view["evaluations"])
     assert view["best"] is None and view["best_so_far"] == [None] * 5
-    trials = _study(client, view["id"]).trials
-    assert all(t.system_attrs["constraints"][-1] > 0 for t in trials)  # what TPE saw: the budget broken
+    assert all(c[-1] > 0 for c in _constraints(client, view["id"]))  # what TPE reads: the budget broken
 
 
 def test_parallel_evaluations_are_at_most_the_services_workers(tmp_path: Path, executor):
@@ -160,24 +168,21 @@ def test_cancel_cancels_the_open_evaluation_and_asks_no_more(client, executor):
     (evaluation,) = view["evaluations"]
     assert evaluation["state"] == "fail" and evaluation["status"] == "cancelled"
     assert set(executor.cancelled) == {run_id for run_id, _ in executor.submitted}
-    assert [t.state for t in _study(client, tuning["id"]).trials] == [optuna.trial.TrialState.FAIL]
+    assert evaluation["error"] == "cancelled with the tuning"
     assert client.post(f"/api/tunings/{tuning['id']}/cancel").status_code == 409
     time.sleep(0.3)
     assert len(executor.submitted) == 2
 
 
-def test_delete_removes_the_tuning_its_runs_and_its_optuna_study(client, executor):
+def test_delete_removes_the_tuning_and_its_runs(client, executor):
     kept = _finish_all(client, executor, _tuning(client)["id"])
     gone = _finish_all(client, executor, _tuning(client)["id"])
-    storage = optuna_storage(client.app.state.settings.database_url)
-    assert len(optuna.get_all_study_summaries(storage)) == 2
     assert client.delete(f"/api/tunings/{kept['id']}", params={"keep_runs": True}).status_code == 204
     assert client.delete(f"/api/tunings/{gone['id']}").status_code == 204
     assert client.get(f"/api/tunings/{gone['id']}").status_code == 404
     assert client.get("/api/runs", params={"tag": tuning_tag(kept["id"])}).json()["count"] == 10
     assert client.get("/api/runs", params={"tag": tuning_tag(gone["id"])}).json()["count"] == 0
     assert client.get("/api/tunings").json()["count"] == 0
-    assert optuna.get_all_study_summaries(storage) == []
 
 
 def test_a_restarted_service_goes_on_with_its_tunings(tmp_path: Path):
@@ -194,46 +199,95 @@ def test_a_restarted_service_goes_on_with_its_tunings(tmp_path: Path):
         view = _finish_all(c, again, tuning["id"])
         assert view["progress"] == {"done": 5, "total": 5}
         assert [e["state"] for e in view["evaluations"]] == ["complete"] * 5
-        trials = _study(c, tuning["id"]).trials
-        assert [t.number for t in trials] == [0, 1, 2, 3, 4]
-        assert [t.values[0] for t in trials] == [e["value"] for e in view["evaluations"]]
+        assert [e["number"] for e in view["evaluations"]] == [0, 1, 2, 3, 4]
         assert len({str(e["params"]) for e in view["evaluations"]}) == 5  # no point drawn twice
 
 
-def _our_head() -> str | None:
-    """The service's newest migration: its alembic_version must still say that, not Optuna's."""
-    return ScriptDirectory.from_config(alembic_config(Settings().migrations_dir)).get_current_head()
-
-
-def test_on_sqlite_the_study_is_in_a_file_beside_the_services(tmp_path: Path, executor):
+def test_on_sqlite_the_service_writes_no_optuna_file_beside_its_database(tmp_path: Path, executor):
     with _client(tmp_path / "ilcrc.db", executor) as c:
         _finish_all(c, executor, _tuning(c)["id"])
-    engine = create_engine(f"sqlite:///{tmp_path / 'ilcrc.optuna.db'}")
-    with engine.connect() as conn:
-        assert conn.execute(text("SELECT count(*) FROM trials")).scalar() == 5  # Optuna's trials
+    assert not (tmp_path / "ilcrc.optuna.db").exists()
+    engine = create_engine(f"sqlite:///{tmp_path / 'ilcrc.db'}")
+    assert {"studies", "study_points", "study_runs"} <= set(inspect(engine).get_table_names())
     engine.dispose()
-    ours = create_engine(f"sqlite:///{tmp_path / 'ilcrc.db'}")
-    with ours.connect() as conn:
-        assert conn.execute(text("SELECT version_num FROM alembic_version")).scalar() == _our_head()
-        assert "studies" not in {r[0] for r in conn.execute(text("SELECT name FROM sqlite_master"))}
-    ours.dispose()
 
 
-def test_on_postgresql_the_study_is_in_its_own_schema_of_the_services_database(postgres, tmp_path: Path, executor):
+def test_on_postgresql_the_service_makes_no_optuna_schema(postgres, executor):
     url = postgres.new_database()
     with _client(url, executor) as c:
-        view = _finish_all(c, executor, _tuning(c)["id"])
+        _finish_all(c, executor, _tuning(c)["id"])
     engine = create_engine(url)
     with engine.connect() as conn:
-        where = text("SELECT table_schema FROM information_schema.tables WHERE table_name = :name")
-        assert {r[0] for r in conn.execute(where, {"name": "trials"})} == {"public", SCHEMA}
-        assert {r[0] for r in conn.execute(where, {"name": "studies"})} == {SCHEMA}
-        assert conn.execute(text("SELECT version_num FROM public.alembic_version")).scalar() == _our_head()
-        told = conn.execute(text(f"SELECT count(*) FROM {SCHEMA}.trials WHERE state = 'COMPLETE'")).scalar()
-        assert told == 5
-        ours = conn.execute(text("SELECT count(DISTINCT run_id) FROM public.trials")).scalar()
-        assert ours == 10 == 2 * view["progress"]["done"]  # our per-trial metrics, untouched
+        schemas = {row[0] for row in conn.execute(text("SELECT schema_name FROM information_schema.schemata"))}
+    assert "ilcrc_optuna" not in schemas
     engine.dispose()
+
+
+def _backup(database: Path | str, into: Path, postgres) -> Path | str:
+    """A backup of the live `database` (SQLite's online backup; PostgreSQL's pg_dump): where it is."""
+    if isinstance(database, Path):
+        copy = into / "backup.db"
+        with sqlite3.connect(database) as source, sqlite3.connect(copy) as target:
+            source.backup(target)
+        return copy
+    dump = into / "backup.sql"
+    bindir = postgres_bin()
+    subprocess.run(
+        [str(bindir / "pg_dump"), "--no-owner", "-f", str(dump), database.replace("+psycopg", "")], check=True
+    )
+    return dump
+
+
+def _restore(backup: Path | str, database: Path | str, postgres) -> Path | str:
+    """The backup restored where a new machine would have it: a new SQLite file in another folder (nothing
+    of the old one beside it), or a new PostgreSQL database from the dump."""
+    if isinstance(database, Path):
+        restored = database.parent / "restored" / database.name
+        restored.parent.mkdir()
+        Path(backup).rename(restored)
+        return restored
+    url = postgres.new_database()
+    psql = postgres_bin() / "psql"
+    subprocess.run(
+        [str(psql), "-q", "-v", "ON_ERROR_STOP=1", "-f", str(backup), url.replace("+psycopg", "")],
+        check=True,
+        capture_output=True,
+    )
+    return url
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgresql"])
+def test_a_tuning_restored_from_a_backup_taken_while_it_ran_goes_on_and_cancels_cleanly(backend, tmp_path, request):
+    """The backup holds the tuning whole (no second store): restored, the service goes on from the point the
+    backup saw, finishes it, and a cancel of a restored tuning answers 200."""
+    postgres = request.getfixturevalue("postgres") if backend == "postgresql" else None
+    database: Path | str = tmp_path / "ilcrc.db" if postgres is None else postgres.new_database()
+    body = {**TUNING, "evaluations": 6}
+    first = ScriptedExecutor()
+    with _client(database, first) as c:
+        tuning = _tuning(c, body)
+        other = _tuning(c, body)
+        done: set[int] = set()
+        until(
+            lambda: run_submitted(first, done) or c.get(f"/api/tunings/{tuning['id']}").json()["progress"]["done"] >= 2
+        )
+        backup = _backup(database, tmp_path, postgres)
+        seen = c.get(f"/api/tunings/{tuning['id']}").json()
+        _finish_all(c, first, tuning["id"])  # it goes on after the backup (and the restore takes it back)
+    restored = _restore(backup, database, postgres)
+    again = ScriptedExecutor()
+    with _client(restored, again) as c:
+        view = c.get(f"/api/tunings/{tuning['id']}").json()
+        assert view["status"] == "running" and 2 <= view["progress"]["done"] <= seen["progress"]["done"]
+        cancelled = c.post(f"/api/tunings/{other['id']}/cancel")  # restored with its evaluation open
+        assert cancelled.status_code == 200, cancelled.text
+        assert cancelled.json()["status"] == "cancelled"
+        finished = _finish_all(c, again, tuning["id"])
+        assert finished["status"] == "done" and finished["progress"] == {"done": 6, "total": 6}
+        assert [e["number"] for e in finished["evaluations"]] == list(range(6))
+        assert {e["state"] for e in finished["evaluations"]} <= {"complete", "fail"}
+        assert len({str(e["params"]) for e in finished["evaluations"]}) == 6  # no point drawn twice
+        assert c.post(f"/api/tunings/{other['id']}/cancel").status_code == 409
 
 
 @pytest.mark.parametrize(
@@ -249,6 +303,7 @@ def test_on_postgresql_the_study_is_in_its_own_schema_of_the_services_database(p
         ({"objective": {"peak": 1}}, ["body", "objective"], ""),
         ({"objective": "fastest"}, ["body", "objective"], ""),
         ({"budget": {"peak": 1.0}}, ["body", "budget", "peak", "[key]"], ""),
+        ({"budget": {"mean_effort": -1}}, ["body", "budget", "mean_effort"], "never below 0 (a mean of u^2)"),
         ({"conditions": [{}, {"noise": {"std": -1}}]}, ["body", "conditions", 1, "noise", "std"], "greater than"),
     ],
 )

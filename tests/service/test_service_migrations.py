@@ -23,8 +23,8 @@ from ilcrc.service.settings import Settings
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
 
 REPO = Path(__file__).resolve().parents[2]
-TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses", "sweeps", "sweep_runs"}
-TABLES |= {"tunings", "tuning_evaluations", "tuning_runs"}
+TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses", "studies", "study_points"}
+TABLES |= {"study_runs"}
 
 
 def _tables(engine) -> set[str]:

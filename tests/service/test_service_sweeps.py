@@ -10,10 +10,11 @@ import httpx
 import numpy as np
 
 from ilcrc.engine import run
-from ilcrc.service.studies.feeder import IN_FLIGHT
+from ilcrc.service.studies.driver import SLOTS_PER_WORKER
 from tests.support.live_server import LiveService
 
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
+SLOTS = SLOTS_PER_WORKER * 2  # the shared service has two workers: a sweep's runs queued or running at a time
 
 
 def _wait_sweep(api: httpx.Client, sweep_id: int, statuses: set[str], timeout_s: float = 120.0) -> dict:
@@ -70,9 +71,10 @@ def test_cancelling_a_sweep_cancels_its_queued_points(api: httpx.Client, service
     time.sleep(1.0)  # let the workers report the running ones
     sweep = api.get(f"/sweeps/{created['id']}").json()
     statuses = [p["status"] for p in sweep["points"]]
-    assert "done" in statuses and statuses.count("cancelled") >= 40 - IN_FLIGHT
+    assert "done" in statuses and statuses.count("cancelled") >= 40 - SLOTS
     assert set(statuses) <= {"done", "cancelled"}
     runs = api.get("/runs", params={"tag": f"sweep-{created['id']}", "limit": 100}).json()
-    assert runs["count"] <= IN_FLIGHT + statuses.count("done")  # the unfed points never became runs
+    assert runs["count"] <= SLOTS + statuses.count("done")  # the unfed points never became runs
+    assert sweep["progress"]["done"] == runs["count"] < 40  # the points that ran, not those never fed
     assert {r["status"] for r in runs["data"]} <= {"done", "cancelled"}
     assert api.post(f"/sweeps/{created['id']}/cancel").status_code == 409

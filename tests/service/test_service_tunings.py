@@ -1,6 +1,6 @@
 """Tunings through a real `ilcrc serve` (two worker processes) and a real database: a few evaluations finish
-with the engine's numbers and are in the Optuna study where docs/api.md says it is, a cancel stops the
-tuning, and a restarted service goes on with it."""
+with the engine's numbers, a cancel stops the tuning, and a restarted service goes on with it from its
+database alone (no Optuna storage beside it)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,9 @@ import time
 from pathlib import Path
 
 import httpx
-import optuna
 import pytest
 
 from ilcrc.engine import run
-from ilcrc.service.studies.optuna_storage import optuna_storage
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
@@ -40,9 +38,7 @@ def _post(api: httpx.Client, body: dict) -> dict:
     return created.json()
 
 
-def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers_in_its_optuna_study(
-    api: httpx.Client, service: LiveService
-):
+def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers(api: httpx.Client, service: LiveService):
     tuning = _post(api, {"spec": GANTRY_20, "space": SPACE, "evaluations": 4, "startup": 2, "seed": 3})
     assert tuning["parallel"] == 2
     view = _wait(api, tuning["id"], lambda t: t["status"] == "done")
@@ -52,9 +48,8 @@ def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers_in_its_optun
         expected = float(run({**GANTRY_20, "weights": weights}).mse[-1])
         assert evaluation["state"] == "complete" and evaluation["final_mse"] == expected
         assert evaluation["value"] == pytest.approx(math.log10(expected))
-    study = optuna.load_study(study_name=view["study"], storage=optuna_storage(service.database_url))
-    assert [t.value for t in study.trials] == [e["value"] for e in view["evaluations"]]
-    assert study.best_value == view["best"]["value"] == min(view["best_so_far"])
+    assert view["best"]["value"] == min(view["best_so_far"]) == min(e["value"] for e in view["evaluations"])
+    assert not (service.db_path.parent / "ilcrc.optuna.db").exists()
 
 
 def test_cancel_stops_a_live_tuning(api: httpx.Client):
@@ -94,6 +89,5 @@ def test_a_restarted_service_goes_on_with_its_tuning(tmp_path: Path):
     for evaluation in view["evaluations"]:
         if evaluation["state"] == "fail":  # running when the first service stopped
             assert "interrupted" in evaluation["error"]
-    study = optuna.load_study(study_name=view["study"], storage=optuna_storage(f"sqlite:///{db_path}"))
-    assert len(study.trials) == 6 and all(t.state.is_finished() for t in study.trials)
-    assert (tmp_path / "ilcrc.optuna.db").is_file()
+    assert len({str(e["params"]) for e in view["evaluations"]}) == 6  # none drawn twice
+    assert not (tmp_path / "ilcrc.optuna.db").exists()

@@ -13,7 +13,7 @@ from ilcrc.engine.defaults import LAB_CONDITIONS
 from ilcrc.service.outcome import outcome_of
 from ilcrc.service.schemas import SweepCreate
 from ilcrc.service.studies.scores import Score, best, trials_to_target, worst_case
-from ilcrc.service.studies.space import Range, Space, SpaceError, apply, check_space, points
+from ilcrc.service.studies.space import Range, Space, StudyError, apply, check_space, points
 
 ILC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 SPACE = TypeAdapter(Space)
@@ -26,7 +26,7 @@ def _space(raw: dict) -> dict:
 def test_a_log_range_spans_its_decades_exactly_and_a_grid_is_every_combination():
     space = _space({"weights.q1": {"log": [0.1, 1000], "points": 5}, "weights.r": [0.1, 1, 10]})
     assert space["weights.q1"].values() == [0.1, 1.0, 10.0, 100.0, 1000.0]
-    grid = points(space, sampling="grid", seed=0, max_points=500)
+    grid = points(space, sampling="grid", seed=0, max_points=500, field="grid")
     assert len(grid) == 15
     assert grid[:4] == [
         {"weights.q1": 0.1, "weights.r": 0.1},
@@ -39,10 +39,10 @@ def test_a_log_range_spans_its_decades_exactly_and_a_grid_is_every_combination()
 
 def test_random_sampling_is_seeded_and_stays_inside_each_range():
     space = _space({"weights.q1": {"log": [0.1, 1000], "points": 2}, "noise.std": [0, 1e-5]})
-    a = points(space, sampling="random", seed=3, max_points=40, conditions=2)
+    a = points(space, sampling="random", seed=3, max_points=40, conditions=2, field="grid")
     assert len(a) == 20  # 40 runs over two conditions
-    assert a == points(space, sampling="random", seed=3, max_points=40, conditions=2)
-    assert a != points(space, sampling="random", seed=4, max_points=40, conditions=2)
+    assert a == points(space, sampling="random", seed=3, max_points=40, conditions=2, field="grid")
+    assert a != points(space, sampling="random", seed=4, max_points=40, conditions=2, field="grid")
     assert all(0.1 <= p["weights.q1"] <= 1000 and p["noise.std"] in (0, 1e-5) for p in a)
     decades = {math.floor(math.log10(p["weights.q1"])) for p in a}
     assert len(decades) >= 3  # log-uniform: every decade gets points, not only the top one
@@ -50,8 +50,8 @@ def test_random_sampling_is_seeded_and_stays_inside_each_range():
 
 def test_the_point_cap_names_grid_and_counts_conditions():
     space = _space({"weights.q1": {"log": [0.1, 1000], "points": 9}, "weights.r": [0.1, 1, 10]})
-    with pytest.raises(SpaceError) as exc:
-        points(space, sampling="grid", seed=0, max_points=50, conditions=2)
+    with pytest.raises(StudyError) as exc:
+        points(space, sampling="grid", seed=0, max_points=50, conditions=2, field="grid")
     assert exc.value.loc == ("grid",)
     assert "9 x 3 values x 2 condition(s) = 54 runs" in exc.value.message
 
@@ -70,8 +70,8 @@ def test_apply_writes_dotted_paths_and_starts_weights_from_the_variants_defaults
     assert spec["axes"]["x"]["weights"] == {"q1": 5.0, "q2": defaults.q2, "r": 2.0}
     assert ILC == {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}  # not changed in place
     check_spec(spec)
-    with pytest.raises(SpaceError) as exc:
-        apply({**ILC, "trials": 20}, {"trials.x": 1})
+    with pytest.raises(StudyError) as exc:
+        apply({**ILC, "trials": 20}, {"trials.x": 1}, field="grid")
     assert exc.value.loc == ("grid", "trials.x")
 
 
@@ -85,21 +85,28 @@ def test_apply_writes_dotted_paths_and_starts_weights_from_the_variants_defaults
     ],
 )
 def test_check_space_names_the_field_a_bad_value_belongs_to(space, conditions, loc, words):
-    with pytest.raises(SpaceError) as exc:
-        check_space(ILC, _space(space), conditions)
+    with pytest.raises(StudyError) as exc:
+        check_space(ILC, _space(space), conditions, field="grid")
     assert exc.value.loc == loc
     assert words in exc.value.message
 
 
 def test_check_space_refuses_long_lists_before_checking_them():
-    with pytest.raises(SpaceError) as exc:
-        check_space(ILC, _space({"weights.q1": [float(v) for v in range(1, 150)], "weights.r": list(range(1, 60))}), [])
+    with pytest.raises(StudyError) as exc:
+        check_space(
+            ILC,
+            _space({"weights.q1": [float(v) for v in range(1, 150)], "weights.r": list(range(1, 60))}),
+            [],
+            field="grid",
+        )
     assert exc.value.loc == ("grid",) and "208 values listed, more than 200" in exc.value.message
 
 
 def test_check_space_names_the_base_spec_when_it_is_the_spec_that_is_wrong():
-    with pytest.raises(SpaceError) as exc:
-        check_space({"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}, _space({"trials": [5]}), [])
+    with pytest.raises(StudyError) as exc:
+        check_space(
+            {"scheme": {"mode": "rc", "models": 1, "error_path": "previous"}}, _space({"trials": [5]}), [], field="grid"
+        )
     assert exc.value.loc[0] == "spec"
 
 
@@ -154,8 +161,10 @@ def test_the_choose_weights_sweeps_are_the_documented_grid_for_each_variant():
         body = files[variant.scheme.key]
         assert body.spec["scheme"] == variant.scheme.model_dump()
         assert body.conditions == [{}, LAB_CONDITIONS]
-        check_space(body.spec, body.grid, body.conditions)
-        grid = points(body.grid, sampling=body.sampling, seed=body.seed, max_points=body.max_points, conditions=2)
+        check_space(body.spec, body.grid, body.conditions, field="grid")
+        grid = points(
+            body.grid, sampling=body.sampling, seed=body.seed, max_points=body.max_points, conditions=2, field="grid"
+        )
         assert [(p["weights.q1"], p["weights.q2"]) for p in grid] == [
             (q1, q2) for q1 in (0.1, 1.0, 10.0, 100.0, 1000.0) for q2 in (0.01, 1.0)
         ]

@@ -14,17 +14,19 @@ from collections.abc import Callable
 from functools import cache
 from typing import Any
 
-from ilcrc.service.jobs import JobDone, JobEvent
+from ilcrc.service.jobs import JobDone, JobEvent, Priority
 from ilcrc.service.outcome import Outcome, outcome_of
 
 __all__ = ["ScriptedExecutor", "outcome_for"]
 
 
 class ScriptedExecutor:
-    """Records submissions and cancellations; `report(event)` delivers an event as the pool's thread would."""
+    """Records submissions (with their priority) and cancellations; `report(event)` delivers an event as the
+    pool's thread would."""
 
     def __init__(self) -> None:
         self.submitted: list[tuple[int, dict[str, Any]]] = []
+        self.priorities: dict[int, Priority] = {}
         self.cancelled: list[int] = []
         self._on_event: Callable[[JobEvent], None] | None = None
         self._lock = threading.Lock()
@@ -32,8 +34,9 @@ class ScriptedExecutor:
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         self._on_event = on_event
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
         self.submitted.append((run_id, spec))
+        self.priorities[run_id] = priority
 
     def cancel(self, run_id: int) -> None:
         self.cancelled.append(run_id)

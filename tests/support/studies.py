@@ -1,5 +1,5 @@
-"""Helpers for the sweep and tuning tests on the scripted executor: wait for a condition, and play the
-workers for every run submitted so far."""
+"""Helpers for the sweep and tuning tests on the scripted executor: wait for a condition, play the workers
+for every run submitted so far, or until a study has finished."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 from ilcrc.service.jobs import JobFailed, JobStarted
 from tests.support.scripted_executor import ScriptedExecutor
 
-__all__ = ["run_submitted", "settled", "submit", "until"]
+__all__ = ["finish_study", "run_submitted", "settled", "submit", "until"]
 
 T = TypeVar("T")
 
@@ -41,6 +41,24 @@ def run_submitted(executor: ScriptedExecutor, done: set[int], fail: dict[int, st
             executor.report(JobFailed(run_id, fail[run_id]))
         else:
             executor.finish(run_id)
+
+
+def finish_study(
+    client: TestClient, executor: ScriptedExecutor, path: str, fail: dict[int, str] | None = None
+) -> dict[str, Any]:
+    """Run every run submitted (failing the n-th submitted ones in `fail` with its message) until the study at
+    `path` (/api/sweeps/{id}, /api/tunings/{id}) is no longer running; its view. AssertionError after 60 s."""
+    done: set[int] = set()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        submitted = list(executor.submitted)
+        by_id = {run_id: fail[index] for index, (run_id, _spec) in enumerate(submitted) if fail and index in fail}
+        run_submitted(executor, done, by_id)
+        view: dict[str, Any] = client.get(path).json()
+        if view["status"] != "running":
+            return view
+        time.sleep(0.02)
+    raise AssertionError(f"{path} did not finish: {view['progress']}")
 
 
 def submit(client: TestClient, path: str, body: dict[str, Any]) -> dict[str, Any]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -26,9 +25,7 @@ from .limits import BodyGuard
 from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
 from .runner import JobManager
 from .settings import Settings
-from .studies.feeder import SweepFeeder
-from .studies.optuna_storage import optuna_storage
-from .studies.tuner import Tuner
+from .studies.driver import StudyDriver
 from .viewer_source import StoreSource
 
 __all__ = ["create_app"]
@@ -49,15 +46,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     )
     app.state.jobs.start()
     app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
-    app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
-    app.state.sweeps.start()
-    app.state.tunings = Tuner(
-        jobs=app.state.jobs,
-        max_active=settings.max_active_runs,
-        workers=settings.workers,
-        storage=functools.partial(optuna_storage, settings.database_url),
-    )
-    app.state.tunings.start()
+    app.state.studies = StudyDriver(jobs=app.state.jobs, max_active=settings.max_active_runs, workers=settings.workers)
+    app.state.studies.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     app.state.previews = AnalysisPool(settings.preview_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
@@ -67,8 +57,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
-        app.state.tunings.shutdown()
-        app.state.sweeps.shutdown()
+        app.state.studies.shutdown()
         app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()

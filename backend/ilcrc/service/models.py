@@ -1,6 +1,6 @@
 """The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, the
-design analysis of a run once it has been asked for, sweeps with the runs of their points, and tunings with
-the runs of their evaluations."""
+design analysis of a run once it has been asked for, and the studies (sweeps and tunings) with their points
+and the runs of those."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from sqlalchemy import (
     DateTime,
     Float,
     ForeignKey,
+    Index,
     Integer,
     LargeBinary,
     MetaData,
@@ -31,16 +32,14 @@ __all__ = [
     "RunAxis",
     "RunStatus",
     "RunTag",
+    "Sampler",
+    "Study",
+    "StudyKind",
+    "StudyPoint",
+    "StudyRun",
     "StudyStatus",
-    "Sweep",
-    "SweepRun",
-    "SweepStatus",
     "Trial",
     "TrialAxis",
-    "Tuning",
-    "TuningEvaluation",
-    "TuningRun",
-    "TuningStatus",
 ]
 
 _NAMING = {
@@ -189,88 +188,85 @@ class RunAnalysis(Base):
 
 
 class StudyStatus(enum.StrEnum):
-    """A study's life: running (a sweep's points being fed, a tuning's evaluations asked and told) ->
-    done | cancelled."""
+    """A study's life: running (its points being fed as runs, or asked and told) -> done | cancelled."""
 
     running = "running"
     done = "done"
     cancelled = "cancelled"
 
 
-SweepStatus = StudyStatus
-TuningStatus = StudyStatus
+class StudyKind(enum.StrEnum):
+    """Which resource of the API shows a study: a sweep (its points drawn when it is created: `/api/sweeps`)
+    or a tuning (its points asked one by one from the outcomes so far: `/api/tunings`). Each kind numbers
+    its studies (`Study.number`), and every run of one carries the tag `<kind>-<number>`."""
+
+    sweep = "sweep"
+    tuning = "tuning"
 
 
-class _Study:
-    """The columns a sweep and a tuning share: who, when, the request as validated, and how many of its
-    `total` it holds."""
+class Sampler(enum.StrEnum):
+    """How a study's points are chosen: every combination of the fields' values (`grid`), seeded draws
+    (`random`), both when the study is created; or Optuna's seeded TPE, one point at a time (`tpe`)."""
 
-    __table_args__ = ({"sqlite_autoincrement": True},)
+    grid = "grid"
+    random = "random"
+    tpe = "tpe"
+
+
+class Study(Base):
+    """A study of the run spec: the request as validated, its sampler, and its points (`StudyPoint`), each
+    run under every condition of the request (`StudyRun`).
+
+    `number` is its id in the API (`/api/sweeps/{number}`, `/api/tunings/{number}`): its `id` for every study
+    made since revision 0008, and the id the sweep or tuning had before then for older ones. `total` is the
+    points it is to have, `fed` the runs created so far: run position p is point p // conditions under
+    condition p % conditions, created in order of position. `optuna_study` names a TPE study's Optuna study
+    (kept in memory and rebuilt from the points: `studies.tpe`)."""
+
+    __tablename__ = "studies"
+    __table_args__ = (
+        Index("ix_studies_kind_number", "kind", "number"),
+        {"sqlite_autoincrement": True},  # an id is never handed out twice, even after a delete
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    kind: Mapped[str] = mapped_column(String(16))
+    number: Mapped[int] = mapped_column(Integer)
+    sampler: Mapped[str] = mapped_column(String(16))
     name: Mapped[str] = mapped_column(String(200), default="")
     status: Mapped[str] = mapped_column(String(16), index=True, default=StudyStatus.running)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, index=True)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     request: Mapped[dict[str, Any]] = mapped_column(JSON)
     total: Mapped[int] = mapped_column(Integer)
-
-
-class Sweep(_Study, Base):
-    """A sweep: the request as validated, its points (params), and how many of its runs exist yet.
-
-    Run `position` p of the sweep is point p // len(conditions) under condition p % len(conditions); runs
-    are created in order of position as slots free (`fed` of `total` so far)."""
-
-    __tablename__ = "sweeps"
-
-    points: Mapped[list[dict[str, Any]]] = mapped_column(JSON)
     fed: Mapped[int] = mapped_column(Integer, default=0)
+    optuna_study: Mapped[str | None] = mapped_column(String(64))
 
 
-class SweepRun(Base):
-    """The run at `position` of a sweep (the row goes with the run or the sweep)."""
+class StudyPoint(Base):
+    """Point `number` of a study: its params, and once its runs have ended, what a TPE sampler was told:
+    `state` (complete | fail), `value`, the `constraints` (feasible when all are <= 0; null for points told
+    before revision 0008), whether it met them (`feasible`) and why it failed (`error`)."""
 
-    __tablename__ = "sweep_runs"
+    __tablename__ = "study_points"
 
-    sweep_id: Mapped[int] = mapped_column(ForeignKey("sweeps.id", ondelete="CASCADE"), primary_key=True)
-    position: Mapped[int] = mapped_column(Integer, primary_key=True)
-    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)
-
-
-class Tuning(_Study, Base):
-    """A tuning: the request as validated, the name of its Optuna study (`studies.optuna_storage`), and how
-    many of its `total` evaluations have been asked so far."""
-
-    __tablename__ = "tunings"
-
-    study: Mapped[str] = mapped_column(String(64))
-    asked: Mapped[int] = mapped_column(Integer, default=0)
-
-
-class TuningEvaluation(Base):
-    """Evaluation `number` of a tuning: Optuna's trial `trial`, its params, and once told its `state`
-    (complete | fail), `value`, whether it met the constraints (`feasible`) and why it failed (`error`)."""
-
-    __tablename__ = "tuning_evaluations"
-
-    tuning_id: Mapped[int] = mapped_column(ForeignKey("tunings.id", ondelete="CASCADE"), primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"), primary_key=True)
     number: Mapped[int] = mapped_column(Integer, primary_key=True)
-    trial: Mapped[int] = mapped_column(Integer)
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
     state: Mapped[str | None] = mapped_column(String(16))
     value: Mapped[float | None] = mapped_column(Float)
+    constraints: Mapped[list[float] | None] = mapped_column(JSON)
     feasible: Mapped[bool | None] = mapped_column(Boolean)
     error: Mapped[str | None] = mapped_column(Text)
 
 
-class TuningRun(Base):
-    """The run of evaluation `number` of a tuning under condition `condition` (the row goes with the run
-    or the tuning)."""
+class StudyRun(Base):
+    """The run of a study's point `point` under condition `condition` (the row goes with the run or the
+    study)."""
 
-    __tablename__ = "tuning_runs"
+    __tablename__ = "study_runs"
 
-    tuning_id: Mapped[int] = mapped_column(ForeignKey("tunings.id", ondelete="CASCADE"), primary_key=True)
-    number: Mapped[int] = mapped_column(Integer, primary_key=True)
+    study_id: Mapped[int] = mapped_column(ForeignKey("studies.id", ondelete="CASCADE"), primary_key=True)
+    point: Mapped[int] = mapped_column(Integer, primary_key=True)
     condition: Mapped[int] = mapped_column(Integer, primary_key=True)
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), unique=True)

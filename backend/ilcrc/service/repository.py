@@ -1,4 +1,5 @@
-"""Data access for runs (keyword-only arguments); with `studies.store` (sweeps), the only module that issues SQL."""
+"""Data access (keyword-only arguments) for runs and for studies (sweeps and tunings: their points, the runs of
+those and the scores of the runs as the store holds them); the only module that issues SQL."""
 
 from __future__ import annotations
 
@@ -7,26 +8,48 @@ from datetime import UTC, datetime
 from typing import Any, cast
 
 import numpy as np
-from sqlalchemy import Table, func, insert, select, update
+from sqlalchemy import Table, and_, func, insert, select, update
 from sqlalchemy.engine import CursorResult, Result
 from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from .codec import unpack
 from .errors import NotFound
-from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, Trial, TrialAxis
+from .models import (
+    Run,
+    RunAnalysis,
+    RunAxis,
+    RunStatus,
+    RunTag,
+    Study,
+    StudyPoint,
+    StudyRun,
+    StudyStatus,
+    Trial,
+    TrialAxis,
+)
 from .outcome import Outcome
+from .studies.scores import Score
 
 __all__ = [
     "ACTIVE",
     "SORT_KEYS",
+    "active_runs_by_study",
+    "active_study_runs",
+    "add_point",
     "add_run",
     "count_active",
     "create_run",
+    "create_study",
     "delete_run",
+    "delete_study",
     "fail_running",
+    "finish_study",
     "finished_runs",
     "get_run",
+    "get_study",
+    "link_study_run",
     "list_runs",
+    "list_studies",
     "mark_cancelled",
     "mark_failed",
     "mark_started",
@@ -35,8 +58,14 @@ __all__ = [
     "read_metrics",
     "read_signals",
     "read_trial",
+    "room_for_runs",
+    "running_studies",
     "store_analysis",
     "store_outcome",
+    "study_by_id",
+    "study_point",
+    "study_points",
+    "study_run_scores",
     "update_run",
 ]
 
@@ -161,6 +190,19 @@ def count_active(session: Session) -> int:
     return session.scalar(select(func.count()).where(Run.status.in_(ACTIVE))) or 0
 
 
+_RUN_CREATION_LOCK = 0x696C637263  # "ilcrc": the key of PostgreSQL's advisory lock on creating runs
+
+
+def room_for_runs(session: Session, *, limit: int) -> int:
+    """How many runs this transaction may create without more than `limit` queued or running: it takes the
+    run-creation lock first, held until it commits or rolls back, so that two transactions cannot both
+    count the same room (on PostgreSQL an advisory lock, which nothing else waits for; SQLite's write
+    transactions are one at a time already)."""
+    if session.get_bind().dialect.name == "postgresql":
+        session.execute(select(func.pg_advisory_xact_lock(_RUN_CREATION_LOCK)))
+    return limit - count_active(session)
+
+
 def _transition(session: Session, run_id: int, allowed: Sequence[str], **values: Any) -> bool:
     """Set `values` if the run's status is one of `allowed`; whether it was."""
     result = session.execute(update(Run).where(Run.id == run_id, Run.status.in_(allowed)).values(**values))
@@ -218,9 +260,11 @@ def _rowcount(result: Result[Any]) -> int:
     return cast(CursorResult[Any], result).rowcount
 
 
-def queued_runs(session: Session) -> list[Run]:
-    """Runs waiting to run, oldest first."""
-    return list(session.scalars(select(Run).where(Run.status == RunStatus.queued).order_by(Run.id)).all())
+def queued_runs(session: Session) -> list[tuple[Run, bool]]:
+    """Runs waiting to run, oldest first, each with whether a study owns it."""
+    owned = select(StudyRun.run_id).where(StudyRun.run_id == Run.id).exists()
+    rows = session.execute(select(Run, owned).where(Run.status == RunStatus.queued).order_by(Run.id)).all()
+    return [(run, bool(in_study)) for run, in_study in rows]
 
 
 def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
@@ -324,3 +368,184 @@ def store_analysis(session: Session, *, run_id: int, engine_version: str, report
     session.merge(RunAnalysis(run_id=run_id, engine_version=engine_version, created_at=_now(), report=report))
     session.commit()
     return True
+
+
+def create_study(
+    session: Session,
+    *,
+    kind: str,
+    sampler: str,
+    name: str,
+    request: dict[str, Any],
+    total: int,
+    points: Sequence[dict[str, Any]],
+    optuna_study: str | None = None,
+) -> Study:
+    """A new running study of `total` points, `points` (their params) stored now; numbered by its id
+    (committed)."""
+    study = Study(
+        kind=kind,
+        number=0,
+        sampler=sampler,
+        name=name,
+        status=StudyStatus.running,
+        created_at=_now(),
+        request=request,
+        total=total,
+        fed=0,
+        optuna_study=optuna_study,
+    )
+    session.add(study)
+    session.flush()
+    study.number = study.id
+    if points:
+        rows = [{"study_id": study.id, "number": i, "params": params} for i, params in enumerate(points)]
+        session.execute(insert(StudyPoint), rows)
+    session.commit()
+    return study
+
+
+def get_study(session: Session, *, kind: str, number: int) -> Study:
+    """The `kind` study numbered `number` (its id in the API), read afresh, or NotFound."""
+    query = select(Study).where(Study.kind == kind, Study.number == number)
+    found = session.scalar(query.execution_options(populate_existing=True))
+    if found is None:
+        raise NotFound(f"{kind} {number} not found")
+    return found
+
+
+def study_by_id(session: Session, *, study_id: int) -> Study:
+    """The study with the table's id `study_id`, read afresh, or NotFound."""
+    found = session.get(Study, study_id, populate_existing=True)
+    if found is None:
+        raise NotFound(f"study {study_id} not found")
+    return found
+
+
+def list_studies(session: Session, *, kind: str, limit: int, offset: int) -> tuple[list[Study], int]:
+    """A page of the `kind` studies, newest first, and how many there are."""
+    count = session.scalar(select(func.count()).where(Study.kind == kind)) or 0
+    query = select(Study).where(Study.kind == kind).order_by(Study.id.desc()).limit(limit).offset(offset)
+    return list(session.scalars(query).all()), count
+
+
+def running_studies(session: Session) -> list[Study]:
+    """The running studies, oldest first."""
+    query = select(Study).where(Study.status == StudyStatus.running).order_by(Study.id)
+    return list(session.scalars(query.execution_options(populate_existing=True)).all())
+
+
+def finish_study(session: Session, *, study_id: int, status: StudyStatus) -> bool:
+    """running -> `status` (committed); whether it was running."""
+    result = session.execute(
+        update(Study)
+        .where(Study.id == study_id, Study.status == StudyStatus.running)
+        .values(status=status, finished_at=_now())
+    )
+    session.commit()
+    return _rowcount(result) == 1
+
+
+def delete_study(session: Session, *, study: Study, keep_runs: bool) -> None:
+    """Delete the study with its points (its link rows go with it), and its runs unless `keep_runs`
+    (committed)."""
+    if not keep_runs:
+        for run in session.scalars(select(Run).where(Run.id.in_(_runs_of(study.id)))).all():
+            session.delete(run)
+    session.delete(study)
+    session.commit()
+
+
+def study_points(session: Session, *, study_id: int, told: bool | None = None) -> list[StudyPoint]:
+    """The study's points in order of number (`told`: only those told, or only those not yet)."""
+    query = select(StudyPoint).where(StudyPoint.study_id == study_id)
+    if told is not None:
+        query = query.where(StudyPoint.state.is_not(None) if told else StudyPoint.state.is_(None))
+    return list(session.scalars(query.order_by(StudyPoint.number)).all())
+
+
+def study_point(session: Session, *, study_id: int, number: int) -> StudyPoint:
+    """Point `number` of the study, or NotFound."""
+    found = session.get(StudyPoint, (study_id, number))
+    if found is None:
+        raise NotFound(f"point {number} of study {study_id} not found")
+    return found
+
+
+def add_point(session: Session, *, study_id: int, number: int, params: dict[str, Any]) -> StudyPoint:
+    """Point `number` of the study (not committed)."""
+    point = StudyPoint(study_id=study_id, number=number, params=params)
+    session.add(point)
+    return point
+
+
+def link_study_run(session: Session, *, study: Study, point: int, condition: int, run: Run) -> None:
+    """Make `run` the study's run of `point` under `condition`, and count it fed (not committed)."""
+    session.add(StudyRun(study_id=study.id, point=point, condition=condition, run_id=run.id))
+    study.fed += 1
+
+
+def _runs_of(study_id: int) -> Any:
+    return select(StudyRun.run_id).where(StudyRun.study_id == study_id)
+
+
+def active_study_runs(session: Session, *, study_id: int) -> list[int]:
+    """Ids of the study's runs that are queued or running."""
+    query = select(Run.id).where(Run.id.in_(_runs_of(study_id)), Run.status.in_(ACTIVE))
+    return list(session.scalars(query).all())
+
+
+def active_runs_by_study(session: Session) -> dict[int, int]:
+    """{study id: its runs queued or running} of the studies that have any."""
+    rows = session.execute(
+        select(StudyRun.study_id, func.count())
+        .join(Run, Run.id == StudyRun.run_id)
+        .where(Run.status.in_(ACTIVE))
+        .group_by(StudyRun.study_id)
+    ).all()
+    return {study_id: count for study_id, count in rows}
+
+
+def study_run_scores(session: Session, *, study_id: int, target: float) -> dict[tuple[int, int], tuple[int, Score]]:
+    """{(point, condition): (run_id, Score)} of the study's runs that exist (a deleted run has no entry).
+
+    trials_to_target is one aggregate query over the stored per-trial MSE (the first trial at or below
+    `target` x the first trial's), so reading a study costs two queries whatever its size."""
+    rows = session.execute(
+        select(
+            StudyRun.point,
+            StudyRun.condition,
+            Run.id,
+            Run.status,
+            Run.error,
+            Run.final_mse,
+            Run.first_mse,
+            Run.mean_effort,
+            Run.slowest_mode,
+        )
+        .join(Run, Run.id == StudyRun.run_id)
+        .where(StudyRun.study_id == study_id)
+    ).all()
+    reached = dict(
+        session.execute(
+            select(Trial.run_id, func.min(Trial.trial))
+            .join(StudyRun, and_(StudyRun.run_id == Trial.run_id, StudyRun.study_id == study_id))
+            .join(Run, Run.id == Trial.run_id)
+            .where(Run.status == RunStatus.done, Trial.mse <= target * Run.first_mse)
+            .group_by(Trial.run_id)
+        ).all()
+    )
+    out: dict[tuple[int, int], tuple[int, Score]] = {}
+    for point, condition, run_id, status, error, final, first, effort, mode in rows:
+        done = status == RunStatus.done
+        score = Score(
+            status=status,
+            final_mse=final if done else None,
+            first_mse=first if done else None,
+            mean_effort=effort if done else None,
+            trials_to_target=reached.get(run_id) if done else None,
+            slowest_mode=mode,
+            error=error,
+        )
+        out[point, condition] = (run_id, score)
+    return out

@@ -22,7 +22,7 @@ from sqlalchemy.orm import Session
 from . import repository as repo
 from .db import Sessions, is_busy
 from .events import EventHub, RunEvent
-from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted, Priority
 from .models import Run, RunStatus
 
 __all__ = ["INTERRUPTED", "JobManager"]
@@ -56,18 +56,18 @@ class JobManager:
         queued = self._retrying(self._settle, patience_s=None)
         self._writer.start()
         self.executor.start(self._on_event)
-        for run in queued:
-            self.submit(run)
+        for run, in_study in queued:
+            self.submit(run, priority=Priority.study if in_study else Priority.interactive)
 
-    def _settle(self, session: Session) -> list[Run]:
+    def _settle(self, session: Session) -> list[tuple[Run, bool]]:
         repo.fail_running(session, error=INTERRUPTED)
         return repo.queued_runs(session)
 
-    def submit(self, run: Run) -> None:
-        """Queue a stored (queued) run."""
+    def submit(self, run: Run, *, priority: Priority = Priority.interactive) -> None:
+        """Queue a stored (queued) run: a user's (`interactive`) before any study's still queued."""
         with self._lock:
             self._in_flight.add(run.id)
-        self.executor.submit(run.id, run.spec)
+        self.executor.submit(run.id, run.spec, priority=priority)
 
     def cancel(self, *, session: Session, run_id: int) -> bool:
         """Mark the run cancelled now (in the caller's write session) and stop its job; False if it had

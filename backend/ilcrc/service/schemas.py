@@ -1,4 +1,4 @@
-"""The API's wire format (pydantic): request bodies and public views of a run and of a sweep."""
+"""The API's wire format (pydantic): request bodies and public views of a run, a sweep and a tuning."""
 
 from __future__ import annotations
 
@@ -8,8 +8,7 @@ from typing import Annotated, Any, Generic, Literal, TypeVar
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 from .studies.scores import TARGET, Metric, Objective
-from .studies.space import MAX_RUNS, Sampling, Space
-from .studies.tuner import TuningSpace
+from .studies.space import MAX_RUNS, Sampling, Space, TuningSpace
 
 __all__ = [
     "DesignRequest",

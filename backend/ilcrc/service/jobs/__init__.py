@@ -2,7 +2,7 @@
 and the pool of design analyses."""
 
 from .analysis_pool import AnalysisPool
-from .executor import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+from .executor import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted, Priority
 from .pool import ProcessPool
 
 __all__ = [
@@ -14,5 +14,6 @@ __all__ = [
     "JobFailed",
     "JobProgress",
     "JobStarted",
+    "Priority",
     "ProcessPool",
 ]

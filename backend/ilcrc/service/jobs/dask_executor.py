@@ -33,7 +33,7 @@ from typing import Any
 from distributed import Client, Future
 
 from .dask_worker import TOPIC, WarmEngine, request_stop, run_task
-from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
+from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, Priority, deliver
 from .worker import event_of
 
 __all__ = ["DaskExecutor"]
@@ -88,11 +88,11 @@ class DaskExecutor:
         except Exception as exc:  # the first run on each worker imports the engine instead
             log.warning("the Dask workers could not import the engine ahead of the first runs: %s", _reason(exc))
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
         assert self._client is not None, "start() first"
         key = f"ilcrc-run-{run_id}-{uuid.uuid4().hex}"
-        with self._lock:
-            future = self._client.submit(run_task, key, spec, key=key, pure=False)
+        with self._lock:  # the scheduler starts a task of higher `priority` first (Dask's own rule)
+            future = self._client.submit(run_task, key, spec, key=key, pure=False, priority=int(priority))
             self._jobs[key] = _Job(run_id, future)
             self._keys[run_id] = key
         future.add_done_callback(lambda done: self._inbox.put(("end", done.key)))

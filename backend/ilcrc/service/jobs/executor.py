@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -9,7 +10,17 @@ from typing import Any, Protocol
 
 from ..outcome import Outcome
 
-__all__ = ["Executor", "JobCancelled", "JobDone", "JobEvent", "JobFailed", "JobProgress", "JobStarted", "deliver"]
+__all__ = [
+    "Executor",
+    "JobCancelled",
+    "JobDone",
+    "JobEvent",
+    "JobFailed",
+    "JobProgress",
+    "JobStarted",
+    "Priority",
+    "deliver",
+]
 
 log = logging.getLogger(__name__)
 
@@ -48,14 +59,23 @@ JobEvent = JobStarted | JobProgress | JobDone | JobFailed | JobCancelled
 """What an executor reports; every submitted job ends with exactly one JobDone, JobFailed or JobCancelled."""
 
 
+class Priority(enum.IntEnum):
+    """Which queued job an executor starts first: the higher, then the one submitted first. A run a user
+    posted starts before any study's run still queued (fair sharing: `studies.driver`)."""
+
+    study = 0
+    interactive = 1
+
+
 class Executor(Protocol):
-    """Runs specs in order of submission, at most a fixed number at a time, and reports `JobEvent`s."""
+    """Runs specs in order of priority, then of submission, at most a fixed number at a time, and reports
+    `JobEvent`s."""
 
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         """Begin running jobs; `on_event` is called from one background thread, in order per job."""
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
-        """Queue `spec` as job `run_id`."""
+    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
+        """Queue `spec` as job `run_id`, started after the queued jobs of higher or equal `priority`."""
 
     def cancel(self, run_id: int) -> None:
         """Stop job `run_id` (queued: dropped; running: asked to stop, then terminated); no-op if unknown."""

@@ -1,5 +1,6 @@
 """The local executor: at most `workers` jobs at a time, in warm worker processes forked from a forkserver
-that has the engine imported already.
+that has the engine imported already. Queued jobs start by priority (a user's run before a study's), then in
+order of submission.
 
 A worker serves one job after another (`worker.serve`): it keeps the engine's in-memory state (Riccati
 solutions, caches) between runs, so a run costs what it costs in process. The pool starts its workers
@@ -15,6 +16,8 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import heapq
+import itertools
 import logging
 import multiprocessing as mp
 import os
@@ -22,7 +25,6 @@ import signal
 import sys
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing import forkserver
@@ -30,7 +32,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, deliver
+from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, Priority, deliver
 from .worker import event_of
 
 __all__ = ["ProcessPool"]
@@ -61,9 +63,13 @@ class _Active:
     ended: bool = False
 
 
+_Pending = tuple[int, int, int, dict[str, Any]]
+"""A queued job as the heap orders it: (-priority, submission number, run id, spec)."""
+
+
 @dataclass
 class _State:
-    pending: deque[tuple[int, dict[str, Any]]] = field(default_factory=deque)
+    pending: list[_Pending] = field(default_factory=list)  # a heap
     active: dict[int, _Active] = field(default_factory=dict)
     idle: list[_Worker] = field(default_factory=list)
     dropped: list[int] = field(default_factory=list)  # cancelled before they started, not yet reported
@@ -89,6 +95,7 @@ class ProcessPool:
         self._ctx = mp.get_context("forkserver")
         self._ctx.set_forkserver_preload(["ilcrc.service.jobs.worker"])
         self._state = _State()
+        self._submitted = itertools.count()
         self._lock = threading.Lock()
         self._wake_r, self._wake_w = self._ctx.Pipe(duplex=False)
         self._closing = threading.Event()
@@ -106,16 +113,17 @@ class ProcessPool:
         self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
         self._thread.start()
 
-    def submit(self, run_id: int, spec: dict[str, Any]) -> None:
+    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
         with self._lock:
-            self._state.pending.append((run_id, spec))
+            heapq.heappush(self._state.pending, (-priority, next(self._submitted), run_id, spec))
         self._wake()
 
     def cancel(self, run_id: int) -> None:
         with self._lock:
-            queued = [job for job in self._state.pending if job[0] == run_id]
-            for job in queued:
-                self._state.pending.remove(job)
+            kept = [job for job in self._state.pending if job[2] != run_id]
+            if len(kept) < len(self._state.pending):
+                self._state.pending = kept
+                heapq.heapify(kept)
                 self._state.dropped.append(run_id)
             active = self._state.active.get(run_id)
             if active is not None and active.cancel_deadline is None:
@@ -200,7 +208,7 @@ class ProcessPool:
             with self._lock:
                 if not self._state.pending or len(self._state.active) >= self.workers:
                     return
-                run_id, spec = self._state.pending.popleft()
+                _priority, _number, run_id, spec = heapq.heappop(self._state.pending)
                 worker = self._state.idle.pop() if self._state.idle else self._spawn()
                 worker.stop.clear()
                 self._state.active[run_id] = _Active(run_id, worker)

@@ -69,7 +69,7 @@ def _submit(
     tags: list[str],
     notes: str,
 ) -> RunPublic:
-    if repo.count_active(session) >= settings.max_active_runs:
+    if repo.room_for_runs(session, limit=settings.max_active_runs) <= 0:  # the room is held until the commit
         raise TooBusy(f"{settings.max_active_runs} runs are queued or running already; try again later")
     run = repo.create_run(
         session,

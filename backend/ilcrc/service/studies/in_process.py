@@ -1,6 +1,6 @@
 """A tuning in this process, without the service or its store (`ilcrc reproduce --rig --tuned`): the sampler
-of a service tuning (`tuner.tpe_sampler`, seeded TPE, ask-and-tell), the same objective and constraints
-(`objective.outcome`) of each evaluation's `Score`, one engine run per evaluation, one after the other.
+of a service tuning (`tpe`, seeded TPE, asked from the points told so far), the same objective and constraints
+(`objective.verdict`) of each evaluation's `Score`, one engine run per evaluation, one after the other.
 The best evaluation is the feasible one of lowest value, as `GET /api/tunings/{id}` reports it."""
 
 from __future__ import annotations
@@ -9,15 +9,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import optuna
-from optuna.trial import TrialState
-
 from ilcrc.engine import EngineError, RunResult, parse_spec, run
 
-from .objective import Objective, outcome
+from . import tpe
+from .objective import Objective, verdict
 from .scores import TARGET, Score, trials_to_target
-from .space import apply
-from .tuner import SPACE, distributions, tpe_sampler
+from .space import SPACE, apply
 
 __all__ = ["WEIGHTS", "Tuned", "score_of", "tune", "tune_weights"]
 
@@ -38,7 +35,7 @@ class Tuned:
 
 
 def score_of(result: RunResult, target: float = TARGET) -> Score:
-    """The score of a finished run, as the store scores it (`study_store.run_scores`)."""
+    """The score of a finished run, as the store scores it (`repository.study_run_scores`)."""
     summary = result.summary()
     modes = [a.design["slowest_mode"] for a in result.axes.values() if "slowest_mode" in a.design]
     return Score(
@@ -61,31 +58,24 @@ def tune(
     objective: Objective = "final_mse",
     target: float = TARGET,
 ) -> Tuned:
-    """Minimise `objective` of `spec` over `space` (a tuning's space, `tuner.TuningSpace`) in `evaluations`
-    engine runs; a run the engine refuses or that diverges is told FAIL with its reason."""
-    dists = distributions(SPACE.validate_python(dict(space)))
+    """Minimise `objective` of `spec` over `space` (a tuning's space, `space.TuningSpace`) in `evaluations`
+    engine runs; a run the engine refuses or that diverges is told failed with its reason."""
+    dists = tpe.distributions(SPACE.validate_python(dict(space)))
     trials = parse_spec(dict(spec)).trials
-    told: dict[int, tuple[float, ...]] = {}
-    sampler = tpe_sampler(seed=seed, startup=startup, constant_liar=False, constraints=lambda t: told[t.number])
-    study = optuna.create_study(sampler=sampler)
+    sampler = tpe.sampler(seed=seed, startup=startup, constant_liar=False)
+    points: list[tpe.Told] = []
     best: tuple[float, dict[str, Any], RunResult] | None = None
     log: list[dict[str, Any]] = []
     for _ in range(evaluations):
-        trial = study.ask(dists)
-        params = {path: trial.params[path] for path in dists}
-        spec_k = apply(spec, params)
+        params = tpe.ask(sampler, dists, points)
         result = None
         try:
-            result = run(spec_k)
+            result = run(apply(spec, params))
             score = score_of(result, target)
         except EngineError as exc:
             score = Score("failed", error=exc.message)
-        told_k = outcome([score], objective=objective, scored_on=None, budget={}, trials=trials)
-        if told_k.error is not None or told_k.value is None:
-            study.tell(trial, state=TrialState.FAIL)
-        else:
-            told[trial.number] = told_k.constraints
-            study.tell(trial, told_k.value)
+        told_k = verdict([score], objective=objective, scored_on=None, budget={}, trials=trials)
+        points.append(tpe.Told(params, told_k))
         log.append({"params": params, "value": told_k.value, "feasible": told_k.feasible, "error": told_k.error})
         better = best is None or (told_k.value is not None and told_k.value < best[0])
         if told_k.feasible and told_k.value is not None and result is not None and better:

@@ -1,4 +1,5 @@
-"""What a tuning minimises, and the constraints an evaluation must meet, from the scores of its runs.
+"""What a tuning minimises, and the constraints a point must meet, from the scores of its runs: the `Verdict`
+its TPE sampler is told (`tpe`).
 
 The objective is one of
 - `"final_mse"`: log10 of the final MSE;
@@ -6,7 +7,7 @@ The objective is one of
 - a weighted sum `{"final_mse": a, "mean_effort": b, "trials_to_target": c}` (any of the three) of
   a log10(final MSE) + b mean(u^2) + c trials_to_target,
 read from the worst case over the conditions (`scores.worst_case`), or from one condition's run when
-`scored_on` names it. An evaluation is feasible when every constraint is <= 0 (Optuna's convention):
+`scored_on` names it. A point is feasible when every constraint is <= 0 (Optuna's convention):
 every run stable (slowest mode - 1 - ON_CIRCLE), none diverged (log10(final / first MSE)), and each
 budget metric at most its bound on the worst case (metric - bound). A target never reached counts as
 `trials + 1` trials and breaks its constraint; a non-finite term counts as `CEILING` and breaks one too.
@@ -21,7 +22,7 @@ from typing import Literal
 
 from .scores import ON_CIRCLE, Metric, Score, worst_case
 
-__all__ = ["CEILING", "Objective", "Outcome", "outcome"]
+__all__ = ["CEILING", "Objective", "Verdict", "verdict"]
 
 CEILING = 1e12
 """What a non-finite term of the objective or a constraint counts as (Optuna needs finite numbers)."""
@@ -30,8 +31,9 @@ Objective = Literal["final_mse", "trials_to_target"] | dict[Metric, float]
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """What is told to Optuna: `value` and `constraints` when the runs are done, else `error` (FAIL)."""
+class Verdict:
+    """What a point's runs tell the sampler: `value` and `constraints` when they are done, else `error`
+    (the point failed)."""
 
     value: float | None
     constraints: tuple[float, ...]
@@ -42,19 +44,19 @@ class Outcome:
         return None if self.error is not None else all(c <= 0 for c in self.constraints)
 
 
-def outcome(
+def verdict(
     scores: Sequence[Score],
     *,
     objective: Objective,
     scored_on: int | None,
     budget: Mapping[Metric, float],
     trials: int,
-) -> Outcome:
-    """The outcome of one evaluation from the scores of its runs (one per condition, all finished): FAIL
+) -> Verdict:
+    """The verdict on one point from the scores of its runs (one per condition, all finished): failed
     with the first error if a run is not done, else the objective's value and the constraints."""
     worst = worst_case(scores)
     if worst.status != "done":
-        return Outcome(None, (), worst.error or f"a run of this evaluation was {worst.status}")
+        return Verdict(None, (), worst.error or f"a run of this evaluation was {worst.status}")
     weights = {objective: 1.0} if isinstance(objective, str) else objective
     scored = worst if scored_on is None else scores[scored_on]
     value = sum(weight * _term(scored, metric, trials) for metric, weight in weights.items())
@@ -65,7 +67,7 @@ def outcome(
     ]
     if "trials_to_target" in weights and scored.trials_to_target is None:
         constraints.append(1.0)
-    return Outcome(_finite(value), tuple(constraints), None)
+    return Verdict(_finite(value), tuple(constraints), None)
 
 
 def _term(score: Score, metric: Metric, trials: int, *, log: bool = True) -> float:

@@ -11,6 +11,9 @@ conditions, and the best point under a budget.
   mode at exactly 1 (the reset internal model's, which the error cannot see: `lifted.trial_to_trial`); it
   does not grow, so it counts as stable.
 - `diverged`: the run ended with a final MSE that is not finite or above its first trial's.
+
+A budget bounds metrics from above; one below the least a metric can be (`FLOORS`) can never be met and is
+refused when the study is submitted (`check_budget`).
 """
 
 from __future__ import annotations
@@ -20,8 +23,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Literal
 
+from .space import StudyError
+
 __all__ = [
     "FINAL",
+    "FLOORS",
     "METRICS",
     "ON_CIRCLE",
     "TARGET",
@@ -29,6 +35,7 @@ __all__ = [
     "Objective",
     "Score",
     "best",
+    "check_budget",
     "trials_to_target",
     "worst_case",
 ]
@@ -43,6 +50,12 @@ FINAL = frozenset({"done", "failed", "cancelled", "deleted"})
 Metric = Literal["final_mse", "trials_to_target", "mean_effort"]
 METRICS: tuple[Metric, ...] = ("final_mse", "trials_to_target", "mean_effort")
 Objective = Literal["final_mse", "trials_to_target"]
+FLOORS: dict[Metric, tuple[float, str]] = {
+    "final_mse": (0.0, "a mean of e^2"),
+    "mean_effort": (0.0, "a mean of u^2"),
+    "trials_to_target": (1.0, "trials count from 1"),
+}
+"""The least each metric of a budget can be, and why."""
 _ORDER = {"failed": 0, "deleted": 1, "cancelled": 2, "running": 3, "queued": 4, "pending": 5, "done": 6}
 """How a point's status follows from its runs': the first of these that any run has."""
 
@@ -128,3 +141,12 @@ def best(
     if not eligible:
         return None
     return min(eligible, key=lambda i: (_key(getattr(scores[i], objective)), _key(scores[i].final_mse), i))
+
+
+def check_budget(budget: Mapping[Metric, float]) -> None:
+    """StudyError naming `budget.<metric>` for a bound below the least the metric can be: no run could meet it."""
+    for metric, bound in budget.items():
+        floor, why = FLOORS[metric]
+        if bound < floor:
+            message = f"{metric} is never below {floor:g} ({why}): a budget of {bound:g} leaves no point within it"
+            raise StudyError(("budget", metric), message)
