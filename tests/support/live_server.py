@@ -18,7 +18,8 @@ and the like.
 
 `use_databases(factory)` makes every service started without a `db_path` use a new database from
 `factory()` (a URL) instead of a SQLite file: how the service tests run a second time on PostgreSQL
-(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`.
+(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`; a test that
+needs PostgreSQL in either pass gives its `database_url`.
 """
 
 from __future__ import annotations
@@ -147,6 +148,7 @@ def start_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> LiveService:
@@ -155,8 +157,8 @@ def start_service(
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
     extra = dict(env or {})
-    if db_path is None and _databases:
-        url, file = _databases[0](), None
+    if db_path is None and (database_url is not None or _databases):
+        url, file = database_url or _databases[0](), None
         extra |= {"ILCRC_DATABASE_URL": url, "ILCRC_SOLUTIONS_DIR": str(tmp_path / "solutions")}
     else:
         file = db_path or tmp_path / "ilcrc.db"
@@ -175,11 +177,14 @@ def live_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> Iterator[LiveService]:
     """`start_service(...)` as a context manager that stops the server on exit."""
-    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args, env=env)
+    svc = start_service(
+        tmp_path, workers=workers, db_path=db_path, database_url=database_url, extra_args=extra_args, env=env
+    )
     try:
         yield svc
     finally:
