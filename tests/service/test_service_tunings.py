@@ -1,6 +1,6 @@
 """Tunings through a real `ilcrc serve` (two worker processes) and a real database: a few evaluations finish
 with the engine's numbers, a cancel stops the tuning, and a restarted service goes on with it from its
-database alone (no Optuna storage beside it)."""
+database alone (no Optuna storage beside it: what the service wrote is what `service/stores.py` names)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ import httpx
 import pytest
 
 from ilcrc.engine import run
+from ilcrc.service.settings import Settings
+from ilcrc.service.stores import stores
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
@@ -90,4 +92,6 @@ def test_a_restarted_service_goes_on_with_its_tuning(tmp_path: Path):
         if evaluation["state"] == "fail":  # running when the first service stopped
             assert "interrupted" in evaluation["error"]
     assert len({str(e["params"]) for e in view["evaluations"]}) == 6  # none drawn twice
-    assert not (tmp_path / "ilcrc.optuna.db").exists()
+    written = {path.resolve() for path in tmp_path.iterdir()} - {(tmp_path / d).resolve() for d in ("first", "second")}
+    named = {path.resolve() for store in stores(Settings.for_sqlite_file(db_path)) for path in store.paths}
+    assert db_path.resolve() in written and written <= named, (written, named)  # every store is named, for a backup
