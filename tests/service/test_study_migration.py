@@ -1,4 +1,4 @@
-"""Migration 0008 (sweeps and tunings become one `studies` table) on a database made by the code of commit
+"""Migration 0009 (sweeps and tunings become one `studies` table) on a database made by the code of commit
 d81a820 (`data/make_d81a820_studies.py` made it, with real runs, and recorded what that code's API answered),
 on SQLite and on PostgreSQL (the same rows copied into a database at revision 0007): every sweep and tuning
 answers /api/sweeps and /api/tunings as it did, but for the one intended change (a cancelled sweep's

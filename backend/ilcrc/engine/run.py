@@ -4,62 +4,61 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
+from .baselines.run import run_baseline
 from .closed_loop import ClosedLoop, close_loop
 from .controller import Design
 from .delay_lines import DelayLineMap, delay_line_map
-from .design import design
+from .design import design_checked
 from .errors import Cancelled, SimulationError
-from .plants import Plant
-from .problem import AxisProblem, resolve
+from .problem import AxisProblem, RunProblem, plant_key, resolve, white_noise
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
+from .rig.simulate import RigSimulation
 from .simulate import LoopMap, check_bounded, loop_map
-from .spec import RunSpec
+from .spec import RunSpec, parse_spec
 from .threads import one_blas_thread
 
-if TYPE_CHECKING:
-    from .rig.simulate import RigSimulation
-
-__all__ = ["check_spec", "design_axes", "parse_spec", "run", "simulate_designs", "white_noise"]
+__all__ = ["Spec", "check_spec", "design_axes", "prepare", "run", "simulate_designs"]
 
 Progress = Callable[[int, int, float], None]
+Spec = RunProblem | RunSpec | dict[str, Any]
+"""What `run` and `design_axes` take: a resolved problem as it is, a spec parsed and resolved first."""
 
 _BLOCK_SAMPLES = 50_000
 """The linear simulation computes its trials in blocks of about this many samples (per axis), so that
 `should_stop` is still polled every fraction of a second on long runs."""
 
 
-def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
-    """A validated RunSpec (pydantic ValidationError on bad input)."""
-    return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+def prepare(spec: Spec) -> RunProblem:
+    """The resolved problem of `spec` (as it is when it is one): parse_spec, then `problem.resolve` with every
+    check that needs no design (lengths, shapes, limits, p >= m, weight sizes): ValidationError or SpecError
+    naming the field. Cheap (milliseconds): for an API's edge, which hands the problem on."""
+    return spec if isinstance(spec, RunProblem) else resolve(parse_spec(spec))
 
 
 def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
-    """parse_spec plus the consistency checks that need no design (lengths, shapes, limits, p >= m):
-    ValidationError or SpecError naming the field. Cheap (milliseconds): for an API's edge."""
-    parsed = parse_spec(spec)
-    resolve(parsed)
-    return parsed
+    """The validated spec of `prepare(spec)`."""
+    return prepare(spec).spec
 
 
 @one_blas_thread
-def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
+def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
     """Each axis's problem with its design (Riccati equations by `solver`, as for `design`); axes with
     identical design inputs share one design."""
-    problems = resolve(parse_spec(spec))
     cache: dict[bytes, Design] = {}
     out = []
-    for problem in problems:
+    for problem in prepare(spec).axes:
         key = _design_key(problem)
         if key not in cache:
-            scheme, weights, observer = problem.design_inputs()
-            cache[key] = design(
-                scheme, problem.plant, problem.n_samples, weights, observer, solver=solver, harmonics=problem.harmonics
+            scheme, _, _ = problem.design_inputs()
+            assert problem.diagonals is not None  # resolve() checked the weights of every paper axis
+            cache[key] = design_checked(
+                scheme, problem.plant, problem.n_samples, problem.diagonals, solver=solver, harmonics=problem.harmonics
             )
         out.append((problem, cache[key]))
     return out
@@ -67,7 +66,7 @@ def design_axes(spec: RunSpec | dict[str, Any], *, solver: Solver = dlqr) -> lis
 
 @one_blas_thread
 def run(
-    spec: RunSpec | dict[str, Any],
+    spec: Spec,
     *,
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
@@ -77,14 +76,12 @@ def run(
     progress(k, trials, mse) is called after each trial with that trial's MSE (over every channel of
     every axis); should_stop() is polled before each trial and raises Cancelled when true.
     """
-    spec = parse_spec(spec)
-    if spec.baseline:
-        from .baselines.run import run_baseline
-
-        return run_baseline(spec, progress=progress, should_stop=should_stop)
+    problem = prepare(spec)
+    if problem.spec.baseline:
+        return run_baseline(problem, progress=progress, should_stop=should_stop)
     t0 = time.perf_counter()
-    designed = design_axes(spec)
-    return simulate_designs(spec, designed, progress=progress, should_stop=should_stop, started=t0)
+    designed = design_axes(problem)
+    return simulate_designs(problem.spec, designed, progress=progress, should_stop=should_stop, started=t0)
 
 
 def simulate_designs(
@@ -103,8 +100,6 @@ def simulate_designs(
     noises = [white_noise(problem, spec.trials) if problem.noise_std > 0 else None for problem, _ in designed]
     sim: _LinearSimulation | RigSimulation
     if any(problem.rig is not None for problem, _ in designed):
-        from .rig.simulate import RigSimulation
-
         sim = RigSimulation(designed, spec.trials, noises, ilc=ilc)
     else:
         sim = _LinearSimulation(designed, spec.trials, noises, ilc=ilc)
@@ -130,7 +125,7 @@ def simulate_designs(
             rig=sim.rig_signals(j),
         )
     return RunResult(
-        spec=spec.model_dump(mode="json", exclude_none=True),
+        spec=spec.normalised(),
         axes=axes,
         timings={"design_s": t1 - t0, "simulate_s": t2 - t1},
         engine_version=__version__,
@@ -148,7 +143,7 @@ class _LinearSimulation:
         self.noises = noises
         self.ready = 0  # trials computed so far
         for (problem, des), noise in zip(designed, noises, strict=True):
-            key = b"%d%d" % (id(des), noise is not None) + _plant_key(problem.true_plant)
+            key = b"%d%d" % (id(des), noise is not None) + plant_key(problem.true_plant)
             if key not in lifted:
                 loop = close_loop(problem.true_plant, des.controller)
                 lifted[key] = _trial_map(loop, problem.n_samples, ilc, noise is not None)
@@ -185,22 +180,10 @@ def _trial_map(loop: ClosedLoop, n_samples: int, ilc: bool, noise: bool) -> Dela
     return delay_line_map(loop, n_samples, ilc=ilc) or loop_map(loop, n_samples, ilc=ilc, noise=noise)
 
 
-def white_noise(problem: AxisProblem, trials: int) -> np.ndarray:
-    """Measurement noise (trials, N, m), reproducible from the seed and the axis name."""
-    axis_index = "xyz".index(problem.name)
-    rng = np.random.default_rng([problem.noise_seed, axis_index])
-    return problem.noise_std * rng.standard_normal((trials, problem.n_samples, problem.plant.m))
-
-
-def _plant_key(plant: Plant) -> bytes:
-    parts = [plant.a, plant.b, plant.c, plant.d, np.array([plant.dt])]
-    return b"".join(np.ascontiguousarray(x).tobytes() + str(x.shape).encode() for x in parts)
-
-
 def _design_key(problem: AxisProblem) -> bytes:
     scheme, weights, observer = problem.design_inputs()
     text = scheme.key + weights.model_dump_json() + observer.model_dump_json() + f"H{problem.harmonics}"
-    return text.encode() + b"%d" % problem.n_samples + _plant_key(problem.plant)
+    return text.encode() + b"%d" % problem.n_samples + plant_key(problem.plant)
 
 
 def _design_info(des: Design) -> dict[str, Any]:

@@ -22,15 +22,19 @@ from pydantic import (
     model_validator,
 )
 
-from .baselines.spec import FAMILIES, BaselineScheme, LearningSpec, learning_of
-from .python_control import is_system
-from .rig.spec import RigSpec
+from .baselines import LearningSpec, family_of
+from .baselines import registered as registered_families
+from .errors import SpecError
+from .python_control import is_system, plant_spec_of
+from .rig.effects import RigSpec
 from .structures import registered, structure_of
 
 __all__ = [
     "AXIS_FIELDS",
     "LIMITS",
+    "SPEC_VERSION",
     "AxisSpec",
+    "BaselineScheme",
     "DisturbanceSpec",
     "ErrorPath",
     "InternalModelSpec",
@@ -41,7 +45,14 @@ __all__ = [
     "Scheme",
     "TruePlantSpec",
     "Weights",
+    "parse_spec",
+    "stored_spec",
 ]
+
+SPEC_VERSION = 1
+"""The format of `RunSpec.given` (and `RunSpec.normalised`): stored beside a spec, so that a store tells a spec
+this engine wrote from a user's raw one (no version: what every run stored before) or one a newer engine wrote
+(`stored_spec`)."""
 
 LIMITS = {
     "trials": 1000,
@@ -118,18 +129,56 @@ def _either(values: Sequence[object]) -> str:
     return " or ".join(repr(v) for v in values)
 
 
+def _families() -> list[str]:
+    return [family.name for family in registered_families()]
+
+
+class BaselineScheme(_Model):
+    """A classical family beside the paper's (`baselines`): its mode is the family's (ILC families run with
+    reset, the plug-in RC without)."""
+
+    family: Annotated[str, Field(json_schema_extra=lambda schema: schema.update(enum=_families()))]
+    mode: Literal["ilc", "rc"] | None = None
+
+    @field_validator("family")
+    @classmethod
+    def _registered_family(cls, family: str) -> str:
+        if family not in _families():
+            raise ValueError(f"Input should be {_either(_families())}")
+        return family
+
+    @model_validator(mode="after")
+    def _mode_of_family(self) -> BaselineScheme:
+        mode = family_of(self.family).mode
+        if self.mode is None:
+            object.__setattr__(self, "mode", mode)
+        elif self.mode != mode:
+            raise ValueError(f"family {self.family} is mode {mode!r}, not {self.mode!r}")
+        return self
+
+    @property
+    def key(self) -> str:
+        return self.family
+
+
+def _learning_of(family: str, value: Any) -> LearningSpec:
+    """`value` (a dict, or None for the defaults) validated as `family`'s parameters."""
+    model = family_of(family).learning
+    return model() if value is None else model.model_validate(value)
+
+
 def _scheme_of_family(value: Any, _handler: ValidatorFunctionWrapHandler) -> Scheme | BaselineScheme:
     """`"family"` picks the scheme's model: the paper's (`"internal-model"`, the default, dropped so that its
-    spec reads as before) or a baseline family (`baselines.spec`). Each model reports its own errors, under
-    "scheme" as before."""
+    spec reads as before) or a registered baseline family (`baselines`). Each model reports its own errors,
+    under "scheme" as before."""
     if isinstance(value, BaselineScheme):
         return value
     if isinstance(value, dict) and "family" in value:
         family = value["family"]
-        if family in FAMILIES:
+        if family in _families():
             return BaselineScheme.model_validate(value)
         if family != "internal-model":
-            raise ValueError(f"family should be 'internal-model' or {_either(FAMILIES)}")
+            raise ValueError(f"family should be 'internal-model' or {_either(_families())}")
         value = {k: v for k, v in value.items() if k != "family"}
     return Scheme.model_validate(value)
 
@@ -192,8 +241,6 @@ class PlantSpec(_Model):
                 raise ValueError(f"system must be a control.TransferFunction or control.StateSpace, got {system!r}")
         if not is_system(system):
             return data
-        from .python_control import plant_spec_of
-
         return plant_spec_of(system, dt)
 
     @model_validator(mode="after")
@@ -279,7 +326,7 @@ class RunSpec(AxisSpec):
             return value
         if not isinstance(scheme, BaselineScheme):
             raise ValueError("the parameters of a baseline family; this scheme is the internal-model family")
-        return learning_of(scheme.family, value)
+        return _learning_of(scheme.family, value)
 
     @field_validator("internal_model")
     @classmethod
@@ -303,10 +350,36 @@ class RunSpec(AxisSpec):
             if rigged:
                 raise ValueError(f"{rigged[0]}: only the internal-model family simulates rig effects")
             if self.learning is None:
-                object.__setattr__(self, "learning", learning_of(self.scheme.family, None))
+                object.__setattr__(self, "learning", _learning_of(self.scheme.family, None))
         return self
 
     @property
     def baseline(self) -> bool:
         """Whether the scheme is a classical baseline family (`baselines`) rather than the paper's."""
         return isinstance(self.scheme, BaselineScheme)
+
+    def normalised(self) -> dict[str, Any]:
+        """The spec as JSON, every default that is not None filled in (format `SPEC_VERSION`): what a result
+        records as its spec, and what validates again to this same spec."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+    def given(self) -> dict[str, Any]:
+        """The spec as validated, in JSON and in its own forms (a python-control plant as num/den or a/b/c/d),
+        with the fields that were given and no defaults (format `SPEC_VERSION`): what the service stores, so
+        that a clone's overrides merge into what the user set; it validates again to this same spec."""
+        return self.model_dump(mode="json", exclude_unset=True)
+
+
+def parse_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
+    """A validated RunSpec (pydantic ValidationError on bad input)."""
+    return spec if isinstance(spec, RunSpec) else RunSpec.model_validate(spec)
+
+
+def stored_spec(spec: dict[str, Any], version: int | None) -> RunSpec:
+    """A stored spec parsed again: a normalised one (`version` = SPEC_VERSION) or a raw one (None) alike;
+    SpecError for the format of a newer engine, which this one would misread."""
+    if version is not None and version > SPEC_VERSION:
+        raise SpecError(
+            "spec", f"stored in spec format {version} by a newer engine; this one reads up to {SPEC_VERSION}"
+        )
+    return parse_spec(spec)

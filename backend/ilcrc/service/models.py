@@ -97,12 +97,13 @@ class Run(Base):
     started_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime)
     family: Mapped[str] = mapped_column(
-        String(16), index=True, default="internal-model", server_default="internal-model"
+        String(64), index=True, default="internal-model", server_default="internal-model"
     )
     mode: Mapped[str] = mapped_column(String(8), index=True)
     models: Mapped[int] = mapped_column(Integer, index=True)
     error_path: Mapped[str] = mapped_column(String(16), index=True)
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    spec_version: Mapped[int | None] = mapped_column(Integer)  # engine.SPEC_VERSION of a validated spec; None: raw
     trials: Mapped[int] = mapped_column(Integer)
     trials_done: Mapped[int] = mapped_column(Integer, default=0)
     engine_version: Mapped[str] = mapped_column(String(32))
@@ -218,7 +219,7 @@ class Study(Base):
     run under every condition of the request (`StudyRun`).
 
     `number` is its id in the API (`/api/sweeps/{number}`, `/api/tunings/{number}`): its `id` for every study
-    made since revision 0008, and the id the sweep or tuning had before then for older ones. `total` is the
+    made since revision 0009, and the id the sweep or tuning had before then for older ones. `total` is the
     points it is to have, `fed` the runs created so far: run position p is point p // conditions under
     condition p % conditions, created in order of position. `optuna_study` names a TPE study's Optuna study
     (kept in memory and rebuilt from the points: `studies.tpe`)."""
@@ -246,7 +247,7 @@ class Study(Base):
 class StudyPoint(Base):
     """Point `number` of a study: its params, and once its runs have ended, what a TPE sampler was told:
     `state` (complete | fail), `value`, the `constraints` (feasible when all are <= 0; null for points told
-    before revision 0008), whether it met them (`feasible`) and why it failed (`error`)."""
+    before revision 0009), whether it met them (`feasible`) and why it failed (`error`)."""
 
     __tablename__ = "study_points"
 

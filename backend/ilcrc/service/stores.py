@@ -8,7 +8,7 @@
 - `solutions`: remembered Riccati solutions (`engine.solutions`) that the workers share. A cache: runs give
   the same numbers without it (a design then costs its Riccati solve again), so a backup may leave it out.
 
-Before revision 0008 tunings kept their Optuna studies apart (`<name>.optuna.db` beside a SQLite file, the
+Before revision 0009 tunings kept their Optuna studies apart (`<name>.optuna.db` beside a SQLite file, the
 schema `ilcrc_optuna` on PostgreSQL); those are no longer written or read.
 """
 

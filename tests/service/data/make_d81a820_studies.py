@@ -1,5 +1,5 @@
 """Make `d81a820_studies.db` and `d81a820_studies.json`: a database of sweeps and tunings made by the code of
-commit d81a820 (before sweeps and tunings became one `studies` table, migration 0008), and what that code's API
+commit d81a820 (before sweeps and tunings became one `studies` table, migration 0009), and what that code's API
 answered for each of them. tests/service/test_study_migration.py upgrades it and asks the new code the same.
 
 Run it with the old code first on the path, from this repository's root:

@@ -6,7 +6,9 @@ import enum
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
+
+from ilcrc.engine import RunProblem
 
 from ..outcome import Outcome
 
@@ -74,8 +76,9 @@ class Executor(Protocol):
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         """Begin running jobs; `on_event` is called from one background thread, in order per job."""
 
-    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
-        """Queue `spec` as job `run_id`, started after the queued jobs of higher or equal `priority`."""
+    def submit(self, run_id: int, problem: RunProblem, *, priority: Priority) -> None:
+        """Queue the checked `problem` (`engine.prepare`) as job `run_id`, started after the queued jobs of
+        higher or equal `priority`."""
 
     def cancel(self, run_id: int) -> None:
         """Stop job `run_id` (queued: dropped; running: asked to stop, then terminated); no-op if unknown."""

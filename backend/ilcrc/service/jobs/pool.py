@@ -32,6 +32,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from ilcrc.engine import RunProblem
+
 from .executor import JobCancelled, JobEvent, JobFailed, JobProgress, JobStarted, Priority, deliver
 from .worker import event_of
 
@@ -63,8 +65,8 @@ class _Active:
     ended: bool = False
 
 
-_Pending = tuple[int, int, int, dict[str, Any]]
-"""A queued job as the heap orders it: (-priority, submission number, run id, spec)."""
+_Pending = tuple[int, int, int, RunProblem]
+"""A queued job as the heap orders it: (-priority, submission number, run id, problem)."""
 
 
 @dataclass
@@ -113,9 +115,9 @@ class ProcessPool:
         self._thread = threading.Thread(target=self._loop, name="ilcrc-jobs", daemon=True)
         self._thread.start()
 
-    def submit(self, run_id: int, spec: dict[str, Any], *, priority: Priority) -> None:
+    def submit(self, run_id: int, problem: RunProblem, *, priority: Priority) -> None:
         with self._lock:
-            heapq.heappush(self._state.pending, (-priority, next(self._submitted), run_id, spec))
+            heapq.heappush(self._state.pending, (-priority, next(self._submitted), run_id, problem))
         self._wake()
 
     def cancel(self, run_id: int) -> None:
@@ -208,12 +210,12 @@ class ProcessPool:
             with self._lock:
                 if not self._state.pending or len(self._state.active) >= self.workers:
                     return
-                _priority, _number, run_id, spec = heapq.heappop(self._state.pending)
+                _priority, _number, run_id, problem = heapq.heappop(self._state.pending)
                 worker = self._state.idle.pop() if self._state.idle else self._spawn()
                 worker.stop.clear()
                 self._state.active[run_id] = _Active(run_id, worker)
                 with contextlib.suppress(OSError):  # it died since it was last seen: `_service` fails the run
-                    worker.conn.send(spec)
+                    worker.conn.send(problem)
             self._emit(JobStarted(run_id))
 
     def _service(self, job: _Active) -> None:

@@ -11,10 +11,10 @@ from .. import repository as repo
 from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import StudyKind
 from ..schemas import SweepCreate, SweepPublic, SweepsPublic
-from ..specs import validated_spec
 from ..studies.scores import check_budget
 from ..studies.space import StudyError, check_space, points
 from ..studies.views import sweep_view
+from ..validation import validated_spec
 from .studies import DriverDep, Limit, Offset, cancel_study, delete_study, invalid
 
 __all__ = ["router"]

@@ -12,12 +12,12 @@ from .. import repository as repo
 from ..deps import MAX_ID, SessionDep, SettingsDep, WriteSessionDep
 from ..models import Sampler, Study, StudyKind
 from ..schemas import TuningCreate, TuningPublic, TuningsPublic
-from ..specs import validated_spec
 from ..studies import tpe
 from ..studies.driver import StudyDriver
 from ..studies.scores import check_budget
 from ..studies.space import MAX_RUNS, StudyError, check_space
 from ..studies.views import tuning_view
+from ..validation import validated_spec
 from .studies import DriverDep, Limit, Offset, cancel_study, delete_study, invalid
 
 __all__ = ["router"]

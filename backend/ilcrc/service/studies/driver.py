@@ -40,7 +40,7 @@ from sqlalchemy.orm import Session
 
 from ilcrc.engine import EngineError, check_spec
 
-from ... import __version__
+from ...version import __version__
 from .. import repository as repo
 from ..jobs import Priority
 from ..models import Run, RunStatus, Sampler, Study, StudyPoint, StudyStatus
@@ -299,7 +299,7 @@ def _record(point: StudyPoint, told: Verdict) -> None:
 
 
 def _verdict_of(point: StudyPoint) -> Verdict | None:
-    """The verdict a point was told (None while open). A point told before revision 0008 has no stored
+    """The verdict a point was told (None while open). A point told before revision 0009 has no stored
     constraints: it counts as just within them, or just beyond, as it was feasible or not."""
     if point.state is None:
         return None

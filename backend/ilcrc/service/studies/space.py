@@ -40,7 +40,7 @@ from pydantic import (
 from ilcrc.engine import EngineError, check_spec, default_weights
 from ilcrc.engine.spec import Scheme
 
-from ..specs import merged
+from ..validation import merged
 
 __all__ = [
     "MAX_FIELDS",

@@ -14,10 +14,10 @@ runs with it, so that /api/sweeps and /api/tunings answer as they did.
   (nor deleted: they may be removed by hand).
 
 Downgrade moves every study back (sweeps and tunings by their numbers); a tuning's Optuna study is not
-recreated, so the code of revision 0007 cannot go on with a tuning that was running.
+recreated, so the code of revision 0008 cannot go on with a tuning that was running.
 
-Revision ID: 0008
-Revises: 0007
+Revision ID: 0009
+Revises: 0008
 Create Date: 2026-12-23
 """
 
@@ -27,8 +27,8 @@ from typing import Any
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0008"
-down_revision: str | Sequence[str] | None = "0007"
+revision: str = "0009"
+down_revision: str | Sequence[str] | None = "0008"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
@@ -128,7 +128,7 @@ def upgrade() -> None:
 
 
 def _conditions(request: dict[str, Any]) -> int:
-    return len(request["conditions"]) or 1
+    return len(request.get("conditions") or []) or 1
 
 
 def _common(row: Any) -> dict[str, Any]:
@@ -137,7 +137,7 @@ def _common(row: Any) -> dict[str, Any]:
 
 def _move_sweeps_up(bind: sa.Connection) -> None:
     for sweep in bind.execute(sa.select(SWEEPS).order_by(SWEEPS.c.id)).all():
-        study = _common(sweep) | {"kind": "sweep", "number": sweep.id, "sampler": sweep.request["sampling"]}
+        study = _common(sweep) | {"kind": "sweep", "number": sweep.id, "sampler": sweep.request.get("sampling", "grid")}
         bind.execute(sa.insert(STUDIES), [study | {"total": len(sweep.points), "fed": sweep.fed, "optuna_study": None}])
         points = [{"study_id": sweep.id, "number": i, "params": params} for i, params in enumerate(sweep.points)]
         if points:
