@@ -38,7 +38,7 @@ import optuna
 from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
-from ilcrc.engine import EngineError, check_spec
+from ilcrc.engine import SPEC_VERSION, EngineError, RunProblem, prepare
 
 from ...version import __version__
 from .. import repository as repo
@@ -67,6 +67,10 @@ def reserve_for(max_active: int) -> int:
     """Active runs the studies leave to single runs: a tenth of `max_active`, at least 1 (none when the limit
     is a single run, which a study may then hold)."""
     return min(max(1, max_active // 10), max_active - 1)
+
+
+_Created = tuple[Run, RunProblem | None]
+"""A study run just created, and its checked problem (None: the engine refused its spec; the run failed)."""
 
 
 @dataclass
@@ -162,11 +166,11 @@ class StudyDriver:
         """Tell the TPE points whose runs have ended, feed every study its share, submit the new runs."""
         with self._lock:
             self.jobs.write(self._tell)
-            runs = self.jobs.write(self._feed)
-            for run in runs:
-                if run.status == RunStatus.queued:
-                    self.jobs.submit(run, priority=Priority.study)
-            if any(run.status != RunStatus.queued for run in runs):
+            created = self.jobs.write(self._feed)
+            for run, problem in created:
+                if problem is not None:
+                    self.jobs.submit(run, problem, priority=Priority.study)
+            if any(problem is None for _run, problem in created):
                 self._wake.set()  # refused at once: its point is told (or its study finished) in the next round
 
     def _tell(self, session: Session) -> None:
@@ -195,9 +199,9 @@ class StudyDriver:
                     _record(point, told)
         session.commit()
 
-    def _feed(self, session: Session) -> list[Run]:
-        """Create the studies' next runs as their shares allow (one transaction); every run created. Marks a
-        study done once all of its runs exist and none is active."""
+    def _feed(self, session: Session) -> list[_Created]:
+        """Create the studies' next runs as their shares allow (one transaction); every run created, with its
+        checked problem. Marks a study done once all of its runs exist and none is active."""
         free = repo.room_for_runs(session, limit=self.max_active - self.reserve)  # takes the run-creation lock
         active = repo.active_runs_by_study(session)
         rooms = [self._room(session, study, active.get(study.id, 0)) for study in repo.running_studies(session)]
@@ -205,11 +209,11 @@ class StudyDriver:
         wanting = [room for room in rooms if self._can_open(room)]
         share = math.ceil(self.slots / len(wanting)) if wanting else 0
         turns = [room for room in _after(wanting, self._served) if room.active < share]
-        created: list[Run] = []
+        created: list[_Created] = []
         while free > 0 and turns:
             room = turns.pop(0)
             runs = self._open(session, room)
-            queued = sum(run.status == RunStatus.queued for run in runs)
+            queued = sum(problem is not None for _run, problem in runs)
             room.active += queued
             free -= queued
             created += runs
@@ -236,7 +240,7 @@ class StudyDriver:
             return study.fed < study.total * conditions
         return study.fed < study.total * conditions and room.open_points < self.parallel(conditions)
 
-    def _open(self, session: Session, room: _Room) -> list[Run]:
+    def _open(self, session: Session, room: _Room) -> list[_Created]:
         """The study's next run (grid, random), or its next point's runs under every condition (TPE)."""
         study, conditions = room.study, room.conditions
         number, condition = divmod(study.fed, len(conditions))
@@ -270,11 +274,11 @@ class StudyDriver:
         params: dict[str, Any],
         condition: int,
         conditions: list[dict[str, Any]],
-    ) -> Run:
-        """The run of point `number` under `condition`, linked to the study; failed at once if the engine
-        refuses its spec."""
+    ) -> _Created:
+        """The run of point `number` under `condition`, linked to the study, with its checked problem (None:
+        the engine refused its spec and the run failed at once)."""
         request = study.request
-        run = add_study_run(
+        run, problem = add_study_run(
             session,
             spec=apply_condition(apply(request["spec"], params), conditions[condition]),
             scheme=request["scheme"],
@@ -282,7 +286,7 @@ class StudyDriver:
             tags=[*request["tags"], study_tag(study.kind, study.number)],
         )
         repo.link_study_run(session, study=study, point=number, condition=condition, run=run)
-        return run
+        return run, problem
 
 
 def _after(rooms: list[_Room], served: int) -> list[_Room]:
@@ -309,23 +313,34 @@ def _verdict_of(point: StudyPoint) -> Verdict | None:
     return Verdict(point.value, tuple(constraints), None)
 
 
-def add_study_run(session: Session, *, spec: dict[str, Any], scheme: dict[str, Any], name: str, tags: list[str]) -> Run:
-    """A study's run of `spec` (not committed): queued, or failed at once with the engine's message if it
-    refuses the spec (`scheme`, the study's, stands in for the one it could not read)."""
-    error = None
+def add_study_run(
+    session: Session, *, spec: dict[str, Any], scheme: dict[str, Any], name: str, tags: list[str]
+) -> _Created:
+    """A study's run of `spec` (not committed) and its problem, checked once (`engine.prepare`): queued with the
+    spec as validated (`RunSpec.given`, as a run posted to the API is), or failed at once with the engine's
+    message if it refuses the spec (stored as it was; `scheme`, the study's, stands in for the one it could not
+    read; no problem)."""
     try:
-        parsed = check_spec(spec)
-        scheme = parsed.scheme.model_dump()
-        trials = parsed.trials
+        problem = prepare(spec)
     except (EngineError, ValidationError) as exc:
-        error = _reason(exc)
-        trials = 1
+        run = repo.add_run(
+            session, spec=spec, scheme=scheme, trials=1, engine_version=__version__, name=name, tags=tags, notes=""
+        )
+        run.status, run.error, run.finished_at = RunStatus.failed, _reason(exc), run.created_at
+        return run, None
+    parsed = problem.spec
     run = repo.add_run(
-        session, spec=spec, scheme=scheme, trials=trials, engine_version=__version__, name=name, tags=tags, notes=""
+        session,
+        spec=parsed.given(),
+        spec_version=SPEC_VERSION,
+        scheme=parsed.scheme.model_dump(),
+        trials=parsed.trials,
+        engine_version=__version__,
+        name=name,
+        tags=tags,
+        notes="",
     )
-    if error is not None:
-        run.status, run.error, run.finished_at = RunStatus.failed, error, run.created_at
-    return run
+    return run, problem
 
 
 def run_name(study: str, params: dict[str, Any], condition: int | None) -> str:
