@@ -142,7 +142,7 @@ def test_an_old_database_upgrades_with_every_run_intact_and_its_queued_run_runs(
     engine = make_engine(url)
     with engine.connect() as connection:
         versions = dict(connection.execute(text("SELECT id, spec_version FROM runs")).all())
-        links = connection.execute(text("SELECT sweep_id, run_id FROM sweep_runs")).all()
+        links = connection.execute(text("SELECT study_id, run_id FROM study_runs")).all()  # sweeps: 0009
     engine.dispose()
     assert versions == {**dict.fromkeys([*ids, queued]), new: 1}  # old rows: raw specs, no version
     assert links == [(1, ids[0])]

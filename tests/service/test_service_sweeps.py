@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 from ilcrc.engine import run
-from ilcrc.service.studies.feeder import IN_FLIGHT
+from ilcrc.service.studies.driver import SLOTS_PER_WORKER
 from tests.support.live_server import LiveService
 
 pytestmark = pytest.mark.store  # sweeps and their runs stored
 
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
+SLOTS = SLOTS_PER_WORKER * 2  # the shared service has two workers: a sweep's runs queued or running at a time
 
 
 def _wait_sweep(api: httpx.Client, sweep_id: int, statuses: set[str], timeout_s: float = 120.0) -> dict:
@@ -84,9 +85,10 @@ def test_cancelling_a_sweep_cancels_its_queued_points(api: httpx.Client, service
     # the points that were running end as the workers report them
     sweep = _wait_points(api, created["id"], lambda point: point["status"] in ("done", "cancelled"))
     statuses = [p["status"] for p in sweep["points"]]
-    assert "done" in statuses and statuses.count("cancelled") >= 40 - IN_FLIGHT
+    assert "done" in statuses and statuses.count("cancelled") >= 40 - SLOTS
     assert set(statuses) <= {"done", "cancelled"}
     runs = api.get("/runs", params={"tag": f"sweep-{created['id']}", "limit": 100}).json()
-    assert runs["count"] <= IN_FLIGHT + statuses.count("done")  # the unfed points never became runs
+    assert runs["count"] <= SLOTS + statuses.count("done")  # the unfed points never became runs
+    assert sweep["progress"]["done"] == runs["count"] < 40  # the points that ran, not those never fed
     assert {r["status"] for r in runs["data"]} <= {"done", "cancelled"}
     assert api.post(f"/sweeps/{created['id']}/cancel").status_code == 409

@@ -19,7 +19,8 @@ and the like.
 `database_url` stores the service's runs in that database (a PostgreSQL URL) instead of a SQLite file;
 `use_databases(factory)` makes every service started without a `db_path` use a new database from
 `factory()` (a URL) instead of a SQLite file: how the service tests run a second time on PostgreSQL
-(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`.
+(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`; a test that
+needs PostgreSQL in either pass gives its `database_url`.
 """
 
 from __future__ import annotations

@@ -15,18 +15,19 @@ from functools import cache
 from typing import Any
 
 from ilcrc.engine import RunProblem
-from ilcrc.service.jobs import JobDone, JobEvent
+from ilcrc.service.jobs import JobDone, JobEvent, Priority
 from ilcrc.service.outcome import Outcome, outcome_of
 
 __all__ = ["ScriptedExecutor", "outcome_for"]
 
 
 class ScriptedExecutor:
-    """Records submissions (each problem's spec as its fields were set, JSON) and cancellations; `report(event)`
-    delivers an event as the pool's thread would."""
+    """Records submissions (each problem's spec as its fields were set, JSON, and its priority) and
+    cancellations; `report(event)` delivers an event as the pool's thread would."""
 
     def __init__(self) -> None:
         self.submitted: list[tuple[int, dict[str, Any]]] = []
+        self.priorities: dict[int, Priority] = {}
         self.cancelled: list[int] = []
         self._on_event: Callable[[JobEvent], None] | None = None
         self._lock = threading.Lock()
@@ -34,8 +35,9 @@ class ScriptedExecutor:
     def start(self, on_event: Callable[[JobEvent], None]) -> None:
         self._on_event = on_event
 
-    def submit(self, run_id: int, problem: RunProblem) -> None:
+    def submit(self, run_id: int, problem: RunProblem, *, priority: Priority) -> None:
         self.submitted.append((run_id, problem.spec.model_dump(mode="json", exclude_unset=True)))
+        self.priorities[run_id] = priority
 
     def cancel(self, run_id: int) -> None:
         self.cancelled.append(run_id)

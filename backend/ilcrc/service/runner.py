@@ -28,7 +28,7 @@ from ilcrc.engine import EngineError, RunProblem, prepare, stored_spec
 from . import repository as repo
 from .db import Sessions
 from .events import EventHub, RunEvent
-from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
+from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted, Priority
 from .models import Run, RunStatus
 from .store_errors import store_error
 
@@ -66,17 +66,18 @@ class JobManager:
         queued = self._retrying(self._settle, what="the runs left by the last service", deadline=None)
         self._writer.start()
         self.executor.start(self._on_event)
-        for run in queued:
-            self.submit(run)
+        for run, in_study in queued:
+            self.submit(run, priority=Priority.study if in_study else Priority.interactive)
 
-    def _settle(self, session: Session) -> list[Run]:
+    def _settle(self, session: Session) -> list[tuple[Run, bool]]:
         repo.fail_running(session, error=INTERRUPTED)
         return repo.queued_runs(session)
 
-    def submit(self, run: Run, problem: RunProblem | None = None) -> None:
+    def submit(self, run: Run, problem: RunProblem | None = None, *, priority: Priority = Priority.interactive) -> None:
         """Queue a stored (queued) run: its `problem` as the API checked it, or (None: a run queued again at a
         start, or by a study) its stored spec parsed and checked here once (`engine.stored_spec`); a stored spec
-        the engine refuses fails the run with the reason."""
+        the engine refuses fails the run with the reason. A user's run (`interactive`) goes before every study's
+        still queued."""
         if problem is None:
             try:
                 problem = prepare(stored_spec(run.spec, run.spec_version))
@@ -87,7 +88,7 @@ class JobManager:
                 return
         with self._lock:
             self._in_flight.add(run.id)
-        self.executor.submit(run.id, problem)
+        self.executor.submit(run.id, problem, priority=priority)
 
     def cancel(self, *, session: Session, run_id: int) -> bool:
         """Mark the run cancelled now (in the caller's write session) and stop its job; False if it had
