@@ -7,6 +7,7 @@ import os
 import sqlite3
 import subprocess
 import sys
+from datetime import datetime
 from pathlib import Path
 
 import pytest
@@ -14,8 +15,10 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 from alembic.script import ScriptDirectory
-from sqlalchemy import inspect
+from sqlalchemy import MetaData, inspect
+from sqlalchemy.orm import Session
 
+from ilcrc.service import repository as repo
 from ilcrc.service.db import alembic_config, make_engine, migration_connection, upgrade_to_head
 from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
@@ -102,3 +105,51 @@ def test_alembic_command_line_from_the_repo_root(tmp_path):
         assert done.returncode == 0, done.stderr
     current = subprocess.run([*alembic, "current"], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert "(head)" in current.stdout
+
+
+def test_the_list_columns_upgrade_labels_and_indexes_every_stored_run(database_url):
+    """0008 on a database 0007 left with runs: every run keeps its rows, gets its condition from its spec and
+    its search text from its name, tags and notes, and the list finds it by them."""
+    engine = make_engine(database_url)
+    cfg = alembic_config(Settings().migrations_dir)
+    with engine.connect() as connection, migration_connection(connection):
+        cfg.attributes["connection"] = connection
+        command.upgrade(cfg, "0007")
+    old = MetaData()
+    old.reflect(engine, only=["runs", "run_tags"])
+    runs, tags = old.tables["runs"], old.tables["run_tags"]
+    specs = {
+        1: {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}},
+        2: {"rig": {"friction": {}, "saturation": {"limit": 8.0}, "seed": 2}, "true_plant": {"gain": 1.3}},
+        3: {"axes": {"x": {"noise": {"std": 1e-5, "seed": 1}}}},
+    }
+    with engine.begin() as connection:
+        for run_id, spec in specs.items():
+            connection.execute(
+                runs.insert().values(
+                    id=run_id,
+                    name=f"Run {run_id}",
+                    notes="slow at 17 Hz" if run_id == 3 else "",
+                    status="done",
+                    created_at=datetime(2026, 12, 1),
+                    family="internal-model",
+                    mode="ilc",
+                    models=2,
+                    error_path="current",
+                    spec=spec,
+                    trials=1,
+                    trials_done=1,
+                    engine_version="0.1.0",
+                )
+            )
+            connection.execute(tags.insert().values(run_id=run_id, tag="Paper" if run_id == 1 else "lab", position=0))
+    upgrade_to_head(engine, Settings().migrations_dir)
+    with Session(engine) as session:
+        labels = {run.id: run.condition for run in repo.list_runs(session, limit=10)[0]}
+        assert labels == {1: "design model", 2: "friction + saturation (limit 8), gain 1.3", 3: "X: noise 10 µm"}
+        found = lambda q: [run.id for run in repo.list_runs(session, filters=repo.RunFilter(q=q))[0]]  # noqa: E731
+        assert found("paper") == [1] and found("lab") == [3, 2] and found("17 hz") == [3] and found("run 2") == [2]
+        assert [r.tags for r in repo.list_runs(session, filters=repo.RunFilter(ids=[1]))[0]] == [["Paper"]]
+    index_names = {ix["name"] for ix in inspect(engine).get_indexes("run_tags")}
+    assert "ix_run_tags_tag_run_id" in index_names and "ix_run_tags_tag" not in index_names
+    engine.dispose()

@@ -14,6 +14,7 @@ from sqlalchemy import (
     DateTime,
     Float,
     ForeignKey,
+    Index,
     Integer,
     LargeBinary,
     MetaData,
@@ -88,7 +89,10 @@ class Run(Base):
     """A submitted run: the spec as validated, its status, times and summary."""
 
     __tablename__ = "runs"
-    __table_args__ = ({"sqlite_autoincrement": True},)  # an id is never handed out twice, even after a delete
+    __table_args__ = (
+        Index("ix_runs_scheme", "family", "mode", "models", "error_path"),  # the scheme filter and sort
+        {"sqlite_autoincrement": True},  # an id is never handed out twice, even after a delete
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200), default="")
@@ -103,6 +107,10 @@ class Run(Base):
     mode: Mapped[str] = mapped_column(String(8), index=True)
     models: Mapped[int] = mapped_column(Integer, index=True)
     error_path: Mapped[str] = mapped_column(String(16), index=True)
+    condition: Mapped[str] = mapped_column(  # `conditions.condition_of(spec)`, written when the run is made
+        String(300), index=True, default="design model", server_default="design model"
+    )
+    search_text: Mapped[str] = mapped_column(Text, default="", server_default="")  # name, tags, notes, lower case
     spec: Mapped[dict[str, Any]] = mapped_column(JSON)
     trials: Mapped[int] = mapped_column(Integer)
     trials_done: Mapped[int] = mapped_column(Integer, default=0)
@@ -128,9 +136,10 @@ class RunTag(Base):
     """One tag of a run (a table, so that runs can be filtered by tag in SQL)."""
 
     __tablename__ = "run_tags"
+    __table_args__ = (Index("ix_run_tags_tag_run_id", "tag", "run_id"),)  # a tag's runs from the index alone
 
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
-    tag: Mapped[str] = mapped_column(String(100), primary_key=True, index=True)
+    tag: Mapped[str] = mapped_column(String(100), primary_key=True)
     position: Mapped[int] = mapped_column(Integer, default=0)
 
 

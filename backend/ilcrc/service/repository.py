@@ -3,24 +3,29 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any, cast
 
 import numpy as np
-from sqlalchemy import Table, func, insert, select, update
+from sqlalchemy import ColumnElement, CompoundSelect, Select, Table, func, insert, select, union_all, update
 from sqlalchemy.engine import CursorResult, Result
 from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from .codec import unpack
+from .conditions import condition_of
 from .errors import NotFound
-from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, Trial, TrialAxis
+from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, SweepRun, Trial, TrialAxis, TuningRun
 from .outcome import Outcome
 
 __all__ = [
     "ACTIVE",
+    "LIVE_OR_DONE",
     "SORT_KEYS",
+    "RunFilter",
     "add_run",
     "count_active",
+    "count_runs",
     "create_run",
     "delete_run",
     "fail_running",
@@ -30,23 +35,32 @@ __all__ = [
     "mark_cancelled",
     "mark_failed",
     "mark_started",
+    "newest_per_scheme",
     "queued_runs",
     "read_analysis",
     "read_metrics",
     "read_signals",
     "read_trial",
+    "run_facets",
+    "search_text",
     "store_analysis",
     "store_outcome",
     "update_run",
 ]
 
-SORT_KEYS: dict[str, InstrumentedAttribute[Any]] = {
-    "created_at": Run.created_at,
-    "name": Run.name,
-    "final_mse": Run.final_mse,
-    "status": Run.status,
+SORT_KEYS: dict[str, tuple[InstrumentedAttribute[Any], ...]] = {
+    "id": (Run.id,),
+    "created_at": (Run.created_at,),
+    "name": (Run.name,),
+    "status": (Run.status,),
+    "scheme": (Run.family, Run.mode, Run.models, Run.error_path),
+    "condition": (Run.condition,),
+    "final_mse": (Run.final_mse,),
+    "min_mse": (Run.min_mse,),
+    "mean_effort": (Run.mean_effort,),
 }
 ACTIVE = (RunStatus.queued, RunStatus.running)
+LIVE_OR_DONE = (RunStatus.queued, RunStatus.running, RunStatus.done)
 
 
 def _now() -> datetime:
@@ -85,6 +99,8 @@ def add_run(
         mode=scheme["mode"],
         models=scheme.get("models", 0),  # a baseline family has no internal models or error path
         error_path=scheme.get("error_path", ""),
+        condition=condition_of(spec),
+        search_text=search_text(name, tags, notes),
         tag_rows=_tag_rows(tags),
     )
     session.add(run)
@@ -105,30 +121,129 @@ def get_run(session: Session, *, run_id: int) -> Run:
     return run
 
 
-def list_runs(
-    session: Session,
-    *,
-    status: str | None = None,
-    mode: str | None = None,
-    models: int | None = None,
-    error_path: str | None = None,
-    tag: str | None = None,
-    sort: str = "-created_at",
-    limit: int = 50,
-    offset: int = 0,
-) -> tuple[list[Run], int]:
-    """A page of runs matching every given filter, and how many match in all."""
-    query = select(Run)
-    for column, value in ((Run.status, status), (Run.mode, mode), (Run.models, models), (Run.error_path, error_path)):
+@dataclass(frozen=True, kw_only=True)
+class RunFilter:
+    """What a list of runs is narrowed to (every given field at once; None: any).
+
+    `q`: words that must each appear in the name, a tag or the notes (case-insensitive; "#12" is run 12);
+    `origin`: "single" (launched on its own), "sweep", "tuning" or "study" (either); `since`/`until`: the
+    creation time; `final_mse_min`/`final_mse_max`: bounds on the final MSE (runs without one are left out);
+    `ids`: only these runs."""
+
+    ids: Sequence[int] | None = None
+    q: str | None = None
+    status: str | None = None
+    family: str | None = None
+    mode: str | None = None
+    models: int | None = None
+    error_path: str | None = None
+    tag: str | None = None
+    condition: str | None = None
+    origin: str | None = None
+    since: datetime | None = None
+    until: datetime | None = None
+    final_mse_min: float | None = None
+    final_mse_max: float | None = None
+
+
+def _study_runs(origin: str) -> Select[Any] | CompoundSelect:
+    """The ids of the runs a sweep or a tuning (or either: "study", "single") made."""
+    sweeps, tunings = select(SweepRun.run_id), select(TuningRun.run_id)
+    if origin == "sweep":
+        return sweeps
+    return tunings if origin == "tuning" else union_all(sweeps, tunings)
+
+
+def _like(word: str) -> str:
+    """`word` as a LIKE pattern that matches it anywhere, its own % and _ taken literally."""
+    return "%" + word.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_") + "%"
+
+
+def search_text(name: str, tags: Sequence[str], notes: str) -> str:
+    """What a search looks through: the name, the tags and the notes, lower case (`runs.search_text`)."""
+    return "\n".join([name, *tags, notes]).lower()
+
+
+def _found(word: str) -> ColumnElement[bool]:
+    """Runs whose name, notes or a tag hold `word` (case-insensitive), or run N for "#N"."""
+    if word.startswith("#") and word[1:].isdigit():
+        return Run.id == int(word[1:])
+    return Run.search_text.like(_like(word.lower()), escape="\\")
+
+
+def _filtered(query: Select[Any], f: RunFilter) -> Select[Any]:
+    """`query` narrowed to the runs `f` lets through."""
+    equal: tuple[tuple[InstrumentedAttribute[Any], Any], ...] = (
+        (Run.status, f.status),
+        (Run.family, f.family),
+        (Run.mode, f.mode),
+        (Run.models, f.models),
+        (Run.error_path, f.error_path),
+        (Run.condition, f.condition),
+    )
+    for column, value in equal:
         if value is not None:
             query = query.where(column == value)
-    if tag is not None:
-        query = query.where(Run.id.in_(select(RunTag.run_id).where(RunTag.tag == tag)))
-    count = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    column = SORT_KEYS[sort.removeprefix("-")]
-    order = column.desc() if sort.startswith("-") else column.asc()
-    rows = session.scalars(query.order_by(order, Run.id.desc()).limit(limit).offset(offset)).all()
-    return list(rows), count
+    if f.ids is not None:
+        query = query.where(Run.id.in_(list(f.ids)))
+    for word in (f.q or "").split():
+        query = query.where(_found(word))
+    if f.tag is not None:
+        query = query.where(Run.id.in_(select(RunTag.run_id).where(RunTag.tag == f.tag)))
+    if f.origin is not None:
+        made = Run.id.in_(_study_runs(f.origin))
+        query = query.where(~made if f.origin == "single" else made)
+    bounds: tuple[tuple[InstrumentedAttribute[Any], Any, Any], ...] = (
+        (Run.created_at, f.since, f.until),
+        (Run.final_mse, f.final_mse_min, f.final_mse_max),
+    )
+    for column, low, high in bounds:
+        if low is not None:
+            query = query.where(column >= low)
+        if high is not None:
+            query = query.where(column <= high)
+    return query
+
+
+def list_runs(
+    session: Session, *, filters: RunFilter = RunFilter(), sort: str = "-created_at", limit: int = 50, offset: int = 0
+) -> tuple[list[Run], int]:
+    """A page of the runs `filters` lets through, sorted by `sort` (a key of SORT_KEYS, "-" for descending;
+    ties newest first, runs without a value last either way), and how many match in all."""
+    count = session.scalar(_filtered(select(func.count(Run.id)), filters)) or 0
+    descending = sort.startswith("-")
+    order = [(c.desc() if descending else c.asc()).nulls_last() for c in SORT_KEYS[sort.removeprefix("-")]]
+    # the page's ids first: sorting ids alone keeps the specs out of the sort (10 000 of them at a year's runs)
+    page = _filtered(select(Run.id), filters).order_by(*order, Run.id.desc()).limit(limit).offset(offset)
+    ids = list(session.scalars(page).all())
+    rows = {run.id: run for run in session.scalars(select(Run).where(Run.id.in_(ids))).all()}
+    return [rows[i] for i in ids], count
+
+
+def count_runs(session: Session) -> int:
+    """Every stored run."""
+    return session.scalar(select(func.count(Run.id))) or 0
+
+
+def run_facets(session: Session) -> dict[str, list[dict[str, Any]]]:
+    """Every tag and every condition with how many runs carry it, by name."""
+    tags = session.execute(select(RunTag.tag, func.count()).group_by(RunTag.tag).order_by(RunTag.tag)).all()
+    conditions = session.execute(
+        select(Run.condition, func.count()).group_by(Run.condition).order_by(Run.condition)
+    ).all()
+    return {
+        "tags": [{"tag": tag, "count": n} for tag, n in tags],
+        "conditions": [{"condition": condition, "count": n} for condition, n in conditions],
+    }
+
+
+def newest_per_scheme(session: Session, *, filters: RunFilter, by_condition: bool = False) -> list[Run]:
+    """The newest run of each scheme (family, mode, models, error path; and condition with `by_condition`)
+    among those `filters` lets through that did not fail or get cancelled: the latest complete set of a
+    preset. In id order."""
+    keys = [Run.family, Run.mode, Run.models, Run.error_path, *([Run.condition] if by_condition else [])]
+    newest = _filtered(select(func.max(Run.id)), filters).where(Run.status.in_(LIVE_OR_DONE)).group_by(*keys)
+    return list(session.scalars(select(Run).where(Run.id.in_(newest)).order_by(Run.id)).all())
 
 
 def update_run(
@@ -146,6 +261,7 @@ def update_run(
         run.notes = notes
     if tags is not None:
         run.tag_rows = _tag_rows(tags)
+    run.search_text = search_text(run.name, run.tags, run.notes)
     session.commit()
     return run
 

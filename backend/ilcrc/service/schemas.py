@@ -14,11 +14,14 @@ from .studies.tuner import TuningSpace
 __all__ = [
     "DesignRequest",
     "FamilyView",
+    "Origin",
     "Page",
     "Progress",
     "RunClone",
     "RunCreate",
+    "RunFacets",
     "RunPublic",
+    "RunSet",
     "RunUpdate",
     "RunsPublic",
     "SchemeView",
@@ -41,7 +44,11 @@ Name = Annotated[str, StringConstraints(max_length=200)]
 Tag = Annotated[str, StringConstraints(min_length=1, max_length=100, strip_whitespace=True)]
 Tags = Annotated[list[Tag], Field(max_length=50)]
 Notes = Annotated[str, StringConstraints(max_length=20_000)]
-SortKey = Literal["created_at", "-created_at", "name", "-name", "final_mse", "-final_mse", "status", "-status"]
+SortKey = Literal[
+    "id", "-id", "created_at", "-created_at", "name", "-name", "status", "-status", "scheme", "-scheme",
+    "condition", "-condition", "final_mse", "-final_mse", "min_mse", "-min_mse", "mean_effort", "-mean_effort",
+]  # fmt: skip
+Origin = Literal["single", "sweep", "tuning", "study"]
 
 
 class _Body(BaseModel):
@@ -118,6 +125,7 @@ class RunPublic(BaseModel):
     started_at: datetime | None
     finished_at: datetime | None
     scheme: SchemeView | FamilyView
+    condition: str
     spec: dict[str, Any]
     engine_version: str
     error: str | None
@@ -137,6 +145,30 @@ class Page(BaseModel, Generic[Item]):
 
 class RunsPublic(Page[RunPublic]):
     pass  # the API's own name for the page
+
+
+class RunSet(BaseModel):
+    """Runs that belong together (GET /api/runs/newest: the newest of each scheme), in id order."""
+
+    data: list[RunPublic]
+
+
+class TagCount(BaseModel):
+    tag: str
+    count: int
+
+
+class ConditionCount(BaseModel):
+    condition: str
+    count: int
+
+
+class RunFacets(BaseModel):
+    """GET /api/runs/facets: every run counted, and every tag and condition with the runs that carry it."""
+
+    total: int
+    tags: list[TagCount]
+    conditions: list[ConditionCount]
 
 
 Condition = dict[str, Any]

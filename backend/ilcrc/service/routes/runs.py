@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query, Response, status
+from fastapi import APIRouter, Depends, Query, Response, status
+from fastapi.exceptions import RequestValidationError
 from sqlalchemy.orm import Session
 
 from ilcrc.engine import RunSpec
@@ -15,11 +17,11 @@ from ..deps import MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, Settin
 from ..errors import Conflict, TooBusy
 from ..models import Run, RunStatus
 from ..runner import JobManager
-from ..schemas import RunClone, RunCreate, RunPublic, RunsPublic, RunUpdate, SortKey
+from ..schemas import Origin, RunClone, RunCreate, RunFacets, RunPublic, RunSet, RunsPublic, RunUpdate, SortKey
 from ..settings import Settings
 from ..specs import merged, validated_spec
 
-__all__ = ["public", "router"]
+__all__ = ["public", "router", "run_filter"]
 
 router = APIRouter(prefix="/runs", tags=["runs"])
 
@@ -49,6 +51,7 @@ def public(run: Run, jobs: JobManager) -> RunPublic:
             if run.family == "internal-model"
             else {"family": run.family, "mode": run.mode}
         ),
+        "condition": run.condition,
         "spec": run.spec,
         "engine_version": run.engine_version,
         "error": run.error,
@@ -94,33 +97,94 @@ def submit_run(body: RunCreate, session: WriteSessionDep, jobs: JobsDep, setting
     )
 
 
+MAX_IDS = 500
+"""Most runs one `ids` list names (a bookmark of a comparison; the dashboard asks in pages of this)."""
+
+
+def run_filter(
+    ids: Annotated[
+        str | None, Query(pattern=r"^\d{1,10}(,\d{1,10})*$", max_length=5500, description="only these runs: 2,3,7")
+    ] = None,
+    q: Annotated[
+        str | None, Query(max_length=200, description="words in the name, a tag or the notes; #N: run N")
+    ] = None,
+    status: Annotated[RunStatus | None, Query()] = None,
+    family: Annotated[str | None, Query(pattern="^[a-z0-9-]{1,40}$")] = None,
+    mode: Annotated[str | None, Query(pattern="^(ilc|rc)$")] = None,
+    models: Annotated[int | None, Query(ge=1, le=2)] = None,
+    error_path: Annotated[str | None, Query(pattern="^(current|previous)$")] = None,
+    tag: Annotated[str | None, Query(max_length=100)] = None,
+    condition: Annotated[
+        str | None, Query(max_length=300, description="the label, as GET /api/runs/facets lists it")
+    ] = None,
+    origin: Annotated[
+        Origin | None, Query(description="single: launched on its own; sweep, tuning, study: made by one")
+    ] = None,
+    since: Annotated[datetime | None, Query(description="created at or after (UTC unless the time says)")] = None,
+    until: Annotated[datetime | None, Query(description="created at or before")] = None,
+    final_mse_min: Annotated[float | None, Query(ge=0)] = None,
+    final_mse_max: Annotated[float | None, Query(ge=0)] = None,
+) -> repo.RunFilter:
+    """The filters of a list of runs, from the query string (every given one at once)."""
+    wanted = None if ids is None else [int(i) for i in ids.split(",")]
+    if wanted is not None and len(wanted) > MAX_IDS:
+        message = f"at most {MAX_IDS} ids at a time, not {len(wanted)}"
+        raise RequestValidationError([{"loc": ["query", "ids"], "msg": message, "type": "value_error"}])
+    return repo.RunFilter(
+        ids=wanted,
+        q=q,
+        status=status,
+        family=family,
+        mode=mode,
+        models=models,
+        error_path=error_path,
+        tag=tag,
+        condition=condition,
+        origin=origin,
+        since=_utc(since),
+        until=_utc(until),
+        final_mse_min=final_mse_min,
+        final_mse_max=final_mse_max,
+    )
+
+
+def _utc(moment: datetime | None) -> datetime | None:
+    """A time without a zone read as UTC (the store's)."""
+    return moment.replace(tzinfo=UTC) if moment is not None and moment.tzinfo is None else moment
+
+
+FilterDep = Annotated[repo.RunFilter, Depends(run_filter)]
+
+
 @router.get("")
 def list_runs(
     session: SessionDep,
     jobs: JobsDep,
     settings: SettingsDep,
-    status: Annotated[RunStatus | None, Query()] = None,
-    mode: Annotated[str | None, Query(pattern="^(ilc|rc)$")] = None,
-    models: Annotated[int | None, Query(ge=1, le=2)] = None,
-    error_path: Annotated[str | None, Query(pattern="^(current|previous)$")] = None,
-    tag: str | None = None,
+    filters: FilterDep,
     sort: SortKey = "-created_at",
     limit: Annotated[int, Query(ge=1, le=MAX_INT)] = 50,
     offset: Annotated[int, Query(ge=0, le=MAX_INT)] = 0,
 ) -> RunsPublic:
     """Runs matching every given filter, sorted and paginated (`limit` at most server_limits.max_page_size)."""
     rows, count = repo.list_runs(
-        session,
-        status=status,
-        mode=mode,
-        models=models,
-        error_path=error_path,
-        tag=tag,
-        sort=sort,
-        limit=min(limit, settings.max_page_size),
-        offset=offset,
+        session, filters=filters, sort=sort, limit=min(limit, settings.max_page_size), offset=offset
     )
     return RunsPublic(data=[public(run, jobs) for run in rows], count=count)
+
+
+@router.get("/facets")
+def run_facets(session: SessionDep) -> RunFacets:
+    """How many runs there are, and every tag and condition with its count: what the runs can be filtered by."""
+    return RunFacets.model_validate({"total": repo.count_runs(session), **repo.run_facets(session)})
+
+
+@router.get("/newest")
+def newest_runs(session: SessionDep, jobs: JobsDep, filters: FilterDep, by_condition: bool = False) -> RunSet:
+    """The newest run of each scheme (and condition, with `by_condition`) among the runs matching the filters
+    that did not fail or get cancelled: the latest complete set, as a preset asks for it ("tag=paper")."""
+    rows = repo.newest_per_scheme(session, filters=filters, by_condition=by_condition)
+    return RunSet(data=[public(run, jobs) for run in rows])
 
 
 @router.get("/{run_id}")
