@@ -73,15 +73,23 @@ def test_the_rule_says_where_it_does_not_hold(service: LiveService):
         assert rule["share_on_circle"] < 0.1 and rule["measured"] > 100 * rule["contraction"]
 
 
-def test_slowest_mode_and_hinf(service: LiveService):
-    body = _post(service, "/designs/preview", _spec("rc", 2, "current", 1000.0)).json()["axes"]["x"]
-    radii = _feedback_radii(service, _spec("rc", 2, "current", 1000.0))
-    slowest = body["slowest"]
-    assert math.isclose(slowest["abs"] ** N, float(radii.max()), rel_tol=1e-9)
-    assert math.isclose(slowest["decay_trials"], -1 / (N * math.log(slowest["abs"])), rel_tol=1e-9)
-    design = _post(service, "/designs", _spec("rc", 2, "current", 1000.0)).json()["axes"]["x"]["h"]
-    assert math.isclose(body["h"]["hinf"], design["hinf"], rel_tol=1e-9)
-    assert body["h"]["holds"] == design["holds"]
+def test_the_slowest_mode_is_the_analysis_one_and_hinf_says_what_the_prediction_did(service: LiveService):
+    for spec in (_spec("rc", 2, "current", 1000.0), _spec("ilc", 2, "current", 0.1)):
+        body = _post(service, "/designs/preview", {**spec, "trials": 20}).json()["axes"]["x"]
+        analysis = _post(service, "/designs", spec).json()["axes"]["x"]
+        slowest, first = body["slowest"], analysis["slowest_modes"][0]  # one definition: the closed loop's
+        eigs = np.array(analysis["eigenvalues"])
+        assert slowest["abs"] == first["abs"]
+        assert math.isclose(first["abs"], float(np.abs(eigs[:, 0] + 1j * eigs[:, 1]).max()), rel_tol=1e-15)
+        assert slowest["part"] == first["part"] and slowest["frequency_hz"] == first["frequency_hz"]
+        assert math.isclose(slowest["decay_trials"], -1 / (N * math.log(slowest["abs"])), rel_tol=1e-9)
+        assert math.isclose(slowest["decay_trials"], first["decay_samples"] / N, rel_tol=1e-12)
+        assert math.isclose(body["h"]["hinf"], analysis["h"]["hinf"], rel_tol=1e-9)
+        assert body["h"]["holds"] == analysis["h"]["holds"]
+    # Section 3.1's slowest mode with these weights is an estimator mode near the plant's 25.5 Hz zeros, far
+    # slower than any state-feedback pole; ||H||_inf > 1 (condition (18) not met), yet the predicted MSE falls
+    assert slowest["part"] == "estimator" and abs(slowest["frequency_hz"] - 26) < 1 and slowest["decay_trials"] > 100
+    assert body["h"]["holds"] is False and body["h"]["predicted"] == "falls"
 
 
 def test_the_predicted_mse_is_the_runs(service: LiveService):

@@ -25,7 +25,7 @@ from .spec import RunSpec
 from .structures import structure_of
 from .threads import one_blas_thread
 
-__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check", "slowest_modes"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "closed_loop_modes", "equivalent_h", "h_check", "slowest_modes"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
@@ -66,7 +66,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "eigenvalues": _pairs(eigs),
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
-        "slowest_modes": slowest_modes(eigs, dt),
+        "slowest_modes": closed_loop_modes(des),
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
@@ -122,6 +122,24 @@ def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str,
             }
         )
     return modes
+
+
+def closed_loop_modes(des: Design, count: int = 6) -> list[dict[str, Any]]:
+    """The design's `count` slowest closed-loop modes, the one definition the analysis, the launch preview and
+    a study's `slowest_mode` share: by separation the closed loop's spectrum is the state-feedback poles
+    (31)/(37)/(41)/(49) and the estimator's together, so these are `slowest_modes` of both, each with its
+    `part` ("feedback" or "estimator") and the trials it needs to decay by 1/e, `decay_trials` = decay_samples / N.
+
+    An estimator mode is as slow as a feedback one: for Section 3.1 with the paper's default weights the
+    feedback poles decay within a trial while an internal-model mode of the estimator near the plant's 25.5 Hz
+    zero pair takes about 1300 trials."""
+    parts = (("feedback", des.feedback_eigs), ("estimator", des.estimator_eigs))
+    tagged = [
+        mode | {"part": part, "decay_trials": mode["decay_samples"] / des.n_samples}
+        for part, eigs in parts
+        for mode in slowest_modes(eigs, des.plant.dt, count)
+    ]
+    return sorted(tagged, key=lambda mode: -mode["abs"])[:count]
 
 
 def equivalent_h(des: Design, zs: np.ndarray) -> np.ndarray:

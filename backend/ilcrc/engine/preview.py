@@ -11,8 +11,12 @@ Per axis, from the design alone (no lifted map, no eigen-decomposition beyond th
 
   `contraction` is that per-trial factor, `measured` the median |z|^N of the computed state-feedback poles
   and `share_on_circle` the fraction of them within 1 % of w_minus (docs/design.md says where it holds);
-- the slowest learning mode (state-feedback pole) and the trials it needs to decay by 1/e, -1 / (N ln |z|);
-- ||H||_inf against 1, the sufficient condition (18), as `analysis.h_check` computes it;
+- the slowest closed-loop mode, as the run's design analysis defines it (`analysis.closed_loop_modes`: of the
+  state-feedback and the estimator poles together, with the part it belongs to), and the trials it needs to
+  decay by 1/e, -1 / (N ln |z|);
+- ||H||_inf against 1, the sufficient condition (18), as `analysis.h_check` computes it. It is sufficient, not
+  necessary: the paper's own default weights have ||H||_inf > 1 on the gantry (1.9 for Section 3.1 with the
+  current error) and converge, so `h["predicted"]` says what the predicted MSE did;
 
 and the MSE per trial of the spec as it stands (the run it would launch), when N * trials * axes is within
 `MSE_BUDGET` samples.
@@ -24,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import h_check, slowest_modes
+from .analysis import closed_loop_modes, h_check
 from .controller import Design
 from .problem import AxisProblem
 from .run import design_axes, parse_spec, simulate_designs
@@ -79,23 +83,25 @@ def _rule(problem: AxisProblem, des: Design) -> dict[str, Any]:
     return out
 
 
-def _slowest(des: Design) -> dict[str, float]:
-    """The learning mode (pole of the state-feedback or output-injection system (31)/(37)/(41)/(49)) of
-    largest |z|, with its frequency, |z|^N and the trials it needs to decay by 1/e, -1 / (N ln |z|); the
-    estimator's modes are left out (Section 4.2's "estimator" is the plant itself, open loop within a trial)."""
-    (mode,) = slowest_modes(des.feedback_eigs, des.plant.dt, count=1)
-    n = des.n_samples
+def _slowest(des: Design) -> dict[str, Any]:
+    """The design analysis's slowest closed-loop mode (`closed_loop_modes`), with its part, frequency, |z|^N
+    (its factor per trial) and the trials it needs to decay by 1/e, -1 / (N ln |z|)."""
+    (mode,) = closed_loop_modes(des, count=1)
     return {
         "abs": mode["abs"],
         "frequency_hz": mode["frequency_hz"],
-        "per_trial": mode["abs"] ** n,
-        "decay_trials": mode["decay_samples"] / n,
+        "part": mode["part"],
+        "per_trial": mode["abs"] ** des.n_samples,
+        "decay_trials": mode["decay_trials"],
     }
 
 
 def _hinf(des: Design) -> dict[str, Any]:
-    """`h_check` without its 512-point curve: ||H||_inf, where, and whether it is below 1."""
-    return {key: value for key, value in h_check(des).items() if key not in ("frequency_hz", "gain")}
+    """`h_check` without its 512-point curve: ||H||_inf, where, and whether it is below 1; `predicted` (what
+    the predicted MSE curve did over the run's trials, "falls" or "does not fall") is set once it is simulated,
+    else None."""
+    kept = {key: value for key, value in h_check(des).items() if key not in ("frequency_hz", "gain")}
+    return kept | {"predicted": None}
 
 
 @one_blas_thread
@@ -117,7 +123,11 @@ def preview(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
     samples = sum(problem.n_samples for problem, _ in designed) * parsed.trials
     out: dict[str, Any] = {"axes": axes, "mse": None}
     if samples <= MSE_BUDGET:
-        out["mse"] = simulate_designs(parsed, designed).mse.tolist()
+        mse = simulate_designs(parsed, designed).mse
+        out["mse"] = mse.tolist()
+        predicted = "falls" if mse[-1] < mse[0] else "does not fall"
+        for axis in done.values():
+            axis["h"]["predicted"] = predicted
     else:
         out["mse_skipped"] = f"{samples} samples to simulate, more than the preview's {MSE_BUDGET}: launch the run"
     return out
