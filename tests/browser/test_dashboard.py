@@ -79,8 +79,10 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
     bar = created.locator("progress")
     assert bar.evaluate("b => [b.value, b.max]") == [200, 200]
     run = api.get(f"/runs/{created.get_attribute('data-id')}").json()
-    final = f"{run['summary']['final_mse']:.2e}".replace("e-0", "e-")
-    expect(created).to_contain_text(final)
+    final = created.locator("td.col-final_mse")  # with the digits that rank the runs shown, the full value on hover
+    expect(final).to_have_attribute("title", re.compile(r"\d"))
+    assert float(final.get_attribute("title")) == run["summary"]["final_mse"]
+    assert float(final.text_content()) == pytest.approx(run["summary"]["final_mse"], rel=5e-3)
     page.locator(".launch").evaluate("panel => { panel.scrollTop = 0; }")
     page.screenshot(path=str(artifacts / "dashboard-launch.png"))
 
@@ -156,7 +158,9 @@ def test_rename_tag_clone_and_delete(page: Page, service, api):
 def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service, api, artifacts: Path):
     open_dashboard(page, service)
     page.click("#paper-btn")
-    expect(page).to_have_url(re.compile(r"view=compare.*preset=ilc-rc"))
+    expect(page).to_have_url(
+        re.compile(r"view=compare.*preset=ilc-rc"), timeout=60_000
+    )  # seven launches, then the preset
     chips = page.locator("#compare-chips .chip")
     expect(chips).to_have_count(6)  # three ILC/RC pairs; ILC with one model and previous error has no RC twin
     launched = api.get("/runs", params={"tag": "paper"}).json()["data"]

@@ -31,8 +31,8 @@ def client(service: LiveService) -> Iterator[httpx.Client]:
         yield c
 
 
-def launch(client: httpx.Client, name: str, **spec: object) -> int:
-    res = client.post("/runs", json={"spec": {"scheme": ILC, "trials": 5, **spec}, "name": name})
+def launch(client: httpx.Client, name: str, tags: tuple[str, ...] = (), **spec: object) -> int:
+    res = client.post("/runs", json={"spec": {"scheme": ILC, "trials": 5, **spec}, "name": name, "tags": list(tags)})
     assert res.status_code == 202, res.text
     return res.json()["id"]
 
@@ -51,10 +51,17 @@ def pair(client: httpx.Client) -> dict[str, dict]:
 
 @pytest.fixture(scope="module")
 def seven(client: httpx.Client) -> list[dict]:
-    """The seven variants of the paper with their default weights, five trials each."""
+    """The seven variants of the paper with their default weights, five trials each, tagged "paper"."""
     variants = client.get("/schemes").json()["variants"]
     ids = [
-        launch(client, f"fig{v['figure']} {v['key']}", scheme=v["scheme"], weights=v["weights"], observer=v["observer"])
+        launch(
+            client,
+            f"fig{v['figure']} {v['key']}",
+            tags=("paper",),  # the set the presets ask for
+            scheme=v["scheme"],
+            weights=v["weights"],
+            observer=v["observer"],
+        )
         for v in variants
     ]
     runs = wait_finished(client, ids)
@@ -120,7 +127,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
     settings = page.locator("#compare-params th.diff")
     expect(settings.first).to_be_visible()
     keys = [s.get_attribute("data-key") for s in settings.all()]
-    assert sorted(keys) == ["axes", "noise.seed", "noise.std"]
+    assert sorted(keys) == ["axes", "condition", "noise.seed", "noise.std"]  # the condition: 1000 µm of noise
     for s in settings.all():  # readable labels, the wire name on hover
         assert s.get_attribute("title") == s.get_attribute("data-key")
     expect(page.locator('#compare-params th.diff[data-key="noise.std"]')).to_contain_text("Noise σ")
@@ -129,7 +136,8 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
     # the overall MSEs cover different axes: nothing is ranked, and the table says why
     expect(page.locator("#compare-params .best")).to_have_count(0)
     expect(page.locator("#compare-params .help")).to_contain_text("different axes")
-    expect(page.locator("#compare-params .help")).to_contain_text("the 3 settings that differ")
+    expect(page.locator("#compare-params .help")).to_contain_text("the 4 settings that differ")
+    expect(page.locator('#compare-params td[data-key="condition"]')).to_have_text(["noise 1000 µm", "design model"])
 
     # on axis Y both runs are comparable; on axis X the Y-only run is marked absent, not dropped
     page.locator("label.seg", has=page.locator('input[name="axis"][value="y"]')).click()

@@ -35,12 +35,14 @@ def client(service: LiveService) -> Iterator[httpx.Client]:
 
 @pytest.fixture(scope="module")
 def runs(client: httpx.Client) -> dict[tuple[str, str], dict]:
-    """The seven variants under each condition, 20 trials: (variant key, condition label) -> the finished run."""
+    """The seven variants under each condition, 20 trials, tagged "paper" as the presets ask: (variant key, condition
+    label) -> the finished run."""
     made = {}
     for label, extra in CONDITIONS.items():
         for v in VARIANTS:
             spec = {"scheme": v.scheme.model_dump(), "trials": 20, **extra}
-            res = client.post("/runs", json={"spec": spec, "name": f"{v.scheme.key} / {label}"})
+            body = {"spec": spec, "name": f"{v.scheme.key} / {label}", "tags": ["paper"]}  # the presets' set
+            res = client.post("/runs", json=body)
             assert res.status_code == 202, res.text
             made[v.scheme.key, label] = res.json()["id"]
     finished = wait_finished(client, list(made.values()))

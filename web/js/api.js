@@ -74,6 +74,8 @@ export const api = {
   health: () => request("GET", "/health"),
   schemes: () => request("GET", "/schemes"),
   runs: (params = {}) => request("GET", `/runs${query(params)}`),
+  facets: () => request("GET", "/runs/facets"),
+  newest: (params = {}) => request("GET", `/runs/newest${query(params)}`),
   run: (id) => request("GET", `/runs/${id}`),
   metrics: (id) => request("GET", `/runs/${id}/metrics`),
   trial: (id, k) => request("GET", `/runs/${id}/trials/${k}`),

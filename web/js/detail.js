@@ -333,8 +333,11 @@ function drawAxis(a) {
   const lifted = a.lifted;
   const cond = a.condition; // a classical baseline's convergence condition (docs/design.md §7)
   const hFacts = h.skipped ? [fact("‖H‖∞", `not analysed: ${h.skipped}`)] : cond ? [] : [
-    fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
-    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds)];
+    fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds ? true : undefined),
+    // sufficient, not necessary: the paper's own default weights miss it on the gantry and converge
+    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds"
+      : "does not hold: it is sufficient, not necessary (the paper's own default weights miss it too); "
+        + "the MSE per trial and, for ILC, the lifted trial map below say whether the error converges", h.holds ? true : undefined)];
   parts.facts.replaceChildren(
     ...(cond ? [
       fact(`iterated map ${cond.map}: ρ, ‖·‖`, `${fmt(cond.q_spectral_radius ?? cond.spectral_radius, 6)}, ${fmt(cond.q_norm ?? cond.norm, 4)}`, cond.converges),
@@ -354,10 +357,12 @@ function drawAxis(a) {
   parts.modes.replaceChildren(el("table.modes", {},
     el("caption", {}, "Slowest closed-loop modes"),
     el("thead", {}, el("tr", {}, ...[["|z|"], ["Hz", "frequency of the mode"],
-      ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"]]
+      ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"],
+      ["part", "state feedback or estimator: by separation the closed loop's poles are both"]]
       .map(([t, title]) => el("th.num", { scope: "col", title }, t)))),
     el("tbody", {}, ...slow.map((m) => el("tr", {},
       el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(hz(m.frequency_hz), 4)),
-      el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"))))),
+      el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"),
+      el("td.num", {}, m.part === "feedback" ? "state feedback" : m.part ?? "–"))))),
     el("p.help", {}, "Modes with |z| close to 1 decay slowly: they set how many trials learning takes."));
 }

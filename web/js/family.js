@@ -1,8 +1,10 @@
 // The scheme family in the launch panel: the paper's internal-model designs (the default) or a classical
 // baseline (docs/design.md §7) with its learning parameters, and the "classical set" button. launch.js calls
-// familyFieldset(), applyFamily(spec) and cloneFamily(spec); nothing else of the panel knows about families.
+// familyFieldset(), applyFamily(spec) and cloneFamily(spec); nothing else of the panel knows about families
+// (the classical set's launch bodies are specs.js's).
 
 import { el } from "./ui.js";
+import { familySpec } from "./specs.js";
 
 const PAPER = "internal-model";
 const INNER_LOOP = "The plug-in RC runs on the documented stabilising feedback controller of each axis "
@@ -54,15 +56,9 @@ function onFamilyChange() {
 export function applyFamily(spec) {
   const f = selected();
   if (!f) return spec;
-  const learning = {};
-  for (const name of Object.keys(f.parameters)) {
-    // a select's "input" event comes before its "change", which builds the new family's fields
-    const text = document.getElementById(`f-learning-${name}`)?.value.trim() ?? "";
-    if (text === "") continue; // an optional parameter left empty: the family's default (none for a Q-filter)
-    learning[name] = Number.isFinite(Number(text)) ? Number(text) : text;
-  }
-  const { weights, observer, rig, ...rest } = spec;
-  return { ...rest, scheme: { family: f.family }, learning };
+  // a select's "input" event comes before its "change", which builds the new family's fields
+  const texts = Object.fromEntries(Object.keys(f.parameters).map((name) => [name, document.getElementById(`f-learning-${name}`)?.value ?? ""]));
+  return familySpec(spec, f, texts);
 }
 
 /** Select a cloned run's family and fill in its parameters. */
@@ -74,8 +70,3 @@ export function cloneFamily(spec) {
     if (input) input.value = val === null ? "" : String(val);
   }
 }
-
-/** Each baseline family with its defaults, as launch bodies tagged "classical". */
-export const classicalSet = (trials) => families.map((f) => ({
-  spec: { scheme: { family: f.family }, trials }, name: f.family, tags: ["classical"], notes: f.title,
-}));

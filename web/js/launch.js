@@ -4,7 +4,8 @@ import { api, ApiError, fieldErrors } from "./api.js";
 import { el, fmt, schemeKey, toast } from "./ui.js";
 import { upsert, watch } from "./store.js";
 import { applyPreset } from "./compare.js";
-import { applyFamily, classicalSet, cloneFamily, familyFieldset } from "./family.js";
+import { applyFamily, cloneFamily, familyFieldset } from "./family.js";
+import { classicalSet, paperSet, parseNumber } from "./specs.js";
 import { fillRig, readRig, rigFieldset } from "./rig.js";
 import { buildPreview, schedulePreview } from "./preview.js";
 
@@ -33,7 +34,7 @@ export function buildLaunch(cat) {
     familyFieldset(catalog, register),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
-    buildPreview(readSpec),
+    buildPreview(readSpec, () => variantOf(currentScheme())?.weights),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     rigFieldset(catalog.rig, register),
@@ -229,9 +230,7 @@ function applyDefaults() {
 
 // ---- reading the form ----
 
-/** A number where the text is one; otherwise the raw text, so the service names the problem. */
-const num = (text) => (text.trim() !== "" && Number.isFinite(Number(text)) ? Number(text) : text.trim());
-const value = (path) => num(fields.get(path).input.value);
+const value = (path) => parseNumber(fields.get(path).input.value);
 
 function readSpec() {
   const scheme = currentScheme();
@@ -339,7 +338,7 @@ async function launchOne() {
   }
 }
 
-/** Launch `bodies` one after the other, then show them (and the runs before them) with preset `preset`. */
+/** Launch `bodies` one after the other, then show preset `preset` (of the newest sets: these among them). */
 async function launchSet(buttonId, bodies, preset, what) {
   clearErrors();
   const btn = document.getElementById(buttonId);
@@ -353,7 +352,7 @@ async function launchSet(buttonId, bodies, preset, what) {
       runs.push(run);
     }
     toast(`Launched ${what}: runs #${runs[0].id}–#${runs.at(-1).id}. Curves fill in live.`);
-    applyPreset(preset, preset === "ilc-rc" ? runs : undefined);
+    await applyPreset(preset);
   } catch (err) {
     showErrors(err);
   } finally {
@@ -361,16 +360,8 @@ async function launchSet(buttonId, bodies, preset, what) {
   }
 }
 
-function launchPaperSet() {
-  const bodies = catalog.variants.map((v) => ({
-    spec: { scheme: v.scheme, weights: v.weights, observer: v.observer, trials: catalog.defaults.trials },
-    name: `fig${v.figure} ${v.key}`, tags: ["paper"], notes: `§${v.section}, Fig. ${v.figure}: ${v.title}`,
-  }));
-  return launchSet("paper-btn", bodies, "ilc-rc", "the paper set");
-}
-
-const launchClassicalSet = () => launchSet("classical-btn", classicalSet(catalog.defaults.trials), "classical",
-  "the classical set");
+const launchPaperSet = () => launchSet("paper-btn", paperSet(catalog), "ilc-rc", "the paper set");
+const launchClassicalSet = () => launchSet("classical-btn", classicalSet(catalog), "classical", "the classical set");
 
 // ---- cloning ----
 

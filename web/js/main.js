@@ -2,16 +2,16 @@
 
 import { api } from "./api.js";
 import { forgetToken, storedToken } from "./auth.js";
-import { store, on, readUrl, setState, refreshRuns } from "./store.js";
+import { store, on, readUrl, setState } from "./store.js";
 import { buildLaunch } from "./launch.js";
-import { buildRuns } from "./runs.js";
+import { buildRuns, loadRuns } from "./runs.js";
 import { buildCompare } from "./compare.js";
 import { buildDetail } from "./detail.js";
 import { buildSweeps } from "./sweeps.js";
 import { buildTunings } from "./tunings.js";
 import { toast } from "./ui.js";
+import { VIEWS } from "./url.js";
 
-const VIEWS = ["runs", "compare", "run", "sweeps", "tunings"];
 
 function showView() {
   for (const v of VIEWS) {
@@ -71,9 +71,8 @@ async function boot() {
   buildSweeps();
   buildTunings();
   on("state", showView);
-  on("runs", showView);
-  try { await refreshRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
   showView();
+  try { await loadRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
   setState({ view: store.view }); // first render of the view in the URL
 }
 

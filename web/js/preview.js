@@ -8,7 +8,7 @@ import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG } from "./ui.js";
 const DEBOUNCE_MS = 350;
 const BUSY_RETRY_MS = 1000;
 
-let box, body, status, plot, readSpec;
+let box, body, status, plot, readSpec, variantWeights;
 let timer = null;
 let inFlight = null; // AbortController of the request on its way
 let inFlightKey = ""; // the spec (JSON) it asks about
@@ -16,9 +16,11 @@ let shownFor = ""; // the spec (JSON) whose preview is shown
 /** Previews answered (read by the tests) and the last answer. */
 export const previewState = { answered: 0, aborted: 0, last: null };
 
-/** The preview box, to be placed in the launch form; `read` gives the form's spec. */
-export function buildPreview(read) {
+/** The preview box, to be placed in the launch form; `read` gives the form's spec, `defaults` the chosen
+ * variant's default weights (q1, q2, r). */
+export function buildPreview(read, defaults) {
   readSpec = read;
+  variantWeights = defaults;
   status = el("span.preview-status", { id: "preview-status", role: "status" });
   body = el("div.preview-body", { id: "preview-body" });
   plot = el("div.preview-plot", { id: "preview-mse", role: "img", "aria-label": "predicted MSE per trial" });
@@ -120,22 +122,43 @@ function ruleLine({ rule, n_samples: n }) {
     agree ? "." : el("span.warn", {}, " (q2 is not small beside q1: read the computed value)."));
 }
 
-function slowestLine({ slowest: s }) {
+const PART = { feedback: "state feedback", estimator: "estimator" };
+
+/** The analysis's slowest closed-loop mode (engine: analysis.closed_loop_modes), the part it is in, and what
+ * it means for learning. */
+function slowestLine({ slowest: s }, spec) {
   const trials = Number.isFinite(s.decay_trials) ? `${fmt(s.decay_trials)} trials to decay by 1/e` : "it does not decay";
+  const reset = s.abs >= 1 && spec.scheme?.mode === "ilc"
+    ? el("span.help", {}, " On the unit circle: ILC resets the plant and its estimate every trial, so this mode does not"
+      + " carry over; the run's lifted trial map says whether the error converges.") : null;
   return el("li", { dataset: { line: "slowest" } },
-    `Slowest learning mode: |z| = ${s.abs.toFixed(7)} at ${hz(s.frequency_hz)}, ×${fmt(s.per_trial)} per trial: ${trials}.`);
+    `Slowest closed-loop mode: |z| = ${s.abs.toFixed(7)} at ${hz(s.frequency_hz)} (${PART[s.part] ?? s.part}), `,
+    `×${fmt(s.per_trial)} per trial: ${trials}. `,
+    el("span.help", {}, "The run's design analysis reports the same mode (state-feedback and estimator poles together)."),
+    reset);
 }
 
-function hLine({ h }) {
-  return el("li", { dataset: { line: "hinf" }, class: h.holds ? "ok" : "warn" },
-    `‖H‖∞ = ${fmt(h.hinf)} at ${hz(h.at_hz)}: `,
-    h.holds ? "< 1, the sufficient condition (18) holds." : "≥ 1, condition (18) does not hold (convergence not guaranteed).");
+const sameWeights = (given, defaults) => Boolean(defaults) && ["q1", "q2", "r"].every((k) => given?.[k] === defaults[k]);
+
+/** ‖H‖∞ against 1. Condition (18) is sufficient, not necessary: the paper's own default weights do not meet it
+ * on the gantry and converge, so a miss is a warning only where the predicted MSE does not fall either. */
+function hLine({ h }, spec, defaults) {
+  const head = `‖H‖∞ = ${fmt(h.hinf)} at ${hz(h.at_hz)}: `;
+  if (h.holds) return el("li", { dataset: { line: "hinf" }, class: "ok" }, head, "< 1, the sufficient condition (18) holds: the error converges.");
+  const paper = sameWeights(spec.weights, defaults) ? " The paper's own default weights of this variant are such a case." : "";
+  const said = { falls: `the predicted MSE below falls over the ${spec.trials} trials.`,
+    "does not fall": `and the predicted MSE below does not fall over the ${spec.trials} trials: this design may not converge.`,
+  }[h.predicted] ?? "launch the run to see whether it converges.";
+  return el("li", { dataset: { line: "hinf", predicted: h.predicted ?? "" }, class: h.predicted === "does not fall" ? "warn" : "note" },
+    head, "≥ 1, condition (18) does not hold. ",
+    el("span.help", {}, `It is sufficient, not necessary, so this does not mean divergence;${paper} Here ${said}`));
 }
 
 function show(answer, spec) {
+  const defaults = variantWeights();
   body.replaceChildren(...groups(answer.axes).map(({ names, a }) => el("div.preview-axis", {},
     el("strong", {}, names.length === 3 ? "Axes X Y Z" : `Axis ${names.join(" ")}`),
-    el("ul", {}, ruleLine(a), slowestLine(a), hLine(a)))));
+    el("ul", {}, ruleLine(a), slowestLine(a, spec), hLine(a, spec, defaults)))));
   if (!answer.mse) {
     Plotly.purge(plot);
     plot.hidden = true;

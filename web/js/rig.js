@@ -2,6 +2,7 @@
 // (defaults from the engine); an effect is sent only when switched on, so the spec says exactly what is on.
 
 import { el } from "./ui.js";
+import { parseNumber } from "./specs.js";
 
 export const EFFECT_LABELS = {
   random_disturbance: "Random disturbance", reset_error: "Reset error", friction: "Friction",
@@ -40,13 +41,12 @@ export function rigFieldset(rig, register) {
   return fs;
 }
 
-const num = (text) => (text.trim() !== "" && Number.isFinite(Number(text)) ? Number(text) : text.trim());
 
 /** The spec's `rig` from the switches that are on, or undefined when none is. */
 export function readRig() {
   const rig = {};
   for (const [name, { box, inputs }] of Object.entries(effects)) {
-    if (box.checked) rig[name] = Object.fromEntries(Object.entries(inputs).map(([f, i]) => [f, num(i.value)]));
+    if (box.checked) rig[name] = Object.fromEntries(Object.entries(inputs).map(([f, i]) => [f, parseNumber(i.value)]));
   }
   return Object.keys(rig).length ? rig : undefined;
 }

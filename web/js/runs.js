@@ -1,137 +1,236 @@
-// The runs table: live progress, sort, filter, edit (name, tags, notes), clone, cancel, delete, export.
+// The runs table: the server searches, filters, sorts and pages the runs (store.js refreshList, the query in
+// the URL); live progress; ticks for Compare (a tick redraws its row only; shift-click ticks a range, the
+// header box every run shown); edit (name, tags, notes), clone, cancel, delete and export per run
+// (run-actions.js).
 
-import { api } from "./api.js";
-import { el, fmt, schemeKey, schemeShort, schemeTiny, timeText, toast } from "./ui.js";
-import { store, on, setState, upsert, forget, isActive, weightsText, axesText } from "./store.js";
-import { cloneIntoForm } from "./launch.js";
+import { el, fmt, schemeShort, schemeTiny, timeText } from "./ui.js";
+import { countText, rankDigits } from "./format.js";
+import { store, on, setState, isActive, weightsText, axesText, refreshList } from "./store.js";
+import { PAGE, emptyText, isFiltered, queryKey, summaryText } from "./runs-query.js";
+import { DEFAULT_SORT, ORIGINS, STATUSES } from "./url.js";
+import { actions } from "./run-actions.js";
 
-// label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means
+// label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means;
+// sort: the server's sort key (none: not sortable, the value lives in the spec)
 const COLUMNS = [
-  { key: "id", label: "#", wire: "id", title: "run number", get: (r) => r.id, num: true },
-  { key: "name", label: "Name", wire: "name", title: "name and tags", get: (r) => r.name.toLowerCase() },
-  { key: "scheme", label: "Scheme", wire: "scheme", title: "mode · internal models · error path", get: (r) => schemeKey(r.scheme) },
-  { key: "weights", label: "Weights q1/q2/r", wire: "spec.weights", title: "LQR weights (observer weights listed when not 1)", get: (r) => weightsText(r) },
-  { key: "axes", label: "Axes", wire: "spec.axes", title: "the axes the run simulated", get: (r) => axesText(r) },
-  { key: "status", label: "Status", wire: "status, progress", title: "state and trials done", get: (r) => r.status },
-  { key: "final_mse", label: "Final MSE (m²)", wire: "summary.final_mse", title: "MSE of the last trial over the run's axes", get: (r) => r.summary?.final_mse, num: true },
-  { key: "min_mse", label: "Min MSE (m²)", wire: "summary.min_mse", title: "lowest MSE of any trial", get: (r) => r.summary?.min_mse, num: true },
-  { key: "mean_effort", label: "Effort (mean u²)", wire: "summary.mean_effort", title: "control effort: mean u² over all trials", get: (r) => r.summary?.mean_effort, num: true },
-  { key: "created_at", label: "Created", wire: "created_at", title: "date and time of the launch", get: (r) => r.created_at },
+  { key: "id", label: "#", wire: "id", title: "run number", sort: "id", num: true },
+  { key: "name", label: "Name", wire: "name", title: "name and tags", sort: "name" },
+  { key: "scheme", label: "Scheme", wire: "scheme, condition", title: "mode · internal models · error path, and under it the condition (rig effects, true plant, noise) when the run met more than the design model", sort: "scheme", also: { sort: "condition", label: "condition" } },
+  { key: "weights", label: "Weights q1/q2/r", wire: "spec.weights", title: "LQR weights (observer weights listed when not 1); not sortable" },
+  { key: "axes", label: "Axes", wire: "spec.axes", title: "the axes the run simulated; not sortable" },
+  { key: "status", label: "Status", wire: "status, progress", title: "state and trials done", sort: "status" },
+  { key: "final_mse", label: "Final MSE (m²)", wire: "summary.final_mse", title: "MSE of the last trial over the run's axes, with the digits that rank the runs shown (the full value on hover)", sort: "final_mse", num: true },
+  { key: "min_mse", label: "Min MSE (m²)", wire: "summary.min_mse", title: "lowest MSE of any trial", sort: "min_mse", num: true },
+  { key: "mean_effort", label: "Effort (mean u²)", wire: "summary.mean_effort", title: "control effort: mean u² over all trials", sort: "mean_effort", num: true },
+  { key: "created_at", label: "Created", wire: "created_at", title: "date and time of the launch", sort: "created_at" },
 ];
+const DESCENDING_FIRST = new Set(["id", "created_at"]);
+const DESIGN_MODEL = "design model";
+const SEARCH_MS = 250;
 
-const ui = { sort: "created_at", desc: true, scheme: "", tag: "", status: "" };
+const QUERY_KEYS = ["search", "tag", "scheme", "status", "condition", "origin", "sort"];
 const rows = new Map(); // id -> {tr, sig}
-let tbody, tagSelect, summary;
+let tbody, menus, summary, more, empty, allBox, search, digits = { final_mse: 3, min_mse: 3 };
+let ticked = new Set(); // the selection the rows show
+let lastTicked = null; // the row a shift-click ranges from
+
+/** Reported to tests and the bench: when the first page of rows was drawn (performance.now(), ms). */
+window.ilcrcRuns = { firstRowsAt: 0 };
 
 export function buildRuns() {
   const view = document.getElementById("view-runs");
-  const schemeSelect = el("select", { id: "filter-scheme", onchange: (e) => { ui.scheme = e.target.value; render(); } },
-    el("option", { value: "" }, "all schemes"),
-    el("option", { value: "mode:ilc" }, "all ILC"),
-    el("option", { value: "mode:rc" }, "all RC"),
-    ...store.catalog.variants.map((v) => el("option", { value: v.key }, `${v.key} (Fig. ${v.figure})`)));
-  tagSelect = el("select", { id: "filter-tag", onchange: (e) => { ui.tag = e.target.value; render(); } });
-  const statusSelect = el("select", { id: "filter-status", onchange: (e) => { ui.status = e.target.value; render(); } },
-    el("option", { value: "" }, "any status"),
-    ...["queued", "running", "done", "failed", "cancelled"].map((s) => el("option", { value: s }, s)));
-  summary = el("span.summary", { "aria-live": "polite" });
-  const search = el("input", { type: "search", id: "runs-search", value: store.search, placeholder: "name, tags, notes",
-    "aria-label": "search the runs by name, tags and notes", oninput: (e) => setState({ search: e.target.value }) });
-  on("state", () => { if (search.value !== store.search) search.value = store.search; });
+  menus = {
+    scheme: el("select", { id: "filter-scheme", onchange: (e) => setState({ scheme: e.target.value }) }),
+    tag: el("select", { id: "filter-tag", onchange: (e) => setState({ tag: e.target.value }) }),
+    condition: el("select", { id: "filter-condition", onchange: (e) => setState({ condition: e.target.value }) }),
+    origin: el("select", { id: "filter-origin", onchange: (e) => setState({ origin: e.target.value }) },
+      el("option", { value: "" }, "any origin"),
+      ...ORIGINS.map((o) => el("option", { value: o }, { single: "launched on its own", sweep: "made by a sweep",
+        tuning: "made by a tuning", study: "made by a sweep or tuning" }[o]))),
+    status: el("select", { id: "filter-status", onchange: (e) => setState({ status: e.target.value }) },
+      el("option", { value: "" }, "any status"), ...STATUSES.map((s) => el("option", { value: s }, s))),
+  };
+  summary = el("span.summary", { id: "runs-summary", "aria-live": "polite" });
+  let typing = null;
+  search = el("input", { type: "search", id: "runs-search", value: store.search, placeholder: "name, tags, notes, #id",
+    "aria-label": "search the runs by name, tags and notes",
+    oninput: (e) => { clearTimeout(typing); typing = setTimeout(() => setState({ search: e.target.value.trim() }), SEARCH_MS); } });
   const toolbar = el("div.toolbar", {},
     el("label", {}, "Search ", search),
-    el("label", {}, "Scheme ", schemeSelect),
-    el("label", {}, "Tag ", tagSelect),
-    el("label", {}, "Status ", statusSelect),
-    summary,
+    el("label", {}, "Scheme ", menus.scheme),
+    el("label", {}, "Tag ", menus.tag),
+    el("label", {}, "Condition ", menus.condition),
+    el("label", {}, "Origin ", menus.origin),
+    el("label", {}, "Status ", menus.status),
     el("span.spacer"),
     el("button", { type: "button", id: "compare-selected", onclick: () => setState({ view: "compare", preset: "" }) },
       "Compare ticked"),
-    el("button", { type: "button", onclick: () => setState({ selected: [] }) }, "Untick all"),
+    el("button", { type: "button", id: "untick-all", onclick: () => setState({ selected: [] }) }, "Untick all"),
     columnChooser());
-  const head = el("tr", {}, el("th.sel", { scope: "col" }, el("span.sr", {}, "Compare")),
+  allBox = el("input", { type: "checkbox", id: "tick-shown", "aria-label": "tick every run shown", onclick: tickShown });
+  const head = el("tr", {}, el("th.sel", { scope: "col", title: "tick every run shown (shift-click a row's box: a range)" }, allBox),
     ...COLUMNS.map((c) => el("th", { scope: "col", class: `${c.num ? "num " : ""}col-${c.key}`, "aria-sort": "none",
       title: `${c.wire}: ${c.title}`, dataset: { key: c.key } },
-      el("button.sort", { type: "button", onclick: () => sortBy(c.key) }, c.label))),
+      c.sort ? el("button.sort", { type: "button", dataset: { sort: c.sort }, onclick: () => sortBy(c.sort) }, c.label) : c.label,
+      c.also ? [el("br"), el("button.sort.also", { type: "button", dataset: { sort: c.also.sort }, onclick: () => sortBy(c.also.sort) }, c.also.label)] : null)),
     el("th", { scope: "col" }, "Actions"));
   tbody = el("tbody");
+  more = el("button", { type: "button", id: "runs-more", onclick: loadMore }, "Load more");
+  empty = el("div.empty", { id: "runs-empty", hidden: true });
   view.replaceChildren(toolbar,
+    el("p.runs-count", {}, summary, " ", more, " ",
+      el("button.link", { type: "button", id: "runs-clear", hidden: true, onclick: clearFilters }, "show every run")),
     el("div.table-wrap", {}, el("table.runs", { id: "runs-table" }, el("thead", {}, head), tbody)),
-    el("p.empty", { id: "runs-empty", hidden: true },
-      "No runs yet. Launch one on the left, or press ", el("strong", {}, "Run the paper set"),
-      " to run all seven variants of the paper with their default weights."));
-  on("runs", render);
-  on("state", render);
+    empty);
+  on("list", renderRows);
+  on("loading", () => { view.dataset.loading = String(store.list.loading); });
+  on("runs", (ids) => updateRows(ids));
+  on("facets", () => { renderMenus(); renderSummary(); });
+  on("state", onState);
   on("progress", ({ id }) => updateProgress(id));
-  render();
+  renderMenus();
+  renderRows();
+}
+
+// ---- the query ----
+
+let listed = ""; // the query key the list was last asked for
+function onState(patch) {
+  if (search.value.trim() !== store.search && document.activeElement !== search) search.value = store.search;
+  if (QUERY_KEYS.some((k) => k in patch) && queryKey(store) !== listed) {
+    listed = queryKey(store);
+    renderMenus();
+    refreshList().catch(() => {});
+  }
+  if ("selected" in patch) updateTicks();
+}
+
+/** The first list of the page (main.js, once the catalog is in). */
+export function loadRuns() {
+  listed = queryKey(store);
+  return refreshList();
+}
+
+function loadMore() {
+  more.disabled = true;
+  refreshList({ more: true }).catch(() => {}).finally(() => { more.disabled = false; });
 }
 
 function sortBy(key) {
-  if (ui.sort === key) ui.desc = !ui.desc;
-  else { ui.sort = key; ui.desc = key === "created_at" || key === "id"; }
-  render();
+  const now = store.sort.replace(/^-/, "");
+  const sort = now === key ? (store.sort.startsWith("-") ? key : `-${key}`) : DESCENDING_FIRST.has(key) ? `-${key}` : key;
+  setState({ sort });
 }
 
-/** Every word of the search appears in the run's name, tags or notes (case-insensitive). */
-function found(run) {
-  const words = store.search.toLowerCase().split(/\s+/).filter(Boolean);
-  const text = [run.name, ...(run.tags || []), run.notes || ""].join(" ").toLowerCase();
-  return words.every((w) => text.includes(w));
+function clearFilters() {
+  search.value = "";
+  setState({ search: "", tag: "", scheme: "", status: "", condition: "", origin: "", sort: DEFAULT_SORT });
 }
 
-function matches(run) {
-  if (!found(run)) return false;
-  if (ui.status && run.status !== ui.status) return false;
-  if (ui.tag && !(run.tags || []).includes(ui.tag)) return false;
-  if (ui.scheme.startsWith("mode:")) return run.scheme.mode === ui.scheme.slice(5);
-  return !ui.scheme || schemeKey(run.scheme) === ui.scheme;
+const option = (value, text) => el("option", { value }, text);
+
+/** The menus from the catalog and the facets: every tag and condition the store has, with its count; a value in
+ * the URL that no run carries stays chosen (the table then says nothing matches). */
+function renderMenus() {
+  const { catalog, facets } = store;
+  const fill = (select, head, options, value) => {
+    const values = new Set(options.map(([v]) => v));
+    if (value && !values.has(value)) options.push([value, `${value} (no run)`]);
+    select.replaceChildren(option("", head), ...options.map(([v, t]) => option(v, t)));
+    select.value = value;
+  };
+  fill(menus.scheme, "all schemes", [["mode:ilc", "all ILC"], ["mode:rc", "all RC"],
+    ...catalog.variants.map((v) => [v.key, `${v.key} (Fig. ${v.figure})`]),
+    ...(catalog.families || []).map((f) => [`family:${f.family}`, `${f.family} (classical)`])], store.scheme);
+  fill(menus.tag, "any tag", facets.tags.map((t) => [t.tag, `${t.tag} (${countText(t.count)})`]), store.tag);
+  fill(menus.condition, "any condition", facets.conditions.map((c) => [c.condition, `${c.condition} (${countText(c.count)})`]),
+    store.condition);
+  menus.origin.value = store.origin;
+  menus.status.value = store.status;
 }
 
-function sorted(runs) {
-  const col = COLUMNS.find((c) => c.key === ui.sort);
-  const sign = ui.desc ? -1 : 1;
-  return runs.sort((a, b) => {
-    const x = col.get(a), y = col.get(b);
-    if (x === y) return b.id - a.id;
-    if (x === undefined || x === null) return 1; // missing values last either way
-    if (y === undefined || y === null) return -1;
-    return (x < y ? -1 : 1) * sign;
-  });
+// ---- rows ----
+
+/** What a row shows, as a string: a row is redrawn only when this changes (progress is filled in place). */
+const signature = (run) => JSON.stringify([run.status, run.name, run.tags, run.notes, run.summary, run.error, run.condition,
+  digits.final_mse, digits.min_mse]);
+
+function rankColumns() {
+  const runs = store.list.ids.map((id) => store.runs.get(id)).filter(Boolean);
+  digits = Object.fromEntries(["final_mse", "min_mse"].map((k) => [k, rankDigits(runs.map((r) => r.summary?.[k]))]));
 }
 
-function renderTags() {
-  const tags = [...new Set([...store.runs.values()].flatMap((r) => r.tags || []))].sort();
-  const current = tagSelect.value;
-  tagSelect.replaceChildren(el("option", { value: "" }, "any tag"), ...tags.map((t) => el("option", { value: t }, t)));
-  tagSelect.value = tags.includes(current) ? current : "";
-  ui.tag = tagSelect.value;
-}
-
-function render() {
-  renderTags();
-  const all = [...store.runs.values()];
-  const shown = sorted(all.filter(matches));
+function renderRows() {
+  rankColumns();
   const keep = new Set();
-  for (const run of shown) {
-    const sig = JSON.stringify([run, store.selected.includes(run.id)]);
-    let entry = rows.get(run.id);
-    if (!entry || entry.sig !== sig) {
-      const tr = row(run);
-      if (entry) entry.tr.replaceWith(tr);
-      entry = { tr, sig };
-      rows.set(run.id, entry);
-    }
-    keep.add(run.id);
-    tbody.append(entry.tr); // appending an attached row moves it: this orders the table
+  const fragment = document.createDocumentFragment();
+  for (const id of store.list.ids) {
+    const run = store.runs.get(id);
+    if (!run) continue;
+    const entry = rowEntry(run);
+    keep.add(id);
+    fragment.append(entry.tr); // appending an attached row moves it: this orders the table
   }
+  tbody.append(fragment);
   for (const [id, entry] of rows) if (!keep.has(id)) { entry.tr.remove(); rows.delete(id); }
+  const sorted = store.sort.replace(/^-/, "");
   for (const th of document.querySelectorAll("#runs-table th[data-key]")) {
-    th.setAttribute("aria-sort", th.dataset.key === ui.sort ? (ui.desc ? "descending" : "ascending") : "none");
+    const on = [...th.querySelectorAll("button.sort")].some((b) => b.dataset.sort === sorted);
+    th.setAttribute("aria-sort", on ? (store.sort.startsWith("-") ? "descending" : "ascending") : "none");
+    for (const b of th.querySelectorAll("button.sort")) b.classList.toggle("on", b.dataset.sort === sorted);
   }
-  document.getElementById("runs-empty").hidden = all.length > 0;
-  const more = store.count > all.length ? ` (newest ${all.length} of ${store.count} loaded)` : "";
-  summary.textContent = `${shown.length} of ${all.length} runs shown${more} · ${store.selected.length} ticked`;
+  ticked = new Set(store.selected);
+  for (const [id, entry] of rows) showTick(entry.tr, ticked.has(id));
+  renderSummary();
+  if (store.list.ids.length && !window.ilcrcRuns.firstRowsAt) window.ilcrcRuns.firstRowsAt = performance.now();
+}
+
+/** The row of `run`, drawn again if what it shows changed. */
+function rowEntry(run) {
+  const sig = signature(run);
+  let entry = rows.get(run.id);
+  if (!entry || entry.sig !== sig) {
+    const tr = row(run);
+    if (entry) entry.tr.replaceWith(tr);
+    entry = { tr, sig };
+    rows.set(run.id, entry);
+  }
+  return entry;
+}
+
+/** The rows of `ids` that changed (a poll, a finished run, an edit): those rows alone. */
+function updateRows(ids) {
+  const before = digits;
+  rankColumns();
+  if (before.final_mse !== digits.final_mse || before.min_mse !== digits.min_mse) { renderRows(); return; }
+  for (const id of ids || []) {
+    const run = store.runs.get(id);
+    if (run && rows.has(id)) {
+      const entry = rowEntry(run);
+      showTick(entry.tr, ticked.has(id));
+    }
+  }
+}
+
+function renderSummary() {
+  const { ids, count } = store.list;
+  const total = store.facets.total || count;
+  const said = summaryText({ shown: ids.length, count, total, ticked: store.selected.length, state: store });
+  summary.textContent = said.text;
+  more.hidden = !said.more;
+  more.textContent = `Load ${countText(Math.min(PAGE, count - ids.length))} more`;
+  document.getElementById("runs-clear").hidden = !isFiltered(store) || count === total;
+  const nothing = emptyText({ count, total, state: store });
+  empty.hidden = !nothing || store.list.loading;
+  empty.replaceChildren(...(nothing === "none"
+    ? ["No runs yet. Launch one on the left, or press ", el("strong", {}, "Run the paper set"),
+      " to run all seven variants of the paper with their default weights."]
+    : [nothing, " ", el("button.link", { type: "button", onclick: clearFilters }, "Show every run")]));
   document.getElementById("compare-selected").disabled = store.selected.length === 0;
+  const shown = ids.filter((id) => rows.has(id));
+  const all = shown.length > 0 && shown.every((id) => ticked.has(id));
+  allBox.checked = all;
+  allBox.indeterminate = !all && shown.some((id) => ticked.has(id));
 }
 
 function progressCell(run) {
@@ -161,29 +260,74 @@ function updateProgress(id) {
   if (run && entry) fillProgress(entry.tr.querySelector(".progress"), run);
 }
 
+/** A measured value with the digits that rank the column, the full value on hover. */
+const numberCell = (v, d) => el("td.num", { title: typeof v === "number" ? String(v) : null }, fmt(v, d));
+
 function row(run) {
   const s = run.summary || {};
-  const selected = store.selected.includes(run.id);
-  const check = el("input", { type: "checkbox", checked: selected, "aria-label": `tick run ${run.id} for comparison`,
-    onchange: (e) => toggle(run.id, e.target.checked) });
+  const check = el("input", { type: "checkbox", "aria-label": `tick run ${run.id} for comparison`,
+    onclick: (e) => tick(run.id, e.target.checked, e.shiftKey) });
   const name = el("td.name", {},
     el("button.link", { type: "button", title: run.notes || "open the run detail", onclick: () => openRun(run.id) }, run.name),
     ...(run.tags || []).map((t) => el("span.tag", {}, t)));
-  const tr = el("tr", { dataset: { id: run.id }, class: selected ? "selected" : "" },
+  const tr = el("tr", { dataset: { id: run.id } },
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),
     name,
-    el("td.scheme", { title: schemeShort(run.scheme) }, schemeTiny(run.scheme)),
+    el("td.scheme", { title: `${schemeShort(run.scheme)} · ${run.condition ?? DESIGN_MODEL}` }, schemeTiny(run.scheme),
+      run.condition && run.condition !== DESIGN_MODEL ? el("span.condition", {}, run.condition) : null),
     el("td.mono.weights", {}, ...weightsText(run).split("/").flatMap((w, i) => (i ? ["/", el("wbr"), w] : [w]))),
     el("td.axes", {}, axesText(run)),
     el("td", {}, progressCell(run)),
-    el("td.num", {}, fmt(s.final_mse)),
-    el("td.num", {}, fmt(s.min_mse)),
-    el("td.num", {}, fmt(s.mean_effort)),
+    numberCell(s.final_mse, digits.final_mse),
+    numberCell(s.min_mse, digits.min_mse),
+    numberCell(s.mean_effort, 3),
     el("td.time", { title: run.created_at }, ...timeText(run.created_at).flatMap((t, i) => (i ? [" ", el("span", {}, t)] : [el("span", {}, t)]))),
-    el("td", {}, el("div.actions", {}, actions(run))));
+    el("td", {}, el("div.actions", {}, actions(run, isActive(run)))));
   COLUMNS.forEach((c, i) => tr.children[i + 1].classList.add(`col-${c.key}`));
   return tr;
+}
+
+// ---- ticks: one row each, a range with shift, every run shown from the header ----
+
+function showTick(tr, on) {
+  tr.classList.toggle("selected", on);
+  tr.querySelector("td.sel input").checked = on;
+}
+
+/** The rows whose tick changed (the selection changed here, in Compare, or by Back), and the summary. */
+function updateTicks() {
+  const now = new Set(store.selected);
+  for (const id of new Set([...ticked, ...now])) {
+    if (ticked.has(id) !== now.has(id) && rows.has(id)) showTick(rows.get(id).tr, now.has(id));
+  }
+  ticked = now;
+  renderSummary();
+}
+
+function tick(id, on, range) {
+  const ids = store.list.ids;
+  const from = range && lastTicked !== null ? ids.indexOf(lastTicked) : -1;
+  const to = ids.indexOf(id);
+  const span = from >= 0 && to >= 0 ? ids.slice(Math.min(from, to), Math.max(from, to) + 1) : [id];
+  lastTicked = id;
+  setTicks(span, on);
+}
+
+/** Tick (or untick) `ids`; ticked runs keep their order, new ones follow in the table's order. */
+function setTicks(ids, on) {
+  const change = new Set(ids);
+  const kept = store.selected.filter((x) => !change.has(x));
+  setState({ selected: on ? [...kept, ...ids] : kept, preset: "" });
+}
+
+function tickShown() {
+  const shown = store.list.ids.filter((id) => rows.has(id));
+  setTicks(shown, !shown.every((id) => ticked.has(id)));
+}
+
+function openRun(id) {
+  setState({ view: "run", runId: id, trial: null });
 }
 
 // ---- the column chooser (remembered in this browser) ----
@@ -215,79 +359,3 @@ function columnChooser() {
     el("div.menu-items", {}, boxes));
 }
 
-function actions(run) {
-  const b = (label, title, fn, cls = "") => el(`button.small${cls}`, { type: "button", title, onclick: fn }, label);
-  const exp = (format) => el("a", { href: api.exportUrl(run.id, format), download: `run-${run.id}.${format}`,
-    title: `download the per-trial metrics as ${format.toUpperCase()}` }, format.toUpperCase());
-  const exports = el("details.menu", {}, el("summary", { "aria-label": `export run ${run.id}`, title: "export the per-trial metrics" }, "⤓"),
-    el("div.menu-items", {}, exp("csv"), exp("json")));
-  return [
-    b("Edit", "rename, tag or annotate", () => editRun(run)),
-    b("Clone", "copy the settings into the launch panel", () => cloneIntoForm(run)),
-    isActive(run) ? b("Cancel", "stop this run", () => cancelRun(run)) : b("Delete", "delete this run", () => deleteRun(run), ".danger"),
-    exports,
-  ];
-}
-
-function toggle(id, on) {
-  const selected = store.selected.filter((x) => x !== id);
-  if (on) selected.push(id);
-  setState({ selected, preset: "" });
-}
-
-function openRun(id) {
-  setState({ view: "run", runId: id, trial: null });
-}
-
-function editRun(run) {
-  const dialog = document.getElementById("edit-dialog");
-  document.getElementById("edit-title").textContent = `Edit run #${run.id}`;
-  document.getElementById("edit-name").value = run.name;
-  document.getElementById("edit-tags").value = (run.tags || []).join(", ");
-  document.getElementById("edit-notes").value = run.notes || "";
-  document.getElementById("edit-error").textContent = "";
-  dialog.onclose = async () => {
-    if (dialog.returnValue !== "save") return;
-    const body = {
-      name: document.getElementById("edit-name").value.trim(),
-      tags: document.getElementById("edit-tags").value.split(",").map((t) => t.trim()).filter(Boolean),
-      notes: document.getElementById("edit-notes").value,
-    };
-    try {
-      upsert(await api.patch(run.id, body));
-      toast(`Run #${run.id} saved`);
-    } catch (err) {
-      toast(`Could not save run #${run.id}: ${err.message}`, "error");
-    }
-  };
-  dialog.returnValue = "";
-  dialog.showModal();
-}
-
-async function cancelRun(run) {
-  try {
-    upsert(await api.cancel(run.id));
-    toast(`Run #${run.id} cancelled`);
-  } catch (err) {
-    toast(`Could not cancel run #${run.id}: ${err.message}`, "error");
-  }
-}
-
-function deleteRun(run) {
-  const dialog = document.getElementById("confirm-dialog");
-  document.getElementById("confirm-text").textContent =
-    `Run #${run.id} "${run.name}" and all its trials will be deleted. This cannot be undone.`;
-  dialog.onclose = async () => {
-    if (dialog.returnValue !== "ok") return;
-    try {
-      await api.remove(run.id);
-      forget(run.id);
-      toast(`Run #${run.id} deleted`);
-    } catch (err) {
-      toast(`Could not delete run #${run.id}: ${err.message}`, "error");
-    }
-  };
-  dialog.returnValue = "";
-  dialog.showModal();
-  dialog.querySelector("[data-close]").focus(); // Enter keeps the run: deleting takes a deliberate click
-}

@@ -1,32 +1,27 @@
-// Shared state: the runs the service knows, the selection, the view state mirrored in the URL,
-// and live progress from the SSE streams.
+// Shared state: the view state mirrored in the URL (url.js), the runs this page knows (a cache by id), the runs
+// table's list (the server pages, filters and sorts it: runs-query.js), every tag and condition (facets), and
+// live progress from the SSE streams.
 
 import { api } from "./api.js";
 import { fmtExact, schemeKey } from "./ui.js";
+import { DEFAULTS, DEFAULT_SORT, isNewEntry, parseState, stateQuery } from "./url.js";
+import { PAGE, isFiltered, listParams, queryKey } from "./runs-query.js";
 
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
-const LIST_LIMIT = 200;
+const MAX_IDS = 500; // GET /api/runs?ids= takes this many at a time
+const POLL_MS = 1500;
 
 export const store = {
   catalog: null,
   health: null,
+  /** Every run this page has seen, by id (the list's pages, the ticked runs, presets, launches). */
   runs: new Map(),
-  count: 0,
-  // view state (in the URL)
-  view: "runs",
-  selected: [],
-  axis: "all",
-  scale: "log",
-  preset: "",
-  runId: null,
-  trial: null,
-  sweepId: null,
-  tuningId: null,
-  search: "",
-  smooth: 0,
-  target: 0,
-  group: "", // "condition": the compare view groups the runs by condition (condition.js)
+  /** The runs table's query as loaded: its runs' ids in order, how many match, and the query they are of. */
+  list: { ids: [], count: 0, key: "", loading: false },
+  /** Every run counted, and every tag and condition (GET /api/runs/facets). */
+  facets: { total: 0, tags: [], conditions: [] },
+  ...structuredClone(DEFAULTS),
   /** SSE progress events received per run id (shown on the progress bar, read by the tests). */
   events: {},
   /** Per run id, the MSE of each trial reported over SSE since this page joined: {x: trials, y: mse}. */
@@ -78,50 +73,19 @@ export const axesText = (run) => axesOf(run).map((a) => a.toUpperCase()).join(" 
 // ---- URL ----
 
 export function readUrl() {
-  const q = new URLSearchParams(location.search);
-  store.view = ["runs", "compare", "run", "sweeps", "tunings"].includes(q.get("view")) ? q.get("view") : "runs";
-  store.selected = (q.get("runs") || "").split(",").map(Number).filter((n) => n > 0);
-  store.axis = ["all", "x", "y", "z"].includes(q.get("axis")) ? q.get("axis") : "all";
-  store.scale = q.get("scale") === "linear" ? "linear" : "log";
-  store.preset = q.get("preset") || "";
-  store.runId = Number(q.get("run")) || null;
-  store.trial = Number(q.get("trial")) || null;
-  store.sweepId = Number(q.get("sweep")) || null;
-  store.tuningId = Number(q.get("tuning")) || null;
-  store.search = q.get("q") || "";
-  store.smooth = [0.6, 0.9].includes(Number(q.get("smooth"))) ? Number(q.get("smooth")) : 0;
-  store.target = Number(q.get("target")) > 0 && Number(q.get("target")) < 1 ? Number(q.get("target")) : 0;
-  store.group = q.get("group") === "condition" ? "condition" : "";
+  Object.assign(store, parseState(location.search));
   writeUrl(); // the entry as read, in full: the first one carries its view before a click can push the next
 }
 
-/** Mirror the view state in the URL. Another view (or another run's detail) is a new history entry, so that
- * Back returns to the previous view; anything else (selection, axis, scale, trial, the runs search, the compare
- * view's smoothing, target and grouping) replaces the current one. */
 function writeUrl(push = false) {
-  const q = new URLSearchParams();
-  q.set("view", store.view);
-  if (store.selected.length) q.set("runs", store.selected.join(","));
-  if (store.axis !== "all") q.set("axis", store.axis);
-  if (store.scale !== "log") q.set("scale", store.scale);
-  if (store.preset) q.set("preset", store.preset);
-  if (store.runId) q.set("run", store.runId);
-  if (store.trial) q.set("trial", store.trial);
-  if (store.sweepId) q.set("sweep", store.sweepId);
-  if (store.tuningId) q.set("tuning", store.tuningId);
-  if (store.search) q.set("q", store.search);
-  if (store.smooth) q.set("smooth", store.smooth);
-  if (store.target) q.set("target", store.target);
-  if (store.group) q.set("group", store.group);
-  const url = `${location.pathname}?${q.toString().replace(/%2C/g, ",")}`;
+  const url = `${location.pathname}?${stateQuery(store)}`;
   if (url === location.pathname + location.search) return;
   if (push) history.pushState(null, "", url);
   else history.replaceState(null, "", url);
 }
 
 export function setState(patch) {
-  const push = ("view" in patch && patch.view !== store.view)
-    || ("runId" in patch && patch.runId !== store.runId && (patch.view ?? store.view) === "run");
+  const push = isNewEntry(store, patch);
   Object.assign(store, patch);
   writeUrl(push);
   emit("state", patch);
@@ -129,33 +93,92 @@ export function setState(patch) {
 
 // Back and Forward: the URL of the entry is the state to show
 window.addEventListener("popstate", () => {
-  readUrl();
-  const { view, selected, axis, scale, preset, runId, trial, sweepId, tuningId, search, smooth, target, group } = store;
-  emit("state", { view, selected, axis, scale, preset, runId, trial, sweepId, tuningId, search, smooth, target, group });
+  const state = parseState(location.search);
+  Object.assign(store, state);
+  emit("state", state);
 });
 
-// ---- runs list ----
+// ---- the runs this page knows ----
 
-export async function refreshRuns() {
-  const page = await api.runs({ sort: "-created_at", limit: LIST_LIMIT });
-  const seen = new Set();
-  for (const run of page.data) {
-    seen.add(run.id);
-    const old = store.runs.get(run.id);
-    // SSE may be ahead of the list: keep the larger progress
-    if (old && isActive(run) && old.progress && old.progress.trial > run.progress.trial) run.progress = old.progress;
-    store.runs.set(run.id, run);
-    if (isActive(run) && run.status === "running") watch(run.id);
+/** Keep `run`; SSE may be ahead of the list, so an active run keeps the larger progress. */
+function keep(run) {
+  const old = store.runs.get(run.id);
+  if (old && isActive(run) && old.progress && old.progress.trial > run.progress.trial) run.progress = old.progress;
+  store.runs.set(run.id, run);
+  if (run.status === "running") watch(run.id);
+}
+
+/** The runs of `ids` that this page does not know yet, fetched (however old; an id that is gone stays unknown). */
+export async function resolve(ids) {
+  const unknown = [...new Set(ids)].filter((id) => !store.runs.has(id));
+  for (let i = 0; i < unknown.length; i += MAX_IDS) {
+    const chunk = unknown.slice(i, i + MAX_IDS);
+    const page = await api.runs({ ids: chunk.join(","), limit: MAX_IDS });
+    page.data.forEach(keep);
+    if (page.data.length) emit("runs", page.data.map((r) => r.id));
   }
-  for (const id of [...store.runs.keys()]) if (!seen.has(id)) store.runs.delete(id);
-  store.count = page.count;
-  emit("runs");
   schedulePoll();
 }
 
+/** Keep the runs of a server answer (a preset's set, a study's runs) and say so. */
+export function keepAll(runs) {
+  runs.forEach(keep);
+  emit("runs", runs.map((r) => r.id));
+  schedulePoll();
+}
+
+// ---- the runs table's list ----
+
+let listRequest = 0;
+
+/** Load the table's query afresh (its first page), or `more`: its next page. An answer to an older query is
+ * dropped. */
+export async function refreshList({ more = false } = {}) {
+  const variants = store.catalog?.variants || [];
+  const key = queryKey(store);
+  const offset = more && key === store.list.key ? store.list.ids.length : 0;
+  const n = ++listRequest;
+  store.list.loading = true;
+  emit("loading");
+  let page;
+  try {
+    page = await api.runs(listParams(store, variants, offset));
+  } finally {
+    if (n === listRequest) store.list.loading = false;
+  }
+  if (n !== listRequest) return;
+  page.data.forEach(keep);
+  const ids = page.data.map((r) => r.id);
+  store.list = { ids: offset ? [...store.list.ids, ...ids.filter((id) => !store.list.ids.includes(id))] : ids,
+    count: page.count, key, loading: false };
+  emit("list");
+  if (!offset) refreshFacets();
+  schedulePoll();
+}
+
+export async function refreshFacets() {
+  try { store.facets = await api.facets(); } catch { return; } // the menus keep what they had
+  emit("facets");
+}
+
+/** A run launched, edited or finished in this page. */
 export function upsert(run) {
-  store.runs.set(run.id, run);
-  emit("runs");
+  const old = store.runs.get(run.id);
+  const isNew = !old;
+  keep(run);
+  if (old && JSON.stringify(old.tags) !== JSON.stringify(run.tags)) refreshFacets();
+  if (isNew && !store.list.ids.includes(run.id)) {
+    if (!isFiltered(store) && store.sort === DEFAULT_SORT) {
+      store.list.ids.unshift(run.id);
+      store.list.count += 1;
+      emit("list");
+    } else {
+      refreshList().catch(() => {});
+    }
+    refreshFacets();
+  } else {
+    emit("runs", [run.id]);
+  }
   emit("run", run.id);
   schedulePoll();
 }
@@ -163,21 +186,49 @@ export function upsert(run) {
 export function forget(id) {
   store.runs.delete(id);
   delete store.live[id];
-  store.selected = store.selected.filter((x) => x !== id);
+  if (store.list.ids.includes(id)) {
+    store.list.ids = store.list.ids.filter((x) => x !== id);
+    store.list.count -= 1;
+  }
   unwatch(id);
-  writeUrl();
-  emit("runs");
+  setState({ selected: store.selected.filter((x) => x !== id) });
+  emit("list");
+  refreshFacets();
 }
+
+// ---- polling while runs are active ----
 
 let pollTimer = null;
 function schedulePoll() {
   if (pollTimer) return;
-  const active = [...store.runs.values()].some(isActive);
-  if (!active) return;
+  if (![...store.runs.values()].some(isActive)) return;
   pollTimer = setTimeout(async () => {
     pollTimer = null;
-    try { await refreshRuns(); } catch { schedulePoll(); }
-  }, 1500);
+    try { await poll(); } catch { /* the next poll retries */ }
+    schedulePoll();
+  }, POLL_MS);
+}
+
+/** The active runs afresh, and the head of the list (new runs of a sweep, launches elsewhere). */
+async function poll() {
+  const active = [...store.runs.values()].filter(isActive).map((r) => r.id).slice(0, MAX_IDS);
+  if (active.length) {
+    const page = await api.runs({ ids: active.join(","), limit: MAX_IDS });
+    page.data.forEach(keep);
+    emit("runs", page.data.map((r) => r.id));
+  }
+  const key = queryKey(store);
+  if (key !== store.list.key) return;
+  const head = await api.runs(listParams(store, store.catalog?.variants || [], 0, PAGE));
+  if (key !== store.list.key) return;
+  head.data.forEach(keep);
+  const ids = head.data.map((r) => r.id);
+  const changed = head.count !== store.list.count || ids.some((id, i) => store.list.ids[i] !== id);
+  if (!changed) { emit("runs", ids); return; }
+  store.list.ids = [...ids, ...store.list.ids.filter((id) => !ids.includes(id))].slice(0, Math.max(head.count, ids.length));
+  store.list.count = head.count;
+  emit("list");
+  refreshFacets();
 }
 
 // ---- SSE ----

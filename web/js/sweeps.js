@@ -8,6 +8,7 @@
 import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
+import { heatCells, pareto, pointKind as kind } from "./study-scores.js";
 import { LAB, LAB_TEXT, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
   variantSelect } from "./studies.js";
 
@@ -82,13 +83,6 @@ function buildForm() {
 
 // ---- the plots ----
 
-/** A point's kind: done and fine, a failed design, a diverged (or unstable) run, or not finished. */
-function kind(p) {
-  if (p.status === "failed") return "failed";
-  if (p.status === "done") return p.diverged || p.stable === false ? "diverged" : "ok";
-  return "open";
-}
-
 const valueOf = (p) => p[colorBy];
 const scaleOf = (field) => {
   const values = current.request.grid[field];
@@ -117,12 +111,7 @@ function drawHeat(fields, points, best) {
   if (!show) return;
   const [fx, fy] = fields;
   // one cell per (x, y): the best (lowest) value over the other fields, if there are any
-  const cells = new Map();
-  for (const p of points) {
-    const key = JSON.stringify([p.params[fx], p.params[fy]]);
-    const old = cells.get(key);
-    if (!old || kind(p) === "ok" && (kind(old) !== "ok" || valueOf(p) < valueOf(old))) cells.set(key, p);
-  }
+  const cells = heatCells(points, fx, fy, valueOf);
   const all = [...cells.values()];
   const ok = all.filter((p) => kind(p) === "ok" && valueOf(p) !== null);
   const z = ok.map((p) => (colorBy === "final_mse" ? Math.log10(valueOf(p)) : valueOf(p)));
@@ -154,14 +143,6 @@ function drawHeat(fields, points, best) {
     legend: { orientation: "h", y: -0.25, font: { size: 10 } },
   }), PLOT_CONFIG);
   clickable(plots.heat);
-}
-
-/** The Pareto front of (effort, MSE), both to be small: the points no other point beats on both. */
-function pareto(points) {
-  const sorted = [...points].sort((a, b) => a.mean_effort - b.mean_effort || a.final_mse - b.final_mse);
-  const front = [];
-  for (const p of sorted) if (!front.length || p.final_mse < front.at(-1).final_mse) front.push(p);
-  return front;
 }
 
 function drawFront(points, best) {

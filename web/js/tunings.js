@@ -9,6 +9,7 @@ import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
 import { fillForm } from "./launch.js";
+import { evaluationKind as kind, setPath } from "./study-scores.js";
 import { LAB, LAB_TEXT, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
   variantSelect } from "./studies.js";
 
@@ -105,13 +106,6 @@ function buildForm() {
 
 // ---- the tuning shown ----
 
-/** An evaluation's kind: told complete and feasible, complete but outside a constraint, failed, or open. */
-function kind(e) {
-  if (e.state === null) return "open";
-  if (e.state === "fail") return "failed";
-  return e.feasible ? "ok" : "infeasible";
-}
-
 const objectiveOf = (request) => OBJECTIVES[typeof request.objective === "string" ? request.objective : "weighted"];
 
 function scoredText(request) {
@@ -196,15 +190,6 @@ function drawTable(objective) {
 }
 
 // ---- launch with these weights ----
-
-/** `spec` with `value` written at the dotted `path` (objects created on the way), as the service's
- * `studies.space.apply` writes a point into the base spec. */
-function setPath(spec, path, value) {
-  const parts = path.split(".");
-  let node = spec;
-  for (const key of parts.slice(0, -1)) node = node[key] ??= {};
-  node[parts.at(-1)] = value;
-}
 
 function launchBest() {
   const { request, best } = current;

@@ -1,4 +1,4 @@
-// Small DOM and formatting helpers shared by the views.
+// Small DOM helpers shared by the views: elements, toasts, throttling, the plots' config and layout.
 
 /** el("td.num", {title: "x"}, child, ...): a tag with optional classes, attributes and children. */
 export function el(spec, attrs = {}, ...children) {
@@ -16,36 +16,8 @@ export function el(spec, attrs = {}, ...children) {
   return node;
 }
 
-export const fmt = (v, digits = 3) => {
-  if (v === null || v === undefined || Number.isNaN(v)) return "–";
-  if (v === 0) return "0";
-  const a = Math.abs(v);
-  return a >= 1e4 || a < 1e-3 ? v.toExponential(digits - 1) : Number(v.toPrecision(digits)).toString();
-};
-
-export const schemeKey = (s) => (s.family ? s.family : `${s.mode}-${s.models}-${s.error_path}`);
-
-export const schemeShort = (s) => (s.family ? `${s.mode.toUpperCase()} · classical · ${s.family}`
-  : `${s.mode.toUpperCase()} · ${s.models === 1 ? "1 model" : "2 models"} · ${s.error_path === "current" ? "current e" : "previous e"}`);
-
-export const schemeTiny = (s) => (s.family ? `${s.mode.toUpperCase()} ${s.family}` : `${s.mode.toUpperCase()} ${s.models} ${s.error_path}`);
-
-/** A launch time as [date, time] in the browser's locale ("15/12/2026", "00:17"): the date always, so that a
- * run from yesterday does not look like one from today. */
-export function timeText(iso) {
-  if (!iso) return ["–", ""];
-  const d = new Date(iso);
-  return [d.toLocaleDateString([], { year: "numeric", month: "2-digit", day: "2-digit" }),
-    d.toLocaleTimeString([], { hour: "2-digit", minute: "2-digit", hour12: false })];
-}
-
-/** A weight as typed: every significant digit (631, not 6.3e2 rounded to 630); powers of ten as 1e-5. */
-export function fmtExact(v) {
-  if (typeof v !== "number") return v === undefined || v === null ? "–" : String(v);
-  const a = Math.abs(v);
-  if (v !== 0 && (a >= 1e5 || a < 1e-3)) return v.toExponential().replace("e+", "e");
-  return String(Number(v.toPrecision(12)));
-}
+// the text helpers live in format.js (pure, unit-tested); the views import them from here as before
+export { fmt, fmtExact, schemeKey, schemeShort, schemeTiny, timeText } from "./format.js";
 
 let toastTimer;
 export function toast(text, kind = "info") {
