@@ -53,7 +53,6 @@ def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
 
 
 def _analyse_design(des: Design) -> dict[str, Any]:
-    dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     out: dict[str, Any] = {
