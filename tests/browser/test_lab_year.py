@@ -47,7 +47,8 @@ def client(service: LiveService) -> Iterator[httpx.Client]:
 @pytest.fixture(scope="module")
 def lab(client: httpx.Client) -> dict:
     """The paper set and the classical set as the launch panel's buttons make them (names, tags, notes), with
-    20 trials, then two sweeps of 300 short runs (3 trials, the X axis; three designs each, seeds apart)."""
+    20 trials, then two sweeps of 300 short runs (3 trials, the X axis, 1 µm of noise; three designs each, the
+    noise's seeds apart)."""
     catalog = client.get("/schemes").json()
     bodies = [
         {
@@ -65,7 +66,12 @@ def lab(client: httpx.Client) -> dict:
     sweeps = []
     for name, q1 in (("belt sweep", [0.1, 1.0, 10.0]), ("floor sweep", [0.5, 5.0, 50.0])):
         body = {
-            "spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 3, "axes": {"x": {}}},
+            "spec": {
+                "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
+                "trials": 3,
+                "axes": {"x": {}},
+                "noise": {"std": 1e-6},  # the seeds draw different noise: the runs' MSEs differ in their 4th digit
+            },
             "grid": {"weights.q1": q1, "noise.seed": list(range(SWEEP_POINTS // 3))},
             "name": name,
             "tags": ["sweep"],
@@ -114,9 +120,10 @@ def test_every_preset_shows_exactly_its_runs(page: Page, service, lab):
     open_dashboard(page, service, "?view=compare")
     for preset, ids in expected.items():
         page.click(f'button[data-preset="{preset}"]')
-        expect(page.locator("#compare-chips .chip")).to_have_count(len(ids))
-        assert ticked(page) == ids, preset  # none of the 600 sweep runs, which share the paper's schemes
         expect(page.locator(f'button[data-preset="{preset}"]')).to_have_attribute("aria-pressed", "true")
+        # exactly these: none of the 600 sweep runs, which share the paper's schemes
+        expect(page).to_have_url(re.compile(rf"[?&]runs={','.join(map(str, ids))}(&|$)"))
+        expect(page.locator("#compare-chips .chip")).to_have_count(len(ids))
         expect(page.locator("#preset-missing")).to_be_empty()  # the sets are complete
     expect(page.locator("#preset-note")).to_contain_text("newest classical set")
     # the inverse-model baseline learns to round-off, far below the others: the log axis keeps the 10 decades under

@@ -78,7 +78,7 @@ export function buildCompare() {
 // ---- presets ----
 
 /** Show preset `key`: the runs of the newest sets it draws from (asked of the server), and what they lack with
- * a button to make it. A preset with no runs leaves the ticked runs as they are. */
+ * a button to make it. */
 export async function applyPreset(key) {
   const sets = {};
   try {
@@ -90,8 +90,8 @@ export async function applyPreset(key) {
   keepAll(Object.values(sets).flat());
   const runs = presetRuns(key, sets, grouped());
   const { text, make } = missingText(key, sets, store.catalog, runs.length);
-  if (runs.length) setState({ view: "compare", preset: key, selected: runs.map((r) => r.id) });
-  else setState({ view: "compare" });
+  // an empty preset is not pressed: the ticked runs stay, and a bookmark of it (?preset=paper) asks only once
+  setState(runs.length ? { view: "compare", preset: key, selected: runs.map((r) => r.id) } : { view: "compare", preset: "" });
   missing.replaceChildren(...(text ? [el("span", {}, text), ...make.map((set) => el("button.small", { type: "button",
     dataset: { make: set }, title: `${SETS[set].make} from the launch panel: the preset then shows it`,
     onclick: () => document.getElementById(SETS[set].button).click() }, SETS[set].make))] : []));

@@ -1,7 +1,7 @@
 // The runs table: the server searches, filters, sorts and pages the runs (store.js refreshList, the query in
 // the URL); live progress; ticks for Compare (a tick redraws its row only; shift-click ticks a range, the
 // header box every run shown); edit (name, tags, notes), clone, cancel, delete and export per run
-// (run-actions.js).
+// (run-actions.js); the columns shown (runs-columns.js).
 
 import { el, fmt, schemeShort, schemeTiny, timeText } from "./ui.js";
 import { countText, rankDigits } from "./format.js";
@@ -9,6 +9,7 @@ import { store, on, setState, isActive, weightsText, axesText, refreshList } fro
 import { PAGE, emptyText, isFiltered, queryKey, summaryText } from "./runs-query.js";
 import { DEFAULT_SORT, ORIGINS, STATUSES } from "./url.js";
 import { actions } from "./run-actions.js";
+import { columnChooser } from "./runs-columns.js";
 
 // label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means;
 // sort: the server's sort key (none: not sortable, the value lives in the spec)
@@ -66,7 +67,7 @@ export function buildRuns() {
     el("button", { type: "button", id: "compare-selected", onclick: () => setState({ view: "compare", preset: "" }) },
       "Compare ticked"),
     el("button", { type: "button", id: "untick-all", onclick: () => setState({ selected: [] }) }, "Untick all"),
-    columnChooser());
+    columnChooser(COLUMNS));
   allBox = el("input", { type: "checkbox", id: "tick-shown", "aria-label": "tick every run shown", onclick: tickShown });
   const head = el("tr", {}, el("th.sel", { scope: "col", title: "tick every run shown (shift-click a row's box: a range)" }, allBox),
     ...COLUMNS.map((c) => el("th", { scope: "col", class: `${c.num ? "num " : ""}col-${c.key}`, "aria-sort": "none",
@@ -260,8 +261,12 @@ function updateProgress(id) {
   if (run && entry) fillProgress(entry.tr.querySelector(".progress"), run);
 }
 
-/** A measured value with the digits that rank the column, the full value on hover. */
-const numberCell = (v, d) => el("td.num", { title: typeof v === "number" ? String(v) : null }, fmt(v, d));
+/** A measured value with the digits that rank the column, the full value on hover; a narrow table may wrap it
+ * before its exponent ("9.43532" over "e-5") rather than scroll sideways. */
+function numberCell(v, d) {
+  const [mantissa, exponent] = fmt(v, d).split("e");
+  return el("td.num", { title: typeof v === "number" ? String(v) : null }, mantissa, ...(exponent ? [el("wbr"), `e${exponent}`] : []));
+}
 
 function row(run) {
   const s = run.summary || {};
@@ -329,33 +334,3 @@ function tickShown() {
 function openRun(id) {
   setState({ view: "run", runId: id, trial: null });
 }
-
-// ---- the column chooser (remembered in this browser) ----
-
-const COLUMNS_KEY = "ilcrc.runs-hidden-columns";
-const ALWAYS = new Set(["id", "name"]);
-
-function hiddenColumns() {
-  try { return new Set(JSON.parse(localStorage.getItem(COLUMNS_KEY) || "[]")); } catch { return new Set(); }
-}
-
-/** Hide the columns in `hidden` (one style rule each) and remember them. */
-function showColumns(hidden) {
-  const style = document.getElementById("runs-columns-style") || document.head.appendChild(el("style", { id: "runs-columns-style" }));
-  style.textContent = [...hidden].map((k) => `#runs-table .col-${k} { display: none; }`).join("\n");
-  try { localStorage.setItem(COLUMNS_KEY, JSON.stringify([...hidden])); } catch { /* storage off: not remembered */ }
-}
-
-function columnChooser() {
-  const hidden = hiddenColumns();
-  showColumns(hidden);
-  const boxes = COLUMNS.filter((c) => !ALWAYS.has(c.key)).map((c) => el("label.check", {},
-    el("input", { type: "checkbox", name: "column", value: c.key, checked: !hidden.has(c.key), onchange: (e) => {
-      if (e.target.checked) hidden.delete(c.key); else hidden.add(c.key);
-      showColumns(hidden);
-    } }), c.label));
-  return el("details.menu.columns", { id: "runs-columns" },
-    el("summary", { title: "choose the columns of the table (remembered in this browser)" }, "Columns"),
-    el("div.menu-items", {}, boxes));
-}
-
