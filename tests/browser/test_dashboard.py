@@ -20,7 +20,7 @@ RUN_TIMEOUT_MS = 180_000
 
 def open_dashboard(page: Page, service: LiveService, query: str = "") -> None:
     page.goto(f"{service.url}/{query}")
-    expect(page.locator("#health")).to_contain_text("connected")
+    expect(page.locator("#health")).to_contain_text("connected", timeout=30_000)  # a loaded machine: seconds
 
 
 def wait_finished(api: httpx.Client, ids: list[int], timeout_s: float = RUN_TIMEOUT_MS / 1000) -> list[dict]:

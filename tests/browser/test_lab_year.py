@@ -20,7 +20,7 @@ from tests.browser.test_first_use import SIZE_IDS, SIZES, fits, size_of
 from tests.support.live_server import LiveService
 from tests.support.studies import settled
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]  # its 613 runs take one to three minutes to make
 WIDE = {"width": 1440, "height": 900}
 at_1440 = pytest.mark.parametrize("page", [WIDE], indirect=True, ids=["1440x900"])
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
@@ -248,9 +248,10 @@ def test_600_runs_fit_the_runs_view_and_30_compare_at_lab_scale(page: Page, serv
     size = size_of(page)
     open_dashboard(page, service)
     expect(page.locator("#runs-table tbody tr")).to_have_count(100)
-    assert fits(page, "#view-runs .table-wrap"), "the runs table scrolls sideways"
-    assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
     page.screenshot(path=str(artifacts / f"runs-{lab['total']}-{size}.png"))
+    over = page.locator("#view-runs .table-wrap").evaluate("e => e.scrollWidth - e.clientWidth")
+    assert over <= 1, f"the runs table scrolls sideways by {over} px"
+    assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
 
     thirty = page.locator("#runs-table tbody tr").evaluate_all("rs => rs.slice(0, 30).map(r => Number(r.dataset.id))")
     open_dashboard(page, service, f"?view=compare&runs={','.join(map(str, thirty))}")

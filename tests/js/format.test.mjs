@@ -29,7 +29,7 @@ test("rankDigits is the fewest digits at which distinct values read distinct", (
   assert.equal(rankDigits([1.551e-9, 1.554e-9, undefined, null]), 4);
   const shown = [1.5512e-9, 1.5518e-9].map((v) => fmt(v, rankDigits([1.5512e-9, 1.5518e-9])));
   assert.notEqual(shown[0], shown[1]);
-  assert.equal(rankDigits([1, 1 + 1e-14]), 8); // at most 8: beyond that it is round-off
+  assert.equal(rankDigits([1, 1 + 1e-14]), 6); // at most 6: beyond that it is round-off
   assert.equal(rankDigits([]), 3);
 });
 

@@ -16,10 +16,11 @@ export function fmtExact(v) {
   return String(Number(v.toPrecision(12)));
 }
 
-export const RANK_DIGITS = { min: 3, max: 8 };
+export const RANK_DIGITS = { min: 3, max: 6 };
 
-/** The fewest significant digits (3 to 8) at which the distinct finite values of `values` still read distinct,
- * so that a column of final MSEs can be ranked by eye (1.5512e-9 and 1.5518e-9, not 1.55e-9 twice). */
+/** The fewest significant digits (3 to 6) at which the distinct finite values of `values` still read distinct,
+ * so that a column of final MSEs can be ranked by eye (1.5512e-9 and 1.5518e-9, not 1.55e-9 twice). Six at the
+ * most: runs that differ past the sixth digit differ by round-off and seeds, and read as equal. */
 export function rankDigits(values) {
   const distinct = [...new Set(values.filter((v) => typeof v === "number" && Number.isFinite(v)))];
   for (let d = RANK_DIGITS.min; d < RANK_DIGITS.max; d++) {
