@@ -112,6 +112,7 @@ async function render() {
   }
   if (store.preset && !store.selected.length && PRESETS[store.preset]) { applyPreset(store.preset); return; } // ?preset=paper
   try { await resolve(store.selected); } catch { /* drawn with what is known; the note says which are missing */ }
+  drawLegend(selectedRuns()); // at once: the metrics of 30 runs take a moment
   for (const run of selectedRuns()) if (isActive(run)) watch(run.id);
   await Promise.all(store.selected.filter((id) => store.runs.has(id) && stale(id)).map(load));
   draw();

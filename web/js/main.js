@@ -72,8 +72,9 @@ async function boot() {
   buildTunings();
   on("state", showView);
   showView();
-  try { await loadRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
+  const runs = loadRuns(); // the runs table's first page, while the view in the URL renders (it asks for its own)
   setState({ view: store.view }); // first render of the view in the URL
+  try { await runs; } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
 }
 
 boot();

@@ -5,7 +5,7 @@
 
 import { el, fmt, schemeShort, schemeTiny, timeText } from "./ui.js";
 import { countText, rankDigits } from "./format.js";
-import { store, on, setState, isActive, weightsText, axesText, refreshList } from "./store.js";
+import { store, on, setState, isActive, weightsText, axesText, refreshHead, refreshList } from "./store.js";
 import { PAGE, emptyText, isFiltered, queryKey, summaryText } from "./runs-query.js";
 import { DEFAULT_SORT, ORIGINS, STATUSES } from "./url.js";
 import { actions } from "./run-actions.js";
@@ -104,6 +104,7 @@ function onState(patch) {
     refreshList().catch(() => {});
   }
   if ("selected" in patch) updateTicks();
+  if ("view" in patch && store.view === "runs" && store.list.key) refreshHead().catch(() => {}); // runs made meanwhile
 }
 
 /** The first list of the page (main.js, once the catalog is in). */

@@ -209,7 +209,7 @@ function schedulePoll() {
   }, POLL_MS);
 }
 
-/** The active runs afresh, and the head of the list (new runs of a sweep, launches elsewhere). */
+/** The active runs afresh, and the head of the list. */
 async function poll() {
   const active = [...store.runs.values()].filter(isActive).map((r) => r.id).slice(0, MAX_IDS);
   if (active.length) {
@@ -217,6 +217,12 @@ async function poll() {
     page.data.forEach(keep);
     emit("runs", page.data.map((r) => r.id));
   }
+  await refreshHead();
+}
+
+/** The list's first page afresh, merged before the pages loaded (a sweep's new runs, launches elsewhere);
+ * the pages loaded stay. */
+export async function refreshHead() {
   const key = queryKey(store);
   if (key !== store.list.key) return;
   const head = await api.runs(listParams(store, store.catalog?.variants || [], 0, PAGE));
@@ -224,11 +230,15 @@ async function poll() {
   head.data.forEach(keep);
   const ids = head.data.map((r) => r.id);
   const changed = head.count !== store.list.count || ids.some((id, i) => store.list.ids[i] !== id);
-  if (!changed) { emit("runs", ids); return; }
-  store.list.ids = [...ids, ...store.list.ids.filter((id) => !ids.includes(id))].slice(0, Math.max(head.count, ids.length));
-  store.list.count = head.count;
-  emit("list");
-  refreshFacets();
+  if (changed) {
+    store.list.ids = [...ids, ...store.list.ids.filter((id) => !ids.includes(id))].slice(0, Math.max(head.count, ids.length));
+    store.list.count = head.count;
+    emit("list");
+    refreshFacets();
+  } else {
+    emit("runs", ids);
+  }
+  schedulePoll();
 }
 
 // ---- SSE ----
