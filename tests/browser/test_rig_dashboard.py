@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from playwright.sync_api import Page, expect
 
+from ilcrc.engine.rig.effects import RigSpec
 from ilcrc.engine.rig.signals import band_limited, rng_for
-from ilcrc.engine.rig.spec import RigSpec
 from tests.browser.test_dashboard import RUN_TIMEOUT_MS, open_dashboard, row, submit
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
 
@@ -72,7 +72,7 @@ RC2_PREVIOUS = {"mode": "rc", "models": 2, "error_path": "previous"}
 
 def drawn(axis: str, trials: int) -> np.ndarray:
     """The random input disturbance the simulation drew on `axis`, per trial (the engine's own functions)."""
-    rng = rng_for(RigSpec.model_validate(RIG), axis, "random_disturbance")
+    rng = rng_for(RigSpec.model_validate(RIG).seed, axis, "random_disturbance")
     return band_limited(rng, (trials * 200, 1), std=0.05, bandwidth_hz=5.0, dt=0.01, order=2).reshape(trials, 200)
 
 

@@ -17,15 +17,16 @@ from typing import Any
 
 import numpy as np
 
+from .baselines.run import analyse_baseline
 from .closed_loop import close_loop
 from .controller import Design
 from .lifted import trial_to_trial
-from .run import design_axes, parse_spec
-from .spec import RunSpec
+from .modes import closed_loop_modes
+from .run import Spec, design_axes, prepare
 from .structures import structure_of
 from .threads import one_blas_thread
 
-__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "closed_loop_modes", "equivalent_h", "h_check", "slowest_modes"]
+__all__ = ["H_POINTS", "LIFTED_STATES", "analyse", "equivalent_h", "h_check"]
 
 H_POINTS = 512
 """Frequencies on the unit circle at which ||H|| is evaluated (midpoints, so z = 1 is avoided)."""
@@ -35,17 +36,15 @@ singular-value decompositions are O(n^3), about 15 s at 1600 states here and min
 
 
 @one_blas_thread
-def analyse(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
+def analyse(spec: Spec) -> dict[str, Any]:
     """Per axis: eigenvalues, slowest modes, ||H||_inf < 1 check, and for ILC the lifted map; for a baseline
     family its convergence condition (`baselines.run.design_baseline`)."""
-    parsed = parse_spec(spec)
-    if parsed.baseline:
-        from .baselines.run import analyse_baseline
-
-        return analyse_baseline(parsed)
+    resolved = prepare(spec)
+    if resolved.spec.baseline:
+        return analyse_baseline(resolved)
     report: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
-    for problem, des in design_axes(parsed):
+    for problem, des in design_axes(resolved):
         if id(des) not in done:
             done[id(des)] = _analyse_design(des)
         report[problem.name] = done[id(des)]
@@ -56,7 +55,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     out: dict[str, Any] = {
-        "scheme": des.scheme.model_dump(),
+        "scheme": {"mode": des.scheme.mode, "models": des.scheme.models, "error_path": des.scheme.error_path},
         "n_samples": des.n_samples,
         "states": {"plant": des.plant.n, "controller": des.controller.a.shape[0], "closed_loop": loop.order},
         "solvers": {name: sol.solver for name, sol in des.lqr.items()},
@@ -65,7 +64,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "eigenvalues": _pairs(eigs),
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
-        "slowest_modes": closed_loop_modes(des),
+        "slowest_modes": closed_loop_modes(des.feedback_eigs, des.estimator_eigs, des.plant.dt, des.n_samples),
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
@@ -101,44 +100,6 @@ def h_check(des: Design) -> dict[str, Any]:
 
 def _pairs(z: np.ndarray) -> list[list[float]]:
     return [[float(v.real), float(v.imag)] for v in z]
-
-
-def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str, float]]:
-    """The `count` modes of largest |z| (one of each conjugate pair), with frequency in Hz and the
-    number of samples for the mode to decay by e (-1 / ln |z|)."""
-    upper = eigs[eigs.imag >= -1e-12]
-    order = np.argsort(-np.abs(upper))[:count]
-    modes = []
-    for z in upper[order]:
-        radius = float(abs(z))
-        modes.append(
-            {
-                "re": float(z.real),
-                "im": float(z.imag),
-                "abs": radius,
-                "frequency_hz": float(abs(np.angle(z)) / (2 * np.pi * dt)),
-                "decay_samples": float(-1.0 / np.log(radius)) if 0 < radius < 1 else float("inf"),
-            }
-        )
-    return modes
-
-
-def closed_loop_modes(des: Design, count: int = 6) -> list[dict[str, Any]]:
-    """The design's `count` slowest closed-loop modes, the one definition the analysis, the launch preview and
-    a study's `slowest_mode` share: by separation the closed loop's spectrum is the state-feedback poles
-    (31)/(37)/(41)/(49) and the estimator's together, so these are `slowest_modes` of both, each with its
-    `part` ("feedback" or "estimator") and the trials it needs to decay by 1/e, `decay_trials` = decay_samples / N.
-
-    An estimator mode is as slow as a feedback one: for Section 3.1 with the paper's default weights the
-    feedback poles decay within a trial while an internal-model mode of the estimator near the plant's 25.5 Hz
-    zero pair takes about 1300 trials."""
-    parts = (("feedback", des.feedback_eigs), ("estimator", des.estimator_eigs))
-    tagged = [
-        mode | {"part": part, "decay_trials": mode["decay_samples"] / des.n_samples}
-        for part, eigs in parts
-        for mode in slowest_modes(eigs, des.plant.dt, count)
-    ]
-    return sorted(tagged, key=lambda mode: -mode["abs"])[:count]
 
 
 def equivalent_h(des: Design, zs: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ Per axis, from the design alone (no lifted map, no eigen-decomposition beyond th
 
   `contraction` is that per-trial factor, `measured` the median |z|^N of the computed state-feedback poles
   and `share_on_circle` the fraction of them within 1 % of w_minus (docs/design.md says where it holds);
-- the slowest closed-loop mode, as the run's design analysis defines it (`analysis.closed_loop_modes`: of the
+- the slowest closed-loop mode, as the run's design analysis defines it (`modes.closed_loop_modes`: of the
   state-feedback and the estimator poles together, with the part it belongs to), and the trials it needs to
   decay by 1/e, -1 / (N ln |z|);
 - ||H||_inf against 1, the sufficient condition (18), as `analysis.h_check` computes it. It is sufficient, not
@@ -28,11 +28,11 @@ from typing import Any
 
 import numpy as np
 
-from .analysis import closed_loop_modes, h_check
+from .analysis import h_check
 from .controller import Design
+from .modes import closed_loop_modes
 from .problem import AxisProblem
-from .run import design_axes, parse_spec, simulate_designs
-from .spec import RunSpec
+from .run import Spec, design_axes, prepare, simulate_designs
 from .threads import one_blas_thread
 
 __all__ = ["MSE_BUDGET", "ON_CIRCLE", "preview", "w_minus"]
@@ -86,7 +86,7 @@ def _rule(problem: AxisProblem, des: Design) -> dict[str, Any]:
 def _slowest(des: Design) -> dict[str, Any]:
     """The design analysis's slowest closed-loop mode (`closed_loop_modes`), with its part, frequency, |z|^N
     (its factor per trial) and the trials it needs to decay by 1/e, -1 / (N ln |z|)."""
-    (mode,) = closed_loop_modes(des, count=1)
+    (mode,) = closed_loop_modes(des.feedback_eigs, des.estimator_eigs, des.plant.dt, des.n_samples, count=1)
     return {
         "abs": mode["abs"],
         "frequency_hz": mode["frequency_hz"],
@@ -105,10 +105,10 @@ def _hinf(des: Design) -> dict[str, Any]:
 
 
 @one_blas_thread
-def preview(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
+def preview(spec: Spec) -> dict[str, Any]:
     """Per axis the w_minus rule, the slowest mode and ||H||_inf; the predicted MSE per trial when cheap."""
-    parsed = parse_spec(spec)
-    designed = design_axes(parsed)
+    resolved = prepare(spec)
+    designed = design_axes(resolved)
     axes: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
     for problem, des in designed:
@@ -120,10 +120,10 @@ def preview(spec: RunSpec | dict[str, Any]) -> dict[str, Any]:
                 "h": _hinf(des),
             }
         axes[problem.name] = done[id(des)]
-    samples = sum(problem.n_samples for problem, _ in designed) * parsed.trials
+    samples = sum(problem.n_samples for problem, _ in designed) * resolved.spec.trials
     out: dict[str, Any] = {"axes": axes, "mse": None}
     if samples <= MSE_BUDGET:
-        mse = simulate_designs(parsed, designed).mse
+        mse = simulate_designs(resolved.spec, designed).mse
         out["mse"] = mse.tolist()
         predicted = "falls" if mse[-1] < mse[0] else "does not fall"
         for axis in done.values():

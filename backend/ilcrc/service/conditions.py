@@ -2,10 +2,10 @@
 measurement noise), as one readable label such as "friction + saturation (limit 8), gain 1.3".
 
 Seeds are left out: two draws of the same effects are one condition. An effect's parameters are named only
-where the spec sets them off the engine's defaults (`engine.catalog()["rig"]`); per-axis overrides are named by
-their axis ("X: gain 1.3"). Nothing added reads "design model". The label is stored with the run
-(`runs.condition`, written once when the run is made) so that the runs can be filtered, grouped and sorted
-by it in SQL; the dashboard shows it as stored.
+where the spec sets them off the engine's defaults, each effect by its label (`engine.catalog()["rig"]`: "extra
+delay"); per-axis overrides are named by their axis ("X: gain 1.3"). Nothing added reads "design model". The
+label is stored with the run (`runs.condition`, written once when the run is made) so that the runs can be
+filtered, grouped and sorted by it in SQL; the dashboard shows it as stored.
 """
 
 from __future__ import annotations
@@ -23,8 +23,11 @@ MAX_LENGTH = 300
 
 
 @cache
-def _rig_defaults() -> dict[str, dict[str, Any]]:
-    return {name: meta["defaults"] for name, meta in catalog()["rig"].items()}
+def _rig_effects() -> dict[str, dict[str, Any]]:
+    """Each rig effect's label and defaults, as the engine's catalog gives them."""
+    return {
+        name: {"label": meta["label"].lower(), "defaults": meta["defaults"]} for name, meta in catalog()["rig"].items()
+    }
 
 
 def exact(value: Any) -> str:
@@ -49,9 +52,9 @@ def _rig_text(rig: Any) -> str:
     for name, params in _dict(rig).items():
         if name == "seed" or params is None:
             continue
-        defaults = _rig_defaults().get(name, {})
-        own = [(k, v) for k, v in _dict(params).items() if defaults.get(k) != v]
-        label = name.replace("_", " ")
+        effect = _rig_effects().get(name, {"label": name.replace("_", " "), "defaults": {}})
+        own = [(k, v) for k, v in _dict(params).items() if effect["defaults"].get(k) != v]
+        label = effect["label"]
         settings = ", ".join(k.replace("_", " ") + " " + exact(v) for k, v in own)
         parts.append(f"{label} ({settings})" if own else label)
     return " + ".join(parts)

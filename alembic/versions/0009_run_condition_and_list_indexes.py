@@ -4,8 +4,8 @@ tags and notes in lower case, one LIKE instead of three); and the indexes that k
 thousands of runs: the tag filter reads `run_tags` by (tag, run_id) alone (replacing the index on tag), the
 scheme filter and sort read one index.
 
-Revision ID: 0008
-Revises: 0007
+Revision ID: 0009
+Revises: 0008
 Create Date: 2026-12-20
 """
 
@@ -17,8 +17,8 @@ from alembic import op
 from ilcrc.service.conditions import DESIGN_MODEL, condition_of
 from ilcrc.service.repository import search_text
 
-revision: str = "0008"
-down_revision: str | Sequence[str] | None = "0007"
+revision: str = "0009"
+down_revision: str | Sequence[str] | None = "0008"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
@@ -26,7 +26,7 @@ _BATCH = 1000
 
 
 def upgrade() -> None:
-    with op.batch_alter_table("runs") as batch:
+    with op.batch_alter_table("runs", table_kwargs={"sqlite_autoincrement": True}) as batch:  # should SQLite rebuild it
         batch.add_column(sa.Column("condition", sa.String(length=300), nullable=False, server_default=DESIGN_MODEL))
         batch.add_column(sa.Column("search_text", sa.Text(), nullable=False, server_default=""))
         batch.create_index(batch.f("ix_runs_condition"), ["condition"], unique=False)
@@ -91,7 +91,7 @@ def downgrade() -> None:
     with op.batch_alter_table("run_tags") as batch:
         batch.create_index("ix_run_tags_tag", ["tag"], unique=False)
         batch.drop_index("ix_run_tags_tag_run_id")
-    with op.batch_alter_table("runs") as batch:
+    with op.batch_alter_table("runs", table_kwargs={"sqlite_autoincrement": True}) as batch:
         batch.drop_index("ix_runs_scheme")
         batch.drop_index(batch.f("ix_runs_condition"))
         batch.drop_column("search_text")
