@@ -21,7 +21,7 @@ from .baselines.run import analyse_baseline
 from .closed_loop import close_loop
 from .controller import Design
 from .lifted import relative_degree, trial_to_trial
-from .modes import slowest_modes
+from .modes import closed_loop_modes
 from .rig.effects import Saturation
 from .run import Spec, design_axes, prepare
 from .structures import structure_of
@@ -53,7 +53,6 @@ def analyse(spec: Spec) -> dict[str, Any]:
 
 
 def _analyse_design(des: Design) -> dict[str, Any]:
-    dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     out: dict[str, Any] = {
@@ -66,7 +65,7 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "eigenvalues": _pairs(eigs),
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
-        "slowest_modes": slowest_modes(eigs, dt),
+        "slowest_modes": closed_loop_modes(des.feedback_eigs, des.estimator_eigs, des.plant.dt, des.n_samples),
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":

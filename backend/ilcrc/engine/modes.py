@@ -5,9 +5,11 @@ Below `controller` (a `Design` names its slowest mode) and `analysis` (the repor
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-__all__ = ["slowest_modes"]
+__all__ = ["closed_loop_modes", "slowest_modes"]
 
 
 def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str, float]]:
@@ -28,3 +30,22 @@ def slowest_modes(eigs: np.ndarray, dt: float, count: int = 6) -> list[dict[str,
             }
         )
     return modes
+
+
+def closed_loop_modes(
+    feedback: np.ndarray, estimator: np.ndarray, dt: float, n_samples: int, count: int = 6
+) -> list[dict[str, Any]]:
+    """A design's `count` slowest closed-loop modes, the one definition the analysis, the launch preview and a
+    study's `slowest_mode` share: by separation the closed loop's spectrum is the state-feedback poles
+    (31)/(37)/(41)/(49) and the estimator's together, so these are `slowest_modes` of both, each with its `part`
+    ("feedback" or "estimator") and the trials it needs to decay by 1/e, `decay_trials` = decay_samples / N.
+
+    An estimator mode can be the slowest by far: for Section 3.1 with the paper's default weights the feedback
+    poles decay within a trial while an internal-model mode of the estimator near the plant's 25.5 Hz zero pair
+    takes about 1300 trials."""
+    tagged: list[dict[str, Any]] = [
+        {**mode, "part": part, "decay_trials": mode["decay_samples"] / n_samples}
+        for part, eigs in (("feedback", feedback), ("estimator", estimator))
+        for mode in slowest_modes(eigs, dt, count)
+    ]
+    return sorted(tagged, key=lambda mode: -mode["abs"])[:count]
