@@ -20,16 +20,30 @@ RUN_TIMEOUT_MS = 180_000
 
 def open_dashboard(page: Page, service: LiveService, query: str = "") -> None:
     page.goto(f"{service.url}/{query}")
-    expect(page.locator("#health")).to_contain_text("connected")
+    expect(page.locator("#health")).to_contain_text("connected", timeout=30_000)  # a loaded machine: seconds
 
 
 def wait_finished(api: httpx.Client, ids: list[int], timeout_s: float = RUN_TIMEOUT_MS / 1000) -> list[dict]:
+    """The runs `ids` once each has finished (asked every 0.1 s), or as they are after `timeout_s`."""
     deadline = time.monotonic() + timeout_s
     while True:
         runs = [api.get(f"/runs/{i}").json() for i in ids]
         if all(r["status"] in FINAL for r in runs) or time.monotonic() > deadline:
             return runs
-        time.sleep(1.0)
+        time.sleep(0.1)
+
+
+def newest_id(api: httpx.Client) -> int:
+    """The id of the newest run in the store (0 if none): runs launched after this have larger ids, so a test
+    finds the runs it launched among those of the modules that share its service."""
+    newest = api.get("/runs", params={"sort": "-created_at", "limit": 1}).json()["data"]
+    return newest[0]["id"] if newest else 0
+
+
+def launched_since(api: httpx.Client, since: int, **filters: object) -> list[dict]:
+    """The runs matching `filters` (a tag) with ids above `since`."""
+    runs = api.get("/runs", params={**filters, "limit": 500}).json()["data"]
+    return [run for run in runs if run["id"] > since]
 
 
 def submit(api: httpx.Client, name: str, **spec: object) -> dict:
@@ -79,8 +93,10 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
     bar = created.locator("progress")
     assert bar.evaluate("b => [b.value, b.max]") == [200, 200]
     run = api.get(f"/runs/{created.get_attribute('data-id')}").json()
-    final = f"{run['summary']['final_mse']:.2e}".replace("e-0", "e-")
-    expect(created).to_contain_text(final)
+    final = created.locator("td.col-final_mse")  # with the digits that rank the runs shown, the full value on hover
+    expect(final).to_have_attribute("title", re.compile(r"\d"))
+    assert float(final.get_attribute("title")) == run["summary"]["final_mse"]
+    assert float(final.text_content()) == pytest.approx(run["summary"]["final_mse"], rel=5e-3)
     page.locator(".launch").evaluate("panel => { panel.scrollTop = 0; }")
     page.screenshot(path=str(artifacts / "dashboard-launch.png"))
 
@@ -154,12 +170,15 @@ def test_rename_tag_clone_and_delete(page: Page, service, api):
 
 @pytest.mark.slow
 def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service, api, artifacts: Path):
+    before = newest_id(api)
     open_dashboard(page, service)
     page.click("#paper-btn")
-    expect(page).to_have_url(re.compile(r"view=compare.*preset=ilc-rc"))
+    expect(page).to_have_url(
+        re.compile(r"view=compare.*preset=ilc-rc"), timeout=60_000
+    )  # seven launches, then the preset
     chips = page.locator("#compare-chips .chip")
     expect(chips).to_have_count(6)  # three ILC/RC pairs; ILC with one model and previous error has no RC twin
-    launched = api.get("/runs", params={"tag": "paper"}).json()["data"]
+    launched = launched_since(api, before, tag="paper")
     assert len(launched) == 7
     runs = wait_finished(api, [r["id"] for r in launched])
     assert [r["status"] for r in runs] == ["done"] * 7
@@ -199,14 +218,14 @@ def test_paper_set_compare_ilc_vs_rc_and_reload_the_bookmark(page: Page, service
     expect(page).to_have_url(re.compile(r"scale=linear"))
 
 
-@pytest.mark.view3d
 def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, service, api, artifacts: Path):
     run = submit(api, "detail", trials=30)
     open_dashboard(page, service)
     row(page, run["id"]).get_by_role("button", name="detail", exact=True).click()
     expect(page).to_have_url(re.compile(rf"view=run.*run={run['id']}"))
     expect(page.locator("#trial-text")).to_contain_text("30 of 30")
-    frame = page.locator("#viewer-3d iframe")  # the view is loaded once, at the run's last trial
+    # the view (left unloaded here: the view's side is test_view3d.py's) is loaded once, at the run's last trial
+    frame = page.locator("#viewer-3d iframe")
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
     slider = page.locator("#trial-slider")
     slider.focus()
@@ -219,32 +238,30 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     )
     for plot in ("detail-error", "detail-input", "detail-mse"):
         assert page.evaluate(f"document.getElementById('{plot}').data.length") > 0
-    # ... and is moved to trial 2 without a reload
+    # ... and not reloaded for trial 2 (the page moves an open view through the service: test_view3d.py)
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
-    tab = page.evaluate("window.ilcrcViewer.tab")
-    page.wait_for_function(
-        f"""async () => (await (await fetch('/api/viewer/tabs/{tab}')).json()).trial === 2""", polling=250
-    )
 
     page.wait_for_selector("#analysis-eigs .main-svg", timeout=120_000)
     eigs = page.evaluate("document.getElementById('analysis-eigs').data.map(t => t.x.length)")
     assert eigs[1] > 200  # the closed loop of two internal models and the plant
     expect(page.locator("#detail-analysis .fact").first).to_contain_text("spectral radius")
+    # ILC's input on the last sample, which no error sees, against the rig's saturation (issue 27)
+    page.wait_for_function(
+        "() => /last sample, which no error sees: X [0-9.]+.*rig saturation ±10/"
+        ".test(document.getElementById('detail-input')?.layout?.title?.text || '')"
+    )
     page.screenshot(path=str(artifacts / "dashboard-run-detail.png"))
     page.locator("#detail-analysis").scroll_into_view_if_needed()
     page.screenshot(path=str(artifacts / "dashboard-run-analysis.png"))
 
 
+LONG_RUN = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 1000}
+"""N = 1000 samples makes the design take far longer than a click (N = 200 runs 1000 trials in seconds)."""
+
+
 def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api):
     done = submit(api, "exported", trials=5)
-    # N = 1000 samples makes the design take far longer than the click (N = 200 runs 1000 trials in seconds)
-    long = api.post(
-        "/runs",
-        json={
-            "spec": {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 1000, "samples": 1000},
-            "name": "too long",
-        },
-    ).json()
+    long = api.post("/runs", json={"spec": LONG_RUN, "name": "too long"}).json()
     open_dashboard(page, service)
     row(page, long["id"]).get_by_role("button", name="Cancel", exact=True).click()
     expect(row(page, long["id"]).locator(".progress")).to_have_attribute("data-status", "cancelled", timeout=30_000)
@@ -258,8 +275,20 @@ def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api
     assert lines[0].startswith("trial,mse,effort") and len(lines) == 6
 
 
+RECORD_POINTS_JS = """window.seenPoints = [];
+setInterval(() => { const n = document.getElementById('compare-mse')?.data?.[0]?.y?.length ?? 0;
+  if (window.seenPoints.at(-1) !== n) window.seenPoints.push(n); }, 50);"""
+"""Records, from the page's first script on, each number of points the MSE curve showed: what a user watching saw
+(the page records it itself, so a fast run cannot slip between two looks of the test)."""
+
+
 def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, api, artifacts: Path):
-    # N = 500 samples: a few seconds of design, then 1000 trials stream for a few more
+    # the run waits in the queue behind runs that hold every worker until the page watches it: then they are
+    # cancelled, and its trials stream to a page that is already listening (N = 500: a few seconds of design,
+    # then 1000 trials stream for a few more)
+    workers = api.get("/schemes").json()["server_limits"]["workers"]
+    holding = [api.post("/runs", json={"spec": LONG_RUN, "name": "holds a worker"}).json() for _ in range(workers)]
+    page.add_init_script(script=RECORD_POINTS_JS)
     run = api.post(
         "/runs",
         json={
@@ -269,17 +298,18 @@ def test_compare_curve_grows_live_from_the_progress_events(page: Page, service, 
     ).json()
     open_dashboard(page, service, f"?view=compare&runs={run['id']}")
     expect(page.locator("#preset-note")).to_contain_text("1 of 1 runs still going: MSE curves grow live")
-    points = "(document.getElementById('compare-mse').data?.[0]?.y.length ?? 0)"
-    # fewer than 1000 points can only come from the SSE series: /metrics has all or nothing
-    page.wait_for_function(f"() => {points} > 0 && {points} < 1000", timeout=60_000)
-    first = page.evaluate(points)
-    page.wait_for_function(f"() => {points} > {first} && {points} < 1000")
+    assert api.get(f"/runs/{run['id']}").json()["status"] == "queued"
+    for other in holding:
+        assert api.post(f"/runs/{other['id']}/cancel").status_code == 200
     expect(row(page, run["id"]).locator(".progress")).to_have_attribute("title", re.compile(r"latest MSE \d"))
     page.screenshot(path=str(artifacts / "dashboard-compare-live.png"))
 
     assert wait_finished(api, [run["id"]])[0]["status"] == "done"
     stored = api.get(f"/runs/{run['id']}/metrics").json()["mse"]
     page.wait_for_function("() => document.getElementById('compare-effort')?.data?.[0]?.y?.length === 1000")
+    # fewer than 1000 points can only come from the SSE series (/metrics has all or nothing), and it grew
+    seen = page.evaluate("() => window.seenPoints")
+    assert len([n for n in seen if 0 < n < 1000]) >= 2, f"the curve went {seen}: it did not grow live"
     plot = page.evaluate("() => { const t = document.getElementById('compare-mse').data[0]; return {x: t.x, y: t.y}; }")
     assert plot["x"] == list(range(1, 1001))
     assert plot["y"] == pytest.approx(stored)

@@ -20,9 +20,10 @@ from ilcrc.service.app import create_app
 from ilcrc.service.jobs import JobProgress, JobStarted
 from ilcrc.service.settings import Settings
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.studies import until
 from tests.support.toy_family import TOY
 
-pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
 
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"x": {}}}
 HEADERS = {"X-Requested-With": "ilcrc"}
@@ -64,7 +65,7 @@ def _submit(client: TestClient, spec: dict = SPEC) -> int:
     return response.json()["id"]
 
 
-def _wait_status(client: TestClient, run_id: int, status: str, timeout_s: float = 20.0) -> dict:
+def _wait_status(client: TestClient, run_id: int, status: str, timeout_s: float = 60.0) -> dict:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         run = client.get(f"/api/runs/{run_id}").json()
@@ -154,7 +155,7 @@ def test_a_registered_family_is_offered_run_and_stored_and_refused_once_unregist
 
 
 def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_path, executor):
-    with _client(tmp_path / "locked.db", executor) as client:
+    with _client(tmp_path / "locked.db", executor, busy_timeout_ms=500) as client:  # the 503 comes after 0.5 s
         run_id = _submit(client)
         executor.report(JobStarted(run_id))
         _wait_status(client, run_id, "running")
@@ -169,16 +170,16 @@ def test_a_result_that_meets_a_locked_database_is_stored_once_it_is_free(tmp_pat
         assert _wait_status(client, run_id, "done")["summary"] is not None
 
 
-@pytest.mark.slow
-def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tmp_path, executor):
-    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5) as client:
+def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tmp_path, executor, caplog):
+    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5, busy_timeout_ms=500) as client:
         run_id = _submit(client)
         executor.report(JobStarted(run_id))
         _wait_status(client, run_id, "running")
         lock = sqlite3.connect(tmp_path / "stuck.db", isolation_level=None)
         lock.execute("BEGIN EXCLUSIVE")
         executor.finish(run_id)
-        time.sleep(12)  # past the busy timeout (10 s) of the attempt that was waiting when patience ran out
+        # the result's writes give up once patience is out (the writer says so), the run's failure then waits
+        until(lambda: "its result could not be stored" in caplog.text, timeout_s=60)
         lock.execute("ROLLBACK")
         lock.close()
         run = _wait_status(client, run_id, "failed")

@@ -16,9 +16,11 @@ restart is tested. The server's output goes to `svc.log_path`. `env` adds enviro
 (`{"ILCRC_API_TOKEN": ...}`); the caller's own ILCRC_* settings are not inherited, only PYTHONPATH
 and the like.
 
+`database_url` stores the service's runs in that database (a PostgreSQL URL) instead of a SQLite file;
 `use_databases(factory)` makes every service started without a `db_path` use a new database from
 `factory()` (a URL) instead of a SQLite file: how the service tests run a second time on PostgreSQL
-(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`.
+(tests/service/conftest.py). Tests that read the SQLite file itself are marked `sqlite_file`; a test that
+needs PostgreSQL in either pass gives its `database_url`.
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ __all__ = [
     "use_databases",
 ]
 
-_READY_TIMEOUT_S = 60.0
+_READY_TIMEOUT_S = 180.0
+"""A generous ceiling: on a machine busy with other work the service's imports alone took 28 s once."""
 _NOT_INHERITED = (
     "ILCRC_DATABASE_URL",
     "ILCRC_SOLUTIONS",
@@ -81,7 +84,7 @@ class LiveService:
         """Everything the server printed so far."""
         return self.log_path.read_text(errors="replace")
 
-    def stop(self, timeout: float = 15.0) -> int:
+    def stop(self, timeout: float = 60.0) -> int:
         """SIGTERM and wait (SIGKILL after `timeout` seconds); the exit code (-SIGTERM after a clean
         shutdown too: uvicorn re-raises the signal once it has shut down)."""
         if self.proc.poll() is None:
@@ -147,6 +150,7 @@ def start_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> LiveService:
@@ -155,8 +159,10 @@ def start_service(
     port, viewer_port = free_port(), free_port()
     log_path = tmp_path / f"serve-{port}.log"
     extra = dict(env or {})
-    if db_path is None and _databases:
-        url, file = _databases[0](), None
+    if database_url is None and db_path is None and _databases:
+        database_url = _databases[0]()
+    if database_url is not None:
+        url, file = database_url, None
         extra |= {"ILCRC_DATABASE_URL": url, "ILCRC_SOLUTIONS_DIR": str(tmp_path / "solutions")}
     else:
         file = db_path or tmp_path / "ilcrc.db"
@@ -175,11 +181,14 @@ def live_service(
     *,
     workers: int = 2,
     db_path: Path | None = None,
+    database_url: str | None = None,
     extra_args: tuple[str, ...] = (),
     env: Mapping[str, str] | None = None,
 ) -> Iterator[LiveService]:
     """`start_service(...)` as a context manager that stops the server on exit."""
-    svc = start_service(tmp_path, workers=workers, db_path=db_path, extra_args=extra_args, env=env)
+    svc = start_service(
+        tmp_path, workers=workers, db_path=db_path, database_url=database_url, extra_args=extra_args, env=env
+    )
     try:
         yield svc
     finally:

@@ -2,17 +2,17 @@
 
 import { api } from "./api.js";
 import { forgetToken, storedToken } from "./auth.js";
-import { store, on, readUrl, setState, refreshRuns } from "./store.js";
+import { store, on, readUrl, setState } from "./store.js";
 import { loadSchemes } from "./schemes.js";
 import { buildLaunch } from "./launch.js";
-import { buildRuns } from "./runs.js";
+import { buildRuns, loadRuns } from "./runs.js";
 import { buildCompare } from "./compare.js";
 import { buildDetail } from "./detail.js";
 import { buildSweeps } from "./sweeps.js";
 import { buildTunings } from "./tunings.js";
 import { toast } from "./ui.js";
+import { VIEWS } from "./url.js";
 
-const VIEWS = ["runs", "compare", "run", "sweeps", "tunings"];
 
 function showView() {
   for (const v of VIEWS) {
@@ -72,10 +72,10 @@ async function boot() {
   buildSweeps();
   buildTunings();
   on("state", showView);
-  on("runs", showView);
-  try { await refreshRuns(); } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
   showView();
+  const runs = loadRuns(); // the runs table's first page, while the view in the URL renders (it asks for its own)
   setState({ view: store.view }); // first render of the view in the URL
+  try { await runs; } catch (err) { toast(`Could not load the runs: ${err.message}`, "error"); }
 }
 
 boot();

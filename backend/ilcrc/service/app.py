@@ -2,33 +2,39 @@
 
 from __future__ import annotations
 
-import functools
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
-from fastapi import APIRouter, FastAPI, Request
-from fastapi.responses import JSONResponse
+from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
-from sqlalchemy.exc import OperationalError
-from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 from ..version import __version__
-from . import security
-from .db import is_busy, make_engine, make_sessions, upgrade_to_head
-from .errors import ServiceError, Unavailable
+from . import failures, openapi, security
+from .db import make_engine, make_sessions, upgrade_to_head
 from .events import EventHub
 from .finished_reads import FinishedReads
+from .headers import SecurityHeaders
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
+from .routes import (
+    designs,
+    fallback,
+    meta,
+    preview,
+    run_analysis,
+    run_data,
+    run_events,
+    runs,
+    sweeps,
+    tunings,
+    viewer_tabs,
+)
 from .runner import JobManager
 from .settings import Settings
-from .studies.feeder import SweepFeeder
-from .studies.optuna_storage import optuna_storage
-from .studies.tuner import Tuner
+from .studies.driver import StudyDriver
 from .viewer_source import StoreSource
 
 __all__ = ["create_app"]
@@ -39,7 +45,7 @@ log = logging.getLogger(__name__)
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, busy_timeout_ms=settings.busy_timeout_ms)
     upgrade_to_head(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
@@ -49,15 +55,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     )
     app.state.jobs.start()
     app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
-    app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
-    app.state.sweeps.start()
-    app.state.tunings = Tuner(
-        jobs=app.state.jobs,
-        max_active=settings.max_active_runs,
-        workers=settings.workers,
-        storage=functools.partial(optuna_storage, settings.database_url),
-    )
-    app.state.tunings.start()
+    app.state.studies = StudyDriver(jobs=app.state.jobs, max_active=settings.max_active_runs, workers=settings.workers)
+    app.state.studies.start()
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     app.state.previews = AnalysisPool(settings.preview_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
@@ -67,8 +66,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()
-        app.state.tunings.shutdown()
-        app.state.sweeps.shutdown()
+        app.state.studies.shutdown()
         app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
@@ -104,20 +102,6 @@ def _start_viewer(app: FastAPI, settings: Settings) -> Any:
     return handle
 
 
-async def _service_error(_request: Request, exc: Exception) -> JSONResponse:
-    assert isinstance(exc, ServiceError)
-    return JSONResponse({"detail": exc.message}, status_code=exc.status_code, headers=exc.headers)
-
-
-async def _database_error(request: Request, exc: Exception) -> JSONResponse:
-    """A locked database is a 503 with a message; any other database failure stays a server error."""
-    if not is_busy(exc):
-        raise exc
-    log.warning("%s %s: the database is busy", request.method, request.url.path)
-    busy = Unavailable("the database is locked by another process or a long write; try again shortly")
-    return await _service_error(request, busy)
-
-
 def create_app(settings: Settings, *, executor: Executor | None = None) -> FastAPI:
     """The FastAPI app; the database, the worker pools and the viewer start with its lifespan. Runs go
     to `executor` if given (tests), else to the Dask cluster of `settings.dask_scheduler` if set, else to
@@ -130,15 +114,16 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     )
     app.state.settings = settings
     app.state.executor = executor
+    app.openapi = functools.partial(openapi.document, app)  # type: ignore[method-assign]
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
-    security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
-    app.add_exception_handler(ServiceError, _service_error)
-    app.add_exception_handler(OperationalError, _database_error)
-    app.add_exception_handler(PoolTimeout, _database_error)
+    security.install(app, settings)  # Host, Origin and token checks before the body is read
+    failures.install(app)  # around both: an error anywhere inside is a JSON answer
+    app.add_middleware(SecurityHeaders, viewer_url=settings.viewer_url)  # outermost: on every answer
     api = APIRouter(prefix="/api")
     for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
         api.include_router(module.router)
     app.include_router(api)
+    app.mount("/api", fallback.unrouted)  # what the routes leave: 404, 405 or OPTIONS with the path's methods
     if settings.web_dir.is_dir():
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")
     else:
