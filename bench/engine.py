@@ -12,8 +12,9 @@ Per N (gantry X axis, default weights):
   `control.forced_response` on the same closed loop as one continuous signal (skipped the same way);
 - `Stepper.step` latency (median, p99) of that design over at least 2000 samples, fed the first
   simulated period's error, and the peak traced memory of a cold design + run;
-- design + `trials` trials of that RC variant, cold (no Riccati solution remembered) and warm, split into
-  design and simulation: ours in total, and the baseline's sum (scipy design + forced_response);
+- design + `trials` trials of every variant, cold (no Riccati solution remembered) and warm, split into
+  design and simulation, beside the textbook pipeline (that variant's scipy design + forced_response of its
+  closed loop) and the ratio, all measured in this run;
 - at N = 200, the designs alone of the seven variants on three axes, cold, against their scipy designs;
 - at N = 200, `ilcrc reproduce`-sized work (seven variants, three axes) against scipy designs +
   forced_response of every axis (one continuous signal each: no ILC resets, which favours the baseline).
@@ -22,8 +23,10 @@ Per N (gantry X axis, default weights):
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import time
 import tracemalloc
@@ -60,7 +63,8 @@ def _spec(scheme: Scheme, n_samples: int, trials: int) -> dict[str, Any]:
 
 
 class _Baseline:
-    """Times a baseline unless its cubic extrapolation from the last measured size exceeds the limit."""
+    """Times a baseline unless its cubic extrapolation from the last measured size exceeds the limit; a
+    baseline already timed at this size is not timed again."""
 
     def __init__(self, limit_s: float, repeats: int) -> None:
         self.limit_s, self.repeats = limit_s, repeats
@@ -71,6 +75,8 @@ class _Baseline:
             return None, "skipped"
         if name in self.last:
             n0, t0 = self.last[name]
+            if n0 == n:
+                return t0, f"{t0:.3f}"
             predicted = t0 * (n / n0) ** 3
             if predicted > self.limit_s:
                 return None, f"skip~{predicted:.0f}s"
@@ -117,12 +123,13 @@ def _design_table(n: int, repeats: int, baseline: _Baseline) -> dict[str, tuple[
     return times
 
 
-def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> float | None:
-    """Prints the RC simulation against forced_response, the step latency and peak memory; returns the
-    forced_response time (None when skipped). The simulation caches nothing between runs (its trial map is
-    built in every run and counts in its time), so it has no cold/warm difference; the peak memory is that
-    of a cold design (no Riccati solution remembered) and its run."""
-    spec = _spec(Scheme(mode="rc", models=2, error_path="current"), n, trials)
+def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> None:
+    """Prints the RC simulation against forced_response, the step latency and peak memory. The simulation
+    caches nothing between runs (its trial map is built in every run and counts in its time), so it has no
+    cold/warm difference; the peak memory is that of a cold design (no Riccati solution remembered) and its
+    run, as tracemalloc sees it."""
+    scheme = Scheme(mode="rc", models=2, error_path="current")
+    spec = _spec(scheme, n, trials)
     solutions.forget()
     tracemalloc.start()
     result = run(spec)
@@ -130,7 +137,7 @@ def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> f
     tracemalloc.stop()
     ours = statistics.median(run(spec).timings["simulate_s"] for _ in range(repeats))
     ((problem, des),) = design_axes(spec)
-    base, base_text = baseline.time("forced_response", n, lambda: _forced_response(problem, des, trials))
+    base, base_text = baseline.time(f"forced_response {scheme.key}", n, lambda: _forced_response(problem, des, trials))
     median, p99 = _step_latency(des, result.axes["x"].e[0])
     base_text += "" if base is None else " s"
     print(
@@ -139,7 +146,6 @@ def _simulation_row(n: int, repeats: int, trials: int, baseline: _Baseline) -> f
         f"peak memory of a cold design + run {peak_mb:.0f} MB",
         flush=True,
     )
-    return base
 
 
 def _forced_response(problem: AxisProblem, des: Design, trials: int) -> None:
@@ -159,30 +165,52 @@ def _step_latency(des: Design, e: np.ndarray) -> tuple[float, float]:
     return float(np.median(times)), float(np.percentile(times, 99))
 
 
-def _one_variant(n: int, repeats: int, trials: int, design_times: dict, forced: float | None) -> None:
-    """Design + `trials` trials of the loop forced_response was timed on, cold (no Riccati solution
-    remembered) and warm (the same spec again), each with its split into design and simulation."""
-    scheme = Scheme(mode="rc", models=2, error_path="current")
-    spec = _spec(scheme, n, trials)
-
-    def timed(cold: bool) -> tuple[float, float, float]:
-        if cold:
-            solutions.forget()
-        t0 = time.perf_counter()
-        timings = run(spec).timings
-        return time.perf_counter() - t0, timings["design_s"], timings["simulate_s"]
-
-    base = design_times[scheme.key][1]
-    total = None if base is None or forced is None else base + forced
-    text = "-" if total is None else f"{total:.3f} s (scipy design + forced_response)"
-    for label, cold in (("cold", True), ("warm", False)):
-        runs = [timed(cold) for _ in range(repeats)]
-        ours, design_s, simulate_s = (statistics.median(r[i] for r in runs) for i in range(3))
-        print(
-            f"design + {trials} trials, {scheme.key}, {label}: ours {ours:.3f} s (design {design_s:.3f} s, "
-            f"trials {simulate_s:.3f} s), baseline {text} ({_ratio(total, ours)})",
-            flush=True,
+def _variant_rows(n: int, repeats: int, trials: int, design_times: dict, baseline: _Baseline) -> None:
+    """Per variant, design + `trials` trials cold (no Riccati solution remembered) and warm (the same spec
+    again), each with its split into design and simulation, beside the textbook pipeline: that variant's
+    scipy design (from the design table) + `control.forced_response` of its closed loop, one continuous
+    signal (skipped where either is predicted to exceed the limit)."""
+    print(
+        f"design + {trials} trials, per variant: ours cold / warm (design + trials), textbook = scipy + forced_response"
+    )
+    for variant in VARIANTS:
+        spec = _spec(variant.scheme, n, trials)
+        ((problem, des),) = design_axes(spec)
+        forced, _ = baseline.time(
+            f"forced_response {variant.scheme.key}", n, partial(_forced_response, problem, des, trials)
         )
+        base = design_times[variant.scheme.key][1]
+        total = None if base is None or forced is None else base + forced
+        cells = [f"peak RSS {_peak_rss_mb(spec):.0f} MB"]
+        for cold in (True, False):
+            runs = [_timed_run(spec, cold) for _ in range(repeats)]
+            ours, design_s, simulate_s = (statistics.median(r[i] for r in runs) for i in range(3))
+            cells.append(f"{ours:.3f} s ({design_s:.3f} + {simulate_s:.3f}) {_ratio(total, ours):>7}")
+        text = "skipped (predicted over the limit)" if total is None else f"{total:.3f} s"
+        print(f"{variant.scheme.key:<16} cold {cells[1]}  warm {cells[2]}  textbook {text}  {cells[0]}", flush=True)
+
+
+def _peak_rss_mb(spec: dict[str, Any]) -> float:
+    """Peak resident memory of a fresh process that imports ilcrc and runs `spec` cold (what a user's
+    process needs, numba's arrays included, which tracemalloc does not see)."""
+    code = (
+        "import json, resource, sys; from ilcrc.engine import run; run(json.loads(sys.argv[1])); "
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    )
+    env = {k: v for k, v in os.environ.items() if k != solutions.ENV}
+    out = subprocess.run(
+        [sys.executable, "-c", code, json.dumps(spec)], capture_output=True, text=True, env=env, check=True
+    )
+    return int(out.stdout.split()[-1]) / 1024
+
+
+def _timed_run(spec: dict[str, Any], cold: bool) -> tuple[float, float, float]:
+    """(wall, design, simulation) seconds of one `run(spec)`; cold forgets every remembered Riccati solution."""
+    if cold:
+        solutions.forget()
+    t0 = time.perf_counter()
+    timings = run(spec).timings
+    return time.perf_counter() - t0, timings["design_s"], timings["simulate_s"]
 
 
 def _reproduce_row(repeats: int, trials: int, baseline: _Baseline) -> None:
@@ -237,8 +265,8 @@ def bench(sizes: list[int], repeats: int, baseline_repeats: int, limit_s: float,
     for n in sizes:
         print(f"\nN = {n}")
         design_times = _design_table(n, repeats, baseline)
-        forced = _simulation_row(n, repeats, trials, baseline)
-        _one_variant(n, repeats, trials, design_times, forced)
+        _simulation_row(n, repeats, trials, baseline)
+        _variant_rows(n, repeats, trials, design_times, baseline)
         if n == 200:
             _seven_designs_row(repeats, baseline)
             _reproduce_row(repeats, trials, baseline)
