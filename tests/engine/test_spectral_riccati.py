@@ -13,6 +13,7 @@ from scipy import linalg
 
 from ilcrc.engine import EngineError, design_axes, solutions
 from ilcrc.engine.riccati import METHODS, RESIDUAL_TOL, RiccatiError, dense_sda, dlqr, gain, residual, spectral
+from ilcrc.engine.threads import one_blas_thread
 
 from .cases import SCHEMES, STRUCTURES, coupled_mimo, plant_spec, riccati_problems, scheme_id
 
@@ -58,6 +59,19 @@ def test_its_poles_are_the_closed_loop_eigenvalues() -> None:
         distance = np.abs(poles[:, None] - eigenvalues[None, :])
         assert np.max(np.min(distance, axis=1)) <= 1e-9
         assert len(set(np.argmin(distance, axis=1))) == a.shape[0]  # each eigenvalue once
+
+
+def test_poles_within_1e_4_of_the_circle_are_certified_and_eig_agrees() -> None:
+    """The RC-2 previous-error estimator at N = 1200 has poles 4e-5 from the unit circle, inside the first
+    certificate's bound ||U^-1|| ||f_j||: the second, from U^-1 F itself, certifies it (dlqr then skips the
+    O(n^3) eig), and the eigenvalues agree that A - BK is Schur."""
+    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "previous"}, "samples": 1200, "axes": {"x": {}}}
+    a, b, q, r = riccati_problems(spec)[-1]
+    x, certified, poles = spectral.solve(a, b, q, r)
+    assert x is not None and certified
+    assert 1 - np.max(np.abs(poles)) < 1e-4
+    radius = np.max(np.abs(one_blas_thread(np.linalg.eigvals)(a - b @ gain(a, b, r, x))))  # (two threads: 5x slower)
+    assert radius < 1.0 and abs(radius - np.max(np.abs(poles))) <= 1e-9
 
 
 @pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)

@@ -3,9 +3,9 @@ to `use_directory` (the service gives its worker processes one, so that they sha
 environment variable ILCRC_SOLUTIONS names.
 
 A user tuning q1, q2, r re-solves only the state-feedback equation; the estimator's, which those weights do
-not touch, is found here. Keys hash A, B, Q, R (their nonzeros) with the ilcrc and numpy versions, so a remembered answer
-has the bits a cold solve would give; `dlqr` stores X alone and checks its residual again before
-using it. Files are written atomically; the directory is trimmed to `DISK_BYTES`, oldest first; an
+not touch, is found here. Keys hash A, B, Q, R (their nonzeros) with the ilcrc and numpy versions, so a
+remembered answer has the bits a cold solve would give; `dlqr` stores X alone and checks its residual again
+before using it. Files are written atomically; the directory is trimmed to `DISK_BYTES`, oldest first; an
 unreadable file is ignored.
 """
 

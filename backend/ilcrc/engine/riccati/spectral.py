@@ -62,7 +62,7 @@ estimators, whose gains are otherwise up to 8e-9 from the SDA's) gets one Newton
 basis, O(n^3) in complex arithmetic: up to about 0.2 s at _REFINE_STATES states, where a fallback to the
 SDA would cost far more."""
 _CHUNK = 256
-"""Poles whose M(lam) and null vectors are made at once, and rows of the basis whose misfit is (memory)."""
+"""Poles whose M(lam) and null vectors are made at once (memory)."""
 
 
 @dataclass(frozen=True)
@@ -325,7 +325,10 @@ def _real_basis(system: DelayLineSystem, poles: np.ndarray) -> _Basis | None:
     log_lam = np.log(lam)
     zeta = -np.expm1(system.taps * log_lam)
     null = np.concatenate(
-        [pencil.null_vectors(system.reduced(lam[i : i + _CHUNK], zeta[i : i + _CHUNK])) for i in range(0, len(lam), _CHUNK)]
+        [
+            pencil.null_vectors(system.reduced(lam[i : i + _CHUNK], zeta[i : i + _CHUNK]))
+            for i in range(0, len(lam), _CHUNK)
+        ]
     )
     ut, wt = basis.real_basis(
         lam,
@@ -374,40 +377,46 @@ def _certified(
 ) -> bool:
     """Whether A - BK is certified Schur. With F = (A - BK) U - U diag(poles), A - BK is similar to
     diag(poles) + U^-1 F, whose eigenvalues lie in the union of Gershgorin discs about the poles with radii
-    ||U^-1 f_j||_1 <= ||U^-1||_1 ||f_j||_1 (the real basis has the same inverse norm, up to its 2 x 2 blocks'
-    factor 1). dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from the factors already made; 10 covers
-    the estimate. F's columns come from the real basis (a complex pair's f = f_re + i f_im), a block of rows
-    of Ut at a time: (A - BK) U is the line's shift (a roll of the line's columns of Ut), the coupling on
-    sigma and the rank-p B K."""
-    ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
+    the column sums of |U^-1 F|. First these are bounded by ||U^-1||_1 ||f_j||_1 (the real basis has the same
+    inverse norm, up to its 2 x 2 blocks' factor 1): dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from
+    the factors already made, and 10 covers the estimate. Where that bound is too wide (slow poles within
+    ~1e-5 of the circle at N = 2000), U^-1 F itself is made with the same factors (one solve, O(n^3) but a
+    fifth of the eig that `dlqr` would do instead), twice its column sums covering the solve's rounding."""
+    ut, n_real = found.ut, len(found.real)
+    misfit = _misfit(a, b, r, x, system, found)
+    pairs = slice(n_real, n_real + len(found.pairs)), slice(n_real + len(found.pairs), system.n)
+    sizes = np.abs(misfit[:n_real]).sum(axis=1)
+    pair_sizes = np.hypot(misfit[pairs[0]], misfit[pairs[1]]).sum(axis=1)
+    moduli = np.abs(np.r_[found.real, found.pairs, found.pairs])
     u_norm = float(np.abs(ut).sum(axis=1).max())
     rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
     if not rcond > 0:
         return False
-    k_t, b_t = gain(a, b, r, x).T, b.T
+    if np.all(moduli + 10 * np.r_[sizes, pair_sizes, pair_sizes] / (rcond * u_norm) < 1.0):
+        return True
+    e_real = linalg.lu_solve(lu, misfit.T, trans=1, check_finite=False)  # U_real^-1 F_real (Ut = U_real^T)
+    e = _rows_to_pairs(_pairs(e_real, n_real, len(found.pairs), inverse=False), n_real, len(found.pairs))
+    return bool(np.all(moduli + 2 * np.abs(e).sum(axis=0) < 1.0))
+
+
+def _misfit(
+    a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray, system: DelayLineSystem, found: _Basis
+) -> np.ndarray:
+    """F_real^T = Ut (A - BK)^T - Lambda_real^T Ut, a row per basis vector: (A - BK) U is the line's shift (a roll
+    of the line's columns of Ut), the coupling on sigma and the rank-p B K; a complex pair a + i b with pole
+    alpha + i beta has (A - BK) a = alpha a - beta b and (A - BK) b = beta a + alpha b."""
+    ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
     line, sigma = slice(system.start, system.start + system.taps), system.sigma
-
-    def applied(rows: np.ndarray) -> np.ndarray:
-        """Ut[rows] (A - BK)^T."""
-        out = np.zeros((len(rows), system.n))
-        out[:, line] = np.roll(ut[rows, line], system.step, axis=1)
-        out[:, sigma] += ut[np.ix_(rows, sigma)] @ system.e.T
-        return out - (ut[rows] @ k_t) @ b_t
-
-    misfit = np.empty(system.n)
-    for start in range(0, n_real, _CHUNK):
-        rows = np.arange(start, min(start + _CHUNK, n_real))
-        misfit[rows] = np.abs(applied(rows) - found.real[rows, None] * ut[rows]).sum(axis=1)
-    for start in range(0, n_pairs, _CHUNK):
-        pairs = np.arange(start, min(start + _CHUNK, n_pairs))
-        re, im = n_real + pairs, n_real + n_pairs + pairs
-        alpha, beta = found.pairs[pairs].real[:, None], found.pairs[pairs].imag[:, None]
-        f_re = applied(re) - alpha * ut[re] + beta * ut[im]
-        f_im = applied(im) - beta * ut[re] - alpha * ut[im]
-        misfit[re] = misfit[im] = np.hypot(f_re, f_im).sum(axis=1)
-    radii = 10 * misfit / (rcond * u_norm)
-    moduli = np.abs(np.r_[found.real, found.pairs, found.pairs])
-    return bool(np.all(moduli + radii < 1.0))
+    out = np.zeros_like(ut)
+    out[:, line] = np.roll(ut[:, line], system.step, axis=1)
+    out[:, sigma] += ut[:, sigma] @ system.e.T
+    out -= (ut @ gain(a, b, r, x).T) @ b.T
+    re, im = slice(n_real, n_real + n_pairs), slice(n_real + n_pairs, system.n)
+    alpha, beta = found.pairs.real[:, None], found.pairs.imag[:, None]
+    out[:n_real] -= found.real.real[:, None] * ut[:n_real]
+    out[re] -= alpha * ut[re] - beta * ut[im]
+    out[im] -= beta * ut[re] + alpha * ut[im]
+    return out
 
 
 def _refined(
@@ -436,6 +445,12 @@ def _refined(
     step = linalg.lu_solve(lu, linalg.lu_solve(lu, z).T).T  # Ut = U_r^T: U_r^-T Z U_r^-1
     better = x + 0.5 * (step + step.T)
     return better if residual(a, b, q, r, better) < before else x
+
+
+def _rows_to_pairs(m: np.ndarray, n_real: int, n_pairs: int) -> np.ndarray:
+    """T^-1 m: rows [real, a, b] to [real, (a - i b) / 2, (a + i b) / 2] (`_pairs`' T, applied from the left)."""
+    real, first, second = m[:n_real], m[n_real : n_real + n_pairs], m[n_real + n_pairs :]
+    return np.vstack([real, 0.5 * (first - 1j * second), 0.5 * (first + 1j * second)])
 
 
 def _pairs(m: np.ndarray, n_real: int, n_pairs: int, *, inverse: bool) -> np.ndarray:
