@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import linalg
-from scipy.linalg import block_diag
 
 from .controller import Design
 from .errors import DesignError
@@ -113,14 +112,14 @@ def _weight(weights: Weights, observer: ObserverWeights, name: str) -> float | l
 def _weighting(diagonals: Diagonals) -> Weighting:
     """The LQR weight matrices: q = diag(Q1, Q2) and r (cost (32)); qo and ro of the estimator, where
     there is one (Section 4.1's plant observer weighs the plant states alone)."""
-    d = {name: np.diag(diagonal) for name, diagonal in diagonals.items()}
-    out = {"q": block_diag(d["weights.q1"], d["weights.q2"]), "r": d["weights.r"]}
+    d = diagonals  # each matrix made once from its diagonal (n x n: 32 MB at N = 2000)
+    out = {"q": np.diag(np.r_[d["weights.q1"], d["weights.q2"]]), "r": np.diag(d["weights.r"])}
     if "observer.qo1" in d:
-        out["qo"] = block_diag(d["observer.qo1"], d["observer.qo2"])
+        out["qo"] = np.diag(np.r_[d["observer.qo1"], d["observer.qo2"]])
     elif "observer.qo2" in d:
-        out["qo"] = d["observer.qo2"]
+        out["qo"] = np.diag(d["observer.qo2"])
     if "observer.ro" in d:
-        out["ro"] = d["observer.ro"]
+        out["ro"] = np.diag(d["observer.ro"])
     return out
 
 
