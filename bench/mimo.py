@@ -1,7 +1,7 @@
 """MIMO design speed (issue 27): a 2x2 plant's designs against scipy's DARE and python-control's `dlqr` on the
 same Riccati equations, measured in the same process; medians of `repeats` runs.
 
-    .venv/bin/python bench/mimo.py --sizes 50 200 --sweep 30 40 50 60 70
+    .venv/bin/python bench/mimo.py --sizes 50 200 --sweep 30 40 50 60 70 --baseline-repeats 1
 
 The plant is two gantry axes (`gantry_axis`, 7 states each) whose inputs are coupled (each drive pushes the
 other axis with a tenth of its force): m = p = 2, two delay lines in every augmented system. Per variant and N:
@@ -78,7 +78,7 @@ def _equations(spec: dict[str, Any]) -> tuple[list[tuple[np.ndarray, ...]], list
     return seen, [f"{name}:{solution.solver}" for name, solution in des.lqr.items()]
 
 
-def _table(sizes: list[int], repeats: int) -> None:
+def _table(sizes: list[int], repeats: int, baseline_repeats: int) -> None:
     head = (
         f"{'variant':<16} {'N':>5} {'states':>6} {'ours s':>8} {'scipy s':>8} {'ratio':>6} {'dlqr s':>8} {'ratio':>6}"
     )
@@ -88,8 +88,8 @@ def _table(sizes: list[int], repeats: int) -> None:
             spec = _spec(variant.scheme.model_dump(), n) | {"samples": n}
             equations, solvers = _equations(spec)
             ours = _median(lambda spec=spec: _cold(spec), repeats)
-            scipy_s = _median(lambda spec=spec: design_axes(spec, solver=scipy_dlqr), repeats)
-            control_s = _median(lambda equations=equations: [control.dlqr(*eq) for eq in equations], repeats)
+            scipy_s = _median(lambda spec=spec: design_axes(spec, solver=scipy_dlqr), baseline_repeats)
+            control_s = _median(lambda equations=equations: [control.dlqr(*eq) for eq in equations], baseline_repeats)
             print(
                 f"{variant.scheme.key:<16} {n:>5} {equations[0][0].shape[0]:>6} {ours:>8.3f} {scipy_s:>8.3f} "
                 f"{scipy_s / ours:>5.1f}x {control_s:>8.3f} {control_s / ours:>5.1f}x  {','.join(solvers)}",
@@ -114,11 +114,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[50, 200], help="samples per trial N")
     parser.add_argument("--sweep", type=int, nargs="*", default=[30, 40, 50, 60, 70, 100])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--baseline-repeats", type=int, default=1)
     args = parser.parse_args(argv)
-    if args.repeats < 1:
-        raise SystemExit("bench/mimo.py: --repeats must be at least 1")
-    print(f"medians of {args.repeats} runs; ratio = baseline / ours")
-    _table(args.sizes, args.repeats)
+    if min(args.repeats, args.baseline_repeats) < 1:
+        raise SystemExit("bench/mimo.py: --repeats and --baseline-repeats must be at least 1")
+    print(f"medians of {args.repeats} runs (baselines: {args.baseline_repeats}); ratio = baseline / ours")
+    _table(args.sizes, args.repeats, args.baseline_repeats)
     _sweep(args.sweep, args.repeats)
     return 0
 
