@@ -59,8 +59,7 @@ REFINE_ABOVE = 1e-12
 _REFINE_STATES = 600
 """An answer whose residual is above REFINE_ABOVE (high weight ratios, a tight pair of poles: the slow 3.2
 estimators, whose gains are otherwise up to 8e-9 from the SDA's) gets one Newton step in the eigenvector
-basis, O(n^3) in complex arithmetic: up to about 0.2 s at _REFINE_STATES states, where a fallback to the
-SDA would cost far more."""
+basis, O(n^3) in real arithmetic (`_refined`), where a fallback to the SDA would cost far more."""
 _CHUNK = 256
 """Poles whose M(lam) and null vectors are made at once (memory)."""
 
