@@ -78,12 +78,14 @@ def _equations(spec: dict[str, Any]) -> tuple[list[tuple[np.ndarray, ...]], list
     return seen, [f"{name}:{solution.solver}" for name, solution in des.lqr.items()]
 
 
-def _table(sizes: list[int], repeats: int, baseline_repeats: int) -> None:
+def _table(sizes: list[int], repeats: int, baseline_repeats: int, keys: list[str] | None) -> None:
     head = (
         f"{'variant':<16} {'N':>5} {'states':>6} {'ours s':>8} {'scipy s':>8} {'ratio':>6} {'dlqr s':>8} {'ratio':>6}"
     )
     print(head + "  solvers")
     for variant in VARIANTS:
+        if keys is not None and variant.scheme.key not in keys:
+            continue
         for n in sizes:
             spec = _spec(variant.scheme.model_dump(), n) | {"samples": n}
             equations, solvers = _equations(spec)
@@ -113,13 +115,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench/mimo.py", description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[50, 200], help="samples per trial N")
     parser.add_argument("--sweep", type=int, nargs="*", default=[30, 40, 50, 60, 70, 100])
+    parser.add_argument("--variants", nargs="+", help="scheme keys (rc-2-current, ...); default every variant")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--baseline-repeats", type=int, default=1)
     args = parser.parse_args(argv)
     if min(args.repeats, args.baseline_repeats) < 1:
         raise SystemExit("bench/mimo.py: --repeats and --baseline-repeats must be at least 1")
     print(f"medians of {args.repeats} runs (baselines: {args.baseline_repeats}); ratio = baseline / ours")
-    _table(args.sizes, args.repeats, args.baseline_repeats)
+    _table(args.sizes, args.repeats, args.baseline_repeats, args.variants)
     _sweep(args.sweep, args.repeats)
     return 0
 
