@@ -49,10 +49,12 @@ def lab(client, executor) -> dict[str, int]:
         "/api/sweeps",
         {"spec": {"scheme": ILC, "trials": 3, "axes": {"x": {}}}, "grid": {"weights.q1": [0.1, 1, 10, 100]}},
     )
-    until(lambda: len(executor.submitted) == len(ids) + 4)
+    runs = len(ids) + 4
     ids["sweep"] = sweep["id"]
     done: set[int] = set()
-    run_submitted(executor, done, fail={ids["new rc"]: "a design that did not converge"})
+    fail = {ids["new rc"]: "a design that did not converge"}
+    # the sweep feeds its runs as the workers free up (fair sharing), so the workers are played until all ran
+    until(lambda: run_submitted(executor, done, fail) or len(done) == runs)
     until(lambda: all(client.get(f"/api/runs/{i}").json()["status"] in ("done", "failed") for i in done))
     return ids
 
