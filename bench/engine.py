@@ -191,11 +191,12 @@ def _variant_rows(n: int, repeats: int, trials: int, design_times: dict, baselin
 
 
 def _peak_rss_mb(spec: dict[str, Any]) -> float:
-    """Peak resident memory of a fresh process that imports ilcrc and runs `spec` cold (what a user's
-    process needs, numba's arrays included, which tracemalloc does not see)."""
+    """Peak resident memory (VmHWM) of a fresh process that imports ilcrc and runs `spec` cold: what a user's
+    process needs, numba's arrays included, which tracemalloc does not see. (Not getrusage's ru_maxrss: Linux
+    carries that over from the forking parent, this benchmark's own peak.)"""
     code = (
-        "import json, resource, sys; from ilcrc.engine import run; run(json.loads(sys.argv[1])); "
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        "import json, sys; from ilcrc.engine import run; run(json.loads(sys.argv[1])); "
+        "print(next(line.split()[1] for line in open('/proc/self/status') if line.startswith('VmHWM:')))"
     )
     env = {k: v for k, v in os.environ.items() if k != solutions.ENV}
     out = subprocess.run(
