@@ -1,4 +1,4 @@
-"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep`.
+"""`ilcrc serve | db | backup | run | design | reproduce | bench | submit | runs | show | sweep`.
 
 The argument parser; the verbs are in `commands`, and a verb imports the engine or the service only when it
 runs.
@@ -70,6 +70,22 @@ def _service_verbs(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, help="runs at a time (ILCRC_WORKERS; default: the CPUs this process may use)")
     p.add_argument("--print-config", action="store_true", help="print the settings as resolved and exit")
     p.set_defaults(func=commands.serve)
+
+    db_help = "SQLite file (default: ILCRC_DATABASE_URL, else the user data directory)"
+    p = sub.add_parser("db", help="the database's schema: current | check | upgrade (`ilcrc serve` upgrades too)")
+    p.add_argument(
+        "action",
+        choices=["current", "check", "upgrade"],
+        help="current: print its revision and this version's newest; check: exit 0 if current, 1 if behind, "
+        "2 if newer; upgrade: migrate it to this version's newest",
+    )
+    p.add_argument("--db", type=Path, help=db_help)
+    p.set_defaults(func=commands.db)
+
+    p = sub.add_parser("backup", help="copy every store of the service (SQLite) into a new folder, while it runs")
+    p.add_argument("dir", help="the new folder (a data folder: `ilcrc serve --db DIR/ilcrc.db` serves it)")
+    p.add_argument("--db", type=Path, help=db_help)
+    p.set_defaults(func=commands.backup)
 
     url_help = f"service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})"
     p = sub.add_parser("submit", help="submit a spec to a running service")

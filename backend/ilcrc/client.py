@@ -109,7 +109,8 @@ class Client:
         self._call("DELETE", f"/runs/{run_id}")
 
     def events(self, run_id: int) -> Iterator[tuple[str, dict[str, Any]]]:
-        """(event, data) pairs of the run's SSE stream, until its closing event."""
+        """(event, data) pairs of the run's SSE stream, until its closing event (or until the service stops,
+        which ends the stream without one)."""
         with self._http.stream("GET", f"/api/runs/{run_id}/events", timeout=None) as response:
             if response.is_error:
                 response.read()
@@ -117,7 +118,8 @@ class Client:
             yield from parse_sse(response.iter_lines())
 
     def wait(self, run_id: int) -> dict[str, Any]:
-        """Follow the run's events to its end; the finished Run."""
+        """Follow the run's events to its end; the Run then (still queued if the service stopped first: a run
+        it interrupts is queued again)."""
         for _kind, _data in self.events(run_id):
             pass
         return self.run(run_id)

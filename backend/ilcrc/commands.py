@@ -1,7 +1,7 @@
 """The verbs of the `ilcrc` command line (`cli` parses the arguments and calls one of these).
 
-Engine verbs: `run`, `design`, `reproduce`, `bench`; service verbs: `serve`, and `submit`, `runs`, `show`
-over `ilcrc.client`. Each verb imports what it uses when it runs, so that `ilcrc runs` and every `--help`
+Engine verbs: `run`, `design`, `reproduce`, `bench`; service verbs: `serve`, `db`, `backup`, and `submit`,
+`runs`, `show` over `ilcrc.client`. Each verb imports what it uses when it runs, so that `ilcrc runs` and every `--help`
 start without the engine (numpy, scipy, python-control) or the service (FastAPI, SQLAlchemy).
 """
 
@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_URL", "bench", "design", "reproduce", "run", "runs", "serve", "show", "submit"]
+__all__ = ["DEFAULT_URL", "backup", "bench", "db", "design", "reproduce", "run", "runs", "serve", "show", "submit"]
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "engine.py"
@@ -145,23 +145,86 @@ def bench(args: argparse.Namespace) -> int:
     return status
 
 
-def serve(args: argparse.Namespace) -> int:
+def _settings(args: argparse.Namespace, verb: str, **flags: Any) -> Any:
+    """The service's settings: the environment, `--db`, then the flags that were given; a bad value ends
+    the verb with one line (exit status 1)."""
     from pydantic import ValidationError
 
-    from .service.serve import serve
     from .service.settings import Settings
 
-    flags = {"host": args.host, "port": args.port, "viewer_port": args.viewer_port, "workers": args.workers}
     values: dict[str, Any] = {name: value for name, value in flags.items() if value is not None}
     try:
-        settings = Settings.for_sqlite_file(args.db, **values) if args.db else Settings(**values)
+        return Settings.for_sqlite_file(args.db, **values) if args.db else Settings(**values)
     except ValidationError as exc:
         problems = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in exc.errors())
-        raise SystemExit(f"ilcrc serve: {problems}") from None
+        raise SystemExit(f"ilcrc {verb}: {problems}") from None
+
+
+def serve(args: argparse.Namespace) -> int:
+    from .service.serve import serve
+
+    flags = {"host": args.host, "port": args.port, "viewer_port": args.viewer_port, "workers": args.workers}
+    settings = _settings(args, "serve", **flags)
     if args.print_config:
         print(json.dumps(settings.shown(), indent=1))
         return 0
     serve(settings)
+    return 0
+
+
+def db(args: argparse.Namespace) -> int:
+    """`ilcrc db current | check | upgrade`: the database's schema revision against this version's newest
+    (check: exit status 0 current, 1 behind or empty, 2 newer than this version), or the upgrade to it
+    (each step logged; 2 if the database is newer, or cannot be opened)."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    from .service import logs, schema
+    from .service.db import make_engine, sqlite_path
+
+    settings = _settings(args, "db")
+    logs.configure(level=settings.log_level, fmt=settings.log_format)
+    path = sqlite_path(settings.database_url)
+    if args.action != "upgrade" and path is not None and not path.is_file():
+        print(f"ilcrc db: there is no database at {path}", file=sys.stderr)
+        return 1
+    engine = make_engine(settings.database_url)
+    try:
+        if args.action == "upgrade":
+            before = schema.upgrade(engine, settings.migrations_dir)
+            print(f"was: {before.line()}\nnow: {schema.state(engine, settings.migrations_dir).line()}")
+            return 0
+        now = schema.state(engine, settings.migrations_dir)
+        print(now.line())
+        if args.action == "check":
+            return {"current": 0, "newer": 2}.get(now.standing, 1)
+        return 0
+    except schema.NewerSchema as exc:
+        print(f"ilcrc db: {exc}", file=sys.stderr)
+        return 2
+    except SQLAlchemyError as exc:
+        print(
+            f"ilcrc db: cannot use the database: {str(getattr(exc, 'orig', None) or exc).splitlines()[0]}",
+            file=sys.stderr,
+        )
+        return 2
+    finally:
+        engine.dispose()
+
+
+def backup(args: argparse.Namespace) -> int:
+    """`ilcrc backup DIR`: every store the service writes, copied consistently into the new folder DIR
+    (`service/backup.py`); exit status 2 with the reason if it cannot."""
+    from .service.backup import BackupError
+    from .service.backup import backup as take
+
+    settings = _settings(args, "backup")
+    try:
+        manifest = take(settings, Path(args.dir))
+    except BackupError as exc:
+        print(f"ilcrc backup: {exc}", file=sys.stderr)
+        return 2
+    for store in manifest["stores"]:
+        print(f"{args.dir}/{store['name']}: {store['what']} (from {store['from']})")
     return 0
 
 

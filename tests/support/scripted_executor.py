@@ -41,6 +41,9 @@ class ScriptedExecutor:
     def shutdown(self) -> None:
         self._on_event = None
 
+    def problem(self) -> str | None:
+        return None if self._on_event is not None else "not started"
+
     def report(self, event: JobEvent) -> None:
         """Deliver `event` (from the calling thread, one at a time, as the pool's single thread does)."""
         assert self._on_event is not None, "the app's lifespan has not started the executor"

@@ -28,7 +28,7 @@ function send(method, path, body, signal) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body);
   }
-  return fetch(`/api${path}`, init);
+  return fetch(`api${path}`, init); // relative to the page: the service may live under a path (ILCRC_ROOT_PATH)
 }
 
 /** `ask: false`: a 401 is thrown, not asked about (requests the user did not make: previews, the view's sync). */
@@ -103,8 +103,8 @@ export const api = {
   // The page's embedded 3D view, named by its token: what it shows, and moving it without a reload.
   viewerTab: (tab) => request("GET", `/viewer/tabs/${tab}`),
   moveViewer: (tab, run, trial) => request("PUT", `/viewer/tabs/${tab}`, { run, trial }, { ask: false }),
-  exportUrl: (id, format) => `/api/runs/${id}/export?format=${format}`,
-  eventsUrl: (id) => `/api/runs/${id}/events`,
+  exportUrl: (id, format) => `api/runs/${id}/export?format=${format}`,
+  eventsUrl: (id) => `api/runs/${id}/events`,
 };
 
 /** A 422 detail as [{field: "weights.q1", msg}] with the "body"/"spec" prefix removed. */

@@ -16,14 +16,31 @@ from sqlalchemy.exc import OperationalError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 from .. import __version__
-from . import security
-from .db import is_busy, make_engine, make_sessions, upgrade_to_head
+from . import logs, schema, security
+from . import repository as repo
+from .db import Sessions, is_busy, make_engine, make_sessions
 from .errors import ServiceError, Unavailable
 from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
+from .metrics import ServiceMetrics
+from .metrics import router as metrics_router
+from .observe import RequestObserver, templates
+from .root_path import RootPath
+from .routes import (
+    designs,
+    meta,
+    preview,
+    ready,
+    run_analysis,
+    run_data,
+    run_events,
+    runs,
+    sweeps,
+    tunings,
+    viewer_tabs,
+)
 from .runner import JobManager
 from .settings import Settings
 from .studies.feeder import SweepFeeder
@@ -40,8 +57,9 @@ log = logging.getLogger(__name__)
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
     engine = make_engine(settings.database_url)
-    upgrade_to_head(engine, settings.migrations_dir)
+    schema.upgrade(engine, settings.migrations_dir)
     app.state.sessions = make_sessions(engine)
+    app.state.metrics.watch_store(engine, functools.partial(_runs_by_status, app.state.sessions))
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
     executor = app.state.executor or _executor(settings, store)
     app.state.jobs = JobManager(
@@ -72,6 +90,11 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
+
+
+def _runs_by_status(sessions: Sessions) -> dict[str, int]:
+    with sessions.read() as session:
+        return repo.count_by_status(session)
 
 
 def _executor(settings: Settings, store: Path) -> Executor:
@@ -130,15 +153,23 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     )
     app.state.settings = settings
     app.state.executor = executor
+    app.state.metrics = ServiceMetrics(workers=settings.workers)
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
-    security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
+    security.install(app, settings)  # Host, Origin and token checks before the body is read
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
+    modules = (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta, ready)
+    for module in modules:
         api.include_router(module.router)
     app.include_router(api)
+    app.include_router(metrics_router)
+    # outside the guard: every request is logged and counted, a refused one too (observe.py)
+    routes = templates([("/api", module.router) for module in modules] + [("", metrics_router)])
+    app.add_middleware(RequestObserver, observers=[logs.log_request, app.state.metrics.observe], templates=routes)
+    if settings.root_path:
+        app.add_middleware(RootPath, prefix=settings.root_path)
     if settings.web_dir.is_dir():
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")
     else:

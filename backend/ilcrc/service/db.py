@@ -30,6 +30,7 @@ __all__ = [
     "make_engine",
     "make_sessions",
     "migration_connection",
+    "sqlite_path",
     "upgrade_to_head",
 ]
 
@@ -51,6 +52,14 @@ def make_engine(url: str) -> Engine:
     event.listen(engine, "connect", _sqlite_on_connect)
     event.listen(engine, "begin", _sqlite_on_begin)
     return engine
+
+
+def sqlite_path(url: str) -> Path | None:
+    """The file of a SQLite database URL; None for another database or an in-memory one."""
+    parsed = make_url(url)
+    if not parsed.drivername.startswith("sqlite") or parsed.database in (None, "", ":memory:"):
+        return None
+    return Path(str(parsed.database))
 
 
 def _sqlite_on_connect(dbapi_connection: Any, _record: Any) -> None:

@@ -10,7 +10,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["EventHub", "RunEvent"]
+__all__ = ["SHUTDOWN", "EventHub", "RunEvent"]
 
 
 @dataclass(frozen=True)
@@ -28,6 +28,10 @@ class RunEvent:
         return f"event: {self.kind}\ndata: {json.dumps(self.data)}\n\n"
 
 
+SHUTDOWN = RunEvent("shutdown", {})
+"""Never sent to a client: a stream that gets it ends (the service is stopping; a browser reconnects)."""
+
+
 class EventHub:
     """Fan-out of run events to subscribers, and the latest progress of each running run."""
 
@@ -35,6 +39,15 @@ class EventHub:
         self._lock = threading.Lock()
         self._subscribers: dict[int, list[tuple[asyncio.AbstractEventLoop, asyncio.Queue[RunEvent]]]] = {}
         self._progress: dict[int, tuple[int, int]] = {}
+        self._closed = False
+
+    def close(self) -> None:
+        """Give every subscriber, and every later one, `SHUTDOWN` (the service is stopping)."""
+        with self._lock:
+            self._closed = True
+            targets = [entry for entries in self._subscribers.values() for entry in entries]
+        for loop, queue in targets:
+            loop.call_soon_threadsafe(queue.put_nowait, SHUTDOWN)
 
     def progress(self, run_id: int) -> tuple[int, int] | None:
         """(trial, trials) of a running run, if any trial has been reported."""
@@ -58,6 +71,8 @@ class EventHub:
         entry = (asyncio.get_running_loop(), asyncio.Queue[RunEvent]())
         with self._lock:
             self._subscribers.setdefault(run_id, []).append(entry)
+            if self._closed:
+                entry[1].put_nowait(SHUTDOWN)
         try:
             yield entry[1]
         finally:

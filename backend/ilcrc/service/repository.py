@@ -21,20 +21,22 @@ __all__ = [
     "SORT_KEYS",
     "add_run",
     "count_active",
+    "count_by_status",
     "create_run",
     "delete_run",
-    "fail_running",
     "finished_runs",
     "get_run",
     "list_runs",
     "mark_cancelled",
     "mark_failed",
     "mark_started",
+    "ping",
     "queued_runs",
     "read_analysis",
     "read_metrics",
     "read_signals",
     "read_trial",
+    "requeue_running",
     "store_analysis",
     "store_outcome",
     "update_run",
@@ -161,6 +163,17 @@ def count_active(session: Session) -> int:
     return session.scalar(select(func.count()).where(Run.status.in_(ACTIVE))) or 0
 
 
+def count_by_status(session: Session) -> dict[str, int]:
+    """How many runs there are of each status (statuses without runs are left out)."""
+    rows = session.execute(select(Run.status, func.count()).group_by(Run.status)).all()
+    return {str(status): int(count) for status, count in rows}
+
+
+def ping(session: Session) -> None:
+    """One round trip to the database (raises if it cannot answer)."""
+    session.execute(select(1)).scalar_one()
+
+
 def _transition(session: Session, run_id: int, allowed: Sequence[str], **values: Any) -> bool:
     """Set `values` if the run's status is one of `allowed`; whether it was."""
     result = session.execute(update(Run).where(Run.id == run_id, Run.status.in_(allowed)).values(**values))
@@ -202,15 +215,17 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
     return True
 
 
-def fail_running(session: Session, *, error: str) -> int:
-    """Mark every running run failed with `error` (the service stopped under it); how many there were."""
-    result = session.execute(
+def requeue_running(session: Session) -> list[int]:
+    """Put every running run back in the queue (the service stopped under it): as if it had never started,
+    so that its partial progress is forgotten; the ids, oldest first."""
+    ids = list(session.scalars(select(Run.id).where(Run.status == RunStatus.running).order_by(Run.id)).all())
+    session.execute(
         update(Run)
-        .where(Run.status == RunStatus.running)
-        .values(status=RunStatus.failed, finished_at=_now(), error=error)
+        .where(Run.id.in_(ids), Run.status == RunStatus.running)
+        .values(status=RunStatus.queued, started_at=None, trials_done=0)
     )
     session.commit()
-    return _rowcount(result)
+    return ids
 
 
 def _rowcount(result: Result[Any]) -> int:

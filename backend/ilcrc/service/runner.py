@@ -5,6 +5,11 @@ run stays `running` meanwhile and nothing is dropped); a result that still canno
 `store_patience_s` ends the run `failed` with the reason, and that smaller write is retried until it
 lands. Progress is kept in memory for the runs in flight only: it is cleared when a run ends, and a
 late progress report of a run that has ended is ignored.
+
+A run that was running when the service stopped (cleanly, or killed) is queued again, as if it had never
+started: at a clean stop once the workers are gone, after a kill at the next start; either way it runs
+from its first trial at the next start (runs are deterministic, and nothing of a run is stored before it
+ends).
 """
 
 from __future__ import annotations
@@ -25,11 +30,10 @@ from .events import EventHub, RunEvent
 from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted
 from .models import Run, RunStatus
 
-__all__ = ["INTERRUPTED", "JobManager"]
+__all__ = ["JobManager"]
 
 log = logging.getLogger(__name__)
 
-INTERRUPTED = "interrupted: the service stopped during this run"
 _T = TypeVar("_T")
 _STOP = object()
 
@@ -52,7 +56,7 @@ class JobManager:
         self._listeners: list[Callable[[int], None]] = []
 
     def start(self) -> None:
-        """Settle runs a previous service left behind (running: failed; queued: queued again), then start."""
+        """Queue again the runs a killed service left running, start, then submit every queued run."""
         queued = self._retrying(self._settle, patience_s=None)
         self._writer.start()
         self.executor.start(self._on_event)
@@ -60,7 +64,7 @@ class JobManager:
             self.submit(run)
 
     def _settle(self, session: Session) -> list[Run]:
-        repo.fail_running(session, error=INTERRUPTED)
+        _requeued(repo.requeue_running(session), "were running when the service was last killed: queued again")
         return repo.queued_runs(session)
 
     def submit(self, run: Run) -> None:
@@ -79,15 +83,24 @@ class JobManager:
         return cancelled
 
     def shutdown(self, *, drain_s: float = 5.0) -> None:
-        """Stop the executor, store what it already reported (for at most `drain_s`), then fail the runs
-        that were still running (queued ones run at the next start)."""
+        """Stop the executor, store what it already reported (for at most `drain_s`), then queue again the
+        runs that were still running (they and the queued ones run at the next start)."""
         self.executor.shutdown()
         self._writes.put(_STOP)
         if self._writer.is_alive():
             self._writer.join(timeout=drain_s)
         self._closing.set()
         self._writer.join(timeout=2 * drain_s)
-        self._retrying(lambda session: repo.fail_running(session, error=INTERRUPTED), patience_s=drain_s)
+        requeued = self._retrying(repo.requeue_running, patience_s=drain_s)
+        _requeued(requeued, "interrupted by the shutdown: queued again for the next start")
+
+    def problem(self) -> str | None:
+        """Why runs cannot be computed now (the store's writer or the executor has stopped), or None."""
+        if self._closing.is_set():
+            return "the service is stopping"
+        if not self._writer.is_alive():
+            return "the run store's writer has stopped"
+        return self.executor.problem()
 
     def write(self, write: Callable[[Session], _T]) -> _T:
         """`write` in a write session, retried while the database is busy (until the service closes)."""
@@ -175,6 +188,11 @@ class JobManager:
                 log.warning("database busy, retrying a write in %.2f s: %s", pause, _reason(exc))
             self._closing.wait(pause)
             pause = min(2 * pause, 2.0)
+
+
+def _requeued(run_ids: list[int], what: str) -> None:
+    if run_ids:
+        log.info("runs %s %s", ", ".join(map(str, run_ids)), what)
 
 
 def _reason(exc: SQLAlchemyError) -> str:

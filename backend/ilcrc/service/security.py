@@ -84,8 +84,12 @@ def startup_problem(settings: Settings) -> str | None:
 
 def viewer_policy(settings: Settings) -> OriginPolicy:
     """The pages the 3D view accepts websockets from: the dashboard's hosts on the API port (the view
-    adds its own port once bound) and `allowed_origins`."""
-    return OriginPolicy.build(hosts=allowed_hosts(settings), ports=[settings.port], origins=settings.allowed_origins)
+    adds its own port once bound), `allowed_origins`, and the origin of `viewer_url` (the view's page is
+    served from there, behind a proxy, so its websocket comes from there)."""
+    implied = [origin] if (origin := settings.viewer_origin()) is not None else []
+    return OriginPolicy.build(
+        hosts=allowed_hosts(settings), ports=[settings.port], origins=[*settings.allowed_origins, *implied]
+    )
 
 
 def install(app: FastAPI, settings: Settings) -> None:

@@ -1,33 +1,36 @@
 """The service's settings, in one object read once at start: the environment (`ILCRC_*`), then the
 command line's flags, which override it (`ilcrc serve --print-config` shows the result).
 
-| setting | environment | default |
-|---|---|---|
-| database_url | ILCRC_DATABASE_URL | a SQLite file `ilcrc.db` in `user_data_dir()` |
-| host, port | ILCRC_HOST, ILCRC_PORT | 127.0.0.1, 8000 |
-| viewer_port | ILCRC_VIEWER_PORT | 8080 (0: a free port) |
-| viewer_url | ILCRC_VIEWER_URL | none: the dashboard uses its own host and `viewer_port` |
-| workers | ILCRC_WORKERS | the CPUs this process may use (affinity and cgroup quota) |
-| api_token | ILCRC_API_TOKEN | none (required off loopback) |
-| allowed_hosts, allowed_origins | ILCRC_ALLOWED_HOSTS, ILCRC_ALLOWED_ORIGINS | none (comma-separated) |
-| solutions_dir | ILCRC_SOLUTIONS_DIR (or ILCRC_SOLUTIONS) | `solutions/` beside the SQLite file |
-| dask_scheduler | ILCRC_DASK_SCHEDULER | none: runs go to the local process pool of `workers` |
-
-and the limits below, each `ILCRC_<NAME>`.
+Every field is one setting, `ILCRC_<FIELD>`, and its docstring is what it means: docs/settings.md is the
+table of them all, generated from this class (`python -m ilcrc.service.settings_table`), and a test keeps
+the two equal.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 import sys
+import urllib.parse
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
-__all__ = ["Settings", "default_database_url", "shipped", "usable_cpus", "user_data_dir"]
+from ..origins import Origin
+
+__all__ = [
+    "Settings",
+    "default_database_url",
+    "origin_of",
+    "shipped",
+    "shipped_dashboard",
+    "shipped_migrations",
+    "usable_cpus",
+    "user_data_dir",
+]
 
 _PACKAGE = Path(__file__).resolve().parents[1]  # ilcrc/
 
@@ -37,6 +40,12 @@ def shipped(name: str) -> Path:
     the repository's top-level one (pyproject.toml's force-include maps the second onto the first)."""
     inside = _PACKAGE / name
     return inside if inside.is_dir() else _PACKAGE.parents[1] / name
+
+
+def origin_of(url: str) -> str:
+    """`scheme://host[:port]` of an absolute URL (`https://lab.example/ilcrc/view/` -> `https://lab.example`)."""
+    parts = urllib.parse.urlsplit(url.strip())
+    return f"{parts.scheme}://{parts.netloc}"
 
 
 def user_data_dir() -> Path:
@@ -51,7 +60,8 @@ def user_data_dir() -> Path:
 
 
 def default_database_url() -> str:
-    """A SQLite file `ilcrc.db` in `user_data_dir()` (ILCRC_DATABASE_URL overrides it)."""
+    """A SQLite file `ilcrc.db` in the user's data directory (`$XDG_DATA_HOME/ilcrc/`, else
+    `~/.local/share/ilcrc/`; on macOS `~/Library/Application Support/ilcrc/`, on Windows `%LOCALAPPDATA%\\ilcrc\\`)."""
     return f"sqlite:///{user_data_dir() / 'ilcrc.db'}"
 
 
@@ -78,35 +88,75 @@ def _cgroup_quota(cgroup: Path) -> float | None:
     return float(quota) / float(period)
 
 
+def shipped_dashboard() -> Path:
+    """The dashboard the package carries (`ilcrc/web`; in a checkout the top-level `web/`)."""
+    return shipped("web")
+
+
+def shipped_migrations() -> Path:
+    """The migrations the package carries (`ilcrc/alembic`; in a checkout the top-level `alembic/`)."""
+    return shipped("alembic")
+
+
+_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 Names = Annotated[tuple[str, ...], NoDecode]  # from the environment as a comma-separated list
+ROOT_PATH = re.compile(r"(/[A-Za-z0-9._~-]+)*")
 
 
 class Settings(BaseSettings):
     """Everything the app factory needs; invalid values fail at start with the field's name."""
 
-    model_config = SettingsConfigDict(env_prefix="ILCRC_", extra="forbid", frozen=True, validate_by_name=True)
+    model_config = SettingsConfigDict(
+        env_prefix="ILCRC_", extra="forbid", frozen=True, validate_by_name=True, use_attribute_docstrings=True
+    )
 
     database_url: str = Field(default_factory=default_database_url)
+    """Where runs are stored: any SQLAlchemy URL (`sqlite:////data/ilcrc.db`,
+    `postgresql+psycopg://user:password@host/db`); `ilcrc serve --db PATH` gives a SQLite file instead."""
+    database_wait_s: Annotated[float, Field(ge=0)] = 30.0
+    """How long `ilcrc serve` waits at start for a database that refuses connections (a PostgreSQL server
+    still starting) before it gives up with exit status 2."""
     workers: Annotated[int, Field(ge=1, le=64)] = Field(default_factory=usable_cpus)
+    """Runs computed at a time (`ilcrc serve --workers`), each in its own worker process."""
     host: str = "127.0.0.1"
+    """The address the API, the dashboard and the 3D view listen on (`--host`); off loopback it needs
+    `api_token`."""
     port: Annotated[int, Field(ge=0, le=65535)] = 8000
+    """The API's and the dashboard's port (`--port`)."""
+    root_path: str = ""
+    """The path the service is served under behind a proxy (`/ilcrc`): the dashboard, the API and the OpenAPI
+    page answer at `/ilcrc/...` as well as at `/...`; empty: at the root."""
     viewer_port: Annotated[int, Field(ge=0, le=65535)] | None = 8080
+    """The 3D view's port (`--viewer-port`; 0: a free one, which `/api/health` names)."""
     viewer_url: str | None = None
-    """Where browsers reach the 3D view when it is not the dashboard's host and `viewer_port` (a proxy)."""
-    web_dir: Path = Field(default_factory=lambda: shipped("web"))
-    migrations_dir: Path = Field(default_factory=lambda: shipped("alembic"))
+    """Where browsers reach the 3D view when it is not the dashboard's host on `viewer_port` (a proxy:
+    `https://lab.example/ilcrc/view/`); its origin may open the view's websocket."""
+    web_dir: Path = Field(default_factory=shipped_dashboard)
+    """The dashboard's files."""
+    migrations_dir: Path = Field(default_factory=shipped_migrations)
+    """The database migrations (Alembic's script directory)."""
+    log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
+    """The least severe log records written (to standard error)."""
+    log_format: Literal["text", "json"] = "text"
+    """`text`: one line per record (time, level, logger, request id, message); `json`: one JSON object per
+    line with the same fields, for a log collector."""
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
+    """The largest request body accepted (413 beyond)."""
     max_active_runs: Annotated[int, Field(ge=1)] = 100
+    """Runs queued or running at once (429 beyond)."""
     max_page_size: Annotated[int, Field(ge=1)] = 500
+    """The most runs one page of `GET /api/runs` returns."""
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
+    """How long a cancelled run may take to stop at its next trial before its worker is terminated."""
     worker_nice: Annotated[int, Field(ge=0, le=19)] = 10
     """How much lower the run workers' CPU priority is than the service's (Unix nice): with every CPU busy
     computing runs, the API still answers at once; runs take the CPU the API leaves."""
     design_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
+    """Design analyses (`/api/designs`, a run's analysis) computed at a time (429 beyond)."""
     preview_concurrency: Annotated[int, Field(ge=1, le=64)] = 1
     """Launch previews computed at a time (`POST /api/designs/preview`, 429 beyond), apart from the designs."""
     shutdown_grace_s: Annotated[float, Field(gt=0)] = 3.0
-    """Open requests (event streams) get this long when the service stops."""
+    """How long open requests get to finish when the service stops (event streams are closed at once)."""
     read_cache_bytes: Annotated[int, Field(ge=0)] = 64 * 1024 * 1024
     """Memory for the encoded metrics and trials of finished runs (`finished_reads`); 0 turns it off."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
@@ -114,10 +164,14 @@ class Settings(BaseSettings):
     solutions_dir: Path | None = Field(
         default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
     )
+    """Where runs share remembered Riccati solutions (a cache, safe to delete); unset: `solutions/` beside
+    the SQLite file, else in the user data directory."""
     allowed_hosts: Names = ()
-    """Host names accepted besides the loopback names and the bound address (service/security.py)."""
+    """Host names accepted besides the loopback names and the bound address, comma-separated
+    (service/security.py)."""
     allowed_origins: Names = ()
-    """Origins (`https://lab.example:8443`) accepted besides the request's own, also by the 3D view."""
+    """Origins (`https://lab.example:8443`) accepted besides the request's own, also by the 3D view,
+    comma-separated."""
     api_token: SecretStr | None = None
     """When set, every mutating request needs `Authorization: Bearer <token>`; required off loopback."""
     dask_scheduler: Annotated[str, Field(pattern=r"^(tcp|tls)://[^\s/]+:\d{1,5}$")] | None = None
@@ -135,6 +189,32 @@ class Settings(BaseSettings):
     @classmethod
     def _empty_is_none(cls, value: Any) -> Any:
         return None if isinstance(value, str) and not value.strip() else value
+
+    @field_validator("log_level", "log_format", mode="before")
+    @classmethod
+    def _case(cls, value: Any) -> Any:
+        if not isinstance(value, str):
+            return value
+        return value.strip().upper() if value.strip().upper() in _LEVELS else value.strip().lower()
+
+    @field_validator("root_path")
+    @classmethod
+    def _root_path(cls, value: str) -> str:
+        path = value.strip().rstrip("/")
+        if not ROOT_PATH.fullmatch(path):
+            raise ValueError(f"{value!r} is not a path like /ilcrc (letters, digits, . _ ~ - between slashes)")
+        return path
+
+    @field_validator("viewer_url")
+    @classmethod
+    def _viewer_url(cls, value: str | None) -> str | None:
+        if value is not None and Origin.parse(origin_of(value)) is None:
+            raise ValueError(f"{value!r} is not an absolute http:// or https:// URL")
+        return value
+
+    def viewer_origin(self) -> str | None:
+        """The origin of `viewer_url` (the page that opens the view's websocket), None when it is unset."""
+        return None if self.viewer_url is None else origin_of(self.viewer_url)
 
     def solution_store(self) -> Path:
         """Where runs share Riccati solutions (`engine.solutions`): `solutions_dir`, else `solutions/`

@@ -116,6 +116,13 @@ class DaskExecutor:
         self._client.cancel([job.future for job in jobs])
         self._client.close(timeout=10)
 
+    def problem(self) -> str | None:
+        if self._client is None or self._thread is None or not self._thread.is_alive():
+            return "the Dask executor's thread is not running"
+        if self._client.status != "running":
+            return f"the connection to the Dask scheduler {self.scheduler} is {self._client.status}"
+        return None
+
     def _emit(self, event: JobEvent) -> None:
         deliver(self._on_event, event)
 

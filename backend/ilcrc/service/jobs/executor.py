@@ -63,6 +63,9 @@ class Executor(Protocol):
     def shutdown(self) -> None:
         """Stop every job and the background thread."""
 
+    def problem(self) -> str | None:
+        """Why jobs cannot run now (its thread has stopped, its cluster is unreachable), or None (`/api/ready`)."""
+
 
 def deliver(on_event: Callable[[JobEvent], None], event: JobEvent) -> None:
     """`on_event(event)`, for an executor's thread: a failing handler is logged and must not stop the other jobs."""

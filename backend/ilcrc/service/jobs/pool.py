@@ -135,6 +135,11 @@ class ProcessPool:
         for worker in workers:
             worker.close()
 
+    def problem(self) -> str | None:
+        if self._thread is None or not self._thread.is_alive():
+            return "the worker pool's thread is not running"
+        return None
+
     def _wake(self) -> None:
         self._wake_w.send_bytes(b"")
 

@@ -12,7 +12,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from .. import repository as repo
 from ..deps import JobsDep, RunId
-from ..events import RunEvent
+from ..events import SHUTDOWN, RunEvent
 from ..models import FINISHED, Run
 from ..runner import JobManager
 
@@ -35,7 +35,8 @@ def _load(sessions: sessionmaker[Session], run_id: int) -> Run:
 
 
 async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
-    """The run's events; a client that goes away ends it (Starlette cancels it, or the next write fails)."""
+    """The run's events; a client that goes away ends it (Starlette cancels it, or the next write fails), and
+    so does the service's shutdown (`SHUTDOWN`: the stream ends cleanly, without a closing event)."""
     with jobs.hub.subscribe(run_id) as queue:
         run = await run_in_threadpool(_load, jobs.sessions.read, run_id)
         if run.status in FINISHED:
@@ -58,6 +59,8 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
                 chunk.append(queue.get_nowait())
             fresh = []
             for item in chunk:
+                if item is SHUTDOWN:
+                    break
                 if item.kind == "progress":
                     if item.data["trial"] <= seen:  # queued while the stream opened: sent as the snapshot
                         continue
@@ -65,7 +68,7 @@ async def _stream(run_id: int, jobs: JobManager) -> AsyncIterator[str]:
                 fresh.append(item)
             if fresh:
                 yield "".join(item.encode() for item in fresh)
-            if chunk[-1].final:
+            if chunk[-1].final:  # the run's closing event, or SHUTDOWN
                 return
 
 

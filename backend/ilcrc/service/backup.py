@@ -1,0 +1,74 @@
+"""`ilcrc backup DIR`: a consistent copy of every store the service writes (`stores.stores`), taken while it
+runs, into a new folder that is itself a data folder: `ilcrc serve --db DIR/ilcrc.db` serves it as it was
+(its Optuna file and its solutions sit where the service looks for them), and restoring is copying the
+folder's files back while the service is stopped.
+
+A SQLite file is copied with SQLite's online backup (`sqlite3.Connection.backup`, all pages in one step
+under a read transaction): a snapshot of one moment, however the service writes meanwhile (WAL mode lets
+it). A database on a server is not copied here: PostgreSQL has `pg_dump` (README, "Backup and restore"),
+which copies the Optuna schema with the runs. `backup.json` in the folder says what was copied, when, and
+by which version.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sqlite3
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from .settings import Settings
+from .stores import StoreKind, stores
+
+__all__ = ["MANIFEST", "BackupError", "backup"]
+
+MANIFEST = "backup.json"
+
+
+class BackupError(RuntimeError):
+    """Why no backup was taken (one line: the folder exists, or the database is on a server)."""
+
+
+def backup(settings: Settings, target: Path) -> dict[str, Any]:
+    """Copy every store into `target` (a folder that must not exist yet); the manifest written there."""
+    found = stores(settings)
+    on_server = [store for store in found if store.kind is StoreKind.server]
+    if on_server:
+        raise BackupError(
+            "the database is on a server: back it up with its own tool, e.g. "
+            "`pg_dump -Fc -f ilcrc.dump DATABASE_URL` for PostgreSQL (it includes the tunings' Optuna schema)"
+        )
+    if target.exists():
+        raise BackupError(f"{target} exists: give a new folder, so that no earlier backup is overwritten")
+    target.mkdir(parents=True)
+    copied = []
+    for store in found:
+        if store.path is None or not store.path.exists():
+            continue  # never written yet (no tuning has run, no solution remembered)
+        _copy(store.kind, store.path, target / store.name)
+        copied.append({"name": store.name, "kind": store.kind.value, "what": store.what, "from": str(store.path)})
+    manifest = {
+        "ilcrc": __version__,
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "stores": copied,
+    }
+    (target / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
+    return manifest
+
+
+def _copy(kind: StoreKind, path: Path, destination: Path) -> None:
+    if kind is StoreKind.folder:
+        shutil.copytree(path, destination)
+        return
+    source = sqlite3.connect(path, timeout=30)
+    copy = sqlite3.connect(destination)
+    try:
+        with copy:
+            source.backup(copy)
+        copy.execute("PRAGMA journal_mode=DELETE")  # one self-contained file, no -wal beside it
+    finally:
+        copy.close()
+        source.close()
