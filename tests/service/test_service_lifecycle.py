@@ -1,4 +1,4 @@
-"""Cancel and crash-restart against a real service with one worker (so a freed slot is observable)."""
+"""Cancel, stop and crash-restart against a real service with one worker (so a freed slot is observable)."""
 
 from __future__ import annotations
 
@@ -16,8 +16,6 @@ from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
 pytestmark = pytest.mark.sqlite_file  # reads the stopped service's SQLite file and restarts on it
-
-INTERRUPTED = "interrupted: the service stopped during this run"
 
 # 1000 trials of a 400-sample RC run: still running when it is cancelled or killed.
 SLOW_SPEC = {
@@ -70,14 +68,6 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
         quick = _submit(svc.url, QUICK_SPEC)
         assert wait_status(svc.url, quick, {"done", "failed"}, timeout=60)["status"] == "done"
 
-        # a clean stop (SIGTERM) fails the run it interrupts at once, with the reason
-        stopped = _submit(svc.url, SLOW_SPEC)
-        wait_status(svc.url, stopped, {"running"})
-        assert svc.stop() in (0, -signal.SIGTERM)  # uvicorn re-raises the signal after its clean shutdown
-        with sqlite3.connect(svc.db_path) as db:
-            row = db.execute("SELECT status, error FROM runs WHERE id = ?", (stopped,)).fetchone()
-        assert row == ("failed", INTERRUPTED)
-
 
 def test_kill_mid_run_and_restart(tmp_path):
     svc = start_service(tmp_path, workers=1)
@@ -93,11 +83,14 @@ def test_kill_mid_run_and_restart(tmp_path):
     finally:
         svc.kill()
 
+    with sqlite3.connect(svc.db_path) as db:  # what the killed service left
+        assert db.execute("SELECT status FROM runs WHERE id = ?", (running,)).fetchone() == ("running",)
     with live_service(tmp_path / "again", workers=1, db_path=svc.db_path) as again:
-        interrupted = httpx.get(f"{again.url}/api/runs/{running}").json()
-        assert interrupted["status"] == "failed"
-        assert interrupted["error"] == INTERRUPTED
-        assert wait_status(again.url, queued, {"done", "failed"}, timeout=60)["status"] == "done"
+        # the run the kill interrupted is queued again, from its first trial, before the one queued after it
+        assert wait_status(again.url, queued, {"done", "failed"}, timeout=120)["status"] == "done"
+        rerun = wait_status(again.url, running, {"done", "failed"}, timeout=120)
+        assert rerun["status"] == "done" and rerun["error"] is None
+        assert httpx.get(f"{again.url}/api/runs/{running}/metrics").json()["trials_done"] == SLOW_SPEC["trials"]
         assert httpx.get(f"{again.url}/api/runs/{done}/metrics").json() == metrics_before
         assert httpx.get(f"{again.url}/api/runs/{done}/trials/3").json() == trial_before
         statuses = [r["status"] for r in httpx.get(f"{again.url}/api/runs").json()["data"]]

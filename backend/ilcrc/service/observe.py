@@ -16,9 +16,12 @@ import uuid
 from collections.abc import Callable, Mapping, Sequence
 from contextvars import ContextVar
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from fastapi import APIRouter
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+if TYPE_CHECKING:  # the log (`logs`) imports this module: it need not load FastAPI
+    from fastapi import APIRouter
 
 __all__ = ["REQUEST_ID", "RequestObserver", "RequestRecord", "templates"]
 
