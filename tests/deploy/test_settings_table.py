@@ -21,7 +21,7 @@ def test_every_setting_has_a_row_with_its_meaning_and_default():
         names = ", ".join(f"`{n}`" for n in env_names(name, field))
         assert names in rows, f"{name}: no row for {names}"
         assert field.description and len(field.description) > 10, f"{name}: no docstring saying what it means"
-        environment, default, meaning = (cell.strip() for cell in rows[names].strip("| ").split(" | "))
+        _names, default, meaning = (cell.strip() for cell in rows[names].strip("| ").split(" | "))
         assert default and meaning, rows[names]
     assert len(rows) == len(Settings.model_fields)
 
