@@ -1,6 +1,6 @@
 # The lab image of ilcrc: `ilcrc serve` on 0.0.0.0 (API + dashboard :8000, 3D view :8080), runs in /data.
-#   podman build -f docker/Dockerfile -t localhost/ilcrc .            (or docker build; from the repo root)
-#   podman build --build-arg BASE=localhost/ilcrc-base:bookworm ...   (no registry: scripts/base-image.sh)
+#   bash scripts/image.sh                 (reads docker/.env: ILCRC_BASE, ILCRC_IMAGE, ILCRC_PIP_CA; podman or docker)
+#   podman build --build-arg BASE=localhost/ilcrc-base:bookworm -f docker/Dockerfile -t localhost/ilcrc .
 # It installs only the hashed pins of requirements.lock, so a build needs no resolver, and the
 # dependency layer is cached until a lock file changes: a source edit rebuilds the last layers only.
 
@@ -58,7 +58,8 @@ RUN python3 -m ilcrc.engine.compiled
 WORKDIR /data
 VOLUME ["/data"]
 EXPOSE 8000 8080
-# Kept by docker and by `podman build --format docker` (the OCI format has no HEALTHCHECK).
+# Readiness, not liveness: healthy while the database answers and the workers run (/api/ready: 503 otherwise,
+# with the reason). Kept by docker and by `podman build --format docker` (the OCI format has no HEALTHCHECK).
 HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
-  CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/health' % os.environ.get('ILCRC_PORT', '8000'), timeout=4)"]
+  CMD ["python3", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/api/ready' % os.environ.get('ILCRC_PORT', '8000'), timeout=4)"]
 CMD ["ilcrc", "serve"]

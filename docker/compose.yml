@@ -1,9 +1,11 @@
 # Lab deployment of ilcrc (README "Lab deployment"): the API and dashboard, the 3D view, runs in a volume.
-#   cp .env.example .env    # then set ILCRC_API_TOKEN in it
-#   podman-compose --env-file .env -f docker/compose.yml up -d          (or docker compose ...)
+#   cp docker/.env.example docker/.env    # then set ILCRC_API_TOKEN in it
+#   podman-compose -f docker/compose.yml up -d                          (or docker compose ...)
 #   ... --profile postgres up -d                                        (PostgreSQL instead of SQLite)
 #   ... --profile dask up -d --scale worker=4                           (runs on a Dask cluster: set
 #                                                    ILCRC_DASK_SCHEDULER=tcp://scheduler:8786 in .env)
+# Compose reads docker/.env (beside this file) for the ${...} below, and the service gets every line of it
+# (env_file): any setting of docs/settings.md works in the container as it does outside.
 # Both ports are published on 127.0.0.1 unless ILCRC_PUBLISH says otherwise (README "Who may use the service").
 name: ilcrc
 
@@ -24,19 +26,20 @@ services:
       - "${ILCRC_PUBLISH:-127.0.0.1}:${ILCRC_VIEWER_PORT:-8080}:${ILCRC_VIEWER_PORT:-8080}"
     volumes:
       - ilcrc-data:/data
+    # every setting in .env reaches the service (the lines below take precedence: they need compose's defaults)
+    env_file: .env
     environment:
       # the service listens on 0.0.0.0 inside its container, so it needs the token even when published on loopback
-      ILCRC_API_TOKEN: ${ILCRC_API_TOKEN:?set ILCRC_API_TOKEN (.env.example says how)}
+      ILCRC_API_TOKEN: ${ILCRC_API_TOKEN:?set ILCRC_API_TOKEN in docker/.env (docker/.env.example says how)}
       ILCRC_PORT: ${ILCRC_PORT:-8000}
       ILCRC_VIEWER_PORT: ${ILCRC_VIEWER_PORT:-8080}
-      ILCRC_VIEWER_URL: ${ILCRC_VIEWER_URL:-}
       ILCRC_DATABASE_URL: ${ILCRC_DATABASE_URL:-sqlite:////data/ilcrc.db}
-      ILCRC_ALLOWED_HOSTS: ${ILCRC_ALLOWED_HOSTS:-}
-      ILCRC_ALLOWED_ORIGINS: ${ILCRC_ALLOWED_ORIGINS:-}
-      # empty: runs on the local process pool; tcp://scheduler:8786 with --profile dask: on the workers below
-      ILCRC_DASK_SCHEDULER: ${ILCRC_DASK_SCHEDULER:-}
-    restart: unless-stopped
-    # longer than the service's own stop: event streams are closed after shutdown_grace_s (3 s)
+    # A failed start (a database a newer ilcrc migrated, a bad setting: exit status 2) is tried again a few
+    # times, not forever; the service itself waits ILCRC_DATABASE_WAIT_S for a database still starting.
+    # (docker starts on-failure containers again only when they fail, not when its daemon starts: after a
+    # reboot, `up -d`, or a systemd unit.)
+    restart: on-failure:5
+    # longer than the service's own stop: requests get shutdown_grace_s (3 s), event streams end at once
     stop_grace_period: 15s
 
   postgres:

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Install what the service needs (.venv) and start it on localhost: API + dashboard, and the 3D view.
+# Install what the service needs into .venv (the runtime lock only, not the test tools) and start it on
+# localhost: API + dashboard, and the 3D view. Arguments go to `ilcrc serve` (`--port 8001`, `--workers 2`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/bootstrap.sh
+bash scripts/bootstrap.sh runtime
 exec .venv/bin/ilcrc serve "$@"

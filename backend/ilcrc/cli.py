@@ -83,7 +83,9 @@ def _service_verbs(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=commands.db)
 
     p = sub.add_parser("backup", help="copy every store of the service (SQLite) into a new folder, while it runs")
-    p.add_argument("dir", help="the new folder (a data folder: `ilcrc serve --db DIR/ilcrc.db` serves it)")
+    p.add_argument(
+        "dir", help="the new folder (a data folder: `ilcrc serve --db DIR/ilcrc.db` serves it); - for a tar on stdout"
+    )
     p.add_argument("--db", type=Path, help=db_help)
     p.set_defaults(func=commands.backup)
 

@@ -212,19 +212,22 @@ def db(args: argparse.Namespace) -> int:
 
 
 def backup(args: argparse.Namespace) -> int:
-    """`ilcrc backup DIR`: every store the service writes, copied consistently into the new folder DIR
-    (`service/backup.py`); exit status 2 with the reason if it cannot."""
-    from .service.backup import BackupError
+    """`ilcrc backup DIR`: every store the service writes, copied consistently into the new folder DIR, or
+    with `-` as a tar stream on standard output (`service/backup.py`); exit status 2 with the reason if it
+    cannot. What was copied is listed on standard error when the tar goes to standard output."""
+    from .service.backup import BackupError, backup_tar
     from .service.backup import backup as take
 
     settings = _settings(args, "backup")
+    to_stdout = args.dir == "-"
     try:
-        manifest = take(settings, Path(args.dir))
+        manifest = backup_tar(settings, sys.stdout.buffer) if to_stdout else take(settings, Path(args.dir))
     except BackupError as exc:
         print(f"ilcrc backup: {exc}", file=sys.stderr)
         return 2
     for store in manifest["stores"]:
-        print(f"{args.dir}/{store['name']}: {store['what']} (from {store['from']})")
+        where = store["name"] if to_stdout else f"{args.dir}/{store['name']}"
+        print(f"{where}: {store['what']} (from {store['from']})", file=sys.stderr if to_stdout else sys.stdout)
     return 0
 
 

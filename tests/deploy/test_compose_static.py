@@ -22,8 +22,10 @@ COMPOSE_ONLY = {
     "ILCRC_IMAGE": "the service image's tag",
     "ILCRC_POSTGRES_IMAGE": "the PostgreSQL image's tag",
     "ILCRC_POSTGRES_PASSWORD": "the PostgreSQL password, also part of ILCRC_DATABASE_URL",
+    "ILCRC_PIP_CA": "a CA bundle for pip in the build (scripts/image.sh)",
+    "ILCRC_ENGINE": "podman or docker (scripts/image.sh)",
 }
-"""Variables that compose reads itself and does not pass to the service as settings."""
+"""Variables that compose or scripts/image.sh read, and that are not settings of the service."""
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +52,7 @@ def setting_names() -> set[str]:
 def env_example() -> dict[str, str]:
     """NAME=value lines of .env.example, the commented-out ones too (they document options)."""
     out = {}
-    for line in (REPO / ".env.example").read_text().splitlines():
+    for line in (DOCKER / ".env.example").read_text().splitlines():
         m = re.match(r"#?\s*(ILCRC_[A-Z_]+)=(.*)$", line.strip())
         if m:
             out[m.group(1)] = m.group(2)
@@ -85,8 +87,8 @@ def test_runs_live_in_a_named_volume(compose, dockerfile):
     assert "${ILCRC_DATABASE_URL:-sqlite:////data/" in service["environment"]["ILCRC_DATABASE_URL"]
 
 
-def test_the_image_checks_its_health_and_runs_unprivileged(dockerfile):
-    assert re.search(r"^HEALTHCHECK .*\n?.*?/api/health", dockerfile, re.MULTILINE)
+def test_the_image_checks_its_readiness_and_runs_unprivileged(dockerfile):
+    assert re.search(r"^HEALTHCHECK .*\n?.*?/api/ready", dockerfile, re.MULTILINE)
     assert re.search(r"^USER 1000", dockerfile, re.MULTILINE)
     assert re.search(r'^CMD \["ilcrc", "serve"\]$', dockerfile, re.MULTILINE)
 
@@ -95,6 +97,23 @@ def test_stop_grace_outlasts_the_service_shutdown(compose):
     grace = compose["services"]["ilcrc"]["stop_grace_period"]
     seconds = float(re.fullmatch(r"(\d+)s", grace).group(1))
     assert seconds > Settings.model_fields["shutdown_grace_s"].default + 5, grace
+
+
+def test_the_service_gets_every_line_of_the_env_file_and_does_not_restart_forever(compose):
+    """Any setting in docker/.env reaches the container (not only the names the compose file lists), and a
+    start that fails for good (exit status 2: a newer database) is not repeated without end."""
+    service = compose["services"]["ilcrc"]
+    assert service["env_file"] == ".env"  # docker/.env: beside the compose file, where compose reads it too
+    assert re.fullmatch(r"on-failure:\d", service["restart"]), service["restart"]
+    assert set(service["environment"]) == {"ILCRC_API_TOKEN", "ILCRC_PORT", "ILCRC_VIEWER_PORT", "ILCRC_DATABASE_URL"}
+
+
+def test_the_build_context_sends_what_the_dockerfile_copies_and_never_the_env_file(dockerfile):
+    allowed = [line[1:] for line in (REPO / ".dockerignore").read_text().splitlines() if line.startswith("!")]
+    copied = re.findall(r"^COPY (?!--from)(.+) \S+$", dockerfile, re.MULTILINE)
+    sources = {path.rstrip("/") for line in copied for path in line.split()}
+    assert sources <= set(allowed), sources - set(allowed)
+    assert not any(".env" in name for name in allowed)
 
 
 def test_every_ilcrc_variable_is_a_setting_or_a_documented_compose_option(compose, dockerfile):
@@ -166,6 +185,5 @@ def test_the_dask_scheduler_and_workers_run_the_service_image_unpublished(compos
 
 
 def test_the_service_is_pointed_at_the_scheduler_by_its_setting(compose):
-    assert compose["services"]["ilcrc"]["environment"]["ILCRC_DASK_SCHEDULER"] == "${ILCRC_DASK_SCHEDULER:-}"
     assert env_example()["ILCRC_DASK_SCHEDULER"] == "tcp://scheduler:8786"
     assert Settings(dask_scheduler=env_example()["ILCRC_DASK_SCHEDULER"]).dask_scheduler == "tcp://scheduler:8786"

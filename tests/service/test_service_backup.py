@@ -3,11 +3,13 @@ folder where a new service goes on with the tuning to its end; and what `ilcrc b
 
 from __future__ import annotations
 
+import io
 import json
 import shutil
 import sqlite3
 import subprocess
 import sys
+import tarfile
 import time
 from pathlib import Path
 
@@ -107,3 +109,28 @@ def test_the_stores_are_every_place_the_service_writes(tmp_path: Path):
         (StoreKind.server, None),
         (StoreKind.folder, tmp_path / "cache"),
     ]
+
+
+def test_backup_to_standard_output_is_a_tar_of_the_same_files(tmp_path: Path):
+    """`ilcrc backup -`, as the README takes one out of a container (`compose exec -T ilcrc ilcrc backup -`)."""
+    db = tmp_path / "lab.db"
+    with sqlite3.connect(db) as connection:
+        connection.execute("CREATE TABLE runs (id INTEGER PRIMARY KEY, name TEXT)")
+        connection.execute("INSERT INTO runs (name) VALUES ('kept')")
+    (tmp_path / "solutions").mkdir()
+    (tmp_path / "solutions" / "a.npz").write_bytes(b"solution")
+    streamed = subprocess.run(
+        [sys.executable, "-m", "ilcrc", "backup", "-", "--db", str(db)],
+        capture_output=True,
+        env=service_env(),
+        timeout=120,
+    )
+    assert streamed.returncode == 0, streamed.stderr
+    out = tmp_path / "restored"
+    with tarfile.open(fileobj=io.BytesIO(streamed.stdout)) as tar:
+        assert sorted(tar.getnames()) == ["backup.json", "lab.db", "solutions", "solutions/a.npz"]
+        tar.extractall(out, filter="data")
+    with sqlite3.connect(out / "lab.db") as copy:
+        assert copy.execute("SELECT name FROM runs").fetchall() == [("kept",)]
+    assert (out / "solutions" / "a.npz").read_bytes() == b"solution"
+    assert b"lab.db: the runs" in streamed.stderr

@@ -1,7 +1,8 @@
 """`ilcrc backup DIR`: a consistent copy of every store the service writes (`stores.stores`), taken while it
 runs, into a new folder that is itself a data folder: `ilcrc serve --db DIR/ilcrc.db` serves it as it was
 (its Optuna file and its solutions sit where the service looks for them), and restoring is copying the
-folder's files back while the service is stopped.
+folder's files back while the service is stopped. `ilcrc backup -` writes the same files as a tar stream to
+standard output instead (out of a container: `compose exec -T ilcrc ilcrc backup - > backup.tar`).
 
 A SQLite file is copied with SQLite's online backup (`sqlite3.Connection.backup`, all pages in one step
 under a read transaction): a snapshot of one moment, however the service writes meanwhile (WAL mode lets
@@ -15,15 +16,17 @@ from __future__ import annotations
 import json
 import shutil
 import sqlite3
+import tarfile
+import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from .. import __version__
 from .settings import Settings
 from .stores import StoreKind, stores
 
-__all__ = ["MANIFEST", "BackupError", "backup"]
+__all__ = ["MANIFEST", "BackupError", "backup", "backup_tar"]
 
 MANIFEST = "backup.json"
 
@@ -56,6 +59,18 @@ def backup(settings: Settings, target: Path) -> dict[str, Any]:
         "stores": copied,
     }
     (target / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
+    return manifest
+
+
+def backup_tar(settings: Settings, out: IO[bytes]) -> dict[str, Any]:
+    """`backup` into a temporary folder, written to `out` as an uncompressed tar of its files (paths relative
+    to the folder: extracted into a data folder, they are that folder's stores); the manifest."""
+    with tempfile.TemporaryDirectory(prefix="ilcrc-backup-") as scratch:
+        folder = Path(scratch) / "backup"
+        manifest = backup(settings, folder)
+        with tarfile.open(fileobj=out, mode="w|") as tar:
+            for entry in sorted(folder.iterdir()):
+                tar.add(entry, arcname=entry.name)
     return manifest
 
 
