@@ -10,11 +10,17 @@ or service worker start does.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
+from numba.core.dispatcher import Dispatcher
+
+from . import zero_line
+from .riccati import pencil
+from .rig import kernel
 from .run import run
 
-__all__ = ["WARM_UP", "warm"]
+__all__ = ["WARM_UP", "compiled_now", "kernels", "warm"]
 
 WARM_UP: dict[str, Any] = {
     "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
@@ -26,10 +32,31 @@ WARM_UP: dict[str, Any] = {
 kernel is used once."""
 
 
-def warm() -> None:
-    """Run `WARM_UP`: every compiled kernel is compiled, or loaded from its cache."""
+def kernels() -> list[Dispatcher]:
+    """The compiled functions of the three kernel modules."""
+    return [f for module in (pencil, zero_line, kernel) for f in vars(module).values() if isinstance(f, Dispatcher)]
+
+
+def compiled_now() -> int:
+    """How many kernel signatures this process compiled because its cache did not have them."""
+    return sum(sum(f.stats.cache_misses.values()) for f in kernels())
+
+
+def warm() -> int:
+    """Run `WARM_UP`: every compiled kernel is compiled, or loaded from its cache; how many had to be compiled
+    (not in the cache: the first use after an install)."""
+    before = compiled_now()
     run(WARM_UP)
+    return compiled_now() - before
+
+
+def _main() -> None:
+    started = time.monotonic()
+    compiled = warm()
+    where = sorted({str(f.stats.cache_path) for f in kernels()})
+    done = f"compiled {compiled} kernels in {time.monotonic() - started:.0f} s" if compiled else "kernels cached"
+    print(f"{done}: {', '.join(where)}")
 
 
 if __name__ == "__main__":
-    warm()
+    _main()

@@ -15,7 +15,7 @@ from typing import Any, Protocol
 from pydantic import ValidationError
 
 from ilcrc.engine import Cancelled, EngineError, run, solutions
-from ilcrc.engine.compiled import WARM_UP
+from ilcrc.engine.compiled import WARM_UP, compiled_now
 
 from ..outcome import outcome_of
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed
@@ -44,13 +44,23 @@ class StopFlag(Protocol):
 def warm_up() -> None:
     """Run the engine's `compiled.WARM_UP` once, in memory only, and forget its Riccati solutions: the
     process's first engine calls (BLAS and threadpool set-up, the compiled kernels, the pages of the modules
-    the forkserver imported) are paid here, not by the first run a user submits, which stays cold."""
+    the forkserver imported) are paid here, not by the first run a user submits, which stays cold. Kernels
+    that had to be compiled (their cache was empty: an install that skipped `python -m ilcrc.engine.compiled`)
+    are logged, with what to do."""
     solutions.use_directory(None)
+    started, before = time.monotonic(), compiled_now()
     try:
         outcome_of(run(WARM_UP))
     except Exception:  # only the first run pays for what was not warmed; the worker still serves
         log.exception("a worker's warm-up run failed")
     solutions.forget()
+    if compiled := compiled_now() - before:
+        log.warning(
+            "a worker compiled %d of the engine's kernels (%.0f s): their cache was empty; run "
+            "`python -m ilcrc.engine.compiled` once after installing, so that no start pays for it",
+            compiled,
+            time.monotonic() - started,
+        )
 
 
 def serve(conn: Connection, stop: StopFlag) -> None:
