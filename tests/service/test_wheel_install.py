@@ -4,6 +4,7 @@ folder outside the checkout, serves the dashboard, migrates its database and com
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import sysconfig
@@ -75,6 +76,29 @@ def test_the_wheel_carries_the_dashboard_and_the_migrations(installed):
     assert not package.startswith(str(REPO)) and found == "True True"
     version = subprocess.run([installed, "-m", "ilcrc", "--version"], capture_output=True, text=True, env=_clean_env())
     assert version.stdout.startswith("ilcrc ")
+
+
+def test_the_readmes_from_python_runs_on_the_wheel_which_declares_python_control(installed, tmp_path):
+    """README "From Python" starts with `import control`: the wheel must depend on it, and the block must run
+    against the installed package (not the checkout), from a folder outside it."""
+    readme = (REPO / "README.md").read_text()
+    block = re.search(r"### From Python\n\n```python\n(.*?)\n```", readme, re.DOTALL)
+    assert block is not None, "README.md has no ```python block under ### From Python"
+    requires = subprocess.run(
+        [installed, "-c", "from importlib.metadata import requires; print('\\n'.join(requires('ilcrc')))"],
+        capture_output=True,
+        text=True,
+        env=_clean_env(),
+    )
+    declared = {re.match(r"[A-Za-z0-9_.-]+", line).group(0).lower() for line in requires.stdout.splitlines()}
+    assert "control" in declared, requires.stdout
+    script = tmp_path / "from_python.py"
+    script.write_text("import matplotlib\nmatplotlib.use('Agg')\n" + block.group(1) + "\nprint(result)\n")
+    ran = subprocess.run(
+        [installed, str(script)], capture_output=True, text=True, cwd=tmp_path, env=_clean_env(), timeout=300
+    )
+    assert ran.returncode == 0, ran.stderr[-3000:]
+    assert "ilc" in ran.stdout, ran.stdout
 
 
 @pytest.mark.slow
