@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 
@@ -14,7 +15,7 @@ import psycopg
 import pytest
 from prometheus_client.parser import text_string_to_metric_families
 
-from tests.support.live_server import start_service, use_databases
+from tests.support.live_server import free_port, serve_command, service_env, start_service, use_databases
 from tests.support.postgres import postgres_bin, postgres_server
 
 pytestmark = pytest.mark.sqlite_file  # starts its own PostgreSQL server: left out of the PostgreSQL pass
@@ -66,3 +67,25 @@ def test_ready_fails_when_the_postgresql_server_goes_away(tmp_path: Path):
             assert _database_errors(svc.url) >= 1
         finally:
             svc.stop()
+
+
+def test_a_database_server_that_never_answers_ends_the_start_after_the_wait():
+    """A PostgreSQL container still starting is waited for (ILCRC_DATABASE_WAIT_S); one that never comes up
+    ends the start with the driver's reason and exit status 2 (so `restart: on-failure:5` gives up)."""
+    url = f"postgresql+psycopg://ilcrc@127.0.0.1:{free_port()}/ilcrc"  # nothing listens there
+    cmd = serve_command(port=free_port(), viewer_port=free_port(), db_path=None, workers=1)
+    started = time.monotonic()
+    done = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=service_env({"ILCRC_DATABASE_URL": url, "ILCRC_DATABASE_WAIT_S": "3"}),
+    )
+    waited = time.monotonic() - started
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert lines[-1].startswith("ilcrc serve: cannot use the database postgresql+psycopg://ilcrc@127.0.0.1:"), lines
+    assert "refused" in lines[-1].lower(), lines[-1]
+    assert any("does not answer yet" in line and " WARNING " in line for line in lines[:-1]), lines
+    assert waited >= 3, f"gave up after {waited:.1f} s, before ILCRC_DATABASE_WAIT_S"
