@@ -14,7 +14,7 @@ import pytest
 from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
-from ilcrc.service import logs
+from ilcrc.service import logs, security
 from ilcrc.service.app import create_app
 from ilcrc.service.jobs import JobStarted
 from ilcrc.service.settings import Settings
@@ -153,3 +153,13 @@ def test_metrics_count_requests_by_route_and_the_runs_by_status(tmp_path: Path, 
     runs = {labels[0][1]: value for (name, labels), value in got.items() if name == "ilcrc_runs"}
     assert runs == {"queued": 1, "running": 1, "done": 1, "failed": 0, "cancelled": 0}
     assert got["ilcrc_queue_length", ()] == 1 and got["ilcrc_workers_busy", ()] == 1 and got["ilcrc_workers", ()] == 1
+
+
+def test_the_viewer_url_lets_its_own_origin_open_the_view_and_no_other():
+    """Behind a proxy the view's page comes from ILCRC_VIEWER_URL: its websocket's Origin is that URL's."""
+    policy = security.viewer_policy(
+        Settings(viewer_url="https://lab.example/ilcrc/view/", allowed_hosts=["lab.example"])
+    )
+    assert policy.allows("https://lab.example")
+    assert not policy.allows("https://evil.example") and not policy.allows("http://lab.example")
+    assert not security.viewer_policy(Settings()).allows("https://lab.example")
