@@ -1,5 +1,5 @@
 """A wheel's first service start and first run, with numba's kernels compiled at install (README "Installed from
-a wheel": `python -m ilcrc.engine.compiled` once) against the baseline of the same wheel without that step (an
+a wheel": `python -m ilcrc.engine.warm_up` once) against the baseline of the same wheel without that step (an
 empty kernel cache: the workers compile while the service starts), measured in the same run.
 
     .venv/bin/python -m bench.wheel_first_run [--workers 1]
@@ -58,7 +58,7 @@ def _case(python: Path, folder: Path, *, compiled: bool, workers: int) -> tuple[
     install = 0.0
     if compiled:
         started = time.monotonic()
-        subprocess.run([python, "-m", "ilcrc.engine.compiled"], check=True, env=env, cwd=folder)
+        subprocess.run([python, "-m", "ilcrc.engine.warm_up"], check=True, env=env, cwd=folder)
         install = time.monotonic() - started
     port = _free_port()
     cmd = [python, "-m", "ilcrc", "serve", "--port", str(port), "--viewer-port", "0", "--workers", str(workers)]
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         warm = _case(python, root / "compiled", compiled=True, workers=args.workers)
     print(f"load {os.getloadavg()[0]:.1f}, workers {args.workers}")
     print(f"{'':34} {'install step':>12} {'start to health':>16} {'first run':>10}")
-    for name, (install, health, first) in (("without `ilcrc.engine.compiled`", cold), ("with it at install", warm)):
+    for name, (install, health, first) in (("without `ilcrc.engine.warm_up`", cold), ("with it at install", warm)):
         print(f"{name:34} {install:11.1f}s {health:15.1f}s {first:9.1f}s")
     print(f"first run: {cold[2] / warm[2]:.1f}x faster with the install step; start to health {cold[1] / warm[1]:.1f}x")
     return 0

@@ -1,13 +1,17 @@
-"""What a user interface needs to build its forms: the variants, their parameters, defaults and limits."""
+"""What a user interface needs to build its forms: the choices and their labels, the variants, their parameters,
+defaults and limits, the lab conditions, the classical families and the rig effects (served as /api/schemes, so
+that the dashboard holds no copy of any of them)."""
 
 from __future__ import annotations
 
 from itertools import product
 from typing import Any
 
-from .defaults import VARIANTS
-from .rig.spec import EFFECT_MODELS
-from .spec import LIMITS
+from .baselines import registered as registered_families
+from .defaults import LAB_CONDITIONS, LAB_TEXT, VARIANTS, default_observer, variant_of
+from .rig.effect import registered as registered_effects
+from .scheme import CHOICES
+from .spec import LIMITS, Scheme
 from .structures import OBSERVER_WEIGHTS, registered, structure_of
 
 __all__ = ["catalog"]
@@ -23,8 +27,9 @@ _PARAMETERS = {
 
 
 def catalog() -> dict[str, Any]:
-    """The choices the registered structures offer and the combinations none takes, the seven variants with
-    defaults, the parameters with their meaning, and the limits."""
+    """The choices the registered structures offer (with their labels) and the combinations none takes, the seven
+    variants with defaults, the parameters with their meaning, the limits, the lab conditions, the families, the
+    rig effects, and the defaults of every field a spec may leave out (the weights by scheme key)."""
     structures = registered()
     modes = sorted({s.mode for s in structures})
     models = sorted({s.models for s in structures})
@@ -32,6 +37,7 @@ def catalog() -> dict[str, Any]:
     offered = {(s.mode, s.models, path) for s in structures for path in s.error_paths}
     return {
         "choices": {"mode": modes, "models": models, "error_path": paths},
+        "labels": CHOICES,
         "impossible": [
             {"mode": mode, "models": count, "error_path": path}
             for mode, count, path in product(modes, models, paths)
@@ -58,10 +64,17 @@ def catalog() -> dict[str, Any]:
         "families": _families(),
         "limits": dict(LIMITS),
         "rig": {
-            name: {"description": " ".join((model.__doc__ or "").split()), "defaults": model().model_dump()}
-            for name, model in EFFECT_MODELS.items()
+            effect.name: {
+                "label": effect.label,
+                "description": " ".join((effect.model.__doc__ or "").split()),
+                "defaults": effect.model().model_dump(),
+            }
+            for effect in registered_effects()
         },
+        "lab_conditions": {"spec": LAB_CONDITIONS, "text": LAB_TEXT},
         "defaults": {
+            "weights": _default_weights(offered),
+            "observer": {scheme.key: default_observer(scheme).model_dump() for scheme in _schemes(offered)},
             "trials": 200,
             "axes": ["x", "y", "z"],
             "noise": {"std": 0.0, "seed": 0},
@@ -70,43 +83,38 @@ def catalog() -> dict[str, Any]:
     }
 
 
-_FAMILY_TITLES = {
-    "p-type": "P-type ILC, u += gamma e(i + d)",
-    "phase-lead": "phase-lead ILC with a zero-phase Q-filter",
-    "gradient": "gradient ILC, L = beta G^T",
-    "norm-optimal": "norm-optimal ILC",
-    "inverse": "inverse-model ILC",
-    "plug-in-rc": "plug-in RC on the stabilising feedback loop",
-}
+def _schemes(offered: set[tuple[str, int, str]]) -> list[Scheme]:
+    return [
+        Scheme.model_validate({"mode": mode, "models": models, "error_path": path})
+        for mode, models, path in sorted(offered)
+    ]
 
 
-_LEARNING_TEXT = {
-    "gamma": "learning gain",
-    "lead": "phase lead, samples (beyond the relative degree for ILC)",
-    "q_cutoff_hz": "cut-off of the zero-phase Q-filter, Hz (empty: no Q-filter)",
-    "beta": "learning gain (a step along L)",
-    "q": "weight on the next trial's error",
-    "r": "weight on the change of input",
-    "regularisation": "Tikhonov delta of the inverse (0: the exact inverse of G_r)",
-}
+def _default_weights(offered: set[tuple[str, int, str]]) -> dict[str, Any]:
+    """The weights a spec that gives none is designed with, by scheme key (the variant's: a scheme without a
+    variant has none, and its spec must give them)."""
+    out = {}
+    for scheme in _schemes(offered):
+        try:
+            out[scheme.key] = variant_of(scheme).weights.model_dump()
+        except KeyError:
+            continue
+    return out
 
 
 def _families() -> list[dict[str, Any]]:
-    """The classical baseline families (docs/design.md, section 7): name, mode, title, and each parameter's
-    default and type (from its spec model) and meaning."""
-    from .baselines.spec import LEARNING, BaselineScheme
-
+    """The registered classical families (docs/design.md, section 7; `baselines.family`): name, mode, title, and
+    each parameter's default, type and meaning (from its parameter model)."""
     out = []
-    for family, model in LEARNING.items():
+    for family in registered_families():
         params = {
             name: {
                 "default": info.default,
                 "integer": info.annotation is int,
                 "optional": info.default is None or "None" in str(info.annotation),
-                "description": _LEARNING_TEXT[name],
+                "description": info.description,
             }
-            for name, info in model.model_fields.items()
+            for name, info in family.learning.model_fields.items()
         }
-        mode = BaselineScheme(family=family).mode  # type: ignore[arg-type]
-        out.append({"family": family, "mode": mode, "title": _FAMILY_TITLES[family], "parameters": params})
+        out.append({"family": family.name, "mode": family.mode, "title": family.title, "parameters": params})
     return out

@@ -14,8 +14,8 @@ from typing import Any, Protocol
 
 from pydantic import ValidationError
 
-from ilcrc.engine import Cancelled, EngineError, run, solutions
-from ilcrc.engine.compiled import WARM_UP, compiled_now
+from ilcrc.engine import Cancelled, EngineError, RunProblem, run, solutions
+from ilcrc.engine.warm_up import WARM_UP, compiled_now
 
 from ..outcome import outcome_of
 from .executor import JobCancelled, JobDone, JobEvent, JobFailed
@@ -42,10 +42,10 @@ class StopFlag(Protocol):
 
 
 def warm_up() -> None:
-    """Run the engine's `compiled.WARM_UP` once, in memory only, and forget its Riccati solutions: the
+    """Run the engine's `warm_up.WARM_UP` once, in memory only, and forget its Riccati solutions: the
     process's first engine calls (BLAS and threadpool set-up, the compiled kernels, the pages of the modules
     the forkserver imported) are paid here, not by the first run a user submits, which stays cold. Kernels
-    that had to be compiled (their cache was empty: an install that skipped `python -m ilcrc.engine.compiled`)
+    that had to be compiled (their cache was empty: an install that skipped `python -m ilcrc.engine.warm_up`)
     are logged, with what to do."""
     solutions.use_directory(None)
     started, before = time.monotonic(), compiled_now()
@@ -57,31 +57,32 @@ def warm_up() -> None:
     if compiled := compiled_now() - before:
         log.warning(
             "a worker compiled %d of the engine's kernels (%.0f s): their cache was empty; run "
-            "`python -m ilcrc.engine.compiled` once after installing, so that no start pays for it",
+            "`python -m ilcrc.engine.warm_up` once after installing, so that no start pays for it",
             compiled,
             time.monotonic() - started,
         )
 
 
 def serve(conn: Connection, stop: StopFlag) -> None:
-    """Run each spec that arrives on `conn` (see `run_job`) until the service closes its end."""
+    """Run each problem that arrives on `conn` (see `run_job`) until the service closes its end."""
     while True:
         try:
-            spec = conn.recv()
+            problem = conn.recv()
         except (EOFError, OSError):
             return
-        run_job(conn, spec, stop)
+        run_job(conn, problem, stop)
 
 
-def run_job(conn: Sink, spec: dict[str, Any], stop: StopFlag) -> None:
-    """Run `spec`; send ("progress", [(k, trials, mse), ...]) as trials end, then one of ("done",
-    Outcome), ("failed", msg) or ("cancelled",).
+def run_job(conn: Sink, problem: RunProblem, stop: StopFlag) -> None:
+    """Run the checked `problem` as it is (the service resolved its spec: nothing is parsed again); send
+    ("progress", [(k, trials, mse), ...]) as trials end, then one of ("done", Outcome), ("failed", msg) or
+    ("cancelled",).
 
     If the service has gone, the next send fails and the worker ends.
     """
     batch = _Progress(conn)
     try:
-        result = run(spec, progress=batch.add, should_stop=stop.is_set)
+        result = run(problem, progress=batch.add, should_stop=stop.is_set)
         batch.flush()
         conn.send(("done", outcome_of(result)))
     except Cancelled:
