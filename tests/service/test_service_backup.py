@@ -52,7 +52,7 @@ def _tuning(api: httpx.Client, tuning_id: int, done, timeout_s: float = 240.0) -
 def test_a_backup_taken_during_a_tuning_restores_and_the_tuning_goes_on(tmp_path: Path):
     db = tmp_path / "lab" / "ilcrc.db"
     with (
-        live_service(tmp_path / "lab", workers=2, db_path=db) as svc,
+        live_service(tmp_path / "lab", workers=1, db_path=db) as svc,
         httpx.Client(base_url=f"{svc.url}/api", timeout=30, headers=CLIENT_HEADERS) as api,
     ):
         created = api.post("/tunings", json=TUNING)
@@ -72,7 +72,7 @@ def test_a_backup_taken_during_a_tuning_restores_and_the_tuning_goes_on(tmp_path
     shutil.copytree(tmp_path / "backup", fresh)
     shutil.rmtree(tmp_path / "lab")  # the original is gone: only the backup is left
     with (
-        live_service(fresh, workers=2, db_path=fresh / "ilcrc.db") as svc,
+        live_service(fresh, workers=1, db_path=fresh / "ilcrc.db") as svc,
         httpx.Client(base_url=f"{svc.url}/api", timeout=30, headers=CLIENT_HEADERS) as api,
     ):
         view = _tuning(api, tuning_id, lambda t: t["status"] != "running")
