@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, event, given, note, settings
 
 from ilcrc.engine import RunSpec
 from ilcrc.service.app import create_app
-from ilcrc.service.settings import Settings
 from tests.engine.edge_cases import baseline_specs, paper_specs
+from tests.support.api import in_process_settings
 from tests.support.scripted_executor import ScriptedExecutor
 
 pytestmark = pytest.mark.sqlite_file  # the engine's edges through the API, not the store's: one pass is enough
@@ -31,14 +31,7 @@ DEADLINE = 60_000
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
     """One app for the whole search (its pools start once); runs go to a scripted executor and never execute."""
     folder = tmp_path_factory.mktemp("edges")
-    settings_ = Settings(
-        database_url=f"sqlite:///{folder / 'api.db'}",
-        solutions_dir=folder / "solutions",
-        viewer_port=None,
-        workers=1,
-        allowed_hosts=["testserver"],
-    )
-    app = create_app(settings_, executor=ScriptedExecutor())
+    app = create_app(in_process_settings(folder), executor=ScriptedExecutor())
     with TestClient(app, base_url="http://testserver", headers={"X-Requested-With": "ilcrc"}) as c:
         yield c
 

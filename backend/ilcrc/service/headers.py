@@ -24,8 +24,6 @@ headers itself (`viewer/guard.py`).
 
 from __future__ import annotations
 
-from urllib.parse import urlsplit
-
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from ..origins import csp_source, split_host
@@ -63,9 +61,9 @@ def dashboard_policy(view: str | None) -> str:
 class SecurityHeaders:
     """ASGI middleware: the headers of this module's docstring on every HTTP answer (set, never doubled)."""
 
-    def __init__(self, app: ASGIApp, *, viewer_url: str | None) -> None:
+    def __init__(self, app: ASGIApp, *, viewer_origin: str | None) -> None:
         self.app = app
-        self.viewer_origin = _origin(viewer_url) if viewer_url else None
+        self.viewer_origin = viewer_origin  # `Settings.viewer_origin()`: that of `viewer_url`, None when unset
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -95,8 +93,3 @@ class SecurityHeaders:
         if not name:
             return None
         return csp_source(name, port) or f"*:{port}"  # a page opened by its IPv6 address: that port on any host
-
-
-def _origin(url: str) -> str:
-    parts = urlsplit(url)
-    return f"{parts.scheme}://{parts.netloc}"

@@ -55,9 +55,13 @@ def _answers(path: str, method: str) -> list[int]:
 
 
 def document(app: FastAPI) -> dict[str, Any]:
-    """The app's OpenAPI document (built once): FastAPI's, with the answers of the module's table."""
+    """The app's OpenAPI document (built once): FastAPI's, with the answers of the module's table. Its
+    `servers` are FastAPI's: the prefix the first request came under (`root_path`: `RootPath` gives every
+    request the same one)."""
     if app.openapi_schema is None:
-        schema = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
+        schema = get_openapi(
+            title=app.title, version=app.version, description=app.description, routes=app.routes, servers=app.servers
+        )
         schema.setdefault("components", {}).setdefault("schemas", {})["Problem"] = PROBLEM
         problem = {"application/json": {"schema": {"$ref": "#/components/schemas/Problem"}}}
         for path, operations in schema["paths"].items():
