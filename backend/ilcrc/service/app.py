@@ -13,18 +13,24 @@ from fastapi import APIRouter, FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from ..version import __version__
-from . import failures, openapi, security
-from .db import make_engine, make_sessions, upgrade_to_head
+from . import failures, logs, openapi, schema, security
+from . import repository as repo
+from .db import Sessions, make_engine, make_sessions
 from .events import EventHub
 from .finished_reads import FinishedReads
 from .headers import SecurityHeaders
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
+from .metrics import ServiceMetrics
+from .metrics import router as metrics_router
+from .observe import RequestObserver, templates
+from .root_path import RootPath
 from .routes import (
     designs,
     fallback,
     meta,
     preview,
+    ready,
     run_analysis,
     run_data,
     run_events,
@@ -47,8 +53,9 @@ log = logging.getLogger(__name__)
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
     engine = make_engine(settings.database_url, busy_timeout_ms=settings.busy_timeout_ms)
-    upgrade_to_head(engine, settings.migrations_dir)
+    schema.upgrade(engine, settings.migrations_dir)  # a database a newer ilcrc migrated is refused, untouched
     app.state.sessions = make_sessions(engine)
+    app.state.metrics.watch_store(engine, functools.partial(_runs_by_status, app.state.sessions))
     store = settings.solution_store()  # the workers share remembered Riccati solutions there
     executor = app.state.executor or _executor(settings, store)
     app.state.jobs = JobManager(
@@ -71,6 +78,11 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.previews.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
+
+
+def _runs_by_status(sessions: Sessions) -> dict[str, int]:
+    with sessions.read() as session:
+        return repo.count_by_status(session)
 
 
 def _executor(settings: Settings, store: Path) -> Executor:
@@ -115,16 +127,25 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     )
     app.state.settings = settings
     app.state.executor = executor
+    app.state.metrics = ServiceMetrics(workers=settings.workers)
     app.openapi = functools.partial(openapi.document, app)  # type: ignore[method-assign]
     app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
     security.install(app, settings)  # Host, Origin and token checks before the body is read
-    failures.install(app)  # around both: an error anywhere inside is a JSON answer
-    app.add_middleware(SecurityHeaders, viewer_url=settings.viewer_url)  # outermost: on every answer
+    failures.install(app)  # around both: an error anywhere inside is a JSON answer (a database's names its cause)
+    app.add_middleware(SecurityHeaders, viewer_origin=settings.viewer_origin())  # on every answer
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
+    modules = (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta, ready)
+    for module in modules:
         api.include_router(module.router)
     app.include_router(api)
+    app.include_router(metrics_router)
     app.mount("/api", fallback.unrouted)  # what the routes leave: 404, 405 or OPTIONS with the path's methods
+    # outside the guard and the error answers: every request is logged and counted, a refused one too (observe.py)
+    routes = templates([("/api", module.router) for module in modules] + [("", metrics_router)])
+    routes[id(fallback.unrouted)] = "unrouted"  # the fallback's answers: one series, not one per path asked for
+    app.add_middleware(RequestObserver, observers=[logs.log_request, app.state.metrics.observe], templates=routes)
+    if settings.root_path:  # outermost: everything inside sees the path under the prefix
+        app.add_middleware(RootPath, prefix=settings.root_path)
     if settings.web_dir.is_dir():
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")
     else:
