@@ -94,9 +94,8 @@ def test_a_restarted_service_goes_on_with_its_tuning(tmp_path: Path):
     assert view["progress"] == {"done": 6, "total": 6}
     states = [e["state"] for e in view["evaluations"]]
     assert states.count("complete") >= 4 and set(states) <= {"complete", "fail"}
-    for evaluation in view["evaluations"]:
-        if evaluation["state"] == "fail":  # running when the first service stopped
-            assert "interrupted" in evaluation["error"]
+    for evaluation in view["evaluations"]:  # a run the first service's stop interrupted was queued again
+        assert "interrupted" not in (evaluation.get("error") or ""), evaluation
     assert len({str(e["params"]) for e in view["evaluations"]}) == 6  # none drawn twice
     written = {path.resolve() for path in tmp_path.iterdir()} - {(tmp_path / d).resolve() for d in ("first", "second")}
     named = {path.resolve() for store in stores(Settings.for_sqlite_file(db_path)) for path in store.paths}

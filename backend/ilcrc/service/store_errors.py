@@ -23,7 +23,7 @@ from typing import Literal
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError, SQLAlchemyError
 from sqlalchemy.exc import TimeoutError as PoolTimeout
 
-__all__ = ["StoreError", "store_error"]
+__all__ = ["StoreError", "reason_of", "store_error"]
 
 Kind = Literal["busy", "full", "away", "refused"]
 
@@ -58,6 +58,12 @@ def store_error(exc: BaseException) -> StoreError | None:
     orig = getattr(exc, "orig", None)
     text = str(orig if orig is not None else exc).strip()
     return StoreError(_kind(exc, orig), text.splitlines()[0] if text else type(exc).__name__)
+
+
+def reason_of(exc: BaseException) -> str:
+    """The driver's one-line message, without SQLAlchemy's statement dump (any other error: its class and message)."""
+    problem = store_error(exc)
+    return problem.reason if problem is not None else f"{type(exc).__name__}: {exc}"
 
 
 def _kind(exc: SQLAlchemyError, orig: object) -> Kind:
