@@ -1,11 +1,11 @@
 """The warm-up run that compiles, or loads, every compiled kernel of the engine once.
 
 The kernels (numba, `cache=True`) are the spectral Riccati solver's reduced pencil M(lambda)
-(`riccati/pencil.py`), the delay-line trial maps' zero-line loop (`zero_line.py`) and the rig's
-sample-by-sample elements (`rig/kernel.py`). Their first use on a machine compiles them (tens of seconds of
-CPU on two busy cores) and caches the machine code beside each module; later processes load it in a fraction
-of a second. `python -m ilcrc.engine.warm_up` pays that once at install (scripts/bootstrap.sh, the image
-build), so no run, test or service worker start does.
+(`riccati/pencil.py`) and its eigenvectors' real basis (`riccati/basis.py`), the delay-line trial maps'
+zero-line loop (`zero_line.py`) and the rig's sample-by-sample elements (`rig/kernel.py`). Their first use on
+a machine compiles them (tens of seconds of CPU on two busy cores) and caches the machine code beside each
+module; later processes load it in a fraction of a second. `python -m ilcrc.engine.warm_up` pays that once at
+install (scripts/bootstrap.sh, the image build), so no run, test or service worker start does.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 from numba.core.dispatcher import Dispatcher
 
 from . import zero_line
-from .riccati import pencil
+from .riccati import basis, pencil
 from .rig import kernel
 from .run import run
 
@@ -33,8 +33,9 @@ kernel is used once."""
 
 
 def kernels() -> list[Dispatcher]:
-    """The compiled functions of the three kernel modules."""
-    return [f for module in (pencil, zero_line, kernel) for f in vars(module).values() if isinstance(f, Dispatcher)]
+    """The compiled functions of the four kernel modules."""
+    modules = (pencil, basis, zero_line, kernel)
+    return [f for module in modules for f in vars(module).values() if isinstance(f, Dispatcher)]
 
 
 def compiled_now() -> int:
