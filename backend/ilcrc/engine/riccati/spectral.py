@@ -378,24 +378,28 @@ def _certified(
     diag(poles) + U^-1 F, whose eigenvalues lie in the union of Gershgorin discs about the poles with radii
     the column sums of |U^-1 F|. First these are bounded by ||U^-1||_1 ||f_j||_1 (the real basis has the same
     inverse norm, up to its 2 x 2 blocks' factor 1): dgecon estimates ||U_real^-1||_1 = ||U_real^-T||_inf from
-    the factors already made, and 10 covers the estimate. Where that bound is too wide (slow poles within
-    ~1e-5 of the circle at N = 2000), U^-1 F itself is made with the same factors (one solve, O(n^3) but a
-    fifth of the eig that `dlqr` would do instead), twice its column sums covering the solve's rounding."""
-    ut, n_real = found.ut, len(found.real)
+    the factors already made, and 10 covers the estimate. For the poles where that bound is too wide (a slow
+    one within ~1e-5 of the circle at N = 2000), their columns of U^-1 F themselves are made with the same
+    factors (a solve with a few right-hand sides, where `dlqr` would otherwise do an eig of A - BK), twice
+    their sums covering the solve's rounding."""
+    ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
     misfit = _misfit(a, b, r, x, system, found)
-    pairs = slice(n_real, n_real + len(found.pairs)), slice(n_real + len(found.pairs), system.n)
     sizes = np.abs(misfit[:n_real]).sum(axis=1)
-    pair_sizes = np.hypot(misfit[pairs[0]], misfit[pairs[1]]).sum(axis=1)
+    pair_sizes = np.hypot(misfit[n_real : n_real + n_pairs], misfit[n_real + n_pairs :]).sum(axis=1)
     moduli = np.abs(np.r_[found.real, found.pairs, found.pairs])
     u_norm = float(np.abs(ut).sum(axis=1).max())
     rcond = linalg.lapack.dgecon(lu[0], u_norm, norm="I")[0]
     if not rcond > 0:
         return False
-    if np.all(moduli + 10 * np.r_[sizes, pair_sizes, pair_sizes] / (rcond * u_norm) < 1.0):
+    wide = moduli + 10 * np.r_[sizes, pair_sizes, pair_sizes] / (rcond * u_norm) >= 1.0
+    reals, pairs = np.flatnonzero(wide[:n_real]), np.flatnonzero(wide[n_real : n_real + n_pairs])
+    if len(reals) + len(pairs) == 0:
         return True
-    e_real = linalg.lu_solve(lu, misfit.T, trans=1, check_finite=False)  # U_real^-1 F_real (Ut = U_real^T)
-    e = _rows_to_pairs(_pairs(e_real, n_real, len(found.pairs), inverse=False), n_real, len(found.pairs))
-    return bool(np.all(moduli + 2 * np.abs(e).sum(axis=0) < 1.0))
+    columns = np.r_[reals, n_real + pairs, n_real + n_pairs + pairs]
+    e_real = linalg.lu_solve(lu, misfit[columns].T, trans=1, check_finite=False)  # U_real^-1 F_real (Ut = U_real^T)
+    part, first, second = np.split(e_real, [len(reals), len(reals) + len(pairs)], axis=1)
+    e = _rows_to_pairs(np.hstack([part, first + 1j * second, first - 1j * second]), n_real, n_pairs)  # T^-1 (.) T
+    return bool(np.all(moduli[columns] + 2 * np.abs(e).sum(axis=0) < 1.0))
 
 
 def _misfit(
