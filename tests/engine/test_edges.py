@@ -154,12 +154,12 @@ UNSTABLE = {"num": [1.0], "den": [1.0, -1.2], "dt": 0.01}
     ("spec", "field"),
     [
         ({"scheme": {"family": "norm-optimal"}, "plant": UNSTABLE}, "plant"),
-        ({"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "plant": UNSTABLE}, None),
+        ({"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "plant": UNSTABLE}, None),
     ],
 )
 def test_at_n_2000_a_run_answers_or_says_why(spec: dict, field: str | None) -> None:
     """The longest trial: a lifted family on an unstable plant refused at once (its growth is 1e158), a paper
-    variant on the same plant designed (one Riccati equation, by the spectral route) and run."""
+    variant on the same plant designed (by the spectral route) and run."""
     spec = {**spec, "samples": 2000, "trials": 2}
     if field is None:
         result = run(spec)
