@@ -3,6 +3,7 @@ its heat map live, failed designs are hatched, the best point is marked, and a c
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from playwright.sync_api import Page, expect
 
 from tests.support.live_server import LiveService
 from tests.support.studies import settled
+from tests.support.viewports import at_both_sizes
 
 pytestmark = pytest.mark.browser
 
@@ -58,6 +60,9 @@ def test_a_sweep_from_the_form_fills_its_heat_map_and_front(page: Page, service:
         "() => Math.min(...document.getElementById('sweep-front').data.find(t => t.name === 'Pareto front').y)"
     )
     assert lowest_on_front == sweep["best"]["final_mse"]  # the lowest MSE is always on the front
+    # q1 over four decades changes the MSE by more than 5 %: its spread is said, and it is not called flat
+    expect(page.locator("#sweep-verdict")).to_contain_text("spread ")
+    expect(page.locator("#sweep-verdict")).not_to_contain_text("flat")
     page.screenshot(path=str(artifacts / "dashboard-sweeps.png"), full_page=True)
 
 
@@ -86,3 +91,47 @@ def test_failed_designs_are_hatched_and_the_best_point_opens_its_run(page: Page,
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     expect(page).to_have_url(re.compile(rf"view=run.*run={sweep['best']['run_id']}\b"))
     expect(page.locator("#tab-run")).to_have_text(f"Run #{sweep['best']['run_id']}")
+
+
+@at_both_sizes
+def test_a_flat_sweep_says_it_is_flat_and_that_its_best_point_is_on_the_edge(
+    page: Page, service: LiveService, api, artifacts: Path
+):
+    """q1 and r moved by half a per cent: every point's final MSE within a few per cent of the best. The
+    summary says so, the colour bar is labelled with the spread and spans 5 % at the least (so the cells stay
+    close in colour), the best point on the grid's edge is flagged, and the best values read at 4 digits."""
+    body = {
+        "spec": {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20},
+        "grid": {"weights.q1": {"log": [100, 100.5], "points": 3}, "weights.r": {"log": [1, 1.005], "points": 3}},
+        "name": "flat",
+    }
+    created = api.post("/sweeps", json=body)
+    assert created.status_code == 202, created.text
+    sweep = settled(api, f"/sweeps/{created.json()['id']}", SWEEP_TIMEOUT_S)
+    finals = [p["final_mse"] for p in sweep["points"]]
+    spread = (max(finals) - min(finals)) / min(finals)
+    assert spread < 0.05, finals  # the premise: a flat landscape
+    _open(page, service, f"?view=sweeps&sweep={sweep['id']}")
+    expect(page.locator("#sweep-summary")).to_contain_text("9/9 points")
+    verdict = page.locator("#sweep-verdict")
+    expect(verdict).to_contain_text("flat: all points within")
+    shown = float(re.search(r"within ([0-9.e-]+) %", verdict.inner_text()).group(1))
+    assert shown == pytest.approx(spread * 100, rel=0.06), (shown, spread)
+    best = sweep["best"]["params"]
+    on_edge = [f for f, v in best.items() if v in (min(p["params"][f] for p in sweep["points"]),
+                                                   max(p["params"][f] for p in sweep["points"]))]
+    if on_edge:
+        expect(verdict.locator(".edge")).to_contain_text(f"{on_edge[0]} at the")
+    else:
+        expect(verdict.locator(".edge")).to_have_count(0)
+    marker = page.evaluate(
+        "() => { const t = document.getElementById('sweep-heat').data.find(t => t.name === 'final MSE');"
+        " return {cmin: t.marker.cmin, cmax: t.marker.cmax, title: t.marker.colorbar.title.text}; }"
+    )
+    assert "spread" in marker["title"], marker
+    assert marker["cmax"] - marker["cmin"] >= math.log10(1.05) - 1e-12, marker  # 5 % at the least
+    link = page.locator("#sweep-best button.link")
+    assert len(re.sub(r"[^0-9]", "", link.inner_text().split(" ")[0].split("=")[1])) <= 4, link.inner_text()
+    assert "weights.q1 = " in (link.get_attribute("title") or "")
+    page.screenshot(path=str(artifacts / f"sweep-flat-{page.viewport_size['width']}x{page.viewport_size['height']}.png"),
+                    full_page=True)

@@ -103,6 +103,14 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     best_row = page.locator("#tuning-evals tbody tr.best")
     expect(best_row).to_have_attribute("data-evaluation", str(best["number"]))
     expect(best_row.locator(f'button[data-run="{best["run_ids"][0]}"]')).to_be_visible()
+    # the best values at 4 significant digits (a sampled q1 has 17), 12 on hover (fmtExact)
+    link = page.locator("#tuning-best button.link")
+    q1 = best["params"]["weights.q1"]
+    expect(link).to_contain_text(f"weights.q1={float(f'{q1:.4g}'):g}")
+    assert f"weights.q1 = {q1:.12g}" in (link.get_attribute("title") or ""), (q1, link.get_attribute("title"))
+    # its runs are numbered as the table numbers its evaluations, from 1
+    run = api.get(f"/runs/{best['run_ids'][0]}").json()
+    assert f" #{best['number'] + 1} " in run["name"], run["name"]
     assert_no_upload(page, {"tuning-curve"})
     page.screenshot(path=str(artifacts / f"tuning-form-{size}.png"))
     page.locator("#tuning-summary").evaluate("e => e.scrollIntoView({block: 'start'})")

@@ -3,7 +3,8 @@
 // tab's loop (list, one study, polled while it runs and its tab is shown), and opening a point's run.
 
 import { fieldErrors } from "./api.js";
-import { el, fmtExact, toast } from "./ui.js";
+import { el, fmt, fmtExact, toast } from "./ui.js";
+import { edges, edgeText, flatText, percentText, spread } from "./study-scores.js";
 import { store, on, setState } from "./store.js";
 import { labConditions, labText } from "./schemes.js";
 
@@ -59,6 +60,22 @@ export const errorText = (err) =>
   fieldErrors(err.detail).map(({ field, msg }) => (field ? `${field}: ${msg}` : msg)).join("; ");
 
 export const paramText = (p) => Object.entries(p.params).map(([k, v]) => `${k} = ${fmtExact(v)}`).join("<br>");
+
+/** A point's params at 4 significant digits as a link to its run, every digit on hover. */
+export const paramsLink = (params, runId) => el("button.link", { type: "button", onclick: () => openRun(runId),
+  title: Object.entries(params).map(([k, v]) => `${k} = ${fmtExact(v)}`).join("\n") },
+Object.entries(params).map(([k, v]) => `${k}=${typeof v === "number" ? fmt(v, 4) : fmtExact(v)}`).join(" "));
+
+/** What a study's values say beside its plots: their spread, "flat: ..." when small, and a warning when the
+ * best point is on the edge of the space (`ranges`, study-scores.rangeOf per field). */
+export function verdict(values, best, ranges, noun) {
+  const s = spread(values);
+  const flat = flatText(s, noun);
+  const edge = best ? edgeText(edges(best.params, ranges), (v) => fmt(v, 4)) : "";
+  return el("p.study-verdict", { id: `${noun === "points" ? "sweep" : "tuning"}-verdict` },
+    s ? el("span", { class: flat ? "flat" : "" }, flat || `spread ${percentText(s.relative)} (${fmt(s.lo, 4)} to ${fmt(s.hi, 4)})`) : "",
+    edge ? el("span.edge", { role: "note" }, ` ⚠ ${edge}`) : "");
+}
 
 export function openRun(id) {
   if (id) setState({ view: "run", runId: id, trial: null });

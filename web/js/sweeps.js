@@ -6,11 +6,11 @@
 // coordinates are line traces over normalised axes. Live: polled while the sweep runs (docs/api.md).
 
 import { api } from "./api.js";
-import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
+import { el, fmt, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
-import { heatCells, pareto, pointKind as kind } from "./study-scores.js";
-import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
-  variantSelect } from "./studies.js";
+import { axisType, FLAT, heatCells, pareto, percentText, pointKind as kind, rangeOf, spread } from "./study-scores.js";
+import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, paramsLink, paramText, readFields, studyTab,
+  variantSelect, verdict } from "./studies.js";
 
 const COLORSCALE = "Viridis";
 const BAD = { failed: "failed design", diverged: "diverged" };
@@ -96,10 +96,11 @@ function draw() {
     el("strong", {}, `#${current.id} ${current.name}`), ` · ${current.status} · ${progress.done}/${progress.total} points`,
     ` (${progress.runs} runs) · `,
     best
-      ? el("span", { id: "sweep-best" }, "best: ", el("button.link", { type: "button", onclick: () => openRun(best.run_id) },
-        Object.entries(best.params).map(([k, v]) => `${k}=${fmtExact(v)}`).join(" ")),
-      ` final MSE ${fmt(best.final_mse)}, effort ${fmt(best.mean_effort)}`)
-      : el("span", { id: "sweep-best" }, "best: none yet"));
+      ? el("span", { id: "sweep-best" }, "best: ", paramsLink(best.params, best.run_id),
+        ` final MSE ${fmt(best.final_mse, 4)}, effort ${fmt(best.mean_effort, 4)}`)
+      : el("span", { id: "sweep-best" }, "best: none yet"),
+    verdict(points.filter((p) => kind(p) === "ok").map(valueOf), best,
+      Object.fromEntries(fields.map((f) => [f, rangeOf(current.request.grid[f])])), "points"));
   drawHeat(fields, points, best);
   drawFront(points, best);
   drawCoords(fields, points, best);
@@ -114,7 +115,11 @@ function drawHeat(fields, points, best) {
   const cells = heatCells(points, fx, fy, valueOf);
   const all = [...cells.values()];
   const ok = all.filter((p) => kind(p) === "ok" && valueOf(p) !== null);
-  const z = ok.map((p) => (colorBy === "final_mse" ? Math.log10(valueOf(p)) : valueOf(p)));
+  const toZ = (v) => (colorBy === "final_mse" ? Math.log10(v) : v);
+  const z = ok.map((p) => toZ(valueOf(p)));
+  // the colour bar says its spread, and a flat landscape stays flat: the scale spans FLAT at the least
+  const s = spread(ok.map(valueOf));
+  const span = s ? { cmin: toZ(s.lo), cmax: toZ(Math.max(s.hi, s.lo * (1 + FLAT))) } : {};
   const xs = [...new Set(points.map((p) => p.params[fx]))].length;
   const ys = [...new Set(points.map((p) => p.params[fy]))].length;
   const size = Math.max(6, Math.min(40, 300 / Math.max(xs, ys)));
@@ -123,10 +128,11 @@ function drawHeat(fields, points, best) {
     customdata: subset.map((p) => p.run_id), text: subset.map((p) => `${paramText(p)}<br>${p.status}${p.error ? `: ${p.error}` : ""}`),
     hovertemplate: "%{text}<extra></extra>", marker: { symbol: "square", size, ...marker }, ...extra });
   const traces = [
-    trace(ok, { color: z, colorscale: COLORSCALE, showscale: true, line: { width: 0 },
-      colorbar: { title: { text: colorBy === "final_mse" ? "log10 MSE" : "trials", side: "right" }, thickness: 12 } },
+    trace(ok, { color: z, colorscale: COLORSCALE, showscale: true, line: { width: 0 }, ...span,
+      colorbar: { title: { text: `${colorBy === "final_mse" ? "log10 MSE" : "trials"}${s ? `<br>spread ${percentText(s.relative)}` : ""}`,
+        side: "right" }, thickness: 12, tickformat: ".4r" } },
     colorBy === "final_mse" ? "final MSE" : "trials to target",
-    { text: ok.map((p) => `${paramText(p)}<br>final MSE ${fmt(p.final_mse)}<br>trials to target ${p.trials_to_target ?? "–"}`) }),
+    { text: ok.map((p) => `${paramText(p)}<br>final MSE ${fmt(p.final_mse, 4)}<br>trials to target ${p.trials_to_target ?? "–"}`) }),
     ...Object.entries(BAD).map(([k, label]) => trace(all.filter((p) => kind(p) === k),
       { symbol: "square-x-open", color: k === "failed" ? "#b3261e" : "#a05a00", line: { width: 1.5 } }, label)),
     trace(all.filter((p) => kind(p) === "ok" && valueOf(p) === null),
@@ -152,14 +158,14 @@ function drawFront(points, best) {
   const pts = (subset, name, marker, mode = "markers") => ({
     type: "scatter", mode, name, x: subset.map((p) => p.mean_effort), y: subset.map((p) => p.final_mse),
     customdata: subset.map((p) => p.run_id), text: subset.map(paramText),
-    hovertemplate: "%{text}<br>effort %{x:.3g}, final MSE %{y:.3e}<extra></extra>", marker });
+    hovertemplate: "%{text}<br>effort %{x:.4g}, final MSE %{y:.4g}<extra></extra>", marker });
   const traces = [pts(ok, "points", { color: "#1f5fb4", size: 7, opacity: 0.7 }),
     pts(front, "Pareto front", { color: "#d0452a", size: 8 }, "lines+markers"),
     pts(diverged, "diverged", { symbol: "x", color: "#a05a00", size: 8 })];
   if (best) traces.push(pts([best], "best", { symbol: "star", size: 14, color: "#fff", line: { color: "#d0452a", width: 2 } }));
   Plotly.react(plots.front, traces, plotLayout({
     title: { text: "final MSE against mean effort", font: { size: 12 } },
-    xaxis: { title: { text: "mean effort (mean u²)" } },
+    xaxis: { title: { text: "mean effort (mean u²)" }, type: axisType(ok.map((p) => p.mean_effort)) },
     yaxis: { title: { text: "final MSE" }, type: "log", exponentformat: "power", automargin: true },
     margin: { l: 80, r: 12, t: 28, b: 38 },
   }), PLOT_CONFIG);

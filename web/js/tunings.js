@@ -9,9 +9,9 @@ import { api } from "./api.js";
 import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
 import { fillForm } from "./launch.js";
-import { evaluationKind as kind, setPath } from "./study-scores.js";
-import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramText, readFields, studyTab,
-  variantSelect } from "./studies.js";
+import { evaluationKind as kind, rangeOf, setPath } from "./study-scores.js";
+import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramsLink, paramText, readFields, studyTab,
+  variantSelect, verdict } from "./studies.js";
 
 /** What each objective's value is, as the curve shows it (studies/objective.py: "final_mse" is told to Optuna
  * as log10 MSE, shown here as the MSE on a log axis; a weighted sum can be negative, so its axis is linear). */
@@ -124,12 +124,13 @@ function draw() {
     el("strong", {}, `#${current.id} ${current.name}`),
     ` · ${current.status} · ${progress.done}/${progress.total} evaluations · `,
     best
-      ? el("span", { id: "tuning-best" }, `best: evaluation ${best.number + 1}, `,
-        el("button.link", { type: "button", onclick: () => openRun(best.run_ids[0]) },
-          Object.entries(best.params).map(([k, v]) => `${k}=${fmtExact(v)}`).join(" ")),
-        ` ${objective.text} ${fmt(objective.shown(best.value))} `)
+      ? el("span", { id: "tuning-best" }, `best: evaluation ${best.number + 1}, `, paramsLink(best.params, best.run_ids[0]),
+        ` ${objective.text} ${fmt(objective.shown(best.value), 4)} `)
       : el("span", { id: "tuning-best" }, "best: none yet "),
-    launch);
+    launch,
+    // a weighted sum may be negative or zero: its spread as a ratio means nothing
+    verdict(objective.log ? current.evaluations.filter((e) => kind(e) === "ok").map((e) => objective.shown(e.value)) : [], best,
+      Object.fromEntries(current.fields.map((f) => [f, rangeOf(current.request.space[f])])), "evaluations"));
   drawCurve(objective);
   drawTable(objective);
 }
@@ -145,7 +146,7 @@ function drawCurve(objective) {
   // a failed evaluation has no value: a cross below the lowest value plotted, its reason on hover
   const values = evaluations.filter((e) => e.value !== null).map((e) => objective.shown(e.value)).filter((v) => !objective.log || v > 0);
   const [lo, hi] = values.length ? [Math.min(...values), Math.max(...values)] : [objective.log ? 1 : 0, objective.log ? 1 : 0];
-  const bottom = objective.log ? lo / 3 : lo - 0.08 * (hi - lo || 1);
+  const bottom = objective.log ? lo / 3 : lo - 0.08 * (hi - lo || Math.abs(lo) || 1);
   const traces = [
     { type: "scatter", mode: "lines", name: "best so far", x: evaluations.map(x),
       y: bestSoFar.map((v) => (v === null ? null : objective.shown(v))), line: { shape: "hv", color: "#d0452a", width: 2 },
@@ -161,7 +162,8 @@ function drawCurve(objective) {
   Plotly.react(plot, traces, plotLayout({
     title: { text: `${objective.text} of each evaluation and the best so far${scored ? ` (${scored})` : ""}`, font: { size: 12 } },
     xaxis: { title: { text: "evaluation" }, range: [0.5, current.progress.total + 0.5], zeroline: false },
-    yaxis: { title: { text: objective.axis }, type: objective.log ? "log" : "linear", exponentformat: "power", automargin: true },
+    yaxis: { title: { text: objective.axis }, type: objective.log ? "log" : "linear", exponentformat: "power", automargin: true,
+      ...(objective.log ? {} : { tickformat: ".4g" }) },
     legend: { orientation: "h", y: -0.22, font: { size: 10 } },
   }), PLOT_CONFIG);
   clickable(plot);

@@ -282,7 +282,8 @@ class StudyDriver:
             session,
             spec=apply_condition(apply(request["spec"], params), conditions[condition]),
             scheme=request["scheme"],
-            name=run_name(f"{study.name} #{number}", params, condition if len(conditions) > 1 else None),
+            # numbered from 1, as the dashboard's tables number a study's points and evaluations
+            name=run_name(f"{study.name} #{number + 1}", params, condition if len(conditions) > 1 else None),
             tags=[*request["tags"], study_tag(study.kind, study.number)],
         )
         repo.link_study_run(session, study=study, point=number, condition=condition, run=run)
