@@ -10,7 +10,7 @@ from playwright.sync_api import Page, Request, Route, expect
 
 from tests.browser.conftest import Watch
 from tests.browser.test_dashboard import open_dashboard
-from tests.support.viewports import at_narrow, size_of
+from tests.support.viewports import at_both_sizes, at_narrow, size_of
 from tests.viewer.browser import ARTIFACTS
 
 pytestmark = pytest.mark.browser
@@ -98,3 +98,31 @@ def test_screenshot_of_the_launch_preview(page: Page, service):
     page.locator("#launch-preview").evaluate('e => e.scrollIntoView({block: "center"})')
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / f"launch-preview-{size_of(page)}.png"))
+
+
+@at_both_sizes
+def test_a_classical_family_previews_its_convergence_condition_before_it_runs(page: Page, service, api):
+    """Choosing a family asks the service for its condition: rho(I - GL) and ||I - GL||_2 as the service
+    computes them (tests/service/test_service_preview.py checks they are what the run's analysis reports)."""
+    open_dashboard(page, service)
+    settled(page)
+    page.select_option("#f-family", "p-type")
+    expect(page.locator('#preview-body li[data-line="rho"]')).to_be_visible(timeout=60_000)
+    settled(page)
+    spec = {"scheme": {"family": "p-type"}, "trials": 200}
+    condition = next(iter(api.post("/designs/preview", json={"spec": spec}).json()["axes"].values()))["condition"]
+    rho = page.locator('#preview-body li[data-line="rho"]')
+    expect(rho).to_contain_text(f"ρ(I − GL) = {condition['spectral_radius']:.6g}")
+    expect(rho).to_contain_text("converges (9)" if condition["spectral_radius"] < 1 else "does not converge (9)")
+    expect(page.locator('#preview-body li[data-line="norm"]')).to_contain_text("‖I − GL‖₂ = ")
+    expect(page.locator('#preview-body li[data-line="slowest"]')).to_have_count(0)  # no LQR design to speak of
+    expect(page.locator("#preview-status")).not_to_contain_text("No preview")
+    page.select_option("#f-family", "plug-in-rc")
+    expect(page.locator('#preview-body li[data-line="norm"]')).to_contain_text("Hara's condition", timeout=60_000)
+    settled(page)
+    page.select_option("#f-family", "p-type")
+    expect(rho).to_contain_text("ρ(I − GL)", timeout=60_000)
+    settled(page)
+    page.locator("#launch-preview").evaluate('e => e.scrollIntoView({block: "center"})')
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOTS / f"launch-preview-classical-{size_of(page)}.png"))

@@ -125,3 +125,27 @@ def test_previews_beyond_the_slot_are_refused_not_queued(service: LiveService):
     assert codes[0] == 200 and 429 in codes, codes
     refused = next(a for a in answers if a.status_code == 429)
     assert "try again" in refused.json()["detail"]
+
+
+def test_a_classical_family_previews_the_condition_its_run_reports(service: LiveService):
+    """Before it runs, a baseline's preview gives per axis rho and the 2-norm of the map it iterates, the very
+    numbers the run's design analysis then reports (a different route and pool); no LQR rule for it."""
+    for family, lifted in (("p-type", True), ("plug-in-rc", False)):
+        spec = {"scheme": {"family": family}, "axes": {"x": {}}, "trials": 5}
+        answer = _post(service, "/designs/preview", spec)
+        assert answer.status_code == 200, answer.text
+        body = answer.json()
+        axis = body["axes"]["x"]
+        assert "rule" not in axis and body["mse"] is None and "convergence condition" in body["mse_skipped"]
+        condition = axis["condition"]
+        if lifted:
+            assert condition["map"] == "I - GL"
+            assert condition["norm"] >= condition["spectral_radius"] * (1 - 1e-12)  # the 2-norm bounds rho
+            assert condition["converges"] == (condition["spectral_radius"] < 1)
+        created = httpx.post(f"{service.url}/api/runs", json={"spec": spec}, headers=CLIENT_HEADERS, timeout=30)
+        assert created.status_code == 202, created.text
+        run_id = created.json()["id"]
+        assert wait_status(service.url, run_id, {"done", "failed"})["status"] == "done"
+        analysis = httpx.get(f"{service.url}/api/runs/{run_id}/analysis", headers=CLIENT_HEADERS, timeout=300)
+        assert analysis.status_code == 200, analysis.text
+        assert analysis.json()["axes"]["x"]["condition"] == condition, family

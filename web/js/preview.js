@@ -49,15 +49,6 @@ async function send() {
   const spec = readSpec();
   const key = JSON.stringify(spec);
   if (key === shownFor) { setStatus("done", ""); return; }
-  if (spec.scheme?.family) { // a classical baseline: no LQR design to preview
-    shownFor = key;
-    body.replaceChildren();
-    Plotly.purge(plot);
-    plot.hidden = true;
-    setStatus("done", "No preview for a classical family: its convergence condition (ρ and ‖I − GL‖₂, or Hara's "
-      + "norm) is in the run detail's analysis.");
-    return;
-  }
   const controller = new AbortController();
   inFlight = controller;
   inFlightKey = key;
@@ -154,11 +145,29 @@ function hLine({ h }, spec, defaults) {
     el("span.help", {}, `It is sufficient, not necessary, so this does not mean divergence;${paper} Here ${said}`));
 }
 
+/** A classical family's convergence condition (engine: baselines, docs/design.md §7): ρ and the 2-norm of the
+ * map it iterates, I − GL (8) for the lifted ILC laws (ρ < 1 converges (9), the norm < 1 monotonically), or
+ * Hara's norm and the closed loop's spectral radius for the plug-in RC. */
+function conditionLines({ condition: c, n_samples: n }) {
+  const lifted = c.map !== "Q(I - gamma z^lead T)";
+  const map = c.map.replace(/ - /g, " − ").replace("gamma", "γ");
+  const rho = c.q_spectral_radius ?? c.spectral_radius, norm = c.q_norm ?? c.norm;
+  const verdict = c.monotonic ? "converges monotonically" : c.converges ? "converges, not monotonically" : "does not converge";
+  return [
+    el("li", { dataset: { line: "rho" }, class: (lifted ? rho < 1 : c.converges) ? "ok" : "warn" },
+      lifted ? `ρ(${map}) = ${fmt(rho, 6)} (N = ${n}): ${rho < 1 ? "< 1, the error converges (9)" : "≥ 1, the error does not converge (9)"}.`
+        : `Closed loop: spectral radius ${fmt(c.spectral_radius, 6)}${c.spectral_radius < 1 ? " < 1, stable" : " ≥ 1, unstable"}.`),
+    el("li", { dataset: { line: "norm" }, class: c.monotonic ? "ok" : "note" },
+      lifted ? `‖${map}‖₂ = ${fmt(norm, 4)}: ${norm < 1 ? "< 1, the error falls every trial" : "≥ 1, the error may grow for a while before it falls"}.`
+        : `Hara's condition ‖${map}‖∞ = ${fmt(norm, 4)} at ${hz(c.at_hz)}: ${norm < 1 ? "< 1" : "≥ 1"}; the family ${verdict}.`),
+  ];
+}
+
 function show(answer, spec) {
   const defaults = variantWeights();
   body.replaceChildren(...groups(answer.axes).map(({ names, a }) => el("div.preview-axis", {},
     el("strong", {}, names.length === 3 ? "Axes X Y Z" : `Axis ${names.join(" ")}`),
-    el("ul", {}, ruleLine(a), slowestLine(a, spec), hLine(a, spec, defaults)))));
+    el("ul", {}, ...(a.condition ? conditionLines(a) : [ruleLine(a), slowestLine(a, spec), hLine(a, spec, defaults)])))));
   if (!answer.mse) {
     Plotly.purge(plot);
     plot.hidden = true;

@@ -20,6 +20,10 @@ Per axis, from the design alone (no lifted map, no eigen-decomposition beyond th
 
 and the MSE per trial of the spec as it stands (the run it would launch), when N * trials * axes is within
 `MSE_BUDGET` samples.
+
+A classical baseline family has no LQR design: its preview is per axis the convergence condition its run's
+analysis reports (`baselines.run.analyse_baseline`): rho and the 2-norm of the map it iterates, I - GL (8) for
+the lifted ILC laws (rho < 1 converges (9), the norm < 1 monotonically), Hara's norm for the plug-in RC.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from .analysis import h_check
+from .baselines.run import analyse_baseline
 from .controller import Design
 from .modes import closed_loop_modes
 from .problem import AxisProblem
@@ -108,6 +113,12 @@ def _hinf(des: Design) -> dict[str, Any]:
 def preview(spec: Spec) -> dict[str, Any]:
     """Per axis the w_minus rule, the slowest mode and ||H||_inf; the predicted MSE per trial when cheap."""
     resolved = prepare(spec)
+    if resolved.spec.baseline:
+        return {
+            "axes": analyse_baseline(resolved)["axes"],
+            "mse": None,
+            "mse_skipped": "a classical family's preview is its convergence condition; launch the run for its MSE",
+        }
     designed = design_axes(resolved)
     axes: dict[str, Any] = {}
     done: dict[int, dict[str, Any]] = {}
