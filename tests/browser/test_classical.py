@@ -12,12 +12,16 @@ from playwright.sync_api import Page, expect
 
 from tests.browser.test_dashboard import launched_since, newest_id, open_dashboard, row, wait_finished
 from tests.support.live_server import LiveService
+from tests.support.viewports import at_both_sizes, size_of
+
+GAMMA = "\N{GREEK SMALL LETTER GAMMA}"  # the learning gain as the dashboard writes it
 
 
 def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_beside_them(
     page: Page, service: LiveService, api: httpx.Client, watch
 ) -> None:
     watch.allowed.add(("POST", "/api/runs", 422))
+    watch.allowed.add(("POST", "/api/designs/preview", 422))  # the preview of a family asks as the launch does
     before = newest_id(api)
     open_dashboard(page, service)
     assert page.viewport_size == {"width": 1280, "height": 800}
@@ -36,6 +40,7 @@ def test_a_baseline_is_launched_from_its_family_and_its_parameter_errors_land_be
     page.fill("#f-learning-gamma", "-1")
     page.click("#launch-btn")
     expect(page.locator("#err-learning-gamma")).to_contain_text("greater than 0")
+    expect(page.locator("#preview-status")).to_contain_text("learning.gamma", timeout=60_000)
     page.fill("#f-learning-gamma", "30")
     page.fill("#f-learning-lead", "2")
     page.click("#launch-btn")
@@ -82,3 +87,43 @@ def test_paper_vs_classical_compares_the_seven_variants_with_the_six_baselines(
     for key in ("scheme.mode", "scheme.models", "scheme.error_path", "weights.q1", "weights.q2"):
         expect(page.locator(f'#compare-params td[data-key="{key}"]', has_text="default")).to_have_count(0)
     page.screenshot(path=str(artifacts / "dashboard-paper-vs-classical.png"))
+
+
+@at_both_sizes
+def test_a_classical_runs_detail_shows_what_applies_and_its_parameters_read_everywhere(
+    page: Page, service: LiveService, api: httpx.Client, artifacts: Path
+) -> None:
+    """A p-type run's detail draws the eigenvalues of I - GL, the map it iterates, with its condition, and
+    hides the LQR design's ||H|| plot and slowest-modes table (empty for a baseline); its learning parameters
+    read in the detail's head, the runs table and What differs (two gains differ by 'Learning: gamma')."""
+    ids = []
+    for gamma in (30.0, 10.0):
+        spec = {"scheme": {"family": "p-type"}, "learning": {"gamma": gamma}, "trials": 20}
+        created = api.post("/runs", json={"spec": spec, "name": f"p-type gamma {gamma:g}"})
+        assert created.status_code == 202, created.text
+        ids.append(created.json()["id"])
+    assert [r["status"] for r in wait_finished(api, ids)] == ["done", "done"]
+    open_dashboard(page, service, f"?view=run&run={ids[0]}")
+    page.wait_for_selector("#analysis-eigs .main-svg", timeout=120_000)
+    report = api.get(f"/runs/{ids[0]}/analysis").json()["axes"]["x"]
+    eigs = page.evaluate("document.getElementById('analysis-eigs').data.map(t => t.x.length)")
+    assert eigs[1] == len(report["eigenvalues"]) == report["n_samples"] - report["condition"]["relative_degree"]
+    title = page.evaluate("document.getElementById('analysis-eigs').layout.title.text")
+    assert title.startswith("Eigenvalues of I − GL"), title
+    expect(page.locator("#analysis-h")).to_be_hidden()
+    expect(page.locator("#detail-analysis table.modes")).to_be_hidden()
+    expect(page.locator("#detail-analysis .fact").first).to_contain_text("iterated map I - GL")
+    expect(page.locator("#detail-analysis .facts")).not_to_contain_text("states: plant")
+    expect(page.locator("#detail-analysis .facts")).not_to_contain_text("null")
+    expect(page.locator(".detail-head")).to_contain_text(f"learning {GAMMA}=30")
+    page.locator("#detail-analysis").scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts / f"run-detail-classical-{size_of(page)}.png"))
+
+    open_dashboard(page, service, "?view=runs")
+    for run_id, text in zip(ids, (f"{GAMMA}=30", f"{GAMMA}=10"), strict=True):
+        expect(row(page, run_id).locator("td.weights")).to_have_text(text)
+    open_dashboard(page, service, f"?view=compare&runs={','.join(map(str, ids))}")
+    cell = lambda run_id: page.locator(f'#compare-params td[data-key="learning.gamma"][data-run="{run_id}"]')  # noqa: E731
+    expect(cell(ids[0])).to_have_text("30", timeout=60_000)
+    expect(cell(ids[1])).to_have_text("10")
+    expect(page.locator("#compare-params")).to_contain_text("Learning: gamma")

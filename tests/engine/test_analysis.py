@@ -151,3 +151,16 @@ def test_two_model_h_at_the_gantry_default_matches_the_schur_form(mode: str) -> 
     d_w = des.internal_model.d_w
     eye = np.eye(t.shape[1])
     np.testing.assert_allclose(equivalent_h(des, zs), eye - np.linalg.solve(eye + d_w * t, t), rtol=1e-8, atol=1e-10)
+
+
+@pytest.mark.parametrize("family", ["p-type", "phase-lead", "gradient", "norm-optimal", "inverse", "plug-in-rc"])
+def test_a_baselines_analysis_has_the_eigenvalues_of_the_map_it_iterates(family: str) -> None:
+    """The largest |eigenvalue| reported is the condition's rho (which takes shortcuts: eigvalsh for symmetric
+    maps, the diagonal for triangular ones), and a lifted ILC law's map has one eigenvalue per learnable sample."""
+    report = analyse({"scheme": {"family": family}, "axes": {"x": {}}})["axes"]["x"]
+    eigs = np.array(report["eigenvalues"])
+    condition = report["condition"]
+    rho = condition.get("q_spectral_radius", condition["spectral_radius"])
+    assert np.max(np.hypot(eigs[:, 0], eigs[:, 1])) == pytest.approx(rho, rel=1e-9)
+    if family != "plug-in-rc":
+        assert len(eigs) == report["n_samples"] - condition["relative_degree"]

@@ -54,3 +54,16 @@ test("long lists are counted, not spelled out; labels read in words", () => {
   assert.equal(settingLabel("axes.y.noise.std"), "Y axis: Noise σ (m)");
   assert.equal(settingLabel("rig.friction.coulomb"), "Rig: friction.coulomb");
 });
+
+test("two classical runs differ by their learning parameters, named; a paper run has none of them", () => {
+  const p = (id, gamma) => run(id, { scheme: { family: "p-type" }, learning: { gamma, q_cutoff_hz: null } },
+    { scheme: { family: "p-type", mode: "ilc" } });
+  const paper = run(3, { scheme: ILC, weights: { q1: 0.1, q2: 0.01, r: 1 } });
+  const { keys, cells } = diff([p(1, 30), p(2, 10), paper]);
+  assert.ok(keys.includes("learning.gamma"));
+  assert.deepEqual(cells.slice(0, 2).map((c) => c["learning.gamma"].text), ["30", "10"]);
+  assert.equal(cells[2]["learning.gamma"].text, "—");
+  assert.match(cells[2]["learning.gamma"].why, /no learning parameter gamma/);
+  assert.equal(settingLabel("learning.gamma"), "Learning: gamma");
+  assert.ok(keys.indexOf("learning.gamma") < keys.indexOf("weights.q1"));
+});

@@ -1,7 +1,7 @@
 // format.js: numbers, counts and schemes as the dashboard writes them.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { countText, fmt, fmtExact, plural, rankDigits, schemeKey, schemeShort, schemeTiny } from "../../web/js/format.js";
+import { countText, fmt, fmtExact, learningText, plural, rankDigits, schemeKey, schemeShort, schemeTiny } from "../../web/js/format.js";
 
 test("fmt gives significant digits, exponents outside 1e-3 ... 1e4, a dash for no value", () => {
   assert.equal(fmt(0.012345), "0.0123");
@@ -48,4 +48,11 @@ test("a scheme's key and short names, for the paper's variants and a classical f
   assert.equal(schemeShort(ilc), "ILC · 2 models · current e");
   assert.equal(schemeShort(family), "RC · classical · plug-in-rc");
   assert.equal(schemeTiny({ mode: "rc", models: 1, error_path: "current" }), "RC 1 current");
+});
+
+test("a classical family's learning parameters read as one line, an empty one left out", () => {
+  assert.equal(learningText({ gamma: 30, q_cutoff_hz: 10, lead: 3 }), "γ=30 Q cut-off Hz=10 lead=3");
+  assert.equal(learningText({ gamma: 30, q_cutoff_hz: null }), "γ=30");
+  assert.equal(learningText({ q: 1, r: 1e-6 }), "q=1 r=1e-6");
+  assert.equal(learningText(undefined), "");
 });

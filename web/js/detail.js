@@ -54,7 +54,7 @@ function skeleton(run) {
       el("h2", {}, `#${run.id} ${run.name}`),
       el("span.status", { class: `status ${run.status}` }, run.status),
       el("span", {}, schemeShort(run.scheme)),
-      el("span.mono", {}, `q1/q2/r = ${weightsText(run)}`),
+      el("span.mono", {}, `${run.scheme.family ? "learning" : "q1/q2/r ="} ${weightsText(run)}`),
       el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
       run.notes ? el("span.help", {}, run.notes) : null,
       run.error ? el("span.field-error", {}, run.error) : null,
@@ -315,26 +315,42 @@ function fact(label, value, ok) {
 }
 
 function drawAxis(a) {
+  const cond = a.condition; // a classical baseline's convergence condition (docs/design.md §7)
+  // a baseline has no H (condition (18) is the paper's design) and no slowest closed-loop modes; its
+  // eigenvalues are those of the map it iterates, when the analysis has them (stored before it had)
+  parts.hplot.hidden = parts.modes.hidden = Boolean(cond);
+  parts.eig.hidden = Boolean(cond) && !a.eigenvalues?.length;
+  if (!parts.eig.hidden) drawEigenvalues(a, cond);
+  if (!cond) drawH(a.h);
+  drawFacts(a, cond);
+  if (!cond) drawModes(a);
+}
+
+function drawEigenvalues(a, cond) {
   const circle = Array.from({ length: 361 }, (_, i) => (i * Math.PI) / 180);
   const pairs = (list) => ({ x: list.map((p) => p[0]), y: list.map((p) => p[1]) });
   const eigs = pairs(a.eigenvalues || []);
   const slow = a.slowest_modes || [];
+  const what = cond ? `eigenvalues of ${cond.map.replace(/ - /g, " − ").replace("gamma", "γ")}` : "closed-loop eigenvalues";
+  parts.eig.setAttribute("aria-label", `${what} and the unit circle`);
   Plotly.react(parts.eig, [
     { x: circle.map(Math.cos), y: circle.map(Math.sin), type: "scatter", mode: "lines", name: "|z| = 1",
       line: { color: "#999", width: 1 }, hoverinfo: "skip" },
-    { ...eigs, type: "scatter", mode: "markers", name: "closed-loop eigenvalues",
+    { ...eigs, type: "scatter", mode: "markers", name: what,
       marker: { size: 4, color: "#1f5fb4", opacity: 0.7 }, hovertemplate: "%{x:.5f} %{y:+.5f}j<extra></extra>" },
     { x: slow.map((m) => m.re), y: slow.map((m) => m.im), type: "scatter", mode: "markers", name: "slowest modes",
       marker: { size: 9, color: "rgba(0,0,0,0)", line: { color: "#d0452a", width: 1.5 } },
       hovertemplate: "|z| = %{customdata[0]:.7f}<br>%{customdata[1]:.2f} Hz<extra></extra>",
       customdata: slow.map((m) => [m.abs, hz(m.frequency_hz)]) },
   ], plotLayout({
-    title: { text: `Closed-loop eigenvalues (${(a.eigenvalues || []).length})`, font: { size: 12 } },
+    title: { text: `${what[0].toUpperCase()}${what.slice(1)} (${(a.eigenvalues || []).length})`, font: { size: 12 } },
     xaxis: { title: { text: "Re z", standoff: 6 }, automargin: true, range: [-1.15, 1.15], zeroline: true, zerolinecolor: "#ddd" },
     yaxis: { title: { text: "Im z" }, range: [-1.15, 1.15], scaleanchor: "x", zeroline: true, zerolinecolor: "#ddd" },
     margin: { l: 48, r: 8, t: 28, b: 80 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
-  const h = a.h || { frequency_hz: [], gain: [] };
+}
+
+function drawH(h = { frequency_hz: [], gain: [] }) {
   const fmax = h.frequency_hz.at(-1) || 1;
   Plotly.react(parts.hplot, [
     { x: h.frequency_hz, y: h.gain, type: "scatter", mode: "lines", name: "‖H(e<sup>jω</sup>)‖", line: { color: "#1f5fb4", width: 1.6 } },
@@ -344,8 +360,11 @@ function drawAxis(a) {
     xaxis: { title: { text: "frequency (Hz)" } }, yaxis: { title: { text: "gain" }, rangemode: "tozero" },
     margin: { l: 48, r: 8, t: 28, b: 66 }, legend: LEGEND_BELOW,
   }), PLOT_CONFIG);
+}
+
+function drawFacts(a, cond) {
+  const h = a.h || {};
   const lifted = a.lifted;
-  const cond = a.condition; // a classical baseline's convergence condition (docs/design.md §7)
   const hFacts = h.skipped ? [fact("‖H‖∞", `not analysed: ${h.skipped}`)] : cond ? [] : [
     fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds ? true : undefined),
     // sufficient, not necessary: the paper's own default weights miss it on the gantry and converge
@@ -366,8 +385,11 @@ function drawAxis(a) {
       fact("lifted error map: 2-norm", fmt(lifted.error_map_norm, 6), lifted.monotonic),
       fact("error converges / monotonically", `${lifted.converges ? "yes" : "no"} / ${lifted.monotonic ? "yes" : "no"}`, lifted.converges),
     ] : []),
-    fact("states: plant / controller / closed loop",
-      a.states ? `${a.states.plant} / ${a.states.controller} / ${a.states.closed_loop}` : "–"));
+    ...(a.states ? [fact("states: plant / controller / closed loop", `${a.states.plant} / ${a.states.controller} / ${a.states.closed_loop}`)] : []));
+}
+
+function drawModes(a) {
+  const slow = a.slowest_modes || [];
   parts.modes.replaceChildren(el("table.modes", {},
     el("caption", {}, "Slowest closed-loop modes"),
     el("thead", {}, el("tr", {}, ...[["|z|"], ["Hz", "frequency of the mode"],

@@ -11,7 +11,7 @@ const LABELS = {
   "noise.std": "Noise σ (m)", "noise.seed": "Noise seed",
   "true_plant.gain": "True plant: gain", "true_plant.pole_scale": "True plant: pole shift",
   plant: "Plant", reference: "Reference", disturbance: "Disturbance", rig: "Rig",
-  weights: "LQR weights", observer: "Observer weights", noise: "Noise", true_plant: "True plant",
+  weights: "LQR weights", observer: "Observer weights", learning: "Learning", noise: "Noise", true_plant: "True plant",
 };
 
 export function settingLabel(key) {
@@ -24,7 +24,7 @@ export function settingLabel(key) {
 
 /** Rows in the launch panel's order: axes, condition and scheme first, per-axis overrides last. */
 const ORDER = ["axes", "condition", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples",
-  "weights.q1", "weights.q2", "weights.r", "observer", "noise", "true_plant", "rig", "disturbance", "plant", "reference", "axes."];
+  "learning", "weights.q1", "weights.q2", "weights.r", "observer", "noise", "true_plant", "rig", "disturbance", "plant", "reference", "axes."];
 export const settingRank = (key) => {
   const i = ORDER.findLastIndex((p) => key === p || key.startsWith(p.endsWith(".") ? p : `${p}.`));
   return i < 0 ? ORDER.length - 1.5 : i;

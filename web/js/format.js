@@ -29,6 +29,14 @@ export function rankDigits(values) {
   return RANK_DIGITS.max;
 }
 
+/** The symbols of a classical family's learning parameters, as docs/design.md §7 writes them. */
+const LEARNING_SYMBOLS = { gamma: "γ", beta: "β", lead: "lead", q_cutoff_hz: "Q cut-off Hz" };
+
+/** A classical family's learning parameters as one line: "γ=30 lead=3 Q cut-off Hz=10" (one left empty, as
+ * p-type's Q-filter, is left out). */
+export const learningText = (learning) => Object.entries(learning || {}).filter(([, v]) => v !== null && v !== undefined)
+  .map(([k, v]) => `${LEARNING_SYMBOLS[k] ?? k}=${fmtExact(v)}`).join(" ");
+
 export const schemeKey = (s) => (s.family ? s.family : `${s.mode}-${s.models}-${s.error_path}`);
 
 export const schemeShort = (s) => (s.family ? `${s.mode.toUpperCase()} · classical · ${s.family}`

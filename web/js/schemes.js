@@ -29,3 +29,7 @@ export const effectLabel = (name) => catalog?.rig?.[name]?.label;
 /** The weights and observer weights a spec of scheme `key` is designed with when it gives none (undefined: none). */
 export const defaultWeights = (key) => catalog.defaults.weights[key];
 export const defaultObserver = (key) => catalog.defaults.observer[key];
+
+/** A classical family's learning parameters at their defaults, {name: value} ({} for a family this engine does not know). */
+export const familyDefaults = (family) => Object.fromEntries(Object.entries(
+  catalog.families.find((f) => f.family === family)?.parameters || {}).map(([k, p]) => [k, p.default]));

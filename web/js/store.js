@@ -4,7 +4,8 @@
 
 import { api } from "./api.js";
 import { fmtExact, schemeKey } from "./ui.js";
-import { defaultObserver, defaultWeights } from "./schemes.js";
+import { learningText } from "./format.js";
+import { defaultObserver, defaultWeights, familyDefaults } from "./schemes.js";
 import { DEFAULTS, DEFAULT_SORT, isNewEntry, parseState, stateQuery } from "./url.js";
 import { PAGE, isFiltered, listParams, queryKey } from "./runs-query.js";
 
@@ -40,13 +41,15 @@ function emit(topic, payload) {
 
 export const isActive = (run) => run && !FINAL.has(run.status);
 
-/** The run's spec with what it left out filled from the catalog's defaults (the weights by scheme). */
+/** The run's spec with what it left out filled from the catalog's defaults (the weights by scheme, a classical
+ * family's learning parameters). */
 export function effectiveSpec(run) {
   const key = schemeKey(run.scheme);
   const d = store.catalog?.defaults || {};
   const spec = run.spec || {};
   return {
     ...spec,
+    ...(run.scheme.family ? { learning: { ...familyDefaults(run.scheme.family), ...spec.learning } } : {}),
     trials: spec.trials ?? d.trials,
     weights: spec.weights ?? defaultWeights(key),
     observer: { ...defaultObserver(key), ...spec.observer },
@@ -55,9 +58,10 @@ export function effectiveSpec(run) {
   };
 }
 
-/** "0.1/0.01/1" (q1/q2/r), observer weights too unless 1. */
+/** "0.1/0.01/1" (q1/q2/r), observer weights too unless 1; a classical family's learning parameters instead. */
 export function weightsText(run) {
-  const { weights: w = {}, observer: o = {} } = effectiveSpec(run);
+  const { weights: w = {}, observer: o = {}, learning } = effectiveSpec(run);
+  if (run.scheme.family) return learningText(learning);
   const main = ["q1", "q2", "r"].map((k) => (k in w ? fmtExact(w[k]) : "?")).join("/");
   const obs = ["qo1", "qo2", "ro"].filter((k) => k in o && o[k] !== 1).map((k) => ` ${k}=${fmtExact(o[k])}`);
   return main + obs.join("");

@@ -29,7 +29,7 @@ from .learning import Gradient, Inverse, NormOptimal, PhaseLead, PType
 from .lifted_ilc import LiftedPlant, lift
 from .qfilter import fir, lifted_q
 
-__all__ = ["condition", "gradient", "inverse", "lifted_law", "norm_optimal", "p_type", "phase_lead"]
+__all__ = ["condition", "gradient", "inverse", "iterated_map", "lifted_law", "norm_optimal", "p_type", "phase_lead"]
 
 _SINGULAR = 1e12
 """G_r with a condition number beyond this is treated as singular by the inverse family."""
@@ -104,14 +104,19 @@ def lifted_law(matrix: Matrix) -> Builder:
 def condition(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> dict[str, Any]:
     """rho and 2-norm of the error map I - G L (8), and of Q (I - L G) when there is a Q-filter; whether the
     iteration converges (rho < 1, (9)) and converges monotonically (norm < 1) by the map that is iterated."""
-    g = lifted.g_r
-    rho, norm = _radius_and_norm(np.eye(g.shape[0]) - g @ learn)
+    rho, norm = _radius_and_norm(iterated_map(lifted, learn, None))
     out: dict[str, Any] = {"map": "I - GL", "spectral_radius": rho, "norm": norm, "relative_degree": lifted.degree}
     if q is not None:
-        q_rho, q_norm = _radius_and_norm(q @ (np.eye(g.shape[1]) - learn @ g))
+        q_rho, q_norm = _radius_and_norm(iterated_map(lifted, learn, q))
         out |= {"map": "Q(I - LG)", "q_spectral_radius": q_rho, "q_norm": q_norm}
     rho, norm = (out["q_spectral_radius"], out["q_norm"]) if q is not None else (out["spectral_radius"], out["norm"])
     return out | {"converges": bool(rho < 1.0), "monotonic": bool(norm < 1.0)}
+
+
+def iterated_map(lifted: LiftedPlant, learn: np.ndarray, q: np.ndarray | None) -> np.ndarray:
+    """The map a trial applies: the error's I - G L (8) without a Q-filter, the input's Q (I - L G) with one."""
+    g = lifted.g_r
+    return np.eye(g.shape[0]) - g @ learn if q is None else q @ (np.eye(g.shape[1]) - learn @ g)
 
 
 def _radius_and_norm(matrix: np.ndarray) -> tuple[float, float]:

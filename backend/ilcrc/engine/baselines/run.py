@@ -17,7 +17,7 @@ from ..problem import AxisProblem, RunProblem, plant_key, white_noise
 from ..result import AxisResult, RunResult
 from ..simulate import loop_map
 from ..spec import BaselineScheme, RunSpec
-from . import lifted_ilc
+from . import laws, lifted_ilc
 from .family import LiftedLaw, LoopLaw, family_of
 from .learning import LearningSpec
 
@@ -37,19 +37,34 @@ def design_baseline(problem: AxisProblem, learning: LearningSpec) -> tuple[Lifte
 
 
 def analyse_baseline(resolved: RunProblem) -> dict[str, Any]:
-    """`analysis.analyse` for a baseline family: per axis its scheme, N and convergence condition."""
+    """`analysis.analyse` for a baseline family: per axis its scheme, N, convergence condition and the
+    eigenvalues of the map it iterates (`map_eigenvalues`)."""
     spec = resolved.spec
     assert spec.learning is not None  # RunSpec fills in the family's defaults
-    return {
-        "axes": {
-            problem.name: {
-                "scheme": spec.scheme.model_dump(),
-                "n_samples": problem.n_samples,
-                "condition": design_baseline(problem, spec.learning)[0].condition,
-            }
-            for problem in resolved.axes
+    axes = {}
+    for problem in resolved.axes:
+        law = design_baseline(problem, spec.learning)[0]
+        axes[problem.name] = {
+            "scheme": spec.scheme.model_dump(),
+            "n_samples": problem.n_samples,
+            "condition": law.condition,
+            "eigenvalues": map_eigenvalues(problem, law),
         }
-    }
+    return {"axes": axes}
+
+
+def map_eigenvalues(problem: AxisProblem, law: LiftedLaw | LoopLaw) -> list[list[float]]:
+    """The eigenvalues, as [re, im], of what the family iterates: the lifted trial map I - G L (8) (Q (I - L G)
+    with a Q-filter), whose spectral radius below 1 is convergence (9), or for a loop law (the plug-in RC) its
+    closed loop's A; none for a map beyond the range of finite numbers (its condition says infinite)."""
+    matrix = (
+        laws.iterated_map(law.lifted, law.learn, law.q)
+        if isinstance(law, LiftedLaw)
+        else close_loop(problem.plant, law.controller).a
+    )
+    if not np.all(np.isfinite(matrix)):
+        return []
+    return [[float(z.real), float(z.imag)] for z in np.linalg.eigvals(matrix)]
 
 
 def run_baseline(
