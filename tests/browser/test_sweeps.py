@@ -118,8 +118,11 @@ def test_a_flat_sweep_says_it_is_flat_and_that_its_best_point_is_on_the_edge(
     shown = float(re.search(r"within ([0-9.e-]+) %", verdict.inner_text()).group(1))
     assert shown == pytest.approx(spread * 100, rel=0.06), (shown, spread)
     best = sweep["best"]["params"]
-    on_edge = [f for f, v in best.items() if v in (min(p["params"][f] for p in sweep["points"]),
-                                                   max(p["params"][f] for p in sweep["points"]))]
+    on_edge = [
+        f
+        for f, v in best.items()
+        if v in (min(p["params"][f] for p in sweep["points"]), max(p["params"][f] for p in sweep["points"]))
+    ]
     if on_edge:
         expect(verdict.locator(".edge")).to_contain_text(f"{on_edge[0]} at the")
     else:
@@ -133,5 +136,7 @@ def test_a_flat_sweep_says_it_is_flat_and_that_its_best_point_is_on_the_edge(
     link = page.locator("#sweep-best button.link")
     assert len(re.sub(r"[^0-9]", "", link.inner_text().split(" ")[0].split("=")[1])) <= 4, link.inner_text()
     assert "weights.q1 = " in (link.get_attribute("title") or "")
-    page.screenshot(path=str(artifacts / f"sweep-flat-{page.viewport_size['width']}x{page.viewport_size['height']}.png"),
-                    full_page=True)
+    page.screenshot(
+        path=str(artifacts / f"sweep-flat-{page.viewport_size['width']}x{page.viewport_size['height']}.png"),
+        full_page=True,
+    )
