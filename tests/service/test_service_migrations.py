@@ -108,8 +108,8 @@ def test_alembic_command_line_from_the_repo_root(tmp_path):
 
 
 def test_the_list_columns_upgrade_labels_and_indexes_every_stored_run(database_url):
-    """0010 (after 0008 and 0009) on a database 0007 left with runs: every run keeps its rows, gets its condition from its spec and
-    its search text from its name, tags and notes, and the list finds it by them."""
+    """0010 (after 0008 and 0009) on a database 0007 left with runs: every run keeps its rows, gets its condition
+    from its spec and its search text from its name, tags and notes, and the list finds it by them."""
     engine = make_engine(database_url)
     cfg = alembic_config(Settings().migrations_dir)
     with engine.connect() as connection, migration_connection(connection):
