@@ -36,7 +36,7 @@ def _traces(page: Page, plot: str) -> dict[str, int]:
 def test_a_sweep_from_the_form_fills_its_heat_map_and_front(page: Page, service: LiveService, api, artifacts: Path):
     _open(page, service)
     page.select_option("#sweep-scheme", "ilc-2-current")
-    rows = page.locator(".sweep-fields tbody tr")
+    rows = page.locator(".sweep-fields tbody tr:not(.row-error)")
     for row, (lo, hi, n) in zip((rows.nth(0), rows.nth(1)), (("0.1", "1000", "4"), ("0.1", "10", "3")), strict=True):
         inputs = row.locator("input[type=number]")
         inputs.nth(0).fill(lo)
@@ -140,3 +140,37 @@ def test_a_flat_sweep_says_it_is_flat_and_that_its_best_point_is_on_the_edge(
         path=str(artifacts / f"sweep-flat-{page.viewport_size['width']}x{page.viewport_size['height']}.png"),
         full_page=True,
     )
+
+
+def test_a_refused_sweep_says_why_beside_each_field_in_plain_words(page: Page, service: LiveService, watch):
+    """A negative log end, no points and no trials: each reason lands beside its field (the row of the swept
+    field, then the trials input: the service checks the grid first), none in pydantic's words (its schema
+    tags, 'Input should be'); a corrected form clears them and starts."""
+    watch.allowed.add(("POST", "/api/sweeps", 422))
+    _open(page, service)
+    rows = page.locator("#sweep-form .sweep-fields tbody tr:not(.row-error)")
+    q1 = rows.nth(0).locator("input[type=number]")
+    q1.nth(0).fill("-1")
+    q1.nth(2).fill("0")
+    page.fill("#sweep-trials", "0")
+    page.click("#sweep-start")
+    q1_error = page.locator("#sweep-form .sweep-fields tr.row-error").nth(0)
+    expect(q1_error).to_be_visible()
+    expect(q1_error).to_contain_text("from: must be greater than 0")
+    expect(q1_error).to_contain_text("points: must be greater than or equal to 1")
+    expect(q1.nth(0)).to_have_attribute("aria-invalid", "true")
+    form = page.locator("#sweep-form").inner_text()
+    for raw in ("list[", "json-or-python", "tagged-union", "function-after", "constrained", "Input should", "valid list"):
+        assert raw not in form, (raw, form)
+    q1.nth(0).fill("0.1")
+    q1.nth(2).fill("2")
+    page.click("#sweep-start")  # the grid is checked before the spec: the trials are refused next
+    expect(page.locator("#sweep-trials-error")).to_have_text("must be greater than or equal to 1")
+    expect(q1_error).to_be_hidden()
+    expect(q1.nth(0)).not_to_have_attribute("aria-invalid", "true")
+    page.fill("#sweep-trials", "5")
+    rows.nth(1).locator("input[type=number]").nth(2).fill("2")
+    page.click("#sweep-start")
+    expect(page.locator("#toast")).to_contain_text("4 points")
+    expect(q1_error).to_be_hidden()
+    expect(page.locator("#sweep-trials-error")).to_be_empty()

@@ -70,12 +70,15 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     size = size_of(page)
     open_dashboard(page, service, "?view=tunings")
     page.select_option("#tuning-scheme", "ilc-2-current")
-    fields = page.locator("#tuning-form .sweep-fields tbody tr")
+    fields = page.locator("#tuning-form .sweep-fields tbody tr:not(.row-error)")
     assert [fields.nth(i).locator("select").input_value() for i in range(2)] == ["weights.q1", "weights.q2"]
     watch.allowed.add(("POST", "/api/tunings", 422))
     page.fill("#tuning-evaluations", "0")
     page.click("#tuning-start")
-    expect(page.locator("#tuning-error")).to_contain_text("evaluations: Input should be greater than or equal to 1")
+    # beside its field, in plain words; the form's own error line is left for what no field takes
+    expect(page.locator("#tuning-evaluations-error")).to_have_text("must be greater than or equal to 1")
+    expect(page.locator("#tuning-evaluations")).to_have_attribute("aria-invalid", "true")
+    expect(page.locator("#tuning-error")).to_be_empty()
     page.fill("#tuning-evaluations", "6")
     page.fill("#tuning-seed", "3")
     page.fill("#tuning-name", f"form tuning {size}")

@@ -3,6 +3,9 @@
 // carries the stored API token; a 401 asks for the token (auth.js) and retries.
 
 import { askToken, storedToken } from "./auth.js";
+import { fieldErrors } from "./field-errors.js";
+
+export { fieldErrors };
 
 const MAX_TOKEN_PROMPTS = 5;
 
@@ -109,12 +112,3 @@ export const api = {
   eventsUrl: (id) => `/api/runs/${id}/events`,
 };
 
-/** A 422 detail as [{field: "weights.q1", msg}] with the "body"/"spec" prefix removed. */
-export function fieldErrors(detail) {
-  if (!Array.isArray(detail)) return [{ field: "", msg: String(detail ?? "request failed") }];
-  return detail.map((d) => {
-    const loc = (d.loc || []).map(String);
-    while (loc.length && (loc[0] === "body" || loc[0] === "spec")) loc.shift();
-    return { field: loc.join("."), msg: d.msg || String(d) };
-  });
-}

@@ -2,7 +2,8 @@
 // the rows of fields to sweep or search, a form's error line, the list of studies with cancel and delete, the
 // tab's loop (list, one study, polled while it runs and its tab is shown), and opening a point's run.
 
-import { fieldErrors } from "./api.js";
+import { ApiError, fieldErrors } from "./api.js";
+import { placeErrors } from "./field-errors.js";
 import { el, fmt, fmtExact, toast } from "./ui.js";
 import { edges, edgeText, flatText, percentText, spread } from "./study-scores.js";
 import { store, on, setState } from "./store.js";
@@ -34,14 +35,50 @@ export function fieldRow([path, lo, hi, n], { points = true } = {}) {
     log: el("input", { type: "checkbox", checked: true, "aria-label": "log spacing" }) };
   r.row = el("tr", {}, el("td", {}, r.path), el("td", {}, r.lo), el("td", {}, r.hi), r.n && el("td", {}, r.n),
     el("td", {}, r.log));
+  r.error = el("p.field-error", { role: "alert" });
+  r.errorRow = el("tr.row-error", { hidden: true }, el("td", { colspan: points ? 5 : 4 }, r.error));
   return r;
+}
+
+/** An input's error line, placed after it and named by it (aria-describedby). */
+export function errorFor(input) {
+  const error = el("span.field-error", { id: `${input.id}-error`, role: "alert" });
+  input.setAttribute("aria-describedby", error.id);
+  input.error = error;
+  return error;
+}
+
+/** A refused submission's messages in plain words beside their fields: a swept field's under its row (`key`
+ * "grid" or "space"), an input's after it (`inputs`: {field: input with errorFor}), the rest on `line`; `err`
+ * null clears them. */
+export function showErrors(err, { key, rows, inputs, line }) {
+  const marked = [...rows.flatMap((r) => [r.lo, r.hi, r.n]), ...Object.values(inputs)].filter(Boolean);
+  for (const input of marked) input.removeAttribute("aria-invalid");
+  for (const r of rows) { r.error.textContent = ""; r.errorRow.hidden = true; }
+  for (const input of Object.values(inputs)) input.error.textContent = "";
+  const errors = !err ? [] : err instanceof ApiError && err.status === 422 ? fieldErrors(err.detail) : [{ field: "", msg: err.message }];
+  const byRow = Object.fromEntries(rows.filter((r) => r.path.value).map((r) => [`${key}.${r.path.value}`, r]));
+  const placed = placeErrors(errors, [...Object.keys(byRow), ...Object.keys(inputs)]);
+  for (const [place, msgs] of Object.entries(placed)) {
+    if (place === "rest") continue;
+    const r = byRow[place];
+    const target = r ? r.error : inputs[place].error;
+    target.textContent = msgs.join("; ");
+    if (r) {
+      r.errorRow.hidden = false;
+      for (const [end, input] of [["from", r.lo], ["to", r.hi], ["points", r.n]]) {
+        if (input && msgs.some((m) => m.startsWith(`${end}:`))) input.setAttribute("aria-invalid", "true");
+      }
+    } else inputs[place].setAttribute("aria-invalid", "true");
+  }
+  line.textContent = placed.rest.join("; ");
 }
 
 /** The table of field rows, with their heads. */
 export function fieldsTable(rows, { points = true } = {}) {
   const heads = ["field", "from", "to", ...(points ? ["points"] : []), "log"];
   return el("table.sweep-fields", {}, el("thead", {}, el("tr", {}, ...heads.map((h) => el("th", {}, h)))),
-    el("tbody", {}, ...rows.map((r) => r.row)));
+    el("tbody", {}, ...rows.flatMap((r) => [r.row, r.errorRow])));
 }
 
 /** The rows with a field chosen, as `{path: {log | linear: [lo, hi], points?}}`. */
@@ -54,10 +91,6 @@ export function readFields(rows) {
   }
   return out;
 }
-
-/** A refused submission as one line, each 422 message after its field. */
-export const errorText = (err) =>
-  fieldErrors(err.detail).map(({ field, msg }) => (field ? `${field}: ${msg}` : msg)).join("; ");
 
 export const paramText = (p) => Object.entries(p.params).map(([k, v]) => `${k} = ${fmtExact(v)}`).join("<br>");
 

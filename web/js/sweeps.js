@@ -9,7 +9,7 @@ import { api } from "./api.js";
 import { el, fmt, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
 import { axisType, FLAT, heatCells, pareto, percentText, pointKind as kind, rangeOf, spread } from "./study-scores.js";
-import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, paramsLink, paramText, readFields, studyTab,
+import { labCondition, labCheckText, clickable, errorFor, fieldRow, fieldsTable, paramsLink, paramText, readFields, showErrors, studyTab,
   variantSelect, verdict } from "./studies.js";
 
 const COLORSCALE = "Viridis";
@@ -58,12 +58,13 @@ function buildForm() {
     el("h3", {}, "New sweep"),
     el("label", {}, "Variant ", scheme),
     fieldsTable(rows),
-    el("label", {}, "Trials ", trials),
+    el("label", {}, "Trials ", trials, errorFor(trials)),
     el("label.check", {}, lab, ` ${labCheckText()}`),
     name, error, start);
+  const places = { key: "grid", rows, inputs: { trials }, line: error };
   f.addEventListener("submit", async (ev) => {
     ev.preventDefault();
-    error.textContent = "";
+    showErrors(null, places);
     const body = { spec: { scheme: scheme.variant().scheme, trials: Number(trials.value) }, grid: readFields(rows),
       conditions: lab.checked ? [{}, labCondition()] : [], tags: ["sweep"] };
     if (name.value.trim()) body.name = name.value.trim();
@@ -73,7 +74,7 @@ function buildForm() {
       toast(`Sweep #${sweep.id} started: ${sweep.progress.total} points`);
       setState({ view: "sweeps", sweepId: sweep.id });
     } catch (err) {
-      error.textContent = errorText(err);
+      showErrors(err, places);
     } finally {
       start.disabled = false;
     }

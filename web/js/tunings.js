@@ -10,8 +10,8 @@ import { el, fmt, fmtExact, plotLayout, PLOT_CONFIG, toast } from "./ui.js";
 import { setState } from "./store.js";
 import { fillForm } from "./launch.js";
 import { evaluationKind as kind, rangeOf, setPath } from "./study-scores.js";
-import { labCondition, labCheckText, clickable, errorText, fieldRow, fieldsTable, openRun, paramsLink, paramText, readFields, studyTab,
-  variantSelect, verdict } from "./studies.js";
+import { labCondition, labCheckText, clickable, errorFor, fieldRow, fieldsTable, openRun, paramsLink, paramText, readFields, showErrors,
+  studyTab, variantSelect, verdict } from "./studies.js";
 
 /** What each objective's value is, as the curve shows it (studies/objective.py: "final_mse" is told to Optuna
  * as log10 MSE, shown here as the MSE on a log axis; a weighted sum can be negative, so its axis is linear). */
@@ -70,14 +70,15 @@ function buildForm() {
     fieldsTable(rows, { points: false }),
     el("label", {}, "Minimise ", objective), weighted,
     el("label", { title: "feasible only if the worst case's mean effort is at most this" },
-      "Effort budget (mean u²) ", budget),
+      "Effort budget (mean u²) ", budget, errorFor(budget)),
     el("label.check", {}, lab, ` ${labCheckText()}`),
-    el("div.tuning-counts", {}, el("label", {}, "Evaluations ", evaluations), el("label", {}, "Seed ", seed),
-      el("label", {}, "Trials ", trials)),
+    el("div.tuning-counts", {}, el("label", {}, "Evaluations ", evaluations, errorFor(evaluations)),
+      el("label", {}, "Seed ", seed, errorFor(seed)), el("label", {}, "Trials ", trials, errorFor(trials))),
     name, error, start);
+  const places = { key: "space", rows, inputs: { "budget.mean_effort": budget, evaluations, seed, trials }, line: error };
   form.addEventListener("submit", async (ev) => {
     ev.preventDefault();
-    error.textContent = "";
+    showErrors(null, places);
     const body = {
       spec: { scheme: scheme.variant().scheme, trials: Number(trials.value) },
       space: readFields(rows),
@@ -96,7 +97,7 @@ function buildForm() {
       toast(`Tuning #${tuning.id} started: ${tuning.progress.total} evaluations`);
       setState({ view: "tunings", tuningId: tuning.id });
     } catch (err) {
-      error.textContent = errorText(err);
+      showErrors(err, places);
     } finally {
       start.disabled = false;
     }
