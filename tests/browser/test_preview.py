@@ -126,3 +126,29 @@ def test_a_classical_family_previews_its_convergence_condition_before_it_runs(pa
     page.locator("#launch-preview").evaluate('e => e.scrollIntoView({block: "center"})')
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOTS / f"launch-preview-classical-{size_of(page)}.png"))
+
+
+@at_narrow
+def test_a_spec_the_preview_says_cannot_be_designed_is_not_launched(page: Page, service, api, watch: Watch):
+    """r = 1e300: no stabilising Riccati solution. Launch is blocked with the engine's reason beside it and no
+    run is made; a weight that can be designed lets it launch again."""
+    watch.allowed.add(("POST", PREVIEW, 422))
+    posted: list[Request] = []
+    page.on("request", lambda r: posted.append(r) if r.url.endswith("/api/runs") and r.method == "POST" else None)
+    open_dashboard(page, service)
+    settled(page)
+    page.locator("#f-weights-r").fill("1e300")
+    blocked = page.locator("#launch-blocked")
+    expect(blocked).to_contain_text("Cannot launch: the state feedback", timeout=60_000)
+    expect(blocked).to_contain_text("cannot be designed")
+    expect(page.locator("#launch-btn")).to_be_disabled()
+    page.locator("#launch-form").evaluate("f => f.requestSubmit()")  # Enter in a field submits the form too
+    expect(page.locator("#preview-status")).to_contain_text("cannot be designed")
+    assert posted == []
+    page.locator("#f-weights-r").fill("1")
+    expect(page.locator("#launch-btn")).to_be_enabled(timeout=60_000)
+    expect(blocked).to_be_empty()
+    settled(page)
+    page.click("#launch-btn")
+    expect(page.locator("#toast")).to_contain_text("Launched run")
+    assert len(posted) == 1

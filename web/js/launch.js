@@ -24,7 +24,7 @@ export function buildLaunch(cat) {
     familyFieldset(catalog, register),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
-    buildPreview(readSpec, () => variantOf(currentScheme())?.weights),
+    buildPreview(readSpec, () => variantOf(currentScheme())?.weights, blockLaunch),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     rigFieldset(catalog.rig, register),
@@ -32,7 +32,8 @@ export function buildLaunch(cat) {
     el("p.clone-note", { id: "clone-note", hidden: true }),
     el("div.buttons",
       {},
-      el("button.primary", { type: "submit", id: "launch-btn" }, "Launch run"),
+      el("p.field-error", { id: "launch-blocked", role: "alert" }),
+      el("button.primary", { type: "submit", id: "launch-btn", "aria-describedby": "launch-blocked" }, "Launch run"),
       el("button", { type: "button", id: "paper-btn", onclick: launchPaperSet,
         title: "Launch the seven variants of Figures 15–21 with their default weights, then compare them" },
       "Run the paper set (7)"),
@@ -315,7 +316,18 @@ function showErrors(err) {
 
 // ---- launching ----
 
+let blocked = ""; // why the spec as it stands cannot be designed (the preview's DesignError), or ""
+
+/** The preview says the spec cannot be designed (`reason`) or no longer says so (""): Launch is blocked with
+ * that reason beside it, rather than making a run that fails at once. */
+function blockLaunch(reason) {
+  blocked = reason;
+  document.getElementById("launch-btn").disabled = Boolean(reason);
+  document.getElementById("launch-blocked").textContent = reason ? `Cannot launch: ${reason}` : "";
+}
+
 async function launchOne() {
+  if (blocked) return;
   clearErrors();
   const btn = document.getElementById("launch-btn");
   btn.disabled = true;
@@ -327,7 +339,7 @@ async function launchOne() {
   } catch (err) {
     showErrors(err);
   } finally {
-    btn.disabled = false;
+    btn.disabled = Boolean(blocked);
   }
 }
 
@@ -349,7 +361,7 @@ async function launchSet(buttonId, bodies, preset, what) {
   } catch (err) {
     showErrors(err);
   } finally {
-    btn.disabled = false;
+    btn.disabled = Boolean(blocked);
   }
 }
 

@@ -16,11 +16,15 @@ let shownFor = ""; // the spec (JSON) whose preview is shown
 /** Previews answered (read by the tests) and the last answer. */
 export const previewState = { answered: 0, aborted: 0, last: null };
 
+let onVerdict = () => {}; // told the reason the spec cannot be designed, or "" once it can or has changed
+
 /** The preview box, to be placed in the launch form; `read` gives the form's spec, `defaults` the chosen
- * variant's default weights (q1, q2, r). */
-export function buildPreview(read, defaults) {
+ * variant's default weights (q1, q2, r), `verdict(reason)` is told when the service says the spec as it
+ * stands cannot be designed (its DesignError's words), and "" when that no longer holds. */
+export function buildPreview(read, defaults, verdict) {
   readSpec = read;
   variantWeights = defaults;
+  onVerdict = verdict;
   status = el("span.preview-status", { id: "preview-status", role: "status" });
   body = el("div.preview-body", { id: "preview-body" });
   plot = el("div.preview-plot", { id: "preview-mse", role: "img", "aria-label": "predicted MSE per trial" });
@@ -35,6 +39,7 @@ export function schedulePreview() {
   if (key === (inFlight ? inFlightKey : shownFor)) return; // a label edit: the spec is the same
   clearTimeout(timer);
   timer = setTimeout(send, DEBOUNCE_MS);
+  onVerdict(""); // the spec changed: what was said of the older one no longer holds
   if (inFlight) { inFlight.abort(); inFlight = null; previewState.aborted += 1; }
   setStatus("waiting", "");
 }
@@ -61,6 +66,7 @@ async function send() {
     previewState.answered += 1;
     previewState.last = answer;
     setStatus("done", "");
+    onVerdict("");
     show(answer, spec);
   } catch (err) {
     if (inFlight !== controller) return; // aborted by a newer edit
@@ -83,6 +89,10 @@ async function send() {
       ? fieldErrors(err.detail).slice(0, 2).map(({ field, msg }) => `${field}: ${msg.replace(/^Value error, /, "")}`).join("; ")
       : err.message;
     setStatus("error", `No preview: ${said}`);
+    // the engine refused the design itself (not a field out of range): a run of it would only fail
+    const design = err instanceof ApiError && err.status === 422 && Array.isArray(err.detail)
+      ? err.detail.find((d) => d.type === "DesignError") : null;
+    if (design) onVerdict(design.msg);
   }
 }
 
