@@ -46,8 +46,36 @@ export function buildLaunch(cat) {
   form.addEventListener("change", (ev) => { if (choiceNames().includes(ev.target.name)) onSchemeChange(true); });
   form.addEventListener("input", schedulePreview);
   form.addEventListener("change", schedulePreview);
+  form.addEventListener("input", saveDraft);
+  form.addEventListener("change", saveDraft);
   onSchemeChange(true);
+  restoreDraft();
   schedulePreview();
+}
+
+// ---- the form kept over a reload (this tab's sessionStorage) ----
+
+const DRAFT_KEY = "ilcrc.launch-draft";
+
+/** The form as it stands: the spec it would launch, its label and the spec it was cloned from, if any. */
+function saveDraft() {
+  const draft = { spec: readSpec(), label: readLabel(), cloneBase };
+  try { sessionStorage.setItem(DRAFT_KEY, JSON.stringify(draft)); } catch { /* storage off: not kept */ }
+}
+
+/** The form as this tab left it before a reload, if it kept one (a draft this engine refuses is dropped). */
+function restoreDraft() {
+  let draft = null;
+  try { draft = JSON.parse(sessionStorage.getItem(DRAFT_KEY) || "null"); } catch { /* storage off or not JSON */ }
+  if (!draft?.spec?.scheme) return;
+  try {
+    fillForm(draft.spec, { scheme: draft.spec.scheme, name: draft.label?.name ?? "", tags: draft.label?.tags ?? [] });
+    cloneBase = draft.cloneBase ?? null; // fillForm took the whole spec as the base; the draft's was this
+    saveDraft();
+  } catch {
+    sessionStorage.removeItem(DRAFT_KEY); // a draft of another version of the form: start afresh
+    onSchemeChange(true);
+  }
 }
 
 // ---- collapsing (remembered in this browser) ----
@@ -379,7 +407,7 @@ export function cloneIntoForm(run) {
 
 /** Open the panel and fill it from `spec` (its scheme, else `scheme`), named `name` and tagged `tags`, with
  * `note` above the buttons; what the panel does not show is kept and sent with the launch. */
-export function fillForm(spec, { scheme, name, tags, note }) {
+export function fillForm(spec, { scheme, name, tags, note = null }) {
   clearErrors();
   setCollapsed(false);
   cloneBase = structuredClone(spec);
@@ -404,10 +432,13 @@ export function fillForm(spec, { scheme, name, tags, note }) {
   const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
   for (const box of form.querySelectorAll('input[name="axes"]')) box.checked = axes.includes(box.value);
   const noteLine = document.getElementById("clone-note");
-  noteLine.hidden = false;
-  noteLine.replaceChildren(note, el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
-  fields.get("weights.q1").input.focus();
+  noteLine.hidden = !note;
+  if (note) {
+    noteLine.replaceChildren(note, el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
+    fields.get("weights.q1").input.focus();
+  }
   schedulePreview();
+  saveDraft();
 }
 
 function clearClone() {
@@ -415,4 +446,5 @@ function clearClone() {
   document.getElementById("clone-note").hidden = true;
   fields.get("name").input.value = "";
   fields.get("tags").input.value = "";
+  saveDraft();
 }
