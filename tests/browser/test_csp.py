@@ -55,7 +55,7 @@ def test_the_dashboard_works_under_its_policy_with_no_violation(page: Page, serv
     assert download.value.suggested_filename.endswith(".png")
 
     # the run detail: its plots, its analysis and the 3D view in its frame
-    open_dashboard(page, service, f"?view=run&run={other['id']}")
+    open_dashboard(page, service, f"?view=run&run={other['id']}&3d=1")
     wait_connected(page.locator("#viewer-3d iframe").content_frame, timeout_ms=90_000)
     page.wait_for_selector("#analysis-eigs .main-svg", timeout=120_000)
     assert page.evaluate("document.getElementById('detail-mse').data.length") > 0

@@ -50,7 +50,7 @@ def test_one_trial_control_for_the_dashboard_and_the_view(page: Page, service, d
     run_id = done_run["id"]
     loads: list[str] = []
     page.on("framenavigated", lambda f: loads.append(f.url) if f != page.main_frame else None)
-    open_dashboard(page, service, f"?view=run&run={run_id}&trial=2&play=0")
+    open_dashboard(page, service, f"?view=run&run={run_id}&trial=2&play=0&3d=1")
     frame = the_view(page)
     assert wait_view(service, page, trial=2, playing=False)["run"] == run_id  # play=0: a still view
     assert "play=0" in page.url  # the link keeps it
@@ -93,7 +93,7 @@ def test_one_trial_control_for_the_dashboard_and_the_view(page: Page, service, d
 
 @at_narrow  # the narrower page: less room
 def test_larger_and_full_screen_on_demand(page: Page, service, done_run):
-    open_dashboard(page, service, f"?view=run&run={done_run['id']}&play=0")
+    open_dashboard(page, service, f"?view=run&run={done_run['id']}&play=0&3d=1")
     the_view(page)
     assert f"trial%2F{TRIALS}" in iframe_src(page)  # no trial asked for: the view opens on the run's last one
     small = page.locator("#viewer-3d").bounding_box()
@@ -118,7 +118,7 @@ def test_the_embedded_views_controls_start_folded_at_device_pixel_ratio_2(browse
     context.set_default_timeout(WAIT_MS)
     try:
         page = context.new_page()
-        open_dashboard(page, service, f"?view=run&run={done_run['id']}&play=0")
+        open_dashboard(page, service, f"?view=run&run={done_run['id']}&play=0&3d=1")
         frame = page.locator("#viewer-3d iframe").content_frame
         expect(frame.get_by_text(PANEL_LABEL).first).to_be_visible()
         expect(frame.get_by_text(FOLDER)).to_be_visible()

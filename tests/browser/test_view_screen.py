@@ -218,7 +218,7 @@ def coloured_pixels(path: str, hue: str) -> int:
 @at_both_sizes
 def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, service, runs, console_errors):
     run = runs["rig"]
-    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0")
+    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0&3d=1")
     view = the_view(page)
     wait_view(service, page, trial=1)
     width, _ = canvas_size(page)
@@ -241,7 +241,7 @@ def test_the_panel_clears_the_gantry_and_the_labels_do_not_overlap(page: Page, s
 def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, runs, console_errors):
     run = runs["rig"]
     rigs = Rigs.of(run["spec"])
-    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0")
+    open_dashboard(page, service, f"?view=run&run={run['id']}&trial=1&play=0&3d=1")
     view = the_view(page)
     wait_view(service, page, trial=1)
     first = Bites.of(trial_signals(service, run["id"], 1), rigs)
@@ -267,7 +267,7 @@ def test_friction_and_saturation_are_marked_in_the_motion(page: Page, service, r
 
 @at_narrow
 def test_a_plain_run_has_no_marks(page: Page, service, runs, console_errors):
-    open_dashboard(page, service, f"?view=run&run={runs['plain']['id']}&trial=1&play=0")
+    open_dashboard(page, service, f"?view=run&run={runs['plain']['id']}&trial=1&play=0&3d=1")
     view = the_view(page)
     wait_view(service, page, trial=1)
     shot = drawn(page, "view-plain", "green", 200)  # the trial's reference path is drawn: so would its marks be

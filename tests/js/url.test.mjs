@@ -51,3 +51,10 @@ test("another view or another run's detail is a new history entry; a tick or a f
   assert.equal(isNewEntry(state, { selected: [1] }), false);
   assert.equal(isNewEntry(state, { view: "run", tag: "paper" }), false);
 });
+
+test("the run detail's 3D view is off until asked for, and 3d=1 keeps it asked for", () => {
+  assert.equal(parseState("?view=run&run=3").view3d, false);
+  assert.equal(parseState("?view=run&run=3&3d=1").view3d, true);
+  assert.equal(stateQuery({ ...parseState("?view=run&run=3"), view3d: true }), "view=run&run=3&3d=1");
+  assert.equal(stateQuery(parseState("?view=run&run=3")), "view=run&run=3");
+});

@@ -84,7 +84,8 @@ async function render() {
   skeleton(run);
   shownRun = run;
   unseenOf = {};
-  mountViewer();
+  if (store.view3d) mountViewer();
+  else offerViewer();
   await refreshMetrics();
   if (run.status === "done") parts.spectrum.show(run);
   renderAnalysis(run);
@@ -189,7 +190,27 @@ function drawMse() {
 
 // ---- 3D view (web/viewer.js, from the viewer) ----
 
+/** The 3D view is loaded when asked for (it takes about a core while it plays): a button in its place until
+ * then; once asked, the state (URL `3d=1`) keeps it for the next run's detail too. */
+function offerViewer() {
+  viewer = null;
+  parts.viewerBar.hidden = true;
+  parts.viewer.classList.add("asleep");
+  parts.viewer.replaceChildren(el("p.viewer-offer", {},
+    el("button", { type: "button", id: "viewer-show", onclick: showViewer }, "Show the 3D view"),
+    el("span.help", {}, " animates the gantry through the trial shown; it takes about a processor core while it plays")));
+}
+
+function showViewer() {
+  setState({ view3d: true });
+  mountViewer();
+  const k = Number(parts.slider.value);
+  if (shownRun && !parts.slider.disabled) showInViewer(shownRun, k);
+}
+
 function mountViewer() {
+  parts.viewerBar.hidden = false;
+  parts.viewer.classList.remove("asleep");
   const api3d = window.ilcrcViewer;
   const port = store.health?.viewer?.port;
   if (!api3d || typeof api3d.mount !== "function" || !port) {

@@ -13,7 +13,7 @@ export const CLIPS = ["", "none", "1e-6", "1e-9", "1e-12", "1e-15"];
 /** Every key of the state and its default. */
 export const DEFAULTS = {
   view: "runs", selected: [], axis: "all", scale: "log", preset: "", runId: null, trial: null, sweepId: null,
-  tuningId: null, smooth: 0, target: 0, group: "", clip: "", play: true,
+  tuningId: null, smooth: 0, target: 0, group: "", clip: "", play: true, view3d: false,
   search: "", tag: "", scheme: "", status: "", condition: "", origin: "", sort: DEFAULT_SORT,
 };
 
@@ -40,6 +40,7 @@ export function parseState(search) {
     group: get("group") === "condition" ? "condition" : "",
     clip: oneOf(get("clip"), CLIPS, ""),
     play: get("play") !== "0", // false: the run detail's 3D view starts paused (web/viewer.js reads it from the URL)
+    view3d: get("3d") === "1", // the run detail's 3D view, loaded once asked for (it takes a core while it plays)
     search: get("q"),
     tag: get("tag"),
     scheme: get("scheme"),
@@ -66,6 +67,7 @@ export function stateQuery(state) {
   put("q", state.search, "");
   for (const key of ["tag", "scheme", "status", "condition", "origin", "sort", "smooth", "target", "group", "clip"]) put(key, state[key]);
   if (state.play === false) q.set("play", "0");
+  if (state.view3d) q.set("3d", "1");
   return q.toString().replace(/%2C/g, ",");
 }
 
