@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install what the tests need (.venv; Debian's chromium for the browser tests, postgresql for the store's tests
-# on PostgreSQL, nodejs for the dashboard's JavaScript unit tests), then run them:
+# on PostgreSQL, nginx for the reverse-proxy test, nodejs for the dashboard's JavaScript unit tests), then run them:
 #
 #   bash scripts/test.sh           the full suite, what CI runs: the lint and type gate, the main pass (every test;
 #                                  the live services on SQLite files), the tests that touch the store again with
@@ -38,12 +38,13 @@ install() {
   local missing=()
   [ -x /usr/bin/chromium ] || missing+=(chromium)
   compgen -G "/usr/lib/postgresql/*/bin/postgres" >/dev/null || missing+=(postgresql)
+  command -v nginx >/dev/null || [ -x /usr/sbin/nginx ] || missing+=(nginx)
   command -v node >/dev/null || missing+=(nodejs)
   if [ "${#missing[@]}" -gt 0 ]; then
     local SUDO=""
     [ "$(id -u)" -ne 0 ] && SUDO="sudo"
     $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null \
-      || { echo "could not install Debian's ${missing[*]} (needed by the browser, PostgreSQL and JavaScript tests)" >&2; return 1; }
+      || { echo "could not install Debian's ${missing[*]} (needed by the browser, PostgreSQL, proxy and JavaScript tests)" >&2; return 1; }
   fi
 }
 

@@ -8,6 +8,11 @@ after that the run ends `failed` with the reason, a smaller write that is repeat
 it. So every run ends `done`, `failed` or `cancelled` once the store answers, its subscribers get that
 closing event, and a study that owns it gets its slot back. Progress is kept in memory for the runs in
 flight only: it is cleared when a run ends, and a late progress report of a run that has ended is ignored.
+
+A run that was running when the service stopped (cleanly, or killed) is queued again, as if it had never
+started: at a clean stop once the workers are gone, after a kill (or a clean stop whose store did not
+answer) at the next start; either way it runs from its first trial at the next start (runs are
+deterministic, and nothing of a run is stored before it ends), with its priority (a study's or a user's).
 """
 
 from __future__ import annotations
@@ -30,13 +35,12 @@ from .db import Sessions
 from .events import EventHub, RunEvent
 from .jobs import Executor, JobCancelled, JobDone, JobEvent, JobFailed, JobProgress, JobStarted, Priority
 from .models import Run, RunStatus
-from .store_errors import store_error
+from .store_errors import reason_of, store_error
 
-__all__ = ["INTERRUPTED", "JobManager"]
+__all__ = ["JobManager"]
 
 log = logging.getLogger(__name__)
 
-INTERRUPTED = "interrupted: the service stopped during this run"
 _T = TypeVar("_T")
 _STOP = object()
 _FIRST_PAUSE_S, _LONGEST_PAUSE_S = 0.05, 2.0
@@ -62,7 +66,7 @@ class JobManager:
         self._listeners: list[Callable[[int], None]] = []
 
     def start(self) -> None:
-        """Settle runs a previous service left behind (running: failed; queued: queued again), then start."""
+        """Queue again the runs a killed service left running, start, then submit every queued run."""
         queued = self._retrying(self._settle, what="the runs left by the last service", deadline=None)
         self._writer.start()
         self.executor.start(self._on_event)
@@ -70,7 +74,7 @@ class JobManager:
             self.submit(run, priority=Priority.study if in_study else Priority.interactive)
 
     def _settle(self, session: Session) -> list[tuple[Run, bool]]:
-        repo.fail_running(session, error=INTERRUPTED)
+        _requeued(repo.requeue_running(session), "were running when the service was last killed: queued again")
         return repo.queued_runs(session)
 
     def submit(self, run: Run, problem: RunProblem | None = None, *, priority: Priority = Priority.interactive) -> None:
@@ -100,8 +104,8 @@ class JobManager:
         return cancelled
 
     def shutdown(self, *, drain_s: float = 5.0) -> None:
-        """Stop the executor, store what it already reported (for at most `drain_s`), then fail the runs
-        that were still running (queued ones run at the next start)."""
+        """Stop the executor, store what it already reported (for at most `drain_s`), then queue again the
+        runs that were still running (they and the queued ones run at the next start)."""
         self.executor.shutdown()
         self._writes.put(_STOP)
         if self._writer.is_alive():
@@ -109,13 +113,21 @@ class JobManager:
         self._closing.set()
         self._writer.join(timeout=2 * drain_s)
         try:
-            self._retrying(
-                lambda session: repo.fail_running(session, error=INTERRUPTED),
-                what="the interrupted runs",
-                deadline=time.monotonic() + drain_s,
+            requeued = self._retrying(
+                repo.requeue_running, what="the interrupted runs", deadline=time.monotonic() + drain_s
             )
-        except SQLAlchemyError as exc:  # the next start fails them instead (`_settle`)
-            log.error("the runs still running could not be marked interrupted: %s", _reason(exc))
+        except SQLAlchemyError as exc:  # the next start queues them again instead (`_settle`)
+            log.error("the runs still running could not be queued again: %s", reason_of(exc))
+        else:
+            _requeued(requeued, "interrupted by the shutdown: queued again for the next start")
+
+    def problem(self) -> str | None:
+        """Why runs cannot be computed now (the store's writer or the executor has stopped), or None."""
+        if self._closing.is_set():
+            return "the service is stopping"
+        if not self._writer.is_alive():
+            return "the run store's writer has stopped"
+        return self.executor.problem()
 
     def write(self, write: Callable[[Session], _T]) -> _T:
         """`write` in a write session, repeated while the store is busy, away or full (until the service
@@ -178,7 +190,7 @@ class JobManager:
                         deadline=reported + self.store_patience_s,
                     )
                 except Exception as exc:  # whatever kept the result out of the store fails the run, saying so
-                    reason = _reason(exc)
+                    reason = reason_of(exc)
                     log.error("run %d: its result could not be stored: %s", run_id, reason)
                     self._fail(run_id, f"the result could not be stored in the database: {reason}")
                     return
@@ -217,7 +229,7 @@ class JobManager:
                 gives_up = (now >= deadline) if deadline is not None else not (problem and problem.passes)
                 if gives_up or self._closing.is_set():
                     raise
-                reason = _reason(exc)
+                reason = reason_of(exc)
                 if reason != last_reason or now - last_report >= _REPORT_EVERY_S:
                     waited = f" for {now - first_failure:.0f} s" if first_failure else ""
                     log.warning("%s could not be stored yet%s (%s); repeating the write", what, waited, reason)
@@ -231,7 +243,6 @@ class JobManager:
             pause = min(2 * pause, _LONGEST_PAUSE_S)
 
 
-def _reason(exc: BaseException) -> str:
-    """The driver's message without SQLAlchemy's statement dump (any other error: its message)."""
-    problem = store_error(exc)
-    return problem.reason if problem is not None else f"{type(exc).__name__}: {exc}"
+def _requeued(run_ids: list[int], what: str) -> None:
+    if run_ids:
+        log.info("runs %s %s", ", ".join(map(str, run_ids)), what)
