@@ -24,7 +24,7 @@ export function buildLaunch(cat) {
     familyFieldset(catalog, register),
     schemeFieldset(),
     weightsFieldset("weights", "LQR weights", ["q1", "q2", "r"]),
-    buildPreview(readSpec, () => variantOf(currentScheme())?.weights),
+    buildPreview(readSpec, () => variantOf(currentScheme())?.weights, blockLaunch),
     weightsFieldset("observer", "Observer weights", ["qo1", "qo2", "ro"]),
     simulationFieldset(),
     rigFieldset(catalog.rig, register),
@@ -32,7 +32,8 @@ export function buildLaunch(cat) {
     el("p.clone-note", { id: "clone-note", hidden: true }),
     el("div.buttons",
       {},
-      el("button.primary", { type: "submit", id: "launch-btn" }, "Launch run"),
+      el("p.field-error", { id: "launch-blocked", role: "alert" }),
+      el("button.primary", { type: "submit", id: "launch-btn", "aria-describedby": "launch-blocked" }, "Launch run"),
       el("button", { type: "button", id: "paper-btn", onclick: launchPaperSet,
         title: "Launch the seven variants of Figures 15–21 with their default weights, then compare them" },
       "Run the paper set (7)"),
@@ -45,8 +46,36 @@ export function buildLaunch(cat) {
   form.addEventListener("change", (ev) => { if (choiceNames().includes(ev.target.name)) onSchemeChange(true); });
   form.addEventListener("input", schedulePreview);
   form.addEventListener("change", schedulePreview);
+  form.addEventListener("input", saveDraft);
+  form.addEventListener("change", saveDraft);
   onSchemeChange(true);
+  restoreDraft();
   schedulePreview();
+}
+
+// ---- the form kept over a reload (this tab's sessionStorage) ----
+
+const DRAFT_KEY = "ilcrc.launch-draft";
+
+/** The form as it stands: the spec it would launch, its label and the spec it was cloned from, if any. */
+function saveDraft() {
+  const draft = { spec: readSpec(), label: readLabel(), cloneBase };
+  try { sessionStorage.setItem(DRAFT_KEY, JSON.stringify(draft)); } catch { /* storage off: not kept */ }
+}
+
+/** The form as this tab left it before a reload, if it kept one (a draft this engine refuses is dropped). */
+function restoreDraft() {
+  let draft = null;
+  try { draft = JSON.parse(sessionStorage.getItem(DRAFT_KEY) || "null"); } catch { /* storage off or not JSON */ }
+  if (!draft?.spec?.scheme) return;
+  try {
+    fillForm(draft.spec, { scheme: draft.spec.scheme, name: draft.label?.name ?? "", tags: draft.label?.tags ?? [] });
+    cloneBase = draft.cloneBase ?? null; // fillForm took the whole spec as the base; the draft's was this
+    saveDraft();
+  } catch {
+    sessionStorage.removeItem(DRAFT_KEY); // a draft of another version of the form: start afresh
+    onSchemeChange(true);
+  }
 }
 
 // ---- collapsing (remembered in this browser) ----
@@ -315,7 +344,18 @@ function showErrors(err) {
 
 // ---- launching ----
 
+let blocked = ""; // why the spec as it stands cannot be designed (the preview's DesignError), or ""
+
+/** The preview says the spec cannot be designed (`reason`) or no longer says so (""): Launch is blocked with
+ * that reason beside it, rather than making a run that fails at once. */
+function blockLaunch(reason) {
+  blocked = reason;
+  document.getElementById("launch-btn").disabled = Boolean(reason);
+  document.getElementById("launch-blocked").textContent = reason ? `Cannot launch: ${reason}` : "";
+}
+
 async function launchOne() {
+  if (blocked) return;
   clearErrors();
   const btn = document.getElementById("launch-btn");
   btn.disabled = true;
@@ -327,7 +367,7 @@ async function launchOne() {
   } catch (err) {
     showErrors(err);
   } finally {
-    btn.disabled = false;
+    btn.disabled = Boolean(blocked);
   }
 }
 
@@ -349,7 +389,7 @@ async function launchSet(buttonId, bodies, preset, what) {
   } catch (err) {
     showErrors(err);
   } finally {
-    btn.disabled = false;
+    btn.disabled = Boolean(blocked);
   }
 }
 
@@ -367,7 +407,7 @@ export function cloneIntoForm(run) {
 
 /** Open the panel and fill it from `spec` (its scheme, else `scheme`), named `name` and tagged `tags`, with
  * `note` above the buttons; what the panel does not show is kept and sent with the launch. */
-export function fillForm(spec, { scheme, name, tags, note }) {
+export function fillForm(spec, { scheme, name, tags, note = null }) {
   clearErrors();
   setCollapsed(false);
   cloneBase = structuredClone(spec);
@@ -392,10 +432,13 @@ export function fillForm(spec, { scheme, name, tags, note }) {
   const axes = spec.axes ? Object.keys(spec.axes) : catalog.defaults.axes;
   for (const box of form.querySelectorAll('input[name="axes"]')) box.checked = axes.includes(box.value);
   const noteLine = document.getElementById("clone-note");
-  noteLine.hidden = false;
-  noteLine.replaceChildren(note, el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
-  fields.get("weights.q1").input.focus();
+  noteLine.hidden = !note;
+  if (note) {
+    noteLine.replaceChildren(note, el("button.link", { type: "button", onclick: clearClone }, "start afresh"));
+    fields.get("weights.q1").input.focus();
+  }
   schedulePreview();
+  saveDraft();
 }
 
 function clearClone() {
@@ -403,4 +446,5 @@ function clearClone() {
   document.getElementById("clone-note").hidden = true;
   fields.get("name").input.value = "";
   fields.get("tags").input.value = "";
+  saveDraft();
 }

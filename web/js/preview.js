@@ -16,11 +16,15 @@ let shownFor = ""; // the spec (JSON) whose preview is shown
 /** Previews answered (read by the tests) and the last answer. */
 export const previewState = { answered: 0, aborted: 0, last: null };
 
+let onVerdict = () => {}; // told the reason the spec cannot be designed, or "" once it can or has changed
+
 /** The preview box, to be placed in the launch form; `read` gives the form's spec, `defaults` the chosen
- * variant's default weights (q1, q2, r). */
-export function buildPreview(read, defaults) {
+ * variant's default weights (q1, q2, r), `verdict(reason)` is told when the service says the spec as it
+ * stands cannot be designed (its DesignError's words), and "" when that no longer holds. */
+export function buildPreview(read, defaults, verdict) {
   readSpec = read;
   variantWeights = defaults;
+  onVerdict = verdict;
   status = el("span.preview-status", { id: "preview-status", role: "status" });
   body = el("div.preview-body", { id: "preview-body" });
   plot = el("div.preview-plot", { id: "preview-mse", role: "img", "aria-label": "predicted MSE per trial" });
@@ -35,6 +39,7 @@ export function schedulePreview() {
   if (key === (inFlight ? inFlightKey : shownFor)) return; // a label edit: the spec is the same
   clearTimeout(timer);
   timer = setTimeout(send, DEBOUNCE_MS);
+  onVerdict(""); // the spec changed: what was said of the older one no longer holds
   if (inFlight) { inFlight.abort(); inFlight = null; previewState.aborted += 1; }
   setStatus("waiting", "");
 }
@@ -49,15 +54,6 @@ async function send() {
   const spec = readSpec();
   const key = JSON.stringify(spec);
   if (key === shownFor) { setStatus("done", ""); return; }
-  if (spec.scheme?.family) { // a classical baseline: no LQR design to preview
-    shownFor = key;
-    body.replaceChildren();
-    Plotly.purge(plot);
-    plot.hidden = true;
-    setStatus("done", "No preview for a classical family: its convergence condition (ρ and ‖I − GL‖₂, or Hara's "
-      + "norm) is in the run detail's analysis.");
-    return;
-  }
   const controller = new AbortController();
   inFlight = controller;
   inFlightKey = key;
@@ -70,6 +66,7 @@ async function send() {
     previewState.answered += 1;
     previewState.last = answer;
     setStatus("done", "");
+    onVerdict("");
     show(answer, spec);
   } catch (err) {
     if (inFlight !== controller) return; // aborted by a newer edit
@@ -92,6 +89,10 @@ async function send() {
       ? fieldErrors(err.detail).slice(0, 2).map(({ field, msg }) => `${field}: ${msg.replace(/^Value error, /, "")}`).join("; ")
       : err.message;
     setStatus("error", `No preview: ${said}`);
+    // the engine refused the design itself (not a field out of range): a run of it would only fail
+    const design = err instanceof ApiError && err.status === 422 && Array.isArray(err.detail)
+      ? err.detail.find((d) => d.type === "DesignError") : null;
+    if (design) onVerdict(design.msg);
   }
 }
 
@@ -154,11 +155,29 @@ function hLine({ h }, spec, defaults) {
     el("span.help", {}, `It is sufficient, not necessary, so this does not mean divergence;${paper} Here ${said}`));
 }
 
+/** A classical family's convergence condition (engine: baselines, docs/design.md §7): ρ and the 2-norm of the
+ * map it iterates, I − GL (8) for the lifted ILC laws (ρ < 1 converges (9), the norm < 1 monotonically), or
+ * Hara's norm and the closed loop's spectral radius for the plug-in RC. */
+function conditionLines({ condition: c, n_samples: n }) {
+  const lifted = c.map !== "Q(I - gamma z^lead T)";
+  const map = c.map.replace(/ - /g, " − ").replace("gamma", "γ");
+  const rho = c.q_spectral_radius ?? c.spectral_radius, norm = c.q_norm ?? c.norm;
+  const verdict = c.monotonic ? "converges monotonically" : c.converges ? "converges, not monotonically" : "does not converge";
+  return [
+    el("li", { dataset: { line: "rho" }, class: (lifted ? rho < 1 : c.converges) ? "ok" : "warn" },
+      lifted ? `ρ(${map}) = ${fmt(rho, 6)} (N = ${n}): ${rho < 1 ? "< 1, the error converges (9)" : "≥ 1, the error does not converge (9)"}.`
+        : `Closed loop: spectral radius ${fmt(c.spectral_radius, 6)}${c.spectral_radius < 1 ? " < 1, stable" : " ≥ 1, unstable"}.`),
+    el("li", { dataset: { line: "norm" }, class: c.monotonic ? "ok" : "note" },
+      lifted ? `‖${map}‖₂ = ${fmt(norm, 4)}: ${norm < 1 ? "< 1, the error falls every trial" : "≥ 1, the error may grow for a while before it falls"}.`
+        : `Hara's condition ‖${map}‖∞ = ${fmt(norm, 4)} at ${hz(c.at_hz)}: ${norm < 1 ? "< 1" : "≥ 1"}; the family ${verdict}.`),
+  ];
+}
+
 function show(answer, spec) {
   const defaults = variantWeights();
   body.replaceChildren(...groups(answer.axes).map(({ names, a }) => el("div.preview-axis", {},
     el("strong", {}, names.length === 3 ? "Axes X Y Z" : `Axis ${names.join(" ")}`),
-    el("ul", {}, ruleLine(a), slowestLine(a, spec), hLine(a, spec, defaults)))));
+    el("ul", {}, ...(a.condition ? conditionLines(a) : [ruleLine(a), slowestLine(a, spec), hLine(a, spec, defaults)])))));
   if (!answer.mse) {
     Plotly.purge(plot);
     plot.hidden = true;
