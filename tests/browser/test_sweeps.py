@@ -160,7 +160,15 @@ def test_a_refused_sweep_says_why_beside_each_field_in_plain_words(page: Page, s
     expect(q1_error).to_contain_text("points: must be greater than or equal to 1")
     expect(q1.nth(0)).to_have_attribute("aria-invalid", "true")
     form = page.locator("#sweep-form").inner_text()
-    for raw in ("list[", "json-or-python", "tagged-union", "function-after", "constrained", "Input should", "valid list"):
+    for raw in (
+        "list[",
+        "json-or-python",
+        "tagged-union",
+        "function-after",
+        "constrained",
+        "Input should",
+        "valid list",
+    ):
         assert raw not in form, (raw, form)
     q1.nth(0).fill("0.1")
     q1.nth(2).fill("2")
