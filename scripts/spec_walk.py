@@ -37,7 +37,7 @@ class InlineExecutor:
     def start(self, on_event: Any) -> None:
         self.on_event = on_event
 
-    def submit(self, run_id: int, payload: Any) -> None:
+    def submit(self, run_id: int, payload: Any, *, priority: Any = None) -> None:
         self.thread = threading.Thread(target=self._run, args=(run_id, pickle.dumps(payload)))
         self.thread.start()
 
