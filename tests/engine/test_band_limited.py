@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from ilcrc.engine import design_axes, run
+from ilcrc.engine import run
 from ilcrc.engine.errors import DesignError
 from ilcrc.engine.internal_model import InternalModel
-from ilcrc.engine.stepper import Stepper
 
 
 def _kept_poles(n: int, harmonics: int, z: complex) -> complex:
@@ -44,19 +43,6 @@ def test_with_every_harmonic_below_nyquist_it_is_the_n_tap_model() -> None:
     for z in (0.3 + 1.1j, -1.2 + 0.2j, 2.0):
         assert band.transfer(z) == pytest.approx(full.transfer(z), rel=1e-10)
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(band.matrices()[0]) ** n), np.ones(n), atol=1e-9)
-
-
-def test_the_stepper_refuses_a_band_limited_design_by_name() -> None:
-    ((_, des),) = design_axes(
-        {
-            "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
-            "internal_model": {"harmonics": 5},
-            "axes": {"x": {}},
-        }
-    )
-    with pytest.raises(DesignError) as info:
-        Stepper(des)
-    assert info.value.field == "internal_model"
 
 
 def test_too_many_harmonics_are_refused_under_their_field() -> None:

@@ -54,3 +54,9 @@ def test_step_reproduces_a_coupled_mimo_loop_with_disturbance_and_mismatch(schem
             "true_plant": {"gain": 1.1, "pole_scale": -0.02},
         }
     )
+
+
+@pytest.mark.parametrize("scheme", SCHEMES, ids=scheme_id)
+def test_step_reproduces_a_band_limited_model(scheme: dict) -> None:
+    """No delay line to keep as a ring: the small controller (H = 6, 13 states per channel) is stepped densely."""
+    _replay({"scheme": scheme, "trials": 4, "internal_model": {"harmonics": 6}, "axes": {"z": {}}})

@@ -68,6 +68,10 @@ class IdleLoop(Loop):
     def step(self, e: np.ndarray) -> np.ndarray:
         return np.zeros(self.b.shape[1])
 
+    def mixing_form(self) -> tuple[tuple, np.ndarray]:
+        n, m, p = self.x.size, self.c.shape[0], self.b.shape[1]
+        return (), np.zeros((p + n, n + m))
+
 
 @pytest.fixture
 def toy() -> Iterator[None]:

@@ -8,6 +8,8 @@ Public API (the service, the CLI and scripted users rely on these names):
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
     error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
+    Stepper(design)                 a designed controller per sample (`step(e) -> u`); `form()` its SteppedForm
+    SIGNAL_UNITS                    the units of t, r, y, e, u
 
 A spec's plant may be a python-control system (`python_control`); a design gives `controller_ss()` and
 `closed_loop_ss()`; a RunResult prints as one line and draws itself (`plot()`, `plot_trial(k)`,
@@ -22,24 +24,30 @@ from .analysis import analyse
 from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
-from .result import AxisResult, RunResult
+from .result import SIGNAL_UNITS, AxisResult, RunResult
 from .riccati import solutions
 from .run import check_spec, design_axes, parse_spec, run
 from .spec import LIMITS, RunSpec, Scheme
 from .spectrum import error_spectrum
+from .stepped_form import RingForm, SteppedForm
+from .stepper import Stepper
 
 __all__ = [
     "LIMITS",
+    "SIGNAL_UNITS",
     "VARIANTS",
     "AxisResult",
     "Cancelled",
     "DesignError",
     "EngineError",
+    "RingForm",
     "RunResult",
     "RunSpec",
     "Scheme",
     "SimulationError",
     "SpecError",
+    "SteppedForm",
+    "Stepper",
     "Variant",
     "analyse",
     "catalog",

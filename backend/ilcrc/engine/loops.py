@@ -3,7 +3,9 @@
 Every internal model (the real Phi and the estimator's copy) is a delay line (`Ring`: the cyclic shift A_w
 of eq. (23) moves a head index, B_w adds to the tail tap, C_w reads the head tap); the rest of a structure's
 loop (`Loop`) is its plant-sized part (n states) plus the gain rows read through a delay line (a dot product)
-and the gain columns injected into one (a vector add). Each structure's own `Loop` lives with its design.
+and the gain columns injected into one (a vector add). Each structure's own `Loop` lives with its design; a
+band-limited internal model, which has no delay line, is stepped by `DenseLoop`. `Loop.form()` writes a loop's
+equations as the one record of `stepped_form` (what an export carries).
 """
 
 from __future__ import annotations
@@ -13,11 +15,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .stepped_form import RingForm, SteppedForm
+
 if TYPE_CHECKING:
     from .controller import Design
     from .internal_model import InternalModel
 
-__all__ = ["Loop", "Ring", "TwoModelsLoop"]
+__all__ = ["DenseLoop", "Loop", "Ring", "TwoModelsLoop"]
 
 
 class Ring:
@@ -81,6 +85,7 @@ class Loop(ABC):
         self.a, self.b, self.c, self.d = p.a, p.b, p.c, p.d
         self.d_w = design.internal_model.d_w
         self.order = design.internal_model.order
+        self.n_samples, self.ilc = design.n_samples, design.scheme.mode == "ilc"
         self.x = np.zeros(p.n)
 
     @abstractmethod
@@ -90,9 +95,59 @@ class Loop(ABC):
     def reset(self) -> None:
         self.x = np.zeros_like(self.x)
 
+    def reset_mask(self) -> np.ndarray:
+        """Which entries of `x` are zeroed between trials: all of the plant-sized part for ILC, none for RC."""
+        return np.full(self.x.size, self.ilc)
+
     def state(self) -> np.ndarray:
         """The state in Design.controller's coordinates: the rings in order, then `x`."""
         return np.concatenate([r.logical() for r in self.rings] + [self.x])
+
+    @abstractmethod
+    def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:
+        """The rings' gains and the mixing matrix of `stepped_form` (its rows and columns in that module's order)."""
+
+    def form(self) -> SteppedForm:
+        """This loop's equations as `stepped_form.SteppedForm`."""
+        rings, mix = self.mixing_form()
+        return SteppedForm(
+            n_samples=self.n_samples,
+            outputs=self.c.shape[0],
+            inputs=self.b.shape[1],
+            rings=rings,
+            states=self.x.size,
+            mix=mix,
+            reset=self.reset_mask(),
+            resets_between_trials=self.ilc,
+        )
+
+
+class DenseLoop(Loop):
+    """A controller without delay lines (the band-limited internal model, docs/design.md 2.1): x is the whole
+    state c of Design.controller, u = Cc c + Dc e, c+ = Ac c + Bc e; ILC zeroes its `reset` states."""
+
+    def __init__(self, design: Design) -> None:
+        super().__init__(design)
+        ctrl = design.controller
+        self.rings = ()
+        self.x = np.zeros(ctrl.a.shape[0])
+        self.mask = ctrl.reset.copy()
+        self.mix = np.block([[ctrl.c, ctrl.d], [ctrl.a, ctrl.b]])
+
+    def step(self, e: np.ndarray) -> np.ndarray:
+        out = self.mix.dot(np.concatenate([self.x, e]))
+        p = out.size - self.x.size
+        self.x = out[p:]
+        return out[:p]
+
+    def reset(self) -> None:
+        self.x = np.where(self.mask, 0.0, self.x)
+
+    def reset_mask(self) -> np.ndarray:
+        return self.mask.copy()
+
+    def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:
+        return (), self.mix.copy()
 
 
 class TwoModelsLoop(Loop):
@@ -106,14 +161,26 @@ class TwoModelsLoop(Loop):
         self.phi, self.est = Ring(design.internal_model), Ring(design.internal_model)
         self.rings = (self.phi, self.est)
         k, lo = -design.gains["K"], self.lo_sign * design.gains["Lo"]
-        self.k_m, self.k_p = self.est.rows(k[:, : self.order]), k[:, self.order :]
-        self.lo_m, self.lo_p = self.est.cols(lo[: self.order]), lo[self.order :]
+        self.read, self.inject = k[:, : self.order], lo[: self.order]
+        self.k_m, self.k_p = self.est.rows(self.read), k[:, self.order :]
+        self.lo_m, self.lo_p = self.est.cols(self.inject), lo[self.order :]
         self.mix = self.mixing()
 
     @abstractmethod
     def mixing(self) -> np.ndarray:
         """The sample's small signals and next x as one matrix on w = [K_m xi_m; x; e; Phi's output; the
         estimator copy's output] (`combine`): one product a sample instead of a dozen small ones."""
+
+    @abstractmethod
+    def stepped_rows(self) -> tuple[np.ndarray, ...]:
+        """Rows on w of u, Phi's tail, the estimator copy's tail, the signal injected into it, and x+."""
+
+    def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:
+        """w is already the form's column order: [read by the copy; x; e; Phi's output; the copy's output]."""
+        c = self.phi.channels
+        phi = RingForm(name="phi", channels=c, read=np.zeros((0, self.order)), inject=np.zeros((self.order, 0)))
+        est = RingForm(name="estimator", channels=c, read=self.read.copy(), inject=self.inject.copy())
+        return (phi, est), np.vstack(self.stepped_rows())
 
     def combine(self, e: np.ndarray) -> np.ndarray:
         """`mix` @ w for this sample (before any ring shifts)."""

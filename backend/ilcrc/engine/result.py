@@ -21,7 +21,11 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["AxisResult", "RunResult"]
+__all__ = ["SIGNAL_UNITS", "AxisResult", "RunResult"]
+
+SIGNAL_UNITS = {"t": "s", "r": "m", "y": "m", "e": "m", "u": "V"}
+"""The units the engine reads its signals in (docs/design.md 4.5): positions in metres, the plant input as the drive
+amplifier's command in volts, time in seconds. Exports state them; measured trials must come in them."""
 
 
 @dataclass(frozen=True, repr=False)

@@ -4,10 +4,12 @@ It runs each structure's loop (`structures`, built of `loops.Ring` and `loops.Lo
 docs/design.md (sections 3.1-3.4, "as stepped") in their own coordinates rather than the dense
 Design.controller: every internal model is a
 delay line whose shift moves a head index. Cost per sample: O(N channels + n^2) instead of the dense
-O((N p + n)^2).
+O((N p + n)^2). A band-limited internal model (section 2.1) has no delay line: its small controller is stepped
+densely (`loops.DenseLoop`).
 
 `end_trial()` zeroes the states ILC resets between trials (the plant part; the internal models carry
 over); RC never resets. It reproduces the simulation's u to rounding (tests/engine/test_stepper.py).
+`form()` is the same controller as one record (`stepped_form`), which the exports write out.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import Design
-from .errors import DesignError
+from .loops import DenseLoop, Loop
+from .stepped_form import SteppedForm
 from .structures import structure_of
 
 __all__ = ["Stepper"]
@@ -25,14 +28,12 @@ class Stepper:
     """Runs `design`'s controller sample by sample; e and u are 1-D arrays of m and p entries."""
 
     def __init__(self, design: Design) -> None:
-        if design.internal_model.harmonics is not None:
-            raise DesignError(
-                "internal_model",
-                "the Stepper keeps each internal model as a delay line; a band-limited model has none "
-                "(Design.controller_ss() steps its controller)",
-            )
         scheme = design.scheme
-        self._loop = structure_of(scheme.mode, scheme.models).loop(design)
+        self._loop: Loop
+        if design.internal_model.harmonics is not None:
+            self._loop = DenseLoop(design)
+        else:
+            self._loop = structure_of(scheme.mode, scheme.models).loop(design)
         self._ilc = scheme.mode == "ilc"
 
     def step(self, e: np.ndarray) -> np.ndarray:
@@ -48,3 +49,7 @@ class Stepper:
     def state(self) -> np.ndarray:
         """The controller state c of Design.controller (a copy, O(N p + n): for inspection, not per sample)."""
         return self._loop.state()
+
+    def form(self) -> SteppedForm:
+        """The controller as `stepped_form.SteppedForm`: its rings' gains, the mixing matrix and the reset mask."""
+        return self._loop.form()

@@ -11,6 +11,7 @@ from ..controller import Controller, Design
 from ..errors import DesignError
 from ..freqresp import freqresp, plant_response, tap_sum
 from ..loops import Loop, Ring
+from ..stepped_form import RingForm
 from .augmented import ilc_augmented
 from .base import Lqr, Structure, Weighting
 
@@ -97,7 +98,8 @@ class IlcOneModelLoop(Loop):
         self.phi = Ring(design.internal_model)
         self.rings = (self.phi,)
         self.mi = np.linalg.inv(np.eye(self.d.shape[0]) - self.d_w * self.d)
-        self.l_l = self.phi.cols(design.gains["L_l"])
+        self.gain_l = design.gains["L_l"]
+        self.l_l = self.phi.cols(self.gain_l)
         self.bx = self.d_w * self.b - design.gains["L'_l"]
 
     def step(self, e: np.ndarray) -> np.ndarray:
@@ -107,3 +109,13 @@ class IlcOneModelLoop(Loop):
         self.phi.inject(self.l_l, ut)
         self.x = self.a @ self.x + self.bx @ ut
         return u
+
+    def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:
+        """Columns [x_hat; e; Phi's output], rows [u; no tail; u~ injected through L_l; x_hat+], with
+        u~ = (I - D D_l)^-1 (e + C x_hat)."""
+        p, m, n = self.b.shape[1], self.c.shape[0], self.x.size
+        ut = np.hstack([self.mi @ self.c, self.mi, np.zeros((m, p))])
+        u = self.d_w * ut + np.hstack([np.zeros((p, n + m)), np.eye(p)])
+        x = np.hstack([self.a, np.zeros((n, m + p))]) + self.bx @ ut
+        phi = RingForm(name="phi", channels=p, read=np.zeros((0, self.order)), inject=self.gain_l.copy())
+        return (phi,), np.vstack([u, np.zeros((p, n + m + p)), ut, x])

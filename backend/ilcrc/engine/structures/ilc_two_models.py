@@ -85,6 +85,12 @@ class IlcTwoModelsLoop(TwoModelsLoop):
         x = np.hstack([np.zeros((n, p)), self.a, np.zeros((n, m + 2 * p))]) + self.b @ uhat + self.lo_p @ s
         return np.vstack([ut, u, s, x])
 
+    def stepped_rows(self) -> tuple[np.ndarray, ...]:
+        """u; both rings shift in u~; the copy gets Lo_m s; x+."""
+        p, m = self.k_p.shape[0], self.c.shape[0]
+        ut = self.mix[:p]
+        return self.mix[p : 2 * p], ut, ut, self.mix[2 * p : 2 * p + m], self.mix[2 * p + m :]
+
     def step(self, e: np.ndarray) -> np.ndarray:
         p, m = self.k_p.shape[0], self.c.shape[0]
         out = self.combine(e)

@@ -10,6 +10,7 @@ import numpy as np
 from ..controller import Controller, Design
 from ..freqresp import freqresp, plant_response, tap_sum
 from ..loops import Loop, Ring
+from ..stepped_form import RingForm
 from .augmented import rc_augmented
 from .base import Lqr, Structure, Weighting
 
@@ -92,10 +93,22 @@ class RcOneModelLoop(Loop):
         super().__init__(design)
         self.phi = Ring(design.internal_model)
         self.rings = (self.phi,)
-        self.k_r, self.k_p, self.l_p = self.phi.rows(design.gains["Kr"]), design.gains["K"], design.gains["Lp"]
+        self.gain_r = design.gains["Kr"]
+        self.k_r, self.k_p, self.l_p = self.phi.rows(self.gain_r), design.gains["K"], design.gains["Lp"]
 
     def step(self, e: np.ndarray) -> np.ndarray:
         u = self.phi.read(self.k_r) + self.k_p @ self.x
         self.phi.shift(e)
         self.x = self.a @ self.x + self.b @ u - self.l_p @ (e + self.c @ self.x + self.d @ u)
         return u
+
+    def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:
+        """Columns [K_r x_r; x_hat; e; Phi's output], rows [u; Phi's tail e; x_hat+]:
+        x_hat+ = (B - Lp D) u + (A - Lp C) x_hat - Lp e with u = K_r x_r + K x_hat."""
+        p, m, n = self.k_p.shape[0], self.c.shape[0], self.x.size
+        bu = self.b - self.l_p @ self.d
+        u = np.hstack([np.eye(p), self.k_p, np.zeros((p, 2 * m))])
+        tail = np.hstack([np.zeros((m, p + n)), np.eye(m), np.zeros((m, m))])
+        x = np.hstack([bu, self.a - self.l_p @ self.c + bu @ self.k_p, -self.l_p, np.zeros((n, m))])
+        phi = RingForm(name="phi", channels=m, read=self.gain_r.copy(), inject=np.zeros((self.order, 0)))
+        return (phi,), np.vstack([u, tail, x])

@@ -84,6 +84,12 @@ class RcTwoModelsLoop(TwoModelsLoop):
         x = np.hstack([np.zeros((n, p)), self.a, np.zeros((n, 3 * m))]) + self.b @ u + self.lo_p @ s
         return np.vstack([u, yhat, s, x])
 
+    def stepped_rows(self) -> tuple[np.ndarray, ...]:
+        """u; Phi shifts in e, the copy -y^ and gets Lo_m s; x+."""
+        p, m, n = self.k_p.shape[0], self.c.shape[0], self.x.size
+        e = np.hstack([np.zeros((m, p + n)), np.eye(m), np.zeros((m, 2 * m))])
+        return self.mix[:p], e, -self.mix[p : p + m], self.mix[p + m : p + 2 * m], self.mix[p + 2 * m :]
+
     def step(self, e: np.ndarray) -> np.ndarray:
         p, m = self.k_p.shape[0], self.c.shape[0]
         out = self.combine(e)
