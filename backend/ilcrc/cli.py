@@ -1,4 +1,4 @@
-"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep`.
+"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep | export`.
 
 The argument parser; the verbs are in `commands`, and a verb imports the engine or the service only when it
 runs.
@@ -57,7 +57,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=commands.bench)  # its arguments are bench/engine.py's: see `main`
     _service_verbs(sub)
+    _rig_verbs(sub)
     return parser
+
+
+def _rig_verbs(sub: argparse._SubParsersAction) -> None:
+    """From the designs to a rig and back (issue 29): export a controller."""
+    p = sub.add_parser("export", help="export a designed controller for a rig: JSON, MAT or C99 (docs/design.md 3.7)")
+    p.add_argument("spec", nargs="?", help="a spec file to design (or --run)")
+    p.add_argument("--run", type=int, help="a run stored in the service instead (see --url)")
+    p.add_argument("--format", choices=["json", "mat", "c"], required=True)
+    p.add_argument("--out", required=True, type=Path, help="the directory to write the files into")
+    p.add_argument("--url", help=f"with --run: service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})")
+    p.set_defaults(func=commands.export)
 
 
 def _service_verbs(sub: argparse._SubParsersAction) -> None:

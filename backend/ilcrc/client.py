@@ -65,6 +65,11 @@ class Client:
         self._http.close()
 
     def _call(self, method: str, path: str, **kwargs: Any) -> Any:
+        response = self._request(method, path, **kwargs)
+        return None if response.status_code == 204 else response.json()
+
+    def _request(self, method: str, path: str, **kwargs: Any) -> httpx.Response:
+        """The answer; ApiError for a non-2xx one."""
         response = self._http.request(method, f"/api{path}", **kwargs)
         if response.is_error:
             try:
@@ -72,7 +77,7 @@ class Client:
             except ValueError:
                 detail = response.text
             raise ApiError(response.status_code, detail)
-        return None if response.status_code == 204 else response.json()
+        return response
 
     def health(self) -> dict[str, Any]:
         return self._call("GET", "/health")
@@ -101,6 +106,10 @@ class Client:
     def trial(self, run_id: int, k: int) -> dict[str, Any]:
         """Signals of trial k (1-based)."""
         return self._call("GET", f"/runs/{run_id}/trials/{k}")
+
+    def controller(self, run_id: int, fmt: str) -> bytes:
+        """The run's designed controller exported as `fmt` (json | mat | c: a zip of the header and source)."""
+        return self._request("GET", f"/runs/{run_id}/controller", params={"format": fmt}).content
 
     def cancel(self, run_id: int) -> dict[str, Any]:
         return self._call("POST", f"/runs/{run_id}/cancel")

@@ -1,8 +1,9 @@
 """The verbs of the `ilcrc` command line (`cli` parses the arguments and calls one of these).
 
 Engine verbs: `run`, `design`, `reproduce`, `bench`; service verbs: `serve`, and `submit`, `runs`, `show`
-over `ilcrc.client`. Each verb imports what it uses when it runs, so that `ilcrc runs` and every `--help`
-start without the engine (numpy, scipy, python-control) or the service (FastAPI, SQLAlchemy).
+over `ilcrc.client`; `export` either way (a spec file here, `--run` from the service). Each verb imports what
+it uses when it runs, so that `ilcrc runs` and every `--help` start without the engine (numpy, scipy,
+python-control) or the service (FastAPI, SQLAlchemy).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_URL", "bench", "design", "reproduce", "run", "runs", "serve", "show", "submit"]
+__all__ = ["DEFAULT_URL", "bench", "design", "export", "reproduce", "run", "runs", "serve", "show", "submit"]
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "engine.py"
@@ -246,6 +247,46 @@ def sweep(args: argparse.Namespace) -> int:
 
     status = _call(args, action)
     return 1 if status == 0 and finished.get("status") == "cancelled" else status
+
+
+def export(args: argparse.Namespace) -> int:
+    """Write the designed controller of a spec file (designed here) or of a stored run (`--run`, the service's
+    export) into --out as JSON, MAT or C99 (a header and a source)."""
+    if (args.spec is None) == (args.run is None):
+        raise SystemExit("ilcrc export: give a spec file or --run ID (one of them)")
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.run is None:
+        return _export_spec(args)
+    files: dict[str, bytes] = {}
+
+    def action(api: Any) -> None:
+        data = api.controller(args.run, args.format)
+        if args.format == "c":
+            import io
+            import zipfile
+
+            with zipfile.ZipFile(io.BytesIO(data)) as archive:
+                files.update({name: archive.read(name) for name in archive.namelist()})
+        else:
+            files[f"controller.{args.format}"] = data
+
+    status = _call(args, action)
+    _write_files(args.out, files)
+    return status
+
+
+@_engine_verb
+def _export_spec(args: argparse.Namespace) -> int:
+    from .export import controller_export, export_files
+
+    _write_files(args.out, export_files(controller_export(_load_spec(args.spec)), args.format))
+    return 0
+
+
+def _write_files(out: Path, files: dict[str, bytes]) -> None:
+    for name, data in files.items():
+        (out / name).write_bytes(data)
+        print(f"wrote {out / name}")
 
 
 def _json_file(path: str) -> Any:

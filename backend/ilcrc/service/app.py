@@ -23,7 +23,19 @@ from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
-from .routes import designs, meta, preview, run_analysis, run_data, run_events, runs, sweeps, tunings, viewer_tabs
+from .routes import (
+    designs,
+    meta,
+    preview,
+    run_analysis,
+    run_controller,
+    run_data,
+    run_events,
+    runs,
+    sweeps,
+    tunings,
+    viewer_tabs,
+)
 from .runner import JobManager
 from .settings import Settings
 from .studies.feeder import SweepFeeder
@@ -136,7 +148,8 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    for module in (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta):
+    routes = (runs, run_data, run_analysis, run_controller, run_events, sweeps, tunings, designs, preview, viewer_tabs)
+    for module in (*routes, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

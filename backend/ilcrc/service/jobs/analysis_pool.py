@@ -1,5 +1,5 @@
-"""Designs (`POST /api/designs`; `/api/designs/preview` in a pool of its own) off the event loop: worker
-processes under their own concurrency limit.
+"""Designs (`POST /api/designs`, a run's analysis and its exported controller; `/api/designs/preview` in a pool
+of its own) off the event loop: worker processes under their own concurrency limit.
 
 A design at N = 2000 takes tens of seconds of CPU; in the service's own process it would hold the GIL
 between numpy calls and slow every other request. Here it runs in a warm process of the same forkserver
@@ -10,6 +10,7 @@ refused at once with 429 instead of queueing behind them.
 from __future__ import annotations
 
 import asyncio
+import functools
 import multiprocessing as mp
 import threading
 from collections.abc import Callable
@@ -36,6 +37,12 @@ def _preview(spec: dict[str, Any]) -> dict[str, Any]:
     return preview(spec)
 
 
+def _controller(spec: dict[str, Any], *, fmt: str, run_id: int | None) -> dict[str, Any]:
+    from ilcrc.export import controller_export, export_files
+
+    return export_files(controller_export(spec, run_id=run_id), fmt)
+
+
 class AnalysisPool:
     """At most `limit` analyses at a time, each in a worker process; `TooBusy` beyond that."""
 
@@ -58,6 +65,10 @@ class AnalysisPool:
     async def preview(self, spec: dict[str, Any]) -> dict[str, Any]:
         """The engine's launch `preview(spec)` (no lifted map; the MSE curve when cheap), likewise."""
         return await self._submit(_preview, spec)
+
+    async def controller(self, spec: dict[str, Any], fmt: str, *, run_id: int | None) -> dict[str, bytes]:
+        """The designed controller of `spec` exported in format `fmt` (`ilcrc.export`): {file name: bytes}."""
+        return await self._submit(functools.partial(_controller, fmt=fmt, run_id=run_id), spec)
 
     async def _submit(self, work: Callable[[dict[str, Any]], dict[str, Any]], spec: dict[str, Any]) -> dict[str, Any]:
         with self._lock:
