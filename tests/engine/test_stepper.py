@@ -60,3 +60,17 @@ def test_step_reproduces_a_coupled_mimo_loop_with_disturbance_and_mismatch(schem
 def test_step_reproduces_a_band_limited_model(scheme: dict) -> None:
     """No delay line to keep as a ring: the small controller (H = 6, 13 states per channel) is stepped densely."""
     _replay({"scheme": scheme, "trials": 4, "internal_model": {"harmonics": 6}, "axes": {"z": {}}})
+
+
+def test_a_restored_snapshot_steps_as_the_state_it_was_taken_from() -> None:
+    """What a rig bridge does with a trial the rig abandons: snapshot at its start, step on, restore."""
+    ((problem, des),) = design_axes({"scheme": SCHEMES[0], "samples": 30, "axes": {"x": {}}})
+    fresh, used = Stepper(des), Stepper(des)
+    saved = used.snapshot()
+    for i in range(17):
+        used.step(np.array([0.01 * i]))
+    used.restore(saved)
+    for i in range(30):
+        e = problem.reference[i] * 0.5
+        np.testing.assert_array_equal(used.step(e), fresh.step(e))
+    np.testing.assert_array_equal(used.state, fresh.state)

@@ -21,7 +21,10 @@ if TYPE_CHECKING:
     from .controller import Design
     from .internal_model import InternalModel
 
-__all__ = ["DenseLoop", "Loop", "Ring", "TwoModelsLoop"]
+__all__ = ["DenseLoop", "Loop", "LoopState", "Ring", "TwoModelsLoop"]
+
+LoopState = tuple[tuple[tuple[np.ndarray, int], ...], np.ndarray]
+"""A copy of a loop's states: each ring's taps and head, then x (`Loop.snapshot`)."""
 
 
 class Ring:
@@ -102,6 +105,18 @@ class Loop(ABC):
     def state(self) -> np.ndarray:
         """The state in Design.controller's coordinates: the rings in order, then `x`."""
         return np.concatenate([r.logical() for r in self.rings] + [self.x])
+
+    def snapshot(self) -> LoopState:
+        """A copy of every state (the rings' taps and head, x), for `restore`."""
+        return tuple((r.taps.copy(), r.head) for r in self.rings), self.x.copy()
+
+    def restore(self, saved: LoopState) -> None:
+        """Every state back to `saved` (the rings in place: their flat views stay theirs)."""
+        rings, x = saved
+        for ring, (taps, head) in zip(self.rings, rings, strict=True):
+            ring.taps[...] = taps
+            ring.head = head
+        self.x = x.copy()
 
     @abstractmethod
     def mixing_form(self) -> tuple[tuple[RingForm, ...], np.ndarray]:

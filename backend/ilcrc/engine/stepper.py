@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import Design
-from .loops import DenseLoop, Loop
+from .loops import DenseLoop, Loop, LoopState
 from .stepped_form import SteppedForm
 from .structures import structure_of
 
@@ -44,6 +44,14 @@ class Stepper:
         """Between ILC trials: zero the plant part (no-op for RC, whose periods run on)."""
         if self._ilc:
             self._loop.reset()
+
+    def snapshot(self) -> LoopState:
+        """A copy of the controller's state, for `restore` (a trial that a rig abandons leaves no trace)."""
+        return self._loop.snapshot()
+
+    def restore(self, saved: LoopState) -> None:
+        """The state `snapshot` took, back."""
+        self._loop.restore(saved)
 
     @property
     def state(self) -> np.ndarray:
