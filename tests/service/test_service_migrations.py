@@ -102,3 +102,31 @@ def test_alembic_command_line_from_the_repo_root(tmp_path):
         assert done.returncode == 0, done.stderr
     current = subprocess.run([*alembic, "current"], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert "(head)" in current.stdout
+
+
+def test_measured_runs_upgrade_keeps_every_run_and_its_id_sequence(database_url):
+    """A database as 0007 left it (three runs, the newest deleted) upgraded to head: every run readable as a
+    simulated run, and the deleted id still never handed out again (SQLite rebuilds the table for the foreign key)."""
+    engine = make_engine(database_url)
+    cfg = alembic_config(Settings().migrations_dir)
+    with engine.connect() as connection, migration_connection(connection):
+        cfg.attributes["connection"] = connection
+        command.upgrade(cfg, "0007")
+    insert = (
+        "INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials, trials_done,"
+        " engine_version, family) VALUES ('old', '', 'done', '2026-12-01', 'ilc', 2, 'current', '{}', 1, 1, '0.1.0',"
+        " 'internal-model')"
+    )
+    with engine.begin() as db:
+        for _ in range(3):
+            db.exec_driver_sql(insert)
+        db.exec_driver_sql("INSERT INTO trials VALUES (1, 1, 1e-3, 1e-2, 1e-1)")
+        db.exec_driver_sql("DELETE FROM runs WHERE id = 3")
+    upgrade_to_head(engine, Settings().migrations_dir)
+    with engine.begin() as db:
+        rows = db.exec_driver_sql("SELECT id, kind, design_run_id, measurement FROM runs ORDER BY id").all()
+        assert [tuple(row) for row in rows] == [(1, "simulated", None, None), (2, "simulated", None, None)]
+        assert db.exec_driver_sql("SELECT count(*) FROM trials").scalar() == 1
+        db.exec_driver_sql(insert)
+        assert db.exec_driver_sql("SELECT max(id) FROM runs").scalar() == 4
+    engine.dispose()

@@ -10,6 +10,7 @@ Public API (the service, the CLI and scripted users rely on these names):
     error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
     Stepper(design)                 a designed controller per sample (`step(e) -> u`); `form()` its SteppedForm
     SIGNAL_UNITS                    the units of t, r, y, e, u
+    measured_result(spec, trials)   measured trials (r, y, u, e per axis) as a RunResult of the spec; axis_problems
 
 A spec's plant may be a python-control system (`python_control`); a design gives `controller_ss()` and
 `closed_loop_ss()`; a RunResult prints as one line and draws itself (`plot()`, `plot_trial(k)`,
@@ -24,6 +25,7 @@ from .analysis import analyse
 from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
+from .measured import MeasurementError, axis_problems, measured_result
 from .result import SIGNAL_UNITS, AxisResult, RunResult
 from .riccati import solutions
 from .run import check_spec, design_axes, parse_spec, run
@@ -40,6 +42,7 @@ __all__ = [
     "Cancelled",
     "DesignError",
     "EngineError",
+    "MeasurementError",
     "RingForm",
     "RunResult",
     "RunSpec",
@@ -50,12 +53,14 @@ __all__ = [
     "Stepper",
     "Variant",
     "analyse",
+    "axis_problems",
     "catalog",
     "check_spec",
     "default_observer",
     "default_weights",
     "design_axes",
     "error_spectrum",
+    "measured_result",
     "parse_spec",
     "run",
     "solutions",

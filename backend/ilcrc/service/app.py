@@ -23,8 +23,10 @@ from .events import EventHub
 from .finished_reads import FinishedReads
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
+from .measured import MeasuredRuns
 from .routes import (
     designs,
+    measured,
     meta,
     preview,
     run_analysis,
@@ -60,6 +62,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
+    app.state.measured = MeasuredRuns(jobs=app.state.jobs, lease_s=settings.measured_lease_s)
+    app.state.measured.start()
     app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
     app.state.sweeps = SweepFeeder(jobs=app.state.jobs, max_active=settings.max_active_runs)
     app.state.sweeps.start()
@@ -82,6 +86,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.tunings.shutdown()
         app.state.sweeps.shutdown()
         app.state.previews.shutdown()
+        app.state.measured.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -142,14 +147,14 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     )
     app.state.settings = settings
     app.state.executor = executor
-    app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
+    app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes, upload_bytes=settings.max_upload_bytes)
     security.install(app, settings)  # outermost: Host, Origin and token checks before the body is read
     app.add_exception_handler(ServiceError, _service_error)
     app.add_exception_handler(OperationalError, _database_error)
     app.add_exception_handler(PoolTimeout, _database_error)
     api = APIRouter(prefix="/api")
-    routes = (runs, run_data, run_analysis, run_controller, run_events, sweeps, tunings, designs, preview, viewer_tabs)
-    for module in (*routes, meta):
+    routes = [runs, run_data, run_analysis, run_controller, measured, run_events, sweeps, tunings, designs, preview]
+    for module in (*routes, viewer_tabs, meta):
         api.include_router(module.router)
     app.include_router(api)
     if settings.web_dir.is_dir():

@@ -27,11 +27,13 @@ def _refuse_constant(name: str) -> Any:
 
 
 class BodyGuard:
-    """413 for a body over `max_bytes`; 422 for a JSON body that is not strict JSON."""
+    """413 for a body over `max_bytes` (`upload_bytes` for a file of measured trials, `POST .../measurements`); 422
+    for a JSON body that is not strict JSON."""
 
-    def __init__(self, app: ASGIApp, *, max_bytes: int) -> None:
+    def __init__(self, app: ASGIApp, *, max_bytes: int, upload_bytes: int | None = None) -> None:
         self.app = app
         self.max_bytes = max_bytes
+        self.upload_bytes = max_bytes if upload_bytes is None else upload_bytes
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -44,9 +46,11 @@ class BodyGuard:
                 )
                 return
         headers = dict(scope["headers"])
+        upload = scope.get("method") == "POST" and scope.get("path", "").endswith("/measurements")
+        limit = self.upload_bytes if upload else self.max_bytes
         declared = headers.get(b"content-length")
-        if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            await _reply(send, 413, f"request body larger than {self.max_bytes} bytes")
+        if declared is not None and declared.isdigit() and int(declared) > limit:
+            await _reply(send, 413, f"request body larger than {limit} bytes")
             return
         chunks: list[bytes] = []
         seen = 0
@@ -56,8 +60,8 @@ class BodyGuard:
                 return
             chunk = message.get("body", b"")
             seen += len(chunk)
-            if seen > self.max_bytes:
-                await _reply(send, 413, f"request body larger than {self.max_bytes} bytes")
+            if seen > limit:
+                await _reply(send, 413, f"request body larger than {limit} bytes")
                 return
             chunks.append(chunk)
             if not message.get("more_body", False):

@@ -29,6 +29,7 @@ __all__ = [
     "Run",
     "RunAnalysis",
     "RunAxis",
+    "RunKind",
     "RunStatus",
     "RunTag",
     "StudyStatus",
@@ -71,6 +72,14 @@ class RunStatus(enum.StrEnum):
 FINISHED = frozenset({RunStatus.done, RunStatus.failed, RunStatus.cancelled})
 
 
+class RunKind(enum.StrEnum):
+    """Where a run's trials come from: the engine's simulation, or a rig (streamed by `ilcrc rig bridge`, or a
+    file of measured trials), measured against the design of another run."""
+
+    simulated = "simulated"
+    measured = "measured"
+
+
 class UTCDateTime(TypeDecorator[datetime]):
     """Stored as naive UTC (SQLite has no time zones), read back as aware UTC."""
 
@@ -85,7 +94,8 @@ class UTCDateTime(TypeDecorator[datetime]):
 
 
 class Run(Base):
-    """A submitted run: the spec as validated, its status, times and summary."""
+    """A submitted run: the spec as validated, its status, times and summary. A measured run (`kind`) holds its
+    design run's spec and points at that run (`design_run_id`)."""
 
     __tablename__ = "runs"
     __table_args__ = ({"sqlite_autoincrement": True},)  # an id is never handed out twice, even after a delete
@@ -114,6 +124,9 @@ class Run(Base):
     mean_effort: Mapped[float | None] = mapped_column(Float)
     saturated_fraction: Mapped[float | None] = mapped_column(Float)  # a rig's drive clipped this much of a trial
     slowest_mode: Mapped[float | None] = mapped_column(Float)  # |z| of the design's slowest closed-loop mode
+    kind: Mapped[str] = mapped_column(String(16), index=True, default=RunKind.simulated, server_default="simulated")
+    design_run_id: Mapped[int | None] = mapped_column(ForeignKey("runs.id", ondelete="SET NULL"), index=True)
+    measurement: Mapped[dict[str, Any] | None] = mapped_column(JSON)  # a measured run's source, rules and counts
 
     tag_rows: Mapped[list[RunTag]] = relationship(
         cascade="all, delete-orphan", passive_deletes=True, lazy="selectin", order_by="RunTag.position"

@@ -13,17 +13,20 @@ from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from .codec import unpack
 from .errors import NotFound
-from .models import Run, RunAnalysis, RunAxis, RunStatus, RunTag, Trial, TrialAxis
+from .models import Run, RunAnalysis, RunAxis, RunKind, RunStatus, RunTag, Trial, TrialAxis
 from .outcome import Outcome
 
 __all__ = [
     "ACTIVE",
     "SORT_KEYS",
+    "add_measured_run",
     "add_run",
     "count_active",
+    "create_measured_run",
     "create_run",
     "delete_run",
     "fail_running",
+    "finish_measured",
     "finished_runs",
     "get_run",
     "list_runs",
@@ -36,6 +39,7 @@ __all__ = [
     "read_signals",
     "read_trial",
     "store_analysis",
+    "store_measured_trials",
     "store_outcome",
     "update_run",
 ]
@@ -157,8 +161,9 @@ def delete_run(session: Session, *, run: Run) -> None:
 
 
 def count_active(session: Session) -> int:
-    """Runs queued or running."""
-    return session.scalar(select(func.count()).where(Run.status.in_(ACTIVE))) or 0
+    """Simulated runs queued or running (a measured run streamed by a bridge takes no worker)."""
+    query = select(func.count()).where(Run.status.in_(ACTIVE), Run.kind == RunKind.simulated)
+    return session.scalar(query) or 0
 
 
 def _transition(session: Session, run_id: int, allowed: Sequence[str], **values: Any) -> bool:
@@ -189,9 +194,7 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
     if run is None or run.status != RunStatus.running:
         session.rollback()
         return False
-    connection = session.connection()  # Core inserts: the ORM's bulk path costs 0.2 s of key checks on 800 rows
-    for model, rows in ((RunAxis, outcome.axes), (Trial, outcome.trials), (TrialAxis, outcome.trial_axes)):
-        connection.execute(insert(cast(Table, model.__table__)), [{"run_id": run_id, **row} for row in rows])
+    _insert_outcome(session, run_id, outcome)
     run.status = RunStatus.done
     run.finished_at = _now()
     run.trials_done = len(outcome.trials)
@@ -200,6 +203,83 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
         setattr(run, key, value)
     session.commit()
     return True
+
+
+def _insert_outcome(session: Session, run_id: int, outcome: Outcome, *, after: int = 0, axes: bool = True) -> None:
+    """The outcome's rows for `run_id`, its trials numbered from after + 1 (the run's axes too, if `axes`)."""
+    connection = session.connection()  # Core inserts: the ORM's bulk path costs 0.2 s of key checks on 800 rows
+    tables = [(Trial, outcome.trials), (TrialAxis, outcome.trial_axes)]
+    for model, rows in [(RunAxis, outcome.axes if axes else []), *tables]:
+        if rows:
+            values = [
+                {**row, "run_id": run_id} | ({"trial": row["trial"] + after} if "trial" in row else {}) for row in rows
+            ]
+            connection.execute(insert(cast(Table, model.__table__)), values)
+
+
+def add_measured_run(
+    session: Session,
+    *,
+    design: Run,
+    trials: int,
+    name: str,
+    tags: Sequence[str],
+    notes: str,
+    measurement: dict[str, Any],
+) -> Run:
+    """A measured run of `design`'s spec, running from now, without trials yet (flushed, not committed)."""
+    run = add_run(
+        session,
+        spec=design.spec,
+        scheme={"mode": design.mode, "models": design.models, "error_path": design.error_path},
+        trials=trials,
+        engine_version=design.engine_version,
+        name=name,
+        tags=tags,
+        notes=notes,
+    )
+    run.kind, run.design_run_id, run.measurement = RunKind.measured, design.id, measurement
+    run.status, run.started_at, run.slowest_mode = RunStatus.running, _now(), design.slowest_mode
+    session.flush()
+    return run
+
+
+def store_measured_trials(session: Session, *, run: Run, outcome: Outcome, measurement: dict[str, Any]) -> None:
+    """Append the outcome's trials to a running measured run (after its `trials_done`), refresh its summary from
+    every stored trial, and replace its `measurement` (committed)."""
+    _append_trials(session, run, outcome, measurement)
+    session.commit()
+
+
+def create_measured_run(
+    session: Session, *, design: Run, outcome: Outcome, measurement: dict[str, Any], **labels: Any
+) -> Run:
+    """A finished measured run of `design` with every trial of `outcome`, in one transaction; `labels` are
+    `add_measured_run`'s name, tags and notes."""
+    run = add_measured_run(session, design=design, trials=len(outcome.trials), measurement=measurement, **labels)
+    _append_trials(session, run, outcome, measurement)
+    run.status, run.finished_at = RunStatus.done, _now()
+    session.commit()
+    return run
+
+
+def _append_trials(session: Session, run: Run, outcome: Outcome, measurement: dict[str, Any]) -> None:
+    _insert_outcome(session, run.id, outcome, after=run.trials_done, axes=run.trials_done == 0)
+    run.trials_done += len(outcome.trials)
+    first = session.scalar(select(Trial.mse).where(Trial.run_id == run.id, Trial.trial == 1))
+    final = session.scalar(select(Trial.mse).where(Trial.run_id == run.id, Trial.trial == run.trials_done))
+    least, effort = session.execute(
+        select(func.min(Trial.mse), func.avg(Trial.effort)).where(Trial.run_id == run.id)
+    ).one()
+    run.first_mse, run.final_mse, run.min_mse, run.mean_effort = first, final, least, effort
+    run.measurement = measurement
+    session.flush()
+
+
+def finish_measured(session: Session, *, run: Run, measurement: dict[str, Any]) -> None:
+    """A running measured run is done with the trials it has (`trials` becomes that count; committed)."""
+    run.status, run.finished_at, run.trials, run.measurement = RunStatus.done, _now(), run.trials_done, measurement
+    session.commit()
 
 
 def fail_running(session: Session, *, error: str) -> int:

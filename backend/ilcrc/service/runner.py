@@ -93,6 +93,20 @@ class JobManager:
         """`write` in a write session, retried while the database is busy (until the service closes)."""
         return self._retrying(write, patience_s=None)
 
+    def track(self, run_id: int) -> None:
+        """Follow a run that no executor runs (a measured run streamed by a bridge): its progress goes out like a
+        job's until `end`."""
+        with self._lock:
+            self._in_flight.add(run_id)
+
+    def publish_progress(self, run_id: int, trial: int, trials: int, mse: float) -> None:
+        """Trial `trial` of a tracked run has finished (its SSE progress event)."""
+        self._on_event(JobProgress(run_id, trial, trials, mse))
+
+    def end(self, run_id: int, event: RunEvent) -> None:
+        """A tracked run has ended (already stored as such): its subscribers get `event`."""
+        self._finish(run_id, event)
+
     def on_finish(self, listener: Callable[[int], None]) -> None:
         """Call `listener(run_id)` whenever a run ends (from the thread that recorded it: keep it short)."""
         self._listeners.append(listener)

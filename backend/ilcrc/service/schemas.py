@@ -7,6 +7,8 @@ from typing import Annotated, Any, Generic, Literal, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
+from ilcrc.engine import LIMITS
+
 from .studies.scores import TARGET, Metric, Objective
 from .studies.space import MAX_RUNS, Sampling, Space
 from .studies.tuner import TuningSpace
@@ -14,6 +16,9 @@ from .studies.tuner import TuningSpace
 __all__ = [
     "DesignRequest",
     "FamilyView",
+    "MeasuredCreate",
+    "MeasuredFinish",
+    "MeasuredTrial",
     "Page",
     "Progress",
     "RunClone",
@@ -73,6 +78,34 @@ class RunClone(_Body):
     overrides: dict[str, Any] = {}
 
 
+class MeasuredCreate(_Body):
+    """POST /api/runs/{id}/measured: a measured run streamed by a bridge, `trials` expected."""
+
+    trials: Annotated[int, Field(ge=1, le=LIMITS["trials"])]
+    name: Name | None = None
+    tags: Tags = []
+    notes: Notes = ""
+    source: Annotated[dict[str, Any], Field(max_length=20)] = {}
+    """What streams it (the bridge's version, address, rules): stored with the run's measurement."""
+
+
+class MeasuredTrial(_Body):
+    """PUT /api/runs/{id}/measured/trials/{k}: per axis `y` and `u` (and optionally `r`, `e`), each the base64 of
+    its little-endian float64 values, N rows of its channels (C order); the bridge's counts for the trial."""
+
+    axes: Annotated[dict[str, dict[str, Annotated[str, StringConstraints(max_length=2_000_000)]]], Field(max_length=8)]
+    rig_trial: Annotated[int, Field(ge=0)] | None = None
+    lost: Annotated[int, Field(ge=0)] = 0
+    held: Annotated[int, Field(ge=0)] = 0
+    repeated: Annotated[int, Field(ge=0)] = 0
+
+
+class MeasuredFinish(_Body):
+    """POST /api/runs/{id}/measured/finish."""
+
+    ended: Annotated[str, StringConstraints(min_length=1, max_length=500)]
+
+
 class DesignRequest(_Body):
     """POST /api/designs."""
 
@@ -123,6 +156,12 @@ class RunPublic(BaseModel):
     error: str | None
     progress: Progress
     summary: Summary | None
+    kind: Literal["simulated", "measured"] = "simulated"
+    """Where the trials come from: the engine's simulation, or a rig (docs/api.md, "Measured runs")."""
+    design_run_id: int | None = None
+    """A measured run's design run (null for a simulated run, or once that run is deleted)."""
+    measurement: dict[str, Any] | None = None
+    """A measured run's source, rules, per-trial counts (lost, held, repeated) and why it ended."""
 
 
 Item = TypeVar("Item", bound=BaseModel)

@@ -96,6 +96,9 @@ class Settings(BaseSettings):
     web_dir: Path = Field(default_factory=lambda: shipped("web"))
     migrations_dir: Path = Field(default_factory=lambda: shipped("alembic"))
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
+    max_upload_bytes: Annotated[int, Field(ge=1024)] = 64 * 1_048_576
+    """The largest file of measured trials (`POST /api/runs/{id}/measurements`): 50 trials of three axes at N = 2000
+    as CSV are about 25 MB."""
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     max_page_size: Annotated[int, Field(ge=1)] = 500
     cancel_grace_s: Annotated[float, Field(gt=0)] = 2.0
@@ -111,6 +114,9 @@ class Settings(BaseSettings):
     """Memory for the encoded metrics and trials of finished runs (`finished_reads`); 0 turns it off."""
     store_patience_s: Annotated[float, Field(gt=0)] = 120.0
     """How long a finished run's result waits for a locked database before the run fails with the reason."""
+    measured_lease_s: Annotated[float, Field(gt=0)] = 60.0
+    """A measured run streamed by a bridge (`ilcrc rig bridge`) that stores no trial for this long is closed, done
+    with the trials it has (a bridge killed without closing it)."""
     solutions_dir: Path | None = Field(
         default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
     )
@@ -161,6 +167,7 @@ class Settings(BaseSettings):
         """The limits the service adds to the engine's (returned by `/api/schemes`)."""
         return {
             "max_request_bytes": self.max_request_bytes,
+            "max_upload_bytes": self.max_upload_bytes,
             "max_active_runs": self.max_active_runs,
             "max_page_size": self.max_page_size,
             "workers": self.workers,

@@ -54,6 +54,9 @@ def public(run: Run, jobs: JobManager) -> RunPublic:
         "error": run.error,
         "progress": jobs.progress_of(run),
         "summary": summary,
+        "kind": run.kind,
+        "design_run_id": run.design_run_id,
+        "measurement": run.measurement,
     }
     return RunPublic.model_validate(view)
 
