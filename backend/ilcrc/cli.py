@@ -1,4 +1,4 @@
-"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep | export`.
+"""`ilcrc serve | run | design | reproduce | bench | submit | runs | show | sweep | export | import | rig`.
 
 The argument parser; the verbs are in `commands`, and a verb imports the engine or the service only when it
 runs.
@@ -62,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _rig_verbs(sub: argparse._SubParsersAction) -> None:
-    """From the designs to a rig and back (issue 29): export a controller."""
+    """From the designs to a rig and back (issue 29): export a controller, bridge it to a rig, simulate a rig, import
+    measured trials."""
     p = sub.add_parser("export", help="export a designed controller for a rig: JSON, MAT or C99 (docs/design.md 3.7)")
     p.add_argument("spec", nargs="?", help="a spec file to design (or --run)")
     p.add_argument("--run", type=int, help="a run stored in the service instead (see --url)")
@@ -70,6 +71,36 @@ def _rig_verbs(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="the directory to write the files into")
     p.add_argument("--url", help=f"with --run: service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})")
     p.set_defaults(func=commands.export)
+
+    p = sub.add_parser("import", help="a file of measured trials (CSV, NPZ, MAT) as a measured run of a design run")
+    p.add_argument("file", type=Path)
+    p.add_argument("--design", type=int, required=True, help="the design run the trials were measured against")
+    p.add_argument("--name")
+    p.add_argument("--tag", action="append", default=[], help="a tag (repeatable)")
+    p.add_argument("--url", help=f"service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})")
+    p.set_defaults(func=commands.import_file)
+
+    rig = sub.add_parser("rig", help="run a designed controller against a rig over UDP, or simulate a rig")
+    verbs = rig.add_subparsers(dest="rig_command", required=True)
+    p = verbs.add_parser("bridge", help="the run's controller per sample for a rig, its trials into the service")
+    p.add_argument("--run", type=int, required=True, help="the design run (its spec's controller)")
+    p.add_argument("--listen", required=True, help="HOST:PORT to receive the rig's datagrams on (port 0: any free)")
+    p.add_argument("--trials", type=int, help="trials to keep (default: the run's)")
+    p.add_argument("--compiled", type=Path, help="a shared library built from `ilcrc export --format c` to step")
+    p.add_argument("--on-miss", choices=["hold", "stop"], default="hold", help="lost measurements: hold y, or stop")
+    p.add_argument("--idle-timeout", type=float, default=10.0, help="seconds of silence that end the run")
+    p.add_argument("--url", help=f"service URL (default: ILCRC_URL, else {commands.DEFAULT_URL})")
+    p.set_defaults(func=commands.rig_bridge)
+    p = verbs.add_parser("simulate", help="the engine's plant and rig effects as a rig for `ilcrc rig bridge`")
+    p.add_argument("--spec", required=True, help="the spec file (the design run's spec)")
+    p.add_argument("--connect", required=True, help="HOST:PORT of the bridge")
+    p.add_argument("--realtime", action="store_true", help="at the plant's sample rate (default: lockstep)")
+    p.add_argument("--deadline-ms", type=float, help="real time: the reply's deadline after the tick (default dt)")
+    p.add_argument("--on-late", choices=["hold", "stop"], default="hold", help="a missed deadline: hold u, or stop")
+    p.add_argument("--trials", type=int, help="trials to run (default: the spec's)")
+    p.add_argument("--timeout", type=float, default=5.0, help="seconds without an answer that end the run")
+    p.add_argument("--json", type=Path, help="write the report (round trips, jitter, counts) as JSON")
+    p.set_defaults(func=commands.rig_simulate)
 
 
 def _service_verbs(sub: argparse._SubParsersAction) -> None:

@@ -111,6 +111,27 @@ class Client:
         """The run's designed controller exported as `fmt` (json | mat | c: a zip of the header and source)."""
         return self._request("GET", f"/runs/{run_id}/controller", params={"format": fmt}).content
 
+    def open_measured(self, run_id: int, *, trials: int, source: dict[str, Any], name: str | None = None) -> Any:
+        """A running measured run of run `run_id`'s design, streamed by this client (201)."""
+        body: dict[str, Any] = {"trials": trials, "source": source} | ({"name": name} if name else {})
+        return self._call("POST", f"/runs/{run_id}/measured", json=body)
+
+    def put_measured_trial(self, run_id: int, k: int, body: dict[str, Any]) -> dict[str, Any]:
+        """Trial k of a streamed measured run (`body` as PUT /api/runs/{id}/measured/trials/{k} takes it)."""
+        return self._call("PUT", f"/runs/{run_id}/measured/trials/{k}", json=body)
+
+    def finish_measured(self, run_id: int, *, ended: str) -> dict[str, Any]:
+        """End a streamed measured run (done with its trials); the Run."""
+        return self._call("POST", f"/runs/{run_id}/measured/finish", json={"ended": ended})
+
+    def import_measurements(
+        self, run_id: int, data: bytes, *, name: str | None = None, tags: list[str] | None = None
+    ) -> dict[str, Any]:
+        """A file of measured trials (CSV, NPZ or MAT bytes) as a measured run of run `run_id`'s design (201)."""
+        params: dict[str, Any] = {"tags": tags or []} | ({"name": name} if name else {})
+        headers = {"Content-Type": "application/octet-stream"}
+        return self._call("POST", f"/runs/{run_id}/measurements", content=data, params=params, headers=headers)
+
     def cancel(self, run_id: int) -> dict[str, Any]:
         return self._call("POST", f"/runs/{run_id}/cancel")
 

@@ -18,7 +18,21 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_URL", "bench", "design", "export", "reproduce", "run", "runs", "serve", "show", "submit"]
+__all__ = [
+    "DEFAULT_URL",
+    "bench",
+    "design",
+    "export",
+    "import_file",
+    "reproduce",
+    "rig_bridge",
+    "rig_simulate",
+    "run",
+    "runs",
+    "serve",
+    "show",
+    "submit",
+]
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "engine.py"
@@ -287,6 +301,113 @@ def _write_files(out: Path, files: dict[str, bytes]) -> None:
     for name, data in files.items():
         (out / name).write_bytes(data)
         print(f"wrote {out / name}")
+
+
+def import_file(args: argparse.Namespace) -> int:
+    """Upload a file of measured trials as a measured run of --design; print it, or every refusal with its place."""
+    try:
+        data = args.file.read_bytes()
+    except OSError as exc:
+        raise SystemExit(f"ilcrc import: {exc}") from None
+
+    def action(api: Any) -> None:
+        run = api.import_measurements(args.design, data, name=args.name, tags=args.tag)
+        print(
+            f"measured run {run['id']} of run {args.design}: {run['progress']['trials']} trial(s), "
+            f"final MSE {run['summary']['final_mse']:.3e}"
+        )
+
+    return _call(args, action)
+
+
+def rig_bridge(args: argparse.Namespace) -> int:
+    """Run the design run's controller against a rig on --listen; its finished trials into a measured run."""
+    import socket
+
+    from .client import ApiError
+    from .export import spec_hash
+    from .rig_link import address
+    from .rig_link.bridge import Bridge
+    from .rig_link.controllers import compiled_controllers, python_controllers
+    from .rig_link.recorder import Recorder
+
+    try:
+        host, port = address(args.listen)
+        with _client(args) as api:
+            design = api.run(args.run)
+            controllers = python_controllers(design["spec"])
+            if args.compiled is not None:
+                problems = [problem for problem, _ in controllers]
+                controllers = compiled_controllers(args.compiled, problems, spec_hash(design["spec"]))
+            trials = args.trials or design["progress"]["trials"]
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind((host, port))
+            source = {
+                "tool": "ilcrc rig bridge",
+                "listen": f"{host}:{sock.getsockname()[1]}",
+                "on_miss": args.on_miss,
+                "controller": "compiled" if args.compiled else "python",
+            }
+            recorder = Recorder(api, design_run_id=args.run, trials=trials, source=source)
+            print(f"listening on {host}:{sock.getsockname()[1]} for run {args.run}'s controller", flush=True)
+            bridge = Bridge(
+                controllers,
+                sock,
+                recorder,
+                ilc=design["scheme"]["mode"] == "ilc",
+                trials=trials,
+                on_miss=args.on_miss,
+                idle_timeout=args.idle_timeout,
+            )
+            report = bridge.serve()
+    except ApiError as exc:
+        print(f"ilcrc: HTTP {exc.status}: {exc.detail}", file=sys.stderr)
+        return 1
+    except (ValueError, OSError) as exc:
+        print(f"ilcrc rig bridge: {exc}", file=sys.stderr)
+        return 2
+    print(f"measured run {recorder.run_id}: {report.text()}", flush=True)
+    if recorder.failure:
+        print(f"ilcrc rig bridge: {recorder.failure}", file=sys.stderr)
+        return 1
+    return 0
+
+
+@_engine_verb
+def rig_simulate(args: argparse.Namespace) -> int:
+    """The spec's plant and rig effects as a rig for the bridge at --connect; print (and --json) the report."""
+    import socket
+
+    from .rig_link import address
+    from .rig_link.simulator import BridgeGone, RigSimulator
+
+    try:
+        peer = address(args.connect)
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        deadline = None if args.deadline_ms is None else args.deadline_ms / 1000
+        rig = RigSimulator(
+            _load_spec(args.spec),
+            sock,
+            peer,
+            realtime=args.realtime,
+            deadline_s=deadline,
+            on_late=args.on_late,
+            trials=args.trials,
+            timeout_s=args.timeout,
+        )
+        try:
+            report = rig.run()
+            status = 0
+        except BridgeGone as exc:
+            report, status = rig.report, 1
+            report.ended = str(exc)
+    except (ValueError, OSError) as exc:
+        print(f"ilcrc rig simulate: {exc}", file=sys.stderr)
+        return 2
+    print(report.text(), flush=True)
+    if args.json is not None:
+        args.json.write_text(json.dumps(report.summary(), indent=1))
+    return status
 
 
 def _json_file(path: str) -> Any:
