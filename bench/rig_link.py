@@ -6,7 +6,8 @@ bridge's trials streamed into a real `ilcrc serve`, as a lab would run it.
 The plant is the gantry's axis model sampled at 1 kHz (the seed's 100 Hz model taken back to continuous time by the
 matrix logarithm of its zero-order hold, then held at 1 ms: the same poles and zeros in s), so a trial of the 2 s
 pick-and-place cycle is N = 2000 samples and 10 trials take 20 s of real time. ILC with two models, current error,
-default weights, friction and saturation (limit 8 V) on every axis. For each kind of controller the bridge steps (the
+default weights, friction and saturation (limit 8 V) on every axis of the rig (the design run, stored for the bridge, is
+the same spec without them: they do not enter the design). For each kind of controller the bridge steps (the
 Python Stepper, or the compiled C99 export through ctypes) it prints the rig's report: round trip (MEASURE sent to
 INPUT received) p50/p99/max, missed deadlines (no INPUT within 1 ms of the tick: the drive held its last input),
 late replies, tick jitter (how late the rig's sleep let it send), and the machine's load before and after.
@@ -109,19 +110,22 @@ def main(argv: list[str] | None = None) -> int:
                         break
                 except httpx.TransportError:
                     time.sleep(0.5)
-            run_id = httpx.post(f"{url}/api/runs", json={"spec": spec}, timeout=60).json()["id"]
+            # the design run without the rig (its effects do not enter the design; the service's own stepped rig
+            # simulation at N = 2000 would take far longer than the bench): the rig side has them
+            design = {key: value for key, value in spec.items() if key != "rig"} | {"trials": 1}
+            run_id = httpx.post(f"{url}/api/runs", json={"spec": design}, timeout=60).json()["id"]
             while httpx.get(f"{url}/api/runs/{run_id}", timeout=30).json()["status"] not in ("done", "failed"):
                 time.sleep(0.5)
             print(f"design run {run_id}: N = 2000 at 1 kHz, axes {args.axes}, {args.trials} trials of 2 s")
             for kind in args.controllers.split(","):
-                print(f"{kind}: {_one(kind, url, run_id, work)}", flush=True)
+                print(f"{kind}: {_one(kind, url, run_id, work, args.trials)}", flush=True)
         finally:
             serve.terminate()
             serve.wait(timeout=60)
     return 0
 
 
-def _one(kind: str, url: str, run_id: int, work: Path) -> str:
+def _one(kind: str, url: str, run_id: int, work: Path, trials: int) -> str:
     extra: list[str] = []
     if kind == "compiled":
         subprocess.run(
