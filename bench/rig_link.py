@@ -104,12 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         url = f"http://127.0.0.1:{port}"
         try:
-            for _ in range(600):
-                try:
-                    if httpx.get(f"{url}/api/health", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    time.sleep(0.5)
+            _wait_healthy(url, serve)
             # the design run without the rig (its effects do not enter the design; the service's own stepped rig
             # simulation at N = 2000 would take far longer than the bench): the rig side has them
             design = {key: value for key, value in spec.items() if key != "rig"} | {"trials": 1}
@@ -123,6 +118,20 @@ def main(argv: list[str] | None = None) -> int:
             serve.terminate()
             serve.wait(timeout=60)
     return 0
+
+
+def _wait_healthy(url: str, serve: subprocess.Popen[str], timeout_s: float = 600.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if serve.poll() is not None:
+            raise RuntimeError(f"ilcrc serve exited with {serve.returncode}")
+        try:
+            if httpx.get(f"{url}/api/health", timeout=2).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.5)
+    raise RuntimeError(f"ilcrc serve did not answer within {timeout_s:g} s")
 
 
 def _one(kind: str, url: str, run_id: int, work: Path, trials: int) -> str:
@@ -169,7 +178,7 @@ def _one(kind: str, url: str, run_id: int, work: Path, trials: int) -> str:
             str(report),
             stdout=subprocess.PIPE,
         )
-        out, _ = rig.communicate(timeout=600)
+        rig.communicate(timeout=600)
         summary = _wait_line(bridge, "measured run ")
         bridge.wait(timeout=120)
     finally:
@@ -179,7 +188,8 @@ def _one(kind: str, url: str, run_id: int, work: Path, trials: int) -> str:
     rt, jit = r["round_trip_us"], r["jitter_us"]
     return (
         f"{r['trials']} trials, {r['samples']} samples; round trip p50 {rt['p50']:.0f} us, p99 {rt['p99']:.0f} us, "
-        f"max {rt['max']:.0f} us; missed deadlines {r['missed_deadlines']} ({r['missed_deadlines'] / r['samples']:.2%}), "
+        f"max {rt['max']:.0f} us; missed deadlines {r['missed_deadlines']} "
+        f"({r['missed_deadlines'] / r['samples']:.2%}), "
         f"late replies {r['late_replies']}; tick jitter p50 {jit['p50']:.0f} us, p99 {jit['p99']:.0f} us, max "
         f"{jit['max']:.0f} us; load before {before[0]:.2f}, after {r['load'][0]:.2f} (1 min)\n  bridge: "
         f"{summary.strip()}"

@@ -7,8 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ilcrc.engine import SpecError, design_axes, parse_spec, run
-from ilcrc.engine.problem import resolve
+from ilcrc.engine import SpecError, design_axes, parse_spec, prepare, run
 from ilcrc.engine.rig.plant import RigPlant
 from ilcrc.engine.stepper import Stepper
 
@@ -66,9 +65,8 @@ def test_without_rig_effects_it_is_the_linear_loop_and_a_plant_with_d_is_refused
     assert np.max(np.abs(signals["e"] - result.axes["x"].e)) <= 1e-9 * np.max(np.abs(result.axes["x"].e))
     t = np.arange(16) / 16
     reference = np.column_stack([np.sin(np.pi * t) ** 2, 0.5 * np.sin(2 * np.pi * t)]).tolist()
-    (problem,) = resolve(
-        parse_spec({"scheme": scheme, "plant": plant_spec(coupled_mimo(feedthrough=True)), "reference": reference})
-    )
+    spec = {"scheme": scheme, "plant": plant_spec(coupled_mimo(feedthrough=True)), "reference": reference}
+    (problem,) = prepare(spec).axes
     with pytest.raises(SpecError, match="strictly proper") as info:
         RigPlant(problem, 1, ilc=False)
     assert info.value.field == "axes.x.plant"

@@ -105,13 +105,13 @@ def test_alembic_command_line_from_the_repo_root(tmp_path):
 
 
 def test_measured_runs_upgrade_keeps_every_run_and_its_id_sequence(database_url):
-    """A database as 0007 left it (three runs, the newest deleted) upgraded to head: every run readable as a
+    """A database as 0008 left it (three runs, the newest deleted) upgraded to head: every run readable as a
     simulated run, and the deleted id still never handed out again (SQLite rebuilds the table for the foreign key)."""
     engine = make_engine(database_url)
     cfg = alembic_config(Settings().migrations_dir)
     with engine.connect() as connection, migration_connection(connection):
         cfg.attributes["connection"] = connection
-        command.upgrade(cfg, "0007")
+        command.upgrade(cfg, "0008")
     insert = (
         "INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials, trials_done,"
         " engine_version, family) VALUES ('old', '', 'done', '2026-12-01', 'ilc', 2, 'current', '{}', 1, 1, '0.1.0',"

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from .errors import EngineError
-from .problem import AxisProblem, resolve
+from .problem import AxisProblem
 from .result import AxisResult, RunResult
-from .run import parse_spec
+from .run import prepare
+from .spec import RunSpec
 
 __all__ = ["SIGNALS", "MeasurementError", "axis_problems", "measured_result"]
 
@@ -32,15 +33,16 @@ class MeasurementError(EngineError):
     """Measured signals that do not fit the design: `field` is trials.<k>.<axis>.<signal> (k 1-based) or the like."""
 
 
-def axis_problems(spec: dict[str, Any]) -> list[AxisProblem]:
+def axis_problems(spec: RunSpec | dict[str, Any]) -> list[AxisProblem]:
     """The spec's axes (name, plants, sample time, reference (N, m), ...) without designing them."""
-    return resolve(parse_spec(spec))
+    return prepare(spec).axes
 
 
-def measured_result(spec: dict[str, Any], trials: Sequence[Trial], *, first: int = 1) -> RunResult:
+def measured_result(spec: RunSpec | dict[str, Any], trials: Sequence[Trial], *, first: int = 1) -> RunResult:
     """The measured trials as a RunResult of `spec` (trial k of `trials` is the run's trial first + k, for the
     messages); MeasurementError naming the trial, axis and signal for anything that does not fit."""
-    problems = axis_problems(spec)
+    prepared = prepare(spec)
+    problems = prepared.axes
     names = [p.name for p in problems]
     per_axis: dict[str, dict[str, list[np.ndarray]]] = {name: {s: [] for s in SIGNALS} for name in names}
     references: dict[str, np.ndarray] = {}
@@ -72,8 +74,7 @@ def measured_result(spec: dict[str, Any], trials: Sequence[Trial], *, first: int
         )
         for p in problems
     }
-    normal = parse_spec(spec).model_dump(mode="json", exclude_none=True)
-    return RunResult(spec=normal, axes=axes, timings={}, engine_version=__version__)
+    return RunResult(spec=prepared.spec.normalised(), axes=axes, timings={}, engine_version=__version__)
 
 
 def _axis_trial(problem: AxisProblem, given: Mapping[str, np.ndarray], where: str) -> dict[str, np.ndarray]:

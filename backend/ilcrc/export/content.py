@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ilcrc import __version__
-from ilcrc.engine import SIGNAL_UNITS, SpecError, SteppedForm, Stepper, design_axes, parse_spec
+from ilcrc.engine import SIGNAL_UNITS, RunSpec, SpecError, SteppedForm, Stepper, design_axes, parse_spec
+from ilcrc.version import __version__
 
 __all__ = ["FORMAT", "HOW_TO_STEP", "AxisController", "ControllerExport", "controller_export", "fields", "spec_hash"]
 
@@ -71,14 +71,15 @@ class ControllerExport:
     axes: tuple[AxisController, ...]
 
 
-def spec_hash(spec: dict[str, Any]) -> str:
-    """sha256 of the validated spec as canonical JSON (sorted keys, no spaces): equal specs, equal hashes."""
-    normal = parse_spec(spec).model_dump(mode="json", exclude_none=True)
+def spec_hash(spec: RunSpec | dict[str, Any]) -> str:
+    """sha256 of the validated spec, normalised, as canonical JSON (sorted keys, no spaces): equal specs, equal
+    hashes, whichever form (given or normalised) they were stored in."""
+    normal = parse_spec(spec).normalised()
     text = json.dumps(normal, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
 
 
-def controller_export(spec: dict[str, Any], *, run_id: int | None = None) -> ControllerExport:
+def controller_export(spec: RunSpec | dict[str, Any], *, run_id: int | None = None) -> ControllerExport:
     """Design `spec` and hold each axis's controller in its stepped form; the engine's errors as they come (a
     classical baseline family has no LQR design to export: SpecError on `scheme`)."""
     parsed = parse_spec(spec)
@@ -104,7 +105,7 @@ def controller_export(spec: dict[str, Any], *, run_id: int | None = None) -> Con
         engine_version=__version__,
         spec_hash=spec_hash(spec),
         run_id=run_id,
-        spec=parsed.model_dump(mode="json", exclude_none=True),
+        spec=parsed.normalised(),
         axes=tuple(axes),
     )
 

@@ -27,8 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ilcrc.engine import parse_spec
-from ilcrc.engine.problem import resolve
+from ilcrc.engine import prepare
 from ilcrc.engine.rig.plant import RigPlant
 
 from .protocol import RESET, Code, Datagram, Kind, ProtocolError
@@ -122,10 +121,10 @@ class RigSimulator:
     ) -> None:
         if on_late not in RULES:
             raise ValueError(f"on_late must be one of {RULES}, got {on_late!r}")
-        parsed = parse_spec(spec)
-        self.ilc = parsed.scheme.mode == "ilc"
-        self.trials = trials or parsed.trials
-        self.problems = resolve(parsed)
+        problem = prepare(spec)
+        self.ilc = problem.spec.scheme.mode == "ilc"
+        self.trials = trials or problem.spec.trials
+        self.problems = problem.axes
         self.plants = [RigPlant(p, self.trials, ilc=self.ilc) for p in self.problems]
         self.n = self.problems[0].n_samples
         self.dt = self.problems[0].plant.dt

@@ -19,7 +19,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from ilcrc.engine import measured_result
+from ilcrc.engine import measured_result, stored_spec
 from ilcrc.engine.measured import Trial
 
 from . import repository as repo
@@ -73,7 +73,7 @@ class MeasuredRuns:
             return False
         if k != run.trials_done + 1:
             raise Conflict(f"run {run.id} has {run.trials_done} trials: the next one is {run.trials_done + 1}, not {k}")
-        result = measured_result(run.spec, [trial], first=k)
+        result = measured_result(stored_spec(run.spec, run.spec_version), [trial], first=k)
         measurement = dict(run.measurement or {})
         measurement["trials"] = [*measurement.get("trials", []), {"trial": k, **counts}]
         repo.store_measured_trials(session, run=run, outcome=outcome_of(result), measurement=measurement)
@@ -97,7 +97,7 @@ class MeasuredRuns:
         """A finished measured run of `design` holding `trials`, or nothing at all (MeasurementError, raised
         before any write)."""
         _check_design(design)
-        outcome = outcome_of(measured_result(design.spec, trials))
+        outcome = outcome_of(measured_result(stored_spec(design.spec, design.spec_version), trials))
         measurement = {"source": source, "planned_trials": len(trials), "trials": [], "ended": "imported"}
         return repo.create_measured_run(session, design=design, outcome=outcome, measurement=measurement, **labels)
 

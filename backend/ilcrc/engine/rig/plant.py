@@ -25,12 +25,11 @@ from collections import deque
 import numpy as np
 
 from ..errors import SpecError
-from ..problem import AxisProblem
-from ..run import white_noise
+from ..problem import AxisProblem, white_noise
 from .chain import rig_plant
-from .kernel import AT_REST
+from .effects import RigSpec
+from .kernel import friction, quantisation
 from .simulate import known_parts, reset_errors
-from .spec import RigSpec
 
 __all__ = ["RigPlant"]
 
@@ -84,7 +83,7 @@ class RigPlant:
         self.y = self.after.c @ self.x
         measured = self.y + self.on_measurement[self.k, self.i]
         if self.step_q > 0.0:
-            measured = measured + (self.step_q * np.round(self.y / self.step_q) - self.y)
+            measured = measured + quantisation(self.step_q, self.y)
         return measured
 
     def apply(self, u: np.ndarray) -> None:
@@ -95,8 +94,7 @@ class RigPlant:
         self.saturated += int(np.any(np.abs(u_pre) > self.limit))
         v = np.zeros(self.p)
         v[: self.m] = (self.y - self.y_last) / self.dt
-        sliding = np.where(np.abs(v) > AT_REST, np.sign(v), 0.0)
-        force = -(self.coulomb * sliding + self.viscous * v)
+        force = friction(self.coulomb, self.viscous, v)
         self.x = self.after.a @ self.x + self.after.b @ (u_a + force + self.on_input[self.k, self.i])
         self.u_last, self.y_last = u_a, self.y
         self.i += 1

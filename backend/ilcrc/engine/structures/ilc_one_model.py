@@ -11,6 +11,7 @@ from ..controller import Controller, Design
 from ..errors import DesignError
 from ..freqresp import freqresp, plant_response, tap_sum
 from ..loops import Loop, Ring
+from ..scheme import Scheme
 from ..stepped_form import RingForm
 from .augmented import ilc_augmented
 from .base import Lqr, Structure, Weighting
@@ -18,7 +19,6 @@ from .base import Lqr, Structure, Weighting
 if TYPE_CHECKING:
     from ..internal_model import InternalModel
     from ..plants import Plant
-    from ..spec import Scheme
 
 __all__ = ["IlcOneModel"]
 

@@ -10,6 +10,7 @@ import numpy as np
 from ..controller import Controller, Design
 from ..freqresp import freqresp, plant_response, tap_sum
 from ..loops import Loop, Ring
+from ..scheme import Scheme
 from ..stepped_form import RingForm
 from .augmented import rc_augmented
 from .base import Lqr, Structure, Weighting
@@ -17,7 +18,6 @@ from .base import Lqr, Structure, Weighting
 if TYPE_CHECKING:
     from ..internal_model import InternalModel
     from ..plants import Plant
-    from ..spec import Scheme
 
 __all__ = ["RcOneModel"]
 

@@ -20,7 +20,7 @@ from fastapi import APIRouter, Query, Request, status
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 
-from ilcrc.engine import MeasurementError, axis_problems
+from ilcrc.engine import MeasurementError, RunSpec, axis_problems, stored_spec
 
 from .. import repository as repo
 from ..db import Sessions
@@ -66,7 +66,7 @@ def put_measured_trial(
     stored already (a retry); 409 for a run that is not streaming or a k that skips a trial."""
     run = repo.get_run(session, run_id=run_id)
     try:
-        trial = _signals(body, run.spec)
+        trial = _signals(body, stored_spec(run.spec, run.spec_version))
     except MeasurementError as exc:
         raise measurement_error(exc, ("body",)) from None
     counts = {"rig_trial": body.rig_trial, "lost": body.lost, "held": body.held, "repeated": body.repeated}
@@ -87,7 +87,7 @@ def finish_measured(
     return public(_measured(request).close(session, run=run, ended=body.ended), jobs)
 
 
-def _signals(body: MeasuredTrial, spec: dict[str, Any]) -> dict[str, dict[str, np.ndarray]]:
+def _signals(body: MeasuredTrial, spec: RunSpec) -> dict[str, dict[str, np.ndarray]]:
     """The body's base64 signals as arrays (N, channels) of the design's axes."""
     channels = {p.name: {"u": p.plant.p, "y": p.plant.m, "e": p.plant.m, "r": p.plant.m} for p in axis_problems(spec)}
     out: dict[str, dict[str, np.ndarray]] = {}
@@ -133,7 +133,7 @@ def _import(
     with sessions.write() as session:
         design = repo.get_run(session, run_id=run_id)
         try:
-            read = read_measurements(data, axis_problems(design.spec))
+            read = read_measurements(data, axis_problems(stored_spec(design.spec, design.spec_version)))
         except FileError as exc:
             raise RequestValidationError([{"loc": ["body", *exc.loc], "msg": exc.msg, "type": "file_error"}]) from None
         labels = {"name": name or f"{design.name} (measured, {read.format})", "tags": tags, "notes": ""}

@@ -15,7 +15,7 @@ from fastapi import APIRouter, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 
-from ilcrc.engine import EngineError
+from ilcrc.engine import EngineError, stored_spec
 
 from .. import repository as repo
 from ..db import Sessions
@@ -29,8 +29,11 @@ MEDIA = {"json": "application/json", "mat": "application/x-matlab-data", "c": "a
 
 
 def _spec(sessions: Sessions, run_id: int) -> dict[str, Any]:
+    """The run's stored spec, checked readable by this engine (a newer format is a SpecError)."""
     with sessions.read() as session:
-        return repo.get_run(session, run_id=run_id).spec
+        run = repo.get_run(session, run_id=run_id)
+        stored_spec(run.spec, run.spec_version)
+        return run.spec
 
 
 @router.get("/{run_id}/controller")
@@ -40,8 +43,8 @@ async def read_controller(
     """The controller per axis in its stepped form (docs/design.md 3.7): `json` one document, `mat` one MAT 5 file,
     `c` a zip of ilcrc_controller.h and ilcrc_controller.c. 422 for a run whose spec has no such design (a
     classical baseline family), 429 while the design pool is full."""
-    spec = await run_in_threadpool(_spec, request.app.state.sessions, run_id)
     try:
+        spec = await run_in_threadpool(_spec, request.app.state.sessions, run_id)
         files = await request.app.state.analyses.controller(spec, format, run_id=run_id)
     except EngineError as exc:
         msg = f"run {run_id}'s spec cannot be exported: {exc.field}: {exc.message}"
