@@ -101,6 +101,8 @@ def test_a_csv_of_measured_trials_is_a_measured_run_with_the_simulations_metrics
     _same_as_design(service, design, run)
     trial = httpx.get(f"{service.url}/api/runs/{run['id']}/trials/2", timeout=30).json()["axes"]["z"]
     np.testing.assert_array_equal(np.array(trial["y"]).T, measured["z"]["y"][1])
+    rig = httpx.get(f"{service.url}/api/runs/{run['id']}/rig/2", timeout=30).json()
+    assert rig["axes"] == {} and rig["measured"] is True  # the simulation's seeded streams are not the rig's
 
 
 def test_npz_with_e_for_y_and_mat_with_every_signal(service, design, measured) -> None:

@@ -7,6 +7,7 @@ import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, throttle, plotLayout, PLOT_CONFIG } from "./ui.js";
 import { store, on, setState, isActive, effectiveSpec, watch, axesOf, axesText } from "./store.js";
 import { conditionOf } from "./condition.js";
+import { NO_MEASURED, designOf, isMeasured, kindStyle, measuredVsSimulated, mixesKinds } from "./measured.js";
 
 const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -14,6 +15,7 @@ const PRESETS = {
   "error-path": { label: "Current vs previous error", dim: "error_path", values: { current: "current", previous: "previous" } },
   paper: { label: "All seven", dim: null },
   classical: { label: "Paper vs classical", dim: null },
+  measured: { label: "Measured vs simulated", dim: null },
 };
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"];
 const PAIR_COLORS = ["#1f5fb4", "#d0452a"];
@@ -120,9 +122,10 @@ function presetRuns(key, candidates) {
 
 /** Select the runs of a preset, from `candidates` (a fresh paper set) or from every run. */
 export function applyPreset(key, candidates = [...store.runs.values()]) {
-  const runs = presetRuns(key, candidates);
+  const runs = key === "measured" ? measuredVsSimulated(candidates) : presetRuns(key, candidates.filter((r) => !isMeasured(r)));
   if (!runs.length) {
-    note.textContent = `No runs for this preset yet: press “Run the paper set”${key === "classical" ? " and “Run the classical set”" : ""} in the launch panel first.`;
+    note.textContent = key === "measured" ? NO_MEASURED
+      : `No runs for this preset yet: press “Run the paper set”${key === "classical" ? " and “Run the classical set”" : ""} in the launch panel first.`;
     return;
   }
   runs.sort((a, b) => a.id - b.id);
@@ -164,6 +167,10 @@ async function render() {
 /** Colour and dash of a run's curve: grouped, by variant and condition; else by the preset's dimension, or
  * one colour per run. */
 function styleOf(run, i) {
+  if (mixesKinds(selectedRuns())) { // measured beside simulated: a colour per design, dotted when measured
+    const runs = selectedRuns(), designs = [...new Set(runs.map(designOf))];
+    return { color: PALETTE[designs.indexOf(designOf(run)) % PALETTE.length], dash: kindStyle(run, runs).dash };
+  }
   if (grouped()) return { color: variantColor(run), dash: DASHES[conditionsOf(selectedRuns()).indexOf(conditionOf(run)) % DASHES.length] };
   const p = PRESETS[store.preset];
   if (!p || !p.dim) return { color: PALETTE[i % PALETTE.length], dash: run.scheme.family ? "dot" : "solid" };
@@ -219,7 +226,7 @@ function traces(what) {
     // a smoothed curve is redrawn whole: only the raw live curve grows in place
     if (live && !store.smooth) liveDrawn.set(run.id, { index: out.length, n: raw.length });
     const { color, dash } = styleOf(run, i);
-    const name = `#${run.id} ${run.name}`;
+    const name = `#${run.id} ${run.name}${mixesKinds(selectedRuns()) ? ` (${kindStyle(run).kind})` : ""}`;
     out.push({
       x, y, type: "scatter", mode: "lines", name, line: { color, dash, width: 1.6 },
       hovertemplate: `${name}: %{y:.3e} ${unit}<extra></extra>`,
@@ -382,6 +389,11 @@ function drawNote() {
   const by = grouped() ? ` Grouped by condition (${conditionsOf(selectedRuns()).length}): colour = variant, line style = condition; `
     + `one MSE panel${p?.dim ? " and one pair table" : ""} per condition below.` : "";
   if (!p) { note.textContent = (by + waiting).trim(); return; }
+  if (store.preset === "measured") {
+    note.textContent = "Measured runs (dotted; a second and a third of one design dashed and dash-dot) beside the"
+      + ` simulated runs of the same spec (solid), a colour per design: the simulation is the model, the measurement the rig.${waiting}`;
+    return;
+  }
   const colours = grouped() || !p.dim ? "" : ` Colour: ${Object.values(p.values).map((v, i) => `${v} ${i ? "red" : "blue"}`).join(", ")}; line style: the pair.`;
   note.textContent = (p.dim
     ? `${p.label}: pairs that differ only in ${p.dim.replace("_", " ")}.${colours}`
@@ -401,7 +413,8 @@ function drawChips(runs) {
     const { color } = styleOf(r, i);
     const progress = isActive(r) ? ` · ${r.status} ${r.progress?.trial ?? 0}/${r.progress?.trials ?? "?"}` : "";
     const absent = store.axis !== "all" && !axesOf(r).includes(store.axis);
-    const note = absent ? ` · no ${store.axis.toUpperCase()} axis` : "";
+    const kind = mixesKinds(runs) ? ` · ${kindStyle(r).kind}` : "";
+    const note = `${kind}${absent ? ` · no ${store.axis.toUpperCase()} axis` : ""}`;
     return el("span.chip", { style: `border-color:${color}`, class: absent ? "chip absent" : "chip",
       title: `axes ${axesText(r)}` },
       el("span.swatch", { style: swatchStyle(r, i) }), `#${r.id} ${r.name}${note}${progress}`,
@@ -414,7 +427,7 @@ function drawChips(runs) {
 
 /** Readable names of the spec's settings (the wire name is the row's tooltip). */
 const LABELS = {
-  axes: "Axes", trials: "Trials", samples: "Samples per trial (N)",
+  kind: "Trials from", axes: "Axes", trials: "Trials", samples: "Samples per trial (N)",
   "scheme.family": "Family", "scheme.mode": "Mode", "scheme.models": "Internal models", "scheme.error_path": "Error path",
   "weights.q1": "q1: internal-model weight", "weights.q2": "q2: plant weight", "weights.r": "r: input weight",
   "observer.qo1": "Observer qo1", "observer.qo2": "Observer qo2", "observer.ro": "Observer ro",
@@ -433,7 +446,7 @@ function settingLabel(key) {
 }
 
 /** Rows in the launch panel's order: axes and scheme first, per-axis overrides last. */
-const ORDER = ["axes", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples", "weights.q1", "weights.q2",
+const ORDER = ["kind", "axes", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples", "weights.q1", "weights.q2",
   "weights.r", "observer", "noise", "true_plant", "disturbance", "plant", "reference", "axes."];
 const settingRank = (key) => {
   const i = ORDER.findLastIndex((p) => key === p || key.startsWith(p.endsWith(".") ? p : `${p}.`));
@@ -449,13 +462,14 @@ function flatten(obj, prefix = "", out = {}) {
   return out;
 }
 
-/** Every setting of a run as wire path -> text: the spec with its defaults, the axes it simulated by name,
- * and each axis's own overrides under axes.<name>. (An empty axis entry {} flattens to nothing: its name
- * is what differs.) */
+/** Every setting of a run as wire path -> text: where its trials come from (`kind`), the spec with its defaults,
+ * the axes it simulated by name, and each axis's own overrides under axes.<name>. (An empty axis entry {}
+ * flattens to nothing: its name is what differs.) */
 function settingsOf(run) {
   const { axes, ...rest } = effectiveSpec(run);
   const out = flatten(rest);
   out.axes = axesText(run);
+  out.kind = isMeasured(run) ? "a rig (measured)" : "the model (simulated)";
   const family = run.scheme.family;
   out["scheme.family"] = family || "internal-model";
   if (family) out["scheme.mode"] = run.scheme.mode; // the family's, which the spec leaves out

@@ -8,6 +8,7 @@ import { store, on, setState, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 import { spectrumPart } from "./spectrum.js";
 import { disturbancePart } from "./disturbance.js";
+import { measuredBadge, measuredPart } from "./measured.js";
 
 /** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
@@ -46,12 +47,14 @@ function skeleton(run) {
     analysis: el("div.analysis", { id: "detail-analysis" }),
     spectrum: spectrumPart(),
     rig: disturbancePart(),
+    measured: measuredPart(),
   };
   const s = run.summary || {};
   root.replaceChildren(
     el("div.detail-head", {},
       el("h2", {}, `#${run.id} ${run.name}`),
       el("span.status", { class: `status ${run.status}` }, run.status),
+      measuredBadge(run),
       el("span", {}, schemeShort(run.scheme)),
       el("span.mono", {}, `q1/q2/r = ${weightsText(run)}`),
       el("span", {}, `final MSE ${fmt(s.final_mse)} · min ${fmt(s.min_mse)} · mean effort ${fmt(s.mean_effort)}`),
@@ -64,7 +67,7 @@ function skeleton(run) {
     el("div.trialbar", {}, el("label", { for: "trial-slider" }, "Trial"), step(-1, "previous trial"), slider,
       step(1, "next trial"), parts.trialText),
     el("div.detail-grid", {},
-      el("div.signals", {}, parts.tracking, parts.error, parts.input),
+      el("div.signals", {}, parts.tracking, parts.error, parts.input, parts.measured.plot, parts.measured.caption),
       el("div.side", {}, parts.viewerBar, parts.viewer, parts.mse, parts.spectrum.plot, parts.spectrum.caption,
         parts.rig.picker, parts.rig.plot, parts.rig.caption)),
     el("h3", {}, "Design analysis"), parts.analysis);
@@ -109,6 +112,7 @@ const loadTrial = throttle(async (k, toViewer) => {
   if (run !== shownRun) return;
   drawSignals(data);
   parts.rig.show(run, k);
+  parts.measured.show(run, k, data);
   if (toViewer) showInViewer(run, k);
 }, 150);
 

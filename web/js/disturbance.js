@@ -29,7 +29,9 @@ export function disturbancePart() {
     const names = Object.keys(data.axes);
     plot.hidden = picker.hidden = !names.length;
     if (!names.length) {
-      caption.textContent = "No rig effects: nothing acts on this run beside its reference and its spec's disturbance.";
+      caption.textContent = data.measured
+        ? "Measured on a rig: what acted on it there is not known here (only its y, u and e are stored)."
+        : "No rig effects: nothing acts on this run beside its reference and its spec's disturbance.";
       return;
     }
     if (!names.includes(axis)) axis = names.includes("y") ? "y" : names[0];

@@ -4,6 +4,7 @@ import { api } from "./api.js";
 import { el, fmt, schemeKey, schemeShort, schemeTiny, timeText, toast } from "./ui.js";
 import { store, on, setState, upsert, forget, isActive, weightsText, axesText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
+import { measuredBadge } from "./measured.js";
 
 // label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means
 const COLUMNS = [
@@ -168,7 +169,7 @@ function row(run) {
     onchange: (e) => toggle(run.id, e.target.checked) });
   const name = el("td.name", {},
     el("button.link", { type: "button", title: run.notes || "open the run detail", onclick: () => openRun(run.id) }, run.name),
-    ...(run.tags || []).map((t) => el("span.tag", {}, t)));
+    measuredBadge(run), ...(run.tags || []).map((t) => el("span.tag", {}, t)));
   const tr = el("tr", { dataset: { id: run.id }, class: selected ? "selected" : "" },
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),

@@ -17,7 +17,7 @@ from ilcrc.engine.rig.replay import trial_signals
 from .. import repository as repo
 from ..deps import FinishedReadsDep, JobsDep, RunId, SessionDep, TrialNumber
 from ..errors import NotFound
-from ..models import Run
+from ..models import Run, RunKind
 from .runs import public
 
 __all__ = ["router"]
@@ -66,6 +66,8 @@ def read_rig(run_id: RunId, k: TrialNumber, session: SessionDep, finished: Finis
 
 def _rig(session: Session, run: Run, k: int) -> dict[str, Any]:
     dt, signals = repo.read_signals(session, run=run, k=k)
+    if run.kind == RunKind.measured:  # the spec's seeded streams are the simulation's, not what acted on the rig
+        return {"trial": k, "trials": run.trials, "dt": dt, "axes": {}, "measured": True}
     stored = {axis: (sig["y"], sig["u"]) for axis, sig in signals.items()}
     before = None
     if run.spec["scheme"].get("mode") == "rc" and k > 1:
