@@ -92,7 +92,7 @@ def test_measured_vs_simulated_draws_the_rig_beside_the_model(page: Page, servic
     open_dashboard(page, service)
     page.get_by_role("tab", name="Compare").click()
     page.locator("button[data-preset='measured']").click()
-    expect(page.locator("#preset-note")).to_contain_text("Measured runs (dotted) beside the simulated runs")
+    expect(page.locator("#preset-note")).to_contain_text("beside the simulated runs of the same spec (solid)")
     page.wait_for_function("() => document.getElementById('compare-mse')?.data?.length >= 2")
     traces = page.evaluate("""() => document.getElementById('compare-mse').data
         .map(t => ({name: t.name, dash: t.line.dash, color: t.line.color, n: t.y.length}))""")
@@ -137,7 +137,7 @@ def test_the_3d_view_plays_a_measured_trial(page: Page, service, runs) -> None:
     assert wait_view(service, page, 5)["run"] == runs["measured"]
     shown = {kind: _view_mse(service, runs[kind], 5) for kind in ("measured", "design")}
     assert shown["measured"] != shown["design"]  # the rig's trial, not its design's simulation
-    expect(frame.get_by_text(f"Trial 5 of 12 · MSE {shown['measured']} m²")).to_be_visible()
+    expect(frame.get_by_text(f"Trial 5 of 12 · MSE {shown['measured']} m²")).to_be_attached()  # in the folded panel
 
 
 def _view_mse(service: LiveService, run_id: int, k: int) -> str:
