@@ -287,5 +287,10 @@ def test_a_streamed_measured_run_takes_its_trials_in_order_and_refuses_what_does
     finished = api.post(f"/runs/{run['id']}/measured/finish", json={"ended": "the test ended it"}).json()
     assert (finished["status"], finished["progress"]) == ("done", {"trial": 2, "trials": 2})
     assert finished["measurement"]["ended"] == "the test ended it"
+    empty = api.post(f"/runs/{design}/measured", json={"trials": 3, "source": {"tool": "test"}}).json()
+    ended = api.post(f"/runs/{empty['id']}/measured/finish", json={"ended": "the rig never spoke"})
+    assert ended.status_code == 200, ended.text  # a run without a trial has no metrics: failed, and still readable
+    assert (ended.json()["status"], ended.json()["error"]) == ("failed", "no trial was measured: the rig never spoke")
+    assert api.get(f"/runs/{empty['id']}").status_code == 200 and api.get("/runs").status_code == 200
     assert api.put(f"{url}/3", json=body(2)).status_code == 409  # its stream has ended
     _same_as_design(service, design, finished, trials=2)

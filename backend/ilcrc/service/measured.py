@@ -83,12 +83,15 @@ class MeasuredRuns:
         return True
 
     def close(self, session: Session, *, run: Run, ended: str) -> Run:
-        """End a streamed run: done with the trials it has, `ended` saying why."""
+        """End a streamed run: done with the trials it has (failed if none), `ended` saying why."""
         _check_streamed(run)
         measurement = dict(run.measurement or {}) | {"ended": ended}
         repo.finish_measured(session, run=run, measurement=measurement)
         self._forget(run.id)
-        self.jobs.end(run.id, RunEvent("done", {"status": RunStatus.done.value}))
+        if run.status == RunStatus.done:
+            self.jobs.end(run.id, RunEvent("done", {"status": RunStatus.done.value}))
+        else:
+            self.jobs.end(run.id, RunEvent("failed", {"status": RunStatus.failed.value, "error": run.error}))
         return run
 
     def create(

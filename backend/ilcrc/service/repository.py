@@ -281,8 +281,13 @@ def _append_trials(session: Session, run: Run, outcome: Outcome, measurement: di
 
 
 def finish_measured(session: Session, *, run: Run, measurement: dict[str, Any]) -> None:
-    """A running measured run is done with the trials it has (`trials` becomes that count; committed)."""
-    run.status, run.finished_at, run.trials, run.measurement = RunStatus.done, _now(), run.trials_done, measurement
+    """A running measured run is done with the trials it has (`trials` becomes that count), or failed, `ended` its
+    error, when it has none (a run without a trial has no metrics to show; committed)."""
+    run.finished_at, run.measurement = _now(), measurement
+    if run.trials_done:
+        run.status, run.trials = RunStatus.done, run.trials_done
+    else:
+        run.status, run.error = RunStatus.failed, f"no trial was measured: {measurement.get('ended')}"
     session.commit()
 
 
