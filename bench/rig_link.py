@@ -159,7 +159,18 @@ def _one(kind: str, url: str, run_id: int, work: Path, trials: int) -> str:
         subprocess.run(["gcc", *flags, str(work / "ilcrc_controller.c"), "-o", str(work / "lib.so")], check=True)
         extra = ["--compiled", str(work / "lib.so")]
     bridge = _cli(
-        "rig", "bridge", "--run", str(run_id), "--listen", "127.0.0.1:0", "--url", url, *extra, stdout=subprocess.PIPE
+        "rig",
+        "bridge",
+        "--run",
+        str(run_id),
+        "--listen",
+        "127.0.0.1:0",
+        "--url",
+        url,
+        "--trials",  # the design run has one trial: the rig runs `trials`
+        str(trials),
+        *extra,
+        stdout=subprocess.PIPE,
     )
     try:
         line = _wait_line(bridge, "listening on 127.0.0.1:")

@@ -336,6 +336,8 @@ def rig_bridge(args: argparse.Namespace) -> int:
         host, port = address(args.listen)
         with _client(args) as api:
             design = api.run(args.run)
+            if design.get("kind") == "measured":
+                raise ValueError(f"run {args.run} is measured: bridge its design run {design['design_run_id']}")
             controllers = python_controllers(design["spec"])
             if args.compiled is not None:
                 problems = [problem for problem, _ in controllers]

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import socket
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -17,7 +19,7 @@ from ilcrc.engine import design_axes
 from ilcrc.engine.stepper import Stepper
 from ilcrc.rig_link.protocol import RESET, Code, Datagram, Kind
 from tests.support.api import wait_status
-from tests.support.live_server import LiveService
+from tests.support.live_server import LiveService, service_env
 
 from .conftest import bridge, design_run, measured_id, simulate, spec_file, trial_signals
 
@@ -185,3 +187,34 @@ def test_a_service_that_refuses_nothing_still_gets_only_whole_trials(service: Li
     assert run["progress"] == {"trial": 1, "trials": 1}
     metrics = httpx.get(f"{service.url}/api/runs/{measured}/metrics", timeout=30).json()
     assert len(metrics["mse"]) == 1
+
+
+def test_a_trial_beyond_the_runs_trials_gets_stop_limit_and_ends_the_run(service: LiveService) -> None:
+    run_id = design_run(service, SPEC)
+    with bridge(service, run_id, "--trials", "2") as (process, port):
+        rig = Rig(port)
+        rig.ask(Datagram(Kind.HELLO))
+        for k in (1, 2):
+            for i in range(N):
+                assert rig.measure(k, i).kind == Kind.INPUT
+        stop = rig.measure(3, 0)
+        assert (stop.kind, stop.trial, stop.code) == (Kind.STOP, 3, Code.LIMIT)
+        measured = measured_id(process)
+        status, stderr = process.finish()  # the bridge ends the run itself: the rig need not say END
+        assert status == 0, stderr
+    run = wait_status(service.url, measured, {"done"})
+    assert run["progress"] == {"trial": 2, "trials": 2}
+    assert run["measurement"]["ended"] == "the measured run has its 2 trial(s)"
+
+
+def test_a_measured_run_is_not_bridged_the_message_names_its_design_run(service: LiveService) -> None:
+    run_id = design_run(service, SPEC)
+    opened = httpx.post(f"{service.url}/api/runs/{run_id}/measured", json={"trials": 1, "source": {}}, timeout=30)
+    assert opened.status_code == 201, opened.text
+    measured = opened.json()["id"]
+    args = ["rig", "bridge", "--run", str(measured), "--listen", "127.0.0.1:0", "--url", service.url]
+    done = subprocess.run(
+        [sys.executable, "-m", "ilcrc.cli", *args], capture_output=True, text=True, timeout=60, env=service_env()
+    )
+    assert done.returncode == 2, done
+    assert f"run {measured} is measured: bridge its design run {run_id}" in done.stderr

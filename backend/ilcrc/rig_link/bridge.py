@@ -14,9 +14,9 @@ the bridge does with a datagram that does not come in order is its rule, counted
 
 ILC: a trial's first MEASURE must carry RESET (the rig reset its plant), and the controller's reset is applied
 there; RC must not set it. A trial is kept when its N samples are answered; the run ends at END (answered with END
-once the measured run is closed), after `trials` trials (a later MEASURE gets STOP, code LIMIT), when the rig has
-been silent for `idle_timeout` s, or on SIGTERM/SIGINT (STOP, code SHUTDOWN, to the rig). Every finished trial is
-kept in every case.
+once the measured run is closed), after `trials` trials (the next trial's MEASURE gets STOP, code LIMIT), when the
+rig has been silent for `idle_timeout` s, or on SIGTERM/SIGINT (STOP, code SHUTDOWN, to the rig). Every finished
+trial is kept in every case.
 """
 
 from __future__ import annotations
@@ -148,6 +148,10 @@ class Bridge:
         if gram.kind == Kind.HELLO:
             self._send(self.welcome())
         elif gram.kind == Kind.MEASURE:
+            if self._current != gram.trial and self.report.kept >= self.trials:  # a trial beyond the run's
+                self._send(Datagram(Kind.STOP, gram.trial, gram.sample, code=Code.LIMIT))
+                self._end(f"the measured run has its {self.trials} trial(s)")
+                return True
             self._measure(gram)
         elif gram.kind == Kind.ABORT:
             if gram.trial == self._current and not self._dead:
@@ -168,9 +172,6 @@ class Bridge:
             self.sock.sendto(self._last[2], self._peer)
             return
         if self._current is None or k > self._current:
-            if self.report.kept >= self.trials:
-                self._send(Datagram(Kind.STOP, k, i, code=Code.LIMIT))
-                return
             if not self._start_trial(gram):
                 return
         elif k < self._current or i < self._next:

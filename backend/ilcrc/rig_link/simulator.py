@@ -8,10 +8,12 @@ Per sample: measure every axis, send MEASURE, wait for the INPUT, apply it. Two 
   `retry_s` (`retransmitted`); a bridge silent for `timeout_s` ends the run (the trial under way is not finished).
   With the same spec, the trials are the engine's in-process rig simulation to rounding.
 - real time: sample i of the run is sent at t0 + i dt (sleeping, not spinning; `jitter` is how late it went
-  out), and its INPUT must be back before its deadline, `deadline_s` after that tick (default dt: before the next
-  sample). An INPUT that misses its deadline is a `missed` deadline, and the rig's rule decides: `hold` applies the
-  last input applied (the drive keeps its command) and goes on; `stop` sends ABORT and starts the next trial. An
-  INPUT that arrives after its deadline is counted `late` and ignored.
+  out), and its INPUT must be back before its deadline, `deadline_s` after it was sent (default dt: before the next
+  sample). A rig that fell behind its ticks (its own stall: the jitter) sends at once until it has caught up, each
+  sample still given its deadline, so one stall of the rig is not counted against the bridge. An INPUT that misses
+  its deadline is a `missed` deadline, and the rig's rule decides: `hold` applies the last input applied (the drive
+  keeps its command) and goes on; `stop` sends ABORT and starts the next trial. An INPUT that arrives after its
+  deadline is counted `late` and ignored.
 
 A STOP from the bridge ends the trial it names (the next trial follows), or the run (codes LIMIT, SHUTDOWN).
 """
@@ -103,6 +105,15 @@ class _RunStopped(Exception):
     """The bridge ended the run (STOP with code LIMIT or SHUTDOWN)."""
 
 
+def _warm(problem: Any, *, ilc: bool) -> None:
+    """One sample of a throwaway plant, so that the kernels are compiled before the first tick (in real time the
+    first compile, about 0.8 s, would otherwise be a stall of the rig at trial 1, sample 0)."""
+    plant = RigPlant(problem, 1, ilc=ilc)
+    plant.start_trial(0)
+    plant.measure()
+    plant.apply(np.zeros(problem.plant.p))
+
+
 class RigSimulator:
     """The spec's axes as a rig talking to the bridge at `peer` over `sock` (unconnected; it is connected here)."""
 
@@ -126,6 +137,7 @@ class RigSimulator:
         self.trials = trials or problem.spec.trials
         self.problems = problem.axes
         self.plants = [RigPlant(p, self.trials, ilc=self.ilc) for p in self.problems]
+        _warm(self.problems[0], ilc=self.ilc)
         self.n = self.problems[0].n_samples
         self.dt = self.problems[0].plant.dt
         self.inputs = [p.plant.p for p in self.problems]
@@ -181,7 +193,7 @@ class RigSimulator:
             self.report.jitter_us.append((time.monotonic() - tick) * 1e6)
         sent = time.perf_counter()
         self._send(gram)
-        u = self._reply(k, i, gram, tick + self.deadline_s)
+        u = self._reply(k, i, gram, time.monotonic() + self.deadline_s)
         self.report.samples += 1
         if u is None:
             self.report.missed += 1
