@@ -127,7 +127,7 @@ def test_the_run_detail_shows_a_measured_trial_minus_the_simulation(
     expect(page.locator("#rig-caption")).to_contain_text("Measured on a rig")
     page.locator("button[aria-label='next trial']").click()
     expect(caption).to_contain_text("in trial 4")
-    page.screenshot(path=str(artifacts / "run-detail-measured-1280x800.png"), full_page=False)
+    page.locator("#detail-measured").screenshot(path=str(artifacts / "run-detail-measured-difference.png"))
 
 
 @pytest.mark.view3d
