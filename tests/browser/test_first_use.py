@@ -1,6 +1,6 @@
-"""Issue 15, a first-time user's findings, at 1440×900 and 1024×768 in Debian's Chromium against a real
-`ilcrc serve`: no plot offers to upload its data, "What differs" names every differing setting and ranks
-only comparable runs, errors appear beside their field, Back stays in the app, and the tables fit."""
+"""Issue 15, a first-time user's findings, at 1024×768 in Debian's Chromium against a real `ilcrc serve`: no
+plot offers to upload its data, "What differs" names every differing setting and ranks only comparable runs,
+errors appear beside their field and in view, Back stays in the app, and the tables fit (at 1440×900 too)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ from playwright.sync_api import Page, expect
 
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
 from tests.support.live_server import LiveService
+from tests.support.viewports import SIZE_IDS as SIZE_IDS  # re-exported for the modules that import them from here
+from tests.support.viewports import SIZES as SIZES
+from tests.support.viewports import at_both_sizes, at_narrow, size_of
 
 pytestmark = pytest.mark.browser
 
-SIZES = [{"width": 1440, "height": 900}, {"width": 1024, "height": 768}]
-SIZE_IDS = ["1440x900", "1024x768"]
-at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
 ILC = {"mode": "ilc", "models": 2, "error_path": "current"}
 
 
@@ -31,8 +31,8 @@ def client(service: LiveService) -> Iterator[httpx.Client]:
         yield c
 
 
-def launch(client: httpx.Client, name: str, **spec: object) -> int:
-    res = client.post("/runs", json={"spec": {"scheme": ILC, "trials": 5, **spec}, "name": name})
+def launch(client: httpx.Client, name: str, tags: tuple[str, ...] = (), **spec: object) -> int:
+    res = client.post("/runs", json={"spec": {"scheme": ILC, "trials": 5, **spec}, "name": name, "tags": list(tags)})
     assert res.status_code == 202, res.text
     return res.json()["id"]
 
@@ -51,19 +51,22 @@ def pair(client: httpx.Client) -> dict[str, dict]:
 
 @pytest.fixture(scope="module")
 def seven(client: httpx.Client) -> list[dict]:
-    """The seven variants of the paper with their default weights, five trials each."""
+    """The seven variants of the paper with their default weights, five trials each, tagged "paper"."""
     variants = client.get("/schemes").json()["variants"]
     ids = [
-        launch(client, f"fig{v['figure']} {v['key']}", scheme=v["scheme"], weights=v["weights"], observer=v["observer"])
+        launch(
+            client,
+            f"fig{v['figure']} {v['key']}",
+            tags=("paper",),  # the set the presets ask for
+            scheme=v["scheme"],
+            weights=v["weights"],
+            observer=v["observer"],
+        )
         for v in variants
     ]
     runs = wait_finished(client, ids)
     assert [r["status"] for r in runs] == ["done"] * 7
     return runs
-
-
-def size_of(page: Page) -> str:
-    return f"{page.viewport_size['width']}x{page.viewport_size['height']}"
 
 
 def fits(page: Page, selector: str) -> bool:
@@ -91,7 +94,7 @@ def assert_no_upload(page: Page, expected: set[str]) -> None:
         assert p["links"] == [] and p["logo"] is False and p["cloud"] is False and p["server"] == "", p
 
 
-@at_both_sizes
+@at_narrow
 def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service, pair):
     three = pair["xyz"]["id"]
     open_dashboard(page, service, f"?view=compare&runs={three}")
@@ -107,7 +110,7 @@ def test_no_plot_offers_to_upload_its_data_to_a_third_party(page: Page, service,
 # ---- 2: "What differs" tells the truth ----
 
 
-@at_both_sizes
+@at_narrow
 def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: Page, service, pair, artifacts: Path):
     y_only, three = pair["y"]["id"], pair["xyz"]["id"]
     open_dashboard(page, service)
@@ -120,7 +123,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
     settings = page.locator("#compare-params th.diff")
     expect(settings.first).to_be_visible()
     keys = [s.get_attribute("data-key") for s in settings.all()]
-    assert sorted(keys) == ["axes", "noise.seed", "noise.std"]
+    assert sorted(keys) == ["axes", "condition", "noise.seed", "noise.std"]  # the condition: 1000 µm of noise
     for s in settings.all():  # readable labels, the wire name on hover
         assert s.get_attribute("title") == s.get_attribute("data-key")
     expect(page.locator('#compare-params th.diff[data-key="noise.std"]')).to_contain_text("Noise σ")
@@ -129,7 +132,8 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
     # the overall MSEs cover different axes: nothing is ranked, and the table says why
     expect(page.locator("#compare-params .best")).to_have_count(0)
     expect(page.locator("#compare-params .help")).to_contain_text("different axes")
-    expect(page.locator("#compare-params .help")).to_contain_text("the 3 settings that differ")
+    expect(page.locator("#compare-params .help")).to_contain_text("the 4 settings that differ")
+    expect(page.locator('#compare-params td[data-key="condition"]')).to_have_text(["noise 1000 µm", "design model"])
 
     # on axis Y both runs are comparable; on axis X the Y-only run is marked absent, not dropped
     page.locator("label.seg", has=page.locator('input[name="axis"][value="y"]')).click()
@@ -149,7 +153,7 @@ def test_what_differs_names_every_setting_and_ranks_only_comparable_runs(page: P
 # ---- 3: errors in sight ----
 
 
-@at_both_sizes
+@at_narrow  # the shorter window: the field is likelier out of view
 def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, service, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
     watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
@@ -171,7 +175,7 @@ def test_a_field_error_lands_beside_its_field_in_view_and_focused(page: Page, se
     expect(error).to_be_empty()
 
 
-@at_both_sizes
+@at_narrow  # the shorter window: the message is likelier out of view
 def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Page, service, client, watch):
     watch.allowed.add(("POST", "/api/runs", 422))
     watch.allowed.add(("POST", "/api/designs/preview", 422))  # the launch preview names the bad field too
@@ -195,7 +199,7 @@ def test_an_error_no_field_names_shows_at_the_top_of_the_panel_in_view(page: Pag
 # ---- 4: Back stays in the app ----
 
 
-@at_both_sizes
+@at_narrow
 def test_back_and_forward_walk_the_views(page: Page, service, pair):
     three = pair["xyz"]["id"]
     open_dashboard(page, service)

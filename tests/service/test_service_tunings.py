@@ -1,6 +1,6 @@
 """Tunings through a real `ilcrc serve` (two worker processes) and a real database: a few evaluations finish
-with the engine's numbers and are in the Optuna study where docs/api.md says it is, a cancel stops the
-tuning, and a restarted service goes on with it."""
+with the engine's numbers, a cancel stops the tuning, and a restarted service goes on with it from its
+database alone (no Optuna storage beside it: what the service wrote is what `service/stores.py` names)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,15 @@ import time
 from pathlib import Path
 
 import httpx
-import optuna
 import pytest
 
 from ilcrc.engine import run
-from ilcrc.service.studies.optuna_storage import optuna_storage
+from ilcrc.service.settings import Settings
+from ilcrc.service.stores import stores
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
+
+pytestmark = pytest.mark.store  # tunings, their runs and Optuna studies stored
 
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
 SPACE = {"weights.q1": {"log": [0.1, 1000]}, "weights.q2": {"log": [0.01, 1]}}
@@ -40,9 +42,7 @@ def _post(api: httpx.Client, body: dict) -> dict:
     return created.json()
 
 
-def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers_in_its_optuna_study(
-    api: httpx.Client, service: LiveService
-):
+def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers(api: httpx.Client, service: LiveService):
     tuning = _post(api, {"spec": GANTRY_20, "space": SPACE, "evaluations": 4, "startup": 2, "seed": 3})
     assert tuning["parallel"] == 2
     view = _wait(api, tuning["id"], lambda t: t["status"] == "done")
@@ -52,9 +52,8 @@ def test_a_four_evaluation_tuning_finishes_with_the_engines_numbers_in_its_optun
         expected = float(run({**GANTRY_20, "weights": weights}).mse[-1])
         assert evaluation["state"] == "complete" and evaluation["final_mse"] == expected
         assert evaluation["value"] == pytest.approx(math.log10(expected))
-    study = optuna.load_study(study_name=view["study"], storage=optuna_storage(service.database_url))
-    assert [t.value for t in study.trials] == [e["value"] for e in view["evaluations"]]
-    assert study.best_value == view["best"]["value"] == min(view["best_so_far"])
+    assert view["best"]["value"] == min(view["best_so_far"]) == min(e["value"] for e in view["evaluations"])
+    assert not (service.db_path.parent / "ilcrc.optuna.db").exists()
 
 
 def test_cancel_stops_a_live_tuning(api: httpx.Client):
@@ -62,10 +61,14 @@ def test_cancel_stops_a_live_tuning(api: httpx.Client):
     _wait(api, tuning["id"], lambda t: t["evaluations"], timeout_s=60)
     cancelled = api.post(f"/tunings/{tuning['id']}/cancel")
     assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
-    view = api.get(f"/tunings/{tuning['id']}").json()
-    asked = len(view["evaluations"])
-    time.sleep(1.0)
-    view = api.get(f"/tunings/{tuning['id']}").json()
+    asked = len(api.get(f"/tunings/{tuning['id']}").json()["evaluations"])
+
+    def runs_ended(view: dict) -> bool:
+        """Every run asked for has ended: the tuner heard of each end, when it would ask for the next one."""
+        ids = [run_id for evaluation in view["evaluations"] for run_id in evaluation["run_ids"]]
+        return all(api.get(f"/runs/{i}").json()["status"] in ("done", "failed", "cancelled") for i in ids)
+
+    view = _wait(api, tuning["id"], runs_ended, timeout_s=60)
     assert len(view["evaluations"]) == asked < 40
     for evaluation in view["evaluations"]:
         assert evaluation["state"] in ("complete", "fail")
@@ -91,9 +94,9 @@ def test_a_restarted_service_goes_on_with_its_tuning(tmp_path: Path):
     assert view["progress"] == {"done": 6, "total": 6}
     states = [e["state"] for e in view["evaluations"]]
     assert states.count("complete") >= 4 and set(states) <= {"complete", "fail"}
-    for evaluation in view["evaluations"]:
-        if evaluation["state"] == "fail":  # running when the first service stopped
-            assert "interrupted" in evaluation["error"]
-    study = optuna.load_study(study_name=view["study"], storage=optuna_storage(f"sqlite:///{db_path}"))
-    assert len(study.trials) == 6 and all(t.state.is_finished() for t in study.trials)
-    assert (tmp_path / "ilcrc.optuna.db").is_file()
+    for evaluation in view["evaluations"]:  # a run the first service's stop interrupted was queued again
+        assert "interrupted" not in (evaluation.get("error") or ""), evaluation
+    assert len({str(e["params"]) for e in view["evaluations"]}) == 6  # none drawn twice
+    written = {path.resolve() for path in tmp_path.iterdir()} - {(tmp_path / d).resolve() for d in ("first", "second")}
+    named = {path.resolve() for store in stores(Settings.for_sqlite_file(db_path)) for path in store.paths}
+    assert db_path.resolve() in written and written <= named, (written, named)  # every store is named, for a backup

@@ -4,6 +4,8 @@ folder outside the checkout, serves the dashboard, migrates its database and com
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -17,9 +19,11 @@ import pytest
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import free_port
 
-pytestmark = pytest.mark.sqlite_file  # serves from a SQLite file given with --db
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # serves from a SQLite file given with --db
 
 REPO = Path(__file__).resolve().parents[2]
+READY_S = 180.0
+"""A generous ceiling for the service's start (its imports are slow on a machine busy with other work)."""
 SPEC = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"z": {}}}
 
 
@@ -44,13 +48,25 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     python = env_dir / "bin" / "python"
     unpacked = subprocess.run([python, "-m", "zipfile", "-e", str(wheel), str(site)], capture_output=True, text=True)
     assert unpacked.returncode == 0, unpacked.stderr
-    # the install's last step, as in the image: numba's kernels compiled once (about 20 s of CPU), not by the
-    # first service's workers while it starts (the service then waited for them past this test's 60 s once)
+    # the install's last step, as in the image: numba's kernels compiled once, not by the first service's workers
+    # while it starts (the service then waited for them past its ready timeout once). numba keys its cache by the
+    # source's hash, so the checkout's cache (scripts/bootstrap.sh compiled it) serves the wheel's identical
+    # sources: the step loads them (about 20 s of CPU less); it compiles what the cache lacks
+    _copy_kernel_cache(REPO / "backend" / "ilcrc", site / "ilcrc")
     compiled = subprocess.run(
         [python, "-m", "ilcrc.engine.warm_up"], capture_output=True, text=True, env=_clean_env(), timeout=600
     )
     assert compiled.returncode == 0, compiled.stderr[-3000:]
     return python
+
+
+def _copy_kernel_cache(source: Path, installed: Path) -> None:
+    """numba's cache files (`__pycache__/*.nbi`, `*.nbc`) of `source` into the same folders under `installed`."""
+    for cached in [*source.rglob("__pycache__/*.nbi"), *source.rglob("__pycache__/*.nbc")]:
+        target = installed / cached.relative_to(source)
+        if target.parent.parent.is_dir():
+            target.parent.mkdir(exist_ok=True)
+            shutil.copy2(cached, target)
 
 
 def _clean_env() -> dict[str, str]:
@@ -77,6 +93,29 @@ def test_the_wheel_carries_the_dashboard_and_the_migrations(installed):
     assert version.stdout.startswith("ilcrc ")
 
 
+def test_the_readmes_from_python_runs_on_the_wheel_which_declares_python_control(installed, tmp_path):
+    """README "From Python" starts with `import control`: the wheel must depend on it, and the block must run
+    against the installed package (not the checkout), from a folder outside it."""
+    readme = (REPO / "README.md").read_text()
+    block = re.search(r"### From Python\n\n```python\n(.*?)\n```", readme, re.DOTALL)
+    assert block is not None, "README.md has no ```python block under ### From Python"
+    requires = subprocess.run(
+        [installed, "-c", "from importlib.metadata import requires; print('\\n'.join(requires('ilcrc')))"],
+        capture_output=True,
+        text=True,
+        env=_clean_env(),
+    )
+    declared = {re.match(r"[A-Za-z0-9_.-]+", line).group(0).lower() for line in requires.stdout.splitlines()}
+    assert "control" in declared, requires.stdout
+    script = tmp_path / "from_python.py"
+    script.write_text("import matplotlib\nmatplotlib.use('Agg')\n" + block.group(1) + "\nprint(result)\n")
+    ran = subprocess.run(
+        [installed, str(script)], capture_output=True, text=True, cwd=tmp_path, env=_clean_env(), timeout=300
+    )
+    assert ran.returncode == 0, ran.stderr[-3000:]
+    assert "ilc" in ran.stdout, ran.stdout
+
+
 @pytest.mark.slow
 def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(installed, tmp_path):
     port = free_port()
@@ -98,10 +137,11 @@ def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(inst
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=log, stderr=subprocess.STDOUT, env=_clean_env())
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + READY_S
         while True:
-            assert proc.poll() is None, (tmp_path / "serve.log").read_text()
-            assert time.monotonic() < deadline, "not serving after 60 s:\n" + (tmp_path / "serve.log").read_text()
+            log_text = (tmp_path / "serve.log").read_text()
+            assert proc.poll() is None, log_text
+            assert time.monotonic() < deadline, f"not serving after {READY_S} s:\n{log_text}"
             try:
                 if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
                     break

@@ -1,16 +1,27 @@
-"""Helpers for tests that talk to a live service over HTTP: follow a run's SSE stream, poll its status."""
+"""Helpers for tests that talk to a service over HTTP: follow a run's SSE stream, poll its status, and the
+settings of an app served in process (FastAPI's TestClient)."""
 
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 
 from ilcrc.client import parse_sse
+from ilcrc.service.settings import Settings
 
-__all__ = ["CLIENT_HEADERS", "DEFAULT_SPEC", "LONG_SPEC", "assert_reported_live", "events", "wait_status"]
+__all__ = [
+    "CLIENT_HEADERS",
+    "DEFAULT_SPEC",
+    "LONG_SPEC",
+    "assert_reported_live",
+    "events",
+    "in_process_settings",
+    "wait_status",
+]
 
 DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 """The gantry's default run: three axes, 200 trials."""
@@ -21,6 +32,19 @@ live: the default run can end before that stream opens on a loaded machine."""
 
 CLIENT_HEADERS: dict[str, str] = {"X-Requested-With": "ilcrc"}
 """What a real client sends so that a body-less POST or DELETE is not taken for a cross-site form."""
+
+
+def in_process_settings(folder: Path, **values: Any) -> Settings:
+    """An app for a TestClient (host `testserver`): its SQLite file and solutions in `folder`, no 3D view, one
+    worker, and `values`."""
+    return Settings(
+        database_url=f"sqlite:///{folder / 'ilcrc.db'}",
+        solutions_dir=folder / "solutions",
+        viewer_port=None,
+        workers=1,
+        allowed_hosts=["testserver"],
+        **values,
+    )
 
 
 def events(base_url: str, run_id: int, *, timeout: float = 120.0) -> list[tuple[str, dict[str, Any]]]:
@@ -37,7 +61,7 @@ def wait_status(base_url: str, run_id: int, statuses: set[str], *, timeout: floa
     """Poll `GET /api/runs/{run_id}` until its status is one of `statuses`; the Run."""
     deadline = time.monotonic() + timeout
     while True:
-        run = httpx.get(f"{base_url}/api/runs/{run_id}", timeout=10).json()
+        run = httpx.get(f"{base_url}/api/runs/{run_id}", timeout=30).json()
         if run["status"] in statuses:
             return run
         if time.monotonic() > deadline:

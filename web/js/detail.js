@@ -14,6 +14,7 @@ import { measuredBadge, measuredPart } from "./measured.js";
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };
 const analyses = new Map(); // run id -> {promise of the analysis report, stage, shows} (see analysisOf)
 let root, parts, viewer = null, shownRun = null, metricsOf = null;
+let unseenOf = {}; // axis -> the design analysis's unseen_input (ILC: the last samples, which no error of a trial sees)
 
 export function buildDetail() {
   root = document.getElementById("view-run");
@@ -85,6 +86,7 @@ async function render() {
   }
   skeleton(run);
   shownRun = run;
+  unseenOf = {};
   mountViewer();
   await refreshMetrics();
   if (run.status === "done") parts.spectrum.show(run);
@@ -156,7 +158,17 @@ function drawSignals(data) {
   });
   Plotly.react(parts.tracking, signalTraces(data, "y", true), layout(`Trial ${data.trial}: reference r (dotted) and output y`, "position (m)"), PLOT_CONFIG);
   Plotly.react(parts.error, signalTraces(data, "e", false), layout("error e = r − y", "e (m)"), PLOT_CONFIG);
-  Plotly.react(parts.input, signalTraces(data, "u", false), layout("input u", "u"), PLOT_CONFIG);
+  Plotly.react(parts.input, signalTraces(data, "u", false), layout(`input u${unseenText(data)}`, "u"), PLOT_CONFIG);
+  parts.lastTrial = data;
+}
+
+/** ILC's drift on the input samples no error sees, against the rig's saturation default (docs/design.md 4.3). */
+function unseenText(data) {
+  const seen = Object.entries(data.axes).filter(([a]) => unseenOf[a]?.samples > 0).map(([a, sig]) =>
+    `${a.toUpperCase()} ${fmt(Math.max(...sig.u.flatMap((c) => c.slice(-unseenOf[a].samples).map(Math.abs))), 3)}`);
+  const limit = Object.values(unseenOf)[0]?.saturation_limit;
+  return seen.length ? ` · |u| on the last sample${unseenOf[Object.keys(unseenOf)[0]].samples > 1 ? "s" : ""}, ` +
+    `which no error sees: ${seen.join(", ")} (rig saturation ±${limit})` : "";
 }
 
 function drawMse() {
@@ -294,6 +306,8 @@ function drawAnalysis(report) {
   parts.analysis.replaceChildren(pick,
     el("div.analysis-grid", {}, parts.eig, el("div", {}, parts.hplot, parts.facts), parts.modes));
   if (names.length) drawAxis(report.axes[names[0]]);
+  unseenOf = Object.fromEntries(names.filter((a) => report.axes[a].unseen_input).map((a) => [a, report.axes[a].unseen_input]));
+  if (parts.lastTrial) drawSignals(parts.lastTrial);
 }
 
 /** A mode's frequency with the eigenvalue solver's round-off removed: a real mode is 0 Hz, not 2.6e-45 Hz. */
@@ -337,8 +351,11 @@ function drawAxis(a) {
   const lifted = a.lifted;
   const cond = a.condition; // a classical baseline's convergence condition (docs/design.md §7)
   const hFacts = h.skipped ? [fact("‖H‖∞", `not analysed: ${h.skipped}`)] : cond ? [] : [
-    fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds),
-    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds" : "does not hold", h.holds)];
+    fact("‖H‖∞", `${fmt(h.hinf, 4)} at ${fmt(h.at_hz, 3)} Hz`, h.holds ? true : undefined),
+    // sufficient, not necessary: the paper's own default weights miss it on the gantry and converge
+    fact("condition (18): ‖H‖∞ < 1, sufficient for convergence", h.holds ? "holds"
+      : "does not hold: it is sufficient, not necessary (the paper's own default weights miss it too); "
+        + "the MSE per trial and, for ILC, the lifted trial map below say whether the error converges", h.holds ? true : undefined)];
   parts.facts.replaceChildren(
     ...(cond ? [
       fact(`iterated map ${cond.map}: ρ, ‖·‖`, `${fmt(cond.q_spectral_radius ?? cond.spectral_radius, 6)}, ${fmt(cond.q_norm ?? cond.norm, 4)}`, cond.converges),
@@ -358,10 +375,12 @@ function drawAxis(a) {
   parts.modes.replaceChildren(el("table.modes", {},
     el("caption", {}, "Slowest closed-loop modes"),
     el("thead", {}, el("tr", {}, ...[["|z|"], ["Hz", "frequency of the mode"],
-      ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"]]
+      ["1/e in trials", "trials (periods of N samples) for the mode to decay by a factor e"],
+      ["part", "state feedback or estimator: by separation the closed loop's poles are both"]]
       .map(([t, title]) => el("th.num", { scope: "col", title }, t)))),
     el("tbody", {}, ...slow.map((m) => el("tr", {},
       el("td.num", {}, m.abs.toFixed(7)), el("td.num", {}, fmt(hz(m.frequency_hz), 4)),
-      el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"))))),
+      el("td.num", {}, Number.isFinite(m.decay_samples) ? fmt(m.decay_samples / (a.n_samples || 1)) : "never"),
+      el("td.num", {}, m.part === "feedback" ? "state feedback" : m.part ?? "–"))))),
     el("p.help", {}, "Modes with |z| close to 1 decay slowly: they set how many trials learning takes."));
 }

@@ -20,8 +20,9 @@ import numpy as np
 from .baselines.run import analyse_baseline
 from .closed_loop import close_loop
 from .controller import Design
-from .lifted import trial_to_trial
-from .modes import slowest_modes
+from .lifted import relative_degree, trial_to_trial
+from .modes import closed_loop_modes
+from .rig.effects import Saturation
 from .run import Spec, design_axes, prepare
 from .structures import structure_of
 from .threads import one_blas_thread
@@ -52,7 +53,6 @@ def analyse(spec: Spec) -> dict[str, Any]:
 
 
 def _analyse_design(des: Design) -> dict[str, Any]:
-    dt = des.plant.dt
     loop = close_loop(des.plant, des.controller)
     eigs = np.concatenate([des.feedback_eigs, des.estimator_eigs])  # the closed loop's, by separation
     out: dict[str, Any] = {
@@ -65,10 +65,16 @@ def _analyse_design(des: Design) -> dict[str, Any]:
         "eigenvalues": _pairs(eigs),
         "feedback_eigenvalues": _pairs(des.feedback_eigs),
         "estimator_eigenvalues": _pairs(des.estimator_eigs),
-        "slowest_modes": slowest_modes(eigs, dt),
+        "slowest_modes": closed_loop_modes(des.feedback_eigs, des.estimator_eigs, des.plant.dt, des.n_samples),
         "h": h_check(des),
     }
     if des.scheme.mode == "ilc":
+        out["unseen_input"] = {
+            "samples": relative_degree(des.plant, des.n_samples),
+            "saturation_limit": Saturation().limit,
+            "why": "the last samples' input reaches no error of its trial and the reset erases its effect, so nothing "
+            "corrects it (the lifted map's mode at 1): it drifts to where learning leaves it",
+        }
         carried = int(np.count_nonzero(~loop.reset))
         out["lifted"] = (
             trial_to_trial(loop, des.n_samples)

@@ -15,6 +15,7 @@ from .controller import Design
 from .delay_lines import DelayLineMap, delay_line_map
 from .design import design_checked
 from .errors import Cancelled, SimulationError
+from .lifted import relative_degree
 from .problem import AxisProblem, RunProblem, plant_key, resolve, white_noise
 from .result import AxisResult, RunResult
 from .riccati import Solver, dlqr
@@ -123,6 +124,7 @@ def simulate_designs(
             e=out[..., m + p :],
             design={**_design_info(des), "simulation": sim.method(j)},
             rig=sim.rig_signals(j),
+            unseen=relative_degree(problem.true_plant, problem.n_samples) if ilc else 0,
         )
     return RunResult(
         spec=spec.normalised(),

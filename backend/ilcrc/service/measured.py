@@ -4,7 +4,8 @@ Streamed by `ilcrc rig bridge`: `open` creates the run (running, no trial yet), 
 as it comes (metrics by the engine's own code: `engine.measured_result`, then `outcome_of` as for a simulated run)
 and publishes its progress, so the dashboard follows it like a simulated run; `close` ends it done with the trials
 it has. A stream that goes silent for `lease_s` (a bridge killed without closing it) is closed by the lease with
-every finished trial kept. A file of measured trials becomes a finished measured run in one transaction
+every finished trial kept, and so is every stream open when the service stops (or was killed: at its next start).
+A file of measured trials becomes a finished measured run in one transaction
 (`create`). Every check (axes, N, channels, finite values, e = r - y) is made before anything is stored.
 """
 
@@ -45,12 +46,19 @@ class MeasuredRuns:
         self._watch = threading.Thread(target=self._watch_loop, name="ilcrc-measured-lease", daemon=True)
 
     def start(self) -> None:
+        """Close the streams a killed service left running (their bridge lost them), then watch the lease."""
+        self.jobs.write(functools.partial(self._close_left, ended="the service was stopped during the stream"))
         self._watch.start()
 
     def shutdown(self) -> None:
+        """Stop the lease and close every stream still open, done with the trials it has."""
         self._stop.set()
         if self._watch.is_alive():
             self._watch.join(timeout=5)
+        try:
+            self.jobs.write(functools.partial(self._close_left, ended="the service stopped during the stream"))
+        except Exception:  # the next start closes them instead
+            log.exception("the measured runs still streaming could not be closed")
 
     def open(
         self, session: Session, *, design: Run, trials: int, labels: dict[str, Any], source: dict[str, Any]
@@ -122,6 +130,11 @@ class MeasuredRuns:
                     self.jobs.write(functools.partial(self._expire, run_id=run_id))
                 except Exception:  # the next round tries again; a lease must never stop the service
                     log.exception("run %d: closing it after its stream went silent failed", run_id)
+
+    def _close_left(self, session: Session, *, ended: str) -> None:
+        for run in repo.running_measured(session):
+            log.warning("run %d: %s; closed with its %d trials", run.id, ended, run.trials_done)
+            self.close(session, run=run, ended=ended)
 
     def _expire(self, session: Session, *, run_id: int) -> None:
         run = session.get(Run, run_id, populate_existing=True)

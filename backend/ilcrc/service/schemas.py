@@ -1,17 +1,18 @@
-"""The API's wire format (pydantic): request bodies and public views of a run and of a sweep."""
+"""The API's wire format (pydantic): request bodies and public views of a run, a sweep and a tuning."""
 
 from __future__ import annotations
 
 from datetime import datetime
 from typing import Annotated, Any, Generic, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import BaseModel, ConfigDict, Field, GetJsonSchemaHandler, StringConstraints
+from pydantic.json_schema import JsonSchemaValue
+from pydantic_core import CoreSchema
 
-from ilcrc.engine import LIMITS
+from ilcrc.engine import LIMITS, RunSpec
 
 from .studies.scores import TARGET, Metric, Objective
-from .studies.space import MAX_RUNS, Sampling, Space
-from .studies.tuner import TuningSpace
+from .studies.space import MAX_RUNS, Sampling, Space, TuningSpace
 
 __all__ = [
     "DesignRequest",
@@ -19,11 +20,14 @@ __all__ = [
     "MeasuredCreate",
     "MeasuredFinish",
     "MeasuredTrial",
+    "Origin",
     "Page",
     "Progress",
     "RunClone",
     "RunCreate",
+    "RunFacets",
     "RunPublic",
+    "RunSet",
     "RunUpdate",
     "RunsPublic",
     "SchemeView",
@@ -46,17 +50,34 @@ Name = Annotated[str, StringConstraints(max_length=200)]
 Tag = Annotated[str, StringConstraints(min_length=1, max_length=100, strip_whitespace=True)]
 Tags = Annotated[list[Tag], Field(max_length=50)]
 Notes = Annotated[str, StringConstraints(max_length=20_000)]
-SortKey = Literal["created_at", "-created_at", "name", "-name", "final_mse", "-final_mse", "status", "-status"]
+SortKey = Literal[
+    "id", "-id", "created_at", "-created_at", "name", "-name", "status", "-status", "scheme", "-scheme",
+    "condition", "-condition", "final_mse", "-final_mse", "min_mse", "-min_mse", "mean_effort", "-mean_effort",
+]  # fmt: skip
+Origin = Literal["single", "sweep", "tuning", "study"]
 
 
 class _Body(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+class _AsRunSpec:
+    """Documents a field with the engine's `RunSpec` schema, whatever the field's own type."""
+
+    def __get_pydantic_json_schema__(self, _schema: CoreSchema, handler: GetJsonSchemaHandler) -> JsonSchemaValue:
+        return handler(RunSpec.__pydantic_core_schema__)
+
+
+SpecBody = Annotated[dict[str, Any], _AsRunSpec()]
+"""A spec as the client sent it, documented by the engine's own schema (so `{}`, which lacks the `scheme`, does
+not fit it) and parsed once by the engine in the route (`validation.prepared`, which also makes the consistency
+checks a schema cannot say, such as a reference N samples long)."""
+
+
 class RunCreate(_Body):
     """POST /api/runs: the spec (validated by the engine) and optional labels."""
 
-    spec: dict[str, Any]
+    spec: SpecBody
     name: Name | None = None
     tags: Tags = []
     notes: Notes = ""
@@ -151,6 +172,7 @@ class RunPublic(BaseModel):
     started_at: datetime | None
     finished_at: datetime | None
     scheme: SchemeView | FamilyView
+    condition: str
     spec: dict[str, Any]
     engine_version: str
     error: str | None
@@ -176,6 +198,30 @@ class Page(BaseModel, Generic[Item]):
 
 class RunsPublic(Page[RunPublic]):
     pass  # the API's own name for the page
+
+
+class RunSet(BaseModel):
+    """Runs that belong together (GET /api/runs/newest: the newest of each scheme), in id order."""
+
+    data: list[RunPublic]
+
+
+class TagCount(BaseModel):
+    tag: str
+    count: int
+
+
+class ConditionCount(BaseModel):
+    condition: str
+    count: int
+
+
+class RunFacets(BaseModel):
+    """GET /api/runs/facets: every run counted, and every tag and condition with the runs that carry it."""
+
+    total: int
+    tags: list[TagCount]
+    conditions: list[ConditionCount]
 
 
 Condition = dict[str, Any]

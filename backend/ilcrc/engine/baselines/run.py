@@ -90,6 +90,7 @@ def run_baseline(
             u=u,
             e=e,
             design=_design_info(spec, designs[plant_key(problem.plant)]),
+            unseen=_unseen(designs[plant_key(problem.plant)][0]),
         )
         for problem, (y, u, e) in zip(problems, signals, strict=True)
     }
@@ -140,3 +141,9 @@ def _design_info(spec: RunSpec, designed: tuple[LiftedLaw | LoopLaw, float]) -> 
         "design_s": design_s,
         "simulation": "lifted" if isinstance(law, LiftedLaw) else "lifted periods",
     }
+
+
+def _unseen(law: LiftedLaw | LoopLaw) -> int:
+    """The last input samples of a trial that no error of it sees: a lifted family's relative degree (they stay
+    0), none for a loop run without reset."""
+    return law.lifted.degree if isinstance(law, LiftedLaw) else 0
