@@ -1,8 +1,9 @@
-"""Measured runs in the dashboard (Debian's Chromium, a real `ilcrc serve`): marked in the runs table and followed
-live while a bridge streams them; the compare preset "Measured vs simulated" draws them dotted beside the simulated
-run of the same spec ("measured" / "simulated" on every curve, chip and in the table; screenshots at 1440×900 and
-1024×768 in test-artifacts/, copied to docs/screenshots/ by hand); the run detail shows a measured trial and its
-difference from the simulation; the 3D view plays a measured trial."""
+"""Measured runs in the dashboard (Debian's Chromium, a real `ilcrc serve` of the module's own): marked in the runs
+table and followed live while a bridge streams them; the compare preset "Measured vs simulated" (the newest measured
+runs and their design runs, asked of the server) draws them dotted beside the simulated run of the same spec
+("measured" / "simulated" on every curve, chip and in the table; screenshots at 1440×900 and 1024×768 in
+test-artifacts/, copied to docs/screenshots/ by hand); the run detail shows a measured trial and its difference from
+the simulation; the 3D view plays a measured trial."""
 
 from __future__ import annotations
 
@@ -16,9 +17,10 @@ import pytest
 from playwright.sync_api import Page, expect
 
 from ilcrc.engine import run as run_spec
+from tests.browser.conftest import own_service
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
-from tests.browser.test_view3d import the_view, wait_view
+from tests.support.view3d import the_view, wait_view
 from tests.support.live_server import LiveService
 
 pytestmark = pytest.mark.browser
@@ -32,6 +34,12 @@ SPEC = {
 }
 RIG = {"true_plant": {"gain": 1.15, "pole_scale": 0.0}, "noise": {"std": 2e-5, "seed": 9}}
 """The rig the trials were measured on: 15 % more gain than the model, and an encoder's noise."""
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory):
+    """Its own store: the preset shows the newest measured runs of the whole store, which are then this module's."""
+    yield from own_service(tmp_path_factory, "measured")
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +100,7 @@ def test_measured_vs_simulated_draws_the_rig_beside_the_model(page: Page, servic
     open_dashboard(page, service)
     page.get_by_role("tab", name="Compare").click()
     page.locator("button[data-preset='measured']").click()
-    expect(page.locator("#preset-note")).to_contain_text("beside the simulated runs of the same spec (solid)")
+    expect(page.locator("#preset-note")).to_contain_text("beside the simulated runs of their designs (solid)")
     page.wait_for_function("() => document.getElementById('compare-mse')?.data?.length >= 2")
     traces = page.evaluate("""() => document.getElementById('compare-mse').data
         .map(t => ({name: t.name, dash: t.line.dash, color: t.line.color, n: t.y.length}))""")
@@ -134,7 +142,7 @@ def test_the_run_detail_shows_a_measured_trial_minus_the_simulation(
 def test_the_3d_view_plays_a_measured_trial(page: Page, service, runs) -> None:
     open_dashboard(page, service, f"?view=run&run={runs['measured']}&trial=5")
     frame = the_view(page)
-    assert wait_view(service, page, 5)["run"] == runs["measured"]
+    assert wait_view(service, page, trial=5)["run"] == runs["measured"]
     shown = {kind: _view_mse(service, runs[kind], 5) for kind in ("measured", "design")}
     assert shown["measured"] != shown["design"]  # the rig's trial, not its design's simulation
     expect(frame.get_by_text(f"Trial 5 of 12 · MSE {shown['measured']} m²")).to_be_attached()  # in the folded panel

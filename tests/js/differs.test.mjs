@@ -54,3 +54,11 @@ test("long lists are counted, not spelled out; labels read in words", () => {
   assert.equal(settingLabel("axes.y.noise.std"), "Y axis: Noise σ (m)");
   assert.equal(settingLabel("rig.friction.coulomb"), "Rig: friction.coulomb");
 });
+
+test("a measured run beside its design differs only in where its trials come from, the first row", () => {
+  const spec = { scheme: ILC, trials: 12 };
+  const { keys, cells } = diff([run(1, spec, { kind: "simulated" }), run(2, spec, { kind: "measured", design_run_id: 1 })]);
+  assert.deepEqual(keys, ["kind"]);
+  assert.deepEqual(cells.map((c) => c.kind.text), ["the model (simulated)", "a rig (measured)"]);
+  assert.equal(settingLabel("kind"), "Trials from");
+});

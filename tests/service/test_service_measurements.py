@@ -103,6 +103,12 @@ def test_a_csv_of_measured_trials_is_a_measured_run_with_the_simulations_metrics
     np.testing.assert_array_equal(np.array(trial["y"]).T, measured["z"]["y"][1])
     rig = httpx.get(f"{service.url}/api/runs/{run['id']}/rig/2", timeout=30).json()
     assert rig["axes"] == {} and rig["measured"] is True  # the simulation's seeded streams are not the rig's
+    both = f"{design},{run['id']}"
+    for kind, ids in (("measured", [run["id"]]), ("simulated", [design])):  # the list filters by kind
+        page = httpx.get(f"{service.url}/api/runs", params={"ids": both, "kind": kind}, timeout=30).json()
+        assert [r["id"] for r in page["data"]] == ids and page["count"] == 1, (kind, page)
+    refused = httpx.get(f"{service.url}/api/runs", params={"kind": "rig"}, timeout=30)
+    assert refused.status_code == 422 and refused.json()["detail"][0]["loc"] == ["query", "kind"], refused.text
 
 
 def test_npz_with_e_for_y_and_mat_with_every_signal(service, design, measured) -> None:

@@ -5,6 +5,7 @@ import { api } from "./api.js";
 import { store, isActive } from "./store.js";
 import { PRESETS } from "./presets.js";
 import { colorOrder, dashOf, runColor } from "./colors.js";
+import { designOf, kindStyle, mixesKinds } from "./measured.js";
 
 export const metrics = new Map(); // run id -> metrics body
 const loadedWith = new Map(); // run id -> the run's status when its metrics were loaded
@@ -28,6 +29,8 @@ export const selectedRuns = () => store.selected.map((id) => store.runs.get(id))
 export const grouped = () => store.group === "condition";
 /** The distinct conditions of `runs`, in the order they first appear. */
 export const conditionsOf = (runs) => [...new Set(runs.map((r) => r.condition))];
+/** A curve's or chip's name: "#id name", and "(measured)" or "(simulated)" when the ticked runs mix the two. */
+export const runLabel = (run) => `#${run.id} ${run.name}${mixesKinds(selectedRuns()) ? ` (${kindStyle(run).kind})` : ""}`;
 export const axisText = () => (store.axis === "all" ? "all axes" : `axis ${store.axis.toUpperCase()}`);
 
 /** A run's series `what` ("mse", "effort") on the chosen axis, or null. */
@@ -40,8 +43,13 @@ export function series(m, what) {
 /** The SSE series that stands in for a run's overall MSE curve until its metrics are stored. */
 export const liveOf = (run) => (store.axis === "all" && !metrics.get(run.id)?.mse?.length ? store.live[run.id] : undefined);
 
-/** The run's colour (the same in every view: colors.js) and its line style in this view. */
+/** The run's colour (the same in every view: colors.js) and its line style in this view; measured runs beside
+ * simulated ones take their design run's colour, dotted (measured.js kindStyle). */
 export function styleOf(run) {
+  const runs = selectedRuns();
+  if (mixesKinds(runs)) {
+    return { color: runColor(store.runs.get(designOf(run)) || run, colorOrder(store.catalog)), dash: kindStyle(run, runs).dash };
+  }
   const p = PRESETS[store.preset];
   return {
     color: runColor(run, colorOrder(store.catalog)),

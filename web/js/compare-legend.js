@@ -4,7 +4,7 @@
 
 import { el } from "./ui.js";
 import { store, setState, isActive, axesOf, axesText } from "./store.js";
-import { styleOf } from "./compare-data.js";
+import { runLabel, styleOf } from "./compare-data.js";
 import { swatch } from "./compare-tables.js";
 
 const CLOSED_KEY = "ilcrc.compare-legend-closed";
@@ -31,7 +31,7 @@ export function drawLegend(runs) {
     const progress = isActive(r) ? ` · ${r.status} ${r.progress?.trial ?? 0}/${r.progress?.trials ?? "?"}` : "";
     const absent = store.axis !== "all" && !axesOf(r).includes(store.axis);
     const note = absent ? ` · no ${store.axis.toUpperCase()} axis` : "";
-    const text = `#${r.id} ${r.name}${note}${progress}`;
+    const text = `${runLabel(r)}${note}${progress}`;
     return el("span.chip", { style: `border-color:${color}`, class: absent ? "chip absent" : "chip",
       title: `${text} · ${r.condition} · axes ${axesText(r)}`, dataset: { run: r.id } },
       swatch(r), el("span.chip-text", {}, text),

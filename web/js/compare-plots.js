@@ -5,7 +5,7 @@ import { el, fmt, schemeKey, plotLayout, PLOT_CONFIG } from "./ui.js";
 import { store } from "./store.js";
 import { logAxis, smoothed, trialsToTarget } from "./curves.js";
 import { DASHES } from "./colors.js";
-import { axisText, conditionsOf, liveOf, metrics, selectedRuns, series, styleOf } from "./compare-data.js";
+import { axisText, conditionsOf, liveOf, metrics, runLabel, selectedRuns, series, styleOf } from "./compare-data.js";
 import { axesOf, axesText } from "./store.js";
 
 // the modebar's own image button would save a plot without its legend (the chips): Export does it instead
@@ -32,7 +32,7 @@ function traces(what) {
     // a smoothed curve is redrawn whole: only the raw live curve grows in place
     if (live && !store.smooth) liveDrawn.set(run.id, { index: out.length, n: raw.length });
     const { color, dash } = styleOf(run);
-    const name = `#${run.id} ${run.name}`;
+    const name = runLabel(run);
     out.push({ x, y, type: "scatter", mode: "lines", name, line: { color, dash, width: 1.6 },
       hovertemplate: `${name}: %{y:.4e} ${unit}<extra></extra>` });
     const hit = what === "mse" && store.target && !live ? trialsToTarget(raw, store.target) : null;
@@ -119,7 +119,7 @@ export function conditionPanels(runs) {
     const mine = runs.filter((r) => r.condition === c);
     const data = mine.map((r) => {
       const y = series(metrics.get(r.id), "mse") || [];
-      return { x: y.map((_, k) => k + 1), y: smoothed(y, store.smooth), type: "scatter", mode: "lines", name: `#${r.id} ${r.name}`,
+      return { x: y.map((_, k) => k + 1), y: smoothed(y, store.smooth), type: "scatter", mode: "lines", name: runLabel(r),
         line: { color: styleOf(r).color, width: 1.4, dash: DASHES[i % DASHES.length] },
         hovertemplate: `#${r.id} ${schemeKey(r.scheme)}: %{y:.4e} m²<extra></extra>` };
     });

@@ -9,6 +9,7 @@ import { api } from "./api.js";
 import { el, throttle } from "./ui.js";
 import { store, on, setState, isActive, watch, resolve, keepAll } from "./store.js";
 import { PRESETS, SETS, missingText, presetCaption, presetRuns, setQuery, setsOf } from "./presets.js";
+import { MEASURED_QUERY, NO_MEASURED, designIds, measuredVsSimulated } from "./measured.js";
 import { CLIPS } from "./url.js";
 import { conditionsOf, grouped, load, selectedRuns, stale } from "./compare-data.js";
 import { conditionPanels, drawPlots, growLive, plotElements, plots } from "./compare-plots.js";
@@ -80,6 +81,7 @@ export function buildCompare() {
 /** Show preset `key`: the runs of the newest sets it draws from (asked of the server), and what they lack with
  * a button to make it. */
 export async function applyPreset(key) {
+  if (PRESETS[key]?.measured) return applyMeasured(key);
   const sets = {};
   try {
     for (const set of setsOf(key)) sets[set] = (await api.newest(setQuery(set, grouped()))).data;
@@ -95,6 +97,24 @@ export async function applyPreset(key) {
   missing.replaceChildren(...(text ? [el("span", {}, text), ...make.map((set) => el("button.small", { type: "button",
     dataset: { make: set }, title: `${SETS[set].make} from the launch panel: the preset then shows it`,
     onclick: () => document.getElementById(SETS[set].button).click() }, SETS[set].make))] : []));
+}
+
+/** "Measured vs simulated": the newest finished measured runs, then the design runs they were measured against
+ * (two questions to the server: measured.js). */
+async function applyMeasured(key) {
+  let runs;
+  try {
+    const measured = (await api.runs(MEASURED_QUERY)).data;
+    const ids = designIds(measured);
+    const designs = ids.length ? (await api.runs({ ids: ids.join(","), limit: ids.length })).data : [];
+    runs = measuredVsSimulated(measured, designs);
+  } catch (err) {
+    missing.replaceChildren(`Could not ask for the preset's runs: ${err.message}`);
+    return;
+  }
+  keepAll(runs);
+  setState(runs.length ? { view: "compare", preset: key, selected: runs.map((r) => r.id) } : { view: "compare", preset: "" });
+  missing.replaceChildren(...(runs.length ? [] : [el("span", {}, NO_MEASURED)]));
 }
 
 // ---- data ----

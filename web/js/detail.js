@@ -8,7 +8,8 @@ import { store, on, setState, isActive, weightsText } from "./store.js";
 import { cloneIntoForm } from "./launch.js";
 import { spectrumPart } from "./spectrum.js";
 import { disturbancePart } from "./disturbance.js";
-import { measuredBadge, measuredPart } from "./measured.js";
+import { measuredBadge } from "./measured-badge.js";
+import { measuredPart } from "./measured-detail.js";
 
 /** Below the plot, under the axis title: a legend inside the axes hides the curves it names. */
 const LEGEND_BELOW = { orientation: "h", x: 0, xanchor: "left", yref: "container", y: 0, yanchor: "bottom", font: { size: 10 } };

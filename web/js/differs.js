@@ -2,9 +2,11 @@
 // each cell with its text and, where a setting does not apply to a run, why. Pure functions (no DOM),
 // unit-tested under node --test; compare-tables.js draws the table.
 
+import { sourceText } from "./measured.js";
+
 /** Readable names of the spec's settings (the wire name is the row's tooltip). */
 const LABELS = {
-  axes: "Axes", trials: "Trials", samples: "Samples per trial (N)", condition: "Condition",
+  kind: "Trials from", axes: "Axes", trials: "Trials", samples: "Samples per trial (N)", condition: "Condition",
   "scheme.family": "Family", "scheme.mode": "Mode", "scheme.models": "Internal models", "scheme.error_path": "Error path",
   "weights.q1": "q1: internal-model weight", "weights.q2": "q2: plant weight", "weights.r": "r: input weight",
   "observer.qo1": "Observer qo1", "observer.qo2": "Observer qo2", "observer.ro": "Observer ro",
@@ -23,7 +25,7 @@ export function settingLabel(key) {
 }
 
 /** Rows in the launch panel's order: axes, condition and scheme first, per-axis overrides last. */
-const ORDER = ["axes", "condition", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples",
+const ORDER = ["kind", "axes", "condition", "scheme.family", "scheme.mode", "scheme.models", "scheme.error_path", "trials", "samples",
   "weights.q1", "weights.q2", "weights.r", "observer", "noise", "true_plant", "rig", "disturbance", "plant", "reference", "axes."];
 export const settingRank = (key) => {
   const i = ORDER.findLastIndex((p) => key === p || key.startsWith(p.endsWith(".") ? p : `${p}.`));
@@ -53,13 +55,14 @@ function flattenRig(rig, path, out) {
 }
 
 /** Every setting of a run as wire path -> text, from `spec` (the run's spec with its defaults filled in,
- * store.js effectiveSpec) and `axes` (the axes it simulated, "X Y Z"): its condition, the axes by name, the
+ * store.js effectiveSpec) and `axes` (the axes it simulated, "X Y Z"): where its trials come from, its condition, the axes by name, the
  * family, and each axis's own overrides under axes.<name>. (An empty axis entry {} flattens to nothing: its
  * name is what differs.) */
 export function settingsOf(run, spec, axes) {
   const { axes: own, ...rest } = spec;
   const out = flatten(rest);
   out.axes = axes;
+  out.kind = sourceText(run);
   out.condition = run.condition ?? "design model";
   const family = run.scheme.family;
   out["scheme.family"] = family || "internal-model";

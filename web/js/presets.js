@@ -3,6 +3,7 @@
 // partial preset lacks. Pure functions (no DOM), unit-tested under node --test.
 
 import { plural, schemeKey } from "./format.js";
+import { MEASURED_CAPTION } from "./measured.js";
 
 export const PRESETS = {
   "ilc-rc": { label: "ILC vs RC", dim: "mode", values: { ilc: "ILC", rc: "RC" } },
@@ -10,6 +11,7 @@ export const PRESETS = {
   "error-path": { label: "Current vs previous error", dim: "error_path", values: { current: "current", previous: "previous" } },
   paper: { label: "All seven", dim: null },
   classical: { label: "Paper vs classical", dim: null },
+  measured: { label: "Measured vs simulated", dim: null, measured: true }, // its runs: measured.js
 };
 
 /** The tag of each set and the launch button that makes it. */
@@ -81,6 +83,7 @@ export function missingText(key, sets, catalog, shown) {
 export function presetCaption(key, grouped) {
   const p = PRESETS[key];
   if (!p) return "";
+  if (p.measured) return MEASURED_CAPTION;
   const style = grouped ? "" : p.dim
     ? ` Line: ${Object.values(p.values).map((v, i) => `${v} ${i ? "dashed" : "solid"}`).join(", ")}; colour: the run.`
     : "";

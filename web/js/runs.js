@@ -10,6 +10,7 @@ import { PAGE, emptyText, isFiltered, queryKey, summaryText } from "./runs-query
 import { DEFAULT_SORT, ORIGINS, STATUSES } from "./url.js";
 import { actions } from "./run-actions.js";
 import { columnChooser } from "./runs-columns.js";
+import { measuredBadge } from "./measured-badge.js";
 
 // label: the header in words; wire: the field of the run (GET /api/runs) shown on hover with what it means;
 // sort: the server's sort key (none: not sortable, the value lives in the spec)
@@ -155,7 +156,7 @@ function renderMenus() {
 
 /** What a row shows, as a string: a row is redrawn only when this changes (progress is filled in place). */
 const signature = (run) => JSON.stringify([run.status, run.name, run.tags, run.notes, run.summary, run.error, run.condition,
-  digits.final_mse, digits.min_mse]);
+  run.design_run_id, digits.final_mse, digits.min_mse]);
 
 function rankColumns() {
   const runs = store.list.ids.map((id) => store.runs.get(id)).filter(Boolean);
@@ -275,7 +276,7 @@ function row(run) {
     onclick: (e) => tick(run.id, e.target.checked, e.shiftKey) });
   const name = el("td.name", {},
     el("button.link", { type: "button", title: run.notes || "open the run detail", onclick: () => openRun(run.id) }, run.name),
-    ...(run.tags || []).map((t) => el("span.tag", {}, t)));
+    measuredBadge(run), ...(run.tags || []).map((t) => el("span.tag", {}, t)));
   const tr = el("tr", { dataset: { id: run.id } },
     el("td.sel", {}, check),
     el("td.num", {}, String(run.id)),

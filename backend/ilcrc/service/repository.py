@@ -169,11 +169,12 @@ class RunFilter:
     `q`: words that must each appear in the name, a tag or the notes (case-insensitive; "#12" is run 12);
     `origin`: "single" (launched on its own), "sweep", "tuning" or "study" (either); `since`/`until`: the
     creation time; `final_mse_min`/`final_mse_max`: bounds on the final MSE (runs without one are left out);
-    `ids`: only these runs."""
+    `ids`: only these runs; `kind`: "simulated" or "measured" (trials from a rig)."""
 
     ids: Sequence[int] | None = None
     q: str | None = None
     status: str | None = None
+    kind: str | None = None
     family: str | None = None
     mode: str | None = None
     models: int | None = None
@@ -216,6 +217,7 @@ def _filtered(query: Select[Any], f: RunFilter) -> Select[Any]:
     """`query` narrowed to the runs `f` lets through."""
     equal: tuple[tuple[InstrumentedAttribute[Any], Any], ...] = (
         (Run.status, f.status),
+        (Run.kind, f.kind),
         (Run.family, f.family),
         (Run.mode, f.mode),
         (Run.models, f.models),

@@ -16,7 +16,7 @@ from ...version import __version__
 from .. import repository as repo
 from ..deps import MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
 from ..errors import Conflict, TooBusy
-from ..models import Run, RunStatus
+from ..models import Run, RunKind, RunStatus
 from ..runner import JobManager
 from ..schemas import Origin, RunClone, RunCreate, RunFacets, RunPublic, RunSet, RunsPublic, RunUpdate, SortKey
 from ..settings import Settings
@@ -119,6 +119,7 @@ def run_filter(
         str | None, Query(max_length=200, description="words in the name, a tag or the notes; #N: run N")
     ] = None,
     status: Annotated[RunStatus | None, Query()] = None,
+    kind: Annotated[RunKind | None, Query(description="simulated, or measured: trials from a rig")] = None,
     family: Annotated[str | None, Query(pattern="^[a-z0-9-]{1,40}$")] = None,
     mode: Annotated[str | None, Query(pattern="^(ilc|rc)$")] = None,
     models: Annotated[int | None, Query(ge=1, le=2)] = None,
@@ -144,6 +145,7 @@ def run_filter(
         ids=wanted,
         q=q,
         status=status,
+        kind=kind,
         family=family,
         mode=mode,
         models=models,
