@@ -65,6 +65,11 @@ class Client:
         self._http.close()
 
     def _call(self, method: str, path: str, **kwargs: Any) -> Any:
+        response = self._request(method, path, **kwargs)
+        return None if response.status_code == 204 else response.json()
+
+    def _request(self, method: str, path: str, **kwargs: Any) -> httpx.Response:
+        """The answer; ApiError for a non-2xx one."""
         response = self._http.request(method, f"/api{path}", **kwargs)
         if response.is_error:
             try:
@@ -72,7 +77,7 @@ class Client:
             except ValueError:
                 detail = response.text
             raise ApiError(response.status_code, detail)
-        return None if response.status_code == 204 else response.json()
+        return response
 
     def health(self) -> dict[str, Any]:
         return self._call("GET", "/health")
@@ -101,6 +106,31 @@ class Client:
     def trial(self, run_id: int, k: int) -> dict[str, Any]:
         """Signals of trial k (1-based)."""
         return self._call("GET", f"/runs/{run_id}/trials/{k}")
+
+    def controller(self, run_id: int, fmt: str) -> bytes:
+        """The run's designed controller exported as `fmt` (json | mat | c: a zip of the header and source)."""
+        return self._request("GET", f"/runs/{run_id}/controller", params={"format": fmt}).content
+
+    def open_measured(self, run_id: int, *, trials: int, source: dict[str, Any], name: str | None = None) -> Any:
+        """A running measured run of run `run_id`'s design, streamed by this client (201)."""
+        body: dict[str, Any] = {"trials": trials, "source": source} | ({"name": name} if name else {})
+        return self._call("POST", f"/runs/{run_id}/measured", json=body)
+
+    def put_measured_trial(self, run_id: int, k: int, body: dict[str, Any]) -> dict[str, Any]:
+        """Trial k of a streamed measured run (`body` as PUT /api/runs/{id}/measured/trials/{k} takes it)."""
+        return self._call("PUT", f"/runs/{run_id}/measured/trials/{k}", json=body)
+
+    def finish_measured(self, run_id: int, *, ended: str) -> dict[str, Any]:
+        """End a streamed measured run (done with its trials); the Run."""
+        return self._call("POST", f"/runs/{run_id}/measured/finish", json={"ended": ended})
+
+    def import_measurements(
+        self, run_id: int, data: bytes, *, name: str | None = None, tags: list[str] | None = None
+    ) -> dict[str, Any]:
+        """A file of measured trials (CSV, NPZ or MAT bytes) as a measured run of run `run_id`'s design (201)."""
+        params: dict[str, Any] = {"tags": tags or []} | ({"name": name} if name else {})
+        headers = {"Content-Type": "application/octet-stream"}
+        return self._call("POST", f"/runs/{run_id}/measurements", content=data, params=params, headers=headers)
 
     def cancel(self, run_id: int) -> dict[str, Any]:
         return self._call("POST", f"/runs/{run_id}/cancel")

@@ -67,3 +67,11 @@ test("two classical runs differ by their learning parameters, named; a paper run
   assert.equal(settingLabel("learning.gamma"), "Learning: gamma");
   assert.ok(keys.indexOf("learning.gamma") < keys.indexOf("weights.q1"));
 });
+
+test("a measured run beside its design differs only in where its trials come from, the first row", () => {
+  const spec = { scheme: ILC, trials: 12 };
+  const { keys, cells } = diff([run(1, spec, { kind: "simulated" }), run(2, spec, { kind: "measured", design_run_id: 1 })]);
+  assert.deepEqual(keys, ["kind"]);
+  assert.deepEqual(cells.map((c) => c.kind.text), ["the model (simulated)", "a rig (measured)"]);
+  assert.equal(settingLabel("kind"), "Trials from");
+});

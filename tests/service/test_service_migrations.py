@@ -153,3 +153,35 @@ def test_the_list_columns_upgrade_labels_and_indexes_every_stored_run(database_u
     index_names = {ix["name"] for ix in inspect(engine).get_indexes("run_tags")}
     assert "ix_run_tags_tag_run_id" in index_names and "ix_run_tags_tag" not in index_names
     engine.dispose()
+
+
+def test_measured_runs_upgrade_keeps_every_run_and_its_id_sequence(database_url):
+    """0011 on a database as 0010 left it (three runs, the newest deleted): every run readable as a simulated run
+    with its list columns and indexes, and the deleted id still never handed out again (SQLite rebuilds the table
+    for the foreign key)."""
+    engine = make_engine(database_url)
+    cfg = alembic_config(Settings().migrations_dir)
+    with engine.connect() as connection, migration_connection(connection):
+        cfg.attributes["connection"] = connection
+        command.upgrade(cfg, "0010")
+    insert = (
+        "INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials, trials_done,"
+        " engine_version, family) VALUES ('old', '', 'done', '2026-12-01', 'ilc', 2, 'current', '{}', 1, 1, '0.1.0',"
+        " 'internal-model')"
+    )
+    with engine.begin() as db:
+        for _ in range(3):
+            db.exec_driver_sql(insert)
+        db.exec_driver_sql("INSERT INTO trials VALUES (1, 1, 1e-3, 1e-2, 1e-1)")
+        db.exec_driver_sql("DELETE FROM runs WHERE id = 3")
+    upgrade_to_head(engine, Settings().migrations_dir)
+    with engine.begin() as db:
+        rows = db.exec_driver_sql("SELECT id, kind, design_run_id, measurement, condition FROM runs ORDER BY id").all()
+        simulated = ("simulated", None, None, "design model")
+        assert [tuple(row) for row in rows] == [(1, *simulated), (2, *simulated)]
+        assert db.exec_driver_sql("SELECT count(*) FROM trials").scalar() == 1
+        db.exec_driver_sql(insert)
+        assert db.exec_driver_sql("SELECT max(id) FROM runs").scalar() == 4
+    kept = {ix["name"] for ix in inspect(engine).get_indexes("runs")}  # 0010's, through SQLite's rebuild
+    assert {"ix_runs_condition", "ix_runs_scheme", "ix_runs_kind"} <= kept, kept
+    engine.dispose()

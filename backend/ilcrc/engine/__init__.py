@@ -12,6 +12,9 @@ Public API (the service, the CLI and scripted users rely on these names):
     VARIANTS                        the seven variants of the paper with their default weights
     solutions                       the remembered Riccati solutions (`forget()`, the ILCRC_SOLUTIONS store)
     error_spectrum(e, dt)           the error's spectrum, repeating and non-repeating parts
+    Stepper(design)                 a designed controller per sample (`step(e) -> u`); `form()` its SteppedForm
+    SIGNAL_UNITS                    the units of t, r, y, e, u
+    measured_result(spec, trials)   measured trials (r, y, u, e per axis) as a RunResult of the spec; axis_problems
 
 A spec's plant may be a python-control system (`python_control`), and `controller_ss(design)` and
 `closed_loop_ss(design)` give a design back as python-control systems; a RunResult prints as one line and draws
@@ -30,30 +33,39 @@ from .analysis import analyse
 from .catalog import catalog
 from .defaults import VARIANTS, Variant, default_observer, default_weights, variant_of
 from .errors import Cancelled, DesignError, EngineError, SimulationError, SpecError
+from .measured import MeasurementError, axis_problems, measured_result
 from .problem import RunProblem
 from .python_control import closed_loop_ss, controller_ss
-from .result import AxisResult, RunResult
+from .result import SIGNAL_UNITS, AxisResult, RunResult
 from .riccati import solutions
 from .run import check_spec, design_axes, prepare, run
 from .spec import LIMITS, SPEC_VERSION, RunSpec, Scheme, parse_spec, stored_spec
 from .spectrum import error_spectrum
+from .stepped_form import RingForm, SteppedForm
+from .stepper import Stepper
 
 __all__ = [
     "LIMITS",
+    "SIGNAL_UNITS",
     "SPEC_VERSION",
     "VARIANTS",
     "AxisResult",
     "Cancelled",
     "DesignError",
     "EngineError",
+    "MeasurementError",
+    "RingForm",
     "RunProblem",
     "RunResult",
     "RunSpec",
     "Scheme",
     "SimulationError",
     "SpecError",
+    "SteppedForm",
+    "Stepper",
     "Variant",
     "analyse",
+    "axis_problems",
     "catalog",
     "check_spec",
     "closed_loop_ss",
@@ -62,6 +74,7 @@ __all__ = [
     "default_weights",
     "design_axes",
     "error_spectrum",
+    "measured_result",
     "parse_spec",
     "prepare",
     "run",

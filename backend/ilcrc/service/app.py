@@ -21,6 +21,7 @@ from .finished_reads import FinishedReads
 from .headers import SecurityHeaders
 from .jobs import AnalysisPool, Executor, ProcessPool
 from .limits import BodyGuard
+from .measured import MeasuredRuns
 from .metrics import ServiceMetrics
 from .metrics import router as metrics_router
 from .observe import RequestObserver, templates
@@ -28,10 +29,12 @@ from .root_path import RootPath
 from .routes import (
     designs,
     fallback,
+    measured,
     meta,
     preview,
     ready,
     run_analysis,
+    run_controller,
     run_data,
     run_events,
     runs,
@@ -62,6 +65,8 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         executor=executor, sessions=app.state.sessions, hub=EventHub(), store_patience_s=settings.store_patience_s
     )
     app.state.jobs.start()
+    app.state.measured = MeasuredRuns(jobs=app.state.jobs, lease_s=settings.measured_lease_s)
+    app.state.measured.start()
     app.state.finished_reads = FinishedReads(settings.read_cache_bytes)
     app.state.studies = StudyDriver(jobs=app.state.jobs, max_active=settings.max_active_runs, workers=settings.workers)
     app.state.studies.start()
@@ -76,6 +81,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.analyses.shutdown()
         app.state.studies.shutdown()
         app.state.previews.shutdown()
+        app.state.measured.shutdown()
         app.state.jobs.shutdown()
         engine.dispose()
 
@@ -129,12 +135,26 @@ def create_app(settings: Settings, *, executor: Executor | None = None) -> FastA
     app.state.executor = executor
     app.state.metrics = ServiceMetrics(workers=settings.workers)
     app.openapi = functools.partial(openapi.document, app)  # type: ignore[method-assign]
-    app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes)
+    app.add_middleware(BodyGuard, max_bytes=settings.max_request_bytes, upload_bytes=settings.max_upload_bytes)
     security.install(app, settings)  # Host, Origin and token checks before the body is read
     failures.install(app)  # around both: an error anywhere inside is a JSON answer (a database's names its cause)
     app.add_middleware(SecurityHeaders, viewer_origin=settings.viewer_origin())  # on every answer
     api = APIRouter(prefix="/api")
-    modules = (runs, run_data, run_analysis, run_events, sweeps, tunings, designs, preview, viewer_tabs, meta, ready)
+    modules = (
+        runs,
+        run_data,
+        run_analysis,
+        run_controller,
+        measured,
+        run_events,
+        sweeps,
+        tunings,
+        designs,
+        preview,
+        viewer_tabs,
+        meta,
+        ready,
+    )
     for module in modules:
         api.include_router(module.router)
     app.include_router(api)

@@ -20,6 +20,7 @@ from .models import (
     Run,
     RunAnalysis,
     RunAxis,
+    RunKind,
     RunStatus,
     RunTag,
     Study,
@@ -40,15 +41,18 @@ __all__ = [
     "RunFilter",
     "active_runs_by_study",
     "active_study_runs",
+    "add_measured_run",
     "add_point",
     "add_run",
     "count_active",
     "count_by_status",
     "count_runs",
+    "create_measured_run",
     "create_run",
     "create_study",
     "delete_run",
     "delete_study",
+    "finish_measured",
     "finish_study",
     "finished_runs",
     "get_run",
@@ -69,9 +73,11 @@ __all__ = [
     "requeue_running",
     "room_for_runs",
     "run_facets",
+    "running_measured",
     "running_studies",
     "search_text",
     "store_analysis",
+    "store_measured_trials",
     "store_outcome",
     "study_by_id",
     "study_point",
@@ -163,11 +169,12 @@ class RunFilter:
     `q`: words that must each appear in the name, a tag or the notes (case-insensitive; "#12" is run 12);
     `origin`: "single" (launched on its own), "sweep", "tuning" or "study" (either); `since`/`until`: the
     creation time; `final_mse_min`/`final_mse_max`: bounds on the final MSE (runs without one are left out);
-    `ids`: only these runs."""
+    `ids`: only these runs; `kind`: "simulated" or "measured" (trials from a rig)."""
 
     ids: Sequence[int] | None = None
     q: str | None = None
     status: str | None = None
+    kind: str | None = None
     family: str | None = None
     mode: str | None = None
     models: int | None = None
@@ -210,6 +217,7 @@ def _filtered(query: Select[Any], f: RunFilter) -> Select[Any]:
     """`query` narrowed to the runs `f` lets through."""
     equal: tuple[tuple[InstrumentedAttribute[Any], Any], ...] = (
         (Run.status, f.status),
+        (Run.kind, f.kind),
         (Run.family, f.family),
         (Run.mode, f.mode),
         (Run.models, f.models),
@@ -310,8 +318,9 @@ def delete_run(session: Session, *, run: Run) -> None:
 
 
 def count_active(session: Session) -> int:
-    """Runs queued or running."""
-    return session.scalar(select(func.count()).where(Run.status.in_(ACTIVE))) or 0
+    """Simulated runs queued or running (a measured run streamed by a bridge takes no worker)."""
+    query = select(func.count()).where(Run.status.in_(ACTIVE), Run.kind == RunKind.simulated)
+    return session.scalar(query) or 0
 
 
 _RUN_CREATION_LOCK = 0x696C637263  # "ilcrc": the key of PostgreSQL's advisory lock on creating runs
@@ -366,9 +375,7 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
     if run is None or run.status != RunStatus.running:
         session.rollback()
         return False
-    connection = session.connection()  # Core inserts: the ORM's bulk path costs 0.2 s of key checks on 800 rows
-    for model, rows in ((RunAxis, outcome.axes), (Trial, outcome.trials), (TrialAxis, outcome.trial_axes)):
-        connection.execute(insert(cast(Table, model.__table__)), [{"run_id": run_id, **row} for row in rows])
+    _insert_outcome(session, run_id, outcome)
     run.status = RunStatus.done
     run.finished_at = _now()
     run.trials_done = len(outcome.trials)
@@ -379,10 +386,95 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
     return True
 
 
+def _insert_outcome(session: Session, run_id: int, outcome: Outcome, *, after: int = 0, axes: bool = True) -> None:
+    """The outcome's rows for `run_id`, its trials numbered from after + 1 (the run's axes too, if `axes`)."""
+    connection = session.connection()  # Core inserts: the ORM's bulk path costs 0.2 s of key checks on 800 rows
+    tables = [(Trial, outcome.trials), (TrialAxis, outcome.trial_axes)]
+    for model, rows in [(RunAxis, outcome.axes if axes else []), *tables]:
+        if rows:
+            values = [
+                {**row, "run_id": run_id} | ({"trial": row["trial"] + after} if "trial" in row else {}) for row in rows
+            ]
+            connection.execute(insert(cast(Table, model.__table__)), values)
+
+
+def add_measured_run(
+    session: Session,
+    *,
+    design: Run,
+    trials: int,
+    name: str,
+    tags: Sequence[str],
+    notes: str,
+    measurement: dict[str, Any],
+) -> Run:
+    """A measured run of `design`'s spec, running from now, without trials yet (flushed, not committed)."""
+    run = add_run(
+        session,
+        spec=design.spec,
+        spec_version=design.spec_version,
+        scheme={"mode": design.mode, "models": design.models, "error_path": design.error_path},
+        trials=trials,
+        engine_version=design.engine_version,
+        name=name,
+        tags=tags,
+        notes=notes,
+    )
+    run.kind, run.design_run_id, run.measurement = RunKind.measured, design.id, measurement
+    run.status, run.started_at, run.slowest_mode = RunStatus.running, _now(), design.slowest_mode
+    session.flush()
+    return run
+
+
+def store_measured_trials(session: Session, *, run: Run, outcome: Outcome, measurement: dict[str, Any]) -> None:
+    """Append the outcome's trials to a running measured run (after its `trials_done`), refresh its summary from
+    every stored trial, and replace its `measurement` (committed)."""
+    _append_trials(session, run, outcome, measurement)
+    session.commit()
+
+
+def create_measured_run(
+    session: Session, *, design: Run, outcome: Outcome, measurement: dict[str, Any], **labels: Any
+) -> Run:
+    """A finished measured run of `design` with every trial of `outcome`, in one transaction; `labels` are
+    `add_measured_run`'s name, tags and notes."""
+    run = add_measured_run(session, design=design, trials=len(outcome.trials), measurement=measurement, **labels)
+    _append_trials(session, run, outcome, measurement)
+    run.status, run.finished_at = RunStatus.done, _now()
+    session.commit()
+    return run
+
+
+def _append_trials(session: Session, run: Run, outcome: Outcome, measurement: dict[str, Any]) -> None:
+    _insert_outcome(session, run.id, outcome, after=run.trials_done, axes=run.trials_done == 0)
+    run.trials_done += len(outcome.trials)
+    first = session.scalar(select(Trial.mse).where(Trial.run_id == run.id, Trial.trial == 1))
+    final = session.scalar(select(Trial.mse).where(Trial.run_id == run.id, Trial.trial == run.trials_done))
+    least, effort = session.execute(
+        select(func.min(Trial.mse), func.avg(Trial.effort)).where(Trial.run_id == run.id)
+    ).one()
+    run.first_mse, run.final_mse, run.min_mse, run.mean_effort = first, final, least, effort
+    run.measurement = measurement
+    session.flush()
+
+
+def finish_measured(session: Session, *, run: Run, measurement: dict[str, Any]) -> None:
+    """A running measured run is done with the trials it has (`trials` becomes that count), or failed, `ended` its
+    error, when it has none (a run without a trial has no metrics to show; committed)."""
+    run.finished_at, run.measurement = _now(), measurement
+    if run.trials_done:
+        run.status, run.trials = RunStatus.done, run.trials_done
+    else:
+        run.status, run.error = RunStatus.failed, f"no trial was measured: {measurement.get('ended')}"
+    session.commit()
+
+
 def requeue_running(session: Session) -> list[int]:
-    """Put every running run back in the queue (the service stopped under it): as if it had never started,
-    so that its partial progress is forgotten; the ids, oldest first."""
-    ids = list(session.scalars(select(Run.id).where(Run.status == RunStatus.running).order_by(Run.id)).all())
+    """Put every running simulated run back in the queue (the service stopped under it): as if it had never
+    started, so that its partial progress is forgotten; the ids, oldest first. A running measured run has no job
+    to run again (`running_measured`)."""
+    running = select(Run.id).where(Run.status == RunStatus.running, Run.kind == RunKind.simulated)
+    ids = list(session.scalars(running.order_by(Run.id)).all())
     session.execute(
         update(Run)
         .where(Run.id.in_(ids), Run.status == RunStatus.running)
@@ -390,6 +482,12 @@ def requeue_running(session: Session) -> list[int]:
     )
     session.commit()
     return ids
+
+
+def running_measured(session: Session) -> list[Run]:
+    """The measured runs still running (streamed by a bridge), oldest first."""
+    query = select(Run).where(Run.status == RunStatus.running, Run.kind == RunKind.measured).order_by(Run.id)
+    return list(session.scalars(query).all())
 
 
 def _rowcount(result: Result[Any]) -> int:

@@ -143,6 +143,9 @@ class Settings(BaseSettings):
     line with the same fields, for a log collector."""
     max_request_bytes: Annotated[int, Field(ge=1024)] = 1_048_576
     """The largest request body accepted (413 beyond)."""
+    max_upload_bytes: Annotated[int, Field(ge=1024)] = 64 * 1_048_576
+    """The largest file of measured trials (`POST /api/runs/{id}/measurements`): 50 trials of three axes at N = 2000
+    as CSV are about 25 MB."""
     max_active_runs: Annotated[int, Field(ge=1)] = 100
     """Runs queued or running at once (429 beyond)."""
     max_page_size: Annotated[int, Field(ge=1)] = 500
@@ -166,6 +169,9 @@ class Settings(BaseSettings):
     busy_timeout_ms: Annotated[int, Field(ge=1, le=3_600_000)] = BUSY_TIMEOUT_MS
     """How long one SQLite write waits for a file another writer holds before it counts as busy (a request's
     503; a result's write is tried again, up to `store_patience_s`)."""
+    measured_lease_s: Annotated[float, Field(gt=0)] = 60.0
+    """A measured run streamed by a bridge (`ilcrc rig bridge`) that stores no trial for this long is closed, done
+    with the trials it has (a bridge killed without closing it)."""
     solutions_dir: Path | None = Field(
         default=None, validation_alias=AliasChoices("solutions_dir", "ILCRC_SOLUTIONS_DIR", "ILCRC_SOLUTIONS")
     )
@@ -246,6 +252,7 @@ class Settings(BaseSettings):
         """The limits the service adds to the engine's (returned by `/api/schemes`)."""
         return {
             "max_request_bytes": self.max_request_bytes,
+            "max_upload_bytes": self.max_upload_bytes,
             "max_active_runs": self.max_active_runs,
             "max_page_size": self.max_page_size,
             "workers": self.workers,
