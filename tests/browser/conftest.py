@@ -21,11 +21,11 @@ from pathlib import Path
 
 import httpx
 import pytest
-from playwright.sync_api import Browser, ConsoleMessage, Page, Response, expect, sync_playwright
+from playwright.sync_api import Browser, ConsoleMessage, Page, Response, expect
 
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
-from tests.viewer.browser import ARGS, ARTIFACTS, CHROMIUM, hide_software_notice
+from tests.viewer.browser import ARTIFACTS, hide_software_notice
 
 VIEWPORT = {"width": 1280, "height": 800}
 WAIT_MS = 60_000
@@ -116,15 +116,6 @@ def cancel_active_runs(svc: LiveService) -> list[int]:
         for run_id in active:
             api.post(f"/runs/{run_id}/cancel")  # 409 if it finished meanwhile: as good
     return active
-
-
-@pytest.fixture(scope="session")
-def browser() -> Iterator[Browser]:
-    """Debian's Chromium, one per worker (tests/viewer/browser.py)."""
-    with sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield chromium
-        chromium.close()
 
 
 @pytest.fixture

@@ -15,6 +15,7 @@ import httpx
 import pytest
 from playwright.sync_api import Page, expect
 
+from tests.browser.conftest import own_service
 from tests.browser.test_dashboard import open_dashboard, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, fits, size_of
 from tests.support.live_server import LiveService
@@ -36,6 +37,12 @@ KEYS = (
     "ilc-1-current",
     "ilc-1-previous",
 )
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveService]:
+    """A store of this module's own: the counts it checks are of every run in the store."""
+    yield from own_service(tmp_path_factory, "lab-year")
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,8 @@ from ilcrc.engine import run as run_spec
 from tests.browser.conftest import own_service
 from tests.browser.test_dashboard import open_dashboard, row, wait_finished
 from tests.browser.test_first_use import SIZE_IDS, SIZES, size_of
-from tests.support.view3d import the_view, wait_view
 from tests.support.live_server import LiveService
+from tests.support.view3d import the_view, wait_view
 
 pytestmark = pytest.mark.browser
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
@@ -140,7 +140,7 @@ def test_the_run_detail_shows_a_measured_trial_minus_the_simulation(
 
 @pytest.mark.view3d
 def test_the_3d_view_plays_a_measured_trial(page: Page, service, runs) -> None:
-    open_dashboard(page, service, f"?view=run&run={runs['measured']}&trial=5")
+    open_dashboard(page, service, f"?view=run&run={runs['measured']}&trial=5&3d=1")
     frame = the_view(page)
     assert wait_view(service, page, trial=5)["run"] == runs["measured"]
     shown = {kind: _view_mse(service, runs[kind], 5) for kind in ("measured", "design")}

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import httpx
 import pytest
-from playwright.sync_api import Page, expect
+from playwright.sync_api import Browser, Page, expect
 
 from tests.support.live_server import LiveService, free_port, live_service
-from tests.viewer.browser import chromium, hide_software_notice, wait_connected
+from tests.viewer.browser import hide_software_notice, wait_connected
 
 pytestmark = pytest.mark.browser
 
@@ -111,52 +111,49 @@ def proxy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Proxy]:
             log.close()
 
 
-def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Proxy):
+def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Proxy, browser: Browser):
     origin = proxy.url.split("/ilcrc/")[0]
     outside: list[str] = []  # requests that left the proxy's /ilcrc/ (an absolute path in the dashboard)
     errors: list[str] = []  # the page's errors and failed answers (429 is the busy answer the dashboard retries)
-    with chromium() as browser:
-        context = browser.new_context(viewport={"width": 1280, "height": 800})
-        hide_software_notice(context)
-        page: Page = context.new_page()
-        page.set_default_timeout(30_000)
-        page.on(
-            "request", lambda r: outside.append(r.url) if r.url.startswith(origin) and "/ilcrc/" not in r.url else None
-        )
-        page.on("pageerror", lambda exc: errors.append(str(exc)))
-        page.on(  # failed loads are checked by their answers, below: the console does not say which failed
-            "console",
-            lambda msg: (
-                errors.append(msg.text)
-                if msg.type == "error" and origin in str(msg.location) and "Failed to load resource" not in msg.text
-                else None
-            ),
-        )
-        page.on(
-            "response",
-            lambda r: (
-                errors.append(f"{r.request.method} {r.url} -> {r.status}")
-                if r.url.startswith(origin) and r.status >= 400 and r.status != 429
-                else None
-            ),
-        )
-        page.goto(proxy.url)
-        expect(page.locator("#health")).to_contain_text("connected")
-        page.fill("#f-name", "through nginx")
-        page.fill("#f-trials", "3")
-        with page.expect_response(lambda r: r.url == f"{proxy.url}api/runs" and r.request.method == "POST") as posted:
-            page.click("#launch-btn")
-        assert posted.value.status == 202, posted.value.text()
-        run_id = posted.value.json()["id"]
-        progress = page.locator(f'#runs-table tbody tr[data-id="{run_id}"] .progress')
-        expect(progress).to_have_attribute("data-status", "done", timeout=RUN_TIMEOUT_MS)
-        assert int(progress.get_attribute("data-events") or 0) > 0, "no progress event came through nginx (SSE)"
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    hide_software_notice(context)
+    page: Page = context.new_page()
+    page.set_default_timeout(30_000)
+    page.on("request", lambda r: outside.append(r.url) if r.url.startswith(origin) and "/ilcrc/" not in r.url else None)
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.on(  # failed loads are checked by their answers, below: the console does not say which failed
+        "console",
+        lambda msg: (
+            errors.append(msg.text)
+            if msg.type == "error" and origin in str(msg.location) and "Failed to load resource" not in msg.text
+            else None
+        ),
+    )
+    page.on(
+        "response",
+        lambda r: (
+            errors.append(f"{r.request.method} {r.url} -> {r.status}")
+            if r.url.startswith(origin) and r.status >= 400 and r.status != 429
+            else None
+        ),
+    )
+    page.goto(proxy.url)
+    expect(page.locator("#health")).to_contain_text("connected")
+    page.fill("#f-name", "through nginx")
+    page.fill("#f-trials", "3")
+    with page.expect_response(lambda r: r.url == f"{proxy.url}api/runs" and r.request.method == "POST") as posted:
+        page.click("#launch-btn")
+    assert posted.value.status == 202, posted.value.text()
+    run_id = posted.value.json()["id"]
+    progress = page.locator(f'#runs-table tbody tr[data-id="{run_id}"] .progress')
+    expect(progress).to_have_attribute("data-status", "done", timeout=RUN_TIMEOUT_MS)
+    assert int(progress.get_attribute("data-events") or 0) > 0, "no progress event came through nginx (SSE)"
 
-        page.goto(f"{proxy.url}?view=run&run={run_id}&trial=3")
-        view = page.locator("#viewer-3d iframe")
-        expect(view).to_have_attribute("src", re.compile(rf"^{re.escape(proxy.url)}view/\?websocket="), timeout=30_000)
-        wait_connected(view.content_frame)  # the view's websocket came through nginx, and its origin was accepted
-        context.close()
+    page.goto(f"{proxy.url}?view=run&run={run_id}&trial=3&3d=1")  # 3d=1: the detail's 3D view at once
+    view = page.locator("#viewer-3d iframe")
+    expect(view).to_have_attribute("src", re.compile(rf"^{re.escape(proxy.url)}view/\?websocket="), timeout=30_000)
+    wait_connected(view.content_frame)  # the view's websocket came through nginx, and its origin was accepted
+    context.close()
     assert not outside, f"requests outside /ilcrc/: {outside}"
     assert not errors, errors
     assert "refused a websocket" not in proxy.service.log()

@@ -10,7 +10,7 @@ from ilcrc.engine.stepper import Stepper
 
 from ..engine.cases import SCHEMES, coupled_mimo, plant_spec, scheme_id
 
-__all__ = ["CASES", "case_id", "python_inputs", "stepper_outputs"]
+__all__ = ["CASES", "case_id", "python_inputs", "stepper_outputs", "tolerance"]
 
 _T = np.arange(24) / 24
 CASES = [{"scheme": s, "axes": {"y": {}}, "noise": {"std": 1e-5, "seed": 3}} for s in SCHEMES] + [
@@ -27,6 +27,13 @@ CASES = [{"scheme": s, "axes": {"y": {}}, "noise": {"std": 1e-5, "seed": 3}} for
 ]
 """The seven variants (N = 200, with measurement noise), RC with a band-limited internal model (H = 8) and
 output-injection ILC on a coupled 2x2 plant with D != 0 (two channels per ring)."""
+
+
+def tolerance(spec: dict) -> float:
+    """How close an export's u must be to the Stepper's, relative to its size: 1e-12 (issue 29) for the gantry's
+    designs; 5e-12 for the coupled 2x2 plant, whose two-channel sums round in another order in each stepper
+    (1.6e-12 measured since its design moved to the structured Riccati route)."""
+    return 5e-12 if "plant" in spec else 1e-12
 
 
 def case_id(spec: dict) -> str:

@@ -1,6 +1,6 @@
 """The C99 export compiles cleanly (gcc -std=c99 -O2 -Wall -Wextra -Werror), needs nothing of libc but memset, and
 its step, driven through two trials (ILC with its reset, RC continuous) with the inputs the Python Stepper gets,
-gives the Stepper's u to 1e-12 of its size: the seven schemes, a band-limited model and a coupled 2x2 plant."""
+gives the Stepper's u to 1e-12 of its size (the coupled plant: `cases.tolerance`): the seven schemes, a band-limited model and a coupled 2x2 plant."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 
 from ilcrc.export import controller_export, export_files
 
-from .cases import CASES, case_id, python_inputs, stepper_outputs
+from .cases import CASES, case_id, python_inputs, stepper_outputs, tolerance
 
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"]
 
@@ -90,5 +90,5 @@ def test_the_compiled_step_is_the_stepper(spec: dict, tmp_path: Path) -> None:
     done = subprocess.run([str(tmp_path / "driver")], input=feed, capture_output=True, timeout=60, check=True)
     expected = stepper_outputs(spec, r, y)
     compiled = np.frombuffer(done.stdout, dtype="<f8").reshape(expected.shape)
-    assert np.max(np.abs(compiled - expected)) <= 1e-12 * np.max(np.abs(expected))
+    assert np.max(np.abs(compiled - expected)) <= tolerance(spec) * np.max(np.abs(expected))
     assert np.max(np.abs(expected[1])) > 0.0  # the second trial acts: the reset (or the carried state) is exercised

@@ -1,6 +1,6 @@
 """The JSON and MAT exports read back (json, scipy.io.loadmat) hold what was designed, and stepped by this test's
 own plain reading of their documented step (np.roll for the shift: nothing shared with the product) give the
-Python Stepper's u to 1e-12 of its size through two trials, for the seven schemes, a band-limited model and a
+Python Stepper's u to 1e-12 of its size (the coupled plant: `cases.tolerance`) through two trials, for the seven schemes, a band-limited model and a
 coupled 2x2 plant."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from ilcrc import __version__
 from ilcrc.engine import Scheme, default_weights
 from ilcrc.export import controller_export, export_files, spec_hash
 
-from .cases import CASES, case_id, python_inputs, stepper_outputs
+from .cases import CASES, case_id, python_inputs, stepper_outputs, tolerance
 
 
 def _from_json(data: bytes, name: str) -> dict:
@@ -95,7 +95,7 @@ def test_the_file_read_back_and_stepped_is_the_stepper(spec: dict, fmt: str) -> 
     assert axis["doc"]["spec_hash"] == spec_hash(spec) and axis["doc"]["engine_version"] == __version__
     assert "Between ILC trials" in axis["doc"]["how_to_step"]
     mine = _step_all(axis, r, y)
-    assert np.max(np.abs(mine - expected)) <= 1e-12 * np.max(np.abs(expected))
+    assert np.max(np.abs(mine - expected)) <= tolerance(spec) * np.max(np.abs(expected))
 
 
 def test_the_json_export_says_where_it_came_from_and_in_which_units() -> None:
