@@ -1,6 +1,6 @@
 """The C99 export compiles cleanly (gcc -std=c99 -O2 -Wall -Wextra -Werror), needs nothing of libc but memset, and
 its step, driven through two trials (ILC with its reset, RC continuous) with the inputs the Python Stepper gets,
-gives the Stepper's u to 1e-12 of its size (the coupled plant: `cases.tolerance`): the seven schemes, a band-limited model and a coupled 2x2 plant."""
+gives the Stepper's u to 1e-12 of its size: the seven schemes, a band-limited model and a coupled 2x2 plant."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The JSON and MAT exports read back (json, scipy.io.loadmat) hold what was designed, and stepped by this test's
 own plain reading of their documented step (np.roll for the shift: nothing shared with the product) give the
-Python Stepper's u to 1e-12 of its size (the coupled plant: `cases.tolerance`) through two trials, for the seven schemes, a band-limited model and a
+Python Stepper's u to 1e-12 of its size through two trials, for the seven schemes, a band-limited model and a
 coupled 2x2 plant."""
 
 from __future__ import annotations
