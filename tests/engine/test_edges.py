@@ -97,21 +97,17 @@ def test_the_paper_variants_answer_at_the_edges_or_say_why(spec: dict) -> None:
         assert report["axes"]["x"]["spectral_radius"] == axis.design["slowest_mode"]
     if ahead is not None and ahead["mse"] is not None:
         np.testing.assert_array_equal(ahead["mse"], result.mse)
-    if des.internal_model.harmonics is None:
+    if des.internal_model.harmonics is None:  # the independent delay-line simulation has the N-tap model only
         steps = reference_sim.simulate(
             des, problem.true_plant, problem.reference, problem.disturbance, np.zeros_like(axis.e), spec["trials"]
         )
         for name in ("y", "u", "e"):
             _agrees(getattr(axis, name), steps[name], name)
-        stepper = Stepper(des)
-        for k in range(axis.e.shape[0]):
-            u = np.array([stepper.step(e) for e in axis.e[k]])
-            stepper.end_trial()
-            _agrees(u, axis.u[k], f"Stepper u, trial {k + 1}", scale=np.max(np.abs(axis.u)))
-    else:
-        with pytest.raises(EngineError) as info:
-            Stepper(des)
-        assert info.value.field == "internal_model"
+    stepper = Stepper(des)  # a band-limited model too: the Stepper steps it densely (issue 29)
+    for k in range(axis.e.shape[0]):
+        u = np.array([stepper.step(e) for e in axis.e[k]])
+        stepper.end_trial()
+        _agrees(u, axis.u[k], f"Stepper u, trial {k + 1}", scale=np.max(np.abs(axis.u)))
 
 
 @SEARCH
