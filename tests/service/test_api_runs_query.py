@@ -142,6 +142,9 @@ def test_a_list_of_ids_resolves_every_run_however_old(client, lab, executor):
     assert "at most 500" in too_many.json()["detail"][0]["msg"]
     bad = client.get("/api/runs", params={"ids": "1,two"})
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "ids"]
+    for path in ("/api/runs", "/api/runs/newest"):  # beyond the 32-bit id column: PostgreSQL answered 500
+        huge = client.get(path, params={"ids": "1,9800573924"})
+        assert huge.status_code == 422 and huge.json()["detail"][0]["loc"] == ["query", "ids"], huge.text
 
 
 def test_facets_list_every_tag_and_condition_with_its_count(client, lab):

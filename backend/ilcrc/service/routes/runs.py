@@ -14,7 +14,7 @@ from ilcrc.engine import SPEC_VERSION, RunProblem
 
 from ...version import __version__
 from .. import repository as repo
-from ..deps import MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
+from ..deps import MAX_ID, MAX_INT, FinishedReadsDep, JobsDep, RunId, SessionDep, SettingsDep, WriteSessionDep
 from ..errors import Conflict, TooBusy
 from ..models import Run, RunKind, RunStatus
 from ..runner import JobManager
@@ -140,6 +140,9 @@ def run_filter(
     wanted = None if ids is None else [int(i) for i in ids.split(",")]
     if wanted is not None and len(wanted) > MAX_IDS:
         message = f"at most {MAX_IDS} ids at a time, not {len(wanted)}"
+        raise RequestValidationError([{"loc": ["query", "ids"], "msg": message, "type": "value_error"}])
+    if wanted is not None and max(wanted) > MAX_ID:  # a 32-bit column: PostgreSQL would refuse the query
+        message = f"an id is at most {MAX_ID}, not {max(wanted)}"
         raise RequestValidationError([{"loc": ["query", "ids"], "msg": message, "type": "value_error"}])
     return repo.RunFilter(
         ids=wanted,
