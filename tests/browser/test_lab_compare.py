@@ -9,7 +9,6 @@ from __future__ import annotations
 import csv
 import math
 import struct
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -183,9 +182,8 @@ def test_exports_carry_legend_and_title_and_the_csv_every_curve(page: Page, serv
     for fmt in ("svg", "png"):
         downloads.clear()
         page.locator(f"#export-{fmt}").click()
-        deadline = time.monotonic() + 30
-        while len(downloads) < 2 and time.monotonic() < deadline:  # one file per plot: MSE, then effort
-            page.wait_for_timeout(100)
+        while len(downloads) < 2:  # one file per plot: MSE, then effort (the listener sees every one)
+            page.wait_for_event("download", timeout=30_000)
         names = sorted(d.suggested_filename for d in downloads)
         assert names == [f"compare-effort-all-axes.{fmt}", f"compare-mse-all-axes.{fmt}"]
         files[fmt] = []

@@ -70,11 +70,11 @@ def submit(client: TestClient, path: str, body: dict[str, Any]) -> dict[str, Any
 
 
 def settled(api: httpx.Client, path: str, timeout_s: float) -> dict[str, Any]:
-    """GET `path` (a sweep or a tuning of a live service) every 0.5 s until it is no longer running; its
+    """GET `path` (a sweep or a tuning of a live service) every 0.2 s until it is no longer running; its
     view. AssertionError with its progress after `timeout_s`."""
     deadline = time.monotonic() + timeout_s
     while (view := api.get(path).json())["status"] == "running":
         assert time.monotonic() < deadline, f"{path} still running: {view['progress']}"
-        time.sleep(0.5)
+        time.sleep(0.2)
     result: dict[str, Any] = view
     return result
