@@ -138,12 +138,13 @@ def run_filter(
 ) -> repo.RunFilter:
     """The filters of a list of runs, from the query string (every given one at once)."""
     wanted = None if ids is None else [int(i) for i in ids.split(",")]
+    refusal = None
     if wanted is not None and len(wanted) > MAX_IDS:
-        message = f"at most {MAX_IDS} ids at a time, not {len(wanted)}"
-        raise RequestValidationError([{"loc": ["query", "ids"], "msg": message, "type": "value_error"}])
-    if wanted is not None and max(wanted) > MAX_ID:  # a 32-bit column: PostgreSQL would refuse the query
-        message = f"an id is at most {MAX_ID}, not {max(wanted)}"
-        raise RequestValidationError([{"loc": ["query", "ids"], "msg": message, "type": "value_error"}])
+        refusal = f"at most {MAX_IDS} ids at a time, not {len(wanted)}"
+    elif wanted is not None and max(wanted) > MAX_ID:  # a 32-bit column: PostgreSQL would refuse the query
+        refusal = f"an id is at most {MAX_ID}, not {max(wanted)}"
+    if refusal is not None:
+        raise RequestValidationError([{"loc": ["query", "ids"], "msg": refusal, "type": "value_error"}])
     return repo.RunFilter(
         ids=wanted,
         q=q,
