@@ -88,8 +88,10 @@ def test_the_browser_gets_the_poses_the_server_set(connect) -> None:
 
     def arrived() -> bool:
         messages = tab.messages()
+        told = {m["name"] for m in messages if m["type"] == "SetPositionMessage"}
         return all(
-            np.allclose(last_position(messages, name), getattr(tab.session.parts.gantry, part).position)
+            name in told
+            and np.allclose(last_position(messages, name), getattr(tab.session.parts.gantry, part).position)
             for name, part in parts
         )
 
