@@ -24,8 +24,14 @@ from tests.support.studies import until
 ENDED = {"done", "failed", "cancelled"}
 # Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
 POINT = {**DEFAULT_SPEC, "trials": 30}
-# A long design (it does not poll for a stop): still designing when its cancel's grace time is over.
-LONG_DESIGN_SPEC = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "samples": 1500, "axes": {"x": {}}}
+# A long design (it does not poll for a stop): still designing when its cancel's grace time (2 s) is over, on a
+# busy machine too. Three axes at N = 2000 design in 4.4 s calm; one axis at N = 1500 took 1.9 s, about the grace
+# itself, so on a busy clone it could end before the grace did, and then no restart is due.
+LONG_DESIGN_SPEC = {
+    "scheme": {"mode": "rc", "models": 2, "error_path": "current"},
+    "samples": 2000,
+    "axes": {"x": {}, "y": {}, "z": {}},
+}
 
 
 def _point(i: int) -> dict:

@@ -28,12 +28,12 @@ def _ilcrc(*args: str) -> subprocess.CompletedProcess[str]:
 def test_submit_wait_runs_show(service: LiveService, tmp_path):
     spec_file = tmp_path / "spec.json"
     spec_file.write_text(json.dumps(SPEC))
-    submitted = _ilcrc("submit", str(spec_file), "--wait", "--name", "cli", "--tag", "cli", "--url", service.url)
+    submitted = _ilcrc("submit", str(spec_file), "--wait", "--name", "cli", "--tag", "cli-submit", "--url", service.url)
     assert submitted.returncode == 0, submitted.stderr
     run_id = int(submitted.stdout.split()[2])
     assert f"submitted run {run_id} (queued)" in submitted.stdout and "done" in submitted.stdout
 
-    listed = _ilcrc("runs", "--tag", "cli", "--url", service.url)
+    listed = _ilcrc("runs", "--tag", "cli-submit", "--url", service.url)
     assert listed.returncode == 0 and "1 of 1 runs" in listed.stdout and "final MSE" in listed.stdout
 
     shown = _ilcrc("show", str(run_id), "--url", service.url)
