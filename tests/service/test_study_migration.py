@@ -18,12 +18,13 @@ from typing import Any
 
 import pytest
 from alembic import command
-from sqlalchemy import MetaData, create_engine, insert, select, text
+from sqlalchemy import MetaData, create_engine, select
 
 from ilcrc.service.db import alembic_config, make_engine, migration_connection
 from ilcrc.service.settings import Settings
 from tests.service import test_api_logic as in_process
 from tests.support.scripted_executor import ScriptedExecutor
+from tests.support.sqlite_rows import copy_to_postgres
 from tests.support.studies import finish_study, submit
 
 pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
@@ -45,25 +46,6 @@ def _migrate(url: str, revision: str, *, down: bool = False) -> None:
     engine.dispose()
 
 
-def _copy_to_postgres(url: str) -> None:
-    """The old SQLite file's rows in a PostgreSQL database at revision 0007, its id sequences where the
-    old code left them (deleted ids included)."""
-    _migrate(url, "0007")
-    source, target = create_engine(f"sqlite:///{OLD_DB}"), create_engine(url)
-    old, new = MetaData(), MetaData()
-    old.reflect(source)
-    new.reflect(target)
-    with source.connect() as reading, target.begin() as writing:
-        for table in COPIED:
-            rows = [dict(row._mapping) for row in reading.execute(select(old.tables[table]))]
-            if rows:
-                writing.execute(insert(new.tables[table]), rows)
-        for name, seen in reading.execute(text("SELECT name, seq FROM sqlite_sequence")):
-            writing.execute(text("SELECT setval(pg_get_serial_sequence(:t, 'id'), :v)"), {"t": name, "v": seen})
-    source.dispose()
-    target.dispose()
-
-
 @pytest.fixture(params=["sqlite", "postgresql"])
 def old_database(request: pytest.FixtureRequest, tmp_path: Path) -> Path | str:
     """A database as d81a820's service left it: a copy of the file, or its rows on PostgreSQL."""
@@ -71,7 +53,8 @@ def old_database(request: pytest.FixtureRequest, tmp_path: Path) -> Path | str:
         shutil.copy(OLD_DB, tmp_path / "ilcrc.db")
         return tmp_path / "ilcrc.db"
     url = request.getfixturevalue("postgres").new_database()
-    _copy_to_postgres(url)
+    _migrate(url, "0007")
+    copy_to_postgres(OLD_DB, url, COPIED)
     return url
 
 

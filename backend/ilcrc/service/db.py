@@ -108,19 +108,25 @@ def upgrade_to_head(engine: Engine, migrations_dir: Path) -> None:
 
 @contextmanager
 def migration_connection(connection: Connection) -> Iterator[None]:
-    """One write transaction on `connection` for migrations. On SQLite, foreign keys are off meanwhile
-    (a table that batch mode rebuilds is dropped and recreated, which would otherwise cascade to its
-    children) and checked before the commit."""
+    """A write transaction on `connection` for migrations, committed at the end. A migration may commit in
+    between (0012 commits each run it rewrites), and the next statement begins the next write transaction.
+    On SQLite, foreign keys are off meanwhile (a table that batch mode rebuilds is dropped and recreated,
+    which would otherwise cascade to its children) and checked before the commit."""
     sqlite = connection.dialect.name == "sqlite"
     if sqlite:  # a pragma that only works outside a transaction: on the driver's connection, before BEGIN
         connection.connection.driver_connection.execute("PRAGMA foreign_keys=OFF")  # type: ignore[union-attr]
+    writer = connection.execution_options(**{_WRITE: True})
+    writer.begin()
     try:
-        with connection.execution_options(**{_WRITE: True}).begin():
-            yield
-            if sqlite:
-                broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
-                if broken:
-                    raise RuntimeError(f"the migration left {len(broken)} rows with broken foreign keys")
+        yield
+        if sqlite:
+            broken = writer.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+            if broken:
+                raise RuntimeError(f"the migration left {len(broken)} rows with broken foreign keys")
+        writer.commit()
+    except BaseException:
+        writer.rollback()
+        raise
     finally:
         if sqlite:
             connection.connection.driver_connection.execute("PRAGMA foreign_keys=ON")  # type: ignore[union-attr]
