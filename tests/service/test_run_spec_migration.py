@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from alembic import command
 from fastapi.testclient import TestClient
-from sqlalchemy import text
+from sqlalchemy import inspect, text
 
 from ilcrc.service.app import create_app
 from ilcrc.service.db import alembic_config, make_engine, migration_connection
@@ -59,12 +59,16 @@ def _until_done(client: TestClient, run_id: int, timeout_s: float = 30.0) -> Non
 
 
 def _rows(url: str, run_ids: list[int]) -> list[int]:
-    """The per-trial rows of `run_ids`: metrics, then signals."""
+    """The stored trials of `run_ids`: metric rows, then (trial, axis) signals (`trial_axes` rows before 0012,
+    the trials of the `e` series after)."""
     engine = make_engine(url)
     where = f"WHERE run_id IN ({', '.join(map(str, run_ids))})"
+    signals = "SELECT sum(trials) FROM axis_series {} AND series = 'e'"
+    if not inspect(engine).has_table("axis_series"):
+        signals = "SELECT count(*) FROM trial_axes {}"
     with engine.connect() as connection:
         counts = [
-            connection.execute(text(f"SELECT count(*) FROM {t} {where}")).scalar_one() for t in ("trials", "trial_axes")
+            connection.execute(text(q.format(where))).scalar_one() for q in ("SELECT count(*) FROM trials {}", signals)
         ]
     engine.dispose()
     return counts

@@ -26,7 +26,7 @@ from ilcrc.service.settings import Settings
 pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
 
 REPO = Path(__file__).resolve().parents[2]
-TABLES = {"runs", "run_tags", "run_axes", "trials", "trial_axes", "run_analyses", "studies", "study_points"}
+TABLES = {"runs", "run_tags", "run_axes", "trials", "axis_series", "run_analyses", "studies", "study_points"}
 TABLES |= {"study_runs"}
 
 

@@ -1,6 +1,6 @@
-"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics and signals, the
-design analysis of a run once it has been asked for, and the studies (sweeps and tunings) with their points
-and the runs of those."""
+"""The store (SQLAlchemy 2 ORM): runs, their tags, per-axis references, per-trial metrics, each axis's signals
+and metrics of every trial in one blob per series, the design analysis of a run once it has been asked for,
+and the studies (sweeps and tunings) with their points and the runs of those."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 __all__ = [
     "FINISHED",
+    "AxisSeries",
     "Base",
     "Run",
     "RunAnalysis",
@@ -40,7 +41,6 @@ __all__ = [
     "StudyRun",
     "StudyStatus",
     "Trial",
-    "TrialAxis",
 ]
 
 _NAMING = {
@@ -183,21 +183,22 @@ class Trial(Base):
     peak: Mapped[float] = mapped_column(Float)
 
 
-class TrialAxis(Base):
-    """Trial k on one axis: metrics (MSE per channel too) and the signals y, u, e (see `codec`)."""
+class AxisSeries(Base):
+    """Every trial of one axis of a run in one blob: a signal (`y`, `e`: (trials, N, outputs); `u`: (trials, N,
+    inputs)) or a per-trial metric (`mse`, `effort`, `peak`: (trials,); `mse_channels`: (trials, outputs)), as
+    `codec.pack_series` lays it out, trial-major, so that a reader slices trial k's bytes out in SQL.
 
-    __tablename__ = "trial_axes"
+    A simulated run has one row per axis and series (`first` = 1). A measured run streamed in batches has one
+    row per batch, `first` its first trial (1-based) and `trials` how many it holds."""
+
+    __tablename__ = "axis_series"
 
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id", ondelete="CASCADE"), primary_key=True)
-    trial: Mapped[int] = mapped_column(Integer, primary_key=True)
     axis: Mapped[str] = mapped_column(String(8), primary_key=True)
-    mse: Mapped[float] = mapped_column(Float)
-    mse_channels: Mapped[list[float]] = mapped_column(JSON)
-    effort: Mapped[float] = mapped_column(Float)
-    peak: Mapped[float] = mapped_column(Float)
-    y: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
-    u: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
-    e: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    series: Mapped[str] = mapped_column(String(16), primary_key=True)
+    first: Mapped[int] = mapped_column(Integer, primary_key=True)
+    trials: Mapped[int] = mapped_column(Integer)
+    data: Mapped[bytes] = mapped_column(LargeBinary)
 
 
 class RunAnalysis(Base):

@@ -1,4 +1,4 @@
-"""A finished engine run as rows for the store, built in the worker process (compression runs there)."""
+"""A finished engine run as rows for the store, built in the worker process (packing runs there)."""
 
 from __future__ import annotations
 
@@ -7,27 +7,33 @@ from typing import Any
 
 from ilcrc.engine import RunResult
 
-from .codec import pack
+from .codec import pack, pack_series
 
-__all__ = ["Outcome", "outcome_of"]
+__all__ = ["METRICS", "SIGNALS", "Outcome", "outcome_of"]
+
+SIGNALS = ("y", "u", "e")
+"""The series of an axis that hold a trial's signals, (N, channels) per trial."""
+METRICS = ("mse", "mse_channels", "effort", "peak")
+"""The series of an axis that hold a trial's metrics (MSE per channel: (outputs,) per trial), in the order of
+`/api/runs/{id}/metrics`."""
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """Rows for `run_axes`, `trials` and `trial_axes` (trial numbers 1-based), plus the summary (the
-    engine's, and `slowest_mode`: the largest |z| of the designs' slowest closed-loop modes, None for a
-    result whose designs report none)."""
+    """Rows for `run_axes`, `trials` (trial numbers 1-based) and `axis_series` (each holding every trial, the
+    first one numbered 1), plus the summary (the engine's, and `slowest_mode`: the largest |z| of the designs'
+    slowest closed-loop modes, None for a result whose designs report none)."""
 
     engine_version: str
     summary: dict[str, float | None]
     axes: list[dict[str, Any]]
     trials: list[dict[str, Any]]
-    trial_axes: list[dict[str, Any]]
+    series: list[dict[str, Any]]
 
 
 def outcome_of(result: RunResult) -> Outcome:
-    """Metrics and compressed signals of every trial of `result`."""
-    axes, trial_axes = [], []
+    """Metrics and packed signals of every trial of `result`: per axis one blob per series."""
+    axes, series = [], []
     for name, axis in result.axes.items():
         axes.append(
             {
@@ -39,25 +45,14 @@ def outcome_of(result: RunResult) -> Outcome:
                 "r": pack(axis.r),
             }
         )
-        mse, channels, effort, peak = axis.mse, axis.mse_channels, axis.effort, axis.peak
-        for k in range(result.trials):
-            trial_axes.append(
-                {
-                    "trial": k + 1,
-                    "axis": name,
-                    "mse": float(mse[k]),
-                    "mse_channels": channels[k].tolist(),
-                    "effort": float(effort[k]),
-                    "peak": float(peak[k]),
-                    "y": pack(axis.y[k]),
-                    "u": pack(axis.u[k]),
-                    "e": pack(axis.e[k]),
-                }
-            )
+        series += [
+            {"axis": name, "series": key, "first": 1, "trials": result.trials, "data": pack_series(getattr(axis, key))}
+            for key in (*SIGNALS, *METRICS)
+        ]
     trials = [
         {"trial": k + 1, "mse": float(m), "effort": float(f), "peak": float(p)}
         for k, (m, f, p) in enumerate(zip(result.mse, result.effort, result.peak, strict=True))
     ]
     modes = [a.design["slowest_mode"] for a in result.axes.values() if "slowest_mode" in a.design]
     summary = result.summary() | {"slowest_mode": max(modes) if modes else None}
-    return Outcome(result.engine_version, summary, axes, trials, trial_axes)
+    return Outcome(result.engine_version, summary, axes, trials, series)

@@ -9,14 +9,15 @@ from datetime import UTC, datetime
 from typing import Any, cast
 
 import numpy as np
-from sqlalchemy import ColumnElement, Select, Table, and_, func, insert, select, update
+from sqlalchemy import ColumnElement, Integer, LargeBinary, Select, Table, and_, func, insert, select, update
 from sqlalchemy.engine import CursorResult, Result
-from sqlalchemy.orm import InstrumentedAttribute, Session, joinedload, undefer
+from sqlalchemy.orm import InstrumentedAttribute, Session, joinedload
 
-from .codec import unpack
+from .codec import unpack, unpack_series
 from .conditions import condition_of
 from .errors import NotFound
 from .models import (
+    AxisSeries,
     Run,
     RunAnalysis,
     RunAxis,
@@ -29,9 +30,8 @@ from .models import (
     StudyRun,
     StudyStatus,
     Trial,
-    TrialAxis,
 )
-from .outcome import Outcome
+from .outcome import METRICS, SIGNALS, Outcome
 from .studies.scores import Score
 
 __all__ = [
@@ -389,13 +389,14 @@ def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
 def _insert_outcome(session: Session, run_id: int, outcome: Outcome, *, after: int = 0, axes: bool = True) -> None:
     """The outcome's rows for `run_id`, its trials numbered from after + 1 (the run's axes too, if `axes`)."""
     connection = session.connection()  # Core inserts: the ORM's bulk path costs 0.2 s of key checks on 800 rows
-    tables = [(Trial, outcome.trials), (TrialAxis, outcome.trial_axes)]
-    for model, rows in [(RunAxis, outcome.axes if axes else []), *tables]:
+    tables = [
+        (RunAxis, [{**row, "run_id": run_id} for row in outcome.axes] if axes else []),
+        (Trial, [{**row, "run_id": run_id, "trial": row["trial"] + after} for row in outcome.trials]),
+        (AxisSeries, [{**row, "run_id": run_id, "first": row["first"] + after} for row in outcome.series]),
+    ]
+    for model, rows in tables:
         if rows:
-            values = [
-                {**row, "run_id": run_id} | ({"trial": row["trial"] + after} if "trial" in row else {}) for row in rows
-            ]
-            connection.execute(insert(cast(Table, model.__table__)), values)
+            connection.execute(insert(cast(Table, model.__table__)), rows)
 
 
 def add_measured_run(
@@ -502,25 +503,31 @@ def queued_runs(session: Session) -> list[tuple[Run, bool]]:
     return [(run, bool(in_study)) for run, in_study in rows]
 
 
+def _axes(session: Session, run_id: int) -> dict[str, RunAxis]:
+    return {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
+
+
 def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
     """Per-trial series of a run (empty until it is done): overall and per axis."""
     trials = session.execute(
         select(Trial.mse, Trial.effort, Trial.peak).where(Trial.run_id == run.id).order_by(Trial.trial)
     ).all()
-    rows = session.execute(  # columns, not entities: 600 ORM objects cost 5 ms of a 7 ms read
-        select(TrialAxis.axis, TrialAxis.mse, TrialAxis.mse_channels, TrialAxis.effort, TrialAxis.peak)
-        .where(TrialAxis.run_id == run.id)
-        .order_by(TrialAxis.axis, TrialAxis.trial)
+    rows = session.execute(
+        select(AxisSeries.axis, AxisSeries.series, AxisSeries.data)
+        .where(AxisSeries.run_id == run.id, AxisSeries.series.in_(METRICS))
+        .order_by(AxisSeries.axis, AxisSeries.first)
     ).all()
-    axes: dict[str, dict[str, list[Any]]] = {}
-    for name, mse, mse_channels, effort, peak in rows:
-        axis = axes.setdefault(name, {"mse": [], "mse_channels": [], "effort": [], "peak": []})
-        axis["mse"].append(mse)
-        axis["mse_channels"].append(mse_channels)
-        axis["effort"].append(effort)
-        axis["peak"].append(peak)
-    for axis in axes.values():
-        axis["mse_channels"] = [list(ch) for ch in zip(*axis["mse_channels"], strict=True)]
+    blobs: dict[str, dict[str, list[bytes]]] = {}
+    for name, series, data in rows:
+        blobs.setdefault(name, {key: [] for key in METRICS})[series].append(data)
+    outputs = {name: meta.outputs for name, meta in _axes(session, run.id).items()} if blobs else {}
+    axes = {
+        name: {
+            key: unpack_series(b"".join(parts), (-1, outputs[name]) if key == "mse_channels" else (-1,)).T.tolist()
+            for key, parts in metric.items()
+        }
+        for name, metric in blobs.items()
+    }
     return {
         "trials_done": len(trials),
         "trials": run.trials,
@@ -538,48 +545,52 @@ def read_trial(session: Session, *, run: Run, k: int) -> dict[str, Any]:
     return {"trial": k, "trials": run.trials, "dt": dt, "axes": out}
 
 
+def _holding(first: int, last: int) -> ColumnElement[bool]:
+    """The series rows that hold a trial of first..last (1-based)."""
+    return and_(AxisSeries.first <= last, AxisSeries.first + AxisSeries.trials > first)
+
+
 def read_signals(session: Session, *, run: Run, k: int) -> tuple[float, dict[str, dict[str, np.ndarray]]]:
-    """dt and per axis r, y, u, e of trial k (1-based) as arrays (N, channels); NotFound if not stored."""
+    """dt and per axis r, y, u, e of trial k (1-based) as arrays (N, channels); NotFound if not stored. Trial k's
+    bytes are sliced out of each signal's blob in SQL (`codec`), so a read costs one trial, not the run."""
     run_id = run.id
-    axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
-    rows = session.scalars(
-        select(TrialAxis)
-        .options(undefer(TrialAxis.y), undefer(TrialAxis.u), undefer(TrialAxis.e))
-        .where(TrialAxis.run_id == run_id, TrialAxis.trial == k)
-        .order_by(TrialAxis.axis)
+    axes = _axes(session, run_id)
+    size = func.length(AxisSeries.data, type_=Integer) // AxisSeries.trials
+    trial_k = func.substr(AxisSeries.data, (k - AxisSeries.first) * size + 1, size, type_=LargeBinary)
+    rows = session.execute(
+        select(AxisSeries.axis, AxisSeries.series, trial_k)
+        .where(AxisSeries.run_id == run_id, AxisSeries.series.in_(SIGNALS), _holding(k, k))
+        .order_by(AxisSeries.axis)
     ).all()
     if not rows:
         raise NotFound(f"trial {k} of run {run_id} not found (the run has {run.trials_done} stored trials)")
-    out: dict[str, dict[str, np.ndarray]] = {}
-    for row in rows:
-        meta = axes[row.axis]
-        out_shape, in_shape = (meta.samples, meta.outputs), (meta.samples, meta.inputs)
-        out[row.axis] = {
-            "r": unpack(meta.r, out_shape),
-            "y": unpack(row.y, out_shape),
-            "u": unpack(row.u, in_shape),
-            "e": unpack(row.e, out_shape),
-        }
+    read: dict[str, dict[str, np.ndarray]] = {}
+    for name, series, data in rows:
+        read.setdefault(name, {})[series] = unpack_series(data, (axes[name].samples, -1))
+    out = {
+        name: {"r": unpack(axes[name].r, (axes[name].samples, axes[name].outputs))}
+        | {key: signals[key] for key in SIGNALS}
+        for name, signals in read.items()
+    }
     return next(iter(axes.values())).dt, out
 
 
 def read_errors(session: Session, *, run_id: int, first: int, last: int) -> tuple[float, dict[str, np.ndarray]]:
     """dt and e of trials first..last (1-based) per axis, (K, N, m); NotFound if none is stored."""
     get_run(session, run_id=run_id)
-    axes = {a.axis: a for a in session.scalars(select(RunAxis).where(RunAxis.run_id == run_id)).all()}
-    rows = session.scalars(
-        select(TrialAxis)
-        .options(undefer(TrialAxis.e))
-        .where(TrialAxis.run_id == run_id, TrialAxis.trial >= first, TrialAxis.trial <= last)
-        .order_by(TrialAxis.axis, TrialAxis.trial)
+    axes = _axes(session, run_id)
+    rows = session.execute(
+        select(AxisSeries.axis, AxisSeries.first, AxisSeries.trials, AxisSeries.data)
+        .where(AxisSeries.run_id == run_id, AxisSeries.series == "e", _holding(first, last))
+        .order_by(AxisSeries.axis, AxisSeries.first)
     ).all()
     if not rows:
         raise NotFound(f"trials {first}..{last} of run {run_id} not found")
     errors: dict[str, list[np.ndarray]] = {}
-    for row in rows:
-        meta = axes[row.axis]
-        errors.setdefault(row.axis, []).append(unpack(row.e, (meta.samples, meta.outputs)))
-    return next(iter(axes.values())).dt, {axis: np.stack(e) for axis, e in errors.items()}
+    for name, start, count, data in rows:
+        e = unpack_series(data, (count, axes[name].samples, axes[name].outputs))
+        errors.setdefault(name, []).append(e[max(first, start) - start : last - start + 1])
+    return next(iter(axes.values())).dt, {axis: np.concatenate(e) for axis, e in errors.items()}
 
 
 def finished_runs(session: Session) -> list[dict[str, Any]]:
