@@ -3,7 +3,8 @@
 streamed measured run, a failed run; and recorded what that code's API answered), on SQLite and on PostgreSQL
 (the same rows copied into a database at revision 0011): every read of every run answers the same bytes after
 the upgrade; a killed upgrade leaves every run as it was or wholly moved and the next one finishes the rest; a
-downgrade gives back `trial_axes` row for row; and a run stored after the upgrade reads as the engine ran it."""
+downgrade gives back `trial_axes` row for row; and after the upgrade, a measured run streamed a trial at a time
+(a row per trial) reads as the same trials uploaded at once (one row)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import base64
 import io
 import json
 import shutil
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -123,7 +125,7 @@ def test_a_killed_upgrade_leaves_runs_whole_and_the_next_one_finishes(old_url, e
     with engine.begin() as connection:
         good = connection.execute(text(f"SELECT y FROM trial_axes {where}"), key).scalar_one()
         connection.execute(text(f"UPDATE trial_axes SET y = :bad {where}"), key | {"bad": b"not zlib"})
-    with pytest.raises(Exception, match="incorrect header check"):
+    with pytest.raises(zlib.error, match="incorrect header check"):
         _migrate(old_url, "head")
     assert _revision(engine) == "0011"
     assert _series_counts(engine) == {1: 3 * SERIES_PER_AXIS, 2: SERIES_PER_AXIS}

@@ -521,7 +521,7 @@ def read_metrics(session: Session, *, run: Run) -> dict[str, Any]:
     for name, series, data in rows:
         blobs.setdefault(name, {key: [] for key in METRICS})[series].append(data)
     outputs = {name: meta.outputs for name, meta in _axes(session, run.id).items()} if blobs else {}
-    axes = {
+    axes = {  # a row per batch of trials, joined; MSE per channel (trials, outputs) channel-major
         name: {
             key: unpack_series(b"".join(parts), (-1, outputs[name]) if key == "mse_channels" else (-1,)).T.tolist()
             for key, parts in metric.items()
