@@ -76,10 +76,25 @@ def _sqlite_on_begin(connection: Any) -> None:
 
 @dataclass(frozen=True)
 class Sessions:
-    """The two session factories: `read()` for requests that only read, `write()` for the rest."""
+    """The two session factories: `read()` for requests that only read, `write()` for the rest, and their
+    engine."""
 
     read: sessionmaker[Session]
     write: sessionmaker[Session]
+    engine: Engine
+
+    def checkpoint(self) -> None:
+        """SQLite: copy the write-ahead log into the database file now, without waiting for any reader or
+        writer (PASSIVE). SQLite checkpoints by itself in the commit that takes the log past 1000 pages, and a
+        default run's result is about 700: the job writer calls this once a run's `done` is out, so that the
+        next run's commit does not pay for the last one's checkpoint (30-60 ms here). Other databases:
+        nothing."""
+        if self.engine.dialect.name == "sqlite":
+            raw = self.engine.raw_connection()  # the driver's own: no BEGIN, which a checkpoint cannot be in
+            try:
+                raw.driver_connection.execute("PRAGMA wal_checkpoint(PASSIVE)")  # type: ignore[union-attr]
+            finally:
+                raw.close()
 
 
 def make_sessions(engine: Engine) -> Sessions:
@@ -88,6 +103,7 @@ def make_sessions(engine: Engine) -> Sessions:
     return Sessions(
         read=sessionmaker(engine, expire_on_commit=False),
         write=sessionmaker(writer, expire_on_commit=False),
+        engine=engine,
     )
 
 

@@ -210,6 +210,7 @@ class JobManager:
                     return
                 if stored:
                     self._finish(run_id, RunEvent("done", {"status": "done"}))
+                    self._checkpoint()
             case JobFailed(run_id=run_id, error=error):
                 self._fail(run_id, error)
             case JobCancelled(run_id=run_id):
@@ -217,6 +218,14 @@ class JobManager:
                     lambda s: repo.mark_cancelled(s, run_id=run_id), what=f"run {run_id}: its cancel", deadline=None
                 ):
                     self._finish(run_id, RunEvent("cancelled", {"status": "cancelled"}))
+
+    def _checkpoint(self) -> None:
+        """The store's log checkpointed off the next run's path (`Sessions.checkpoint`); a failure is logged
+        only: the commit that next passes SQLite's threshold checkpoints instead."""
+        try:
+            self.sessions.checkpoint()
+        except Exception as exc:  # the driver's own error (sqlite3.Error), not wrapped by SQLAlchemy
+            log.warning("the store's checkpoint after a run failed (%s)", exc)
 
     def _fail(self, run_id: int, error: str) -> None:
         if self._retrying(
