@@ -8,6 +8,8 @@ both sides alike):
 
 - one default run (the gantry's: three axes, 200 trials), warm: the same spec again on a service that
   has run it, against `engine.run` in this process with its Riccati solutions in memory;
+  then where its time goes: the POST's answer, and the run's own timestamps (queued -> started -> finished)
+  against the client's `done`;
 - the same, cold: the first run of a service just started on an empty database and solution store,
   against `engine.run` in this process after `solutions.forget()` with no store on disk;
 - the paper set (the seven variants of `ilcrc reproduce`, 200 trials) posted at once to a service with
@@ -29,6 +31,7 @@ import statistics
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from datetime import datetime
 from typing import Any
 
 import httpx
@@ -129,6 +132,29 @@ def _tuning(url: str, n_samples: int) -> None:
         print(f"N = {n_samples}, {label}: POST -> done in {elapsed:.2f} s", flush=True)
 
 
+def _stages(url: str) -> dict[str, float]:
+    """One default run's path, from the client's clock and the run's own timestamps (the service's clock, the
+    same machine's): the POST's answer, created -> started (the job reaching a worker and its start recorded),
+    started -> finished (the run in the worker, its outcome through the pipe and the store's write), finished
+    -> the client's `done` (the event and its stream)."""
+    with Client(url) as api:
+        t0 = time.time()
+        created = api.submit(DEFAULT_SPEC, tags=["bench"])
+        posted = time.time()
+        api.wait(created["id"])
+        done = time.time()
+        stored = api.run(created["id"])
+    created_at, started_at, finished_at = (
+        datetime.fromisoformat(stored[key]).timestamp() for key in ("created_at", "started_at", "finished_at")
+    )
+    return {
+        "POST answered": posted - t0,
+        "created -> started": started_at - created_at,
+        "started -> finished": finished_at - started_at,
+        "finished -> done at the client": done - finished_at,
+    }
+
+
 def _warm_rows(url: str, repeats: int, analysis_samples: list[int]) -> None:
     workers = Client(url).schemes()["server_limits"]["workers"]
     _through_service(url, [DEFAULT_SPEC])
@@ -139,6 +165,9 @@ def _warm_rows(url: str, repeats: int, analysis_samples: list[int]) -> None:
         one,
         _median(lambda: _in_process([DEFAULT_SPEC], cold=False), repeats),
     )
+    stages = [_stages(url) for _ in range(repeats)]
+    parts = ", ".join(f"{key} {statistics.median(s[key] for s in stages):.3f} s" for key in stages[0])
+    print(f"  where its time goes (medians of {repeats}): {parts}", flush=True)
     _through_service(url, PAPER_SET)
     paper = _median(lambda: _through_service(url, PAPER_SET)[0], repeats)
     _row(f"paper set, warm ({workers} workers)", paper, _median(lambda: _in_process(PAPER_SET, cold=False), repeats))
