@@ -15,8 +15,8 @@ const liveDrawn = new Map(); // run id -> {index, n}: its MSE trace drawn from t
 export const plots = {};
 
 export function plotElements() {
-  plots.mse = el("div.plot", { id: "compare-mse", role: "img", "aria-label": "MSE per trial of the ticked runs" });
-  plots.effort = el("div.plot", { id: "compare-effort", role: "img", "aria-label": "control effort per trial" });
+  plots.mse = el("div.plot", { id: "compare-mse", role: "figure", "aria-label": "MSE per trial of the ticked runs" });
+  plots.effort = el("div.plot", { id: "compare-effort", role: "figure", "aria-label": "control effort per trial" });
   return plots;
 }
 
@@ -113,7 +113,7 @@ export function drawPlots(runs) {
  * condition (the panels' elements, drawn once attached). */
 export function conditionPanels(runs) {
   const conditions = conditionsOf(runs);
-  const panels = conditions.map((c, i) => el("div.plot.panel", { id: `compare-condition-${i}`, role: "img",
+  const panels = conditions.map((c, i) => el("div.plot.panel", { id: `compare-condition-${i}`, role: "figure",
     "aria-label": `MSE per trial under ${c}`, dataset: { condition: c } }));
   const draw = () => conditions.forEach((c, i) => {
     const mine = runs.filter((r) => r.condition === c);

@@ -34,10 +34,10 @@ function skeleton(run) {
   parts = {
     slider,
     trialText: el("output", { id: "trial-text", for: "trial-slider" }),
-    tracking: el("div.plot", { id: "detail-tracking", role: "img", "aria-label": "reference and output of the trial" }),
-    error: el("div.plot.short", { id: "detail-error", role: "img", "aria-label": "error of the trial" }),
-    input: el("div.plot.short", { id: "detail-input", role: "img", "aria-label": "input of the trial" }),
-    mse: el("div.plot.short", { id: "detail-mse", role: "img", "aria-label": "MSE per trial of this run" }),
+    tracking: el("div.plot", { id: "detail-tracking", role: "figure", "aria-label": "reference and output of the trial" }),
+    error: el("div.plot.short", { id: "detail-error", role: "figure", "aria-label": "error of the trial" }),
+    input: el("div.plot.short", { id: "detail-input", role: "figure", "aria-label": "input of the trial" }),
+    mse: el("div.plot.short", { id: "detail-mse", role: "figure", "aria-label": "MSE per trial of this run" }),
     viewer: el("div.viewer", { id: "viewer-3d", "aria-label": "3D view of the gantry" }),
     viewerBar: el("div.viewer-bar", {},
       el("span.help", {}, "3D view · its Trial slider and this one move together"),
@@ -321,8 +321,8 @@ function drawAnalysis(report) {
   const pick = el("div.group", { role: "radiogroup", "aria-label": "axis of the analysis" }, el("span.label", {}, "Axis"),
     ...names.map((a, i) => el("label.seg", {}, el("input", { type: "radio", name: "analysis-axis", value: a, checked: i === 0,
       onchange: () => drawAxis(report.axes[a]) }), el("span", {}, a.toUpperCase()))));
-  parts.eig = el("div.plot.square", { id: "analysis-eigs", role: "img", "aria-label": "closed-loop eigenvalues and the unit circle" });
-  parts.hplot = el("div.plot.short", { id: "analysis-h", role: "img", "aria-label": "gain of H against 1" });
+  parts.eig = el("div.plot.square", { id: "analysis-eigs", role: "figure", "aria-label": "closed-loop eigenvalues and the unit circle" });
+  parts.hplot = el("div.plot.short", { id: "analysis-h", role: "figure", "aria-label": "gain of H against 1" });
   parts.facts = el("div.facts", {});
   parts.modes = el("div.table-wrap", {});
   parts.analysis.replaceChildren(pick,

@@ -15,7 +15,7 @@ const nonzero = (rows) => rows.some((row) => row.some((x) => x !== 0));
 
 /** A picker, a plot node and a caption; `show(run, k)` fills them for trial k (stored). */
 export function disturbancePart() {
-  const plot = el("div.plot", { id: "detail-rig", role: "img",
+  const plot = el("div.plot", { id: "detail-rig", role: "figure",
     "aria-label": "rig signals of the trial: disturbances, friction, measurement noise, saturation" });
   const picker = el("div.group", { id: "rig-axis", role: "radiogroup", "aria-label": "axis of the rig signals", hidden: true });
   const caption = el("p.help", { id: "rig-caption" });

@@ -6,7 +6,7 @@ import { el, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
 import { differenceText, differences, isMeasured } from "./measured.js";
 
 export function measuredPart() {
-  const plot = el("div.plot.short", { id: "detail-measured", role: "img",
+  const plot = el("div.plot.short", { id: "detail-measured", role: "figure",
     "aria-label": "the measured trial minus the simulated trial of the design run", hidden: true });
   const caption = el("p.help", { id: "measured-caption", hidden: true });
   let asked = 0;

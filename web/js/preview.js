@@ -27,7 +27,7 @@ export function buildPreview(read, defaults, verdict) {
   onVerdict = verdict;
   status = el("span.preview-status", { id: "preview-status", role: "status" });
   body = el("div.preview-body", { id: "preview-body" });
-  plot = el("div.preview-plot", { id: "preview-mse", role: "img", "aria-label": "predicted MSE per trial" });
+  plot = el("div.preview-plot", { id: "preview-mse", role: "figure", "aria-label": "predicted MSE per trial" });
   box = el("fieldset.preview", { id: "launch-preview", "aria-live": "polite" },
     el("legend", {}, "Preview ", el("span.help", {}, "the design, before anything runs")), status, body, plot);
   return box;

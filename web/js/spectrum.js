@@ -7,7 +7,7 @@ import { el, plotLayout, PLOT_CONFIG, AXIS_COLORS } from "./ui.js";
 
 /** A plot node and a caption; `show(run)` fills them once the run has two trials stored. */
 export function spectrumPart() {
-  const plot = el("div.plot.short", { id: "detail-spectrum", role: "img",
+  const plot = el("div.plot.short", { id: "detail-spectrum", role: "figure",
     "aria-label": "error spectrum: repeating and non-repeating parts" });
   const caption = el("p.help", { id: "spectrum-caption" });
   async function show(run) {

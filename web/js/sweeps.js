@@ -24,9 +24,9 @@ export function buildSweeps() {
   list = el("div.table-wrap.sweep-list", { id: "sweep-list" });
   summary = el("div.sweep-summary", { id: "sweep-summary" });
   plots = {
-    heat: el("div.plot.sweep-plot", { id: "sweep-heat", role: "img", "aria-label": "heat map of the sweep" }),
-    front: el("div.plot.sweep-plot", { id: "sweep-front", role: "img", "aria-label": "final MSE against effort" }),
-    coords: el("div.plot.sweep-plot", { id: "sweep-coords", role: "img", "aria-label": "parallel coordinates" }),
+    heat: el("div.plot.sweep-plot", { id: "sweep-heat", role: "figure", "aria-label": "heat map of the sweep" }),
+    front: el("div.plot.sweep-plot", { id: "sweep-front", role: "figure", "aria-label": "final MSE against effort" }),
+    coords: el("div.plot.sweep-plot", { id: "sweep-coords", role: "figure", "aria-label": "parallel coordinates" }),
   };
   const colour = el("div.group", { role: "radiogroup", "aria-label": "Colour" }, el("span.label", {}, "Colour"),
     ...[["final_mse", "final MSE"], ["trials_to_target", "trials to target"]].map(([value, text]) =>

@@ -29,7 +29,7 @@ export function buildTunings() {
   const root = document.getElementById("view-tunings");
   const list = el("div.table-wrap.sweep-list", { id: "tuning-list" });
   summary = el("div.sweep-summary", { id: "tuning-summary" });
-  plot = el("div.plot.sweep-plot", { id: "tuning-curve", role: "img", "aria-label": "objective against evaluation" });
+  plot = el("div.plot.sweep-plot", { id: "tuning-curve", role: "figure", "aria-label": "objective against evaluation" });
   table = el("div.table-wrap.tuning-evals", { id: "tuning-evals" });
   const detail = el("div.sweep-detail", { id: "tuning-detail", hidden: true }, summary, plot, table);
   root.replaceChildren(el("div.sweep-top", {}, buildForm(), list), detail);
