@@ -43,7 +43,7 @@ from ilcrc.engine import VARIANTS, catalog  # noqa: E402
 from ilcrc.service import repository as repo  # noqa: E402
 from ilcrc.service.app import create_app  # noqa: E402
 from ilcrc.service.db import make_engine, upgrade_to_head  # noqa: E402
-from ilcrc.service.models import RunStatus, Sweep, SweepRun, Tuning, TuningRun  # noqa: E402
+from ilcrc.service.models import RunStatus, Sampler  # noqa: E402
 from ilcrc.service.settings import Settings  # noqa: E402
 from tests.support.scripted_executor import ScriptedExecutor  # noqa: E402
 
@@ -69,7 +69,7 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
     with Session(engine) as session:
         n = 0
 
-        def add(spec: dict, scheme: dict, name: str, tags: list[str], notes: str = "") -> int:
+        def add(spec: dict, scheme: dict, name: str, tags: list[str], notes: str = "") -> repo.Run:
             nonlocal n
             run = repo.add_run(
                 session,
@@ -90,7 +90,7 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
                 run.trials_done = run.trials
             run.finished_at = run.created_at
             n += 1
-            return run.id
+            return run
 
         while n < runs:
             kind = rng.choices(["paper", "classical", "sweep", "tuning", "single"], [2, 1, 3, 1, 4])[0]
@@ -106,16 +106,16 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
                 v = rng.choice(VARIANTS)
                 scheme = v.scheme.model_dump()
                 size = rng.randint(40, 400) if kind == "sweep" else rng.randint(10, 60)
-                study = (Sweep if kind == "sweep" else Tuning)(
+                study = repo.create_study(
+                    session,
+                    kind=kind,
+                    sampler=Sampler.grid if kind == "sweep" else Sampler.tpe,
                     name=f"{kind} {v.scheme.key}",
-                    status="done",
-                    created_at=start + SPAN * (n / runs),
                     request={"spec": {"scheme": scheme}},
                     total=size,
-                    **({"points": [], "fed": size} if kind == "sweep" else {"study": "bench", "asked": size}),
+                    points=[],
                 )
-                session.add(study)
-                session.flush()
+                study.status, study.created_at = "done", start + SPAN * (n / runs)
                 lab = rng.random() < 0.5
                 for i in range(min(size, runs - n)):
                     q1 = 10 ** rng.uniform(-1, 3)
@@ -124,13 +124,9 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
                         "weights": {"q1": q1, "q2": 0.01, "r": 1.0},
                         **(LAB if lab and i % 2 else {}),
                     }
-                    run_id = add(spec, scheme, f"{kind} q1={q1:.3g}", [kind, f"{kind}-{study.id}"])
-                    link = (
-                        SweepRun(sweep_id=study.id, position=i, run_id=run_id)
-                        if kind == "sweep"
-                        else TuningRun(tuning_id=study.id, number=i, condition=0, run_id=run_id)
-                    )
-                    session.add(link)
+                    run = add(spec, scheme, f"{kind} q1={q1:.3g}", [kind, f"{kind}-{study.number}"])
+                    repo.add_point(session, study_id=study.id, number=i, params={"weights.q1": q1})
+                    repo.link_study_run(session, study=study, point=i, condition=0, run=run)
             else:
                 v = rng.choice(VARIANTS)
                 scheme = v.scheme.model_dump()
