@@ -65,6 +65,9 @@ def test_ready_fails_when_the_postgresql_server_goes_away(tmp_path: Path):
             assert gone.json()["workers"]["ok"] is True, "the workers do not need the database to be alive"
             assert httpx.get(f"{svc.url}/api/health", timeout=10).status_code == 200
             assert _database_errors(svc.url) >= 1
+            # the shutdown waits for the store for its drain time only (it hung, SIGKILLed after 60 s)
+            assert svc.stop(timeout=30) == -signal.SIGTERM, svc.log()[-2000:]
+            assert "Application shutdown complete" in svc.log()
         finally:
             svc.stop()
 

@@ -76,6 +76,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     try:
         yield
     finally:
+        app.state.jobs.stopping()  # every store write from here on gives up within the drain time
         if viewer is not None:
             viewer.stop()
         app.state.analyses.shutdown()

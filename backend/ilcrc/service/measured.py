@@ -18,6 +18,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ilcrc.engine import measured_result, stored_spec
@@ -29,6 +30,7 @@ from .events import RunEvent
 from .models import Run, RunKind, RunStatus
 from .outcome import outcome_of
 from .runner import JobManager
+from .store_errors import reason_of
 
 __all__ = ["MeasuredRuns"]
 
@@ -57,8 +59,8 @@ class MeasuredRuns:
             self._watch.join(timeout=5)
         try:
             self.jobs.write(functools.partial(self._close_left, ended="the service stopped during the stream"))
-        except Exception:  # the next start closes them instead
-            log.exception("the measured runs still streaming could not be closed")
+        except SQLAlchemyError as exc:  # the store is away: the next start closes them instead (`start`)
+            log.error("the measured runs still streaming could not be closed: %s", reason_of(exc))
 
     def open(
         self, session: Session, *, design: Run, trials: int, labels: dict[str, Any], source: dict[str, Any]

@@ -62,6 +62,7 @@ class JobManager:
         self._lock = threading.Lock()
         self._writes: queue.Queue[Any] = queue.Queue()
         self._closing = threading.Event()
+        self._stop_by: float | None = None  # set by `stopping`: no write waits for the store past it
         self._writer = threading.Thread(target=self._write_loop, name="ilcrc-store", daemon=True)
         self._listeners: list[Callable[[int], None]] = []
 
@@ -103,9 +104,17 @@ class JobManager:
         self.executor.cancel(run_id)
         return cancelled
 
+    def stopping(self, *, drain_s: float = 5.0) -> None:
+        """The service has begun to stop: from now on a write waits for an away or busy store for at most
+        `drain_s` more (a study's or a measured run's last change included), so that a database outage cannot
+        hold the shutdown; what is not stored then is settled at the next start."""
+        if self._stop_by is None:
+            self._stop_by = time.monotonic() + drain_s
+
     def shutdown(self, *, drain_s: float = 5.0) -> None:
         """Stop the executor, store what it already reported (for at most `drain_s`), then queue again the
         runs that were still running (they and the queued ones run at the next start)."""
+        self.stopping(drain_s=drain_s)
         self.executor.shutdown()
         self._writes.put(_STOP)
         if self._writer.is_alive():
@@ -227,9 +236,9 @@ class JobManager:
     def _retrying(self, write: Callable[[Session], _T], *, what: str, deadline: float | None) -> _T:
         """`write` (of `what`, for the log) in a write session, again after a database error, with backoff:
         until `deadline` (time.monotonic()) whatever the error, or (None) for as long as the store is busy,
-        away or full. The error is raised when time is up, when it is a refusal (deadline None), or once the
-        service closes. The log says when it first fails, when the reason changes, and every
-        `_REPORT_EVERY_S` seconds."""
+        away or full. The error is raised when time is up, when it is a refusal (deadline None), once the
+        service closes, or past the shutdown's drain time (`stopping`). The log says when it first fails, when
+        the reason changes, and every `_REPORT_EVERY_S` seconds."""
         pause = _FIRST_PAUSE_S
         first_failure = last_report = 0.0
         last_reason = ""
@@ -241,7 +250,8 @@ class JobManager:
                 problem = store_error(exc)
                 now = time.monotonic()
                 gives_up = (now >= deadline) if deadline is not None else not (problem and problem.passes)
-                if gives_up or self._closing.is_set():
+                stopped = self._stop_by is not None and now >= self._stop_by
+                if gives_up or stopped or self._closing.is_set():
                     raise
                 reason = reason_of(exc)
                 if reason != last_reason or now - last_report >= _REPORT_EVERY_S:

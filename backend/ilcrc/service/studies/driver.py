@@ -36,6 +36,7 @@ from typing import Any
 
 import optuna
 from pydantic import ValidationError
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ilcrc.engine import SPEC_VERSION, EngineError, RunProblem, prepare
@@ -45,6 +46,7 @@ from .. import repository as repo
 from ..jobs import Priority
 from ..models import Run, RunStatus, Sampler, Study, StudyPoint, StudyStatus
 from ..runner import JobManager
+from ..store_errors import reason_of
 from . import tpe
 from .objective import Verdict, verdict
 from .scores import FINAL, Score
@@ -159,7 +161,11 @@ class StudyDriver:
                 return
             try:
                 self._round()
-            except Exception:  # a bug in one round must not stop the studies: the next wake retries
+            except Exception as exc:  # a bug in one round must not stop the studies: the next wake retries
+                if self._closing.is_set() and isinstance(exc, SQLAlchemyError):
+                    # the store is away as the service stops: the next start goes on from what is stored
+                    log.warning("the studies' last round was not stored: %s", reason_of(exc))
+                    return
                 log.exception("a round of the studies failed")
 
     def _round(self) -> None:
