@@ -177,14 +177,27 @@ def read_answers(db: Path) -> dict[str, Any]:
         allowed_hosts=["testserver"],
         solutions_dir=db.parent / "solutions",
     )
-    answers: dict[str, Any] = {}
     with TestClient(create_app(settings, executor=NoExecutor()), headers=HEADERS) as client:
-        time.sleep(1.0)  # the studies' threads make their first round (nothing to do: the runs never end here)
-        for kind in ("sweeps", "tunings"):
-            listed = client.get(f"/api/{kind}", params={"limit": 100}).json()
-            answers[f"/api/{kind}"] = listed
-            for study in listed["data"]:
-                answers[f"/api/{kind}/{study['id']}"] = client.get(f"/api/{kind}/{study['id']}").json()
+        # the studies' threads make their first round as the app starts (nothing to do: the runs never end
+        # here): the answers are taken once two reads 0.1 s apart agree
+        answers, deadline = _answers(client), time.monotonic() + 30
+        while True:
+            time.sleep(0.1)
+            again = _answers(client)
+            if again == answers:
+                return answers
+            if time.monotonic() > deadline:
+                raise RuntimeError("the old app's studies did not settle within 30 s")
+            answers = again
+
+
+def _answers(client: Any) -> dict[str, Any]:
+    answers: dict[str, Any] = {}
+    for kind in ("sweeps", "tunings"):
+        listed = client.get(f"/api/{kind}", params={"limit": 100}).json()
+        answers[f"/api/{kind}"] = listed
+        for study in listed["data"]:
+            answers[f"/api/{kind}/{study['id']}"] = client.get(f"/api/{kind}/{study['id']}").json()
     return answers
 
 
