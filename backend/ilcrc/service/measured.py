@@ -18,7 +18,6 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from ilcrc.engine import measured_result, stored_spec
@@ -30,7 +29,7 @@ from .events import RunEvent
 from .models import Run, RunKind, RunStatus
 from .outcome import outcome_of
 from .runner import JobManager
-from .store_errors import reason_of
+from .store_errors import reason_of, store_error
 
 __all__ = ["MeasuredRuns"]
 
@@ -59,8 +58,12 @@ class MeasuredRuns:
             self._watch.join(timeout=5)
         try:
             self.jobs.write(functools.partial(self._close_left, ended="the service stopped during the stream"))
-        except SQLAlchemyError as exc:  # the store is away: the next start closes them instead (`start`)
-            log.error("the measured runs still streaming could not be closed: %s", reason_of(exc))
+        except Exception as exc:  # the next start closes them instead (`start`); a traceback only for a bug
+            log.error(
+                "the measured runs still streaming could not be closed: %s",
+                reason_of(exc),
+                exc_info=store_error(exc) is None,
+            )
 
     def open(
         self, session: Session, *, design: Run, trials: int, labels: dict[str, Any], source: dict[str, Any]
