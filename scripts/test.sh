@@ -6,8 +6,10 @@
 #   bash scripts/test.sh           the full suite, what CI runs: the lint and type gate, the main pass (every test;
 #                                  the live services on SQLite files), the tests that touch the store again with
 #                                  every live service on PostgreSQL (marker `store`), and `node --test tests/js/`
-#   bash scripts/test.sh --quick   for iteration: every test that needs no browser (marker `browser`) and
-#                                  `node --test tests/js/`; no lint, no PostgreSQL pass (about 3 minutes)
+#   bash scripts/test.sh --quick   for iteration: every test that needs no browser (marker `browser`) and starts
+#                                  no long-lived process of its own (marker `slow`: restarts, outages, clusters,
+#                                  rigs, CLIs in subprocesses), and `node --test tests/js/`; no lint, no PostgreSQL
+#                                  pass (under 3 minutes calm)
 #   bash scripts/test.sh ARGS...   the main pass with these pytest arguments (a path, -k, -m) and nothing else
 #
 # The last line gives the wall time of each pass.
@@ -86,7 +88,7 @@ js_pass() { # node --test tests/js/: the dashboard's pure functions
 
 timed install install || exit 1
 if [ "$quick" -eq 1 ]; then
-  timed "main pass (no browser)" pytest_pass "the quick pass" -m "not browser" "$@" || exit $?
+  timed "main pass (no browser, not slow)" pytest_pass "the quick pass" -m "not browser and not slow" "$@" || exit $?
   echo "== the dashboard's JavaScript unit tests (node --test)"
   timed "node --test" js_pass || exit $?
   exit 0

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # left out of --quick: each example in a subprocess
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 FIGURES = {
     "paper_comparison.py": ["paper_comparison.png"],

@@ -21,6 +21,8 @@ from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, LONG_SPEC, assert_re
 from tests.support.live_server import LiveService, live_service
 from tests.support.studies import until
 
+pytestmark = pytest.mark.slow  # left out of --quick: a Dask LocalCluster and a live service
+
 ENDED = {"done", "failed", "cancelled"}
 # Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
 POINT = {**DEFAULT_SPEC, "trials": 30}

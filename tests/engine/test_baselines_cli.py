@@ -8,10 +8,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from ilcrc.engine import analyse, catalog
 from ilcrc.engine.baselines import registered
 from ilcrc.engine.baselines.reproduce import HARMONICS
 from ilcrc.engine.defaults import VARIANTS
+
+pytestmark = pytest.mark.slow  # left out of --quick: the CLI in a subprocess, whole sets
 
 FAMILIES = [family.name for family in registered()]
 

@@ -12,6 +12,8 @@ import pytest
 
 from ilcrc.engine import analyse
 
+pytestmark = pytest.mark.slow  # left out of --quick: the CLI in a subprocess
+
 ILC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "previous"}, "samples": 40}
 
 

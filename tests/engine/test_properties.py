@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -62,6 +63,7 @@ def _finite_or_refused(plant, scheme, q1, q2, r, n) -> None:
     outcomes["ran"] += 1
 
 
+@pytest.mark.slow
 def test_random_plants_and_weights_never_give_silent_nan() -> None:
     outcomes.clear()
     _finite_or_refused()

@@ -81,6 +81,7 @@ def test_cli_run_writes_the_result(tmp_path: Path) -> None:
     assert len(result["axes"]["x"]["mse_channels"]) == 5
 
 
+@pytest.mark.slow
 def test_cli_bad_spec_is_a_message_and_exit_2(tmp_path: Path) -> None:
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps({**GOOD, "weights": {"q1": -1, "q2": 1, "r": 1}}))

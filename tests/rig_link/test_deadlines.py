@@ -23,6 +23,8 @@ from tests.support.live_server import LiveService, service_env
 
 from .conftest import bridge, design_run, measured_id, simulate, spec_file, trial_signals
 
+pytestmark = pytest.mark.slow  # left out of --quick: a live service, a bridge and a rig per test
+
 SPEC = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "samples": 20, "trials": 3, "axes": {"x": {}}}
 N = 20
 Y = 1e-3 * np.sin(np.arange(3 * N) / 3).reshape(3, N)

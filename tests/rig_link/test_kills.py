@@ -10,6 +10,7 @@ import threading
 from pathlib import Path
 
 import httpx
+import pytest
 
 from ilcrc.client import parse_sse
 from ilcrc.rig_link.simulator import RigReport, RigSimulator
@@ -17,6 +18,8 @@ from tests.support.api import events, wait_status
 from tests.support.live_server import LiveService
 
 from .conftest import LEASE_S, bridge, design_run, measured_id, simulate, spec_file
+
+pytestmark = pytest.mark.slow  # left out of --quick: a live service, a bridge and a rig, killed
 
 SPEC = {
     "scheme": {"mode": "rc", "models": 2, "error_path": "current"},

@@ -25,6 +25,8 @@ from tests.support.live_server import LiveService
 
 from .conftest import bridge, design_run, measured_id, trial_signals
 
+pytestmark = pytest.mark.slow  # left out of --quick: a live service, a bridge and a rig per test
+
 RIG = {"friction": {}, "saturation": {"limit": 4.6}}
 """Friction at its defaults and a drive limit just above the Y reference's 4.49 V."""
 SWAY = {"amplitude": 3.0, "harmonic": 5}

@@ -10,9 +10,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
+import pytest
 
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import live_service
+
+pytestmark = pytest.mark.slow  # left out of --quick: 150 concurrent POSTs on PostgreSQL
 
 LIMIT = 100
 POSTS = 150

@@ -116,6 +116,7 @@ SMALL = {**BASE, "trials": 2}
 LONG = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 1000}
 
 
+@pytest.mark.slow
 def test_the_pool_starts_a_users_run_before_the_study_runs_queued_before_it(tmp_path: Path):
     """The real pool, one worker: while it runs a long job, three study jobs then a user's are queued; the
     user's starts next."""

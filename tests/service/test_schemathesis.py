@@ -24,7 +24,8 @@ from schemathesis.specs.openapi.checks import response_schema_conformance
 from tests.support.api import DEFAULT_SPEC, wait_status
 from tests.support.live_server import LiveService, live_service
 
-pytestmark = pytest.mark.store  # every route fuzzed, the store's among them
+# store: every route fuzzed, the store's among them; slow, left out of --quick: a service of its own, a minute
+pytestmark = [pytest.mark.store, pytest.mark.slow]
 
 # The service is adding CSRF-style protection: a state-changing request must carry this header (or a JSON
 # content type, which schemathesis sends with every JSON body).

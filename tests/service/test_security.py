@@ -219,6 +219,7 @@ def test_exposed_without_a_token_does_not_build(tmp_path: Path) -> None:
 # ---- a real `ilcrc serve` ----
 
 
+@pytest.mark.slow
 def test_a_forged_form_cancel_leaves_the_run_running(service: LiveService) -> None:
     run_id = httpx.post(f"{service.url}/api/runs", json={"spec": SLOW_SPEC}, timeout=30).json()["id"]
     try:
@@ -259,6 +260,7 @@ def test_same_origin_json_is_accepted_live(service: LiveService) -> None:
     assert httpx.get(f"{service.url}/api/health").json()["auth"] == {"token_required": False}
 
 
+@pytest.mark.slow
 def test_serving_on_every_address_without_a_token_refuses_to_start(tmp_path: Path) -> None:
     env = service_env()
     cmd = serve_command(host="0.0.0.0", port=free_port(), viewer_port=free_port(), db_path=tmp_path / "ilcrc.db")
@@ -269,6 +271,7 @@ def test_serving_on_every_address_without_a_token_refuses_to_start(tmp_path: Pat
     assert "ILCRC_API_TOKEN" in lines[0] and not (tmp_path / "ilcrc.db").exists()
 
 
+@pytest.mark.slow
 def test_with_a_token_mutations_need_it_and_clients_send_it(tmp_path: Path) -> None:
     with live_service(tmp_path, workers=1, env={"ILCRC_API_TOKEN": TOKEN}) as svc:
         url = f"{svc.url}/api/runs"

@@ -22,7 +22,9 @@ from ilcrc.service.stores import StoreKind, stores
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import live_service, service_env
 
-pytestmark = pytest.mark.sqlite_file  # backs up and restores SQLite files
+# backs up and restores SQLite files
+# slow, left out of --quick: live services backed up and restored
+pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 
 GANTRY = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 100}
 SPACE = {"weights.q1": {"log": [0.1, 1000]}, "weights.q2": {"log": [0.01, 1]}}

@@ -15,7 +15,9 @@ from ilcrc.engine import run
 from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
-pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # reads the stopped service's SQLite file and restarts on it
+# reads the stopped service's SQLite file and restarts on it
+# slow, left out of --quick: live services stopped, killed, restarted
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file, pytest.mark.slow]
 
 # 1000 trials of a 400-sample RC run: still running when it is cancelled or killed.
 SLOW_SPEC = {

@@ -23,7 +23,9 @@ from ilcrc.service.db import alembic_config, make_engine, migration_connection, 
 from ilcrc.service.models import Base
 from ilcrc.service.settings import Settings
 
-pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # runs on both databases by itself
+# runs on both databases by itself
+# slow, left out of --quick: Alembic's CLI and live services
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 TABLES = {"runs", "run_tags", "run_axes", "trials", "axis_series", "run_analyses", "studies", "study_points"}

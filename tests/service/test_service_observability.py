@@ -21,7 +21,9 @@ from ilcrc.service.settings import Settings
 from tests.support.api import wait_status
 from tests.support.live_server import LiveService, live_service
 
-pytestmark = pytest.mark.sqlite_file  # starts on a SQLite file the previous version made, and removes it
+# starts on a SQLite file the previous version made, and removes it
+# slow, left out of --quick: live services on old databases
+pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 
 QUICK = {"scheme": {"mode": "ilc", "models": 1, "error_path": "current"}, "trials": 3, "axes": {"z": {}}}
 TIME = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z$")

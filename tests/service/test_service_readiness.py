@@ -18,7 +18,9 @@ from prometheus_client.parser import text_string_to_metric_families
 from tests.support.live_server import free_port, serve_command, service_env, start_service, use_databases
 from tests.support.postgres import postgres_bin, postgres_server
 
-pytestmark = pytest.mark.sqlite_file  # starts its own PostgreSQL server: left out of the PostgreSQL pass
+# starts its own PostgreSQL server: left out of the PostgreSQL pass
+# slow, left out of --quick: a PostgreSQL server that goes away
+pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 
 
 def _stop_server(url: str) -> None:

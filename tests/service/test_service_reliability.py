@@ -102,6 +102,7 @@ def _reads_during(url: str, run_ids: list[int], lock: threading.Thread) -> list[
     return answers
 
 
+@pytest.mark.slow
 @pytest.mark.sqlite_file
 def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
     with live_service(tmp_path, workers=2, env={"ILCRC_BUSY_TIMEOUT_MS": str(BUSY_TIMEOUT_MS)}) as svc:
@@ -184,6 +185,7 @@ def _first_event(url: str, run_id: int) -> tuple[str, dict[str, Any]]:
     raise AssertionError(f"run {run_id}: the event stream ended without an event")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delete_when", ["done", "running"])
 def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_when):
     url = service.url
@@ -206,6 +208,7 @@ def test_a_deleted_runs_id_is_never_given_again(service: LiveService, delete_whe
     assert wait_status(url, b["id"], FINISHED)["progress"] == {"trial": 37, "trials": 37}
 
 
+@pytest.mark.slow
 @pytest.mark.sqlite_file
 def test_ids_grow_across_a_restart_after_deleting_the_newest(tmp_path):
     db_path = tmp_path / "ilcrc.db"
@@ -394,6 +397,7 @@ def _under_a_file(tmp_path: Path) -> Path:
     return tmp_path / "plain-file" / "ilcrc.db"
 
 
+@pytest.mark.slow
 @pytest.mark.sqlite_file
 @pytest.mark.parametrize(
     "make_path",
@@ -467,6 +471,7 @@ def test_designs_are_admitted_up_to_the_limit_and_health_stays_quick(service: Li
 # Cancel at once
 
 
+@pytest.mark.slow
 def test_cancelling_right_after_submitting_leaves_no_traceback(tmp_path):
     """Cancel (even rounds) or delete (odd rounds: DELETE cancels an active run first) each run at once."""
     with (

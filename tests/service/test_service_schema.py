@@ -16,7 +16,9 @@ from ilcrc.service.db import alembic_config, make_engine, migration_connection, 
 from ilcrc.service.settings import Settings
 from tests.support.live_server import free_port, serve_command, service_env
 
-pytestmark = pytest.mark.sqlite_file  # runs on both databases by itself
+# runs on both databases by itself
+# slow, left out of --quick: live services on old and newer databases
+pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 
 FUTURE = "9999_from_a_newer_ilcrc"
 

@@ -15,7 +15,9 @@ import pytest
 from ilcrc.client import parse_sse
 from tests.support.live_server import live_service
 
-pytestmark = pytest.mark.sqlite_file  # reads the stopped service's SQLite file and restarts on it
+# reads the stopped service's SQLite file and restarts on it
+# slow, left out of --quick: a live service stopped and started
+pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 
 # A run that computes trials for seconds after its first one (the gantry's three axes, friction and saturation
 # stepped sample by sample: 1.5 s to the first trial, 10 s in all, in process at load 14 on two cores).

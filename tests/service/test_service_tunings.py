@@ -17,7 +17,9 @@ from ilcrc.service.stores import stores
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import LiveService, live_service
 
-pytestmark = pytest.mark.store  # tunings, their runs and Optuna studies stored
+# tunings, their runs and Optuna studies stored
+# slow, left out of --quick: a live service restarted mid-tuning
+pytestmark = [pytest.mark.store, pytest.mark.slow]
 
 GANTRY_20 = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 20}
 SPACE = {"weights.q1": {"log": [0.1, 1000]}, "weights.q2": {"log": [0.01, 1]}}

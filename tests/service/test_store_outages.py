@@ -38,6 +38,8 @@ from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC
 from tests.support.live_server import LiveService, live_service
 from tests.support.postgres import postgres_server
 
+pytestmark = pytest.mark.slow  # left out of --quick: live services through outages and a full disk
+
 # 400 trials of N = 500 on one axis (about 1 s on a quiet core, a few under load): long enough to be running
 # when the store goes; its result (~5 MB of signals) cannot fit in the filled tmpfs.
 SPEC: dict[str, Any] = {

@@ -11,11 +11,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ilcrc.engine import run as engine_run
 from ilcrc.engine.defaults import VARIANTS
 from ilcrc.service.studies.in_process import WEIGHTS, tune
 from ilcrc.service.studies.space import apply
+
+pytestmark = pytest.mark.slow  # left out of --quick: tunings of real runs, in process
 
 SPEC = {
     "scheme": {"mode": "rc", "models": 1, "error_path": "current"},

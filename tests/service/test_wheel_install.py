@@ -19,7 +19,9 @@ import pytest
 from tests.support.api import CLIENT_HEADERS
 from tests.support.live_server import free_port
 
-pytestmark = [pytest.mark.store, pytest.mark.sqlite_file]  # serves from a SQLite file given with --db
+# serves from a SQLite file given with --db
+# slow, left out of --quick: builds and installs the wheel into a fresh venv
+pytestmark = [pytest.mark.store, pytest.mark.sqlite_file, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 READY_S = 180.0
@@ -116,7 +118,6 @@ def test_the_readmes_from_python_runs_on_the_wheel_which_declares_python_control
     assert "ilc" in ran.stdout, ran.stdout
 
 
-@pytest.mark.slow
 def test_ilcrc_serve_from_anywhere_serves_the_dashboard_and_completes_a_run(installed, tmp_path):
     port = free_port()
     cmd = [
