@@ -103,6 +103,8 @@ class LoadReport:
     loadavg_end: tuple[float, float, float] = (0.0, 0.0, 0.0)
     service_cpu_s: float | None = None
     """CPU seconds (user + system, every thread) the service's process spent during the load, if known."""
+    client_cpu_s: float = 0.0
+    """CPU seconds this process (the load generator) spent during the load: it shares the machine's cores."""
 
     @property
     def error_count(self) -> int:
@@ -137,7 +139,7 @@ class _Stats:
         self.served = 0
         self.ok = 0
 
-    def response(self, endpoint: str, seconds: float, response: httpx.Response) -> None:
+    def response(self, endpoint: str, seconds: float, response: httpx.Response | _Answer) -> None:
         self.served += 1
         self.latency[endpoint].append(seconds)
         if response.status_code >= 400:
@@ -153,11 +155,79 @@ class _Stats:
         self.examples.setdefault(kind, str(exc)[:200])
 
 
+@dataclass(frozen=True)
+class _Answer:
+    """A status and a body: what a reader keeps of a response."""
+
+    status_code: int
+    content: bytes
+
+    @property
+    def text(self) -> str:
+        return self.content.decode(errors="replace")
+
+    def json(self) -> Any:
+        return json.loads(self.content)
+
+
+class _ReaderConnection:
+    """One reader's keep-alive HTTP/1.1 connection for its GETs, as a browser tab holds one: the status line,
+    the headers and a Content-Length or chunked body. It costs the load generator about 0.2 ms of CPU per
+    request where httpx.AsyncClient costs 6 to 7 ms, more than the service spends answering (4 ms); the two
+    share the machine's cores, so with httpx at 100 readers the generator took a whole core and its own event
+    loop's queue showed up as the service's latency."""
+
+    def __init__(self, url: str, timeout_s: float) -> None:
+        parts = urlsplit(url)
+        self.host, self.port = parts.hostname or "127.0.0.1", parts.port or 80
+        self.prefix = parts.path.rstrip("/")
+        self.timeout_s = timeout_s
+        self.streams: tuple[asyncio.StreamReader, asyncio.StreamWriter] | None = None
+
+    async def get(self, path: str) -> _Answer:
+        """GET `path`; a broken connection is closed (the next GET opens a new one) and raises OSError."""
+        try:
+            return await asyncio.wait_for(self._get(path), self.timeout_s)
+        except (OSError, EOFError, ValueError, TimeoutError) as exc:
+            self.close()
+            raise OSError(f"GET {path}: {type(exc).__name__} {exc}") from exc
+
+    async def _get(self, path: str) -> _Answer:
+        if self.streams is None:
+            self.streams = await asyncio.open_connection(self.host, self.port)
+        reader, writer = self.streams
+        writer.write(
+            f"GET {self.prefix}{path} HTTP/1.1\r\nHost: {self.host}:{self.port}\r\n"
+            "X-Requested-With: ilcrc\r\n\r\n".encode()
+        )
+        head = (await reader.readuntil(b"\r\n\r\n")).decode("latin-1").split("\r\n")
+        status = int(head[0].split(" ", 2)[1])
+        headers = dict(line.split(":", 1) for line in head[1:] if ":" in line)
+        headers = {k.strip().lower(): v.strip() for k, v in headers.items()}
+        if headers.get("transfer-encoding", "").lower() == "chunked":
+            chunks = []
+            while size := int((await reader.readuntil(b"\r\n")).split(b";")[0], 16):
+                chunks.append(await reader.readexactly(size + 2))
+            await reader.readuntil(b"\r\n")
+            body = b"".join(chunk[:-2] for chunk in chunks)
+        else:
+            body = await reader.readexactly(int(headers.get("content-length", "0")))
+        if headers.get("connection", "").lower() == "close":
+            self.close()
+        return _Answer(status, body)
+
+    def close(self) -> None:
+        if self.streams is not None:
+            self.streams[1].close()
+            self.streams = None
+
+
 class _Load:
     """The tasks of one load run against `url`."""
 
-    def __init__(self, client: httpx.AsyncClient, config: LoadConfig) -> None:
+    def __init__(self, client: httpx.AsyncClient, url: str, config: LoadConfig) -> None:
         self.http = client
+        self.url = url
         self.config = config
         self.stats = _Stats()
         self.run_ids: list[int] = []
@@ -184,7 +254,24 @@ class _Load:
             self.run_ids.append(run_id)
             self.specs[run_id] = spec
 
+    async def read(self, connection: _ReaderConnection, endpoint: str, path: str) -> _Answer | None:
+        t0 = time.perf_counter()
+        try:
+            response = await connection.get(path)
+        except OSError as exc:
+            self.stats.failure(endpoint, exc)
+            return None
+        self.stats.response(endpoint, time.perf_counter() - t0, response)
+        return response
+
     async def reader(self, rng: random.Random) -> None:
+        connection = _ReaderConnection(self.url, self.config.request_timeout_s)
+        try:
+            await self._read_until_the_deadline(connection, rng)
+        finally:
+            connection.close()
+
+    async def _read_until_the_deadline(self, connection: _ReaderConnection, rng: random.Random) -> None:
         while time.monotonic() < self.deadline:
             kind = rng.choice(_READS)
             ids = sorted(self.done_ids) if kind == "trial" else self.run_ids
@@ -205,7 +292,7 @@ class _Load:
                 "metrics": "/api/runs/{id}/metrics",
                 "trial": "/api/runs/{id}/trials/1",
             }.get(kind, path)
-            response = await self.call(endpoint, "GET", path)
+            response = await self.read(connection, endpoint, path)
             if (
                 kind == "run"
                 and response is not None
@@ -326,13 +413,14 @@ async def run_load(url: str, config: LoadConfig = LoadConfig(), *, service_pid: 
     require_loopback(url)
     report = LoadReport(url=url, config=asdict(config), loadavg_start=os.getloadavg())
     cpu_before = cpu_seconds(service_pid) if service_pid is not None else None
-    tasks_limit = config.readers + config.runs + config.listeners + 4
+    client_cpu_before = time.process_time()
+    tasks_limit = config.runs + config.listeners + 4  # the readers hold connections of their own
     limits = httpx.Limits(max_connections=tasks_limit, max_keepalive_connections=tasks_limit)
     timeout = httpx.Timeout(config.request_timeout_s)
     async with httpx.AsyncClient(
         base_url=url.rstrip("/"), limits=limits, timeout=timeout, headers={"X-Requested-With": "ilcrc"}
     ) as client:
-        load = _Load(client, config)
+        load = _Load(client, url, config)
         t0 = time.monotonic()
         load.deadline = t0 + config.duration_s
         hard_stop = load.deadline + config.grace_s
@@ -356,6 +444,7 @@ async def run_load(url: str, config: LoadConfig = LoadConfig(), *, service_pid: 
         report.elapsed_s = time.monotonic() - t0
         runs = await _final_runs(client, load.run_ids)
     report.loadavg_end = os.getloadavg()
+    report.client_cpu_s = time.process_time() - client_cpu_before
     if service_pid is not None and cpu_before is not None:
         report.service_cpu_s = cpu_seconds(service_pid) - cpu_before
     report.served, report.ok = load.stats.served, load.stats.ok
@@ -449,6 +538,9 @@ def _print(report: LoadReport) -> None:
     if report.service_cpu_s is not None and report.served:
         per_request = 1e3 * report.service_cpu_s / report.served
         print(f"service CPU: {report.service_cpu_s:.1f} s in all, {per_request:.2f} ms per request served")
+    if report.served:
+        per_request = 1e3 * report.client_cpu_s / report.served
+        print(f"load generator CPU: {report.client_cpu_s:.1f} s in all, {per_request:.2f} ms per request served")
     rate = report.served / report.elapsed_s if report.elapsed_s else 0.0
     print(
         f"requests served: {report.served} in {report.elapsed_s:.1f} s ({rate:.1f} req/s), {report.ok} ok, "
