@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import gc
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -52,6 +53,16 @@ __all__ = ["create_app"]
 log = logging.getLogger(__name__)
 
 
+@functools.cache
+def _freeze_startup_heap() -> None:
+    """Leave what starting made (modules, the catalog, mappers, the dashboard's files) out of every later
+    garbage collection: its garbage collected, the rest frozen (`gc.freeze`), once per process. Without it
+    each collection of the oldest generation walks all of it, about 150 ms, and the requests in flight wait
+    for it: bench/runs_list.py's filtered pages at 10 000 runs had a p99 of 170 ms against a p50 of 20 ms."""
+    gc.collect()
+    gc.freeze()
+
+
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     settings: Settings = app.state.settings
@@ -73,6 +84,7 @@ async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.analyses = AnalysisPool(settings.design_concurrency, solutions_dir=store)
     app.state.previews = AnalysisPool(settings.preview_concurrency, solutions_dir=store)
     viewer = _start_viewer(app, settings)
+    _freeze_startup_heap()
     try:
         yield
     finally:
