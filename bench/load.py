@@ -41,11 +41,11 @@ import sys
 import tempfile
 import time
 from collections import Counter, defaultdict
-from collections.abc import Iterator
+from collections.abc import Awaitable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 from urllib.parse import urlsplit
 
 import httpx
@@ -63,6 +63,7 @@ _VARIANTS = [
     {"mode": "ilc", "models": 1, "error_path": "previous"},
 ]
 _READS = ("runs", "run", "metrics", "trial", "health", "schemes")
+_R = TypeVar("_R", httpx.Response, "_Answer")
 
 
 @dataclass(frozen=True)
@@ -202,8 +203,8 @@ class _ReaderConnection:
         )
         head = (await reader.readuntil(b"\r\n\r\n")).decode("latin-1").split("\r\n")
         status = int(head[0].split(" ", 2)[1])
-        headers = dict(line.split(":", 1) for line in head[1:] if ":" in line)
-        headers = {k.strip().lower(): v.strip() for k, v in headers.items()}
+        fields = (line.split(":", 1) for line in head[1:] if ":" in line)
+        headers = {name.strip().lower(): value.strip() for name, value in fields}
         if headers.get("transfer-encoding", "").lower() == "chunked":
             chunks = []
             while size := int((await reader.readuntil(b"\r\n")).split(b";")[0], 16):
@@ -225,9 +226,8 @@ class _ReaderConnection:
 class _Load:
     """The tasks of one load run against `url`."""
 
-    def __init__(self, client: httpx.AsyncClient, url: str, config: LoadConfig) -> None:
+    def __init__(self, client: httpx.AsyncClient, config: LoadConfig) -> None:
         self.http = client
-        self.url = url
         self.config = config
         self.stats = _Stats()
         self.run_ids: list[int] = []
@@ -237,10 +237,14 @@ class _Load:
         self.deadline = 0.0
 
     async def call(self, endpoint: str, method: str, path: str, **kwargs: Any) -> httpx.Response | None:
+        return await self._timed(endpoint, self.http.request(method, path, **kwargs))
+
+    async def _timed(self, endpoint: str, request: Awaitable[_R]) -> _R | None:
+        """The answer to `request` (not started until awaited here), timed and counted; None if it failed."""
         t0 = time.perf_counter()
         try:
-            response = await self.http.request(method, path, **kwargs)
-        except httpx.HTTPError as exc:
+            response = await request
+        except (httpx.HTTPError, OSError) as exc:
             self.stats.failure(endpoint, exc)
             return None
         self.stats.response(endpoint, time.perf_counter() - t0, response)
@@ -254,18 +258,8 @@ class _Load:
             self.run_ids.append(run_id)
             self.specs[run_id] = spec
 
-    async def read(self, connection: _ReaderConnection, endpoint: str, path: str) -> _Answer | None:
-        t0 = time.perf_counter()
-        try:
-            response = await connection.get(path)
-        except OSError as exc:
-            self.stats.failure(endpoint, exc)
-            return None
-        self.stats.response(endpoint, time.perf_counter() - t0, response)
-        return response
-
     async def reader(self, rng: random.Random) -> None:
-        connection = _ReaderConnection(self.url, self.config.request_timeout_s)
+        connection = _ReaderConnection(str(self.http.base_url), self.config.request_timeout_s)
         try:
             await self._read_until_the_deadline(connection, rng)
         finally:
@@ -292,7 +286,7 @@ class _Load:
                 "metrics": "/api/runs/{id}/metrics",
                 "trial": "/api/runs/{id}/trials/1",
             }.get(kind, path)
-            response = await self.read(connection, endpoint, path)
+            response = await self._timed(endpoint, connection.get(path))
             if (
                 kind == "run"
                 and response is not None
@@ -420,7 +414,7 @@ async def run_load(url: str, config: LoadConfig = LoadConfig(), *, service_pid: 
     async with httpx.AsyncClient(
         base_url=url.rstrip("/"), limits=limits, timeout=timeout, headers={"X-Requested-With": "ilcrc"}
     ) as client:
-        load = _Load(client, url, config)
+        load = _Load(client, config)
         t0 = time.monotonic()
         load.deadline = t0 + config.duration_s
         hard_stop = load.deadline + config.grace_s
