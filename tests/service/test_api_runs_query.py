@@ -110,6 +110,12 @@ def test_a_run_shows_its_condition(client, lab):
     assert conditions["p-type"] == "design model"
 
 
+def test_a_noise_past_a_float_in_micrometres_is_stored_and_labelled(client):
+    """Found by the schemathesis test: a std of 7.8e307 m was a 500 (its label in µm overflowed)."""
+    run_id = _post(client, "loud", noise={"std": 7.845406285427074e307})
+    assert client.get(f"/api/runs/{run_id}").json()["condition"] == "noise inf µm"
+
+
 def test_pages_cover_the_list_once_in_order_and_sort_keys_put_missing_values_last(client, lab):
     whole = [r["id"] for r in _page(client, limit=500)["data"]]
     assert whole == sorted(whole, reverse=True)  # newest first

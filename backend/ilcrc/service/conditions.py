@@ -10,6 +10,7 @@ filtered, grouped and sorted by it in SQL; the dashboard shows it as stored.
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from typing import Any
 
@@ -32,8 +33,8 @@ def _rig_effects() -> dict[str, dict[str, Any]]:
 
 def exact(value: Any) -> str:
     """A value as typed: every significant digit (631, not 6.3e2), powers of ten as 1e-5, integers bare."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return str(value)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return str(value)  # a noise of 1e307 m reads "inf µm": past a float in µm
     if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
         mantissa, exponent = f"{value:.11e}".split("e")
         return f"{mantissa.rstrip('0').rstrip('.')}e{int(exponent)}"
