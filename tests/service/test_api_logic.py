@@ -186,6 +186,31 @@ def test_a_result_the_database_refuses_too_long_fails_the_run_with_the_reason(tm
         assert "could not be stored in the database" in run["error"] and "locked" in run["error"]
 
 
+def test_a_start_the_database_refuses_holds_up_no_result_behind_it_and_is_stored_with_the_end(
+    tmp_path, executor, caplog
+):
+    """One writer stores every job event in turn: a start that waited for the store without end would keep
+    the results queued behind it from their patience (and from failing, saying why, while the store is away)."""
+    with _client(tmp_path / "stuck.db", executor, store_patience_s=0.5, busy_timeout_ms=500) as client:
+        first, second = _submit(client), _submit(client)
+        executor.report(JobStarted(first))
+        _wait_status(client, first, "running")
+        lock = sqlite3.connect(tmp_path / "stuck.db", isolation_level=None)
+        lock.execute("BEGIN EXCLUSIVE")
+        executor.report(JobStarted(second))
+        executor.finish(first)
+        until(lambda: "its result could not be stored" in caplog.text, timeout_s=30)
+        assert f"run {second}: its start could not be stored" in caplog.text
+        lock.execute("ROLLBACK")
+        lock.close()
+        assert "could not be stored in the database" in _wait_status(client, first, "failed")["error"]
+        assert client.get(f"/api/runs/{second}").json()["status"] == "queued"  # its start goes with its end
+        executor.finish(second)
+        run = _wait_status(client, second, "done")
+        assert run["summary"]["final_mse"] > 0 and run["started_at"] is not None
+        assert run["started_at"] <= run["finished_at"]
+
+
 @pytest.mark.parametrize(
     "path",
     [

@@ -369,12 +369,16 @@ def mark_cancelled(session: Session, *, run_id: int) -> bool:
     return _transition(session, run_id, ACTIVE, status=RunStatus.cancelled, finished_at=_now())
 
 
-def store_outcome(session: Session, *, run_id: int, outcome: Outcome) -> bool:
-    """running -> done, with every trial's metrics and signals (one transaction)."""
+def store_outcome(session: Session, *, run_id: int, outcome: Outcome, started_at: datetime | None = None) -> bool:
+    """running -> done, with every trial's metrics and signals (one transaction); or, given the `started_at`
+    of a start the store did not take in time, queued -> done, started then."""
     run = session.get(Run, run_id, populate_existing=True)
-    if run is None or run.status != RunStatus.running:
+    allowed = (RunStatus.running, RunStatus.queued) if started_at is not None else (RunStatus.running,)
+    if run is None or run.status not in allowed:
         session.rollback()
         return False
+    if run.status == RunStatus.queued:
+        run.started_at = started_at
     _insert_outcome(session, run_id, outcome)
     run.status = RunStatus.done
     run.finished_at = _now()

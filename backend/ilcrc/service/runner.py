@@ -1,13 +1,15 @@
 """The bridge between the executor and the store: job events become status changes, rows and SSE events.
 
-One writer thread owns every write a job causes. A write that meets a database error is repeated with
-backoff (0.05 s, doubling to 2 s): while the store is busy, unreachable or out of disk
-(`store_errors`), for as long as it takes; the run stays `running` meanwhile and nothing is dropped. A
-finished run's result gets `store_patience_s` from the moment its worker reported it, whatever the error;
-after that the run ends `failed` with the reason, a smaller write that is repeated until the store takes
-it. So every run ends `done`, `failed` or `cancelled` once the store answers, its subscribers get that
-closing event, and a study that owns it gets its slot back. Progress is kept in memory for the runs in
-flight only: it is cleared when a run ends, and a late progress report of a run that has ended is ignored.
+One writer thread owns every write a job causes, one at a time. A write that meets a database error is repeated
+with backoff (0.05 s, doubling to 2 s) while the store is busy, unreachable or out of disk (`store_errors`);
+nothing is dropped. A run's start, result and cancel each get `store_patience_s` from the moment its worker
+reported them, whatever the error, so that no write holds up the ones queued behind it for longer. A start not
+stored by then is stored with the run's end (the run reads `queued` until then); a result not stored by then
+ends the run `failed` with the reason, a smaller write that is repeated until the store takes it; a cancel event
+only confirms the cancel its request stored. So every run ends `done`, `failed` or `cancelled` once the store
+answers, its subscribers get that closing event, and a study that owns it gets its slot back. Progress is kept
+in memory for the runs in flight only: it is cleared when a run ends, and a late progress report of a run that
+has ended is ignored.
 
 A run that was running when the service stopped (cleanly, or killed) is queued again, as if it had never
 started: at a clean stop once the workers are gone, after a kill (or a clean stop whose store did not
@@ -22,6 +24,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from datetime import UTC, datetime, timedelta
 from typing import Any, TypeVar
 
 from pydantic import ValidationError
@@ -65,6 +68,7 @@ class JobManager:
         self._stop_by: float | None = None  # set by `stopping`: no write waits for the store past it
         self._writer = threading.Thread(target=self._write_loop, name="ilcrc-store", daemon=True)
         self._listeners: list[Callable[[int], None]] = []
+        self._unstored_starts: dict[int, datetime] = {}  # the writer's own: runs whose start missed the patience
 
     def start(self) -> None:
         """Queue again the runs a killed service left running, start, then submit every queued run."""
@@ -198,19 +202,30 @@ class JobManager:
                 log.exception("run %s: recording %s failed", event.run_id, type(event).__name__)
 
     def _record(self, event: JobEvent, reported: float) -> None:
-        """Store the event (see the module docstring for the retries) and publish what the store accepted;
-        `reported` is when the executor reported it (time.monotonic())."""
+        """Store the event (with the patience and retries of the module docstring) and publish what the store
+        accepted; `reported` is when the executor reported it (time.monotonic())."""
+        run_id = event.run_id
+        started_at = None if isinstance(event, JobStarted) else self._unstored_starts.pop(run_id, None)
+        deadline = reported + self.store_patience_s
         match event:
-            case JobStarted(run_id=run_id):
-                self._retrying(
-                    lambda s: repo.mark_started(s, run_id=run_id), what=f"run {run_id}: its start", deadline=None
-                )
-            case JobDone(run_id=run_id, outcome=outcome):
+            case JobStarted():
+                try:
+                    self._retrying(
+                        lambda s: repo.mark_started(s, run_id=run_id),
+                        what=f"run {run_id}: its start",
+                        deadline=deadline,
+                    )
+                except SQLAlchemyError as exc:
+                    log.warning(
+                        "run %d: its start could not be stored (%s); it goes with the run's end", run_id, reason_of(exc)
+                    )
+                    self._unstored_starts[run_id] = datetime.now(UTC) - timedelta(seconds=time.monotonic() - reported)
+            case JobDone(outcome=outcome):
                 try:
                     stored = self._retrying(
-                        lambda s: repo.store_outcome(s, run_id=run_id, outcome=outcome),
+                        lambda s: repo.store_outcome(s, run_id=run_id, outcome=outcome, started_at=started_at),
                         what=f"run {run_id}: its result",
-                        deadline=reported + self.store_patience_s,
+                        deadline=deadline,
                     )
                 except Exception as exc:  # whatever kept the result out of the store fails the run, saying so
                     reason = reason_of(exc)
@@ -220,13 +235,20 @@ class JobManager:
                 if stored:
                     self._finish(run_id, RunEvent("done", {"status": "done"}))
                     self._checkpoint()
-            case JobFailed(run_id=run_id, error=error):
+            case JobFailed(error=error):
                 self._fail(run_id, error)
-            case JobCancelled(run_id=run_id):
-                if self._retrying(
-                    lambda s: repo.mark_cancelled(s, run_id=run_id), what=f"run {run_id}: its cancel", deadline=None
-                ):
-                    self._finish(run_id, RunEvent("cancelled", {"status": "cancelled"}))
+            case JobCancelled():
+                try:
+                    cancelled = self._retrying(
+                        lambda s: repo.mark_cancelled(s, run_id=run_id),
+                        what=f"run {run_id}: its cancel",
+                        deadline=deadline,
+                    )
+                except SQLAlchemyError as exc:
+                    log.warning("run %d: its cancel could not be confirmed (%s)", run_id, reason_of(exc))
+                else:
+                    if cancelled:
+                        self._finish(run_id, RunEvent("cancelled", {"status": "cancelled"}))
 
     def _checkpoint(self) -> None:
         """The store's log checkpointed off the next run's path (`Sessions.checkpoint`); a failure is logged
