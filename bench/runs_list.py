@@ -142,6 +142,10 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
             if n % 2000 < 20:
                 session.commit()
         session.commit()
+    if engine.dialect.name == "postgresql":  # what autovacuum does within a minute of a bulk change like this one:
+        # the planner's statistics, which a year's store has and a store filled a moment ago lacks
+        with engine.connect().execution_options(isolation_level="AUTOCOMMIT") as connection:
+            connection.exec_driver_sql("VACUUM ANALYZE")
     engine.dispose()
     return made
 

@@ -254,8 +254,7 @@ def list_runs(
     """A page of the runs `filters` lets through, sorted by `sort` (a key of SORT_KEYS, "-" for descending;
     ties newest first, runs without a value last either way), and how many match in all."""
     count = session.scalar(_filtered(select(func.count(Run.id)), filters)) or 0
-    descending = sort.startswith("-")
-    order = [(c.desc() if descending else c.asc()).nulls_last() for c in SORT_KEYS[sort.removeprefix("-")]]
+    order = [_ordered(column, descending=sort.startswith("-")) for column in SORT_KEYS[sort.removeprefix("-")]]
     # the page's ids first: sorting ids alone keeps the specs out of the sort (10 000 of them at a year's runs)
     page = _filtered(select(Run.id), filters).order_by(*order, Run.id.desc()).limit(limit).offset(offset)
     ids = list(session.scalars(page).all())
@@ -263,6 +262,14 @@ def list_runs(
     chosen = select(Run).options(joinedload(Run.tag_rows)).where(Run.id.in_(ids))
     rows = {run.id: run for run in session.scalars(chosen).unique().all()}
     return [rows[i] for i in ids], count
+
+
+def _ordered(column: InstrumentedAttribute[Any], *, descending: bool) -> ColumnElement[Any]:
+    """`column` in the order asked for, runs without a value last; NULLS LAST only where a value can be missing,
+    so that a column's index still serves the order (PostgreSQL's DESC is NULLS FIRST: the runs view's default
+    sort, newest first, would otherwise sort every run to find a page)."""
+    ordered = column.desc() if descending else column.asc()
+    return ordered.nulls_last() if column.nullable else ordered
 
 
 def count_runs(session: Session) -> int:
