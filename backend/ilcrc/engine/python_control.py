@@ -19,25 +19,34 @@ period's) dynamics: ILC further zeroes the plant states and `Design.controller.r
 every trial, which no LTI object carries; its trial 1 starts from z = 0.
 
 `ilcrc.engine` exports `controller_ss` and `closed_loop_ss`; `spec` takes `is_system` and `plant_spec_of`.
+
+python-control is imported where it is used, not with the engine: importing it costs about half a second of
+CPU (it imports matplotlib), which every process that never meets a python-control system would pay (the
+service and its workers, the CLI). A value can be one only once python-control is imported, so `is_system`
+looks in `sys.modules`.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import sys
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from .closed_loop import close_loop
 from .controller import Design
 from .plants import Plant
 
+if TYPE_CHECKING:
+    import control
+
 __all__ = ["closed_loop_ss", "controller_ss", "is_system", "plant_of", "plant_spec_of"]
 
 
 def is_system(value: object) -> bool:
     """Whether `value` is a python-control LTI system."""
-    return isinstance(value, control.LTI)
+    control = sys.modules.get("control")
+    return control is not None and isinstance(value, control.LTI)
 
 
 def plant_spec_of(system: Any, dt: float | None = None) -> dict[str, Any]:
@@ -45,6 +54,8 @@ def plant_spec_of(system: Any, dt: float | None = None) -> dict[str, Any]:
     {"a", "b", "c", "d", "dt"} for a state-space one; a continuous system is sampled by zero-order hold at
     `dt`. Raises ValueError (which the spec reports under the plant's field) when no sample time is known,
     or a discrete system's differs from `dt`."""
+    import control
+
     if dt is not None and not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0 < dt < np.inf):
         raise ValueError(f"dt must be a positive, finite sample time in seconds, got {dt!r}")
     if not isinstance(system, control.TransferFunction | control.StateSpace):
@@ -77,6 +88,8 @@ def plant_spec_of(system: Any, dt: float | None = None) -> dict[str, Any]:
 
 
 def _with_dt(system: Any, dt: float) -> Any:
+    import control
+
     if isinstance(system, control.TransferFunction):
         return control.tf(system.num, system.den, dt)
     return control.ss(system.A, system.B, system.C, system.D, dt)
@@ -91,6 +104,8 @@ def _floats(x: np.ndarray) -> Any:
 def controller_ss(design: Design) -> control.StateSpace:
     """The designed controller from e (m) to u (p), c+ = Ac c + Bc e, u = Cc c + Dc e (section 3.0), at the
     plant's sample time; its states are the internal models' taps and the estimators' states."""
+    import control
+
     ctrl, plant = design.controller, design.plant
     return control.ss(
         ctrl.a,
@@ -109,6 +124,8 @@ def closed_loop_ss(design: Design, plant: Plant | Any | None = None) -> control.
     [y; u; e] (`closed_loop.close_loop`). `plant` is the design's model when None, else the plant simulated
     instead (a `Plant`, such as an `AxisProblem.true_plant`, or a python-control system at the design's
     sample time)."""
+    import control
+
     if plant is None:
         plant = design.plant
     elif is_system(plant):
