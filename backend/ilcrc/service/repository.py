@@ -11,7 +11,7 @@ from typing import Any, cast
 import numpy as np
 from sqlalchemy import ColumnElement, Integer, LargeBinary, Select, Table, and_, func, insert, select, update
 from sqlalchemy.engine import CursorResult, Result
-from sqlalchemy.orm import InstrumentedAttribute, Session, joinedload
+from sqlalchemy.orm import InstrumentedAttribute, Session, selectinload
 
 from .codec import unpack, unpack_series
 from .conditions import condition_of
@@ -188,12 +188,13 @@ class RunFilter:
     final_mse_max: float | None = None
 
 
-def _study_runs(origin: str) -> Select[Any]:
-    """The ids of the runs a sweep or a tuning (or either: "study", "single") made."""
-    made = select(StudyRun.run_id)
+def _made_by_study(origin: str) -> ColumnElement[bool]:
+    """Whether a sweep or a tuning (or either: "study", "single") made the run: EXISTS rather than IN, so that
+    "single" is an anti-join that PostgreSQL estimates (NOT IN's hashed subplan it takes for half the runs)."""
+    made = select(StudyRun.run_id).where(StudyRun.run_id == Run.id)
     if origin in (StudyKind.sweep, StudyKind.tuning):
         made = made.join(Study, Study.id == StudyRun.study_id).where(Study.kind == origin)
-    return made
+    return made.exists()
 
 
 def _like(word: str) -> str:
@@ -234,7 +235,7 @@ def _filtered(query: Select[Any], f: RunFilter) -> Select[Any]:
     if f.tag is not None:
         query = query.where(Run.id.in_(select(RunTag.run_id).where(RunTag.tag == f.tag)))
     if f.origin is not None:
-        made = Run.id.in_(_study_runs(f.origin))
+        made = _made_by_study(f.origin)
         query = query.where(~made if f.origin == "single" else made)
     bounds: tuple[tuple[InstrumentedAttribute[Any], Any, Any], ...] = (
         (Run.created_at, f.since, f.until),
@@ -258,9 +259,10 @@ def list_runs(
     # the page's ids first: sorting ids alone keeps the specs out of the sort (10 000 of them at a year's runs)
     page = _filtered(select(Run.id), filters).order_by(*order, Run.id.desc()).limit(limit).offset(offset)
     ids = list(session.scalars(page).all())
-    # the tags joined in: a second query (selectin) cost twice as much
-    chosen = select(Run).options(joinedload(Run.tag_rows)).where(Run.id.in_(ids))
-    rows = {run.id: run for run in session.scalars(chosen).unique().all()}
+    # the tags in a second query: joined in, each run's columns (its spec) came once per tag (100 runs: 10.0 ms
+    # against 7.3 ms on PostgreSQL, 6.5 against 5.7 on SQLite)
+    chosen = select(Run).options(selectinload(Run.tag_rows)).where(Run.id.in_(ids))
+    rows = {run.id: run for run in session.scalars(chosen).all()}
     return [rows[i] for i in ids], count
 
 
