@@ -81,6 +81,9 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     expect(page.locator("#tuning-error")).to_be_empty()
     page.fill("#tuning-evaluations", "6")
     page.fill("#tuning-seed", "3")
+    # 1000 trials an evaluation: the six last several of the view's 1 s polls on a fast machine too (at 200 they
+    # could all end between two polls, and the curve went from 0 to 6 with nothing between)
+    page.fill("#tuning-trials", "1000")
     page.fill("#tuning-name", f"form tuning {size}")
     page.evaluate(RECORD_JS)
     page.click("#tuning-start")
@@ -125,7 +128,7 @@ def test_a_tuning_from_the_form_fills_its_curve_and_table_and_launches_its_best(
     for name in ("q1", "q2"):
         shown = float(page.input_value(f"#f-weights-{name}"))
         assert shown == best["params"][f"weights.{name}"]
-    assert page.input_value("#f-weights-r") == "1" and page.input_value("#f-trials") == "200"
+    assert page.input_value("#f-weights-r") == "1" and page.input_value("#f-trials") == "1000"  # the base spec's
     expect(page.locator("#f-mode-ilc")).to_be_checked()
     expect(page.locator("#f-error_path-current")).to_be_checked()
     page.click("#launch-btn")
