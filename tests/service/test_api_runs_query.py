@@ -116,6 +116,17 @@ def test_a_noise_past_a_float_in_micrometres_is_stored_and_labelled(client):
     assert client.get(f"/api/runs/{run_id}").json()["condition"] == "noise inf µm"
 
 
+def test_a_true_plant_past_floating_point_is_422_at_its_field_and_nothing_is_stored(client):
+    """Found by the schemathesis test: a gain of 2.8e101 on a pole scale of 1.7e308 (each finite) was a 500."""
+    before = client.get("/api/runs").json()["count"]
+    spec = {"scheme": {"mode": "rc", "models": 2, "error_path": "current"}, "trials": 2}
+    response = client.post("/api/runs", json={"spec": {**spec, "true_plant": {"gain": 2.8e101, "pole_scale": 1.7e308}}})
+    assert response.status_code == 422, response.text
+    (error,) = response.json()["detail"]
+    assert error["loc"] == ["body", "spec", "true_plant"] and "no finite plant" in error["msg"]
+    assert client.get("/api/runs").json()["count"] == before
+
+
 def test_pages_cover_the_list_once_in_order_and_sort_keys_put_missing_values_last(client, lab):
     whole = [r["id"] for r in _page(client, limit=500)["data"]]
     assert whole == sorted(whole, reverse=True)  # newest first

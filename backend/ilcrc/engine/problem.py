@@ -21,7 +21,18 @@ from .plants import GANTRY_CYCLE_S, Plant, gantry_axis
 from .references import AXES, pick_and_place
 from .rig.checks import check_rig
 from .rig.effects import RigSpec
-from .spec import AXIS_FIELDS, LIMITS, AxisSpec, BaselineScheme, ObserverWeights, PlantSpec, RunSpec, Scheme, Weights
+from .spec import (
+    AXIS_FIELDS,
+    LIMITS,
+    AxisSpec,
+    BaselineScheme,
+    ObserverWeights,
+    PlantSpec,
+    RunSpec,
+    Scheme,
+    TruePlantSpec,
+    Weights,
+)
 
 __all__ = ["AxisProblem", "RunProblem", "plant_key", "resolve", "white_noise"]
 
@@ -107,6 +118,15 @@ def _check_design_inputs(
         raise DesignError((where if getattr(own, group, None) is not None else "") + exc.field, exc.message) from None
 
 
+def _perturbed(plant: Plant, true_plant: TruePlantSpec, field: str) -> Plant:
+    """The simulated plant, the design model with `true_plant`'s gain and pole scale; SpecError at `field` when
+    they take its matrices past floating point (a gain of 1e101 on a pole scale of 1e308 is each finite)."""
+    try:
+        return plant.perturbed(gain=true_plant.gain, pole_scale=true_plant.pole_scale)
+    except ValueError as exc:
+        raise SpecError(field, f"the gain and pole scale leave no finite plant: {exc}") from None
+
+
 def _merged(spec: RunSpec, axis: AxisSpec) -> AxisSpec:
     """The axis's own fields, falling back to the run's."""
     values = {f: getattr(axis, f) if getattr(axis, f) is not None else getattr(spec, f) for f in AXIS_FIELDS}
@@ -117,11 +137,7 @@ def _resolve_axis(spec: RunSpec, name: str, axis: AxisSpec, where: str) -> AxisP
     plant = _plant(axis.plant, where + "plant")
     reference = _reference(axis.reference, name, plant, spec.samples, where + "reference")
     n_samples = reference.shape[0]
-    true_plant = (
-        plant
-        if axis.true_plant is None
-        else plant.perturbed(gain=axis.true_plant.gain, pole_scale=axis.true_plant.pole_scale)
-    )
+    true_plant = plant if axis.true_plant is None else _perturbed(plant, axis.true_plant, where + "true_plant")
     noise = axis.noise
     weights, observer = None, None
     if isinstance(spec.scheme, Scheme):
