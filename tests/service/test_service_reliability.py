@@ -144,12 +144,13 @@ def test_a_locked_database_delays_runs_but_loses_none(tmp_path):
 def _wait_progress(url: str, run_id: int, *, timeout: float) -> None:
     """Until the run reports its first trial (or has finished)."""
     deadline = time.monotonic() + timeout
-    while True:
-        run = httpx.get(f"{url}/api/runs/{run_id}", timeout=30).json()
-        if run["progress"]["trial"] > 0 or run["status"] in FINISHED:
-            return
-        assert time.monotonic() < deadline, f"run {run_id} reported no trial in {timeout} s"
-        time.sleep(0.05)
+    with httpx.Client(timeout=30) as client:  # one client: `httpx.get` builds a TLS context (~20 ms) each call
+        while True:
+            run = client.get(f"{url}/api/runs/{run_id}").json()
+            if run["progress"]["trial"] > 0 or run["status"] in FINISHED:
+                return
+            assert time.monotonic() < deadline, f"run {run_id} reported no trial in {timeout} s"
+            time.sleep(0.05)
 
 
 def _names_database(body: str) -> bool:
@@ -162,11 +163,12 @@ def _names_database(body: str) -> bool:
 def _settled(url: str, run_ids: list[int], *, timeout: float) -> dict[int, dict[str, Any]]:
     """Each run once all are finished, or as they are after `timeout` seconds."""
     deadline = time.monotonic() + timeout
-    while True:
-        runs = {i: httpx.get(f"{url}/api/runs/{i}", timeout=30).json() for i in run_ids}
-        if all(r["status"] in FINISHED for r in runs.values()) or time.monotonic() > deadline:
-            return runs
-        time.sleep(0.25)
+    with httpx.Client(timeout=30) as client:
+        while True:
+            runs = {i: client.get(f"{url}/api/runs/{i}").json() for i in run_ids}
+            if all(r["status"] in FINISHED for r in runs.values()) or time.monotonic() > deadline:
+                return runs
+            time.sleep(0.25)
 
 
 # ---------------------------------------------------------------------------------------------------------

@@ -60,13 +60,14 @@ def events(base_url: str, run_id: int, *, timeout: float = 120.0) -> list[tuple[
 def wait_status(base_url: str, run_id: int, statuses: set[str], *, timeout: float = 120.0) -> dict[str, Any]:
     """Poll `GET /api/runs/{run_id}` until its status is one of `statuses`; the Run."""
     deadline = time.monotonic() + timeout
-    while True:
-        run = httpx.get(f"{base_url}/api/runs/{run_id}", timeout=30).json()
-        if run["status"] in statuses:
-            return run
-        if time.monotonic() > deadline:
-            raise AssertionError(f"run {run_id} still {run['status']} after {timeout} s")
-        time.sleep(0.05)
+    with httpx.Client(timeout=30) as client:  # one client: `httpx.get` builds a TLS context (~20 ms) each call
+        while True:
+            run = client.get(f"{base_url}/api/runs/{run_id}").json()
+            if run["status"] in statuses:
+                return run
+            if time.monotonic() > deadline:
+                raise AssertionError(f"run {run_id} still {run['status']} after {timeout} s")
+            time.sleep(0.05)
 
 
 def assert_reported_live(base_url: str) -> None:

@@ -197,14 +197,15 @@ def live_service(
 
 def _wait_ready(svc: LiveService) -> None:
     deadline = time.monotonic() + _READY_TIMEOUT_S
-    while time.monotonic() < deadline:
-        if svc.proc.poll() is not None:
-            raise RuntimeError(f"ilcrc serve exited with {svc.proc.returncode}:\n{svc.log()}")
-        try:
-            if httpx.get(f"{svc.url}/api/health", timeout=1.0).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
-        time.sleep(0.1)
+    with httpx.Client(timeout=1.0) as client:  # one client: `httpx.get` builds a TLS context each call
+        while time.monotonic() < deadline:
+            if svc.proc.poll() is not None:
+                raise RuntimeError(f"ilcrc serve exited with {svc.proc.returncode}:\n{svc.log()}")
+            try:
+                if client.get(f"{svc.url}/api/health").status_code == 200:
+                    return
+            except httpx.TransportError:
+                pass
+            time.sleep(0.1)
     svc.kill()
     raise RuntimeError(f"ilcrc serve did not answer /api/health within {_READY_TIMEOUT_S} s:\n{svc.log()}")

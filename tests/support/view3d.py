@@ -34,7 +34,8 @@ def the_view(page: Page) -> FrameLocator:
 
 def view_state(service: LiveService, page: Page) -> dict[str, Any]:
     """What the page's view reports now (`{"open": false}` before it connected)."""
-    return _tab(service, page.evaluate("window.ilcrcViewer.tab"))
+    with httpx.Client(timeout=30) as client:
+        return _tab(client, service, page.evaluate("window.ilcrcViewer.tab"))
 
 
 def wait_view(service: LiveService, page: Page, *, timeout_s: float = VIEW_WAIT_S, **expected: Any) -> dict[str, Any]:
@@ -46,15 +47,16 @@ def wait_view(service: LiveService, page: Page, *, timeout_s: float = VIEW_WAIT_
 def wait_tab(service: LiveService, tab: str, *, timeout_s: float = VIEW_WAIT_S, **expected: Any) -> dict[str, Any]:
     """`wait_view` for the view that names itself `tab` (a page of the viewer's own, opened with that token)."""
     deadline = time.monotonic() + timeout_s
-    while True:
-        state = _tab(service, tab)
-        if all(state.get(key) == value for key, value in expected.items()):
-            return state
-        if time.monotonic() > deadline:
-            raise AssertionError(f"the view of tab {tab} did not report {expected} within {timeout_s} s: {state}")
-        time.sleep(0.1)
+    with httpx.Client(timeout=30) as client:  # one client: `httpx.get` builds a TLS context (~20 ms) each call
+        while True:
+            state = _tab(client, service, tab)
+            if all(state.get(key) == value for key, value in expected.items()):
+                return state
+            if time.monotonic() > deadline:
+                raise AssertionError(f"the view of tab {tab} did not report {expected} within {timeout_s} s: {state}")
+            time.sleep(0.1)
 
 
-def _tab(service: LiveService, tab: str) -> dict[str, Any]:
-    state: dict[str, Any] = httpx.get(f"{service.url}/api/viewer/tabs/{tab}", timeout=30).json()
+def _tab(client: httpx.Client, service: LiveService, tab: str) -> dict[str, Any]:
+    state: dict[str, Any] = client.get(f"{service.url}/api/viewer/tabs/{tab}").json()
     return state
