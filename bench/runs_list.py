@@ -59,7 +59,7 @@ def _status(rng: random.Random) -> str:
 
 
 def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
-    """`runs` runs in the store at `url` (migrated to head first); how many of each kind."""
+    """`runs` runs in the store at `url` (migrated to head first); how many runs of each kind it made."""
     engine = make_engine(url)
     upgrade_to_head(engine, Settings().migrations_dir)
     rng = random.Random(seed)
@@ -93,6 +93,7 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
             return run
 
         while n < runs:
+            before = n
             kind = rng.choices(["paper", "classical", "sweep", "tuning", "single"], [2, 1, 3, 1, 4])[0]
             if kind == "paper":
                 for v in VARIANTS:
@@ -138,7 +139,7 @@ def fill(url: str, runs: int, seed: int = 0) -> dict[str, int]:
                     rng.choice([[], ["mine"], ["lab"]]),
                     rng.choice(["", "slow at 17 Hz", "baseline for the lab", "after the belt change"]),
                 )
-            made[kind] += 1
+            made[kind] += n - before
             if n % 2000 < 20:
                 session.commit()
         session.commit()
@@ -270,7 +271,8 @@ def main(argv: list[str] | None = None) -> int:
             with database(kind, folder) as url:
                 t0 = time.perf_counter()
                 made = fill(url, args.runs)
-                print(f"{kind}: {args.runs} runs made through the store in {time.perf_counter() - t0:.0f} s ({made})")
+                took = time.perf_counter() - t0
+                print(f"{kind}: {args.runs} runs made through the store in {took:.0f} s, by kind {made}")
                 in_process(url, args.requests)
         if not args.no_browser:
             db = folder / "runs.db"

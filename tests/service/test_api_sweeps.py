@@ -137,6 +137,9 @@ def test_delete_removes_the_sweep_with_its_runs_or_keeps_them(client, executor):
     assert client.get(f"/api/sweeps/{gone['id']}").status_code == 404
     assert client.get("/api/runs", params={"tag": sweep_tag(kept["id"])}).json()["count"] == 6
     assert client.get("/api/runs", params={"tag": sweep_tag(gone["id"])}).json()["count"] == 0
+    # the runs kept outlive the sweep that made them: single runs from then on
+    assert client.get("/api/runs", params={"origin": "single"}).json()["count"] == 6
+    assert client.get("/api/runs", params={"origin": "sweep"}).json()["count"] == 0
     assert client.get("/api/sweeps").json()["count"] == 0
 
 

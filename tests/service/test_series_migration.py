@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pytest
 from alembic import command
+from alembic.script import ScriptDirectory
 from sqlalchemy import Engine, inspect, text
 
 from ilcrc.engine import run as run_spec
@@ -133,7 +134,9 @@ def test_a_killed_upgrade_leaves_runs_whole_and_the_next_one_finishes(old_url, e
         connection.execute(text(f"UPDATE trial_axes SET y = :good {where}"), key | {"good": good})
     assert _trial_axes(engine) == before
     _assert_every_answer_as_recorded(old_url, tmp_path)
-    assert _revision(engine) == "0012"
+    assert (
+        _revision(engine) == ScriptDirectory.from_config(alembic_config(Settings().migrations_dir)).get_current_head()
+    )
 
 
 def test_a_downgrade_gives_back_trial_axes_row_for_row(old_url, engine):

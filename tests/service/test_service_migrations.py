@@ -187,3 +187,48 @@ def test_measured_runs_upgrade_keeps_every_run_and_its_id_sequence(database_url)
     kept = {ix["name"] for ix in inspect(engine).get_indexes("runs")}  # 0010's, through SQLite's rebuild
     assert {"ix_runs_condition", "ix_runs_scheme", "ix_runs_kind"} <= kept, kept
     engine.dispose()
+
+
+def test_the_origin_upgrade_tells_each_stored_run_which_study_made_it(database_url):
+    """0013 on a database as 0012 left it (a sweep's run, a tuning's run, a run of its own): each run's origin
+    from the study that links it, the origin filter finds each, and a downgrade drops the column and its index."""
+    engine = make_engine(database_url)
+    cfg = alembic_config(Settings().migrations_dir)
+
+    def to(revision: str, *, down: bool = False) -> None:
+        with engine.connect() as connection, migration_connection(connection):
+            cfg.attributes["connection"] = connection
+            (command.downgrade if down else command.upgrade)(cfg, revision)
+
+    to("0012")
+    run = (
+        "INSERT INTO runs (name, notes, status, created_at, mode, models, error_path, spec, trials, trials_done,"
+        " engine_version, family, kind) VALUES ('{0}', '', 'done', '2026-12-0{1}', 'ilc', 2, 'current', '{{}}', 1, 1,"
+        " '0.1.0', 'internal-model', 'simulated')"
+    )
+    study = (
+        "INSERT INTO studies (id, kind, number, sampler, name, status, created_at, request, total, fed)"
+        " VALUES ({0}, '{1}', {0}, 'grid', '', 'done', '2026-12-01', '{{}}', 1, 1)"
+    )
+    with engine.begin() as db:
+        for day, name in enumerate(("swept", "tuned", "alone"), start=1):
+            db.exec_driver_sql(run.format(name, day))
+        for study_id, kind in ((1, "sweep"), (2, "tuning")):
+            db.exec_driver_sql(study.format(study_id, kind))
+            db.exec_driver_sql(
+                f"INSERT INTO study_runs (study_id, point, condition, run_id) VALUES ({study_id}, 0, 0, {study_id})"
+            )
+    to("0013")
+    with engine.begin() as db:
+        rows = db.exec_driver_sql("SELECT name, origin FROM runs ORDER BY id").all()
+    assert [tuple(row) for row in rows] == [("swept", "sweep"), ("tuned", "tuning"), ("alone", "single")]
+    with Session(engine) as session:
+        found = {
+            origin: [run.name for run in repo.list_runs(session, filters=repo.RunFilter(origin=origin))[0]]
+            for origin in ("single", "sweep", "tuning", "study")
+        }
+    assert found == {"single": ["alone"], "sweep": ["swept"], "tuning": ["tuned"], "study": ["tuned", "swept"]}
+    assert "ix_runs_origin" in {ix["name"] for ix in inspect(engine).get_indexes("runs")}
+    to("0012", down=True)
+    assert "origin" not in {column["name"] for column in inspect(engine).get_columns("runs")}
+    engine.dispose()

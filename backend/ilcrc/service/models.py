@@ -26,6 +26,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
 
 __all__ = [
     "FINISHED",
+    "SINGLE",
     "AxisSeries",
     "Base",
     "Run",
@@ -77,6 +78,10 @@ class RunKind(enum.StrEnum):
 
     simulated = "simulated"
     measured = "measured"
+
+
+SINGLE = "single"
+"""The origin of a run launched on its own (`Run.origin`); a study's runs carry its StudyKind."""
 
 
 class UTCDateTime(TypeDecorator[datetime]):
@@ -133,6 +138,9 @@ class Run(Base):
     slowest_mode: Mapped[float | None] = mapped_column(Float)  # |z| of the design's slowest closed-loop mode
     kind: Mapped[str] = mapped_column(String(16), index=True, default=RunKind.simulated, server_default="simulated")
     design_run_id: Mapped[int | None] = mapped_column(ForeignKey("runs.id", ondelete="SET NULL"), index=True)
+    origin: Mapped[str] = mapped_column(  # SINGLE, or the StudyKind of the study that made it (its `study_runs` row)
+        String(8), index=True, default=SINGLE, server_default=SINGLE
+    )
     measurement: Mapped[dict[str, Any] | None] = mapped_column(JSON)  # a measured run's source, rules and counts
 
     tag_rows: Mapped[list[RunTag]] = relationship(  # loaded when read: most reads of a run (metrics, trials,

@@ -17,6 +17,7 @@ from .codec import unpack, unpack_series
 from .conditions import condition_of
 from .errors import NotFound
 from .models import (
+    SINGLE,
     AxisSeries,
     Run,
     RunAnalysis,
@@ -25,7 +26,6 @@ from .models import (
     RunStatus,
     RunTag,
     Study,
-    StudyKind,
     StudyPoint,
     StudyRun,
     StudyStatus,
@@ -188,13 +188,11 @@ class RunFilter:
     final_mse_max: float | None = None
 
 
-def _made_by_study(origin: str) -> ColumnElement[bool]:
-    """Whether a sweep or a tuning (or either: "study", "single") made the run: EXISTS rather than IN, so that
-    "single" is an anti-join that PostgreSQL estimates (NOT IN's hashed subplan it takes for half the runs)."""
-    made = select(StudyRun.run_id).where(StudyRun.run_id == Run.id)
-    if origin in (StudyKind.sweep, StudyKind.tuning):
-        made = made.join(Study, Study.id == StudyRun.study_id).where(Study.kind == origin)
-    return made.exists()
+def _of_origin(origin: str) -> ColumnElement[bool]:
+    """Runs launched on their own ("single"), made by a sweep or a tuning, or by either ("study"): the stored
+    `Run.origin`, an indexed equality (it was an anti-join over `study_runs` that read every run, migration
+    0013)."""
+    return Run.origin != SINGLE if origin == "study" else Run.origin == origin
 
 
 def _like(word: str) -> str:
@@ -235,8 +233,7 @@ def _filtered(query: Select[Any], f: RunFilter) -> Select[Any]:
     if f.tag is not None:
         query = query.where(Run.id.in_(select(RunTag.run_id).where(RunTag.tag == f.tag)))
     if f.origin is not None:
-        made = _made_by_study(f.origin)
-        query = query.where(~made if f.origin == "single" else made)
+        query = query.where(_of_origin(f.origin))
     bounds: tuple[tuple[InstrumentedAttribute[Any], Any, Any], ...] = (
         (Run.created_at, f.since, f.until),
         (Run.final_mse, f.final_mse_min, f.final_mse_max),
@@ -706,9 +703,11 @@ def finish_study(session: Session, *, study_id: int, status: StudyStatus) -> boo
 
 
 def delete_study(session: Session, *, study: Study, keep_runs: bool) -> None:
-    """Delete the study with its points (its link rows go with it), and its runs unless `keep_runs`
-    (committed)."""
-    if not keep_runs:
+    """Delete the study with its points (its link rows go with it), and its runs unless `keep_runs`: those kept
+    are single runs from then on (committed)."""
+    if keep_runs:
+        session.execute(update(Run).where(Run.id.in_(_runs_of(study.id))).values(origin=SINGLE))
+    else:
         for run in session.scalars(select(Run).where(Run.id.in_(_runs_of(study.id)))).all():
             session.delete(run)
     session.delete(study)
@@ -741,6 +740,7 @@ def add_point(session: Session, *, study_id: int, number: int, params: dict[str,
 def link_study_run(session: Session, *, study: Study, point: int, condition: int, run: Run) -> None:
     """Make `run` the study's run of `point` under `condition`, and count it fed (not committed)."""
     session.add(StudyRun(study_id=study.id, point=point, condition=condition, run_id=run.id))
+    run.origin = study.kind
     study.fed += 1
 
 
