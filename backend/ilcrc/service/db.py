@@ -4,11 +4,17 @@ SQLite runs in WAL mode, so readers never wait for a writer and a writer waits o
 writer. A read session begins a deferred transaction (a snapshot, no lock); a write session begins
 with `BEGIN IMMEDIATE`, taking the write lock before its first read, so that a transaction that read
 cannot fail when it then writes. Other databases (PostgreSQL) use their own default transactions.
+
+The writers of one process queue for SQLite's lock in Python (`_WriterGate`) before they ask SQLite for it:
+SQLite's own wait is a poll whose sleeps grow to 100 ms, so fifteen POSTs at once behind a hundred readers
+took 1.5 s each at the median, most of it asleep while the lock was free (bench/load-figures.md). Writers of
+other processes (the CLI, a backup) still meet at SQLite's lock, within the busy timeout.
 """
 
 from __future__ import annotations
 
 import functools
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -37,6 +43,7 @@ BUSY_TIMEOUT_MS = 10_000
 # Connections: every request thread (anyio's pool has 40) and the job writer may hold one at a time.
 POOL = {"pool_size": 10, "max_overflow": 50, "pool_timeout": 10}
 _WRITE = "ilcrc_write"
+_HOLDS_GATE = "ilcrc_holds_gate"
 
 
 def make_engine(url: str, *, busy_timeout_ms: int = BUSY_TIMEOUT_MS) -> Engine:
@@ -49,7 +56,11 @@ def make_engine(url: str, *, busy_timeout_ms: int = BUSY_TIMEOUT_MS) -> Engine:
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
     engine = create_engine(url, connect_args={"check_same_thread": False, "timeout": busy_timeout_ms / 1000}, **POOL)
     event.listen(engine, "connect", functools.partial(_sqlite_on_connect, busy_timeout_ms=busy_timeout_ms))
-    event.listen(engine, "begin", _sqlite_on_begin)
+    gate = _WriterGate(busy_timeout_ms / 1000)
+    event.listen(engine, "begin", gate.begin)
+    for ended in ("commit", "rollback"):
+        event.listen(engine, ended, gate.end)
+    event.listen(engine.pool, "checkin", gate.returned)  # a connection given back in a transaction
     return engine
 
 
@@ -69,9 +80,35 @@ def _sqlite_on_connect(dbapi_connection: Any, _record: Any, *, busy_timeout_ms: 
     cursor.close()
 
 
-def _sqlite_on_begin(connection: Any) -> None:
-    write = connection.get_execution_options().get(_WRITE, False)
-    connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+class _WriterGate:
+    """The engine's write transactions one at a time, queued on a lock in this process (see the module
+    docstring). A writer that waits longer than `timeout_s` for it goes on to SQLite's lock without it, where
+    the busy timeout decides, as it did before the gate."""
+
+    def __init__(self, timeout_s: float) -> None:
+        self._lock = threading.Lock()
+        self._timeout_s = timeout_s
+
+    def begin(self, connection: Connection) -> None:
+        if not connection.get_execution_options().get(_WRITE, False):
+            connection.exec_driver_sql("BEGIN")
+            return
+        connection.info[_HOLDS_GATE] = self._lock.acquire(timeout=self._timeout_s)
+        try:
+            connection.exec_driver_sql("BEGIN IMMEDIATE")
+        except BaseException:
+            self.end(connection)
+            raise
+
+    def end(self, connection: Connection) -> None:
+        self._release(connection.info)
+
+    def returned(self, _dbapi_connection: Any, record: Any) -> None:
+        self._release(record.info)
+
+    def _release(self, info: dict[Any, Any]) -> None:
+        if info.pop(_HOLDS_GATE, False):
+            self._lock.release()
 
 
 @dataclass(frozen=True)
