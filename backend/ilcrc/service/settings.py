@@ -168,7 +168,9 @@ class Settings(BaseSettings):
     from the run's end, before the run fails with the reason (service/runner.py)."""
     busy_timeout_ms: Annotated[int, Field(ge=1, le=3_600_000)] = BUSY_TIMEOUT_MS
     """How long one SQLite write waits for a file another writer holds before it counts as busy (a request's
-    503; a result's write is tried again, up to `store_patience_s`)."""
+    503; a result's write is tried again, up to `store_patience_s`). The service's own writers queue in the
+    process first, each for up to this long, so only another program's writer (the CLI, a backup) is met at
+    SQLite's lock."""
     measured_lease_s: Annotated[float, Field(gt=0)] = 60.0
     """A measured run streamed by a bridge (`ilcrc rig bridge`) that stores no trial for this long is closed, done
     with the trials it has (a bridge killed without closing it)."""
