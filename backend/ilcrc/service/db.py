@@ -6,9 +6,10 @@ with `BEGIN IMMEDIATE`, taking the write lock before its first read, so that a t
 cannot fail when it then writes. Other databases (PostgreSQL) use their own default transactions.
 
 The writers of one process queue for SQLite's lock in Python (`_WriterGate`) before they ask SQLite for it:
-SQLite's own wait is a poll whose sleeps grow to 100 ms, so fifteen POSTs at once behind a hundred readers
-took 1.5 s each at the median, most of it asleep while the lock was free (bench/load-figures.md). Writers of
-other processes (the CLI, a backup) still meet at SQLite's lock, within the busy timeout.
+SQLite's own wait is a poll whose sleeps grow to 100 ms, so the last of fifteen POSTs sent at once beside a
+hundred readers took up to 2.2 s, asleep past the lock's release; queued here, 1.2 to 1.3 s
+(bench/load-figures.md). Writers of other processes (the CLI, a backup) still meet at SQLite's lock, within the
+busy timeout.
 """
 
 from __future__ import annotations
