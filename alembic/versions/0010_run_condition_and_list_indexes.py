@@ -14,20 +14,19 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-from ilcrc.service.conditions import DESIGN_MODEL, condition_of
-from ilcrc.service.repository import search_text
-
 revision: str = "0010"
 down_revision: str | Sequence[str] | None = "0009"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
 _BATCH = 1000
+_DESIGN_MODEL = "design model"
+"""`service.conditions.DESIGN_MODEL` at this revision: the label of a run simulated on its design model."""
 
 
 def upgrade() -> None:
     with op.batch_alter_table("runs", table_kwargs={"sqlite_autoincrement": True}) as batch:  # should SQLite rebuild it
-        batch.add_column(sa.Column("condition", sa.String(length=300), nullable=False, server_default=DESIGN_MODEL))
+        batch.add_column(sa.Column("condition", sa.String(length=300), nullable=False, server_default=_DESIGN_MODEL))
         batch.add_column(sa.Column("search_text", sa.Text(), nullable=False, server_default=""))
         batch.create_index(batch.f("ix_runs_condition"), ["condition"], unique=False)
         batch.create_index("ix_runs_scheme", ["family", "mode", "models", "error_path"], unique=False)
@@ -68,6 +67,11 @@ def _write_columns() -> None:
         ).all()
         if not rows:
             return
+        # imported here, not at the top: alembic loads every revision script to find the head (`ilcrc db current`,
+        # `db check`), and these modules import the engine (2 s of CPU), which only a stored run's label needs
+        from ilcrc.service.conditions import condition_of
+        from ilcrc.service.repository import search_text
+
         last = rows[-1].id
         tags: dict[int, list[str]] = {}
         for run_id, tag in connection.execute(
