@@ -103,3 +103,19 @@ def test_db_current_of_a_missing_file_says_so_and_creates_nothing(tmp_path: Path
     done = _db(f"sqlite:///{missing}", "current")
     assert done.returncode == 1 and done.stderr.strip() == f"ilcrc db: there is no database at {missing}"
     assert not missing.parent.exists()
+
+
+def test_reading_the_revisions_imports_no_engine():
+    """`ilcrc db current` and `db check` load every revision script to find the head: none may import the engine
+    (2 s of CPU and 130 MB that a revision labelling stored runs needs only when it has some)."""
+    probe = (
+        "import sys\n"
+        "from alembic.script import ScriptDirectory\n"
+        "from ilcrc.service.db import alembic_config\n"
+        "from ilcrc.service.settings import Settings\n"
+        "ScriptDirectory.from_config(alembic_config(Settings().migrations_dir)).get_current_head()\n"
+        "print(sorted(name for name in sys.modules if name.startswith('ilcrc.engine')))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=service_env(), timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
