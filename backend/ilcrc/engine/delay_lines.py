@@ -119,16 +119,22 @@ trial, after building Phi from the carried states' unit vectors); above, the FFT
 class _Lines:
     """One trial of a delay-line loop for a batch (rows) of carried states, each as the rfft of its lines
     (k, L, N // 2 + 1) and its small carried states (k, ns0); `inputs` (k, nx, N) are the trials' [r; d; n]
-    (one row: the same in every trial), None for none."""
+    (one row: the same in every trial, whose responses are then made once), None for none."""
 
     def __init__(self, lm: DelayLineMap, inputs: np.ndarray | None) -> None:
-        self.lm, self.inputs = lm, inputs
-        n_s0, n = lm.in_small.size, lm.n_samples
-        drive = lm.h + (0 if inputs is None else inputs.shape[1])
-        self.kernel_f = lm.kernel_f[:, :drive]
+        n_s0, n, h = lm.in_small.size, lm.n_samples, lm.h
+        drive = h + (0 if inputs is None else inputs.shape[1])
+        self.lm, self.inputs, self.kernel_f = lm, inputs, lm.kernel_f[:, :drive]
         self.end_drive, self.end_s0 = np.zeros((drive * n, n_s0)), np.zeros((n_s0, n_s0))
         if lm.end_s is not None and lm.end_s0 is not None:
             self.end_drive, self.end_s0 = lm.end_s[: drive * n], lm.end_s0.T
+        self.fixed_y: np.ndarray | float = 0.0
+        self.fixed_s: np.ndarray | float = 0.0
+        if inputs is not None and len(inputs) == 1:
+            # the same inputs in every trial (no noise): their share of [out; g] and of s(N), once for all trials
+            self.fixed_y = _causal(self.kernel_f[:, h:], inputs, n)
+            self.fixed_s = inputs.reshape(1, -1) @ self.end_drive[h * n :]
+            self.inputs, self.kernel_f, self.end_drive = None, self.kernel_f[:, :h], self.end_drive[: h * n]
 
     def split(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lm = self.lm
@@ -155,13 +161,13 @@ class _Lines:
         # psi(i) = Hc S^i R0: (S^i R)[j] = R[j + i], a circular correlation of each read row with its line
         drive = np.fft.irfft((lm.read_f * lines_f[:, None]).sum(2), n=n)
         if self.inputs is not None:
-            pick = slice(None) if trial is None or len(self.inputs) == 1 else slice(trial, trial + 1)
+            pick = slice(None) if trial is None else slice(trial, trial + 1)
             inputs = np.broadcast_to(self.inputs[pick], (len(drive), *self.inputs.shape[1:]))
             drive = np.concatenate([drive, inputs], axis=1)
-        y = _causal(self.kernel_f, drive, n)  # [out; g]
+        y = _causal(self.kernel_f, drive, n) + self.fixed_y  # [out; g]
         if s0.shape[1]:
             y += (s0 @ lm.from_s0).reshape(y.shape)
-            s0 = drive.reshape(len(drive), -1) @ self.end_drive + s0 @ self.end_s0
+            s0 = drive.reshape(len(drive), -1) @ self.end_drive + self.fixed_s + s0 @ self.end_s0
         # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
         lines_f = lines_f + (lm.write_f * np.fft.rfft(y[:, q:])[:, None]).sum(2)
         return lines_f, s0, y[:, :q].transpose(0, 2, 1)
