@@ -72,6 +72,21 @@ def test_blocks_of_trials_are_the_trials_one_at_a_time(scheme: dict, route: str)
         _assert_close(np.concatenate([axis.y, axis.u, axis.e], axis=2), want)
 
 
+@pytest.mark.parametrize("lab", [{}, LAB], ids=["plain", "lab"])
+@pytest.mark.parametrize("scheme", [s for s in SCHEMES if s["models"] == 2], ids=scheme_id)
+def test_an_axis_gives_the_same_digits_beside_the_other_axes_as_alone(scheme: dict, lab: dict) -> None:
+    """The three axes' delay-line maps step together, a row each (`delay_lines.trials_together`): each axis's
+    y, u, e are bit for bit those of a run of that axis alone, with noise, a disturbance and a mismatched
+    plant or without; x with a true plant of its own (so a trial map of its own), y and z sharing the run's."""
+    axes = {"x": {"true_plant": {"gain": 1.2, "pole_scale": 0.01}}, "y": {}, "z": {}}
+    spec = {"scheme": scheme, "trials": 6, "axes": axes, **lab}
+    together = run(spec)
+    for name in ("x", "y", "z"):
+        alone = run({**spec, "axes": {name: axes[name]}}).axes[name]
+        for signal_name in ("y", "u", "e"):
+            assert np.array_equal(getattr(together.axes[name], signal_name), getattr(alone, signal_name)), name
+
+
 def test_trials_continue_across_blocks() -> None:
     """At N = 320 a block holds 156 trials (_BLOCK_SAMPLES): 160 RC periods are two blocks, and the second
     starts from the first's carried state, as one continuous run."""

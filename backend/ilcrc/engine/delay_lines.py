@@ -14,7 +14,8 @@ responses, computed once by stepping the zero-line loop N samples (`zero_line`),
 R(N) = R0 + sum_t S^(N-1-t) Gc g(t) (a circular convolution) and s(N) from the recorded responses of s.
 All products are FFTs. `DelayLineTrial.trials` runs a block of trials with R kept as its spectrum (four
 FFTs a trial), or, below `DENSE_BELOW` carried states, by the dense map Phi and one batched step for the
-outputs (docs/design.md, section 4.4).
+outputs; `trials_together` runs several axes' maps of the same shapes as one batch (docs/design.md,
+section 4.4).
 
 Same interface and the same numbers as `simulate.LoopMap` / `TrialMap` (to rounding), without the closed
 loop's N-th power; the lifted matrices of `simulate` stay for the analysis of the trial map.
@@ -22,15 +23,16 @@ loop's N-th power; the lifted matrices of `simulate` stay for the analysis of th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .closed_loop import ClosedLoop
-from .simulate import check_bounded
+from .simulate import TrialMap, check_bounded
 from .zero_line import zero_line_loop
 
-__all__ = ["DelayLineMap", "DelayLineTrial", "delay_line_map"]
+__all__ = ["DelayLineMap", "DelayLineTrial", "delay_line_map", "trials_together"]
 
 _RANK_TOL = 1e-15
 """Singular values below this fraction of the largest are dropped when compressing couplings."""
@@ -81,25 +83,18 @@ class DelayLineTrial:
         carried state after each (count, nJ)). Trial by trial `_Lines.step` (four FFTs), or, below
         `DENSE_BELOW` carried states, the dense trial map Phi on the state and one batched step for the
         outputs."""
+        if not (s.size < DENSE_BELOW and count > 1):
+            return _fft_trials([self], [s], count, [noise])[0]
         inputs = self._inputs(count, noise)
-        lines = _Lines(self.lifted, inputs)
+        lines = _Lines([self.lifted], inputs[None])  # one row per trial's inputs (or one for all)
         with np.errstate(over="ignore", invalid="ignore"):
-            if s.size < DENSE_BELOW and count > 1:
-                states = np.empty((count + 1, s.size))
-                states[0] = s
-                phi = _Lines(self.lifted, None).after(np.eye(s.size))[0].T
-                driven = lines.after(np.zeros((len(inputs), s.size)))[0]
-                for k in range(count):
-                    states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
-                return lines.after(states[:count])[1], states[1:]
-            lines_f, s0 = lines.split(s[None])
-            outs = np.empty((count, self.lifted.n_samples, self.lifted.q))
-            lines_after = np.empty((count, *lines_f.shape[1:]), dtype=complex)
-            s0s = np.empty((count, s0.shape[1]))
+            states = np.empty((count + 1, s.size))
+            states[0] = s
+            phi = _Lines([self.lifted], None).after(np.eye(s.size))[0].T
+            driven = lines.after(np.zeros((len(inputs), s.size)))[0]
             for k in range(count):
-                lines_f, s0, out = lines.step(lines_f, s0, k)
-                outs[k], lines_after[k], s0s[k] = out[0], lines_f[0], s0[0]
-            return outs, lines.join(lines_after, s0s)
+                states[k + 1] = phi @ states[k] + driven[min(k, len(driven) - 1)]
+            return lines.after(states[:count])[1], states[1:]
 
     def _inputs(self, count: int, noise: np.ndarray | None) -> np.ndarray:
         """[r; d; n] of each trial, channel-major (count, nx, N); one row for all when there is no noise."""
@@ -111,30 +106,103 @@ class DelayLineTrial:
         return np.concatenate([np.broadcast_to(exo, (count, *exo.shape)), noise.transpose(0, 2, 1)], axis=1)
 
 
+def trials_together(
+    maps: Sequence[DelayLineTrial | TrialMap],
+    states: Sequence[np.ndarray],
+    count: int,
+    noises: Sequence[np.ndarray | None],
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """`trials(states[j], count, noises[j])` of each map j. Delay-line maps alike (a run's axes: `_alike`) go
+    as one batch, a row per map: each FFT of `_Lines.step` is then one call for every axis (a trial at N = 200
+    is mostly numpy's cost per call)."""
+    alike = _alike(maps, states, count, noises)
+    if alike is None:
+        return [tmap.trials(s, count, noise) for tmap, s, noise in zip(maps, states, noises, strict=True)]
+    return _fft_trials(alike, states, count, noises)
+
+
+def _alike(
+    maps: Sequence[DelayLineTrial | TrialMap],
+    states: Sequence[np.ndarray],
+    count: int,
+    noises: Sequence[np.ndarray | None],
+) -> list[DelayLineTrial] | None:
+    """The maps, if their trials can go as one batch of `_Lines` rows: all delay-line maps, above DENSE_BELOW
+    (`DelayLineTrial.trials`), each array of the same shape, the same carried states, all with noise or none."""
+    batch = [tmap for tmap in maps if isinstance(tmap, DelayLineTrial)]
+    if len(batch) < len(maps) or (states[0].size < DENSE_BELOW and count > 1) or len({n is None for n in noises}) > 1:
+        return None
+    first = batch[0].lifted
+    for tmap in batch[1:]:
+        lm = tmap.lifted
+        if any(np.shape(getattr(lm, name)) != np.shape(getattr(first, name)) for name in _KERNELS) or not all(
+            np.array_equal(getattr(lm, name), getattr(first, name)) for name in ("carried", "in_lines", "in_small")
+        ):
+            return None
+    return batch
+
+
+def _fft_trials(
+    maps: Sequence[DelayLineTrial],
+    states: Sequence[np.ndarray],
+    count: int,
+    noises: Sequence[np.ndarray | None],
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The trials of maps alike (`_alike`) by `_Lines.step`, a row per map."""
+    lifted = [tmap.lifted for tmap in maps]
+    lm, rows = lifted[0], len(maps)
+    inputs = np.stack([tmap._inputs(count, noise) for tmap, noise in zip(maps, noises, strict=True)], axis=1)
+    lines = _Lines(lifted, inputs)
+    with np.errstate(over="ignore", invalid="ignore"):
+        lines_f, s0 = lines.split(np.stack(states))
+        outs = np.empty((rows, count, lm.n_samples, lm.q))
+        lines_after = np.empty((count, *lines_f.shape), dtype=complex)
+        s0s = np.empty((count, *s0.shape))
+        for k in range(count):
+            lines_f, s0, out = lines.step(lines_f, s0, k)
+            outs[:, k], lines_after[k], s0s[k] = out, lines_f, s0
+        after = lines.join(lines_after.reshape(count * rows, *lines_f.shape[1:]), s0s.reshape(count * rows, -1))
+    after = after.reshape(count, rows, -1)
+    return [(outs[j], after[:, j]) for j in range(rows)]
+
+
 DENSE_BELOW = 300
 """Below this many carried states the trials apply the dense trial map Phi (one matrix-vector product a
 trial, after building Phi from the carried states' unit vectors); above, the FFTs of `_Lines.step`."""
 
+_KERNELS = ("read_f", "write_f", "kernel_f", "from_s0", "end_s", "end_s0")
+"""The arrays of a DelayLineMap that `_Lines` applies: one per row when rows are several maps."""
+
 
 class _Lines:
-    """One trial of a delay-line loop for a batch (rows) of carried states, each as the rfft of its lines
-    (k, L, N // 2 + 1) and its small carried states (k, ns0); `inputs` (k, nx, N) are the trials' [r; d; n]
-    (one row: the same in every trial, whose responses are then made once), None for none."""
+    """One trial of delay-line loops for a batch of rows, each row's carried state as the rfft of its lines
+    (k, L, N // 2 + 1) and its small carried states (k, ns0). `lifted` holds one map for every row, or one a
+    row (the same shapes and carried states); `inputs` (T, R, nx, N) are the rows' [r; d; n] in trial t (R = 1:
+    the same for every row; T = 1: the same in every trial, whose responses are then made once), None for none.
+    """
 
-    def __init__(self, lm: DelayLineMap, inputs: np.ndarray | None) -> None:
+    def __init__(self, lifted: Sequence[DelayLineMap], inputs: np.ndarray | None) -> None:
+        lm = lifted[0]
         n_s0, n, h = lm.in_small.size, lm.n_samples, lm.h
-        drive = h + (0 if inputs is None else inputs.shape[1])
-        self.lm, self.inputs, self.kernel_f = lm, inputs, lm.kernel_f[:, :drive]
-        self.end_drive, self.end_s0 = np.zeros((drive * n, n_s0)), np.zeros((n_s0, n_s0))
+        drive = h + (0 if inputs is None else inputs.shape[2])
+        self.lm, self.inputs = lm, inputs
+        self.read_f = _stacked(lifted, "read_f")
+        self.write_f = _stacked(lifted, "write_f")
+        self.kernel_f = _stacked(lifted, "kernel_f")[:, :, :drive]
+        self.from_s0 = _stacked(lifted, "from_s0")
+        self.end_drive = np.zeros((1, drive * n, n_s0))
+        self.end_s0 = np.zeros((1, n_s0, n_s0))
         if lm.end_s is not None and lm.end_s0 is not None:
-            self.end_drive, self.end_s0 = lm.end_s[: drive * n], lm.end_s0.T
+            self.end_drive = _stacked(lifted, "end_s")[:, : drive * n]
+            self.end_s0 = _stacked(lifted, "end_s0").transpose(0, 2, 1)
         self.fixed_y: np.ndarray | float = 0.0
         self.fixed_s: np.ndarray | float = 0.0
         if inputs is not None and len(inputs) == 1:
             # the same inputs in every trial (no noise): their share of [out; g] and of s(N), once for all trials
-            self.fixed_y = _causal(self.kernel_f[:, h:], inputs, n)
-            self.fixed_s = inputs.reshape(1, -1) @ self.end_drive[h * n :]
-            self.inputs, self.kernel_f, self.end_drive = None, self.kernel_f[:, :h], self.end_drive[: h * n]
+            fixed = inputs[0]
+            self.fixed_y = _causal(self.kernel_f[:, :, h:], fixed, n)
+            self.fixed_s = _rows_times(fixed.reshape(len(fixed), -1), self.end_drive[:, h * n :])
+            self.inputs, self.kernel_f, self.end_drive = None, self.kernel_f[:, :, :h], self.end_drive[:, : h * n]
 
     def split(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lm = self.lm
@@ -149,34 +217,48 @@ class _Lines:
         return states
 
     def after(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(the carried states at the end of the trial, the outputs (k, N, q)) from `states` (rows), row k
-        with trial k's inputs."""
-        lines_f, s0, out = self.step(*self.split(states), None)
+        """(the carried states at the end of the trial, the outputs (k, N, q)) from `states` (rows), in trial 0."""
+        lines_f, s0, out = self.step(*self.split(states), 0)
         return self.join(lines_f, s0), out
 
-    def step(self, lines_f: np.ndarray, s0: np.ndarray, trial: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(lines_f, s0) at the end of the trial and its outputs (k, N, q); `trial` picks that trial's inputs,
-        None pairs rows and trials."""
-        lm, n, q = self.lm, self.lm.n_samples, self.lm.q
+    def step(self, lines_f: np.ndarray, s0: np.ndarray, trial: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lines_f, s0) at the end of the trial and its outputs (k, N, q); `trial` picks the trial's inputs."""
+        n, q = self.lm.n_samples, self.lm.q
         # psi(i) = Hc S^i R0: (S^i R)[j] = R[j + i], a circular correlation of each read row with its line
-        drive = np.fft.irfft((lm.read_f * lines_f[:, None]).sum(2), n=n)
+        drive = np.fft.irfft((self.read_f * lines_f[:, None]).sum(2), n=n)
         if self.inputs is not None:
-            pick = slice(None) if trial is None else slice(trial, trial + 1)
-            inputs = np.broadcast_to(self.inputs[pick], (len(drive), *self.inputs.shape[1:]))
+            inputs = np.broadcast_to(self.inputs[trial], (len(drive), *self.inputs.shape[2:]))
             drive = np.concatenate([drive, inputs], axis=1)
         y = _causal(self.kernel_f, drive, n) + self.fixed_y  # [out; g]
         if s0.shape[1]:
-            y += (s0 @ lm.from_s0).reshape(y.shape)
-            s0 = drive.reshape(len(drive), -1) @ self.end_drive + self.fixed_s + s0 @ self.end_s0
+            y += _rows_times(s0, self.from_s0).reshape(y.shape)
+            s0 = (
+                _rows_times(drive.reshape(len(drive), -1), self.end_drive) + self.fixed_s + _rows_times(s0, self.end_s0)
+            )
         # R(N) = R0 + sum_t S^(N-1-t) Gc g(t): tap j collects (Gc g)[j - 1], a circular convolution
-        lines_f = lines_f + (lm.write_f * np.fft.rfft(y[:, q:])[:, None]).sum(2)
+        lines_f = lines_f + (self.write_f * np.fft.rfft(y[:, q:])[:, None]).sum(2)
         return lines_f, s0, y[:, :q].transpose(0, 2, 1)
 
 
+def _stacked(lifted: Sequence[DelayLineMap], name: str) -> np.ndarray:
+    """The maps' array `name` with a leading axis of one per map (for one map a view; several get a copy each,
+    even when axes share a map, so that each row's products are those of its axis alone, to the digit)."""
+    if len(lifted) == 1:
+        return getattr(lifted[0], name)[None]
+    return np.stack([getattr(lm, name) for lm in lifted])
+
+
+def _rows_times(x: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Row k of x (k, i) times m[k] (k, i, j), or every row times m[0] when m holds one: (k, j)."""
+    if len(m) == 1:
+        return x @ m[0]
+    return (x[:, None] @ m)[:, 0]
+
+
 def _causal(kernel_f: np.ndarray, signals: np.ndarray, n: int) -> np.ndarray:
-    """The first N samples of the causal convolution of a (a, b) kernel (its rfft of length 2N on the last
-    axis) with signals (k, b, N): (k, a, N)."""
-    return np.fft.irfft(np.einsum("abf,kbf->kaf", kernel_f, np.fft.rfft(signals, n=2 * n)), n=2 * n)[..., :n]
+    """The first N samples of the causal convolution of row k's (a, b) kernel (rfft of length 2N on the last
+    axis; (1 or k, a, b, N + 1)) with its signals (k, b, N): (k, a, N)."""
+    return np.fft.irfft(np.einsum("...abf,...bf->...af", kernel_f, np.fft.rfft(signals, n=2 * n)), n=2 * n)[..., :n]
 
 
 def delay_line_map(loop: ClosedLoop, n_samples: int, *, ilc: bool) -> DelayLineMap | None:

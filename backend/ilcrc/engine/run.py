@@ -12,7 +12,7 @@ from ..version import __version__
 from .baselines.run import run_baseline
 from .closed_loop import ClosedLoop, close_loop
 from .controller import Design
-from .delay_lines import DelayLineMap, delay_line_map
+from .delay_lines import DelayLineMap, delay_line_map, trials_together
 from .design import design_checked
 from .errors import Cancelled, SimulationError
 from .lifted import relative_degree
@@ -159,9 +159,8 @@ class _LinearSimulation:
         if k < self.ready:
             return
         end = min(len(self.outs[0]), k + max(1, _BLOCK_SAMPLES // self.outs[0].shape[1]))
-        for j, tmap in enumerate(self.maps):
-            noise = self.noises[j]
-            outs, states = tmap.trials(self.states[j], end - k, None if noise is None else noise[k:end])
+        noises = [None if noise is None else noise[k:end] for noise in self.noises]
+        for j, (outs, states) in enumerate(trials_together(self.maps, self.states, end - k, noises)):
             try:
                 check_bounded(states, first=k)
             except SimulationError as exc:
