@@ -11,6 +11,7 @@ One module per concept:
     doubling    the dense SDA
     solutions   the remembered solutions (memory, and a directory shared by processes)
     dare        the equation: defect, relative residual, gain; `Attempt`, what a method returns
+    sparsity    the nonzeros of the augmented systems' mostly-zero A and Q, found in one quick scan
     limits      the residual tolerance, the doubling cap and the Schur certificate, shared by all
 """
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy import sparse
+
+from .sparsity import operator
 
 __all__ = ["Attempt", "defect", "gain", "residual"]
 
@@ -31,10 +32,14 @@ def gain(a: np.ndarray, b: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarr
 
 def defect(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> np.ndarray:
     """A^T X A - A^T X B (R + B^T X B)^-1 B^T X A + Q - X, with A^T X A formed with A sparse when it is (the
-    augmented systems): O(n nnz(A)) instead of 4 n^3."""
-    op = sparse.csr_matrix(a) if np.count_nonzero(a) <= 0.1 * a.size else a
+    augmented systems): O(n nnz(A)) instead of 4 n^3; the sum in place, left to right (no n x n temporaries)."""
+    op = operator(a)
     x_a = (op.T @ x.T).T
-    return np.asarray(op.T @ x_a - (b.T @ x_a).T @ gain(a, b, r, x) + q - x)
+    out = np.asarray(op.T @ x_a)  # a fresh array, dense or sparse op: the sums below go into it
+    out -= (b.T @ x_a).T @ gain(a, b, r, x)
+    out += q
+    out -= x
+    return out
 
 
 def residual(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, x: np.ndarray) -> float:

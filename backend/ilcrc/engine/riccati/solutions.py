@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ...version import __version__
+from .sparsity import nonzeros
 
 __all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save", "use_directory"]
 
@@ -48,7 +49,7 @@ def key(*arrays: np.ndarray) -> str:
     digest = hashlib.blake2b(f"{__version__} {np.__version__}".encode(), digest_size=20)
     for array in arrays:
         flat = np.asarray(array, dtype=float).reshape(-1)
-        where = np.flatnonzero(flat)
+        where = nonzeros(flat)
         digest.update(str(np.shape(array)).encode() + where.tobytes() + flat[where].tobytes())
     return digest.hexdigest()
 

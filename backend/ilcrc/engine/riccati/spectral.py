@@ -35,6 +35,7 @@ from scipy import interpolate, linalg
 
 from . import basis, pencil
 from .dare import Attempt, defect, gain, residual
+from .sparsity import nonzeros
 
 __all__ = ["REFINE_ABOVE", "DelayLineSystem", "find_line", "find_lines", "solve"]
 
@@ -90,10 +91,10 @@ class DelayLineSystem:
         on = np.zeros(n, bool)
         on[start : start + taps] = True
         # E = A less the line's shift, and Q's off-diagonal part, from their nonzeros (no n x n temporaries)
-        row, col = np.divmod(np.flatnonzero(a), n)
+        row, col = np.divmod(nonzeros(a), n)
         shift = on[row] & on[col]
         e_row, e_col = row[~shift], col[~shift]
-        q_row, q_col = np.divmod(np.flatnonzero(q), n)
+        q_row, q_col = np.divmod(nonzeros(q), n)
         off = q_row != q_col
         q_line = np.diag(q)[on]
         if np.ptp(q_line) != 0.0 or on[q_row[off]].any() or on[q_col[off]].any():
