@@ -24,6 +24,7 @@ from ..errors import EngineError
 from . import doubling, solutions, spectral, structured
 from .dare import Attempt, gain, residual
 from .limits import RESIDUAL_TOL
+from .sparsity import SPARSE_BELOW, nonzeros
 
 __all__ = ["METHODS", "LqrSolution", "Method", "RiccatiError", "Solver", "dlqr", "scipy_dlqr"]
 
@@ -173,12 +174,23 @@ def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[
             raise RiccatiError(f"{name.upper()} must be {expected}, got {arrays[name].shape}", name)
     for name in ("q", "r"):
         mat = arrays[name]
-        if np.linalg.norm(mat - mat.T, 1) > 100 * np.spacing(np.linalg.norm(mat, 1)):
+        if not _mirrored(mat) and np.linalg.norm(mat - mat.T, 1) > 100 * np.spacing(np.linalg.norm(mat, 1)):
             raise RiccatiError(f"{name.upper()} must be symmetric", name)
     smallest = float(np.min(np.linalg.eigvalsh(arrays["r"]), initial=0.0))
     if smallest < -100 * np.spacing(np.linalg.norm(arrays["r"], 2)):
         raise RiccatiError(f"R must be positive semidefinite; its smallest eigenvalue is {smallest:.3g}", "r")
     return arrays["a"], arrays["b"], arrays["q"], arrays["r"]
+
+
+def _mirrored(mat: np.ndarray) -> bool:
+    """Whether a square matrix is exactly symmetric, judged from its nonzeros when it is mostly zeros (the
+    augmented Q: 5 ms at N = 2000 where mat - mat.T takes 25); False only says "not shown symmetric"."""
+    where = nonzeros(mat)
+    if where.size > SPARSE_BELOW * mat.size:
+        return False
+    rows, cols = np.divmod(where, mat.shape[1])
+    flat = mat.reshape(-1)
+    return bool(np.array_equal(flat[cols * mat.shape[1] + rows], flat[where]))
 
 
 def _usable(methods: tuple[Method, ...], b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[Method, ...]:

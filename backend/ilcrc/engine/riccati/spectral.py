@@ -410,11 +410,15 @@ def _misfit(
     of the line's columns of Ut), the coupling on sigma and the rank-p B K; a complex pair a + i b with pole
     alpha + i beta has (A - BK) a = alpha a - beta b and (A - BK) b = beta a + alpha b."""
     ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
-    line, sigma = slice(system.start, system.start + system.taps), system.sigma
+    start, stop, sigma = system.start, system.start + system.taps, system.sigma
     out = np.zeros_like(ut)
-    out[:, line] = np.roll(ut[:, line], system.step, axis=1)
+    if system.step == -1:  # the line's roll, copied in two slices (np.roll would make an n x N temporary)
+        out[:, start : stop - 1], out[:, stop - 1] = ut[:, start + 1 : stop], ut[:, start]
+    else:
+        out[:, start + 1 : stop], out[:, start] = ut[:, start : stop - 1], ut[:, stop - 1]
     out[:, sigma] += ut[:, sigma] @ system.e.T
-    out -= (ut @ gain(a, b, r, x).T) @ b.T
+    reached = np.flatnonzero(b.any(axis=1))  # B K only writes the rows of B that are not zero
+    out[:, reached] -= (ut @ gain(a, b, r, x).T) @ b[reached].T
     re, im = slice(n_real, n_real + n_pairs), slice(n_real + n_pairs, system.n)
     alpha, beta = found.pairs.real[:, None], found.pairs.imag[:, None]
     out[:n_real] -= found.real.real[:, None] * ut[:n_real]
