@@ -83,7 +83,7 @@ class DelayLineTrial:
         carried state after each (count, nJ)). Trial by trial `_Lines.step` (four FFTs), or, below
         `DENSE_BELOW` carried states, the dense trial map Phi on the state and one batched step for the
         outputs."""
-        if not (s.size < DENSE_BELOW and count > 1):
+        if not _by_dense_map(s, count):
             return _fft_trials([self], [s], count, [noise])[0]
         inputs = self._inputs(count, noise)
         lines = _Lines([self.lifted], inputs[None])  # one row per trial's inputs (or one for all)
@@ -130,7 +130,7 @@ def _alike(
     """The maps, if their trials can go as one batch of `_Lines` rows: all delay-line maps, above DENSE_BELOW
     (`DelayLineTrial.trials`), each array of the same shape, the same carried states, all with noise or none."""
     batch = [tmap for tmap in maps if isinstance(tmap, DelayLineTrial)]
-    if len(batch) < len(maps) or (states[0].size < DENSE_BELOW and count > 1) or len({n is None for n in noises}) > 1:
+    if len(batch) < len(maps) or _by_dense_map(states[0], count) or len({n is None for n in noises}) > 1:
         return None
     first = batch[0].lifted
     for tmap in batch[1:]:
@@ -169,6 +169,12 @@ def _fft_trials(
 DENSE_BELOW = 300
 """Below this many carried states the trials apply the dense trial map Phi (one matrix-vector product a
 trial, after building Phi from the carried states' unit vectors); above, the FFTs of `_Lines.step`."""
+
+
+def _by_dense_map(s: np.ndarray, count: int) -> bool:
+    """Whether `count` trials from the carried state s go by the dense trial map (`DENSE_BELOW`)."""
+    return s.size < DENSE_BELOW and count > 1
+
 
 _KERNELS = ("read_f", "write_f", "kernel_f", "from_s0", "end_s", "end_s0")
 """The arrays of a DelayLineMap that `_Lines` applies: one per row when rows are several maps."""

@@ -24,7 +24,7 @@ from ..errors import EngineError
 from . import doubling, solutions, spectral, structured
 from .dare import Attempt, gain, residual
 from .limits import RESIDUAL_TOL
-from .sparsity import SPARSE_BELOW, nonzeros
+from .sparsity import sparse_positions
 
 __all__ = ["METHODS", "LqrSolution", "Method", "RiccatiError", "Solver", "dlqr", "scipy_dlqr"]
 
@@ -185,10 +185,10 @@ def _validated(a: ArrayLike, b: ArrayLike, q: ArrayLike, r: ArrayLike) -> tuple[
 def _mirrored(mat: np.ndarray) -> bool:
     """Whether a square matrix is exactly symmetric, judged from its nonzeros when it is mostly zeros (the
     augmented Q: 5 ms at N = 2000 where mat - mat.T takes 25); False only says "not shown symmetric"."""
-    where = nonzeros(mat)
-    if where.size > SPARSE_BELOW * mat.size:
+    found = sparse_positions(mat)
+    if found is None:
         return False
-    rows, cols = np.divmod(where, mat.shape[1])
+    where, rows, cols = found
     flat = mat.reshape(-1)
     return bool(np.array_equal(flat[cols * mat.shape[1] + rows], flat[where]))
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-__all__ = ["SPARSE_BELOW", "nonzeros", "operator"]
+__all__ = ["SPARSE_BELOW", "nonzeros", "operator", "sparse_positions"]
 
 SPARSE_BELOW = 0.1
-"""A matrix with at most this fraction of nonzeros is applied as a CSR matrix (`operator`)."""
+"""A matrix with at most this fraction of nonzeros is read by its nonzeros alone (`sparse_positions`)."""
 
 
 def nonzeros(m: np.ndarray) -> np.ndarray:
@@ -22,11 +22,21 @@ def nonzeros(m: np.ndarray) -> np.ndarray:
     return np.flatnonzero(np.asarray(m) != 0)
 
 
-def operator(m: np.ndarray) -> np.ndarray | sparse.csr_matrix:
-    """m as a CSR matrix when at most SPARSE_BELOW of it is nonzero (its entries in row-major order, as
-    `sparse.csr_matrix(m)` stores them, so that products sum in the same order), else m itself."""
+def sparse_positions(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(flat positions, rows, columns) of the nonzeros of a 2-D m, in row-major order, when at most SPARSE_BELOW
+    of it is nonzero; None when more is."""
     where = nonzeros(m)
     if where.size > SPARSE_BELOW * m.size:
-        return m
+        return None
     rows, cols = np.divmod(where, m.shape[1])
+    return where, rows, cols
+
+
+def operator(m: np.ndarray) -> np.ndarray | sparse.csr_matrix:
+    """m as a CSR matrix when it is sparse (`sparse_positions`; its entries in row-major order, as
+    `sparse.csr_matrix(m)` stores them, so that products sum in the same order), else m itself."""
+    found = sparse_positions(m)
+    if found is None:
+        return m
+    where, rows, cols = found
     return sparse.csr_matrix((m.reshape(-1)[where], (rows, cols)), shape=m.shape)

@@ -410,12 +410,11 @@ def _misfit(
     of the line's columns of Ut), the coupling on sigma and the rank-p B K; a complex pair a + i b with pole
     alpha + i beta has (A - BK) a = alpha a - beta b and (A - BK) b = beta a + alpha b."""
     ut, n_real, n_pairs = found.ut, len(found.real), len(found.pairs)
-    start, stop, sigma = system.start, system.start + system.taps, system.sigma
+    line, sigma, taps = slice(system.start, system.start + system.taps), system.sigma, system.taps
     out = np.zeros_like(ut)
-    if system.step == -1:  # the line's roll, copied in two slices (np.roll would make an n x N temporary)
-        out[:, start : stop - 1], out[:, stop - 1] = ut[:, start + 1 : stop], ut[:, start]
-    else:
-        out[:, start + 1 : stop], out[:, start] = ut[:, start : stop - 1], ut[:, stop - 1]
+    # the line's columns rolled by `step`, copied in two slices (np.roll would make an n x N temporary)
+    shift, rolled, source = system.step % taps, out[:, line], ut[:, line]
+    rolled[:, shift:], rolled[:, :shift] = source[:, : taps - shift], source[:, taps - shift :]
     out[:, sigma] += ut[:, sigma] @ system.e.T
     reached = np.flatnonzero(b.any(axis=1))  # B K only writes the rows of B that are not zero
     out[:, reached] -= (ut @ gain(a, b, r, x).T) @ b[reached].T
