@@ -103,6 +103,15 @@ def test_filters_narrow_the_list_and_count_what_they_let_through(client, lab):
     assert _page(client, until="2000-01-01T00:00:00")["count"] == 0
 
 
+def test_a_time_bound_at_the_edge_of_the_calendar_is_a_bound_not_a_server_error(client, lab):
+    """Year 1 at +01:00 is year 0 in UTC, and year 9999 at -05:00 is year 10000: beyond what a datetime holds
+    (schemathesis found the first as a 500). They bound the list like any time before or after every run."""
+    assert _page(client, until="0001-01-01T00:05:00+01:00")["count"] == 0
+    assert _page(client, since="0001-01-01T00:05:00+01:00")["count"] == 11
+    assert _page(client, since="9999-12-31T23:00:00-05:00")["count"] == 0
+    assert _page(client, until="9999-12-31T23:00:00-05:00")["count"] == 11
+
+
 def test_a_run_shows_its_condition(client, lab):
     conditions = {r["name"]: r["condition"] for r in _page(client, limit=500)["data"]}
     assert conditions["noisy 100% try"] == "gain 1.3, noise 10 µm"

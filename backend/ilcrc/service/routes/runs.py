@@ -165,8 +165,14 @@ def run_filter(
 
 
 def _utc(moment: datetime | None) -> datetime | None:
-    """A time without a zone read as UTC (the store's)."""
-    return moment.replace(tzinfo=UTC) if moment is not None and moment.tzinfo is None else moment
+    """The time in UTC (the store's; one without a zone is read as UTC). One whose UTC falls outside the years a
+    datetime holds (0001-01-01T00:05+01:00 is year 0) is the first or last time there is: no run is nearer."""
+    if moment is None or moment.tzinfo is None:
+        return None if moment is None else moment.replace(tzinfo=UTC)
+    try:
+        return moment.astimezone(UTC)
+    except OverflowError:
+        return (datetime.min if moment.year == 1 else datetime.max).replace(tzinfo=UTC)
 
 
 FilterDep = Annotated[repo.RunFilter, Depends(run_filter)]
