@@ -244,6 +244,25 @@ def test_nan_and_infinity_anywhere_are_422_in_strict_json(client, body):
     json.loads(response.text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
 
 
+def _strict(text: str) -> dict:
+    return json.loads(text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
+
+
+def test_a_mode_that_never_decays_is_null_in_a_runs_analysis_as_in_a_design_and_is_stored(client):
+    # Section 3.2's estimator keeps the internal model's mode at z = 1: computed |z| = 1 + 7e-16 here, which
+    # never decays (decay_samples inf); JSON has no infinity, and this GET answered 500 for it
+    spec = {"scheme": {"mode": "ilc", "models": 1, "error_path": "previous"}, "axes": {"x": {}}}
+    run_id = _submit(client, spec)
+    design = client.post("/api/designs", json={"spec": spec})
+    assert design.status_code == 200, design.text
+    first, again = (client.get(f"/api/runs/{run_id}/analysis") for _ in range(2))  # computed, then read back
+    assert first.status_code == again.status_code == 200, first.text
+    assert _strict(first.text) == _strict(again.text) == _strict(design.text)
+    modes = _strict(first.text)["axes"]["x"]["slowest_modes"]
+    assert all(mode["decay_samples"] is None for mode in modes if mode["abs"] >= 1)
+    assert all(mode["decay_samples"] > 0 for mode in modes if mode["abs"] < 1)
+
+
 def test_nan_in_clone_overrides_is_422(client, executor):
     run_id = _submit(client)
     response = client.post(

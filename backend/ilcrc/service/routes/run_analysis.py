@@ -8,16 +8,21 @@ of a mutation (`security.writes_allowed`: its own pages or no browser, and the A
 set); a cross-site page's or a token-less request is answered the same report, computed and not kept.
 A report is keyed by the engine version that computed it: after an upgrade the next request computes it
 again. The analysis depends on the spec only, so it is answered for a run in any state.
+
+JSON has no infinity: a float of the report that is not finite (the `decay_samples` of a mode on the unit
+circle, which never decays) is answered and stored as null, as `POST /api/designs` answers it.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse
+from fastapi.responses import Response
+from pydantic_core import to_json
 from sqlalchemy.exc import SQLAlchemyError
 
 from ilcrc.engine import EngineError
@@ -52,16 +57,23 @@ def _store(sessions: Sessions, run_id: int, report: dict[str, Any]) -> None:
 
 
 @router.get("/{run_id}/analysis")
-async def read_analysis(run_id: RunId, request: Request) -> JSONResponse:
+async def read_analysis(run_id: RunId, request: Request) -> Response:
     """The `engine.analyse` report of the run's spec: eigenvalues, slowest modes, ||H||_inf, lifted map
     (computed at the first request: 429 while the design pool is full; stored for the next ones)."""
     sessions: Sessions = request.app.state.sessions
     spec, report = await run_in_threadpool(_stored, sessions, run_id)
-    if report is None:
-        try:
-            report = await request.app.state.analyses.analyse_shared(("run", run_id), spec)
-        except EngineError as exc:
-            raise engine_error(exc) from None
-        if writes_allowed(request):
-            await run_in_threadpool(_store, sessions, run_id, report)
-    return JSONResponse(report)
+    if report is not None:
+        return Response(_json(report), media_type="application/json")
+    try:
+        report = await request.app.state.analyses.analyse_shared(("run", run_id), spec)
+    except EngineError as exc:
+        raise engine_error(exc) from None
+    body = _json(report)
+    if writes_allowed(request):
+        await run_in_threadpool(_store, sessions, run_id, json.loads(body))
+    return Response(body, media_type="application/json")
+
+
+def _json(report: dict[str, Any]) -> bytes:
+    """The report as JSON, a float that is not finite as null (an older service stored infinities in SQLite)."""
+    return to_json(report, inf_nan_mode="null")
