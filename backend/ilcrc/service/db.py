@@ -124,9 +124,9 @@ class Sessions:
     def checkpoint(self) -> None:
         """SQLite: copy the write-ahead log into the database file now, without waiting for any reader or
         writer (PASSIVE). SQLite checkpoints by itself in the commit that takes the log past 1000 pages, and a
-        default run's result is about 700: the job writer calls this once a run's `done` is out, so that the
-        next run's commit does not pay for the last one's checkpoint (30-60 ms here). Other databases:
-        nothing."""
+        default run's result is about 700: the job writer calls this once a run's `done` is out and the results
+        since the last call hold `runner.CHECKPOINT_BYTES`, so that the next run's commit does not pay for the
+        last one's checkpoint (30-60 ms here). Other databases: nothing."""
         if self.engine.dialect.name == "sqlite":
             raw = self.engine.raw_connection()  # the driver's own: no BEGIN, which a checkpoint cannot be in
             try:

@@ -30,6 +30,11 @@ class Outcome:
     trials: list[dict[str, Any]]
     series: list[dict[str, Any]]
 
+    @property
+    def blob_bytes(self) -> int:
+        """The bytes of its references and series: most of what storing it writes."""
+        return sum(len(axis["r"]) for axis in self.axes) + sum(len(row["data"]) for row in self.series)
+
 
 def outcome_of(result: RunResult) -> Outcome:
     """Metrics and packed signals of every trial of `result`: per axis one blob per series."""

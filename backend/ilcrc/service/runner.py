@@ -49,6 +49,11 @@ _STOP = object()
 _FIRST_PAUSE_S, _LONGEST_PAUSE_S = 0.05, 2.0
 _REPORT_EVERY_S = 30.0
 """A write that keeps failing is logged when it first fails, then once per this many seconds."""
+CHECKPOINT_BYTES = 1 << 20
+"""Results stored between two checkpoints of SQLite's log (`Sessions.checkpoint`): a quarter of the 1000 pages
+at which SQLite checkpoints in a commit itself, so that a default run's 2.9 MB is checkpointed after it, as every
+run was before, while the 16 kB of a three-trial sweep point no longer pays a checkpoint each (about 1.7 ms of
+the service's time per run)."""
 
 
 class JobManager:
@@ -69,6 +74,7 @@ class JobManager:
         self._writer = threading.Thread(target=self._write_loop, name="ilcrc-store", daemon=True)
         self._listeners: list[Callable[[int], None]] = []
         self._unstored_starts: dict[int, datetime] = {}  # the writer's own: runs whose start missed the patience
+        self._unchecked_bytes = 0  # the writer's own: result bytes stored since the last checkpoint
 
     def start(self) -> None:
         """Queue again the runs a killed service left running, start, then submit every queued run."""
@@ -234,7 +240,7 @@ class JobManager:
                     return
                 if stored:
                     self._finish(run_id, RunEvent("done", {"status": "done"}))
-                    self._checkpoint()
+                    self._checkpoint(outcome.blob_bytes)
             case JobFailed(error=error):
                 self._fail(run_id, error)
             case JobCancelled():
@@ -250,9 +256,14 @@ class JobManager:
                     if cancelled:
                         self._finish(run_id, RunEvent("cancelled", {"status": "cancelled"}))
 
-    def _checkpoint(self) -> None:
-        """The store's log checkpointed off the next run's path (`Sessions.checkpoint`); a failure is logged
-        only: the commit that next passes SQLite's threshold checkpoints instead."""
+    def _checkpoint(self, written: int) -> None:
+        """The store's log checkpointed off the next run's path (`Sessions.checkpoint`) once the results stored
+        since the last checkpoint hold CHECKPOINT_BYTES (`written`: this one's); a failure is logged only: the
+        commit that next passes SQLite's threshold checkpoints instead."""
+        self._unchecked_bytes += written
+        if self._unchecked_bytes < CHECKPOINT_BYTES:
+            return
+        self._unchecked_bytes = 0
         try:
             self.sessions.checkpoint()
         except Exception as exc:  # the driver's own error (sqlite3.Error), not wrapped by SQLAlchemy
