@@ -73,18 +73,24 @@ def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service
     ids = [_submit(service.url, _point(i)) for i in range(50)]
     # kill -9 a worker process while it computes a run, once a few runs have been stored
     deadline = time.monotonic() + 120
-    victim = None
+    victim, seen = None, []
     with httpx.Client(base_url=f"{service.url}/api") as api:  # one client for the poll: one TLS context
         while victim is None and time.monotonic() < deadline:
             done = api.get("/runs", params={"status": "done", "limit": 1}).json()["count"]
             busy = {addr: keys for addr, keys in client.processing().items() if keys}
+            seen.append((round(time.monotonic() - deadline + 120, 1), done, sum(map(len, busy.values()))))
             if done >= 5 and busy:
                 address, keys = next(iter(busy.items()))
                 victim = int(str(keys[0]).split("-")[2])  # ilcrc-run-<run id>-<nonce>
                 killed = _worker_pids(client)[address]
                 os.kill(killed, signal.SIGKILL)
             time.sleep(0.05)
-    assert victim is not None, "no worker was seen computing a run"
+    if victim is None:
+        failed = httpx.get(f"{service.url}/api/runs", params={"status": "failed", "limit": 3}).json()
+        raise AssertionError(
+            f"no worker was seen computing a run; (s, runs done, tasks processing): {seen[::10]}; failed runs: "
+            f"{failed['count']}, {[(run['id'], run['error']) for run in failed['data']]}"
+        )
 
     runs = [wait_status(service.url, run_id, ENDED, timeout=180) for run_id in ids]
     # Dask runs a killed worker's task again elsewhere (it would fail it, with the reason, after 3 deaths)
