@@ -109,12 +109,14 @@ def run(args: argparse.Namespace) -> int:
 @_engine_verb
 def design(args: argparse.Namespace) -> int:
     """Design and analyse a spec; print a summary per design (--json: the full report), write the report
-    as JSON with --out."""
+    as JSON with --out: a float that is not finite as null, as the API answers it (JSON has no infinity)."""
+    from pydantic_core import to_json
+
     from .engine import analyse
     from .engine.presentation import analysis_text
 
     report = analyse(_load_spec(args.spec))
-    text = json.dumps(report, indent=1)
+    text = to_json(report, indent=1, inf_nan_mode="null").decode()
     if args.json:
         print(text)
     else:

@@ -57,6 +57,17 @@ def test_design_json_and_out_give_the_full_analysis(spec_file: Path, tmp_path: P
     assert "eigenvalues" in printed["axes"]["x"]
 
 
+def test_design_json_is_strict_json_when_a_mode_never_decays(tmp_path: Path) -> None:
+    # Section 3.2's estimator keeps the internal model's mode at z = 1 (decay_samples inf in Python): JSON's null
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"scheme": {"mode": "ilc", "models": 1, "error_path": "previous"}, "axes": {"x": {}}}))
+    proc = _cli("design", str(spec), "--json")
+    assert proc.returncode == 0, proc.stderr
+    printed = json.loads(proc.stdout, parse_constant=lambda name: pytest.fail(f"{name} in the JSON"))
+    modes = printed["axes"]["x"]["slowest_modes"]
+    assert [mode["decay_samples"] is None for mode in modes] == [mode["abs"] >= 1 for mode in modes]
+
+
 def test_run_prints_mse_at_trials_1_10_50_and_the_last(spec_file: Path) -> None:
     proc = _cli("run", str(spec_file))
     assert proc.returncode == 0, proc.stderr
