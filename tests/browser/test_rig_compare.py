@@ -12,6 +12,7 @@ from collections.abc import Iterator
 import httpx
 import pytest
 from playwright.sync_api import Page, expect
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from ilcrc.engine.defaults import VARIANTS
 from tests.browser.conftest import own_service
@@ -71,10 +72,14 @@ def test_compare_groups_the_seven_variants_by_condition(page: Page, service, run
     expect(page.locator("#compare-groups .plot.panel")).to_have_count(0)
     page.check("#compare-group")
     expect(page).to_have_url(re.compile(r"group=condition"))
-    page.wait_for_function(
-        "() => [...document.querySelectorAll('#compare-groups .plot.panel')]"
-        ".filter(p => p.data?.length === 7).length === 2"
-    )
+    # drawn once every curve has its 20 trials: until a run's metrics arrive its curve is what its events gave
+    try:
+        page.wait_for_function(
+            "() => [...document.querySelectorAll('#compare-groups .plot.panel')]"
+            ".filter(p => p.data?.length === 7 && p.data.every(t => t.y.length === 20)).length === 2"
+        )
+    except PlaywrightTimeout:
+        raise AssertionError(f"two panels of 7 curves of 20 trials never showed: {panels(page)}") from None
     shown = panels(page)
     assert set(shown) == set(CONDITIONS)
     for label, curves in shown.items():
