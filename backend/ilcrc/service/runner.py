@@ -52,8 +52,8 @@ _REPORT_EVERY_S = 30.0
 CHECKPOINT_BYTES = 1 << 20
 """Results stored between two checkpoints of SQLite's log (`Sessions.checkpoint`): a quarter of the 1000 pages
 at which SQLite checkpoints in a commit itself, so that a default run's 2.9 MB is checkpointed after it, as every
-run was before, while the 16 kB of a three-trial sweep point no longer pays a checkpoint each (about 1.7 ms of
-the service's time per run)."""
+run was before, while the 16 kB of a three-trial sweep point no longer pays a checkpoint each (about 1.3 ms of
+the service's CPU per run, median of 4 pairs)."""
 
 
 class JobManager:
