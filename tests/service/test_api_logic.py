@@ -230,6 +230,11 @@ def test_an_offset_past_the_database_range_is_422(client):
     assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["query", "offset"]
 
 
+def _strict(text: str) -> dict:
+    """The answer's JSON, failing the test on NaN or Infinity (which strict JSON does not have)."""
+    return json.loads(text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
+
+
 @pytest.mark.parametrize(
     "body",
     [
@@ -241,11 +246,7 @@ def test_an_offset_past_the_database_range_is_422(client):
 def test_nan_and_infinity_anywhere_are_422_in_strict_json(client, body):
     response = client.post("/api/runs", content=body, headers={"Content-Type": "application/json"})
     assert response.status_code == 422
-    json.loads(response.text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
-
-
-def _strict(text: str) -> dict:
-    return json.loads(text, parse_constant=lambda name: pytest.fail(f"{name} in the answer"))
+    _strict(response.text)
 
 
 def test_a_mode_that_never_decays_is_null_in_a_runs_analysis_as_in_a_design_and_is_stored(client):
@@ -257,8 +258,9 @@ def test_a_mode_that_never_decays_is_null_in_a_runs_analysis_as_in_a_design_and_
     assert design.status_code == 200, design.text
     first, again = (client.get(f"/api/runs/{run_id}/analysis") for _ in range(2))  # computed, then read back
     assert first.status_code == again.status_code == 200, first.text
-    assert _strict(first.text) == _strict(again.text) == _strict(design.text)
-    modes = _strict(first.text)["axes"]["x"]["slowest_modes"]
+    analysis = _strict(first.text)
+    assert analysis == _strict(again.text) == _strict(design.text)
+    modes = analysis["axes"]["x"]["slowest_modes"]
     assert all(mode["decay_samples"] is None for mode in modes if mode["abs"] >= 1)
     assert all(mode["decay_samples"] > 0 for mode in modes if mode["abs"] < 1)
 
