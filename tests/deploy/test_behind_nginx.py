@@ -1,10 +1,12 @@
 """The service behind a real nginx (Debian's) at `/ilcrc/`, configured with README's own block (the one after
 `<!-- nginx-test -->`, its two upstream ports swapped for this test's), on loopback: Chromium loads the
-dashboard through it, launches a run from the form, sees it done and opens its 3D view, whose page and
-websocket go through the same proxy (ILCRC_VIEWER_URL alone makes the view accept that origin)."""
+dashboard through it, launches a run from the form, sees it done, follows a measured run's trial through the
+proxied event stream and opens the run's 3D view, whose page and websocket go through the same proxy
+(ILCRC_VIEWER_URL alone makes the view accept that origin)."""
 
 from __future__ import annotations
 
+import base64
 import os
 import re
 import shutil
@@ -15,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 from playwright.sync_api import Browser, Page, expect
 
@@ -111,6 +114,36 @@ def proxy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Proxy]:
             log.close()
 
 
+def stream_through_nginx(proxy: Proxy, page: Page, answered: list[str], *, design: int) -> None:
+    """A trial streamed into a measured run of `design` reaches the dashboard while the run's event stream stays
+    open: nginx passes the events as they come (a buffered stream would deliver them only when it closes).
+
+    A measured run, not a simulated one: its trials come when this test sends them, after the dashboard opened
+    its stream; a short simulated run can end before that on a busy machine."""
+    opened = httpx.post(f"{proxy.url}api/runs/{design}/measured", json={"trials": 2}, timeout=30)
+    assert opened.status_code == 201, opened.text
+    measured = opened.json()["id"]
+    stream = f"{proxy.url}api/runs/{measured}/events"
+    deadline = time.monotonic() + 30
+    while stream not in answered:  # the dashboard follows the new running run (its list poll finds it)
+        opened_streams = [url for url in answered if url.endswith("/events")]
+        assert time.monotonic() < deadline, f"no answer to {stream} (a buffering proxy holds it): {opened_streams}"
+        page.wait_for_timeout(50)
+    simulated = httpx.get(f"{proxy.url}api/runs/{design}/trials/1", timeout=30).json()["axes"]
+    axes = {
+        axis: {key: base64.b64encode(np.asarray(x[key], dtype="<f8").T.tobytes()).decode() for key in ("y", "u")}
+        for axis, x in simulated.items()
+    }
+    sent = httpx.put(f"{proxy.url}api/runs/{measured}/measured/trials/1", json={"axes": axes}, timeout=30)
+    assert sent.status_code == 200, sent.text
+    progress = page.locator(f'#runs-table tbody tr[data-id="{measured}"] .progress')
+    expect(progress).to_have_attribute("data-events", "1")  # one of its 2 trials: the stream is still open
+    expect(progress).to_have_attribute("data-status", "running")
+    ended = httpx.post(f"{proxy.url}api/runs/{measured}/measured/finish", json={"ended": "the test"}, timeout=30)
+    assert ended.status_code == 200, ended.text
+    expect(progress).to_have_attribute("data-status", "done")
+
+
 def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Proxy, browser: Browser):
     origin = proxy.url.split("/ilcrc/")[0]
     outside: list[str] = []  # requests that left the proxy's /ilcrc/ (an absolute path in the dashboard)
@@ -137,6 +170,8 @@ def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Prox
             else None
         ),
     )
+    answered: list[str] = []
+    page.on("response", lambda r: answered.append(r.url))
     page.goto(proxy.url)
     expect(page.locator("#health")).to_contain_text("connected")
     page.fill("#f-name", "through nginx")
@@ -147,7 +182,7 @@ def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Prox
     run_id = posted.value.json()["id"]
     progress = page.locator(f'#runs-table tbody tr[data-id="{run_id}"] .progress')
     expect(progress).to_have_attribute("data-status", "done", timeout=RUN_TIMEOUT_MS)
-    assert int(progress.get_attribute("data-events") or 0) > 0, "no progress event came through nginx (SSE)"
+    stream_through_nginx(proxy, page, answered, design=run_id)
 
     page.goto(f"{proxy.url}?view=run&run={run_id}&trial=3&3d=1")  # 3d=1: the detail's 3D view at once
     view = page.locator("#viewer-3d iframe")
