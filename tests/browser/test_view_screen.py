@@ -148,14 +148,22 @@ def check_screen(service: LiveService, page: Page, view: FrameLocator, run: dict
     camera = browser_camera(view_state(service, page), width, height)
     if framed:
         planned = frame(*sent_size(page))
+        seen: dict[int, tuple] = {}  # the last camera position each view (a reload is another view) reported
 
         def framed_camera() -> Camera | None:
             """The browser's camera once it reports the framed one (under load its first reports can be the
             initial camera's, before it applied the view's)."""
-            now = browser_camera(view_state(service, page), width, height)
+            state = view_state(service, page)
+            now = browser_camera(state, width, height)
+            seen[state["view"]] = now.position
             return now if np.allclose(now.position, planned.position, atol=1e-3) else None
 
-        camera = until(framed_camera, timeout_s=VIEW_WAIT_S)
+        try:
+            camera = until(framed_camera, timeout_s=VIEW_WAIT_S)
+        except AssertionError as exc:
+            src = page.locator("#viewer-3d iframe").get_attribute("src")
+            said = f"framed for {sent_size(page)} at {planned.position}; seen by view {seen}; {src}"
+            raise AssertionError(f"{exc}: {said}") from None
         np.testing.assert_allclose(camera.look_at, planned.look_at, atol=1e-3)
         assert camera.fov == pytest.approx(planned.fov)
     covered = settled_panel(view)
