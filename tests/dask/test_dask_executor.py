@@ -17,15 +17,18 @@ import pytest
 from distributed import Client, LocalCluster
 
 from ilcrc.service.settings import Settings
-from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, LONG_SPEC, assert_reported_live, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, assert_reported_live, events, wait_status
 from tests.support.live_server import LiveService, live_service
 from tests.support.studies import until
 
 pytestmark = pytest.mark.slow  # left out of --quick: a Dask LocalCluster and a live service
 
 ENDED = {"done", "failed", "cancelled"}
-# Three axes, 30 trials, a q1 of its own per run (so no two designs are the same).
-POINT = {**DEFAULT_SPEC, "trials": 30}
+# Three axes, 200 trials (about 0.1 s of computing), a q1 of its own per run (so no two designs are the same).
+POINT = {**DEFAULT_SPEC, "trials": 200}
+# Many trials, each slowed by friction (the rig's per-sample loop) and each a point where the run polls for a stop:
+# 1.7 s calm, still running when the test cancels it (LONG_SPEC's 0.4 s could end first).
+CANCELLABLE_SPEC = {**DEFAULT_SPEC, "trials": 1000, "rig": {"friction": {}}}
 # A long design (it does not poll for a stop): still designing when its cancel's grace time (2 s) is over, on a
 # busy machine too. Three axes at N = 2000 design in 4.4 s calm; one axis at N = 1500 took 1.9 s, about the grace
 # itself, so on a busy clone it could end before the grace did, and then no restart is due.
@@ -70,12 +73,18 @@ def test_the_setting_must_name_a_scheduler_address():
 
 @pytest.mark.slow
 def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service, client):
-    ids = [_submit(service.url, _point(i)) for i in range(50)]
-    # kill -9 a worker process while it computes a run, once a few runs have been stored
+    # kill -9 a worker process while it computes a run, once a few runs have been stored. The runs are posted
+    # between the polls: the cluster computes a run about as fast as one is posted, so after all 50 were posted
+    # there may be none left to see computing.
+    ids: list[int] = []
     deadline = time.monotonic() + 120
     victim, seen = None, []
-    with httpx.Client(base_url=f"{service.url}/api") as api:  # one client for the poll: one TLS context
+    with httpx.Client(base_url=f"{service.url}/api", headers=CLIENT_HEADERS) as api:  # one client, one TLS context
         while victim is None and time.monotonic() < deadline:
+            if len(ids) < 50:
+                posted = api.post("/runs", json={"spec": _point(len(ids))})
+                assert posted.status_code == 202, posted.text
+                ids.append(posted.json()["id"])
             done = api.get("/runs", params={"status": "done", "limit": 1}).json()["count"]
             busy = {addr: keys for addr, keys in client.processing().items() if keys}
             seen.append((round(time.monotonic() - deadline + 120, 1), done, sum(map(len, busy.values()))))
@@ -84,7 +93,8 @@ def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service
                 victim = int(str(keys[0]).split("-")[2])  # ilcrc-run-<run id>-<nonce>
                 killed = _worker_pids(client)[address]
                 os.kill(killed, signal.SIGKILL)
-            time.sleep(0.05)
+            if len(ids) == 50:
+                time.sleep(0.05)
     if victim is None:
         failed = httpx.get(f"{service.url}/api/runs", params={"status": "failed", "limit": 3}).json()
         raise AssertionError(
@@ -92,6 +102,7 @@ def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service
             f"{failed['count']}, {[(run['id'], run['error']) for run in failed['data']]}"
         )
 
+    ids += [_submit(service.url, _point(i)) for i in range(len(ids), 50)]
     runs = [wait_status(service.url, run_id, ENDED, timeout=180) for run_id in ids]
     # Dask runs a killed worker's task again elsewhere (it would fail it, with the reason, after 3 deaths)
     not_done = [(run["id"], run["status"], run["error"]) for run in runs if run["status"] != "done"]
@@ -99,7 +110,7 @@ def test_fifty_runs_finish_once_each_when_a_worker_is_killed_during_them(service
     with sqlite3.connect(service.db_path) as db:
         assert db.execute("SELECT COUNT(*) FROM runs WHERE status IN ('queued', 'running')").fetchone() == (0,)
         stored = dict(db.execute("SELECT run_id, COUNT(*) FROM trials GROUP BY run_id").fetchall())
-    assert all(stored[run["id"]] == 30 for run in runs if run["status"] == "done"), "one result stored per run"
+    assert all(stored[run["id"]] == POINT["trials"] for run in runs), "one result stored per run"
     assert events(service.url, victim) == [("done", {"status": "done"})]
     _wait_workers(client, 2)
     assert killed not in _worker_pids(client).values(), "the nanny replaced the killed process"
@@ -132,10 +143,10 @@ def test_every_trial_is_reported_live_with_its_mse_then_done(service):
 
 def test_cancel_a_queued_and_a_running_run(service, client):
     _wait_workers(client, 2)
-    running = [_submit(service.url, LONG_SPEC) for _ in range(2)]  # many cheap trials: still running when cancelled
+    running = [_submit(service.url, CANCELLABLE_SPEC) for _ in range(2)]
     for run_id in running:
         wait_status(service.url, run_id, {"running"}, timeout=60)
-    queued = _submit(service.url, LONG_SPEC)
+    queued = _submit(service.url, CANCELLABLE_SPEC)
     answer = httpx.post(f"{service.url}/api/runs/{queued}/cancel", headers=CLIENT_HEADERS, timeout=30)
     assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
     assert events(service.url, queued) == [("cancelled", {"status": "cancelled"})]
