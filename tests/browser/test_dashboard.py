@@ -88,8 +88,9 @@ def test_launch_from_the_form_and_watch_the_progress_bar_reach_the_end(page: Pag
     created = page.locator("#runs-table tbody tr", has=page.get_by_role("button", name="from the form"))
     progress = created.locator(".progress")
     expect(progress).to_have_attribute("data-status", "done", timeout=RUN_TIMEOUT_MS)
+    # its trials may all end before the dashboard's event stream opens (a default run computes in 0.06 s): that the
+    # stream brings each trial is checked with a measured run, whose trials the test sends (test_measured.py)
     assert progress.get_attribute("data-trial") == progress.get_attribute("data-trials") == "200"
-    assert int(progress.get_attribute("data-events")) > 0, "no progress event arrived over SSE"
     bar = created.locator("progress")
     assert bar.evaluate("b => [b.value, b.max]") == [200, 200]
     run = api.get(f"/runs/{created.get_attribute('data-id')}").json()

@@ -80,7 +80,9 @@ def test_a_streamed_measured_run_is_marked_and_followed_live(page: Page, service
     )
     assert opened.status_code == 201, opened.text
     run_id = opened.json()["id"]
-    open_dashboard(page, service)
+    # its trials are sent once the dashboard follows the run's event stream: each is then one event on it
+    with page.expect_response(lambda answer: answer.url.endswith(f"/api/runs/{run_id}/events")):
+        open_dashboard(page, service)
     mine = row(page, run_id)
     expect(mine.locator(".tag.measured")).to_have_text(f"measured · #{runs['design']}")
     expect(row(page, runs["design"]).locator(".tag.measured")).to_have_count(0)
@@ -92,7 +94,7 @@ def test_a_streamed_measured_run_is_marked_and_followed_live(page: Page, service
         expect(progress).to_have_attribute("data-status", "running")
     api.post(f"/runs/{run_id}/measured/finish", json={"ended": "the rig ended the run after 4 trial(s)"})
     expect(progress).to_have_attribute("data-status", "done")
-    assert int(progress.get_attribute("data-events")) >= 4
+    assert progress.get_attribute("data-events") == "4"
 
 
 @at_both_sizes
