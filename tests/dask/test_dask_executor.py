@@ -17,7 +17,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 from ilcrc.service.settings import Settings
-from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, assert_reported_live, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, LONG_SPEC, assert_reported_live, events, wait_status
 from tests.support.live_server import LiveService, live_service
 from tests.support.studies import until
 
@@ -26,9 +26,6 @@ pytestmark = pytest.mark.slow  # left out of --quick: a Dask LocalCluster and a 
 ENDED = {"done", "failed", "cancelled"}
 # Three axes, 200 trials (about 0.1 s of computing), a q1 of its own per run (so no two designs are the same).
 POINT = {**DEFAULT_SPEC, "trials": 200}
-# Many trials, each slowed by friction (the rig's per-sample loop) and each a point where the run polls for a stop:
-# 1.7 s calm, still running when the test cancels it (LONG_SPEC's 0.4 s could end first).
-CANCELLABLE_SPEC = {**DEFAULT_SPEC, "trials": 1000, "rig": {"friction": {}}}
 # A long design (it does not poll for a stop): still designing when its cancel's grace time (2 s) is over, on a
 # busy machine too. Three axes at N = 2000 design in 4.4 s calm; one axis at N = 1500 took 1.9 s, about the grace
 # itself, so on a busy clone it could end before the grace did, and then no restart is due.
@@ -143,10 +140,10 @@ def test_every_trial_is_reported_live_with_its_mse_then_done(service):
 
 def test_cancel_a_queued_and_a_running_run(service, client):
     _wait_workers(client, 2)
-    running = [_submit(service.url, CANCELLABLE_SPEC) for _ in range(2)]
+    running = [_submit(service.url, LONG_SPEC) for _ in range(2)]
     for run_id in running:
         wait_status(service.url, run_id, {"running"}, timeout=60)
-    queued = _submit(service.url, CANCELLABLE_SPEC)
+    queued = _submit(service.url, LONG_SPEC)
     answer = httpx.post(f"{service.url}/api/runs/{queued}/cancel", headers=CLIENT_HEADERS, timeout=30)
     assert answer.status_code == 200 and answer.json()["status"] == "cancelled"
     assert events(service.url, queued) == [("cancelled", {"status": "cancelled"})]

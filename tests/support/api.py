@@ -26,9 +26,10 @@ __all__ = [
 DEFAULT_SPEC: dict[str, Any] = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}}
 """The gantry's default run: three axes, 200 trials."""
 
-LONG_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
-"""A run long enough (about 0.5 s in process, five default runs) for a stream opened after its POST to see it
-live: the default run can end before that stream opens on a loaded machine."""
+LONG_SPEC: dict[str, Any] = {**DEFAULT_SPEC, "trials": 1000, "rig": {"friction": {}}}
+"""A run long enough for a stream opened after its POST to see it live, and to be cancelled while it runs: 1000
+trials, each slowed by friction (the rig's per-sample loop) and each a point where the run polls for a stop;
+1.7 s in process (the default run, 0.06 s, can end before that stream opens on a loaded machine)."""
 
 CLIENT_HEADERS: dict[str, str] = {"X-Requested-With": "ilcrc"}
 """What a real client sends so that a body-less POST or DELETE is not taken for a cross-site form."""
