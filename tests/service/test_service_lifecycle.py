@@ -12,7 +12,7 @@ import httpx
 import pytest
 
 from ilcrc.engine import run
-from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, events, wait_status
+from tests.support.api import CLIENT_HEADERS, DEFAULT_SPEC, LONG_SPEC, events, wait_status
 from tests.support.live_server import live_service, start_service
 
 # reads the stopped service's SQLite file and restarts on it
@@ -27,8 +27,6 @@ SLOW_SPEC = {
     "axes": {"x": {}},
 }
 QUICK_SPEC = {**DEFAULT_SPEC, "trials": 3, "axes": {"z": {}}}
-# Many cheap trials (noise makes each one new): the cancel arrives while trials are being simulated.
-MANY_TRIALS_SPEC = {**DEFAULT_SPEC, "trials": 1000, "noise": {"std": 1e-4, "seed": 1}}
 
 
 def _submit(url: str, spec: dict) -> int:
@@ -52,7 +50,7 @@ def test_cancel_running_runs_and_free_the_worker(tmp_path):
         assert httpx.post(f"{svc.url}/api/runs/{slow}/cancel", headers=CLIENT_HEADERS).status_code == 409
 
         # the one worker was stopped (terminated after the grace time, as the design does not poll)
-        many = _submit(svc.url, MANY_TRIALS_SPEC)
+        many = _submit(svc.url, LONG_SPEC)  # the cancel arrives while its trials are being simulated
         with httpx.stream("GET", f"{svc.url}/api/runs/{many}/events", timeout=120) as stream:
             lines = stream.iter_lines()
             for line in lines:
