@@ -124,8 +124,11 @@ def stream_through_nginx(proxy: Proxy, page: Page, answered: list[str], *, desig
     assert opened.status_code == 201, opened.text
     measured = opened.json()["id"]
     stream = f"{proxy.url}api/runs/{measured}/events"
+    # loaded afresh, the dashboard lists the running run and follows it (an open dashboard with no active run of
+    # its own does not poll, so it would not hear of it)
+    page.goto(proxy.url)
     deadline = time.monotonic() + 30
-    while stream not in answered:  # the dashboard follows the new running run (its list poll finds it)
+    while stream not in answered:
         opened_streams = [url for url in answered if url.endswith("/events")]
         assert time.monotonic() < deadline, f"no answer to {stream} (a buffering proxy holds it): {opened_streams}"
         page.wait_for_timeout(50)
