@@ -20,6 +20,7 @@ import httpx
 import numpy as np
 import pytest
 from playwright.sync_api import Browser, Page, expect
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 from tests.support.live_server import LiveService, free_port, live_service
 from tests.viewer.browser import hide_software_notice, wait_connected
@@ -114,7 +115,7 @@ def proxy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Proxy]:
             log.close()
 
 
-def stream_through_nginx(proxy: Proxy, page: Page, answered: list[str], *, design: int) -> None:
+def stream_through_nginx(proxy: Proxy, page: Page, *, design: int) -> None:
     """A trial streamed into a measured run of `design` reaches the dashboard while the run's event stream stays
     open: nginx passes the events as they come (a buffered stream would deliver them only when it closes).
 
@@ -126,12 +127,11 @@ def stream_through_nginx(proxy: Proxy, page: Page, answered: list[str], *, desig
     stream = f"{proxy.url}api/runs/{measured}/events"
     # loaded afresh, the dashboard lists the running run and follows it (an open dashboard with no active run of
     # its own does not poll, so it would not hear of it)
-    page.goto(proxy.url)
-    deadline = time.monotonic() + 30
-    while stream not in answered:
-        opened_streams = [url for url in answered if url.endswith("/events")]
-        assert time.monotonic() < deadline, f"no answer to {stream} (a buffering proxy holds it): {opened_streams}"
-        page.wait_for_timeout(50)
+    try:
+        with page.expect_response(lambda answer: answer.url == stream):
+            page.goto(proxy.url)
+    except PlaywrightTimeout:
+        raise AssertionError(f"no answer to {stream} (a buffering proxy holds it)") from None
     simulated = httpx.get(f"{proxy.url}api/runs/{design}/trials/1", timeout=30).json()["axes"]
     axes = {
         axis: {key: base64.b64encode(np.asarray(x[key], dtype="<f8").T.tobytes()).decode() for key in ("y", "u")}
@@ -173,8 +173,6 @@ def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Prox
             else None
         ),
     )
-    answered: list[str] = []
-    page.on("response", lambda r: answered.append(r.url))
     page.goto(proxy.url)
     expect(page.locator("#health")).to_contain_text("connected")
     page.fill("#f-name", "through nginx")
@@ -185,7 +183,7 @@ def test_the_dashboard_a_run_and_its_3d_view_through_nginx_at_a_path(proxy: Prox
     run_id = posted.value.json()["id"]
     progress = page.locator(f'#runs-table tbody tr[data-id="{run_id}"] .progress')
     expect(progress).to_have_attribute("data-status", "done", timeout=RUN_TIMEOUT_MS)
-    stream_through_nginx(proxy, page, answered, design=run_id)
+    stream_through_nginx(proxy, page, design=run_id)
 
     page.goto(f"{proxy.url}?view=run&run={run_id}&trial=3&3d=1")  # 3d=1: the detail's 3D view at once
     view = page.locator("#viewer-3d iframe")
