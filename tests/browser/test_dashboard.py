@@ -281,6 +281,21 @@ def test_cancel_a_running_run_and_export_a_finished_one(page: Page, service, api
     assert lines[0].startswith("trial,mse,effort") and len(lines) == 6
 
 
+def test_an_idle_dashboard_lists_a_run_launched_elsewhere(page: Page, service, api):
+    # every run the page lists has finished, so only its idle poll (every 5 s) can bring a run a script launched
+    wait_finished(api, [run["id"] for run in api.get("/runs", params={"limit": 500}).json()["data"]])
+    open_dashboard(page, service)
+    page.evaluate("() => { window.sameDocument = true; }")
+    done = submit(api, "launched by a script", trials=5)
+    expect(row(page, done["id"]).locator(".progress")).to_have_attribute("data-status", "done", timeout=30_000)
+    assert page.evaluate("() => window.sameDocument === true"), "the page was reloaded"
+    assert row_ids(page)[0] == str(done["id"])
+
+
+def row_ids(page: Page) -> list[str]:
+    return page.locator("#runs-table tbody tr").evaluate_all("rs => rs.map(r => r.dataset.id)")
+
+
 RECORD_POINTS_JS = """window.seenPoints = [];
 setInterval(() => { const n = document.getElementById('compare-mse')?.data?.[0]?.y?.length ?? 0;
   if (window.seenPoints.at(-1) !== n) window.seenPoints.push(n); }, 50);"""

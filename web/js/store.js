@@ -12,7 +12,8 @@ import { PAGE, isFiltered, listParams, queryKey } from "./runs-query.js";
 const FINAL = new Set(["done", "failed", "cancelled"]);
 const MAX_STREAMS = 4; // browsers allow ~6 connections per host; keep some for plain requests
 const MAX_IDS = 500; // GET /api/runs?ids= takes this many at a time
-const POLL_MS = 1500;
+const POLL_MS = 1500; // while a run this page knows is active
+const IDLE_MS = 5000; // otherwise
 
 export const store = {
   catalog: null,
@@ -201,18 +202,25 @@ export function forget(id) {
   refreshFacets();
 }
 
-// ---- polling while runs are active ----
+// ---- polling: the active runs, and the runs made elsewhere ----
 
 let pollTimer = null;
-function schedulePoll() {
-  if (pollTimer) return;
-  if (![...store.runs.values()].some(isActive)) return;
+let pollDelay = 0;
+/** The next poll: in POLL_MS while a run this page knows is active, else in IDLE_MS (runs launched by a script,
+ * the rig bridge or a colleague still appear); a hidden tab skips its polls and polls as it is shown again. */
+function schedulePoll(delay = [...store.runs.values()].some(isActive) ? POLL_MS : IDLE_MS) {
+  if (pollTimer && pollDelay <= delay) return;
+  clearTimeout(pollTimer);
+  pollDelay = delay;
   pollTimer = setTimeout(async () => {
     pollTimer = null;
-    try { await poll(); } catch { /* the next poll retries */ }
+    if (!document.hidden) {
+      try { await poll(); } catch { /* the next poll retries */ }
+    }
     schedulePoll();
-  }, POLL_MS);
+  }, delay);
 }
+document.addEventListener("visibilitychange", () => { if (!document.hidden && store.list.key) schedulePoll(0); });
 
 /** The active runs afresh, and the head of the list. */
 async function poll() {
