@@ -61,6 +61,12 @@ class Design:
     eigenvalues are then that solution's poles when its solver found them, instead of an O(n^3) eig."""
 
     @cached_property
+    def trial_maps(self) -> dict[bytes, object]:
+        """The simulation's trial maps of this design's loop, by noise and true plant (`run._LinearSimulation`
+        makes them on first use): a design run again does not make them again."""
+        return {}
+
+    @cached_property
     def feedback_eigs(self) -> np.ndarray:
         return self._eigs(self.feedback, self.closed_loops[0])
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from .errors import Cancelled, SimulationError
 from .lifted import relative_degree
 from .problem import AxisProblem, RunProblem, plant_key, resolve, white_noise
 from .result import AxisResult, RunResult
-from .riccati import Solver, dlqr
+from .riccati import Solver, dlqr, solutions
 from .rig.simulate import RigSimulation
 from .simulate import LoopMap, check_bounded, loop_map
 from .spec import RunSpec, parse_spec
@@ -47,22 +47,31 @@ def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     return prepare(spec).spec
 
 
+_last: dict[str, Any] = {"forgotten": -1, "designs": {}}
+"""The `dlqr` designs of the last `design_axes` in this process by `_design_key`, with the count of
+`solutions.forget()` they were made under: a run of the same design again (a sweep over noise seeds or trials,
+a re-run) neither designs nor makes its trial maps again. Only the last call's are kept, and those a new call
+does not need are dropped before it designs, so a process holds no more designs than while it ran one."""
+
+
 @one_blas_thread
 def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem, Design]]:
     """Each axis's problem with its design (Riccati equations by `solver`, as for `design`); axes with
-    identical design inputs share one design."""
-    cache: dict[bytes, Design] = {}
-    out = []
-    for problem in prepare(spec).axes:
-        key = _design_key(problem)
-        if key not in cache:
+    identical design inputs share one design, and a `dlqr` design of the last call is used again (`_last`)."""
+    axes = prepare(spec).axes
+    keys = [_design_key(problem) for problem in axes]
+    kept = _last["designs"] if solver is dlqr and _last["forgotten"] == solutions.forgotten() else {}
+    designs = {key: kept[key] for key in keys if key in kept}
+    if solver is dlqr:
+        _last.update(forgotten=solutions.forgotten(), designs=designs)
+    for problem, key in zip(axes, keys, strict=True):
+        if key not in designs:
             scheme, _, _ = problem.design_inputs()
             assert problem.diagonals is not None  # resolve() checked the weights of every paper axis
-            cache[key] = design_checked(
+            designs[key] = design_checked(
                 scheme, problem.plant, problem.n_samples, problem.diagonals, solver=solver, harmonics=problem.harmonics
             )
-        out.append((problem, cache[key]))
-    return out
+    return [(problem, designs[key]) for problem, key in zip(axes, keys, strict=True)]
 
 
 @one_blas_thread
@@ -140,18 +149,18 @@ class _LinearSimulation:
     def __init__(
         self, designed: list[tuple[AxisProblem, Design]], trials: int, noises: list[np.ndarray | None], *, ilc: bool
     ) -> None:
-        lifted: dict[bytes, DelayLineMap | LoopMap] = {}  # axes with the same design and true plant share one
         self.maps, self.states, self.outs, self.names = [], [], [], []
         self.noises = noises
         self.ready = 0  # trials computed so far
         for (problem, des), noise in zip(designed, noises, strict=True):
-            key = b"%d%d" % (id(des), noise is not None) + plant_key(problem.true_plant)
-            if key not in lifted:
+            key = b"%d" % (noise is not None) + plant_key(problem.true_plant)  # axes sharing a design share it
+            if key not in des.trial_maps:
                 loop = close_loop(problem.true_plant, des.controller)
-                lifted[key] = _trial_map(loop, problem.n_samples, ilc, noise is not None)
-            self.maps.append(lifted[key].with_input(np.hstack([problem.reference, problem.disturbance])))
-            self.states.append(np.zeros(lifted[key].carried.size))
-            self.outs.append(np.empty((trials, problem.n_samples, lifted[key].q)))
+                des.trial_maps[key] = _trial_map(loop, problem.n_samples, ilc, noise is not None)
+            lifted = cast(DelayLineMap | LoopMap, des.trial_maps[key])
+            self.maps.append(lifted.with_input(np.hstack([problem.reference, problem.disturbance])))
+            self.states.append(np.zeros(lifted.carried.size))
+            self.outs.append(np.empty((trials, problem.n_samples, lifted.q)))
             self.names.append(problem.name)
 
     def advance(self, k: int) -> None:

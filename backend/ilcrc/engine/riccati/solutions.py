@@ -23,7 +23,7 @@ import numpy as np
 from ...version import __version__
 from .sparsity import nonzeros
 
-__all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "key", "load", "save", "use_directory"]
+__all__ = ["DISK_BYTES", "ENV", "MEMORY", "forget", "forgotten", "key", "load", "save", "use_directory"]
 
 ENV = "ILCRC_SOLUTIONS"
 MEMORY = 4
@@ -35,6 +35,7 @@ Fields = dict[str, np.ndarray]
 _memory: OrderedDict[str, Fields] = OrderedDict()
 _lock = threading.Lock()
 _chosen: list[Path | None] = []  # set by use_directory: this process's store, over the environment's
+_forgets = [0]  # how many times `forget` ran in this process
 
 
 def use_directory(directory: Path | str | None) -> None:
@@ -98,6 +99,13 @@ def forget() -> None:
     """Drop what memory holds (the benchmark times cold designs; disk is left alone)."""
     with _lock:
         _memory.clear()
+        _forgets[0] += 1
+
+
+def forgotten() -> int:
+    """How many times `forget` ran in this process: what remembers designs made from these solutions
+    (`run.design_axes`) drops them when it changed."""
+    return _forgets[0]
 
 
 def _remember(name: str, fields: Fields) -> None:
