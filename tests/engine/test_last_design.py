@@ -3,6 +3,7 @@ its trial maps; its numbers are those of a design made afresh, to the bit."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Iterator
 
 import numpy as np
@@ -10,6 +11,8 @@ import pytest
 
 from ilcrc.engine import design_axes, run, solutions
 from ilcrc.engine.riccati import scipy_dlqr
+
+engine_run = importlib.import_module("ilcrc.engine.run")  # the module (`ilcrc.engine.run` is also its function)
 
 SPEC = {
     "scheme": {"mode": "ilc", "models": 2, "error_path": "current"},
@@ -56,3 +59,9 @@ def test_another_solver_designs_afresh_every_time() -> None:
     baseline = _design(SPEC, solver=scipy_dlqr)
     assert _design(SPEC, solver=scipy_dlqr) is not baseline
     assert _design(SPEC) is not baseline
+
+
+def test_a_design_of_more_than_kept_samples_is_not_kept(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(engine_run, "KEPT_SAMPLES", 100)  # SPEC's N is the gantry's 200
+    first = _design(SPEC)
+    assert _design(SPEC) is not first

@@ -47,11 +47,14 @@ def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
     return prepare(spec).spec
 
 
+KEPT_SAMPLES = 1000
+"""The largest N whose designs `design_axes` keeps after its call: a design and its trial maps take about 3 MB at
+N = 200 and 19 MB at N = 500, growing as N^2 (some 300 MB at N = 2000, more than an idle worker should hold)."""
 _last: dict[str, Any] = {"forgotten": -1, "designs": {}}
 """The `dlqr` designs of the last `design_axes` in this process by `_design_key`, with the count of
 `solutions.forget()` they were made under: a run of the same design again (a sweep over noise seeds or trials,
-a re-run) neither designs nor makes its trial maps again. Only the last call's are kept, and those a new call
-does not need are dropped before it designs, so a process holds no more designs than while it ran one."""
+a re-run) neither designs nor makes its trial maps again. Those a new call does not use are dropped before it
+designs, so a process holds no more designs than while it ran one."""
 
 
 @one_blas_thread
@@ -60,10 +63,10 @@ def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem,
     identical design inputs share one design, and a `dlqr` design of the last call is used again (`_last`)."""
     axes = prepare(spec).axes
     keys = [_design_key(problem) for problem in axes]
-    kept = _last["designs"] if solver is dlqr and _last["forgotten"] == solutions.forgotten() else {}
+    forgotten = solutions.forgotten()
+    kept = _last["designs"] if solver is dlqr and _last["forgotten"] == forgotten else {}
     designs = {key: kept[key] for key in keys if key in kept}
-    if solver is dlqr:
-        _last.update(forgotten=solutions.forgotten(), designs=designs)
+    _last["designs"] = {}
     for problem, key in zip(axes, keys, strict=True):
         if key not in designs:
             scheme, _, _ = problem.design_inputs()
@@ -71,6 +74,9 @@ def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem,
             designs[key] = design_checked(
                 scheme, problem.plant, problem.n_samples, problem.diagonals, solver=solver, harmonics=problem.harmonics
             )
+    if solver is dlqr:
+        small = {key: des for key, des in designs.items() if des.n_samples <= KEPT_SAMPLES}
+        _last.update(forgotten=forgotten, designs=small)
     return [(problem, designs[key]) for problem, key in zip(axes, keys, strict=True)]
 
 
