@@ -21,7 +21,7 @@ from tests.browser.test_first_use import SIZE_IDS, SIZES, fits, size_of
 from tests.support.live_server import LiveService
 from tests.support.studies import settled
 
-pytestmark = [pytest.mark.browser, pytest.mark.slow]  # its 613 runs take one to three minutes to make
+pytestmark = [pytest.mark.browser, pytest.mark.slow]  # its 613 runs take 25-30 s to make (80 s beside two busy loops)
 WIDE = {"width": 1440, "height": 900}
 at_1440 = pytest.mark.parametrize("page", [WIDE], indirect=True, ids=["1440x900"])
 at_both_sizes = pytest.mark.parametrize("page", SIZES, indirect=True, ids=SIZE_IDS)
