@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
@@ -50,11 +51,20 @@ def check_spec(spec: RunSpec | dict[str, Any]) -> RunSpec:
 KEPT_SAMPLES = 1000
 """The largest N whose designs `design_axes` keeps after its call: a design and its trial maps take about 3 MB at
 N = 200 and 19 MB at N = 500, growing as N^2 (some 300 MB at N = 2000, more than an idle worker should hold)."""
-_last: dict[str, Any] = {"forgotten": -1, "designs": {}}
-"""The `dlqr` designs of the last `design_axes` in this process by `_design_key`, with the count of
-`solutions.forget()` they were made under: a run of the same design again (a sweep over noise seeds or trials,
-a re-run) neither designs nor makes its trial maps again. Those a new call does not use are dropped before it
-designs, so a process holds no more designs than while it ran one."""
+
+
+@dataclass
+class _Kept:
+    """The `dlqr` designs of the last `design_axes` in this process by `_design_key`, and the count of
+    `solutions.forget()` they were made under: a run of the same design again (a sweep over noise seeds or trials,
+    a re-run) neither designs nor makes its trial maps again. Those a new call does not use are dropped before it
+    designs, so a process holds no more designs than while it ran one."""
+
+    forgotten: int = -1
+    designs: dict[bytes, Design] = field(default_factory=dict)
+
+
+_last = _Kept()
 
 
 @one_blas_thread
@@ -64,9 +74,9 @@ def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem,
     axes = prepare(spec).axes
     keys = [_design_key(problem) for problem in axes]
     forgotten = solutions.forgotten()
-    kept = _last["designs"] if solver is dlqr and _last["forgotten"] == forgotten else {}
+    kept = _last.designs if solver is dlqr and _last.forgotten == forgotten else {}
     designs = {key: kept[key] for key in keys if key in kept}
-    _last["designs"] = {}
+    _last.designs = {}
     for problem, key in zip(axes, keys, strict=True):
         if key not in designs:
             scheme, _, _ = problem.design_inputs()
@@ -75,8 +85,8 @@ def design_axes(spec: Spec, *, solver: Solver = dlqr) -> list[tuple[AxisProblem,
                 scheme, problem.plant, problem.n_samples, problem.diagonals, solver=solver, harmonics=problem.harmonics
             )
     if solver is dlqr:
-        small = {key: des for key, des in designs.items() if des.n_samples <= KEPT_SAMPLES}
-        _last.update(forgotten=forgotten, designs=small)
+        _last.forgotten = forgotten
+        _last.designs = {key: des for key, des in designs.items() if des.n_samples <= KEPT_SAMPLES}
     return [(problem, designs[key]) for problem, key in zip(axes, keys, strict=True)]
 
 
