@@ -126,13 +126,14 @@ def watch(service: LiveService) -> Watch:
 @pytest.fixture
 def page(request: pytest.FixtureRequest, browser: Browser, service: LiveService, watch: Watch) -> Iterator[Page]:
     """A fresh 1280×800 page in its own browser context (another size: tests/support/viewports.py); the test
-    fails if the dashboard logged an error meanwhile. The embedded 3D view loads only in tests marked `view3d`."""
+    fails if the dashboard logged an error meanwhile. The run detail's embedded 3D view loads only when the test
+    asks for it (`3d=1`, or its Show button), as for a user.
+
+    Nothing is routed here: a `route` on a context sends every request of its pages through Playwright and
+    keeps them out of Chromium's cache, which doubled Chromium's CPU per dashboard reload (0.79 against
+    0.43 CPU-s)."""
     context = browser.new_context(viewport=getattr(request, "param", VIEWPORT))
     hide_software_notice(context)
-    if request.node.get_closest_marker("view3d") is None:
-        # the run detail's embedded view, left unloaded: in software WebGL a playing view takes about 1.9 cores
-        # (paused 0.4), which the other tests running beside it would wait for
-        context.route(f"http://127.0.0.1:{service.viewer_port}/**", lambda route: route.abort())
     tab = context.new_page()
     tab.set_default_timeout(WAIT_MS)
     tab.on("console", watch.console)

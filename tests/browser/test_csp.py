@@ -13,7 +13,7 @@ from tests.browser.test_dashboard import RUN_TIMEOUT_MS, open_dashboard, submit
 from tests.support.live_server import LiveService
 from tests.viewer.browser import wait_connected
 
-pytestmark = [pytest.mark.browser, pytest.mark.view3d]
+pytestmark = pytest.mark.browser
 
 REPORT_VIOLATIONS = """
 document.addEventListener("securitypolicyviolation", (e) => window.reportViolation(`${location.origin}: `

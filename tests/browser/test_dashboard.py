@@ -227,11 +227,14 @@ def test_run_detail_shows_any_trial_the_analysis_and_the_3d_view(page: Page, ser
     expect(page.locator("#trial-text")).to_contain_text("30 of 30")
     # the 3D view is loaded only when asked for (it takes a core while it plays), and then at the trial shown
     frame = page.locator("#viewer-3d iframe")
+    # the view's side is test_view3d.py's: here it stays unloaded (in software WebGL a playing view takes about
+    # 1.9 cores, which the tests running beside this one would wait for)
+    page.route(f"http://127.0.0.1:{service.viewer_port}/**", lambda route: route.abort())
     expect(page.locator("#viewer-show")).to_be_visible()
     expect(frame).to_have_count(0)
     page.click("#viewer-show")
     expect(page).to_have_url(re.compile(r"3d=1"))
-    # the view (left unloaded here: the view's side is test_view3d.py's) is loaded once, at the run's last trial
+    # the view is loaded once, at the run's last trial
     expect(frame).to_have_attribute("src", re.compile(rf"run%2F{run['id']}%2Ftrial%2F30"))
     slider = page.locator("#trial-slider")
     slider.focus()

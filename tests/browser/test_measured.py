@@ -140,7 +140,6 @@ def test_the_run_detail_shows_a_measured_trial_minus_the_simulation(
     page.locator("#detail-measured").screenshot(path=str(artifacts / "run-detail-measured-difference.png"))
 
 
-@pytest.mark.view3d
 def test_the_3d_view_plays_a_measured_trial(page: Page, service, runs) -> None:
     open_dashboard(page, service, f"?view=run&run={runs['measured']}&trial=5&3d=1")
     frame = the_view(page)

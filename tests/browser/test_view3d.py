@@ -25,7 +25,7 @@ from tests.support.view3d import FOLDER, the_view, view_state, wait_tab, wait_vi
 from tests.support.viewports import at_narrow, size_of
 from tests.viewer.browser import ARTIFACTS, PANEL_LABEL, hide_software_notice, wait_connected
 
-pytestmark = [pytest.mark.browser, pytest.mark.view3d]
+pytestmark = pytest.mark.browser
 SCREENSHOTS = ARTIFACTS  # copied to docs/screenshots/ by hand when the dashboard changes: CI writes no tracked file
 TRIALS = 12
 

@@ -36,7 +36,7 @@ from tests.support.viewports import at_both_sizes, at_narrow, size_of
 from tests.viewer.browser import ARTIFACTS, PANEL_LABEL
 from tests.viewer.test_marks import RIG_SPEC
 
-pytestmark = [pytest.mark.browser, pytest.mark.view3d]
+pytestmark = pytest.mark.browser
 FONT_STACK = '-apple-system, BlinkMacSystemFont, "Segoe UI", "Roboto", "Helvetica Neue", Arial, sans-serif'
 """viser's LABEL_FONT_STACK (client/src/label/GlyphAtlas.ts)."""
 
