@@ -26,7 +26,6 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import OperationalError, SQLAlchemyError
 
 from . import logs
-from .app import create_app
 from .db import make_engine, sqlite_path
 from .schema import NewerSchema, Standing, upgrade
 from .security import startup_problem
@@ -101,6 +100,8 @@ def serve(settings: Settings) -> None:
     if problem is not None:
         print(f"ilcrc serve: {problem}", file=sys.stderr)
         raise SystemExit(2)
+    from .app import create_app  # after the checks: a start that fails says why before the app's imports (2.5 s)
+
     app = create_app(settings)
     base = f"http://{settings.host}:{settings.port}{settings.root_path}"
     shown = make_url(settings.database_url).render_as_string(hide_password=True)
