@@ -40,14 +40,18 @@ from tests.support.postgres import postgres_server
 
 pytestmark = pytest.mark.slow  # left out of --quick: live services through outages and a full disk
 
-# 400 trials of N = 500 on one axis (about 1 s on a quiet core, a few under load): long enough to be running
-# when the store goes; its result (~5 MB of signals) cannot fit in the filled tmpfs.
+# 400 trials of N = 500 on one axis, each slowed by friction (the rig's per-sample loop): still computing when
+# the store goes, whose stop begins as soon as a trial has been reported. Without friction the trials are
+# computed together and reported at the end: 0.05 s from the first report to the result on a quiet core, which
+# once ended both runs before the stop did. With it, 1.1 s in process, 0.45-0.6 s after the first report. Its
+# result (~5 MB of signals) cannot fit in the filled tmpfs.
 SPEC: dict[str, Any] = {
     **DEFAULT_SPEC,
     "trials": 400,
     "samples": 500,
     "axes": {"x": {}},
     "noise": {"std": 1e-4, "seed": 1},
+    "rig": {"friction": {}},
 }
 SWEEP = {"spec": SPEC, "grid": {"weights.q1": [0.1, 1.0, 10.0]}, "name": "outage"}
 FINISHED = {"done", "failed", "cancelled"}
