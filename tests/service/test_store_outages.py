@@ -40,20 +40,21 @@ from tests.support.postgres import postgres_server
 
 pytestmark = pytest.mark.slow  # left out of --quick: live services through outages and a full disk
 
-# 400 trials of N = 500 on one axis, each slowed by friction (the rig's per-sample loop): still computing when
-# the store goes, whose stop begins as soon as a trial has been reported. Without friction the trials are
-# computed together and reported at the end: 0.05 s from the first report to the result on a quiet core, which
-# once ended both runs before the stop did. With it, 1.1 s in process, 0.45-0.6 s after the first report. Its
-# result (~5 MB of signals) cannot fit in the filled tmpfs.
-SPEC: dict[str, Any] = {
+# 400 trials of N = 500 on one axis: a result of ~5 MB of signals, which cannot fit in the filled tmpfs.
+POINT: dict[str, Any] = {
     **DEFAULT_SPEC,
     "trials": 400,
     "samples": 500,
     "axes": {"x": {}},
     "noise": {"std": 1e-4, "seed": 1},
-    "rig": {"friction": {}},
 }
-SWEEP = {"spec": SPEC, "grid": {"weights.q1": [0.1, 1.0, 10.0]}, "name": "outage"}
+# The two single runs, each trial slowed by friction (the rig's per-sample loop), so that they are still
+# computing when the store goes, whose stop begins once both have reported a trial. Without friction the trials
+# are computed together and reported at the end: 0.05 s from the first report to the result on a quiet core,
+# which once ended both runs before the stop did. With it, 1.1 s a run in process, 0.45-0.6 s after the first
+# report. The sweep's points queue behind them (two workers) and need no friction.
+SPEC: dict[str, Any] = {**POINT, "rig": {"friction": {}}}
+SWEEP = {"spec": POINT, "grid": {"weights.q1": [0.1, 1.0, 10.0]}, "name": "outage"}
 FINISHED = {"done", "failed", "cancelled"}
 NOT_STORED = "could not be stored"
 MET, GAVE_UP = "its result could not be stored", "its result could not be stored:"
