@@ -7,6 +7,7 @@ viser's wire format: 8 bytes raw size, 8 bytes compressed size, a zstd-compresse
 from __future__ import annotations
 
 import asyncio
+import queue
 import threading
 from typing import Any
 
@@ -43,6 +44,7 @@ class FakeClient:
         self.url = f"ws://127.0.0.1:{port}{path}"
         self._received: list[dict[str, Any]] = []
         self._stop = threading.Event()
+        self._outbox: queue.SimpleQueue[dict[str, Any]] = queue.SimpleQueue()
         self._thread = threading.Thread(target=lambda: asyncio.run(self._run()), daemon=True)
         self._thread.start()
 
@@ -51,6 +53,8 @@ class FakeClient:
         async with websockets.connect(self.url, subprotocols=[protocol], max_size=None) as ws:
             await ws.send(msgspec.msgpack.encode(HELLO))
             while not self._stop.is_set():
+                while not self._outbox.empty():
+                    await ws.send(msgspec.msgpack.encode(self._outbox.get()))
                 try:
                     frame = await asyncio.wait_for(ws.recv(), 0.05)
                 except TimeoutError:
@@ -62,6 +66,10 @@ class FakeClient:
     def messages(self) -> list[dict[str, Any]]:
         """Every message the server sent so far, as decoded dicts with a "type"."""
         return list(self._received)
+
+    def report_camera(self, position: tuple[float, ...], look_at: tuple[float, ...]) -> None:
+        """Tell the server the browser's camera moved to this pose, as a browser does after each change."""
+        self._outbox.put({**HELLO, "position": list(position), "look_at": list(look_at)})
 
     def close(self) -> None:
         """Disconnect and wait for the thread."""

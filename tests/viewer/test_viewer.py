@@ -9,6 +9,7 @@ import pytest
 
 from ilcrc.engine import RunResult
 from ilcrc.viewer import ViewerHandle, layout
+from ilcrc.viewer.placement import CAMERA_LOOK_AT, CAMERA_POSITION
 from ilcrc.viewer.playback import Clock
 from ilcrc.viewer.session import Session
 from tests.support.studies import until
@@ -188,6 +189,27 @@ def test_the_clock_loops_or_stops_at_the_end(loop: bool, expected: int) -> None:
 def test_the_clock_refuses_speeds_outside_its_range() -> None:
     with pytest.raises(ValueError, match="speed"):
         Clock(samples=200, dt=0.01).speed = 8.0
+
+
+def test_a_view_reset_to_the_initial_camera_gets_its_own_again(connect) -> None:
+    """A busy browser can apply viser's initial camera after the one the view set on connecting: the view sets
+    its camera again when the browser reports the initial pose, and leaves any other pose to the user."""
+    tab = connect("/run/1/trial/1")
+    framed = tab.session.camera
+
+    def sets() -> list[list[float]]:
+        return [m["position"] for m in tab.messages() if m["type"] == "SetCameraPositionMessage" and not m["initial"]]
+
+    until(lambda: len(sets()) == 1, timeout_s=30)
+    tab.report_camera(CAMERA_POSITION, CAMERA_LOOK_AT)
+    until(lambda: len(sets()) == 2, timeout_s=30)
+    np.testing.assert_allclose(sets()[-1], framed.position)
+
+    moved = (1.5, -0.5, 1.2)
+    tab.report_camera(moved, CAMERA_LOOK_AT)  # the user's own pose
+    until(lambda: np.allclose(tab.session.client.camera.position, moved), timeout_s=30)
+    time.sleep(0.5)  # the camera callbacks run on viser's thread pool
+    assert len(sets()) == 2
 
 
 def test_a_reloaded_page_keeps_its_camera_and_settings(connect, viewer: ViewerHandle) -> None:

@@ -9,6 +9,7 @@ import logging
 import threading
 import time
 
+import numpy as np
 import viser
 
 from ..origins import OriginPolicy, local_hosts
@@ -22,6 +23,8 @@ from .session import Session
 from .source import RunSource, TrialCache
 
 FPS = 30.0
+HOLD_S = 10.0
+"""How long after a view connects its camera is set again when the browser reports viser's initial pose."""
 SMALL_VIEW_PX = 760
 """Below this width (in the client's pixels), as in an embedded view (`/embed/1`), the controls start folded."""
 
@@ -67,7 +70,7 @@ class ViewerHandle:
             if memory is None
             else Camera(memory.position, memory.look_at, fov=FOV, width=width, height=height)
         )
-        camera.position, camera.look_at = view.position, view.look_at
+        hold_camera(camera, view)
         compact = request.embed or 0 < camera.image_width < SMALL_VIEW_PX
         session = Session(client, self._cache, request, compact=compact, memory=memory, camera=view)
         with self._lock:
@@ -126,6 +129,23 @@ class ViewerHandle:
         """Stop the ticker and the viser server."""
         self._ticker.cancel()
         self.server.stop()
+
+
+def hold_camera(camera: viser.CameraHandle, view: Camera) -> None:
+    """Set the browser's camera to `view`, and again each time the browser reports viser's initial pose
+    (CAMERA_POSITION) in the first HOLD_S.
+
+    viser sends a new client the initial camera as well, and its client applies that one in a React effect
+    (InitialCameraSetter, viser 1.1 client/src/CameraControls.tsx): a busy browser can run the effect after it
+    applied ours, and would then show the initial pose for good. A user's own pose is another one."""
+    until = time.monotonic() + HOLD_S
+
+    def check(reported: viser.CameraHandle) -> None:
+        if time.monotonic() < until and np.allclose(reported.position, CAMERA_POSITION, atol=1e-3):
+            camera.position, camera.look_at = view.position, view.look_at
+
+    camera.position, camera.look_at = view.position, view.look_at
+    camera.on_update(check)
 
 
 def start_viewer(
