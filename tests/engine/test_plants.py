@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import control
 import numpy as np
 import pytest
+from scipy import signal
 
 from ilcrc.engine import run
-from ilcrc.engine.plants import Plant, gantry_axis
+from ilcrc.engine.plants import Plant, canonical_form, gantry_axis
 
 
 def _response(plant: Plant, z: complex) -> np.ndarray:
@@ -34,6 +37,29 @@ def test_gantry_axis_is_the_seed_model() -> None:
     )
     den = np.polyval(np.poly(want), z)
     assert _response(plant, z)[0, 0] == pytest.approx(num / den, rel=1e-9)
+
+
+def test_a_transfer_function_is_realised_as_scipy_realises_it_to_the_bit() -> None:
+    """Every stored run of a transfer-function plant (the gantry's included) was designed on scipy's tf2ss
+    realisation: the engine's own gives the same matrices exactly, for orders 0-7, leading zeros, a den[0] other
+    than 1 and a zero numerator."""
+    rng = np.random.default_rng(7)
+    k = 0.00029625
+    gantry = (
+        k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731]),
+        np.polymul(np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075])),
+    )
+    cases = [gantry, ([3.0], [2.0]), ([0.0, 0.0, 1.0], [2.0, 3.0, 1.0]), ([0.0, 0.0], [1.0, -0.5])]
+    for _ in range(400):
+        den = rng.normal(size=rng.integers(1, 9)) * 10 ** rng.uniform(-3, 3)
+        num = rng.normal(size=rng.integers(1, den.size + 1)) * 10 ** rng.uniform(-5, 3)
+        num[0] = 0.0 if rng.random() < 0.2 else num[0]
+        cases.append((num, den))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", signal.BadCoefficients)  # scipy's warning on a leading zero of num
+        for num, den in cases:
+            for ours, scipys in zip(canonical_form(num, den), signal.tf2ss(num, den), strict=True):
+                assert ours.shape == scipys.shape and np.array_equal(ours, scipys), (num, den)
 
 
 def test_continuous_zpk_is_discretised_by_zero_order_hold() -> None:

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import signal
 
 __all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "gantry_axis"]
 
@@ -55,19 +54,20 @@ class Plant:
 
     @classmethod
     def from_tf(cls, num: list[float], den: list[float], dt: float) -> Plant:
-        """SISO P(z) = num(z)/den(z), realised by `scipy.signal.tf2ss` (controller canonical form)."""
+        """SISO P(z) = num(z)/den(z) in controller canonical form (`canonical_form`)."""
         if len(num) > len(den):
             raise ValueError(f"transfer function is improper: num has degree {len(num) - 1}, den {len(den) - 1}")
         if den[0] == 0:
             raise ValueError("leading coefficient of den must be non-zero")
-        a, b, c, d = signal.tf2ss(num, den)
-        return cls.of_matrices(a, b, c, d, dt)
+        return cls.of_matrices(*canonical_form(num, den), dt)
 
     @classmethod
     def from_zpk_continuous(cls, zeros: list[complex], poles: list[complex], gain: float, dt: float) -> Plant:
         """Continuous P(s) = k prod(s - z)/prod(s - p), discretised by zero-order hold."""
         if len(zeros) > len(poles):
             raise ValueError(f"continuous plant is improper: {len(zeros)} zeros, {len(poles)} poles")
+        from scipy import signal  # here, not at the top: 0.5 s to import (scipy.stats with it)
+
         num, den = signal.zpk2tf(zeros, poles, gain)
         a, b, c, d = signal.tf2ss(np.real_if_close(num), np.real_if_close(den))
         ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt, method="zoh")
@@ -84,8 +84,28 @@ class Plant:
         return Plant((1.0 + pole_scale) * self.a, self.b, gain * self.c, gain * self.d, self.dt)
 
 
+def canonical_form(num: ArrayLike, den: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """{A, B, C, D} of num(s)/den(s), num no longer than den, in controller canonical form: both divided by
+    den[0] = a0, A's first row -a_1..a_n, ones below its diagonal, B = e_1, D = b_0 and C_j = b_j - b_0 a_j (num's
+    coefficients b_j padded in front to den's length); a static gain (den of length 1) has one state, A = B = C = 0.
+    The realisation `scipy.signal.tf2ss` gives, to the bit (tests/engine/test_plants.py); scipy.signal itself is not
+    imported for it."""
+    lead = float(np.asarray(den, dtype=float)[0])
+    a_k = np.asarray(den, dtype=float) / lead
+    b_k = np.asarray(num, dtype=float) / lead
+    b_k = np.concatenate([np.zeros(a_k.size - b_k.size), b_k])
+    d = np.array([[b_k[0]]])
+    if a_k.size == 1:
+        return np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), d
+    n = a_k.size - 1
+    a = np.vstack([-a_k[1:][None, :], np.eye(n - 1, n)])
+    b = np.eye(n, 1)
+    c = b_k[None, 1:] - b_k[0] * a_k[None, 1:]
+    return a, b, c, d
+
+
 def gantry_axis() -> Plant:
-    """The seed's model of one gantry axis at 100 Hz (Section 5), realised by tf2ss."""
+    """The seed's model of one gantry axis at 100 Hz (Section 5), in controller canonical form."""
     k = 0.00029625
     num = k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731])
     den = np.polymul(np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075]))

@@ -8,7 +8,6 @@ as zero); the plug-in RC applies it inside its delay line, where z^-N Q(z) is ca
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 __all__ = ["fir", "half_width", "lifted_q", "response"]
 
@@ -20,6 +19,8 @@ def half_width(cutoff_hz: float, dt: float) -> int:
 
 def fir(cutoff_hz: float, dt: float) -> np.ndarray:
     """The taps q_-M .. q_M (2M + 1 of them) for a cut-off below the Nyquist frequency 1 / (2 dt)."""
+    from scipy import signal  # here, not at the top: 0.5 s to import (scipy.stats with it)
+
     half = half_width(cutoff_hz, dt)
     return np.asarray(signal.firwin(2 * half + 1, cutoff_hz, fs=1.0 / dt), dtype=float)
 

@@ -13,7 +13,6 @@ outputs [y; u; e; u_pre].
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 from ..closed_loop import ClosedLoop, close_loop
 from ..controller import Controller
@@ -42,6 +41,8 @@ def _delay(samples: int, p: int, dt: float) -> Plant:
 
 def _resonance(frequency_hz: float, damping: float, p: int, dt: float) -> Plant:
     """w^2 / (s^2 + 2 zeta w s + w^2) on each of p channels, zero-order hold at dt."""
+    from scipy import signal  # here, not at the top: 0.5 s to import (scipy.stats with it)
+
     w = 2.0 * np.pi * frequency_hz
     ad, bd, cd, dd, _ = signal.cont2discrete(signal.tf2ss([w * w], [1.0, 2.0 * damping * w, w * w]), dt)
     eye = np.eye(p)

@@ -7,7 +7,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from ..plants import Plant
 from .effect import Signal, effect_of
@@ -29,6 +28,8 @@ def band_limited(
 ) -> np.ndarray:
     """(samples, channels) of white Gaussian noise through butter(order, bandwidth_hz), scaled so that its
     stationary standard deviation is `std`: std / ||h||_2 with h the filter's impulse response."""
+    from scipy import signal  # here, not at the top: 0.5 s to import (scipy.stats with it)
+
     b, a = signal.butter(order, 2.0 * bandwidth_hz * dt)
     settle = int(np.ceil(_SETTLE / (2.0 * np.pi * bandwidth_hz * dt)))
     impulse = signal.lfilter(b, a, np.r_[1.0, np.zeros(max(4 * settle, 256))])
