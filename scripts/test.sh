@@ -15,6 +15,11 @@
 # The last line gives the wall time of each pass.
 set -uo pipefail
 cd "$(dirname "$0")/.."
+# A Python told not to write bytecode (PYTHONDONTWRITEBYTECODE, as in many images) would compile the project's
+# modules again in each of the suite's Python processes (every service, its forkserver, every CLI it runs) and
+# rewrite every test module again in each pytest worker: about 1 CPU-s a service start and 6 s a worker.
+# The caches go to __pycache__ beside the sources, which git ignores.
+unset PYTHONDONTWRITEBYTECODE
 quick=0
 if [ "${1:-}" = "--quick" ]; then
   quick=1
