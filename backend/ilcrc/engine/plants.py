@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "gantry_axis"]
+__all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "canonical_form", "gantry_axis"]
 
 GANTRY_DT = 0.01
 """Sample time of the rig (100 Hz)."""
@@ -85,11 +85,11 @@ class Plant:
 
 
 def canonical_form(num: ArrayLike, den: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """{A, B, C, D} of num(s)/den(s), num no longer than den, in controller canonical form: both divided by
-    den[0] = a0, A's first row -a_1..a_n, ones below its diagonal, B = e_1, D = b_0 and C_j = b_j - b_0 a_j (num's
-    coefficients b_j padded in front to den's length); a static gain (den of length 1) has one state, A = B = C = 0.
-    The realisation `scipy.signal.tf2ss` gives, to the bit (tests/engine/test_plants.py); scipy.signal itself is not
-    imported for it."""
+    """{A, B, C, D} of num/den (in z, or in s before a hold), num no longer than den, in controller canonical
+    form: both divided by den[0] = a_0, A's first row -a_1 .. -a_n, ones below its diagonal, B = e_1, D = b_0 and
+    C_j = b_j - b_0 a_j (num's coefficients b_j padded in front to den's length); a static gain (den of length 1)
+    has one state, A = B = C = 0. The realisation `scipy.signal.tf2ss` gives, to the bit
+    (tests/engine/test_plants.py); scipy.signal itself is not imported for it."""
     lead = float(np.asarray(den, dtype=float)[0])
     a_k = np.asarray(den, dtype=float) / lead
     b_k = np.asarray(num, dtype=float) / lead
