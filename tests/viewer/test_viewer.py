@@ -205,10 +205,12 @@ def test_a_view_reset_to_the_initial_camera_gets_its_own_again(connect) -> None:
     until(lambda: len(sets()) == 2, timeout_s=30)
     np.testing.assert_allclose(sets()[-1], framed.position)
 
+    reported: list[np.ndarray] = []  # by a camera callback of the test's, registered after the view's
+    tab.session.client.camera.on_update(lambda camera: reported.append(camera.position.copy()))
     moved = (1.5, -0.5, 1.2)
     tab.report_camera(moved, CAMERA_LOOK_AT)  # the user's own pose
-    until(lambda: np.allclose(tab.session.client.camera.position, moved), timeout_s=30)
-    time.sleep(0.5)  # the camera callbacks run on viser's thread pool
+    until(lambda: any(np.allclose(p, moved) for p in reported), timeout_s=30)
+    assert np.allclose(tab.session.client.camera.position, moved)  # setting the camera would have changed it
     assert len(sets()) == 2
 
 

@@ -90,9 +90,9 @@ def canonical_form(num: ArrayLike, den: ArrayLike) -> tuple[np.ndarray, np.ndarr
     C_j = b_j - b_0 a_j (num's coefficients b_j padded in front to den's length); a static gain (den of length 1)
     has one state, A = B = C = 0. The realisation `scipy.signal.tf2ss` gives, to the bit
     (tests/engine/test_plants.py); scipy.signal itself is not imported for it."""
-    lead = float(np.asarray(den, dtype=float)[0])
-    a_k = np.asarray(den, dtype=float) / lead
-    b_k = np.asarray(num, dtype=float) / lead
+    den_k = np.asarray(den, dtype=float)
+    a_k = den_k / den_k[0]
+    b_k = np.asarray(num, dtype=float) / den_k[0]
     b_k = np.concatenate([np.zeros(a_k.size - b_k.size), b_k])
     d = np.array([[b_k[0]]])
     if a_k.size == 1:

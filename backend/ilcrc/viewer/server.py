@@ -140,11 +140,14 @@ def hold_camera(camera: viser.CameraHandle, view: Camera) -> None:
     applied ours, and would then show the initial pose for good. A user's own pose is another one."""
     until = time.monotonic() + HOLD_S
 
+    def show() -> None:
+        camera.position, camera.look_at = view.position, view.look_at
+
     def check(reported: viser.CameraHandle) -> None:
         if time.monotonic() < until and np.allclose(reported.position, CAMERA_POSITION, atol=1e-3):
-            camera.position, camera.look_at = view.position, view.look_at
+            show()
 
-    camera.position, camera.look_at = view.position, view.look_at
+    show()
     camera.on_update(check)
 
 
