@@ -10,7 +10,7 @@ import pytest
 from scipy import signal
 
 from ilcrc.engine import run
-from ilcrc.engine.plants import Plant, canonical_form, gantry_axis
+from ilcrc.engine.plants import Plant, canonical_form, gantry_axis, gantry_tf
 
 
 def _response(plant: Plant, z: complex) -> np.ndarray:
@@ -44,12 +44,7 @@ def test_a_transfer_function_is_realised_as_scipy_realises_it_to_the_bit() -> No
     realisation: the engine's own gives the same matrices exactly, for orders 0-7, leading zeros, a den[0] other
     than 1 and a zero numerator."""
     rng = np.random.default_rng(7)
-    k = 0.00029625
-    gantry = (
-        k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731]),
-        np.polymul(np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075])),
-    )
-    cases = [gantry, ([3.0], [2.0]), ([0.0, 0.0, 1.0], [2.0, 3.0, 1.0]), ([0.0, 0.0], [1.0, -0.5])]
+    cases = [gantry_tf(), ([3.0], [2.0]), ([0.0, 0.0, 1.0], [2.0, 3.0, 1.0]), ([0.0, 0.0], [1.0, -0.5])]
     for _ in range(400):
         den = rng.normal(size=rng.integers(1, 9)) * 10 ** rng.uniform(-3, 3)
         num = rng.normal(size=rng.integers(1, den.size + 1)) * 10 ** rng.uniform(-5, 3)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "canonical_form", "gantry_axis"]
+__all__ = ["GANTRY_CYCLE_S", "GANTRY_DT", "Plant", "canonical_form", "gantry_axis", "gantry_tf"]
 
 GANTRY_DT = 0.01
 """Sample time of the rig (100 Hz)."""
@@ -104,11 +104,17 @@ def canonical_form(num: ArrayLike, den: ArrayLike) -> tuple[np.ndarray, np.ndarr
     return a, b, c, d
 
 
-def gantry_axis() -> Plant:
-    """The seed's model of one gantry axis at 100 Hz (Section 5), in controller canonical form."""
+def gantry_tf() -> tuple[np.ndarray, np.ndarray]:
+    """num(z), den(z) of the seed's model of one gantry axis at 100 Hz (Section 5)."""
     k = 0.00029625
     num = k * np.polymul(np.polymul([1, -0.1162, 0.1911], [1, -0.9333, 0.9225]), [1, 0.0619, 0.8731])
     den = np.polymul(np.polymul([1, -1], [1, 0.1141, 0.2479]), np.polymul([1, -1.247, 0.7866], [1, -0.2767, 0.8075]))
+    return num, den
+
+
+def gantry_axis() -> Plant:
+    """The seed's gantry axis (`gantry_tf`) in controller canonical form."""
+    num, den = gantry_tf()
     return Plant.from_tf(list(num), list(den), GANTRY_DT)
 
 
