@@ -1,4 +1,5 @@
-"""The shared, static part of the scene, built once per server: frame, rails, stations, the axis triad."""
+"""The shared, static part of the scene, built once per server: its light, frame, rails, stations, the axis
+triad."""
 
 from __future__ import annotations
 
@@ -11,10 +12,14 @@ ALUMINIUM = (178, 182, 190)
 STEEL = (96, 100, 110)
 TIMBER = (196, 164, 116)
 BELT_BED = (70, 72, 80)
+SKY, GROUND = (255, 255, 255), (120, 120, 130)
+HEMISPHERE_INTENSITY = 2.5
+"""With viser's two default directional lights, about as bright as its default environment map (an HDR image)."""
 
 
 def build_static_scene(scene: viser.SceneApi) -> None:
     """Add the parts that never move to a server-wide scene (every client sees them)."""
+    _light(scene)
     scene.add_grid(
         "/ground",
         width=2.0,
@@ -30,6 +35,14 @@ def build_static_scene(scene: viser.SceneApi) -> None:
     _pick_station(scene)
     _conveyor_bed(scene)
     _axis_triad(scene)
+
+
+def _light(scene: viser.SceneApi) -> None:
+    """A hemisphere light instead of viser's default environment map. A browser without a GPU (a lab PC, a
+    virtual machine, a remote desktop: software WebGL) took 3.4 s and 6 CPU-s to prefilter that map for the
+    view's first frame; the hemisphere costs nothing up front and the boxes look much the same."""
+    scene.configure_environment_map(None)
+    scene.add_light_hemisphere("/light/sky", sky_color=SKY, ground_color=GROUND, intensity=HEMISPHERE_INTENSITY)
 
 
 def _frame(scene: viser.SceneApi) -> None:
