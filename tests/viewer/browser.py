@@ -21,6 +21,9 @@ ARGS = [
     "--disable-sync",
     "--disable-quic",
     "--no-first-run",
+    # Chromium 156 loads its omnibox popup (a WebUI page, chrome://omnibox-popup.top-chrome/) in a renderer of
+    # its own for each new context, hidden in headless: about 0.6 CPU-s a test's page, as much as the dashboard.
+    "--disable-features=WebUIOmniboxPopup,WebUIOmniboxAimPopup,WebUIOmniboxFullPopup",
 ]
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
