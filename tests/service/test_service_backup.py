@@ -10,6 +10,7 @@ import sqlite3
 import subprocess
 import sys
 import tarfile
+import threading
 import time
 from pathlib import Path
 
@@ -29,6 +30,9 @@ pytestmark = [pytest.mark.sqlite_file, pytest.mark.slow]
 GANTRY = {"scheme": {"mode": "ilc", "models": 2, "error_path": "current"}, "trials": 100}
 SPACE = {"weights.q1": {"log": [0.1, 1000]}, "weights.q2": {"log": [0.01, 1]}}
 TUNING = {"spec": GANTRY, "space": SPACE, "evaluations": 6, "startup": 3, "seed": 5}
+BACKUPS_BESIDE_WRITES = 200
+"""Backups taken while another thread writes and removes files in the solutions folder (before backups left out
+what vanished, the first one failed in each of three tries)."""
 
 
 def _backup(db: Path, target: Path) -> subprocess.CompletedProcess[str]:
@@ -83,6 +87,36 @@ def test_a_backup_taken_during_a_tuning_restores_and_the_tuning_goes_on(tmp_path
     assert view["status"] == "done" and view["progress"] == {"done": 6, "total": 6}, view["progress"]
     assert sum(e["state"] == "complete" for e in view["evaluations"]) >= told
     assert len({str(e["params"]) for e in view["evaluations"]}) == 6  # the sampler rebuilt from the copy: none twice
+
+
+def test_a_solution_written_or_trimmed_during_a_backup_is_left_out(tmp_path: Path):
+    """The service writes a solution to a temporary file that it renames, and trims the oldest: a file of the
+    folder gone by the time the backup copies it is left out (the folder is a cache), not a failed backup."""
+    db = tmp_path / "lab" / "ilcrc.db"
+    db.parent.mkdir()
+    sqlite3.connect(db).close()
+    folder = db.parent / "solutions"
+    folder.mkdir()
+    (folder / "kept.npz").write_bytes(b"kept")
+    stop = threading.Event()
+
+    def write_and_trim() -> None:  # what engine.solutions.save does to the folder, as fast as it can
+        while not stop.is_set():
+            for name in ("written.tmp", "trimmed.npz"):
+                (folder / name).write_bytes(b"x")
+                (folder / name).unlink()
+
+    writer = threading.Thread(target=write_and_trim)
+    writer.start()
+    try:
+        for i in range(BACKUPS_BESIDE_WRITES):
+            backup(Settings.for_sqlite_file(db), tmp_path / f"backup-{i}")
+    finally:
+        stop.set()
+        writer.join()
+    for i in range(BACKUPS_BESIDE_WRITES):
+        copied = {path.name for path in (tmp_path / f"backup-{i}" / "solutions").iterdir()}
+        assert "kept.npz" in copied and "written.tmp" not in copied, copied
 
 
 def test_backup_refuses_a_folder_that_exists_and_a_database_on_a_server(tmp_path: Path):

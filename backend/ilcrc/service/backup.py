@@ -76,7 +76,7 @@ def backup_tar(settings: Settings, out: IO[bytes]) -> dict[str, Any]:
 
 def _copy(kind: StoreKind, path: Path, destination: Path) -> None:
     if kind is StoreKind.folder:
-        shutil.copytree(path, destination)
+        shutil.copytree(path, destination, ignore=shutil.ignore_patterns("*.tmp"), copy_function=_copy_present)
         return
     source = sqlite3.connect(path, timeout=30)
     copy = sqlite3.connect(destination)
@@ -87,3 +87,13 @@ def _copy(kind: StoreKind, path: Path, destination: Path) -> None:
     finally:
         copy.close()
         source.close()
+
+
+def _copy_present(source: str, destination: str) -> None:
+    """A folder store's file, unless the service removed it since the folder was listed: the folder stores are
+    caches that the service writes as it runs (a solution is written to a `*.tmp` file, which is left out, and
+    renamed; the oldest are trimmed), so what a backup leaves out costs a later design its time only."""
+    try:
+        shutil.copy2(source, destination)
+    except FileNotFoundError:
+        pass

@@ -26,7 +26,7 @@ __all__ = ["Store", "StoreKind", "stores"]
 
 class StoreKind(enum.StrEnum):
     sqlite = "sqlite"  # a SQLite file: copied with SQLite's online backup
-    folder = "folder"  # plain files: copied as they are
+    folder = "folder"  # plain files of a cache: copied as they are, less those the service removes meanwhile
     server = "server"  # inside a database server: its own dump tool (pg_dump) copies it
 
 
