@@ -17,6 +17,7 @@ from tests.support.studies import until
 from .conftest import TRIALS
 
 STATIC_NODES = [
+    "/light/sky",
     "/ground",
     "/gantry/rails/left",
     "/gantry/rails/right",
@@ -62,6 +63,15 @@ def test_the_client_receives_the_whole_scene(connect) -> None:
         return [name for name in STATIC_NODES + CLIENT_NODES if name not in names]
 
     until(lambda: not missing(), timeout_s=30)
+
+
+def test_the_scene_is_lit_without_an_environment_map(connect) -> None:
+    """viser's default environment map is prefiltered for a view's first frame: 3.4 s and 6 CPU-s in a browser
+    without a GPU (software WebGL). The view turns it off and lights the scene with a hemisphere light."""
+    tab = connect("/")
+    until(lambda: any(message.get("name") == "/light/sky" for message in tab.messages()), timeout_s=30)
+    maps = [message for message in tab.messages() if message["type"] == "EnvironmentMapMessage"]
+    assert maps and all(message["hdri_data"] is None for message in maps), maps
 
 
 def test_each_frame_puts_the_carriage_at_the_trials_output(connect, result: RunResult) -> None:
