@@ -13,6 +13,7 @@ by which version.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import shutil
 import sqlite3
@@ -93,7 +94,5 @@ def _copy_present(source: str, destination: str) -> None:
     """A folder store's file, unless the service removed it since the folder was listed: the folder stores are
     caches that the service writes as it runs (a solution is written to a `*.tmp` file, which is left out, and
     renamed; the oldest are trimmed), so what a backup leaves out costs a later design its time only."""
-    try:
+    with contextlib.suppress(FileNotFoundError):
         shutil.copy2(source, destination)
-    except FileNotFoundError:
-        pass
