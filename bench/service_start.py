@@ -22,39 +22,22 @@ import sys
 import time
 from pathlib import Path
 
+import psutil  # the test extra has it (through distributed); tests/dask uses it too
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from load import local_service  # bench/load.py, beside this script
 
 BASELINE_IMPORTS = "import numpy, scipy.linalg, fastapi, uvicorn, sqlalchemy, alembic, pydantic, viser"
 """What any service on this stack imports, whatever it does itself."""
-_TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def tree_cpu_s(root: int) -> float:
     """User + system CPU of `root` and every descendant alive now, with what their exited children spent."""
-    parents: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                parent = int(_stat(int(entry))[1])
-            except OSError:
-                continue
-            parents.setdefault(parent, []).append(int(entry))
-    total, todo = 0, [root]
-    while todo:
-        pid = todo.pop()
-        todo += parents.get(pid, [])
-        try:
-            fields = _stat(pid)
-        except OSError:
-            continue
-        total += sum(int(fields[i]) for i in (11, 12, 13, 14))  # utime, stime, cutime, cstime
-    return total / _TICKS
-
-
-def _stat(pid: int) -> list[str]:
-    with open(f"/proc/{pid}/stat") as stat:
-        return stat.read().rsplit(")", 1)[1].split()
+    service = psutil.Process(root)
+    return sum(
+        times.user + times.system + times.children_user + times.children_system
+        for times in (process.cpu_times() for process in [service, *service.children(recursive=True)])
+    )
 
 
 def one_start(settle_s: float) -> tuple[float, float]:
